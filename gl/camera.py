@@ -1,0 +1,110 @@
+"""A perspective camera, with matrices in float64.
+
+Eye space is OpenGL's: the camera at the origin looking down -z, +y up. Visible points
+have z < 0. ``projection`` maps eye space to clip space as clip = P @ (x, y, z, 1).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+
+import numpy as np
+
+
+def _normalized(v: np.ndarray) -> np.ndarray:
+    length = np.linalg.norm(v)
+    if not np.isfinite(length) or length == 0.0:
+        raise ValueError(f"cannot normalise the vector {v.tolist()}")
+    return v / length
+
+
+def look_at(eye: np.ndarray, target: np.ndarray, up: np.ndarray) -> np.ndarray:
+    """World-to-eye matrix (4, 4), float64."""
+    eye = np.asarray(eye, dtype=np.float64)
+    forward = _normalized(np.asarray(target, dtype=np.float64) - eye)
+    side = np.cross(forward, np.asarray(up, dtype=np.float64))
+    if np.linalg.norm(side) < 1e-12:
+        raise ValueError("camera 'up' is parallel to the view direction")
+    side = _normalized(side)
+    true_up = np.cross(side, forward)
+    view = np.eye(4)
+    view[0, :3], view[1, :3], view[2, :3] = side, true_up, -forward
+    view[:3, 3] = -view[:3, :3] @ eye
+    return view
+
+
+def perspective(fov_y_degrees: float, aspect: float, near: float, far: float) -> np.ndarray:
+    """OpenGL perspective projection (4, 4), float64; fov is vertical, in degrees."""
+    f = 1.0 / np.tan(np.radians(fov_y_degrees) / 2.0)
+    proj = np.zeros((4, 4))
+    proj[0, 0] = f / aspect
+    proj[1, 1] = f
+    proj[2, 2] = (far + near) / (near - far)
+    proj[2, 3] = 2.0 * far * near / (near - far)
+    proj[3, 2] = -1.0
+    return proj
+
+
+@dataclass(frozen=True)
+class Camera:
+    eye: tuple[float, float, float] = (3.0, 2.0, 3.0)
+    target: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    up: tuple[float, float, float] = (0.0, 1.0, 0.0)
+    fov: float = 45.0
+    near: float = 0.05
+    far: float = 100.0
+
+    def __post_init__(self) -> None:
+        if not 0.0 < self.fov < 180.0:
+            raise ValueError(f"camera fov must be between 0 and 180 degrees, got {self.fov}")
+        if not (0.0 < self.near < self.far) or not np.isfinite(self.far):
+            raise ValueError(
+                f"camera needs 0 < near < far (finite), got near={self.near}, far={self.far}"
+            )
+        look_at(np.array(self.eye), np.array(self.target), np.array(self.up))
+
+    def view(self) -> np.ndarray:
+        return look_at(np.array(self.eye), np.array(self.target), np.array(self.up))
+
+    def projection(self, aspect: float) -> np.ndarray:
+        return perspective(self.fov, aspect, self.near, self.far)
+
+    # Interactive moves, used by the inspector's viewport. Each returns a new camera.
+    def orbit(self, yaw_degrees: float, pitch_degrees: float) -> Camera:
+        """Turn the eye around the target: yaw about world up, pitch about the side axis."""
+        target, up = np.array(self.target), _normalized(np.array(self.up))
+        offset = np.array(self.eye) - target
+        offset = _rotate(offset, up, np.radians(yaw_degrees))
+        side = np.cross(up, offset)
+        if np.linalg.norm(side) > 1e-12:
+            pitched = _rotate(offset, _normalized(side), np.radians(-pitch_degrees))
+            # stop just short of the poles, where look_at loses its up direction
+            if np.linalg.norm(np.cross(_normalized(pitched), up)) > 1e-3:
+                offset = pitched
+        return replace(self, eye=tuple(target + offset))
+
+    def dolly(self, factor: float) -> Camera:
+        """Move the eye towards (factor < 1) or away from (factor > 1) the target."""
+        target = np.array(self.target)
+        offset = (np.array(self.eye) - target) * factor
+        if np.linalg.norm(offset) < self.near * 2:
+            return self
+        return replace(self, eye=tuple(target + offset))
+
+    def pan(self, dx: float, dy: float) -> Camera:
+        """Shift eye and target along the view plane; dx, dy in units of the target distance."""
+        view = self.view()
+        side, up = view[0, :3], view[1, :3]
+        distance = np.linalg.norm(np.array(self.eye) - np.array(self.target))
+        shift = (side * dx + up * dy) * distance
+        return replace(
+            self,
+            eye=tuple(np.array(self.eye) + shift),
+            target=tuple(np.array(self.target) + shift),
+        )
+
+
+def _rotate(v: np.ndarray, axis: np.ndarray, angle: float) -> np.ndarray:
+    """Rodrigues' rotation of v about a unit axis."""
+    c, s = np.cos(angle), np.sin(angle)
+    return v * c + np.cross(axis, v) * s + axis * np.dot(axis, v) * (1.0 - c)

@@ -1,0 +1,256 @@
+"""The render passes. Each is a small class with one shader file in shaders/, the buffers
+it reads (``inputs``), the buffers it writes (``outputs``), the effect that calls for it
+and the parameters its output depends on (``state_key``). The Pipeline decides which run.
+
+Adding an effect means adding a pass (and its shader) to PASS_TYPES, not editing the
+others.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, ClassVar
+
+import moderngl
+import numpy as np
+
+from .programs import build_program
+from .rays import MAX_RAYS
+from .scene import MAX_LIGHTS, MAX_MATERIALS, SHADING_MODELS, VERTEX_ATTRIBUTES, VERTEX_FORMAT
+
+if TYPE_CHECKING:
+    from .pipeline import FrameState
+
+SHADER_DEFINES = {"MAX_RAYS": MAX_RAYS, "MAX_LIGHTS": MAX_LIGHTS, "MAX_MATERIALS": MAX_MATERIALS}
+
+
+@dataclass(frozen=True)
+class BufferSpec:
+    """A texture a pass writes: components and moderngl dtype ('f1', 'f4', 'i4'), or depth."""
+
+    components: int = 4
+    dtype: str = "f4"
+    depth: bool = False
+
+
+def _matrix(m: np.ndarray) -> bytes:
+    """A row-major float64 matrix as the column-major float32 bytes GLSL expects."""
+    return np.ascontiguousarray(m.T, dtype=np.float32).tobytes()
+
+
+def _set(program: moderngl.Program, name: str, value) -> None:
+    # a uniform the compiler found unused is absent from the program; skip it
+    if name in program:
+        program[name].value = value
+
+
+class Pass:
+    name: ClassVar[str]
+    shader: ClassVar[str]
+    inputs: ClassVar[tuple[str, ...]] = ()
+    # read when their producer is active this frame, otherwise replaced by a neutral value
+    optional_inputs: ClassVar[tuple[str, ...]] = ()
+    outputs: ClassVar[dict[str, BufferSpec]]
+    effect: ClassVar[str | None] = None  # the scene effect that calls for this pass
+
+    def __init__(self, ctx: moderngl.Context):
+        self.ctx = ctx
+        self.program = build_program(ctx, self.shader, SHADER_DEFINES)
+        self.framebuffer: moderngl.Framebuffer | None = None
+        self.last_key: tuple | None = None
+
+    def inactive_reason(self, frame: FrameState) -> str | None:
+        """Why this pass does not run in this frame, or None when it may run."""
+        if self.effect is not None and self.effect not in frame.scene.effects:
+            return f"the scene does not call for {self.effect}"
+        return None
+
+    def state_key(self, frame: FrameState) -> tuple:
+        """Everything besides its inputs that its output depends on."""
+        return (frame.size,)
+
+    def bind_framebuffer(self, textures: dict[str, moderngl.Texture]) -> None:
+        color = [textures[n] for n, spec in self.outputs.items() if not spec.depth]
+        depth = [textures[n] for n, spec in self.outputs.items() if spec.depth]
+        self.framebuffer = self.ctx.framebuffer(
+            color_attachments=color, depth_attachment=depth[0] if depth else None
+        )
+
+    def bind_inputs(self, textures: dict[str, moderngl.Texture], active: set[str]) -> None:
+        for unit, name in enumerate(self.inputs + self.optional_inputs):
+            if name in active:
+                textures[name].use(unit)
+                _set(self.program, f"{name}_buffer", unit)
+
+    def run(self, frame: FrameState, textures: dict[str, moderngl.Texture]) -> None:
+        raise NotImplementedError
+
+    def release_framebuffer(self) -> None:
+        if self.framebuffer is not None:
+            self.framebuffer.release()
+            self.framebuffer = None
+        self.last_key = None
+
+    def release(self) -> None:
+        self.release_framebuffer()
+        self.program.release()
+
+
+class ScreenPass(Pass):
+    """A pass that draws one triangle over the viewport."""
+
+    def __init__(self, ctx: moderngl.Context):
+        super().__init__(ctx)
+        self.vao = ctx.vertex_array(self.program, [])
+
+    def draw(self) -> None:
+        self.framebuffer.use()
+        self.ctx.disable(moderngl.DEPTH_TEST | moderngl.BLEND)
+        self.vao.render(moderngl.TRIANGLES, vertices=3)
+
+    def release(self) -> None:
+        self.vao.release()
+        super().release()
+
+
+class GBufferPass(Pass):
+    name = "gbuffer"
+    shader = "gbuffer.glsl"
+    outputs: ClassVar = {
+        "diffuse": BufferSpec(4, "f1"),
+        "position": BufferSpec(4, "f4"),
+        "normal": BufferSpec(4, "f4"),
+        "material": BufferSpec(1, "i4"),
+        "depth": BufferSpec(1, "f4", depth=True),
+    }
+
+    def __init__(self, ctx: moderngl.Context):
+        super().__init__(ctx)
+        self.vbo: moderngl.Buffer | None = None
+        self.vao: moderngl.VertexArray | None = None
+        self._geometry_key: tuple | None = None
+
+    def state_key(self, frame: FrameState) -> tuple:
+        return (frame.size, frame.scene_version, frame.camera)
+
+    def _upload(self, frame: FrameState) -> None:
+        key = (frame.scene_version, frame.camera)
+        if key == self._geometry_key:
+            return
+        data = frame.scene.vertex_data(frame.camera.view()).tobytes()
+        if self.vbo is not None and self.vbo.size == len(data):
+            self.vbo.write(data)
+        else:
+            self._release_geometry()
+            self.vbo = self.ctx.buffer(data)
+            self.vao = self.ctx.vertex_array(
+                self.program, [(self.vbo, VERTEX_FORMAT, *VERTEX_ATTRIBUTES)]
+            )
+        self._geometry_key = key
+
+    def run(self, frame: FrameState, textures: dict[str, moderngl.Texture]) -> None:
+        self._upload(frame)
+        self.framebuffer.use()
+        self.framebuffer.clear(0.0, 0.0, 0.0, 0.0, depth=1.0)
+        self.ctx.enable(moderngl.DEPTH_TEST)
+        self.ctx.disable(moderngl.CULL_FACE | moderngl.BLEND)
+        self.program["projection"].write(_matrix(frame.projection))
+        self.vao.render(moderngl.TRIANGLES)
+        self.ctx.disable(moderngl.DEPTH_TEST)
+
+    def _release_geometry(self) -> None:
+        for obj in (self.vao, self.vbo):
+            if obj is not None:
+                obj.release()
+        self.vao = self.vbo = None
+        self._geometry_key = None
+
+    def release(self) -> None:
+        self._release_geometry()
+        super().release()
+
+
+class SSAOPass(ScreenPass):
+    name = "ssao"
+    shader = "ssao.glsl"
+    inputs = ("position", "normal")
+    outputs: ClassVar = {"visibility": BufferSpec(1, "f4")}
+    effect = "ssao"
+
+    def inactive_reason(self, frame: FrameState) -> str | None:
+        if not frame.settings.enabled:
+            return "SSAO is off"
+        return super().inactive_reason(frame)
+
+    def state_key(self, frame: FrameState) -> tuple:
+        s = frame.settings
+        return (frame.size, s.radius, s.ray_count, s.distribution, s.seed, s.cosine, s.interpolate)
+
+    def run(self, frame: FrameState, textures: dict[str, moderngl.Texture]) -> None:
+        s = frame.settings
+        rays = np.zeros((MAX_RAYS, 3), dtype=np.float32)
+        rays[: s.ray_count] = frame.rays
+        self.program["rays"].write(rays.tobytes())
+        self.program["ray_count"].value = s.ray_count
+        self.program["radius"].value = s.radius
+        self.program["projection"].write(_matrix(frame.projection))
+        self.program["screen_size"].value = frame.size
+        self.program["cosine_weighted"].value = s.cosine
+        self.program["interpolate"].value = s.interpolate
+        self.draw()
+
+
+class SilhouettePass(ScreenPass):
+    name = "silhouette"
+    shader = "silhouette.glsl"
+    inputs = ("position", "normal", "material")
+    outputs: ClassVar = {"silhouette": BufferSpec(1, "f1")}
+    effect = "silhouette"
+
+    def inactive_reason(self, frame: FrameState) -> str | None:
+        if not frame.settings.silhouette:
+            return "silhouettes are off"
+        return super().inactive_reason(frame)
+
+    def run(self, frame: FrameState, textures: dict[str, moderngl.Texture]) -> None:
+        self.draw()
+
+
+class FinalPass(ScreenPass):
+    name = "final"
+    shader = "final.glsl"
+    inputs = ("diffuse", "position", "normal", "material")
+    optional_inputs = ("visibility", "silhouette")
+    outputs: ClassVar = {"final": BufferSpec(4, "f1")}
+
+    def state_key(self, frame: FrameState) -> tuple:
+        return (frame.size, frame.scene_version, frame.camera, frozenset(frame.active_outputs))
+
+    def run(self, frame: FrameState, textures: dict[str, moderngl.Texture]) -> None:
+        scene, view = frame.scene, frame.camera.view()
+        vectors = np.zeros((MAX_LIGHTS, 4), dtype=np.float32)
+        colors = np.zeros((MAX_LIGHTS, 3), dtype=np.float32)
+        for i, light in enumerate(scene.lights):
+            if light.kind == "directional":
+                to_light = -view[:3, :3] @ np.asarray(light.direction, dtype=np.float64)
+                vectors[i, :3] = to_light / np.linalg.norm(to_light)
+            else:
+                vectors[i] = (*(view @ np.array([*light.position, 1.0]))[:3], 1.0)
+            colors[i] = np.asarray(light.color) * light.intensity
+        materials = np.zeros((MAX_MATERIALS, 3), dtype=np.float32)
+        for mid, material in scene.materials().items():
+            materials[mid] = (SHADING_MODELS.index(material.shading), material.specular,
+                              material.shininess)
+        p = self.program
+        p["light_vectors"].write(vectors.tobytes())
+        p["light_colors"].write(colors.tobytes())
+        _set(p, "materials", [tuple(m) for m in materials])
+        p["light_count"].value = len(scene.lights)
+        p["background"].value = tuple(scene.background)
+        p["ambient"].value = scene.ambient
+        _set(p, "use_visibility", "visibility" in frame.active_outputs)
+        _set(p, "use_silhouette", "silhouette" in frame.active_outputs)
+        self.draw()
+
+
+PASS_TYPES: tuple[type[Pass], ...] = (GBufferPass, SSAOPass, SilhouettePass, FinalPass)

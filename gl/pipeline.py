@@ -1,0 +1,269 @@
+"""The pipeline: owns every GL object, decides which passes a frame needs, runs them.
+
+A frame is asked for a set of outputs (``{"normal"}``, ``{"final"}``, ...). Only the passes
+those outputs need run: among those that the scene's effects call for and the current
+toggles allow (SSAO off, or a scene without "ssao", never runs the SSAO pass), and only
+when something they depend on changed since they last ran (a radius change re-runs SSAO
+and final, not the g-buffer). Textures of passes that do not run are not allocated, and a
+pass that becomes inactive gives its textures back.
+
+Each pass is timed by wall clock between two ``ctx.finish()`` calls: GL timer queries are
+off by more than 100x on llvmpipe.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+from functools import cached_property
+
+import moderngl
+import numpy as np
+
+from .camera import Camera
+from .passes import PASS_TYPES, Pass
+from .rays import sample_rays
+from .scene import Scene
+from .settings import SSAOSettings
+
+# What a buffer reads as when the pass that writes it is not active.
+NEUTRAL_VALUES = {"visibility": 1.0, "silhouette": 0.0}
+MAX_SIZE = 16384
+
+
+@dataclass(frozen=True)
+class FrameState:
+    """Everything a pass may read besides its input textures."""
+
+    scene: Scene
+    scene_version: int
+    camera: Camera
+    settings: SSAOSettings
+    size: tuple[int, int]
+    active_outputs: frozenset[str] = frozenset()
+
+    @cached_property
+    def projection(self) -> np.ndarray:
+        return self.camera.projection(self.size[0] / self.size[1])
+
+    @cached_property
+    def rays(self) -> np.ndarray:
+        s = self.settings
+        return sample_rays(s.ray_count, s.distribution, s.seed)
+
+
+@dataclass
+class PassTime:
+    name: str
+    ms: float
+
+
+@dataclass
+class FrameReport:
+    """Which passes ran (with wall times), which were reused, which were not needed."""
+
+    ran: list[PassTime] = field(default_factory=list)
+    reused: list[str] = field(default_factory=list)
+    skipped: dict[str, str] = field(default_factory=dict)
+
+    @property
+    def total_ms(self) -> float:
+        return sum(t.ms for t in self.ran)
+
+    def ms(self, name: str) -> float | None:
+        return next((t.ms for t in self.ran if t.name == name), None)
+
+    def summary(self) -> str:
+        parts = [f"{t.name} {t.ms:.2f} ms" for t in self.ran]
+        parts += [f"{name} (reused)" for name in self.reused]
+        text = "ran: " + (", ".join(parts) or "nothing")
+        if self.skipped:
+            text += "; not run: " + ", ".join(f"{k} ({v})" for k, v in self.skipped.items())
+        return text
+
+
+def check_size(size: tuple[int, int]) -> tuple[int, int]:
+    w, h = (int(v) for v in size)
+    if not (1 <= w <= MAX_SIZE and 1 <= h <= MAX_SIZE):
+        raise ValueError(f"image size must be between 1x1 and {MAX_SIZE}x{MAX_SIZE}, got {w}x{h}")
+    return w, h
+
+
+class Pipeline:
+    """Owns the passes, their textures and framebuffers; ``release()`` frees them all."""
+
+    def __init__(
+        self,
+        ctx: moderngl.Context,
+        scene: Scene,
+        settings: SSAOSettings | None = None,
+        size: tuple[int, int] = (640, 480),
+    ):
+        self.ctx = ctx
+        self.passes: dict[str, Pass] = {}
+        try:
+            for pass_type in PASS_TYPES:
+                self.passes[pass_type.name] = pass_type(ctx)
+        except Exception:
+            self.release()
+            raise
+        self.producers = {out: p for p in self.passes.values() for out in p.outputs}
+        self.textures: dict[str, moderngl.Texture] = {}
+        self._scene = scene
+        self._scene_version = 0
+        self.camera = scene.camera
+        self.settings = settings or SSAOSettings()
+        self._size = check_size(size)
+        self.last_frame: FrameState | None = None
+
+    # --- state ---------------------------------------------------------------------
+    @property
+    def scene(self) -> Scene:
+        return self._scene
+
+    @scene.setter
+    def scene(self, scene: Scene) -> None:
+        self._scene = scene
+        self._scene_version += 1
+        self.camera = scene.camera
+
+    @property
+    def size(self) -> tuple[int, int]:
+        return self._size
+
+    def resize(self, size: tuple[int, int]) -> None:
+        size = check_size(size)
+        if size != self._size:
+            self._release_targets()  # free the old attachments before making new ones
+            self._size = size
+
+    def frame_state(self, active_outputs: frozenset[str] = frozenset()) -> FrameState:
+        return FrameState(
+            self._scene, self._scene_version, self.camera, self.settings, self._size,
+            active_outputs,
+        )
+
+    # --- planning ------------------------------------------------------------------
+    def plan(self, outputs) -> tuple[list[Pass], dict[str, str]]:
+        """The passes the requested outputs need, in pipeline order, and why the others
+        do not run."""
+        frame = self.frame_state()
+        unknown = set(outputs) - set(self.producers)
+        if unknown:
+            raise KeyError(f"unknown buffer(s): {', '.join(sorted(unknown))}")
+        inactive = {n: r for n, p in self.passes.items() if (r := p.inactive_reason(frame))}
+        needed: set[str] = set()
+
+        def need(buffer: str, optional: bool) -> None:
+            producer = self.producers[buffer]
+            if producer.name in inactive:
+                if not optional and buffer not in NEUTRAL_VALUES:
+                    raise RuntimeError(f"{buffer} needs {producer.name}: {inactive[producer.name]}")
+                return
+            if producer.name in needed:
+                return
+            needed.add(producer.name)
+            for name in producer.inputs:
+                need(name, False)
+            for name in producer.optional_inputs:
+                need(name, True)
+
+        for buffer in outputs:
+            need(buffer, True)
+        order = [p for p in self.passes.values() if p.name in needed]
+        skipped = {n: inactive.get(n, "not needed for this frame")
+                   for n in self.passes if n not in needed}
+        return order, skipped
+
+    # --- running -------------------------------------------------------------------
+    def _texture(self, name: str) -> moderngl.Texture:
+        texture = self.textures.get(name)
+        if texture is None:
+            spec = self.producers[name].outputs[name]
+            if spec.depth:
+                texture = self.ctx.depth_texture(self._size)
+            else:
+                texture = self.ctx.texture(self._size, spec.components, dtype=spec.dtype)
+            # every pass reads texels exactly (texelFetch); filtering, where wanted, is
+            # written out in the shader so that it matches the CPU reference
+            texture.filter = (moderngl.NEAREST, moderngl.NEAREST)
+            texture.repeat_x = texture.repeat_y = False
+            self.textures[name] = texture
+        return texture
+
+    def render(self, outputs=("final",), force: bool = False) -> FrameReport:
+        """Bring the requested buffers up to date; ``force`` re-runs every needed pass."""
+        order, skipped = self.plan(outputs)
+        for name in skipped:
+            if skipped[name] != "not needed for this frame":
+                self._release_pass_targets(self.passes[name])
+        active = frozenset(out for p in order for out in p.outputs)
+        frame = self.frame_state(active)
+        report = FrameReport(skipped=skipped)
+        ran: set[str] = set()
+        for p in order:
+            key = (p.state_key(frame), tuple(sorted(i for i in p.optional_inputs if i in active)))
+            stale = force or p.last_key != key or p.framebuffer is None
+            if not (stale or any(self.producers[i].name in ran
+                                 for i in p.inputs + p.optional_inputs if i in active)):
+                report.reused.append(p.name)
+                continue
+            if p.framebuffer is None:
+                p.bind_framebuffer({name: self._texture(name) for name in p.outputs})
+            p.bind_inputs(self.textures, active)
+            self.ctx.viewport = (0, 0, *self._size)
+            self.ctx.finish()
+            start = time.perf_counter()
+            p.run(frame, self.textures)
+            self.ctx.finish()
+            report.ran.append(PassTime(p.name, (time.perf_counter() - start) * 1e3))
+            p.last_key = key
+            ran.add(p.name)
+        self.last_frame = frame
+        return report
+
+    # --- reading back ----------------------------------------------------------------
+    def is_active(self, buffer: str) -> bool:
+        return self.producers[buffer].inactive_reason(self.frame_state()) is None
+
+    def read(self, name: str) -> np.ndarray:
+        """A buffer as numpy, top row first (row r is window y = H - 1 - r).
+
+        (H, W, C) for diffuse (float32 in [0, 1], RGB), position, normal (xyz) and final
+        (RGB); (H, W) for visibility, silhouette, depth (window depth in [0, 1]) and
+        material (int32). An inactive visibility or silhouette reads as its neutral value.
+        """
+        w, h = self._size
+        if name in NEUTRAL_VALUES and not self.is_active(name):
+            return np.full((h, w), NEUTRAL_VALUES[name], dtype=np.float32)
+        texture = self.textures.get(name)
+        if texture is None:
+            raise RuntimeError(f"buffer {name!r} has not been rendered")
+        spec = self.producers[name].outputs[name]
+        dtype = {"f1": np.uint8, "f4": np.float32, "i4": np.int32}[spec.dtype]
+        data = np.frombuffer(texture.read(), dtype=dtype).reshape(h, w, spec.components)
+        data = data[::-1]
+        if dtype == np.uint8:
+            data = data.astype(np.float32) / 255.0
+        if spec.components == 1:
+            return np.ascontiguousarray(data[..., 0])
+        return np.ascontiguousarray(data[..., :3])
+
+    # --- releasing -------------------------------------------------------------------
+    def _release_pass_targets(self, p: Pass) -> None:
+        p.release_framebuffer()
+        for name in p.outputs:
+            texture = self.textures.pop(name, None)
+            if texture is not None:
+                texture.release()
+
+    def _release_targets(self) -> None:
+        for p in self.passes.values():
+            self._release_pass_targets(p)
+
+    def release(self) -> None:
+        """Free every GL object this pipeline made (call with its context current)."""
+        self._release_targets()
+        for p in self.passes.values():
+            p.release()
+        self.passes.clear()

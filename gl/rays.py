@@ -1,0 +1,62 @@
+"""Sample rays: unit vectors on the upper (z >= 0) unit hemisphere, in the local frame
+whose +z is the surface normal.
+
+MAX_RAYS is defined here once; the SSAO shader gets it as a define.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+MAX_RAYS = 128
+DEFAULT_RAY_COUNT = MAX_RAYS // 2
+DISTRIBUTIONS = ("uniform", "hammersley", "fibonacci")
+_GOLDEN_ANGLE = np.pi * (3.0 - np.sqrt(5.0))
+
+
+def _radical_inverse_base2(i: np.ndarray) -> np.ndarray:
+    bits = i.astype(np.uint32)
+    bits = ((bits << 16) | (bits >> 16)) & 0xFFFFFFFF
+    bits = ((bits & 0x55555555) << 1) | ((bits & 0xAAAAAAAA) >> 1)
+    bits = ((bits & 0x33333333) << 2) | ((bits & 0xCCCCCCCC) >> 2)
+    bits = ((bits & 0x0F0F0F0F) << 4) | ((bits & 0xF0F0F0F0) >> 4)
+    bits = ((bits & 0x00FF00FF) << 8) | ((bits & 0xFF00FF00) >> 8)
+    return bits.astype(np.float64) / 2.0**32
+
+
+def _from_z_phi(z: np.ndarray, phi: np.ndarray) -> np.ndarray:
+    r = np.sqrt(np.clip(1.0 - z * z, 0.0, None))
+    return np.stack([r * np.cos(phi), r * np.sin(phi), z], axis=1)
+
+
+def sample_rays(n: int, distribution: str = "uniform", seed: int = 0) -> np.ndarray:
+    """Exactly ``n`` unit vectors with z >= 0 as float32, shape (n, 3).
+
+    - ``uniform``: uniform sphere point picking (MathWorld, SpherePointPicking eqs. 6-8:
+      u uniform on [-1, 1], theta uniform on [0, 2 pi)), then z -> |z|. Seeded.
+    - ``hammersley``: z = (i + 1/2)/n, phi = 2 pi * radical_inverse_2(i).
+    - ``fibonacci``: z = 1 - (i + 1/2)/n, phi = i * golden angle.
+
+    Each maps its 2D points with z uniform on [0, 1], which is area-uniform on the
+    hemisphere, so every set estimates the same (uniform-hemisphere) integral.
+    """
+    if isinstance(n, bool) or not isinstance(n, (int, np.integer)):
+        raise TypeError(f"ray count must be an integer, got {n!r}")
+    if not 1 <= n <= MAX_RAYS:
+        raise ValueError(f"ray count must be between 1 and {MAX_RAYS}, got {n}")
+    i = np.arange(n, dtype=np.float64)
+    if distribution == "uniform":
+        rng = np.random.default_rng(seed)
+        u = rng.uniform(-1.0, 1.0, n)
+        theta = rng.uniform(0.0, 2.0 * np.pi, n)
+        rays = _from_z_phi(np.abs(u), theta)
+    elif distribution == "hammersley":
+        rays = _from_z_phi((i + 0.5) / n, 2.0 * np.pi * _radical_inverse_base2(i))
+    elif distribution == "fibonacci":
+        rays = _from_z_phi(1.0 - (i + 0.5) / n, i * _GOLDEN_ANGLE)
+    else:
+        raise ValueError(
+            f"unknown ray distribution {distribution!r} (expected one of {', '.join(DISTRIBUTIONS)})"
+        )
+    rays /= np.linalg.norm(rays, axis=1, keepdims=True)
+    return rays.astype(np.float32)

@@ -1,0 +1,229 @@
+"""CPU reference of the SSAO pass, in numpy, with the shader's conventions.
+
+Inputs are the g-buffers as ``Pipeline.read`` (and the ``render --npz`` file) give them:
+``position`` and ``normal`` of shape (H, W, 3), float32, eye space, top row first, and the
+projection with clip = projection @ (x, y, z, 1). Window coordinates are OpenGL's: origin at
+the bottom-left corner, the pixel in row r, column c has its centre at (c + 0.5, H - r - 0.5).
+
+Every expression is the one in shaders/ssao.glsl, in float32, in the same order, so the
+two agree to the last bit except where the GPU fuses a multiply and an add; a sample whose
+depth test is decided inside that rounding can flip.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .basis import duff_basis
+
+_F = np.float32
+_CHUNK_SAMPLES = 1 << 21
+
+
+def _valid_normal(normal: np.ndarray) -> np.ndarray:
+    len2 = np.einsum("...i,...i->...", normal, normal)
+    with np.errstate(invalid="ignore"):
+        return (len2 > _F(1e-12)) & (len2 < _F(1e12))
+
+
+def _stored_z_nearest(z_window: np.ndarray, px: np.ndarray, py: np.ndarray) -> np.ndarray:
+    return z_window[np.floor(py).astype(np.intp), np.floor(px).astype(np.intp)]
+
+
+def _stored_z_linear(z_window: np.ndarray, px: np.ndarray, py: np.ndarray) -> np.ndarray:
+    h, w = z_window.shape
+    ux, uy = px - _F(0.5), py - _F(0.5)
+    bx, by = np.floor(ux), np.floor(uy)
+    fx, fy = ux - bx, uy - by
+    x0 = np.clip(bx.astype(np.intp), 0, w - 1)
+    x1 = np.clip(bx.astype(np.intp) + 1, 0, w - 1)
+    y0 = np.clip(by.astype(np.intp), 0, h - 1)
+    y1 = np.clip(by.astype(np.intp) + 1, 0, h - 1)
+    one = _F(1.0)
+    bottom = z_window[y0, x0] * (one - fx) + z_window[y0, x1] * fx
+    top = z_window[y1, x0] * (one - fx) + z_window[y1, x1] * fx
+    return bottom * (one - fy) + top * fy
+
+
+def _trace(p, n, rays, radius, projection, z_window, interpolate, details=False):
+    """Samples of M pixels x N rays. p, n: (M, 3) float32. Returns per-sample arrays."""
+    h, w = z_window.shape
+    P = projection.astype(_F)
+    radius = _F(radius)
+    t, bt = duff_basis(n)
+    r = rays.astype(_F)
+    # d = T r.x + B r.y + N r.z, shape (M, N, 3)
+    d = (t[:, None, :] * r[None, :, 0:1] + bt[:, None, :] * r[None, :, 1:2]) \
+        + n[:, None, :] * r[None, :, 2:3]
+    sp = p[:, None, :] + radius * d
+    weight = (n[:, None, 0] * d[..., 0] + n[:, None, 1] * d[..., 1]) + n[:, None, 2] * d[..., 2]
+    sx, sy, sz = sp[..., 0], sp[..., 1], sp[..., 2]
+    clip = [((P[i, 0] * sx + P[i, 1] * sy) + P[i, 2] * sz) + P[i, 3] for i in range(4)]
+    cw = clip[3]
+    half = _F(0.5)
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+        px = (clip[0] / cw * half + half) * _F(w)
+        py = (clip[1] / cw * half + half) * _F(h)
+        in_front = cw > 0
+        on_screen = in_front & (px >= 0) & (py >= 0) & (px < _F(w)) & (py < _F(h))
+    # read only where the sample is on screen; elsewhere the stored z is irrelevant
+    safe_x = np.where(on_screen, px, _F(0.5))
+    safe_y = np.where(on_screen, py, _F(0.5))
+    out = {"direction": d, "sample": sp, "weight": weight, "on_screen": on_screen,
+           "in_front": in_front}
+    if interpolate or details:
+        z_lin = np.where(on_screen, _stored_z_linear(z_window, safe_x, safe_y), np.nan)
+    if not interpolate or details:
+        z_near = np.where(on_screen, _stored_z_nearest(z_window, safe_x, safe_y), np.nan)
+    z = z_lin if interpolate else z_near
+    with np.errstate(invalid="ignore"):
+        out["blocked"] = on_screen & (z < 0) & (sz < z)
+    if details:
+        out.update(clip=np.stack(clip, axis=-1), window=np.stack([px, py], axis=-1),
+                   stored_z_nearest=z_near, stored_z_linear=z_lin, tangent=t, bitangent=bt)
+    return out
+
+
+def _visibility(blocked: np.ndarray, weight: np.ndarray, cosine: bool) -> np.ndarray:
+    w = weight if cosine else np.ones_like(weight)
+    total = w.sum(axis=-1, dtype=_F)
+    hit = np.where(blocked, w, _F(0)).sum(axis=-1, dtype=_F)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        vis = np.clip(_F(1) - hit / total, 0, 1)
+    return np.where(total > 0, vis, _F(1)).astype(_F)
+
+
+def _window_z(position: np.ndarray) -> np.ndarray:
+    return np.ascontiguousarray(position[::-1, :, 2], dtype=_F)
+
+
+def ssao_reference(
+    position: np.ndarray,
+    normal: np.ndarray,
+    projection: np.ndarray,
+    rays: np.ndarray,
+    radius: float,
+    cosine: bool = True,
+    interpolate: bool = False,
+) -> np.ndarray:
+    """Visibility (H, W), float32, top row first: the SSAO pass computed on the CPU."""
+    position = np.asarray(position, dtype=_F)
+    normal = np.asarray(normal, dtype=_F)
+    h, w, _ = position.shape
+    visibility = np.ones((h, w), dtype=_F)
+    todo = (position[..., 2] != 0) & _valid_normal(normal)
+    rows, cols = np.nonzero(todo)
+    z_window = _window_z(position)
+    step = max(1, _CHUNK_SAMPLES // max(1, len(rays)))
+    for start in range(0, len(rows), step):
+        r, c = rows[start:start + step], cols[start:start + step]
+        s = _trace(position[r, c], normal[r, c], rays, radius, projection, z_window, interpolate)
+        visibility[r, c] = _visibility(s["blocked"], s["weight"], cosine)
+    return visibility
+
+
+@dataclass
+class PixelInspection:
+    """Every sample of one pixel, as the pixel debugger shows it.
+
+    Per-sample arrays have one row per ray. ``window`` is the sample's projected window
+    position (origin bottom-left, in pixels); ``texel`` the (column, row) it reads, top row
+    first like the buffers, or (-1, -1) when it is off screen or behind the camera.
+    ``contribution`` is what the sample takes off the visibility.
+    """
+
+    pixel: tuple[int, int]  # (column, row), top row first
+    status: str  # "ok", "background" or "invalid normal"
+    position: np.ndarray
+    normal: np.ndarray
+    tangent: np.ndarray
+    bitangent: np.ndarray
+    rays: np.ndarray
+    direction: np.ndarray
+    sample: np.ndarray
+    clip: np.ndarray
+    window: np.ndarray
+    texel: np.ndarray
+    stored_z_nearest: np.ndarray
+    stored_z_linear: np.ndarray
+    on_screen: np.ndarray
+    blocked: np.ndarray
+    weight: np.ndarray
+    contribution: np.ndarray
+    visibility: float
+    interpolate: bool
+    cosine: bool
+
+    @property
+    def stored_z(self) -> np.ndarray:
+        """The stored z the depth test used."""
+        return self.stored_z_linear if self.interpolate else self.stored_z_nearest
+
+    def records(self) -> list[dict]:
+        """One plain dict per sample (for tables, CSV and JSON)."""
+        out = []
+        for i in range(len(self.rays)):
+            out.append({
+                "index": i,
+                "ray": self.rays[i].tolist(),
+                "direction": self.direction[i].tolist(),
+                "sample": self.sample[i].tolist(),
+                "window": self.window[i].tolist(),
+                "texel": self.texel[i].tolist(),
+                "stored_z_nearest": float(self.stored_z_nearest[i]),
+                "stored_z_linear": float(self.stored_z_linear[i]),
+                "sample_z": float(self.sample[i, 2]),
+                "on_screen": bool(self.on_screen[i]),
+                "blocked": bool(self.blocked[i]),
+                "weight": float(self.weight[i]),
+                "contribution": float(self.contribution[i]),
+            })
+        return out
+
+
+def inspect_pixel(
+    position: np.ndarray,
+    normal: np.ndarray,
+    projection: np.ndarray,
+    rays: np.ndarray,
+    radius: float,
+    pixel: tuple[int, int],
+    cosine: bool = True,
+    interpolate: bool = False,
+) -> PixelInspection:
+    """Every sample of the pixel at (column, row), top row first, and its visibility."""
+    position = np.asarray(position, dtype=_F)
+    normal = np.asarray(normal, dtype=_F)
+    h, w, _ = position.shape
+    col, row = int(pixel[0]), int(pixel[1])
+    if not (0 <= col < w and 0 <= row < h):
+        raise IndexError(f"pixel ({col}, {row}) is outside the {w}x{h} image")
+    p, n = position[row, col][None], normal[row, col][None]
+    s = _trace(p, n, rays, radius, projection, _window_z(position), interpolate, details=True)
+    s = {k: v[0] for k, v in s.items()}
+    status = "ok"
+    if p[0, 2] == 0:
+        status = "background"
+    elif not _valid_normal(n)[0]:
+        status = "invalid normal"
+    blocked = s["blocked"] if status == "ok" else np.zeros(len(rays), dtype=bool)
+    weight = s["weight"] if cosine else np.ones(len(rays), dtype=_F)
+    total = weight.sum(dtype=_F)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        contribution = np.where(blocked & (total > 0), weight / total, _F(0)).astype(_F)
+    visibility = float(_visibility(blocked[None], s["weight"][None], cosine)[0])
+    window = s["window"]
+    texel = np.full((len(rays), 2), -1, dtype=np.int64)
+    on = s["on_screen"]
+    texel[on, 0] = np.floor(window[on, 0]).astype(np.int64)
+    texel[on, 1] = h - 1 - np.floor(window[on, 1]).astype(np.int64)
+    return PixelInspection(
+        pixel=(col, row), status=status, position=p[0], normal=n[0], tangent=s["tangent"],
+        bitangent=s["bitangent"], rays=np.asarray(rays, dtype=_F), direction=s["direction"],
+        sample=s["sample"], clip=s["clip"], window=window, texel=texel,
+        stored_z_nearest=s["stored_z_nearest"], stored_z_linear=s["stored_z_linear"],
+        on_screen=on, blocked=blocked, weight=weight, contribution=contribution,
+        visibility=visibility, interpolate=interpolate, cosine=cosine,
+    )

@@ -1,0 +1,63 @@
+"""Buffers mapped for the eye: what the PNG files and the buffer views show.
+
+Pure numpy (colour maps from pyqtgraph's bundled tables); the GPU values themselves are
+never changed, only their picture.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pyqtgraph as pg
+
+BUFFERS = ("diffuse", "position", "normal", "depth", "material", "visibility", "final")
+BACKGROUND_RGB = np.array([24, 24, 28], dtype=np.uint8)
+
+
+def _colormap(name: str, values: np.ndarray) -> np.ndarray:
+    flat = np.clip(np.nan_to_num(values.ravel(), nan=0.0), 0.0, 1.0)
+    return pg.colormap.get(name).map(flat, mode="byte")[:, :3].reshape(*values.shape, 3)
+
+
+def _unit(values: np.ndarray, mask: np.ndarray) -> np.ndarray:
+    """Map foreground values to [0, 1] by their own range."""
+    if not mask.any():
+        return np.zeros_like(values)
+    lo, hi = np.nanmin(values[mask]), np.nanmax(values[mask])
+    return (values - lo) / (hi - lo) if hi > lo else np.full_like(values, 0.5)
+
+
+def linear_depth(depth: np.ndarray, near: float, far: float) -> np.ndarray:
+    """Window depth in [0, 1] to eye-space distance along -z."""
+    ndc = depth.astype(np.float64) * 2.0 - 1.0
+    return 2.0 * near * far / (far + near - ndc * (far - near))
+
+
+def material_colors(ids: np.ndarray) -> np.ndarray:
+    """False colour per material id (golden-ratio hues; 0, the background, dark)."""
+    hue = (ids.astype(np.float64) * 0.6180339887) % 1.0
+    rgb = _colormap("CET-C6s", hue)
+    rgb[ids == 0] = BACKGROUND_RGB
+    return rgb
+
+
+def to_rgb8(name: str, data: np.ndarray, foreground: np.ndarray, near: float = 0.05,
+            far: float = 100.0) -> np.ndarray:
+    """(H, W, 3) uint8 picture of a buffer; ``foreground`` is the mask of covered pixels."""
+    if name in ("diffuse", "final"):
+        return np.round(np.clip(data, 0, 1) * 255).astype(np.uint8)
+    if name == "visibility":
+        gray = np.round(np.clip(np.nan_to_num(data, nan=0.0), 0, 1) * 255).astype(np.uint8)
+        return np.repeat(gray[..., None], 3, axis=2)
+    if name == "material":
+        return material_colors(data)
+    if name == "normal":
+        rgb = np.round(np.clip(data * 0.5 + 0.5, 0, 1) * 255).astype(np.uint8)
+    elif name == "position":
+        channels = [_unit(data[..., i], foreground) for i in range(3)]
+        rgb = np.round(np.clip(np.stack(channels, axis=-1), 0, 1) * 255).astype(np.uint8)
+    elif name == "depth":
+        rgb = _colormap("viridis", 1.0 - _unit(linear_depth(data, near, far), foreground))
+    else:
+        raise KeyError(f"no picture for buffer {name!r}")
+    rgb[~foreground] = BACKGROUND_RGB
+    return rgb

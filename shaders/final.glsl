@@ -1,0 +1,60 @@
+#version 330 core
+// Ubershader: the lit colour (Lambert or Blinn-Phong, per material, with an ambient term)
+// times visibility. With SSAO off the pipeline does not run the SSAO pass and
+// `use_visibility` is false: visibility is 1.
+
+#if defined VERTEX_SHADER
+
+#include "fullscreen.glsl"
+
+#elif defined FRAGMENT_SHADER
+
+uniform sampler2D diffuse_buffer;
+uniform sampler2D position_buffer;
+uniform sampler2D normal_buffer;
+uniform isampler2D material_buffer;
+uniform sampler2D visibility_buffer;
+uniform sampler2D silhouette_buffer;
+uniform bool use_visibility;
+uniform bool use_silhouette;
+
+uniform vec3 background;
+uniform float ambient;
+uniform int light_count;
+uniform vec4 light_vectors[MAX_LIGHTS];  // eye space: w = 0 direction to the light, w = 1 position
+uniform vec3 light_colors[MAX_LIGHTS];   // colour times intensity
+uniform vec3 materials[MAX_MATERIALS];   // x: 0 Lambert, 1 Blinn-Phong; y: specular; z: shininess
+
+out vec4 color;
+
+void main() {
+    ivec2 texel = ivec2(gl_FragCoord.xy);
+    vec4 position = texelFetch(position_buffer, texel, 0);
+    vec3 lit;
+    if (position.z == 0.0) {
+        lit = background;
+    } else {
+        vec3 albedo = texelFetch(diffuse_buffer, texel, 0).rgb;
+        vec3 n = texelFetch(normal_buffer, texel, 0).xyz;
+        int id = texelFetch(material_buffer, texel, 0).r;
+        vec3 params = materials[clamp(id, 0, MAX_MATERIALS - 1)];
+        vec3 view_dir = normalize(-position.xyz);
+        lit = ambient * albedo;
+        for (int i = 0; i < MAX_LIGHTS; ++i) {
+            if (i >= light_count) break;
+            vec3 l = light_vectors[i].w == 0.0 ? light_vectors[i].xyz
+                                               : normalize(light_vectors[i].xyz - position.xyz);
+            float lambert = max(dot(n, l), 0.0);
+            lit += light_colors[i] * albedo * lambert;
+            if (params.x > 0.5 && lambert > 0.0) {
+                vec3 h = normalize(l + view_dir);
+                lit += light_colors[i] * params.y * pow(max(dot(n, h), 0.0), params.z);
+            }
+        }
+        if (use_visibility) lit *= texelFetch(visibility_buffer, texel, 0).r;
+    }
+    if (use_silhouette) lit *= 1.0 - 0.85 * texelFetch(silhouette_buffer, texel, 0).r;
+    color = vec4(clamp(lit, 0.0, 1.0), 1.0);
+}
+
+#endif

@@ -1,0 +1,89 @@
+#version 330 core
+// SSAO pass: the assignment's algorithm. For each pixel, rays on the surface of the
+// normal-oriented hemisphere of the given radius are projected to the screen; a sample is
+// blocked when the surface stored at its pixel is in front of it. gl/reference.py is the
+// same computation in numpy, expression for expression.
+
+#if defined VERTEX_SHADER
+
+#include "fullscreen.glsl"
+
+#elif defined FRAGMENT_SHADER
+
+uniform sampler2D position_buffer;  // eye-space xyz; background z = 0
+uniform sampler2D normal_buffer;    // eye-space unit normal
+uniform vec3 rays[MAX_RAYS];        // local frame: +z is the normal
+uniform int ray_count;
+uniform float radius;
+uniform mat4 projection;
+uniform vec2 screen_size;
+uniform bool cosine_weighted;
+uniform bool interpolate;
+
+out float visibility;
+
+// Eye-space z stored at a window position. Nearest filtering by default: the z of one
+// real surface. With `interpolate`, bilinear filtering written out with texelFetch (the
+// same float32 weights on every driver as in the CPU reference): near a silhouette it
+// blends a foreground z with the background's 0 or a far surface, the artifact the
+// assignment's appendix explains.
+float stored_z(vec2 pixel) {
+    if (!interpolate) {
+        return texelFetch(position_buffer, ivec2(floor(pixel)), 0).z;
+    }
+    ivec2 last = ivec2(screen_size) - 1;
+    vec2 u = pixel - 0.5;
+    vec2 base = floor(u);
+    vec2 f = u - base;
+    ivec2 lo = clamp(ivec2(base), ivec2(0), last);
+    ivec2 hi = clamp(ivec2(base) + 1, ivec2(0), last);
+    float z00 = texelFetch(position_buffer, lo, 0).z;
+    float z10 = texelFetch(position_buffer, ivec2(hi.x, lo.y), 0).z;
+    float z01 = texelFetch(position_buffer, ivec2(lo.x, hi.y), 0).z;
+    float z11 = texelFetch(position_buffer, hi, 0).z;
+    float bottom = z00 * (1.0 - f.x) + z10 * f.x;
+    float top = z01 * (1.0 - f.x) + z11 * f.x;
+    return bottom * (1.0 - f.y) + top * f.y;
+}
+
+void main() {
+    ivec2 texel = ivec2(gl_FragCoord.xy);
+    vec3 p = texelFetch(position_buffer, texel, 0).xyz;
+    if (p.z == 0.0) {  // background: nothing to occlude
+        visibility = 1.0;
+        return;
+    }
+    vec3 n = texelFetch(normal_buffer, texel, 0).xyz;
+    float len2 = dot(n, n);
+    if (!(len2 > 1e-12 && len2 < 1e12)) {  // zero or non-finite normal: no hemisphere
+        visibility = 1.0;
+        return;
+    }
+    // Duff et al. 2017; n.z >= 0 rather than sign(), which is 0 at n.z = 0.
+    float s = n.z >= 0.0 ? 1.0 : -1.0;
+    float a = -1.0 / (s + n.z);
+    float b = n.x * n.y * a;
+    vec3 t = vec3(1.0 + s * n.x * n.x * a, s * b, -s * n.x);
+    vec3 bt = vec3(b, s + n.y * n.y * a, -n.y);
+
+    float blocked_sum = 0.0;
+    float weight_sum = 0.0;
+    for (int i = 0; i < MAX_RAYS; ++i) {  // compile-time bound, early exit at ray_count
+        if (i >= ray_count) break;
+        vec3 r = rays[i];
+        vec3 d = t * r.x + bt * r.y + n * r.z;
+        vec3 sp = p + radius * d;
+        float w = cosine_weighted ? dot(n, d) : 1.0;
+        weight_sum += w;
+        vec4 clip = projection * vec4(sp, 1.0);
+        if (!(clip.w > 0.0)) continue;  // behind the camera: unblocked
+        vec2 pixel = (clip.xy / clip.w * 0.5 + 0.5) * screen_size;
+        if (!(pixel.x >= 0.0 && pixel.y >= 0.0 && pixel.x < screen_size.x
+              && pixel.y < screen_size.y)) continue;  // off screen: unblocked
+        float z = stored_z(pixel);
+        if (z < 0.0 && sp.z < z) blocked_sum += w;
+    }
+    visibility = weight_sum > 0.0 ? clamp(1.0 - blocked_sum / weight_sum, 0.0, 1.0) : 1.0;
+}
+
+#endif
