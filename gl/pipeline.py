@@ -22,6 +22,7 @@ import numpy as np
 
 from .camera import Camera
 from .passes import PASS_TYPES, Pass
+from .present import Presenter, fit_rect
 from .rays import sample_rays
 from .scene import Scene
 from .settings import SSAOSettings
@@ -115,6 +116,7 @@ class Pipeline:
         self.settings = settings or SSAOSettings()
         self._size = check_size(size)
         self.last_frame: FrameState | None = None
+        self._presenter: Presenter | None = None  # made on the first present()
 
     # --- state ---------------------------------------------------------------------
     @property
@@ -249,8 +251,42 @@ class Pipeline:
             return np.ascontiguousarray(data[..., 0])
         return np.ascontiguousarray(data[..., :3])
 
+    # --- presenting ------------------------------------------------------------------
+    def present(
+        self,
+        framebuffer: moderngl.Framebuffer,
+        buffer: str = "final",
+        viewport: tuple[int, int, int, int] | None = None,
+        **mapping,
+    ) -> tuple[int, int, int, int]:
+        """Draw a rendered buffer into ``framebuffer`` (e.g. a Qt widget's), mapped for the
+        eye (see gl/present.py; ``mapping``: lut, palette, value_range, background, clear).
+
+        ``viewport`` is (x, y, w, h) in framebuffer pixels from the bottom-left; by default
+        the largest rectangle of this pipeline's aspect ratio, centred. Returns it.
+        """
+        if buffer not in self.producers:
+            raise KeyError(f"unknown buffer {buffer!r}")
+        rect = viewport or fit_rect(self._size, framebuffer.size)
+        constant = None
+        if buffer in NEUTRAL_VALUES and not self.is_active(buffer):
+            constant = NEUTRAL_VALUES[buffer]
+        elif buffer not in self.textures:
+            raise RuntimeError(f"buffer {buffer!r} has not been rendered")
+        if self._presenter is None:
+            self._presenter = Presenter(self.ctx)
+        self._presenter.draw(
+            framebuffer, buffer, self.textures, self._size, rect,
+            near=self.camera.near, far=self.camera.far, constant=constant, **mapping,
+        )
+        return rect
+
     # --- releasing -------------------------------------------------------------------
     def _release_pass_targets(self, p: Pass) -> None:
+        if p.framebuffer is not None:
+            # moderngl re-binds the last used framebuffer when it makes a new one; if that
+            # were this (deleted) one, GL would raise INVALID_OPERATION. Bind 0 first.
+            self.ctx.detect_framebuffer(0).use()
         p.release_framebuffer()
         for name in p.outputs:
             texture = self.textures.pop(name, None)
@@ -267,3 +303,6 @@ class Pipeline:
         for p in self.passes.values():
             p.release()
         self.passes.clear()
+        if self._presenter is not None:
+            self._presenter.release()
+            self._presenter = None

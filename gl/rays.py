@@ -30,7 +30,18 @@ def _from_z_phi(z: np.ndarray, phi: np.ndarray) -> np.ndarray:
 
 
 def sample_rays(n: int, distribution: str = "uniform", seed: int = 0) -> np.ndarray:
-    """Exactly ``n`` unit vectors with z >= 0 as float32, shape (n, 3).
+    """Exactly ``n`` (1 to MAX_RAYS) unit vectors with z >= 0 as float32, shape (n, 3):
+    the rays the SSAO pass can take. ``hemisphere_rays`` explains the distributions."""
+    if isinstance(n, bool) or not isinstance(n, (int, np.integer)):
+        raise TypeError(f"ray count must be an integer, got {n!r}")
+    if not 1 <= n <= MAX_RAYS:
+        raise ValueError(f"ray count must be between 1 and {MAX_RAYS}, got {n}")
+    return hemisphere_rays(n, distribution, seed)
+
+
+def hemisphere_rays(n: int, distribution: str = "uniform", seed: int = 0) -> np.ndarray:
+    """Exactly ``n`` unit vectors with z >= 0 as float32, shape (n, 3), with no upper
+    bound on ``n`` (the references use thousands; the shader takes at most MAX_RAYS).
 
     - ``uniform``: uniform sphere point picking (MathWorld, SpherePointPicking eqs. 6-8:
       u uniform on [-1, 1], theta uniform on [0, 2 pi)), then z -> |z|. Seeded.
@@ -42,8 +53,8 @@ def sample_rays(n: int, distribution: str = "uniform", seed: int = 0) -> np.ndar
     """
     if isinstance(n, bool) or not isinstance(n, (int, np.integer)):
         raise TypeError(f"ray count must be an integer, got {n!r}")
-    if not 1 <= n <= MAX_RAYS:
-        raise ValueError(f"ray count must be between 1 and {MAX_RAYS}, got {n}")
+    if n < 1:
+        raise ValueError(f"ray count must be at least 1, got {n}")
     i = np.arange(n, dtype=np.float64)
     if distribution == "uniform":
         rng = np.random.default_rng(seed)

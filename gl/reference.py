@@ -17,6 +17,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .basis import duff_basis
+from .progress import Cancel, Progress, check_cancel
 
 _F = np.float32
 _CHUNK_SAMPLES = 1 << 21
@@ -26,6 +27,12 @@ def _valid_normal(normal: np.ndarray) -> np.ndarray:
     len2 = np.einsum("...i,...i->...", normal, normal)
     with np.errstate(invalid="ignore"):
         return (len2 > _F(1e-12)) & (len2 < _F(1e12))
+
+
+def covered_pixels(position: np.ndarray, normal: np.ndarray) -> np.ndarray:
+    """(H, W) bool: the pixels the SSAO pass computes (a surface with a usable normal).
+    Every other pixel has visibility 1."""
+    return (np.asarray(position)[..., 2] != 0) & _valid_normal(np.asarray(normal, dtype=_F))
 
 
 def _stored_z_nearest(z_window: np.ndarray, px: np.ndarray, py: np.ndarray) -> np.ndarray:
@@ -86,7 +93,9 @@ def _trace(p, n, rays, radius, projection, z_window, interpolate, details=False)
     return out
 
 
-def _visibility(blocked: np.ndarray, weight: np.ndarray, cosine: bool) -> np.ndarray:
+def visibility_from_samples(blocked: np.ndarray, weight: np.ndarray, cosine: bool) -> np.ndarray:
+    """1 - (weighted blocked samples) / (all weights) over the last axis, in float32, as
+    the shader sums it; ``weight`` is dot(N, d), used only when ``cosine``."""
     w = weight if cosine else np.ones_like(weight)
     total = w.sum(axis=-1, dtype=_F)
     hit = np.where(blocked, w, _F(0)).sum(axis=-1, dtype=_F)
@@ -107,20 +116,30 @@ def ssao_reference(
     radius: float,
     cosine: bool = True,
     interpolate: bool = False,
+    *,
+    progress: Progress | None = None,
+    cancel: Cancel | None = None,
 ) -> np.ndarray:
-    """Visibility (H, W), float32, top row first: the SSAO pass computed on the CPU."""
+    """Visibility (H, W), float32, top row first: the SSAO pass computed on the CPU.
+
+    Any number of rays (the converged reference uses thousands); pixels go in chunks of
+    about two million samples. ``progress(done, total)`` is called with covered pixels
+    after each chunk; ``cancel`` (see gl.progress) raises Cancelled between chunks.
+    """
     position = np.asarray(position, dtype=_F)
     normal = np.asarray(normal, dtype=_F)
     h, w, _ = position.shape
     visibility = np.ones((h, w), dtype=_F)
-    todo = (position[..., 2] != 0) & _valid_normal(normal)
-    rows, cols = np.nonzero(todo)
+    rows, cols = np.nonzero(covered_pixels(position, normal))
     z_window = _window_z(position)
     step = max(1, _CHUNK_SAMPLES // max(1, len(rays)))
     for start in range(0, len(rows), step):
+        check_cancel(cancel)
         r, c = rows[start:start + step], cols[start:start + step]
         s = _trace(position[r, c], normal[r, c], rays, radius, projection, z_window, interpolate)
-        visibility[r, c] = _visibility(s["blocked"], s["weight"], cosine)
+        visibility[r, c] = visibility_from_samples(s["blocked"], s["weight"], cosine)
+        if progress is not None:
+            progress(start + len(r), len(rows))
     return visibility
 
 
@@ -213,7 +232,7 @@ def inspect_pixel(
     total = weight.sum(dtype=_F)
     with np.errstate(divide="ignore", invalid="ignore"):
         contribution = np.where(blocked & (total > 0), weight / total, _F(0)).astype(_F)
-    visibility = float(_visibility(blocked[None], s["weight"][None], cosine)[0])
+    visibility = float(visibility_from_samples(blocked[None], s["weight"][None], cosine)[0])
     window = s["window"]
     texel = np.full((len(rays), 2), -1, dtype=np.int64)
     on = s["on_screen"]

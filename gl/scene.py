@@ -299,13 +299,16 @@ def load_mesh(path: Path) -> trimesh.Trimesh:
             f"{path}: unsupported mesh format '{path.suffix}' (use {', '.join(MESH_SUFFIXES)})"
         )
     try:
-        mesh = trimesh.load(path, force="mesh", process=True)
+        # unprocessed first: processing would silently drop non-finite vertices
+        mesh = trimesh.load(path, force="mesh", process=False)
     except Exception as exc:  # trimesh raises many kinds for a corrupt file
         raise SceneError(f"{path}: cannot read mesh ({type(exc).__name__}: {exc})") from None
     if not isinstance(mesh, trimesh.Trimesh) or len(mesh.faces) == 0:
         raise SceneError(f"{path}: the file holds no triangles")
-    if not np.all(np.isfinite(mesh.vertices)):
-        raise SceneError(f"{path}: the mesh has NaN or infinite vertex coordinates")
+    bad = int(np.count_nonzero(~np.isfinite(mesh.vertices).all(axis=1)))
+    if bad:
+        raise SceneError(f"{path}: {bad} vertices have NaN or infinite coordinates")
+    mesh.merge_vertices()
     return mesh
 
 

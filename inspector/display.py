@@ -61,3 +61,37 @@ def to_rgb8(name: str, data: np.ndarray, foreground: np.ndarray, near: float = 0
         raise KeyError(f"no picture for buffer {name!r}")
     rgb[~foreground] = BACKGROUND_RGB
     return rgb
+
+
+# --- tables and ranges for the GPU presenter (gl/present.py), so that the viewport shows
+# exactly the colours of the pictures above ------------------------------------------------
+DEPTH_COLORMAP = "viridis"
+
+
+def depth_lut(points: int = 256) -> np.ndarray:
+    """(points, 3) float32 RGB in [0, 1]: the depth colour map as a table."""
+    table = pg.colormap.get(DEPTH_COLORMAP).getLookupTable(0.0, 1.0, points, alpha=False,
+                                                           mode="float")
+    return np.ascontiguousarray(table[:, :3], dtype=np.float32)
+
+
+def material_palette(count: int) -> np.ndarray:
+    """(count, 3) uint8: the false colour of material ids 0 .. count - 1."""
+    return material_colors(np.arange(count))
+
+
+def value_range(name: str, data: np.ndarray, foreground: np.ndarray, near: float = 0.05,
+                far: float = 100.0):
+    """The range ``to_rgb8`` stretches a buffer by: ((lo_x, lo_y, lo_z), (hi_x, hi_y, hi_z))
+    for position, (lo, hi) eye distance for depth, None for the others."""
+    if name == "position":
+        if not foreground.any():
+            return (0.0, 0.0, 0.0), (0.0, 0.0, 0.0)
+        values = data[foreground]
+        return tuple(np.nanmin(values, axis=0).tolist()), tuple(np.nanmax(values, axis=0).tolist())
+    if name == "depth":
+        if not foreground.any():
+            return 0.0, 0.0
+        distance = linear_depth(data[foreground], near, far)
+        return float(np.nanmin(distance)), float(np.nanmax(distance))
+    return None

@@ -1,0 +1,183 @@
+"""The presenter: draws one pipeline buffer onto a framebuffer someone else owns (a Qt
+widget's), with a display mapping, through shaders/present.glsl.
+
+The mappings are those of ``inspector.display.to_rgb8`` (the PNG files): diffuse and final
+as they are, visibility and silhouette gray, normals remapped from [-1, 1], positions
+remapped by a per-channel range, depth turned into eye distance and through a colour map,
+material ids through a palette. Colour maps and palettes are plain arrays from the caller:
+the engine knows no colour-map library.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+
+import moderngl
+import numpy as np
+
+from .passes import SHADER_DEFINES
+from .programs import build_program
+from .scene import MAX_MATERIALS
+
+# Display mappings; they reach present.glsl as defines (PRESENT_COLOR, ...).
+MODES = ("color", "gray", "normal", "position", "depth", "material", "constant")
+MODE_OF_BUFFER = {
+    "final": "color",
+    "diffuse": "color",
+    "visibility": "gray",
+    "silhouette": "gray",
+    "normal": "normal",
+    "position": "position",
+    "depth": "depth",
+    "material": "material",
+}
+PRESENT_DEFINES = {f"PRESENT_{mode.upper()}": i for i, mode in enumerate(MODES)}
+# Pixels no surface covers, in the remapped buffers (inspector.display.BACKGROUND_RGB).
+DEFAULT_BACKGROUND = (24 / 255, 24 / 255, 28 / 255)
+# The grey round a picture that does not fill its framebuffer.
+DEFAULT_CLEAR = (0.16, 0.16, 0.17)
+
+_UNITS = {"value_buffer": 0, "id_buffer": 1, "position_buffer": 2, "color_table": 3,
+          "palette": 4}
+
+
+def _as_rgb_float(table: np.ndarray, what: str) -> np.ndarray:
+    table = np.asarray(table)
+    if table.ndim != 2 or table.shape[1] not in (3, 4) or len(table) < 2:
+        raise ValueError(f"{what} must be an (N, 3) or (N, 4) array with N >= 2, "
+                         f"got shape {table.shape}")
+    rgb = table[:, :3]
+    if np.issubdtype(rgb.dtype, np.integer):
+        rgb = rgb.astype(np.float32) / 255.0
+    return np.ascontiguousarray(rgb, dtype=np.float32)
+
+
+def fit_rect(content: tuple[int, int], area: tuple[int, int]) -> tuple[int, int, int, int]:
+    """The largest rectangle of ``content``'s aspect ratio centred in ``area``, as
+    (x, y, width, height) in whole pixels (x, y from the bottom-left, GL's convention; the
+    rectangle is symmetric, so from the top-left too)."""
+    cw, ch = content
+    aw, ah = area
+    scale = min(aw / cw, ah / ch)
+    w, h = max(1, round(cw * scale)), max(1, round(ch * scale))
+    return (aw - w) // 2, (ah - h) // 2, w, h
+
+
+class _TableTexture:
+    """A small RGB float texture re-uploaded only when its contents change."""
+
+    def __init__(self, ctx: moderngl.Context):
+        self.ctx = ctx
+        self.texture: moderngl.Texture | None = None
+        self._bytes: bytes | None = None
+
+    def update(self, rgb: np.ndarray) -> moderngl.Texture:
+        data = rgb.tobytes()
+        if self.texture is None or self.texture.size != (len(rgb), 1):
+            self.release()
+            self.texture = self.ctx.texture((len(rgb), 1), 3, dtype="f4")
+            self.texture.filter = (moderngl.NEAREST, moderngl.NEAREST)
+            self._bytes = None
+        if data != self._bytes:
+            self.texture.write(data)
+            self._bytes = data
+        return self.texture
+
+    def release(self) -> None:
+        if self.texture is not None:
+            self.texture.release()
+            self.texture = None
+        self._bytes = None
+
+
+class Presenter:
+    """Owns the present program, its (empty) vertex array and the colour tables."""
+
+    def __init__(self, ctx: moderngl.Context):
+        self.ctx = ctx
+        self.program = build_program(ctx, "present.glsl", {**SHADER_DEFINES, **PRESENT_DEFINES})
+        self.vao = ctx.vertex_array(self.program, [])
+        self._color_table = _TableTexture(ctx)
+        self._palette = _TableTexture(ctx)
+        # Two sampler types must never share a unit, even when one is unused in a draw.
+        for name, unit in _UNITS.items():
+            if name in self.program:
+                self.program[name].value = unit
+
+    def _set(self, name: str, value) -> None:
+        if name in self.program:
+            self.program[name].value = value
+
+    def draw(
+        self,
+        framebuffer: moderngl.Framebuffer,
+        buffer: str,
+        textures: Mapping[str, moderngl.Texture],
+        buffer_size: tuple[int, int],
+        rect: tuple[int, int, int, int],
+        *,
+        lut: np.ndarray | None = None,
+        palette: np.ndarray | None = None,
+        value_range=None,
+        near: float = 0.05,
+        far: float = 100.0,
+        constant: float | None = None,
+        background=DEFAULT_BACKGROUND,
+        clear=DEFAULT_CLEAR,
+    ) -> None:
+        """Draw ``textures[buffer]`` into ``rect`` (x, y, w, h from the bottom-left) of
+        ``framebuffer``; the rest of the framebuffer is cleared to ``clear``.
+
+        ``value_range`` is ((lo_x, lo_y, lo_z), (hi_x, hi_y, hi_z)) for position and
+        (lo, hi) eye distance for depth. ``constant`` draws a uniform gray instead (a
+        buffer whose pass is inactive and reads as a neutral value).
+        """
+        mode = "constant" if constant is not None else MODE_OF_BUFFER[buffer]
+        framebuffer.use()
+        self.ctx.disable(moderngl.DEPTH_TEST | moderngl.BLEND | moderngl.CULL_FACE)
+        self.ctx.scissor = None
+        framebuffer.clear(*clear, 1.0)
+        if mode != "constant":
+            texture = textures[buffer]
+            if mode == "depth":
+                texture.compare_func = ""  # read depth values, not comparison results
+            texture.use(_UNITS["id_buffer" if mode == "material" else "value_buffer"])
+        has_mask = mode in ("normal", "position", "depth") and "position" in textures
+        if has_mask:
+            textures["position"].use(_UNITS["position_buffer"])
+        if mode == "depth":
+            if lut is None:
+                raise ValueError("showing depth needs a colour map (lut)")
+            self._color_table.update(_as_rgb_float(lut, "lut")).use(_UNITS["color_table"])
+        if mode == "material":
+            if palette is None:
+                raise ValueError("showing material ids needs a palette")
+            rgb = _as_rgb_float(palette, "palette")
+            table = np.zeros((MAX_MATERIALS, 3), dtype=np.float32)
+            table[: min(len(rgb), MAX_MATERIALS)] = rgb[:MAX_MATERIALS]
+            self._palette.update(table).use(_UNITS["palette"])
+        low, high = (0.0, 0.0, 0.0), (1.0, 1.0, 1.0)
+        if mode in ("position", "depth"):
+            if value_range is None:
+                raise ValueError(f"showing {buffer} needs its value range")
+            lo, hi = value_range
+            low = tuple(float(v) for v in np.broadcast_to(np.asarray(lo, dtype=float), 3))
+            high = tuple(float(v) for v in np.broadcast_to(np.asarray(hi, dtype=float), 3))
+        self._set("mode", MODES.index(mode))
+        self._set("has_mask", has_mask)
+        self._set("target", tuple(int(v) for v in rect))
+        self._set("buffer_size", tuple(int(v) for v in buffer_size))
+        self._set("range_low", low)
+        self._set("range_high", high)
+        self._set("near", float(near))
+        self._set("far", float(far))
+        self._set("background", tuple(float(v) for v in background))
+        self._set("constant_value", float(constant if constant is not None else 0.0))
+        self.ctx.viewport = tuple(int(v) for v in rect)
+        self.vao.render(moderngl.TRIANGLES, vertices=3)
+
+    def release(self) -> None:
+        self._color_table.release()
+        self._palette.release()
+        self.vao.release()
+        self.program.release()

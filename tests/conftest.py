@@ -1,0 +1,67 @@
+"""Shared fixtures. Exactly one place makes the headless GL context (one per process:
+a second standalone context would become current and silently take the first one's
+draws), and every test that uses it fails on a GL error before or after."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+ROOT = Path(__file__).resolve().parent.parent
+MESHES = ROOT / "scenes" / "meshes"
+
+
+@pytest.fixture(scope="session")
+def _gl_context():
+    from gl.context import GLUnavailableError, create_headless_context
+
+    try:
+        ctx = create_headless_context()
+    except GLUnavailableError as exc:
+        pytest.fail(str(exc))
+    yield ctx
+    ctx.release()
+
+
+@pytest.fixture
+def ctx(_gl_context):
+    """The session's EGL context, made current for this test, with no GL error around it."""
+    with _gl_context:
+        assert _gl_context.error == "GL_NO_ERROR"
+        yield _gl_context
+        assert _gl_context.error == "GL_NO_ERROR"
+
+
+@pytest.fixture(scope="session")
+def default_scene():
+    from gl.scene import load_scene
+
+    return load_scene()
+
+
+@pytest.fixture
+def make_pipeline(ctx):
+    """Build pipelines that are released after the test."""
+    from gl.pipeline import Pipeline
+
+    made = []
+
+    def make(scene, settings=None, size=(160, 120)):
+        pipeline = Pipeline(ctx, scene, settings, size)
+        made.append(pipeline)
+        return pipeline
+
+    yield make
+    for pipeline in made:
+        pipeline.release()
+
+
+def render_buffers(pipeline, names=("position", "normal", "visibility")):
+    pipeline.render(tuple(n for n in names if n != "material") or ("final",), force=True)
+    return {n: pipeline.read(n) for n in names}
+
+
+def agreement(a: np.ndarray, b: np.ndarray, tol: float = 1e-3) -> float:
+    return float(np.mean(np.abs(a - b) <= tol))

@@ -1,0 +1,38 @@
+"""A non-editable install finds shaders/ and scenes/ from any folder."""
+
+import subprocess
+import sys
+
+import pytest
+
+from .conftest import ROOT
+
+
+@pytest.fixture(scope="module")
+def installed(tmp_path_factory):
+    target = tmp_path_factory.mktemp("site")
+    build = tmp_path_factory.mktemp("build")
+    result = subprocess.run(
+        [sys.executable, "-m", "pip", "install", "--no-deps", "-q",
+         "--target", str(target), str(ROOT)],
+        capture_output=True, text=True, cwd=build,
+    )
+    assert result.returncode == 0, result.stderr
+    return target
+
+
+def test_installed_package_has_its_shaders_and_scenes(installed, tmp_path):
+    code = (
+        "import gl, gl.resources as r, gl.scene as s\n"
+        "print(gl.__file__)\n"
+        "print(r.shader_dir())\n"
+        "print(len(list(r.shader_dir().glob('*.glsl'))))\n"
+        "print(s.load_scene().triangle_count)\n"
+    )
+    result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                            cwd=tmp_path, env={"PYTHONPATH": str(installed), "PATH": "/usr/bin"})
+    assert result.returncode == 0, result.stderr
+    module, shaders, count, triangles = result.stdout.split()
+    assert module.startswith(str(installed)) and shaders.startswith(str(installed))
+    assert int(count) == len(list((ROOT / "shaders").glob("*.glsl")))
+    assert int(triangles) > 50000

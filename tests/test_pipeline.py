@@ -1,0 +1,140 @@
+"""The pipeline runs only the passes the requested outputs, the scene's effects and the
+toggles need, allocates nothing for the others, and re-runs only what changed."""
+
+from dataclasses import replace
+
+import numpy as np
+import pytest
+
+from gl.programs import ShaderError, build_program
+from gl.scene import load_scene
+from gl.settings import SSAOSettings
+
+pytestmark = pytest.mark.gl
+
+
+def ran(report):
+    return [t.name for t in report.ran]
+
+
+def test_final_runs_gbuffer_ssao_final(make_pipeline, default_scene):
+    report = make_pipeline(default_scene).render(("final",))
+    assert ran(report) == ["gbuffer", "ssao", "final"]
+    assert all(t.ms > 0 for t in report.ran)
+    assert "silhouette" in report.skipped
+
+
+def test_normal_alone_runs_only_the_gbuffer(make_pipeline, default_scene):
+    pipeline = make_pipeline(default_scene)
+    report = pipeline.render(("normal",))
+    assert ran(report) == ["gbuffer"]
+    assert "visibility" not in pipeline.textures and "final" not in pipeline.textures
+    normal = pipeline.read("normal")
+    covered = pipeline.read("position")[..., 2] != 0
+    np.testing.assert_allclose(np.linalg.norm(normal[covered], axis=-1), 1, atol=1e-5)
+
+
+def test_ssao_off_never_runs_the_ssao_pass(make_pipeline, default_scene):
+    pipeline = make_pipeline(default_scene, SSAOSettings(enabled=False))
+    report = pipeline.render(("final", "visibility"), force=True)
+    assert "ssao" not in ran(report)
+    assert report.skipped["ssao"] == "SSAO is off"
+    assert "visibility" not in pipeline.textures
+    assert np.all(pipeline.read("visibility") == 1)
+
+
+def test_scene_without_ssao_effect_never_runs_it(make_pipeline, default_scene):
+    scene = replace(default_scene, effects=())
+    pipeline = make_pipeline(scene)
+    report = pipeline.render(("final",), force=True)
+    assert ran(report) == ["gbuffer", "final"]
+    assert "does not call for ssao" in report.skipped["ssao"]
+    assert "visibility" not in pipeline.textures
+
+
+def test_turning_ssao_off_frees_its_texture_and_brightens_the_image(make_pipeline, default_scene):
+    pipeline = make_pipeline(default_scene)
+    pipeline.render(("final",))
+    with_ao = pipeline.read("final")
+    assert "visibility" in pipeline.textures
+    pipeline.settings = replace(pipeline.settings, enabled=False)
+    report = pipeline.render(("final",))
+    assert ran(report) == ["final"]  # g-buffer reused
+    assert "visibility" not in pipeline.textures
+    without_ao = pipeline.read("final")
+    assert np.all(without_ao >= with_ao - 1 / 255)
+    assert (without_ao.sum(-1) > with_ao.sum(-1) + 0.05).mean() > 0.01
+
+
+def test_radius_change_reruns_only_ssao_and_final(make_pipeline, default_scene):
+    pipeline = make_pipeline(default_scene)
+    pipeline.render(("final",))
+    before = pipeline.read("visibility")
+    pipeline.settings = replace(pipeline.settings, radius=0.3)
+    report = pipeline.render(("final",))
+    assert ran(report) == ["ssao", "final"]
+    assert report.reused == ["gbuffer"]
+    assert np.abs(pipeline.read("visibility") - before).max() > 0.1
+    assert ran(pipeline.render(("final",))) == []  # nothing changed: nothing runs
+
+
+def test_camera_change_reruns_everything(make_pipeline, default_scene):
+    pipeline = make_pipeline(default_scene)
+    pipeline.render(("final",))
+    pipeline.camera = pipeline.camera.orbit(15, 0)
+    assert ran(pipeline.render(("final",))) == ["gbuffer", "ssao", "final"]
+
+
+def test_silhouette_effect_runs_when_the_scene_calls_for_it(make_pipeline):
+    scene = load_scene(load_scene().path.parent / "outlined.toml")
+    pipeline = make_pipeline(scene)
+    assert ran(pipeline.render(("final",))) == ["gbuffer", "ssao", "silhouette", "final"]
+    edges = pipeline.read("silhouette")
+    material = pipeline.read("material")
+    boundary = np.zeros_like(material, dtype=bool)
+    boundary[:, 1:] |= material[:, 1:] != material[:, :-1]
+    assert edges[boundary].mean() > 0.9  # every material boundary is an edge
+    pipeline.settings = replace(pipeline.settings, silhouette=False)
+    assert ran(pipeline.render(("final",))) == ["final"]
+    assert "silhouette" not in pipeline.textures
+
+
+def test_resize_reallocates_and_release_frees_everything(ctx, default_scene):
+    from gl.pipeline import Pipeline
+
+    pipeline = Pipeline(ctx, default_scene, size=(64, 48))
+    pipeline.render(("final",))
+    pipeline.resize((80, 40))
+    assert pipeline.textures == {}
+    pipeline.render(("final",))
+    assert pipeline.read("final").shape == (40, 80, 3)
+    pipeline.release()
+    assert pipeline.textures == {} and pipeline.passes == {}
+
+
+def test_material_ids_are_exact_and_background_is_zero(make_pipeline, default_scene):
+    pipeline = make_pipeline(default_scene, size=(200, 150))
+    pipeline.render(("final",))
+    material = pipeline.read("material")
+    ids = {o.material.id for o in default_scene.objects}
+    assert set(np.unique(material)) == ids | {0}
+    background = pipeline.read("position")[..., 2] == 0
+    assert np.all(material[background] == 0) and np.all(material[~background] > 0)
+    # moving the camera so the sky grows must clear old ids (integer clear)
+    pipeline.camera = replace(pipeline.camera, target=(0.0, 3.0, 0.0))
+    pipeline.render(("final",))
+    background = pipeline.read("position")[..., 2] == 0
+    assert np.all(pipeline.read("material")[background] == 0)
+
+
+def test_shader_error_names_the_file_and_line(ctx, tmp_path, monkeypatch):
+    import gl.programs
+
+    (tmp_path / "broken.glsl").write_text(
+        "#version 330 core\n#if defined FRAGMENT_SHADER\nout vec4 c;\n"
+        "void main() { c = vec4(undefined_thing); }\n#elif defined VERTEX_SHADER\n"
+        "void main() { gl_Position = vec4(0); }\n#endif\n"
+    )
+    monkeypatch.setattr(gl.programs, "shader_dir", lambda: tmp_path)
+    with pytest.raises(ShaderError, match=r"broken\.glsl:4"):
+        build_program(ctx, "broken.glsl")

@@ -1,0 +1,100 @@
+"""The `render` command: every file under the right name, the npz's contents, and bad
+input as one line with exit status 2."""
+
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+from PIL import Image
+
+from gl.reference import ssao_reference
+from inspector.cli import main
+from inspector.display import BUFFERS
+
+from .conftest import MESHES, agreement
+
+pytestmark = pytest.mark.gl
+
+
+def test_render_writes_every_buffer_and_the_npz(tmp_path, capsys):
+    out = tmp_path / "out"
+    code = main(["render", "--size", "96x64", "--rays", "50", "--radius", "0.05",
+                 "--out", str(out), "--npz"])
+    assert code == 0
+    names = sorted(p.name for p in out.iterdir())
+    expected = sorted([f"{b}_radius0_05_rays50.png" for b in BUFFERS]
+                      + ["buffers_radius0_05_rays50.npz"])
+    assert names == expected
+    for b in BUFFERS:
+        image = Image.open(out / f"{b}_radius0_05_rays50.png")
+        assert image.size == (96, 64) and image.mode == "RGB"
+        assert np.asarray(image).std() > 1  # not a flat (all black) picture
+    printed = capsys.readouterr().out
+    assert "gbuffer" in printed and "ssao" in printed and " ms" in printed
+
+    data = np.load(out / "buffers_radius0_05_rays50.npz")
+    for key, shape in [("diffuse", (64, 96, 3)), ("position", (64, 96, 3)),
+                       ("normal", (64, 96, 3)), ("visibility", (64, 96))]:
+        assert data[key].shape == shape and data[key].dtype == np.float32, key
+    assert data["material"].dtype == np.int32 and data["material"].shape == (64, 96)
+    assert data["projection"].shape == (4, 4) and data["rays"].shape == (50, 3)
+    assert float(data["radius"]) == pytest.approx(0.05)
+    assert bool(data["cosine"]) and not bool(data["interpolate"])
+    # top row first, as the PNG: the sky is at the top of the default scene
+    assert np.all(data["position"][0, :, 2] == 0) and np.all(data["position"][-1, :, 2] < 0)
+    png = np.asarray(Image.open(out / "visibility_radius0_05_rays50.png")).astype(float)[..., 0]
+    assert np.abs(png / 255 - data["visibility"]).max() <= 0.5 / 255 + 1e-6
+    # the stored projection maps a stored position to its own pixel centre
+    h, w = data["material"].shape
+    row, col = 50, 40
+    clip = data["projection"] @ np.r_[data["position"][row, col], 1.0]
+    x, y = (clip[:2] / clip[3] * 0.5 + 0.5) * [w, h]
+    assert (x, y) == pytest.approx((col + 0.5, h - row - 0.5), abs=1e-3)
+    # and the npz is enough to recompute the GPU's visibility on the CPU
+    cpu = ssao_reference(data["position"], data["normal"], data["projection"], data["rays"],
+                         float(data["radius"]), bool(data["cosine"]), bool(data["interpolate"]))
+    assert agreement(cpu, data["visibility"]) >= 0.999
+
+
+def test_render_a_mesh_file(tmp_path):
+    assert main(["render", str(MESHES / "teapot.stl"), "--size", "64x48", "--rays", "8",
+                 "--out", str(tmp_path), "--no-cosine", "--interpolate"]) == 0
+    assert (tmp_path / "final_radius0_1_rays8.png").is_file()
+
+
+@pytest.mark.parametrize(
+    ("args", "message"),
+    [
+        (["--rays", "0"], "between 1 and 128"),
+        (["--rays", "129"], "between 1 and 128"),
+        (["--radius", "-1"], "positive finite"),
+        (["--radius", "nan"], "positive finite"),
+        (["--radius", "inf"], "positive finite"),
+        (["--size", "0x10"], "between 1x1"),
+        (["--size", "100000x10"], "between 1x1"),
+        (["--size", "big"], "look like 640x480"),
+        (["--distribution", "sobol"], "invalid choice"),
+        (["nothing-here.obj"], "no such mesh file"),
+        (["nothing-here.toml"], "no such scene file"),
+    ],
+)
+def test_bad_input_is_one_line_and_exit_2(args, message, tmp_path, capsys):
+    out = tmp_path / "out"
+    out.mkdir()
+    keep = out / "final_radius0_1_rays64.png"
+    keep.write_bytes(b"the user's file")
+    assert main(["render", *args, "--out", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert message in err and "Traceback" not in err
+    assert len(err.strip().splitlines()) == 1
+    assert keep.read_bytes() == b"the user's file"
+    assert sorted(p.name for p in out.iterdir()) == [keep.name]
+
+
+def test_console_entry_points_agree(tmp_path):
+    """`python -m inspector` is the same program as the console script."""
+    result = subprocess.run([sys.executable, "-m", "inspector", "render", "--rays", "0"],
+                            capture_output=True, text=True, cwd=tmp_path)
+    assert result.returncode == 2
+    assert result.stderr.strip().count("\n") == 0 and "between 1 and" in result.stderr
