@@ -149,6 +149,10 @@ class GBufferPass(Pass):
         self._geometry_key = key
 
     def run(self, frame: FrameState, textures: dict[str, moderngl.Texture]) -> None:
+        if frame.capture is not None:
+            for name, data in frame.capture.texture_bytes().items():
+                textures[name].write(data)
+            return
         self._upload(frame)
         self.framebuffer.use()
         self.framebuffer.clear(0.0, 0.0, 0.0, 0.0, depth=1.0)
@@ -184,14 +188,15 @@ class SSAOPass(ScreenPass):
 
     def state_key(self, frame: FrameState) -> tuple:
         s = frame.settings
-        return (frame.size, s.radius, s.ray_count, s.distribution, s.seed, s.cosine, s.interpolate)
+        return (frame.size, s.radius, s.ray_count, s.distribution, s.seed, s.cosine,
+                s.interpolate)
 
     def run(self, frame: FrameState, textures: dict[str, moderngl.Texture]) -> None:
         s = frame.settings
         rays = np.zeros((MAX_RAYS, 3), dtype=np.float32)
-        rays[: s.ray_count] = frame.rays
+        rays[: len(frame.rays)] = frame.rays
         self.program["rays"].write(rays.tobytes())
-        self.program["ray_count"].value = s.ray_count
+        self.program["ray_count"].value = len(frame.rays)
         self.program["radius"].value = s.radius
         self.program["projection"].write(_matrix(frame.projection))
         self.program["screen_size"].value = frame.size

@@ -21,6 +21,7 @@ import moderngl
 import numpy as np
 
 from .camera import Camera
+from .capture import Capture
 from .passes import PASS_TYPES, Pass
 from .present import Presenter, fit_rect
 from .rays import sample_rays
@@ -42,13 +43,18 @@ class FrameState:
     settings: SSAOSettings
     size: tuple[int, int]
     active_outputs: frozenset[str] = frozenset()
+    capture: Capture | None = None
 
     @cached_property
     def projection(self) -> np.ndarray:
+        if self.capture is not None:
+            return self.capture.projection
         return self.camera.projection(self.size[0] / self.size[1])
 
     @cached_property
     def rays(self) -> np.ndarray:
+        if self.capture is not None and self.capture.rays is not None:
+            return np.asarray(self.capture.rays, dtype=np.float32)
         s = self.settings
         return sample_rays(s.ray_count, s.distribution, s.seed)
 
@@ -116,6 +122,7 @@ class Pipeline:
         self.settings = settings or SSAOSettings()
         self._size = check_size(size)
         self.last_frame: FrameState | None = None
+        self._capture: Capture | None = None
         self._presenter: Presenter | None = None  # made on the first present()
 
     # --- state ---------------------------------------------------------------------
@@ -128,6 +135,19 @@ class Pipeline:
         self._scene = scene
         self._scene_version += 1
         self.camera = scene.camera
+        self._capture = None
+
+    @property
+    def capture(self) -> Capture | None:
+        return self._capture
+
+    def replay(self, capture: Capture | None) -> None:
+        """Run the next frames on a captured g-buffer (its size, projection and, if it has
+        them, rays) instead of rasterising the scene; None goes back to the scene."""
+        self._capture = capture
+        self._scene_version += 1
+        if capture is not None:
+            self.resize(capture.size)
 
     @property
     def size(self) -> tuple[int, int]:
@@ -142,7 +162,7 @@ class Pipeline:
     def frame_state(self, active_outputs: frozenset[str] = frozenset()) -> FrameState:
         return FrameState(
             self._scene, self._scene_version, self.camera, self.settings, self._size,
-            active_outputs,
+            active_outputs, self._capture,
         )
 
     # --- planning ------------------------------------------------------------------

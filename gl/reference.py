@@ -54,8 +54,9 @@ def _stored_z_linear(z_window: np.ndarray, px: np.ndarray, py: np.ndarray) -> np
     return bottom * (one - fy) + top * fy
 
 
-def _trace(p, n, rays, radius, projection, z_window, interpolate, details=False):
-    """Samples of M pixels x N rays. p, n: (M, 3) float32. Returns per-sample arrays."""
+def _trace(p, n, own, rays, radius, projection, z_window, interpolate, details=False):
+    """Samples of M pixels x N rays. p, n: (M, 3) float32; own: (M, 2) the pixels' own
+    window texels (x, y). Returns per-sample arrays."""
     h, w = z_window.shape
     P = projection.astype(_F)
     radius = _F(radius)
@@ -85,8 +86,14 @@ def _trace(p, n, rays, radius, projection, z_window, interpolate, details=False)
     if not interpolate or details:
         z_near = np.where(on_screen, _stored_z_nearest(z_window, safe_x, safe_y), np.nan)
     z = z_lin if interpolate else z_near
+    # on a camera-facing surface a sample in the pixel's own texel is never blocked (the
+    # surface stored there is p itself; see shaders/ssao.glsl)
+    front = ((n[:, 0] * p[:, 0] + n[:, 1] * p[:, 1]) + n[:, 2] * p[:, 2]) < 0
+    own_texel = (np.floor(safe_x) == own[:, None, 0]) & (np.floor(safe_y) == own[:, None, 1])
+    own_texel &= front[:, None]
+    out["own_texel"] = on_screen & own_texel
     with np.errstate(invalid="ignore"):
-        out["blocked"] = on_screen & (z < 0) & (sz < z)
+        out["blocked"] = on_screen & ~own_texel & (z < 0) & (sz < z)
     if details:
         out.update(clip=np.stack(clip, axis=-1), window=np.stack([px, py], axis=-1),
                    stored_z_nearest=z_near, stored_z_linear=z_lin, tangent=t, bitangent=bt)
@@ -136,7 +143,9 @@ def ssao_reference(
     for start in range(0, len(rows), step):
         check_cancel(cancel)
         r, c = rows[start:start + step], cols[start:start + step]
-        s = _trace(position[r, c], normal[r, c], rays, radius, projection, z_window, interpolate)
+        own = np.stack([c, h - 1 - r], axis=1).astype(_F)
+        s = _trace(position[r, c], normal[r, c], own, rays, radius, projection, z_window,
+                   interpolate)
         visibility[r, c] = visibility_from_samples(s["blocked"], s["weight"], cosine)
         if progress is not None:
             progress(start + len(r), len(rows))
@@ -168,6 +177,7 @@ class PixelInspection:
     stored_z_nearest: np.ndarray
     stored_z_linear: np.ndarray
     on_screen: np.ndarray
+    own_texel: np.ndarray  # in the pixel's own texel on a camera-facing surface: unblocked
     blocked: np.ndarray
     weight: np.ndarray
     contribution: np.ndarray
@@ -195,6 +205,7 @@ class PixelInspection:
                 "stored_z_linear": float(self.stored_z_linear[i]),
                 "sample_z": float(self.sample[i, 2]),
                 "on_screen": bool(self.on_screen[i]),
+                "own_texel": bool(self.own_texel[i]),
                 "blocked": bool(self.blocked[i]),
                 "weight": float(self.weight[i]),
                 "contribution": float(self.contribution[i]),
@@ -220,7 +231,9 @@ def inspect_pixel(
     if not (0 <= col < w and 0 <= row < h):
         raise IndexError(f"pixel ({col}, {row}) is outside the {w}x{h} image")
     p, n = position[row, col][None], normal[row, col][None]
-    s = _trace(p, n, rays, radius, projection, _window_z(position), interpolate, details=True)
+    own = np.array([[col, h - 1 - row]], dtype=_F)
+    s = _trace(p, n, own, rays, radius, projection, _window_z(position), interpolate,
+               details=True)
     s = {k: v[0] for k, v in s.items()}
     status = "ok"
     if p[0, 2] == 0:
@@ -243,6 +256,6 @@ def inspect_pixel(
         bitangent=s["bitangent"], rays=np.asarray(rays, dtype=_F), direction=s["direction"],
         sample=s["sample"], clip=s["clip"], window=window, texel=texel,
         stored_z_nearest=s["stored_z_nearest"], stored_z_linear=s["stored_z_linear"],
-        on_screen=on, blocked=blocked, weight=weight, contribution=contribution,
+        on_screen=on, own_texel=s["own_texel"], blocked=blocked, weight=weight, contribution=contribution,
         visibility=visibility, interpolate=interpolate, cosine=cosine,
     )

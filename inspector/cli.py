@@ -96,6 +96,9 @@ def build_parser() -> argparse.ArgumentParser:
     add_ssao_arguments(render)
     render.add_argument("--out", type=Path, default=Path("out"), metavar="DIR")
     render.add_argument("--npz", action="store_true", help="also write the raw buffers")
+    from .bench import add_bench_parser
+
+    add_bench_parser(sub)
     return parser
 
 
@@ -188,6 +191,10 @@ def main(argv: list[str] | None = None) -> int:
         args = parser.parse_args(argv)
         if args.command == "render":
             return run_render(args)
+        if args.command == "bench":
+            from .bench import run_bench_command
+
+            return run_bench_command(args)
         parser.print_help()
         return 0
     except (UsageError, SceneError, GLUnavailableError, ValueError, OSError) as exc:

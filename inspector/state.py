@@ -40,13 +40,14 @@ def initial_settings() -> SSAOSettings:
 def step_radius(radius: float, steps: int) -> float:
     """``radius`` moved by ``steps`` grid steps of RADIUS_STEP, never below one step (a
     smaller radius, typed in, is not decreased further by a step)."""
+    requested = steps
     on_grid = round(radius / RADIUS_STEP)
     if not math.isclose(on_grid * RADIUS_STEP, radius, rel_tol=1e-9, abs_tol=1e-12):
         # off the grid (typed in or from a file): the first step lands on it
         on_grid = math.floor(radius / RADIUS_STEP) if steps < 0 else math.ceil(radius / RADIUS_STEP)
         steps -= int(math.copysign(1, steps)) if steps else 0
     stepped = round(max(1, on_grid + steps) * RADIUS_STEP, 10)
-    return radius if steps < 0 and stepped > radius else stepped
+    return radius if requested < 0 and stepped > radius else stepped
 
 
 class InspectorState(QObject):

@@ -66,6 +66,7 @@ void main() {
     vec3 t = vec3(1.0 + s * n.x * n.x * a, s * b, -s * n.x);
     vec3 bt = vec3(b, s + n.y * n.y * a, -n.y);
 
+    bool front_facing = n.x * p.x + n.y * p.y + n.z * p.z < 0.0;  // the eye is at 0
     float blocked_sum = 0.0;
     float weight_sum = 0.0;
     for (int i = 0; i < MAX_RAYS; ++i) {  // compile-time bound, early exit at ray_count
@@ -80,6 +81,12 @@ void main() {
         vec2 pixel = (clip.xy / clip.w * 0.5 + 0.5) * screen_size;
         if (!(pixel.x >= 0.0 && pixel.y >= 0.0 && pixel.x < screen_size.x
               && pixel.y < screen_size.y)) continue;  // off screen: unblocked
+        // On a surface that faces the camera, a sample in the pixel's own texel is never
+        // blocked: the surface stored there is p itself, and a sample on the camera's side
+        // of p's tangent plane cannot lie behind it. Without this rule a tiny radius on a
+        // tilted plane gives self-occlusion acne. (A back-facing surface, like the ground
+        // plane seen from below, has its whole hemisphere behind it and stays occluded.)
+        if (front_facing && ivec2(floor(pixel)) == texel) continue;
         float z = stored_z(pixel);
         if (z < 0.0 && sp.z < z) blocked_sum += w;
     }

@@ -1,0 +1,85 @@
+"""A captured g-buffer, replayed through the SSAO and final passes instead of the scene.
+
+This is how a frame saved by ``render --npz`` is debugged again later, and how the tests
+feed the GPU hand-made hard cases (normals at the basis's trouble spots, zero and NaN
+normals, ray sets whose weights sum to zero) that no mesh produces on purpose.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from .rays import MAX_RAYS
+
+
+@dataclass(frozen=True, eq=False)
+class Capture:
+    """Buffers top row first, eye space, float32, as ``Pipeline.read`` gives them."""
+
+    position: np.ndarray  # (H, W, 3); background z = 0
+    normal: np.ndarray  # (H, W, 3)
+    projection: np.ndarray  # (4, 4), clip = projection @ (x, y, z, 1)
+    rays: np.ndarray | None = None  # (N, 3) local-frame rays; None: from the settings
+    diffuse: np.ndarray | None = None  # (H, W, 3) in [0, 1]
+    material: np.ndarray | None = None  # (H, W) int32
+
+    def __post_init__(self) -> None:
+        h, w = self.size[1], self.size[0]
+        for name in ("position", "normal", "diffuse"):
+            value = getattr(self, name)
+            if value is not None and np.shape(value) != (h, w, 3):
+                raise ValueError(f"capture {name} must have shape ({h}, {w}, 3)")
+        if self.material is not None and np.shape(self.material) != (h, w):
+            raise ValueError(f"capture material must have shape ({h}, {w})")
+        if np.shape(self.projection) != (4, 4):
+            raise ValueError("capture projection must be 4x4")
+        if self.rays is not None and not (np.ndim(self.rays) == 2 and np.shape(self.rays)[1] == 3
+                                          and 1 <= len(self.rays) <= MAX_RAYS):
+            raise ValueError(f"capture rays must have shape (N, 3) with 1 <= N <= {MAX_RAYS}")
+
+    @property
+    def size(self) -> tuple[int, int]:
+        h, w = np.shape(self.position)[:2]
+        return w, h
+
+    @classmethod
+    def from_npz(cls, path: Path | str) -> Capture:
+        """A capture from ``render --npz`` output."""
+        with np.load(path) as data:
+            missing = {"position", "normal", "projection"} - set(data.files)
+            if missing:
+                raise ValueError(f"{path}: missing arrays {', '.join(sorted(missing))}")
+            return cls(
+                position=data["position"], normal=data["normal"],
+                projection=data["projection"].astype(np.float64),
+                rays=data["rays"] if "rays" in data.files else None,
+                diffuse=data["diffuse"] if "diffuse" in data.files else None,
+                material=data["material"] if "material" in data.files else None,
+            )
+
+    def texture_bytes(self) -> dict[str, bytes]:
+        """Each g-buffer as the bytes of its texture (bottom row first)."""
+        covered = self.position[..., 2] != 0
+        position = np.concatenate([self.position, covered[..., None]], axis=-1)
+        normal = np.concatenate([self.normal, np.zeros_like(self.normal[..., :1])], axis=-1)
+        diffuse = self.diffuse if self.diffuse is not None else np.full_like(self.position, 0.8)
+        diffuse = np.concatenate([diffuse, np.ones_like(diffuse[..., :1])], axis=-1)
+        material = self.material if self.material is not None else covered.astype(np.int32)
+        # window depth of the stored points, for the depth view; background at the far plane
+        p = self.projection
+        z = np.where(covered, self.position[..., 2], -1.0).astype(np.float64)
+        depth = np.where(covered, ((p[2, 2] * z + p[2, 3]) / -z) * 0.5 + 0.5, 1.0)
+
+        def flip(a, dtype):
+            return np.ascontiguousarray(a[::-1], dtype=dtype).tobytes()
+
+        return {
+            "position": flip(position, np.float32),
+            "normal": flip(normal, np.float32),
+            "diffuse": flip(np.round(np.clip(diffuse, 0, 1) * 255), np.uint8),
+            "material": flip(material, np.int32),
+            "depth": flip(np.clip(depth, 0, 1), np.float32),
+        }

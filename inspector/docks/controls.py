@@ -1,0 +1,143 @@
+"""Controls dock: the SSAO parameters and the buffer shown, bound to the state.
+
+Each control writes the state; the state's signals write the controls back (under a
+signal blocker, so a key press that changes the radius does not echo as a second change).
+"""
+
+from __future__ import annotations
+
+from PySide6.QtCore import QSignalBlocker, Signal
+from PySide6.QtWidgets import (
+    QCheckBox,
+    QComboBox,
+    QDockWidget,
+    QDoubleSpinBox,
+    QFormLayout,
+    QHBoxLayout,
+    QPushButton,
+    QSpinBox,
+    QVBoxLayout,
+    QWidget,
+)
+
+from gl.rays import DISTRIBUTIONS, MAX_RAYS
+
+from ..state import BUFFER_KEYS, RADIUS_STEP, SHOWABLE, InspectorState
+
+RENDER_SIZES = {"window": None, "640×480": (640, 480), "320×240": (320, 240),
+                "1280×720": (1280, 720), "160×120": (160, 120)}
+_KEY_OF_BUFFER = {name: key for key, name in BUFFER_KEYS.items()}
+
+
+def size_label(size: tuple[int, int] | None) -> str:
+    return "window" if size is None else f"{size[0]}×{size[1]}"
+
+
+class ControlsDock(QDockWidget):
+    render_size_chosen = Signal(object)  # (w, h) or None
+    save_viewport_requested = Signal()
+    save_visibility_requested = Signal()
+    reset_camera_requested = Signal()
+
+    def __init__(self, state: InspectorState, parent: QWidget | None = None):
+        super().__init__("Controls", parent)
+        self.setObjectName("controls_dock")
+        self.state = state
+        body = QWidget()
+        outer = QVBoxLayout(body)
+        outer.setContentsMargins(4, 4, 4, 4)
+        form = QFormLayout()
+        self.ssao = QCheckBox("SSAO  (s)")
+        self.radius = QDoubleSpinBox()
+        self.radius.setDecimals(4)
+        self.radius.setRange(0.0001, 1000.0)
+        self.radius.setSingleStep(RADIUS_STEP)
+        self.radius.setKeyboardTracking(False)
+        self.rays = QSpinBox()
+        self.rays.setRange(1, MAX_RAYS)
+        self.rays.setKeyboardTracking(False)
+        self.distribution = QComboBox()
+        self.distribution.addItems(DISTRIBUTIONS)
+        self.seed = QSpinBox()
+        self.seed.setRange(0, 2**31 - 1)
+        self.seed.setKeyboardTracking(False)
+        self.cosine = QCheckBox("cosine weighting (dot(N, d))")
+        self.interpolate = QCheckBox("linear depth lookup (else nearest)")
+        self.buffer = QComboBox()
+        for name in SHOWABLE:
+            key = _KEY_OF_BUFFER.get(name)
+            self.buffer.addItem(f"{name}  ({key})" if key else name, name)
+        self._sizes = dict(RENDER_SIZES)
+        self.render_size = QComboBox()
+        self.render_size.addItems(list(self._sizes))
+        form.addRow(self.ssao)
+        form.addRow("radius  (r / R)", self.radius)
+        form.addRow("rays  (e / E)", self.rays)
+        form.addRow("distribution", self.distribution)
+        form.addRow("seed", self.seed)
+        form.addRow(self.cosine)
+        form.addRow(self.interpolate)
+        form.addRow("buffer shown", self.buffer)
+        form.addRow("render size", self.render_size)
+        outer.addLayout(form)
+        row = QHBoxLayout()
+        self.save_viewport = QPushButton("Save viewport")
+        self.save_visibility = QPushButton("Save SSAO buffer")
+        self.reset_camera = QPushButton("Reset camera")
+        row.addWidget(self.save_viewport)
+        row.addWidget(self.save_visibility)
+        outer.addLayout(row)
+        outer.addWidget(self.reset_camera)
+        outer.addStretch(1)
+        self.setWidget(body)
+
+        self.ssao.toggled.connect(lambda on: self._update(enabled=on))
+        self.radius.valueChanged.connect(lambda v: self._update(radius=float(v)))
+        self.rays.valueChanged.connect(lambda v: self._update(ray_count=int(v)))
+        self.distribution.currentTextChanged.connect(lambda t: self._update(distribution=t))
+        self.seed.valueChanged.connect(lambda v: self._update(seed=int(v)))
+        self.cosine.toggled.connect(lambda on: self._update(cosine=on))
+        self.interpolate.toggled.connect(lambda on: self._update(interpolate=on))
+        self.buffer.currentIndexChanged.connect(
+            lambda i: state.set_buffer(self.buffer.itemData(i)))
+        self.render_size.currentTextChanged.connect(
+            lambda t: self.render_size_chosen.emit(self._sizes[t]))
+        self.save_viewport.clicked.connect(self.save_viewport_requested)
+        self.save_visibility.clicked.connect(self.save_visibility_requested)
+        self.reset_camera.clicked.connect(self.reset_camera_requested)
+        state.settings_changed.connect(self._on_settings_changed)
+        state.buffer_changed.connect(self._on_buffer_changed)
+        self._on_settings_changed()
+        self._on_buffer_changed()
+
+    def _update(self, **changes) -> None:
+        try:
+            self.state.update_settings(**changes)
+        except ValueError:
+            self._on_settings_changed()  # put the control back to the valid value
+
+    def _on_settings_changed(self) -> None:
+        s = self.state.settings
+        widgets = (self.ssao, self.radius, self.rays, self.distribution, self.seed,
+                   self.cosine, self.interpolate)
+        blockers = [QSignalBlocker(w) for w in widgets]
+        self.ssao.setChecked(s.enabled)
+        self.radius.setValue(s.radius)
+        self.rays.setValue(s.ray_count)
+        self.distribution.setCurrentText(s.distribution)
+        self.seed.setValue(s.seed)
+        self.cosine.setChecked(s.cosine)
+        self.interpolate.setChecked(s.interpolate)
+        del blockers
+
+    def _on_buffer_changed(self) -> None:
+        with QSignalBlocker(self.buffer):
+            self.buffer.setCurrentIndex(self.buffer.findData(self.state.buffer))
+
+    def show_render_size(self, size: tuple[int, int] | None) -> None:
+        label = size_label(size)
+        with QSignalBlocker(self.render_size):
+            if self.render_size.findText(label) < 0:
+                self.render_size.addItem(label)
+                self._sizes[label] = size
+            self.render_size.setCurrentText(label)

@@ -1,0 +1,185 @@
+"""G-buffers dock: every buffer side by side, mapped for the eye as the PNG files are
+(inspector.display.to_rgb8), with the exact stored values under the cursor.
+
+A click on any view selects that pixel; a double click shows the buffer in the viewport.
+The views are linked: zooming one zooms all, so one spot can be compared across buffers.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pyqtgraph as pg
+from PySide6.QtCore import Qt, QTimer, Signal
+from PySide6.QtWidgets import QDockWidget, QLabel, QVBoxLayout, QWidget
+
+from ..display import BUFFERS, linear_depth, to_rgb8
+from ..frame import Frame, StaleFrame
+
+COLUMNS = 4
+REFRESH_DELAY_MS = 60  # frames arriving faster than this (a drag) are pictured once
+
+
+def _vector(v) -> str:
+    return "(" + ", ".join(f"{float(x):+.5f}" for x in v) + ")"
+
+
+def describe_value(name: str, frame: Frame, col: int, row: int) -> str:
+    """The exact stored value of a buffer at (col, row), as text."""
+    value = frame.buffer(name)[row, col]
+    if name == "depth":
+        d = float(value)
+        distance = float(linear_depth(np.array([d]), frame.camera.near, frame.camera.far)[0])
+        return f"{d:.7f} (distance {distance:.5g})" if d < 1.0 else f"{d:.7f} (background)"
+    if name == "material":
+        return str(int(value))
+    if name == "visibility" and not frame.ssao_active:
+        return f"{float(value):.6f} (SSAO off)"
+    if np.ndim(value) == 0:
+        return f"{float(value):.6f}"
+    return _vector(value)
+
+
+class GBufferDock(QDockWidget):
+    pixel_clicked = Signal(int, int)  # col, row
+    buffer_chosen = Signal(str)
+
+    def __init__(self, parent: QWidget | None = None):
+        super().__init__("G-buffers", parent)
+        self.setObjectName("gbuffers_dock")
+        body = QWidget()
+        layout = QVBoxLayout(body)
+        layout.setContentsMargins(2, 2, 2, 2)
+        self.graphics = pg.GraphicsLayoutWidget()
+        self.graphics.setBackground((40, 40, 44))
+        self.plots: dict[str, pg.PlotItem] = {}
+        self.images: dict[str, pg.ImageItem] = {}
+        self.markers: dict[str, pg.ScatterPlotItem] = {}
+        first = None
+        for i, name in enumerate(BUFFERS):
+            plot = self.graphics.addPlot(row=i // COLUMNS, col=i % COLUMNS, title=name)
+            plot.hideAxis("left")
+            plot.hideAxis("bottom")
+            plot.setMenuEnabled(False)
+            plot.hideButtons()
+            plot.invertY(True)
+            plot.setAspectLocked(True)
+            image = pg.ImageItem(axisOrder="row-major")
+            plot.addItem(image)
+            marker = pg.ScatterPlotItem(size=14, symbol="s", pen=pg.mkPen((255, 215, 0), width=2),
+                                        brush=None, pxMode=True)
+            plot.addItem(marker)
+            if first is None:
+                first = plot
+            else:
+                plot.setXLink(first)
+                plot.setYLink(first)
+            self.plots[name], self.images[name], self.markers[name] = plot, image, marker
+        self.value_label = QLabel("Hover over a buffer for its values; click to inspect a pixel.")
+        self.value_label.setTextInteractionFlags(Qt.TextInteractionFlag.TextSelectableByMouse)
+        self.value_label.setWordWrap(True)
+        layout.addWidget(self.graphics, 1)
+        layout.addWidget(self.value_label)
+        self.setWidget(body)
+        self.frame: Frame | None = None
+        self.pictured_version: int | None = None
+        self._pending: Frame | None = None
+        self._selection: tuple[int, int] | None = None
+        self._timer = QTimer(self)
+        self._timer.setSingleShot(True)
+        self._timer.setInterval(REFRESH_DELAY_MS)
+        self._timer.timeout.connect(self.refresh)
+        self.graphics.scene().sigMouseMoved.connect(self._on_mouse_moved)
+        self.graphics.scene().sigMouseClicked.connect(self._on_mouse_clicked)
+
+    # --- frames ----------------------------------------------------------------------------
+    def on_frame(self, frame: Frame) -> None:
+        if frame.version == self.pictured_version and self.frame is not None:
+            self.frame = frame  # same buffers; newer settings for the value text
+            return
+        self._pending = frame
+        if self.isVisible():
+            self._timer.start()
+
+    def refresh(self) -> None:
+        """Picture the latest frame now."""
+        frame = self._pending
+        if frame is None or not frame.is_current:
+            return
+        try:
+            data = {name: frame.buffer(name) for name in BUFFERS}
+        except (StaleFrame, KeyError):
+            return  # a newer frame is on its way
+        foreground = data["position"][..., 2] != 0
+        near, far = frame.camera.near, frame.camera.far
+        for name in BUFFERS:
+            rgb = to_rgb8(name, data[name], foreground, near, far)
+            self.images[name].setImage(rgb, autoLevels=False, levels=(0, 255))
+        first = self.plots[BUFFERS[0]]
+        if self.pictured_version is None or (self.frame and self.frame.size != frame.size):
+            first.vb.setRange(xRange=(0, frame.size[0]), yRange=(0, frame.size[1]), padding=0.02)
+        self.frame = frame
+        self.pictured_version = frame.version
+        self._pending = None
+        self._draw_selection()
+
+    def showEvent(self, event) -> None:  # noqa: N802 (Qt's name)
+        super().showEvent(event)
+        if self._pending is not None:
+            self._timer.start()
+
+    # --- selection -------------------------------------------------------------------------
+    def set_selection(self, pixel: tuple[int, int] | None) -> None:
+        self._selection = pixel
+        self._draw_selection()
+
+    def _draw_selection(self) -> None:
+        for marker in self.markers.values():
+            if self._selection is None:
+                marker.setData([], [])
+            else:
+                marker.setData([self._selection[0] + 0.5], [self._selection[1] + 0.5])
+
+    # --- mouse -----------------------------------------------------------------------------
+    def _pixel_at(self, scene_pos) -> tuple[str, int, int] | None:
+        if self.frame is None:
+            return None
+        for name, plot in self.plots.items():
+            if plot.vb.sceneBoundingRect().contains(scene_pos):
+                point = plot.vb.mapSceneToView(scene_pos)
+                col, row = math.floor(point.x()), math.floor(point.y())
+                width, height = self.frame.size
+                if 0 <= col < width and 0 <= row < height:
+                    return name, col, row
+                return None
+        return None
+
+    def _on_mouse_moved(self, scene_pos) -> None:
+        hit = self._pixel_at(scene_pos)
+        if hit is None or self.frame is None:
+            return
+        self.value_label.setText(self.describe(*hit))
+
+    def describe(self, name: str, col: int, row: int) -> str:
+        """The values of every buffer at (col, row), the hovered one first."""
+        frame = self.frame
+        try:
+            parts = [f"<b>{name} {describe_value(name, frame, col, row)}</b>"]
+            parts += [f"{other} {describe_value(other, frame, col, row)}"
+                      for other in BUFFERS if other != name]
+        except (StaleFrame, KeyError):
+            return self.value_label.text()
+        return f"pixel ({col}, {row}): " + " · ".join(parts)
+
+    def _on_mouse_clicked(self, event) -> None:
+        if event.button() != Qt.MouseButton.LeftButton:
+            return
+        hit = self._pixel_at(event.scenePos())
+        if hit is None:
+            return
+        name, col, row = hit
+        if event.double():
+            self.buffer_chosen.emit(name)
+        else:
+            self.pixel_clicked.emit(col, row)

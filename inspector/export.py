@@ -1,0 +1,59 @@
+"""The pixel inspector's table as CSV or JSON (no Qt: plain files from a probe)."""
+
+from __future__ import annotations
+
+import csv
+import json
+from dataclasses import asdict
+from pathlib import Path
+
+from .probe import Probe
+
+VECTOR_FIELDS = {"ray": "xyz", "direction": "xyz", "sample": "xyz", "window": "xy",
+                 "texel": ("col", "row")}
+
+
+def probe_summary(probe: Probe, scene_name: str = "") -> dict:
+    i = probe.inspection
+    return {
+        "scene": scene_name,
+        "pixel": list(probe.pixel),
+        "status": i.status,
+        "position": i.position.tolist(),
+        "normal": i.normal.tolist(),
+        "settings": asdict(probe.settings),
+        "visibility_cpu": probe.cpu_visibility,
+        "visibility_gpu": probe.gpu_visibility,
+        "agree": probe.agree,
+    }
+
+
+def table_rows(probe: Probe) -> list[dict]:
+    """One flat dict per sample: vectors split into columns, plus the sample's kind."""
+    rows = []
+    for record, kind in zip(probe.inspection.records(), probe.kinds, strict=True):
+        row = {}
+        for key, value in record.items():
+            if key in VECTOR_FIELDS:
+                for suffix, component in zip(VECTOR_FIELDS[key], value, strict=True):
+                    row[f"{key}_{suffix}"] = component
+            else:
+                row[key] = value
+        row["kind"] = str(kind)
+        rows.append(row)
+    return rows
+
+
+def write_csv(path: Path | str, probe: Probe) -> None:
+    rows = table_rows(probe)
+    with open(path, "w", newline="", encoding="utf-8") as f:
+        writer = csv.DictWriter(f, fieldnames=list(rows[0]))
+        writer.writeheader()
+        writer.writerows(rows)
+
+
+def write_json(path: Path | str, probe: Probe, scene_name: str = "") -> None:
+    data = probe_summary(probe, scene_name)
+    data["samples"] = [dict(r, kind=str(k))
+                       for r, k in zip(probe.inspection.records(), probe.kinds, strict=True)]
+    Path(path).write_text(json.dumps(data, indent=1, allow_nan=True) + "\n", encoding="utf-8")

@@ -1,0 +1,401 @@
+"""The viewport: a QOpenGLWidget that hosts the engine's pipeline.
+
+The moderngl context wraps the one Qt makes for the widget (``initializeGL``); Qt renders
+the widget into a framebuffer object of its own that it may recreate on any resize, so it
+is detected again in every ``paintGL``. Every GL object belongs to the pipeline and is
+released when Qt is about to destroy the context (the widget is reparented or closed), with
+the context current. This module issues no GL calls of its own and holds no shader: it
+asks the pipeline to render and to present.
+
+Mouse: left drag orbits, right or middle drag (or shift + left) pans, the wheel zooms, a
+left click selects a pixel; the arrow keys move the selection by one pixel.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+import time
+from collections.abc import Iterable
+
+import moderngl
+import numpy as np
+from PySide6.QtCore import QPoint, QPointF, QRectF, Qt, QTimer, Signal
+from PySide6.QtGui import QColor, QPainter, QPen
+from PySide6.QtOpenGLWidgets import QOpenGLWidget
+from PySide6.QtWidgets import QWidget
+
+from gl.pipeline import NEUTRAL_VALUES, Pipeline
+from gl.present import fit_rect
+from gl.programs import ShaderError
+from gl.scene import MAX_MATERIALS
+
+from .display import depth_lut, material_palette, value_range
+from .frame import Frame
+from .state import InspectorState
+
+log = logging.getLogger(__name__)
+
+ORBIT_DEGREES_PER_PIXEL = 0.4
+ZOOM_PER_WHEEL_STEP = 0.88
+CLICK_SLOP_PIXELS = 3  # a press and release closer than this select a pixel, not a drag
+
+# Marker colours by sample kind (see probe.sample_kinds).
+MARKER_COLORS = {
+    "unblocked": QColor(40, 200, 70),
+    "blocked": QColor(230, 40, 40),
+    "background": QColor(150, 150, 150),
+    "off screen": QColor(150, 150, 150),
+}
+SELECTION_COLOR = QColor(255, 215, 0)
+
+
+class MarkerOverlay(QWidget):
+    """Sample markers and the selection cross, painted over the GL picture by QPainter
+    (a child widget, so no GL state is shared with the pipeline)."""
+
+    def __init__(self, viewport: Viewport):
+        super().__init__(viewport)
+        self.viewport = viewport
+        self.setAttribute(Qt.WidgetAttribute.WA_TransparentForMouseEvents)
+        self.setAttribute(Qt.WidgetAttribute.WA_NoSystemBackground)
+        self.markers: list[tuple[int, int, str]] = []  # (col, row, kind)
+        self.selection: tuple[int, int] | None = None
+
+    def set_markers(self, markers: Iterable[tuple[int, int, str]],
+                    selection: tuple[int, int] | None) -> None:
+        self.markers = list(markers)
+        self.selection = selection
+        self.update()
+
+    def paintEvent(self, event) -> None:  # noqa: N802 (Qt's name)
+        if self.viewport.display_rect is None:
+            return
+        painter = QPainter(self)
+        painter.setRenderHint(QPainter.RenderHint.Antialiasing)
+        scale = self.viewport.texel_scale()
+        radius = max(2.5, 0.5 * scale)
+        for col, row, kind in self.markers:
+            center = self.viewport.texel_center(col, row)
+            color = MARKER_COLORS.get(kind, MARKER_COLORS["off screen"])
+            painter.setPen(QPen(QColor(0, 0, 0, 160), 1.0))
+            painter.setBrush(color)
+            painter.drawEllipse(center, radius, radius)
+        if self.selection is not None:
+            center = self.viewport.texel_center(*self.selection)
+            half = max(1.0, 0.5 * scale)
+            painter.setBrush(Qt.BrushStyle.NoBrush)
+            painter.setPen(QPen(QColor(0, 0, 0, 200), 3.0))
+            painter.drawRect(QRectF(center.x() - half - 2, center.y() - half - 2,
+                                    2 * half + 4, 2 * half + 4))
+            painter.setPen(QPen(SELECTION_COLOR, 1.5))
+            painter.drawRect(QRectF(center.x() - half - 2, center.y() - half - 2,
+                                    2 * half + 4, 2 * half + 4))
+            for dx, dy in ((1, 0), (-1, 0), (0, 1), (0, -1)):
+                painter.drawLine(QPointF(center.x() + dx * (half + 4), center.y() + dy * (half + 4)),
+                                 QPointF(center.x() + dx * (half + 12),
+                                         center.y() + dy * (half + 12)))
+        painter.end()
+
+
+class Viewport(QOpenGLWidget):
+    """Renders the state's scene with the pipeline and shows ``state.buffer``."""
+
+    frame_rendered = Signal(object)  # Frame, sent after the paint, outside paintGL
+    gl_failed = Signal(str)
+    hovered = Signal(object)  # (col, row) under the cursor, or None
+
+    def __init__(self, state: InspectorState, parent: QWidget | None = None):
+        super().__init__(parent)
+        self.state = state
+        self.ctx: moderngl.Context | None = None
+        self.pipeline: Pipeline | None = None
+        self.render_size: tuple[int, int] | None = None  # None: the widget's own size
+        self.display_rect: tuple[int, int, int, int] | None = None  # framebuffer px, GL
+        self.framebuffer_size: tuple[int, int] = (1, 1)
+        self.frame: Frame | None = None
+        self.failure: str | None = None
+        self.gl_errors: list[str] = []
+        self.released_pipelines: list[Pipeline] = []  # for tests: what release freed
+        self._wanted: dict[str, frozenset[str]] = {}
+        self._version = 0
+        self._cache: dict[str, np.ndarray] = {}
+        self._ranges: dict[tuple, object] = {}
+        self._lut = depth_lut()
+        self._palette = material_palette(MAX_MATERIALS)
+        self._press: tuple[QPointF, Qt.MouseButton, Qt.KeyboardModifier] | None = None
+        self._last: QPointF | None = None
+        self._dragged = False
+        self._announce_pending = False
+        self.overlay = MarkerOverlay(self)
+        self.setFocusPolicy(Qt.FocusPolicy.StrongFocus)
+        self.setMouseTracking(True)
+        self.setMinimumSize(160, 120)
+        for signal in (state.scene_changed, state.camera_changed, state.settings_changed,
+                       state.buffer_changed):
+            signal.connect(self.update)
+        state.selection_changed.connect(self._on_selection_changed)
+
+    # --- what to render -------------------------------------------------------------------
+    def want(self, key: str, buffers: Iterable[str]) -> None:
+        """Ask every frame to bring ``buffers`` up to date too (a dock that reads them);
+        an empty list withdraws the request."""
+        buffers = frozenset(buffers)
+        if buffers:
+            self._wanted[key] = buffers
+        else:
+            self._wanted.pop(key, None)
+        self.update()
+
+    def set_render_size(self, size: tuple[int, int] | None) -> None:
+        """Render at a fixed (width, height), shown scaled to fit; None: the widget's size."""
+        self.render_size = None if size is None else (int(size[0]), int(size[1]))
+        self.update()
+
+    def outputs(self) -> tuple[str, ...]:
+        shown = self.state.buffer
+        wanted = {shown}.union(*self._wanted.values())
+        if shown in ("normal", "position", "depth"):
+            wanted.add("position")  # the foreground mask and the value range
+        return tuple(sorted(wanted))
+
+    # --- GL lifetime ----------------------------------------------------------------------
+    def initializeGL(self) -> None:  # noqa: N802 (Qt's name)
+        self.failure = None
+        try:
+            ctx = moderngl.create_context(require=330)
+        except Exception as exc:  # no usable GL behind Qt's context
+            self._fail(f"no OpenGL 3.3 context for the viewport ({exc})")
+            return
+        ctx.gc_mode = "context_gc"  # Qt owns the context: GL objects die only through it
+        try:
+            self.pipeline = Pipeline(ctx, self.state.scene, self.state.settings,
+                                     self._target_size((self.width(), self.height())))
+        except (ShaderError, moderngl.Error, ValueError) as exc:
+            ctx.gc()
+            self._fail(str(exc).strip().splitlines()[0])
+            return
+        self.ctx = ctx
+        self._version += 1
+        self._cache = {}
+        self._ranges.clear()
+        self.context().aboutToBeDestroyed.connect(self._release_gl)
+
+    def _fail(self, message: str) -> None:
+        self.failure = message
+        log.error("viewport: %s", message)
+        QTimer.singleShot(0, lambda: self.gl_failed.emit(message))
+
+    def _release_gl(self) -> None:
+        """Free every GL object, with the context current (Qt is about to destroy it)."""
+        if self.pipeline is None:
+            return
+        self.makeCurrent()
+        try:
+            self.pipeline.release()
+            self.released_pipelines.append(self.pipeline)
+            if self.ctx is not None:
+                self.ctx.gc()
+        finally:
+            self.pipeline = None
+            self.ctx = None
+            self.frame = None
+            self.doneCurrent()
+
+    def release_gl(self) -> None:
+        """Release the pipeline now (before closing); safe to call twice."""
+        self._release_gl()
+
+    # --- painting -------------------------------------------------------------------------
+    def _target_size(self, framebuffer_size: tuple[int, int]) -> tuple[int, int]:
+        if self.render_size is not None:
+            return self.render_size
+        return max(1, framebuffer_size[0]), max(1, framebuffer_size[1])
+
+    def paintGL(self) -> None:  # noqa: N802 (Qt's name)
+        if self.pipeline is None or self.ctx is None:
+            return
+        start = time.perf_counter()
+        ctx, pipeline, state = self.ctx, self.pipeline, self.state
+        screen = ctx.detect_framebuffer(self.defaultFramebufferObject())
+        if pipeline.scene is not state.scene:
+            pipeline.scene = state.scene
+        pipeline.camera = state.camera
+        pipeline.settings = state.settings
+        self.framebuffer_size = screen.size
+        pipeline.resize(self._target_size(screen.size))
+        size = pipeline.size
+        report = pipeline.render(self.outputs())
+        if report.ran:
+            self._version += 1
+            self._cache = {}
+        available = self._available(report)
+        shown = state.buffer
+        mapping = {"lut": self._lut, "palette": self._palette}
+        if shown in ("position", "depth"):
+            mapping["value_range"] = self._value_range(shown)
+        if self.render_size is None:
+            rect = (0, 0, *screen.size)
+        else:
+            rect = fit_rect(size, screen.size)
+        pipeline.present(screen, shown, rect, **mapping)
+        ctx.finish()
+        error = ctx.error
+        if error != "GL_NO_ERROR":
+            self.gl_errors.append(error)
+            log.error("viewport: %s after a frame", error)
+        self.display_rect = rect
+        last = pipeline.last_frame
+        version = self._version
+        self.frame = Frame(
+            version=version, size=size, scene=state.scene, camera=state.camera,
+            settings=state.settings, projection=last.projection, rays=last.rays,
+            report=report, frame_ms=(time.perf_counter() - start) * 1e3,
+            available=available, ssao_active=pipeline.is_active("visibility"),
+            _read=self._read_buffer, _is_current=lambda: self._version == version,
+            _cache=self._cache,
+        )
+        if not self._announce_pending:
+            self._announce_pending = True
+            QTimer.singleShot(0, self._announce)
+
+    def _available(self, report) -> frozenset[str]:
+        pipeline = self.pipeline
+        done = {t.name for t in report.ran} | set(report.reused)
+        names = {out for name in done for out in pipeline.passes[name].outputs}
+        names |= {name for name in NEUTRAL_VALUES if not pipeline.is_active(name)}
+        return frozenset(names)
+
+    def _value_range(self, name: str):
+        key = (self._version, name)
+        if key not in self._ranges:
+            self._ranges.clear()
+            data = self._read_buffer(name, current=True)
+            position = data if name == "position" else self._read_buffer("position", True)
+            camera = self.state.camera
+            self._ranges[key] = value_range(name, data, position[..., 2] != 0,
+                                            camera.near, camera.far)
+        return self._ranges[key]
+
+    def _read_buffer(self, name: str, current: bool = False) -> np.ndarray:
+        if name in self._cache:
+            return self._cache[name]
+        if self.pipeline is None:
+            raise RuntimeError("the viewport has no GL context")
+        if not current:
+            self.makeCurrent()
+        try:
+            data = self.pipeline.read(name)
+        finally:
+            if not current:
+                self.doneCurrent()
+        self._cache[name] = data
+        return data
+
+    def _announce(self) -> None:
+        self._announce_pending = False
+        if self.frame is not None:
+            self.frame_rendered.emit(self.frame)
+
+    def resizeEvent(self, event) -> None:  # noqa: N802 (Qt's name)
+        super().resizeEvent(event)
+        self.overlay.setGeometry(self.rect())
+
+    # --- picture <-> widget coordinates ---------------------------------------------------
+    def _rect_top_left(self) -> tuple[float, float, float, float]:
+        """The picture's rectangle in device pixels from the widget's top-left corner."""
+        x, y, w, h = self.display_rect
+        return x, self.framebuffer_size[1] - (y + h), w, h
+
+    def texel_scale(self) -> float:
+        """Widget (logical) pixels per texel."""
+        if self.display_rect is None or self.frame is None:
+            return 1.0
+        return self.display_rect[2] / self.frame.size[0] / self.devicePixelRatioF()
+
+    def pixel_at(self, pos: QPointF | QPoint) -> tuple[int, int] | None:
+        """(col, row) of the render buffers under a widget position, or None outside."""
+        if self.display_rect is None or self.frame is None:
+            return None
+        dpr = self.devicePixelRatioF()
+        x0, top, w, h = self._rect_top_left()
+        width, height = self.frame.size
+        u = (pos.x() * dpr - x0) * width / w
+        v = (pos.y() * dpr - top) * height / h
+        if not (0 <= u < width and 0 <= v < height):
+            return None
+        return int(math.floor(u)), int(math.floor(v))
+
+    def texel_center(self, col: float, row: float) -> QPointF:
+        """Widget position of a texel's centre."""
+        dpr = self.devicePixelRatioF()
+        x0, top, w, h = self._rect_top_left()
+        width, height = self.frame.size if self.frame else (w, h)
+        return QPointF((x0 + (col + 0.5) * w / width) / dpr, (top + (row + 0.5) * h / height) / dpr)
+
+    # --- mouse and keys ---------------------------------------------------------------------
+    def mousePressEvent(self, event) -> None:  # noqa: N802 (Qt's name)
+        self._press = (event.position(), event.button(), event.modifiers())
+        self._last = event.position()
+        self._dragged = False
+        self.setFocus()
+
+    def mouseMoveEvent(self, event) -> None:  # noqa: N802 (Qt's name)
+        pos = event.position()
+        self.hovered.emit(self.pixel_at(pos))
+        if self._press is None or self._last is None:
+            return
+        start, button, modifiers = self._press
+        if (pos - start).manhattanLength() >= CLICK_SLOP_PIXELS:
+            self._dragged = True
+        if not self._dragged:
+            return
+        dx, dy = pos.x() - self._last.x(), pos.y() - self._last.y()
+        self._last = pos
+        camera = self.state.camera
+        pan = button in (Qt.MouseButton.RightButton, Qt.MouseButton.MiddleButton) or (
+            button == Qt.MouseButton.LeftButton
+            and modifiers & Qt.KeyboardModifier.ShiftModifier
+        )
+        if pan:
+            # a drag across the widget's height moves the view by about the target distance
+            scale = 2.0 * math.tan(math.radians(camera.fov) / 2.0) / max(1, self.height())
+            self.state.set_camera(camera.pan(-dx * scale, dy * scale))
+        elif button == Qt.MouseButton.LeftButton:
+            self.state.set_camera(camera.orbit(-dx * ORBIT_DEGREES_PER_PIXEL,
+                                               dy * ORBIT_DEGREES_PER_PIXEL))
+
+    def mouseReleaseEvent(self, event) -> None:  # noqa: N802 (Qt's name)
+        if self._press is not None and not self._dragged \
+                and self._press[1] == Qt.MouseButton.LeftButton:
+            pixel = self.pixel_at(event.position())
+            if pixel is not None:
+                self.state.select_pixel(pixel)
+        self._press = None
+        self._last = None
+        self._dragged = False
+
+    def wheelEvent(self, event) -> None:  # noqa: N802 (Qt's name)
+        steps = event.angleDelta().y() / 120.0
+        if steps:
+            self.state.set_camera(self.state.camera.dolly(ZOOM_PER_WHEEL_STEP ** steps))
+
+    def leaveEvent(self, event) -> None:  # noqa: N802 (Qt's name)
+        self.hovered.emit(None)
+        super().leaveEvent(event)
+
+    def keyPressEvent(self, event) -> None:  # noqa: N802 (Qt's name)
+        moves = {Qt.Key.Key_Left: (-1, 0), Qt.Key.Key_Right: (1, 0),
+                 Qt.Key.Key_Up: (0, -1), Qt.Key.Key_Down: (0, 1)}
+        key = Qt.Key(event.key())
+        if key in moves and self.state.selected_pixel is not None and self.frame is not None:
+            self.state.move_selection(*moves[key], self.frame.size)
+            return
+        if key == Qt.Key.Key_Escape and self.state.selected_pixel is not None:
+            self.state.select_pixel(None)
+            return
+        super().keyPressEvent(event)
+
+    def _on_selection_changed(self) -> None:
+        self.overlay.set_markers(self.overlay.markers if self.state.selected_pixel else [],
+                                 self.state.selected_pixel)
