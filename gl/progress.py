@@ -10,7 +10,7 @@ nothing of either:
 - ``cancel``: a ``threading.Event`` (or anything with ``is_set()``), or a callable that
   returns True once the work should stop. It is looked at between batches, so a cancel
   takes effect within one batch (well under a second at the default batch sizes), and
-  the function raises ``Cancelled``, leaving nothing half-written behind.
+  the function raises ``CancelledError``, leaving nothing half-written behind.
 """
 
 from __future__ import annotations
@@ -19,7 +19,7 @@ from collections.abc import Callable
 from typing import Protocol, Union
 
 
-class Cancelled(Exception):
+class CancelledError(Exception):
     """The computation was cancelled through its ``cancel`` flag."""
 
 
@@ -39,6 +39,6 @@ def is_cancelled(cancel: Cancel | None) -> bool:
 
 
 def check_cancel(cancel: Cancel | None) -> None:
-    """Raise Cancelled if the flag is set."""
+    """Raise CancelledError if the flag is set."""
     if is_cancelled(cancel):
-        raise Cancelled("cancelled")
+        raise CancelledError("cancelled")

@@ -67,7 +67,8 @@ def hemisphere_rays(n: int, distribution: str = "uniform", seed: int = 0) -> np.
         rays = _from_z_phi(1.0 - (i + 0.5) / n, i * _GOLDEN_ANGLE)
     else:
         raise ValueError(
-            f"unknown ray distribution {distribution!r} (expected one of {', '.join(DISTRIBUTIONS)})"
+            f"unknown ray distribution {distribution!r} "
+            f"(expected one of {', '.join(DISTRIBUTIONS)})"
         )
     rays /= np.linalg.norm(rays, axis=1, keepdims=True)
     return rays.astype(np.float32)

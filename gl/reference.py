@@ -20,7 +20,7 @@ from .basis import duff_basis
 from .progress import Cancel, Progress, check_cancel
 
 _F = np.float32
-_CHUNK_SAMPLES = 1 << 21
+_CHUNK_SAMPLES = 1 << 18  # per chunk: arrays stay in cache-sized blocks
 
 
 def _valid_normal(normal: np.ndarray) -> np.ndarray:
@@ -35,40 +35,49 @@ def covered_pixels(position: np.ndarray, normal: np.ndarray) -> np.ndarray:
     return (np.asarray(position)[..., 2] != 0) & _valid_normal(np.asarray(normal, dtype=_F))
 
 
-def _stored_z_nearest(z_window: np.ndarray, px: np.ndarray, py: np.ndarray) -> np.ndarray:
-    return z_window[np.floor(py).astype(np.intp), np.floor(px).astype(np.intp)]
+def _pad_edges(z_window: np.ndarray) -> np.ndarray:
+    """The image padded by its edge texels (clamp-to-edge, as the shader clamps)."""
+    return np.pad(z_window, 1, mode="edge")
 
 
-def _stored_z_linear(z_window: np.ndarray, px: np.ndarray, py: np.ndarray) -> np.ndarray:
-    h, w = z_window.shape
+def _stored_z_linear(padded: np.ndarray, px: np.ndarray, py: np.ndarray) -> np.ndarray:
+    """Bilinear z at on-screen window positions; ``padded`` from _pad_edges, so the four
+    neighbours of any on-screen position are in range without clamping each index."""
+    w = padded.shape[1] - 2
+    padded = padded.ravel()
     ux, uy = px - _F(0.5), py - _F(0.5)
     bx, by = np.floor(ux), np.floor(uy)
     fx, fy = ux - bx, uy - by
-    x0 = np.clip(bx.astype(np.intp), 0, w - 1)
-    x1 = np.clip(bx.astype(np.intp) + 1, 0, w - 1)
-    y0 = np.clip(by.astype(np.intp), 0, h - 1)
-    y1 = np.clip(by.astype(np.intp) + 1, 0, h - 1)
+    stride = w + 2
+    i00 = (by.astype(np.int32) + 1) * stride + (bx.astype(np.int32) + 1)
     one = _F(1.0)
-    bottom = z_window[y0, x0] * (one - fx) + z_window[y0, x1] * fx
-    top = z_window[y1, x0] * (one - fx) + z_window[y1, x1] * fx
+    gx = one - fx
+    bottom = padded[i00] * gx + padded[i00 + 1] * fx
+    i00 += stride
+    top = padded[i00] * gx + padded[i00 + 1] * fx
     return bottom * (one - fy) + top * fy
 
 
-def _trace(p, n, own, rays, radius, projection, z_window, interpolate, details=False):
+def _trace(p, n, own, rays, radius, projection, z_window, interpolate, details=False,
+           z_padded=None):
     """Samples of M pixels x N rays. p, n: (M, 3) float32; own: (M, 2) the pixels' own
-    window texels (x, y). Returns per-sample arrays."""
+    window texels (x, y). Returns per-sample (M, N) arrays.
+
+    Written per component on (M, N) arrays (not (M, N, 3) stacks): half the memory
+    traffic, which is what bounds numpy here.
+    """
     h, w = z_window.shape
     P = projection.astype(_F)
     radius = _F(radius)
     t, bt = duff_basis(n)
-    r = rays.astype(_F)
-    # d = T r.x + B r.y + N r.z, shape (M, N, 3)
-    d = (t[:, None, :] * r[None, :, 0:1] + bt[:, None, :] * r[None, :, 1:2]) \
-        + n[:, None, :] * r[None, :, 2:3]
-    sp = p[:, None, :] + radius * d
-    weight = (n[:, None, 0] * d[..., 0] + n[:, None, 1] * d[..., 1]) + n[:, None, 2] * d[..., 2]
-    sx, sy, sz = sp[..., 0], sp[..., 1], sp[..., 2]
-    clip = [((P[i, 0] * sx + P[i, 1] * sy) + P[i, 2] * sz) + P[i, 3] for i in range(4)]
+    rx, ry, rz = (rays[:, i].astype(_F)[None, :] for i in range(3))
+    # d = T r.x + B r.y + N r.z; s = p + radius d; weight = dot(N, d)
+    d = [(t[:, i, None] * rx + bt[:, i, None] * ry) + n[:, i, None] * rz for i in range(3)]
+    sp = [p[:, i, None] + radius * d[i] for i in range(3)]
+    weight = (n[:, 0, None] * d[0] + n[:, 1, None] * d[1]) + n[:, 2, None] * d[2]
+    sx, sy, sz = sp
+    rows = (0, 1, 2, 3) if details else (0, 1, 3)  # clip.z is not needed to decide
+    clip = {i: ((P[i, 0] * sx + P[i, 1] * sy) + P[i, 2] * sz) + P[i, 3] for i in rows}
     cw = clip[3]
     half = _F(0.5)
     with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
@@ -79,24 +88,30 @@ def _trace(p, n, own, rays, radius, projection, z_window, interpolate, details=F
     # read only where the sample is on screen; elsewhere the stored z is irrelevant
     safe_x = np.where(on_screen, px, _F(0.5))
     safe_y = np.where(on_screen, py, _F(0.5))
-    out = {"direction": d, "sample": sp, "weight": weight, "on_screen": on_screen,
-           "in_front": in_front}
+    tx, ty = np.floor(safe_x), np.floor(safe_y)
+    out = {"weight": weight, "on_screen": on_screen}
     if interpolate or details:
-        z_lin = np.where(on_screen, _stored_z_linear(z_window, safe_x, safe_y), np.nan)
+        if z_padded is None:
+            z_padded = _pad_edges(z_window)
+        z_lin = np.where(on_screen, _stored_z_linear(z_padded, safe_x, safe_y), np.nan)
     if not interpolate or details:
-        z_near = np.where(on_screen, _stored_z_nearest(z_window, safe_x, safe_y), np.nan)
+        index = ty.astype(np.int32) * w + tx.astype(np.int32)
+        z_near = np.where(on_screen, z_window.ravel()[index], np.nan)
     z = z_lin if interpolate else z_near
     # on a camera-facing surface a sample in the pixel's own texel is never blocked (the
     # surface stored there is p itself; see shaders/ssao.glsl)
     front = ((n[:, 0] * p[:, 0] + n[:, 1] * p[:, 1]) + n[:, 2] * p[:, 2]) < 0
-    own_texel = (np.floor(safe_x) == own[:, None, 0]) & (np.floor(safe_y) == own[:, None, 1])
-    own_texel &= front[:, None]
-    out["own_texel"] = on_screen & own_texel
+    own_texel = (tx == own[:, None, 0]) & (ty == own[:, None, 1]) & front[:, None] & on_screen
     with np.errstate(invalid="ignore"):
         out["blocked"] = on_screen & ~own_texel & (z < 0) & (sz < z)
     if details:
-        out.update(clip=np.stack(clip, axis=-1), window=np.stack([px, py], axis=-1),
-                   stored_z_nearest=z_near, stored_z_linear=z_lin, tangent=t, bitangent=bt)
+        out.update(
+            direction=np.stack(d, axis=-1), sample=np.stack(sp, axis=-1),
+            clip=np.stack([clip[i] for i in range(4)], axis=-1), in_front=in_front,
+            window=np.stack([px, py], axis=-1), own_texel=own_texel,
+            stored_z_nearest=z_near, stored_z_linear=z_lin,
+            tangent=t, bitangent=bt,
+        )
     return out
 
 
@@ -131,7 +146,7 @@ def ssao_reference(
 
     Any number of rays (the converged reference uses thousands); pixels go in chunks of
     about two million samples. ``progress(done, total)`` is called with covered pixels
-    after each chunk; ``cancel`` (see gl.progress) raises Cancelled between chunks.
+    after each chunk; ``cancel`` (see gl.progress) raises CancelledError between chunks.
     """
     position = np.asarray(position, dtype=_F)
     normal = np.asarray(normal, dtype=_F)
@@ -139,13 +154,14 @@ def ssao_reference(
     visibility = np.ones((h, w), dtype=_F)
     rows, cols = np.nonzero(covered_pixels(position, normal))
     z_window = _window_z(position)
+    z_padded = _pad_edges(z_window) if interpolate else None
     step = max(1, _CHUNK_SAMPLES // max(1, len(rays)))
     for start in range(0, len(rows), step):
         check_cancel(cancel)
         r, c = rows[start:start + step], cols[start:start + step]
         own = np.stack([c, h - 1 - r], axis=1).astype(_F)
         s = _trace(position[r, c], normal[r, c], own, rays, radius, projection, z_window,
-                   interpolate)
+                   interpolate, z_padded=z_padded)
         visibility[r, c] = visibility_from_samples(s["blocked"], s["weight"], cosine)
         if progress is not None:
             progress(start + len(r), len(rows))

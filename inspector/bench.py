@@ -210,32 +210,42 @@ def run_bench(ctx, scene, config: BenchConfig, *, progress: StageProgress | None
             }
         records = []
         settings_progress = stage("settings")
-        for index, s in enumerate(settings):
+        steps, done = len(settings) * (1 + config.repeat), 0
+        for s in settings:  # untimed: the warm-up run, whose visibility gives the errors
             check_cancel(cancel)
             pipeline.settings = s
-            pipeline.render(("final",), force=True)  # warm-up run, not timed
+            pipeline.render(("final",), force=True)
             visibility = pipeline.read("visibility")
-            ssao_ms, frame_ms = [], []
-            for _ in range(config.repeat):
-                report = pipeline.render(("final",), force=True)
-                ssao_ms.append(report.ms("ssao"))
-                frame_ms.append(report.total_ms)
             record = {
                 "rays": s.ray_count, "distribution": s.distribution, "radius": s.radius,
-                "cosine": s.cosine, "interpolate": s.interpolate,
-                "ssao_ms": statistics.median(ssao_ms), "frame_ms": statistics.median(frame_ms),
-                "seed": s.seed,
+                "cosine": s.cosine, "interpolate": s.interpolate, "seed": s.seed,
+                "ssao_ms_runs": [], "frame_ms_runs": [],
             }
             for name, ref in (("converged", converged), ("raytraced", raytraced)):
                 if ref is None:
                     record.update({f"{k}_{name}": None for k in ("rmse", "bias", "p99", "max")})
                 else:
                     record.update(error_stats(visibility, ref, mask).as_dict(f"_{name}"))
-            record["ssao_ms_runs"] = ssao_ms
-            record["frame_ms_runs"] = frame_ms
             records.append(record)
+            done += 1
             if settings_progress is not None:
-                settings_progress(index + 1, len(settings))
+                settings_progress(done, steps)
+        # Timed runs go round the settings K times rather than K times per setting: a
+        # slow spell of a shared machine then spreads over all settings instead of
+        # making one of them look slow; the median of each setting's K runs is kept.
+        for _ in range(config.repeat):
+            for s, record in zip(settings, records, strict=True):
+                check_cancel(cancel)
+                pipeline.settings = s
+                report = pipeline.render(("final",), force=True)
+                record["ssao_ms_runs"].append(report.ms("ssao"))
+                record["frame_ms_runs"].append(report.total_ms)
+                done += 1
+                if settings_progress is not None:
+                    settings_progress(done, steps)
+        for record in records:
+            record["ssao_ms"] = statistics.median(record["ssao_ms_runs"])
+            record["frame_ms"] = statistics.median(record["frame_ms_runs"])
     finally:
         pipeline.release()
     for name in ("converged", "raytraced"):
@@ -439,7 +449,7 @@ class _TqdmStages:
 
         if stage != self.stage:
             self.close()
-            unit = "setting" if stage == "settings" else "px"
+            unit = "run" if stage == "settings" else "px"
             self.stage, self.bar = stage, tqdm(total=total, desc=stage, unit=unit,
                                                file=sys.stderr, leave=True)
         self.bar.update(done - self.bar.n)

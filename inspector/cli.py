@@ -99,6 +99,10 @@ def build_parser() -> argparse.ArgumentParser:
     from .bench import add_bench_parser
 
     add_bench_parser(sub)
+    from .launch import add_gui_arguments
+
+    gui = sub.add_parser("gui", help="open the inspector window (the default command)")
+    add_gui_arguments(gui, parse_size, parse_rays, parse_radius)
     return parser
 
 
@@ -188,7 +192,11 @@ def main(argv: list[str] | None = None) -> int:
     argv = sys.argv[1:] if argv is None else argv
     parser = build_parser()
     try:
-        args = parser.parse_args(argv)
+        args = parser.parse_args(argv or ["gui"])  # no command at all: the window
+        if args.command == "gui":
+            from .launch import run_gui
+
+            return run_gui(args)
         if args.command == "render":
             return run_render(args)
         if args.command == "bench":

@@ -8,6 +8,7 @@ which smooths the lines.
 
 from __future__ import annotations
 
+import itertools
 import math
 from dataclasses import dataclass, field
 
@@ -120,7 +121,7 @@ def _panel(image, draw, box, title, series, xlabel, ylabel) -> None:
                    for x, y, on in zip(sr.x, sr.y, sr.front or [False] * len(sr.x), strict=True)
                    if on and x is not None and y is not None and x > 0 and y > 0)
     # the staircase: the least error reachable within a time
-    for (xa, ya), (xb, yb) in zip(front, front[1:], strict=False):
+    for (xa, ya), (xb, yb) in itertools.pairwise(front):
         pa, pc, pb = to_px(xa, ya), to_px(xb, ya), to_px(xb, yb)
         draw.line((*pa, *pc), fill=_FRONT, width=5 * s)
         draw.line((*pc, *pb), fill=_FRONT, width=5 * s)

@@ -50,6 +50,18 @@ MARKER_COLORS = {
 SELECTION_COLOR = QColor(255, 215, 0)
 
 
+def collect_garbage(ctx: moderngl.Context) -> int:
+    """Release the GL objects whose Python side was collected (gc_mode "context_gc").
+
+    moderngl also queues objects that were released explicitly before they were collected;
+    releasing those a second time raises, so they are dropped first.
+    """
+    queued = [obj for obj in ctx.objects if not isinstance(obj, moderngl.InvalidObject)]
+    ctx.objects.clear()
+    ctx.objects.extend(queued)
+    return ctx.gc()
+
+
 class MarkerOverlay(QWidget):
     """Sample markers and the selection cross, painted over the GL picture by QPainter
     (a child widget, so no GL state is shared with the pipeline)."""
@@ -195,7 +207,7 @@ class Viewport(QOpenGLWidget):
             self.pipeline.release()
             self.released_pipelines.append(self.pipeline)
             if self.ctx is not None:
-                self.ctx.gc()
+                collect_garbage(self.ctx)
         finally:
             self.pipeline = None
             self.ctx = None
@@ -218,17 +230,9 @@ class Viewport(QOpenGLWidget):
         start = time.perf_counter()
         ctx, pipeline, state = self.ctx, self.pipeline, self.state
         screen = ctx.detect_framebuffer(self.defaultFramebufferObject())
-        if pipeline.scene is not state.scene:
-            pipeline.scene = state.scene
-        pipeline.camera = state.camera
-        pipeline.settings = state.settings
         self.framebuffer_size = screen.size
-        pipeline.resize(self._target_size(screen.size))
+        report = self._render(self.outputs())
         size = pipeline.size
-        report = pipeline.render(self.outputs())
-        if report.ran:
-            self._version += 1
-            self._cache = {}
         available = self._available(report)
         shown = state.buffer
         mapping = {"lut": self._lut, "palette": self._palette}
@@ -239,6 +243,7 @@ class Viewport(QOpenGLWidget):
         else:
             rect = fit_rect(size, screen.size)
         pipeline.present(screen, shown, rect, **mapping)
+        collect_garbage(ctx)
         ctx.finish()
         error = ctx.error
         if error != "GL_NO_ERROR":
@@ -258,6 +263,36 @@ class Viewport(QOpenGLWidget):
         if not self._announce_pending:
             self._announce_pending = True
             QTimer.singleShot(0, self._announce)
+
+    def _render(self, outputs: Iterable[str]):
+        """Bring the pipeline to the state and render (the context is current)."""
+        pipeline, state = self.pipeline, self.state
+        if pipeline.scene is not state.scene:
+            pipeline.scene = state.scene
+        pipeline.camera = state.camera
+        pipeline.settings = state.settings
+        pipeline.resize(self._target_size(self.framebuffer_size))
+        report = pipeline.render(tuple(outputs))
+        if report.ran:
+            self._version += 1
+            self._cache = {}
+        return report
+
+    def read_now(self, names: Iterable[str]) -> dict[str, np.ndarray]:
+        """Render what ``names`` need for the current state and read them back, outside a
+        paint (saving an image of a buffer the viewport does not show)."""
+        if self.pipeline is None:
+            raise RuntimeError(self.failure or "the viewport has no GL context yet")
+        names = list(names)
+        self.makeCurrent()
+        try:
+            report = self._render(names)
+            data = {name: self._read_buffer(name, current=True) for name in names}
+        finally:
+            self.doneCurrent()
+        if report.ran:
+            self.update()  # the frame on screen is no longer the latest
+        return data
 
     def _available(self, report) -> frozenset[str]:
         pipeline = self.pipeline

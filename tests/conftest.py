@@ -11,6 +11,8 @@ import pytest
 
 ROOT = Path(__file__).resolve().parent.parent
 MESHES = ROOT / "scenes" / "meshes"
+# the window tests' fixtures (Xvfb, a temporary QSettings file)
+pytest_plugins = ["tests.gui_fixtures"]
 
 
 @pytest.fixture(scope="session")

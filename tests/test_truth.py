@@ -11,7 +11,7 @@ import trimesh
 
 from gl.camera import Camera
 from gl.geometry import plane, triangle_corners
-from gl.progress import Cancelled
+from gl.progress import CancelledError
 from gl.rays import hemisphere_rays
 from gl.reference import covered_pixels
 from gl.scene import Material, Scene, SceneObject, euler_matrix
@@ -166,7 +166,7 @@ def test_far_from_the_origin_the_answers_hold():
     # the same rays against the same geometry: only rays grazing the wall's edge or
     # within the origin offset of it could flip, one flip is 1/K
     assert np.abs(far - near).max() <= 2.0 / len(rays)
-    open_floor = _truth(scene, [(-2.0, 0.0, 1.0) + shift], UP, R_WALL, rays, True,
+    open_floor = _truth(scene, [np.array([-2.0, 0.0, 1.0]) + shift], UP, R_WALL, rays, True,
                         camera=camera)
     np.testing.assert_array_equal(open_floor, 1.0)
 
@@ -177,7 +177,9 @@ def test_background_and_invalid_normals_stay_visible():
     position[0, 1] = 0.0  # background
     normal[0, 2] = 0.0  # no usable normal
     vis = raytraced_visibility(scene, CAMERA, position, normal, 0.5, 64)
-    assert vis[0, 0] == 0.0 and vis[0, 1] == 1.0 and vis[0, 2] == 1.0
+    assert vis[0, 0] == 0.0
+    assert vis[0, 1] == 1.0
+    assert vis[0, 2] == 1.0
 
 
 # --- progress, cancel, backends ------------------------------------------------------------
@@ -211,19 +213,20 @@ def test_cancel_stops_the_truth_in_a_worker_thread():
             _truth(scene, _many_points(), UP, R_WALL, 256, True, batch_rays=256 * 50,
                    progress=on_progress, cancel=cancel)
             outcome.append("finished")
-        except Cancelled:
+        except CancelledError:
             outcome.append("cancelled")
 
     worker = threading.Thread(target=work)
     worker.start()
     worker.join(timeout=60)
-    assert outcome == ["cancelled"] and seen == [50]
+    assert outcome == ["cancelled"]
+    assert seen == [50]
 
 
 def test_cancel_accepts_a_callable_and_stops_the_converged_reference():
     position, normal = _buffers(CAMERA, _many_points(), UP)
     projection = CAMERA.projection(1.0)
-    with pytest.raises(Cancelled):
+    with pytest.raises(CancelledError):
         converged_visibility(position, normal, projection, 0.3, cancel=lambda: True)
 
 
@@ -314,7 +317,8 @@ def test_error_falls_as_rays_grow_and_low_discrepancy_beats_random(make_pipeline
     for distribution, e in errors.items():
         # 4x the rays: random error should halve (N^-1/2), low-discrepancy error fall
         # further (measured 0.5 and 0.36-0.4); asking for 0.75 leaves room, not doubt
-        assert e[1] < 0.75 * e[0] and e[2] < 0.75 * e[1], (distribution, e)
+        assert e[1] < 0.75 * e[0], (distribution, e)
+        assert e[2] < 0.75 * e[1], (distribution, e)
     for distribution in ("hammersley", "fibonacci"):
         for i in (1, 2):  # 32 and 128 rays; measured ratio to random 0.4-0.5
             assert errors[distribution][i] < 0.7 * errors["uniform"][i], errors

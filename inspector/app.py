@@ -1,0 +1,543 @@
+"""The main window: the viewport in the middle, the docks around it, the keys, the status
+bar, opening scenes (file dialog, drag and drop, a worker thread) and QSettings.
+
+The window wires parts together; it owns no GL object (the viewport's pipeline does) and
+no SSAO state (InspectorState does).
+"""
+
+from __future__ import annotations
+
+import logging
+import os
+from collections.abc import Callable
+from dataclasses import dataclass, fields
+from pathlib import Path
+
+from PIL import Image
+from PySide6.QtCore import QByteArray, QSettings, Qt, QTimer
+from PySide6.QtGui import QAction, QKeySequence
+from PySide6.QtWidgets import (
+    QApplication,
+    QDialog,
+    QDialogButtonBox,
+    QDockWidget,
+    QFileDialog,
+    QLabel,
+    QMainWindow,
+    QMessageBox,
+    QProgressBar,
+    QVBoxLayout,
+    QWidget,
+)
+
+from gl.resources import default_scene_path, scene_dir
+from gl.scene import MESH_SUFFIXES, Scene
+from gl.settings import SSAOSettings
+
+from .display import BUFFERS, to_rgb8
+from .docks.controls import ControlsDock, size_label
+from .docks.gbuffers import GBufferDock
+from .docks.hemisphere import HemisphereDock
+from .docks.pixel_inspector import PixelInspectorDock
+from .export import write_csv, write_json
+from .frame import Frame, StaleFrame
+from .loader import SceneLoader
+from .probe import PROBE_BUFFERS, PixelProbe, Probe
+from .state import BUFFER_KEYS, RADIUS_STEP, RAY_STEP, InspectorState, initial_settings
+from .viewport import Viewport
+
+log = logging.getLogger(__name__)
+
+ORGANIZATION = "ssao-inspector"
+APPLICATION = "SSAO Inspector"
+SETTINGS_ENV = "SSAO_INSPECTOR_SETTINGS"  # an .ini file to use instead of the user's
+LAYOUT_VERSION = 1
+SCENE_FILTER = "Scenes and meshes (*.toml {});;All files (*)".format(
+    " ".join(f"*{s}" for s in MESH_SUFFIXES))
+# The settings that persist (SSAO itself always starts off: the `s` key's contract).
+PERSISTED_SETTINGS = ("radius", "ray_count", "distribution", "seed", "cosine", "interpolate")
+
+
+def open_settings() -> QSettings:
+    """The inspector's QSettings: the file named by $SSAO_INSPECTOR_SETTINGS (tests point
+    it at a temporary folder) or the user's, as an .ini file."""
+    path = os.environ.get(SETTINGS_ENV)
+    if path:
+        return QSettings(path, QSettings.Format.IniFormat)
+    return QSettings(QSettings.Format.IniFormat, QSettings.Scope.UserScope, ORGANIZATION,
+                     APPLICATION)
+
+
+@dataclass(frozen=True)
+class KeyBinding:
+    shortcut: str  # QKeySequence text
+    label: str  # as the help shows it
+    help: str
+    run: Callable[[MainWindow], None]
+
+
+def _buffer_binding(key: str, name: str) -> KeyBinding:
+    what = {"visibility": "the SSAO (visibility) buffer alone", "final": "the final image"}
+    return KeyBinding(key, key, f"show {what.get(name, name)}",
+                      lambda w, name=name: w.state.set_buffer(name))
+
+
+KEY_BINDINGS = (
+    KeyBinding("S", "s", "SSAO on / off (off at start)", lambda w: w.state.toggle_ssao()),
+    KeyBinding("R", "r", f"decrease the radius by {RADIUS_STEP}",
+               lambda w: w.state.step_radius(-1)),
+    KeyBinding("Shift+R", "R", f"increase the radius by {RADIUS_STEP}",
+               lambda w: w.state.step_radius(+1)),
+    KeyBinding("E", "e", f"{RAY_STEP} ray fewer, and a new ray set",
+               lambda w: w.state.step_ray_count(-1)),
+    KeyBinding("Shift+E", "E", f"{RAY_STEP} ray more, and a new ray set",
+               lambda w: w.state.step_ray_count(+1)),
+    *(_buffer_binding(k, BUFFER_KEYS[k]) for k in "123456"),
+    _buffer_binding("0", "final"),
+    KeyBinding("Home", "Home", "reset the camera", lambda w: w.state.reset_camera()),
+)
+OTHER_KEYS = (
+    ("arrow keys", "move the selected pixel by one pixel (viewport focused)"),
+    ("Esc", "clear the selection"),
+    ("left drag", "orbit"),
+    ("right / middle drag, shift + left drag", "pan"),
+    ("wheel", "zoom"),
+    ("left click", "select a pixel (viewport or a G-buffer view)"),
+    ("double click a G-buffer view", "show that buffer in the viewport"),
+    ("Ctrl+O, or drop a file", "open a scene (.toml) or a mesh"),
+    ("F1", "this help"),
+)
+
+
+def help_html() -> str:
+    rows = [(b.label, b.help) for b in KEY_BINDINGS] + list(OTHER_KEYS)
+    body = "".join(f"<tr><td><b>{k}</b>&nbsp;&nbsp;</td><td>{v}</td></tr>" for k, v in rows)
+    return f"<h3>SSAO Inspector: keys and mouse</h3><table>{body}</table>"
+
+
+class HelpDialog(QDialog):
+    def __init__(self, parent: QWidget | None = None):
+        super().__init__(parent)
+        self.setWindowTitle("SSAO Inspector keys")
+        layout = QVBoxLayout(self)
+        self.text = QLabel(help_html())
+        self.text.setTextFormat(Qt.TextFormat.RichText)
+        layout.addWidget(self.text)
+        buttons = QDialogButtonBox(QDialogButtonBox.StandardButton.Close)
+        buttons.rejected.connect(self.close)
+        layout.addWidget(buttons)
+
+
+def _write_png(path: Path, rgb) -> None:
+    """Through a temporary file in the same folder, so a failed write leaves no half file."""
+    tmp = path.with_name(f".{path.stem}.tmp.png")
+    try:
+        Image.fromarray(rgb).save(tmp, format="PNG")
+        os.replace(tmp, path)
+    except BaseException:
+        tmp.unlink(missing_ok=True)
+        raise
+
+
+class MainWindow(QMainWindow):
+    def __init__(self, scene: Scene, settings: SSAOSettings | None = None, *,
+                 persist: bool = True, restore: bool = True, parent: QWidget | None = None):
+        super().__init__(parent)
+        self.persist = persist
+        self.state = InspectorState(scene, settings or initial_settings(), self)
+        self.viewport = Viewport(self.state)
+        self.setCentralWidget(self.viewport)
+        self.probe = PixelProbe(self.state, self)
+        self.loader = SceneLoader(self)
+        self.output_folder = Path.cwd() / "out"
+        self.last_error: str | None = None
+        self.last_saved: list[Path] = []
+        self._error_box: QMessageBox | None = None
+        self._help: HelpDialog | None = None
+        self._closed = False
+
+        self.controls = ControlsDock(self.state, self)
+        self.hemisphere = HemisphereDock(self)
+        self.gbuffers = GBufferDock(self)
+        self.inspector = PixelInspectorDock(self)
+        self.addDockWidget(Qt.DockWidgetArea.LeftDockWidgetArea, self.controls)
+        self.addDockWidget(Qt.DockWidgetArea.RightDockWidgetArea, self.hemisphere)
+        self.addDockWidget(Qt.DockWidgetArea.BottomDockWidgetArea, self.gbuffers)
+        self.addDockWidget(Qt.DockWidgetArea.BottomDockWidgetArea, self.inspector)
+        self.splitDockWidget(self.gbuffers, self.inspector, Qt.Orientation.Horizontal)
+        self.resizeDocks([self.controls, self.hemisphere], [290, 380], Qt.Orientation.Horizontal)
+        self.resizeDocks([self.gbuffers, self.inspector], [620, 880], Qt.Orientation.Horizontal)
+        self.resizeDocks([self.gbuffers], [340], Qt.Orientation.Vertical)
+        movable = QDockWidget.DockWidgetFeature
+        for dock in self.docks:
+            dock.setFeatures(movable.DockWidgetMovable | movable.DockWidgetClosable
+                             | movable.DockWidgetFloatable)
+
+        self._build_status_bar()
+        self._build_menus()
+        self._connect()
+        self.setAcceptDrops(True)
+        self.resize(1600, 1000)
+        self._on_scene_changed()
+        self._on_settings_changed()
+        if restore and persist:
+            self.restore_settings()
+
+    @property
+    def docks(self):
+        return (self.controls, self.hemisphere, self.gbuffers, self.inspector)
+
+    # --- building ----------------------------------------------------------------------------
+    def _build_status_bar(self) -> None:
+        bar = self.statusBar()
+        self.passes_label = QLabel()
+        self.hover_label = QLabel()
+        self.params_label = QLabel()
+        self.fps_label = QLabel()
+        self.progress = QProgressBar()
+        self.progress.setRange(0, 0)  # loading has no measurable progress: busy
+        self.progress.setMaximumWidth(160)
+        self.progress.setFormat("loading…")
+        self.progress.hide()
+        bar.addWidget(self.passes_label, 1)
+        bar.addWidget(self.hover_label)
+        bar.addPermanentWidget(self.params_label)
+        bar.addPermanentWidget(self.fps_label)
+        bar.addPermanentWidget(self.progress)
+
+    def _build_menus(self) -> None:
+        file_menu = self.menuBar().addMenu("&File")
+        self.open_action = QAction("&Open scene or mesh…", self)
+        self.open_action.setShortcut(QKeySequence.StandardKey.Open)
+        self.open_action.triggered.connect(self.open_scene_dialog)
+        file_menu.addAction(self.open_action)
+        for text, slot in (("Save &viewport image", self.save_viewport_image),
+                           ("Save &SSAO buffer", self.save_visibility_image),
+                           ("Choose the image &folder…", self.choose_output_folder)):
+            action = QAction(text, self)
+            action.triggered.connect(lambda _=False, slot=slot: slot())
+            file_menu.addAction(action)
+        file_menu.addSeparator()
+        quit_action = QAction("&Quit", self)
+        quit_action.setShortcut(QKeySequence.StandardKey.Quit)
+        quit_action.triggered.connect(self.close)
+        file_menu.addAction(quit_action)
+
+        view_menu = self.menuBar().addMenu("&SSAO")
+        self.key_actions: dict[str, QAction] = {}
+        for binding in KEY_BINDINGS:
+            action = QAction(binding.help, self)
+            action.setShortcut(QKeySequence(binding.shortcut))
+            action.setShortcutContext(Qt.ShortcutContext.WindowShortcut)
+            action.triggered.connect(lambda _=False, b=binding: b.run(self))
+            view_menu.addAction(action)
+            self.key_actions[binding.shortcut] = action
+        docks_menu = self.menuBar().addMenu("&Docks")
+        for dock in self.docks:
+            docks_menu.addAction(dock.toggleViewAction())
+        help_menu = self.menuBar().addMenu("&Help")
+        help_action = QAction("&Keys…", self)
+        help_action.setShortcut(QKeySequence.StandardKey.HelpContents)
+        help_action.triggered.connect(self.show_help)
+        help_menu.addAction(help_action)
+
+    def _connect(self) -> None:
+        state, viewport = self.state, self.viewport
+        viewport.frame_rendered.connect(self._on_frame)
+        viewport.gl_failed.connect(self.show_error)
+        viewport.hovered.connect(self._on_hovered)
+        state.scene_changed.connect(self._on_scene_changed)
+        state.settings_changed.connect(self._on_settings_changed)
+        state.buffer_changed.connect(self._on_settings_changed)
+        state.selection_changed.connect(self._on_selection_changed)
+        self.probe.probed.connect(self._on_probed)
+        self.loader.loaded.connect(self._on_scene_loaded)
+        self.loader.failed.connect(self._on_scene_failed)
+        self.loader.busy_changed.connect(self.progress.setVisible)
+        self.gbuffers.pixel_clicked.connect(lambda c, r: state.select_pixel((c, r)))
+        self.gbuffers.buffer_chosen.connect(state.set_buffer)
+        self.gbuffers.visibilityChanged.connect(self._on_gbuffers_visible)
+        self.inspector.export_requested.connect(self.export_dialog)
+        self.inspector.clear_requested.connect(lambda: state.select_pixel(None))
+        self.controls.render_size_chosen.connect(self.set_render_size)
+        self.controls.save_viewport_requested.connect(self.save_viewport_image)
+        self.controls.save_visibility_requested.connect(self.save_visibility_image)
+        self.controls.reset_camera_requested.connect(state.reset_camera)
+        viewport.want("gbuffers", BUFFERS)
+
+    # --- reacting ----------------------------------------------------------------------------
+    def _on_frame(self, frame: Frame) -> None:
+        report = frame.report
+        if report.ran:  # a frame that only re-presented keeps the last account
+            ran = " · ".join(f"{t.name} {t.ms:.1f} ms" for t in report.ran)
+            reused = ", ".join(report.reused) or "—"
+            self.passes_label.setText(f"ran: {ran} | reused: {reused}")
+            self.passes_label.setToolTip(report.summary())
+            self.fps_label.setText(f"{1000.0 / frame.frame_ms:.1f} fps "
+                                   f"({frame.frame_ms:.0f} ms/frame)")
+        w, h = frame.size
+        self._on_settings_changed(size=(w, h))
+        self.hemisphere.set_rays(frame.rays, frame.settings.distribution)
+        self.gbuffers.on_frame(frame)
+        self.probe.on_frame(frame)
+
+    def _on_settings_changed(self, size: tuple[int, int] | None = None) -> None:
+        s = self.state.settings
+        if size is None and self.viewport.frame is not None:
+            size = self.viewport.frame.size
+        text = (f"SSAO {'on' if s.enabled else 'off'} · radius {s.radius:g} · "
+                f"{s.ray_count} rays ({s.distribution}, seed {s.seed}) · "
+                f"{'cosine' if s.cosine else 'unweighted'} · "
+                f"{'linear' if s.interpolate else 'nearest'} z · showing {self.state.buffer}")
+        if size is not None:
+            text += f" · {size[0]}×{size[1]}"
+        self.params_label.setText(text)
+
+    def _on_scene_changed(self) -> None:
+        scene = self.state.scene
+        self.setWindowTitle(f"SSAO Inspector — {scene.name}")
+
+    def _on_selection_changed(self) -> None:
+        pixel = self.state.selected_pixel
+        self.viewport.want("probe", PROBE_BUFFERS if pixel is not None else ())
+        self.gbuffers.set_selection(pixel)
+        if pixel is None:
+            self.viewport.overlay.set_markers([], None)
+
+    def _on_probed(self, probe: Probe | None) -> None:
+        self.inspector.set_probe(probe)
+        self.hemisphere.set_probe(probe)
+        if probe is None:
+            self.viewport.overlay.set_markers([], self.state.selected_pixel)
+            return
+        i = probe.inspection
+        markers = [(int(c), int(r), str(k)) for (c, r), k in zip(i.texel, probe.kinds, strict=True)
+                   if c >= 0]
+        self.viewport.overlay.set_markers(markers, probe.pixel)
+
+    def _on_gbuffers_visible(self, visible: bool) -> None:
+        self.viewport.want("gbuffers", BUFFERS if visible else ())
+
+    def _on_hovered(self, pixel) -> None:
+        self.hover_label.setText("" if pixel is None else f"pixel ({pixel[0]}, {pixel[1]})")
+
+    # --- scenes ------------------------------------------------------------------------------
+    def open_scene_dialog(self) -> None:
+        start = str(self.state.scene_path.parent if self.state.scene_path else scene_dir())
+        path, _ = QFileDialog.getOpenFileName(self, "Open a scene or a mesh", start, SCENE_FILTER)
+        if path:
+            self.load_scene(path)
+
+    def load_scene(self, path: Path | str) -> None:
+        """Load in the worker thread; the current scene stays until the new one is ready."""
+        self.statusBar().showMessage(f"loading {path} …")
+        self.loader.load(path)
+
+    def _on_scene_loaded(self, scene: Scene, path: str) -> None:
+        self.state.set_scene(scene)
+        self.statusBar().showMessage(
+            f"loaded {path}: {scene.triangle_count} triangles", 5000)
+
+    def _on_scene_failed(self, message: str, path: str) -> None:
+        self.show_error(f"{message} (the current scene stays)")
+
+    def dragEnterEvent(self, event) -> None:  # noqa: N802 (Qt's name)
+        if any(url.isLocalFile() for url in event.mimeData().urls()):
+            event.acceptProposedAction()
+
+    def dropEvent(self, event) -> None:  # noqa: N802 (Qt's name)
+        paths = [url.toLocalFile() for url in event.mimeData().urls() if url.isLocalFile()]
+        if paths:
+            event.acceptProposedAction()
+            self.load_scene(paths[0])
+
+    def show_error(self, message: str) -> None:
+        """A one-line message in the status bar and a (non-blocking) message box."""
+        self.last_error = message
+        log.warning("%s", message)
+        self.statusBar().showMessage(message, 15000)
+        if self._error_box is None:
+            self._error_box = QMessageBox(QMessageBox.Icon.Warning, "SSAO Inspector", "",
+                                          QMessageBox.StandardButton.Ok, self)
+            self._error_box.setWindowModality(Qt.WindowModality.WindowModal)
+        self._error_box.setText(message)
+        self._error_box.open()
+
+    # --- view --------------------------------------------------------------------------------
+    def set_render_size(self, size: tuple[int, int] | None) -> None:
+        self.viewport.set_render_size(size)
+        self.controls.show_render_size(size)
+        self.state.select_pixel(None)
+
+    def show_help(self) -> None:
+        if self._help is None:
+            self._help = HelpDialog(self)
+        self._help.show()
+        self._help.raise_()
+
+    # --- saving ------------------------------------------------------------------------------
+    def _picture(self, name: str):
+        frame = self.viewport.frame
+        if frame is None:
+            raise RuntimeError("nothing has been rendered yet")
+        data = self.viewport.read_now([name, "position"])
+        foreground = data["position"][..., 2] != 0
+        return to_rgb8(name, data[name], foreground, frame.camera.near, frame.camera.far)
+
+    def _save(self, name: str, folder: Path | str | None) -> Path | None:
+        folder = Path(folder) if folder is not None else self.output_folder
+        path = folder / f"{name}_{self.state.settings.tag}.png"
+        try:
+            folder.mkdir(parents=True, exist_ok=True)
+            _write_png(path, self._picture(name))
+        except (OSError, RuntimeError, StaleFrame) as exc:
+            self.show_error(f"cannot save {path}: {exc}")
+            return None
+        self.last_saved = [path]
+        self.statusBar().showMessage(f"wrote {path}", 8000)
+        return path
+
+    def save_viewport_image(self, folder: Path | str | None = None) -> Path | None:
+        """The buffer shown, as ``render`` names it: final_radius0_1_rays64.png."""
+        return self._save(self.state.buffer, folder)
+
+    def save_visibility_image(self, folder: Path | str | None = None) -> Path | None:
+        """The SSAO buffer: visibility_radius0_05_rays50.png."""
+        return self._save("visibility", folder)
+
+    def choose_output_folder(self) -> None:
+        folder = QFileDialog.getExistingDirectory(self, "Folder for images",
+                                                  str(self.output_folder))
+        if folder:
+            self.output_folder = Path(folder)
+
+    def export_dialog(self, kind: str) -> None:
+        probe = self.probe.probe
+        if probe is None:
+            return
+        c, r = probe.pixel
+        suggestion = str(self.output_folder / f"pixel_{c}_{r}_{probe.settings.tag}.{kind}")
+        path, _ = QFileDialog.getSaveFileName(self, f"Export the samples as {kind.upper()}",
+                                              suggestion, f"{kind.upper()} (*.{kind})")
+        if path:
+            self.export_samples(path, kind)
+
+    def export_samples(self, path: Path | str, kind: str | None = None) -> Path | None:
+        probe = self.probe.probe
+        if probe is None:
+            return None
+        path = Path(path)
+        kind = kind or path.suffix.lstrip(".").lower()
+        try:
+            if kind == "csv":
+                write_csv(path, probe)
+            elif kind == "json":
+                write_json(path, probe, self.state.scene.name)
+            else:
+                raise ValueError(f"unknown export format {kind!r} (csv or json)")
+        except (OSError, ValueError) as exc:
+            self.show_error(f"cannot export {path}: {exc}")
+            return None
+        self.statusBar().showMessage(f"wrote {path}", 8000)
+        return path
+
+    # --- persistence ---------------------------------------------------------------------------
+    def save_settings(self) -> None:
+        q = open_settings()
+        q.setValue("window/geometry", self.saveGeometry())
+        q.setValue("window/state", self.saveState(LAYOUT_VERSION))
+        path = self.state.scene_path
+        q.setValue("scene/path", str(path) if path else "")
+        s = self.state.settings
+        for name in PERSISTED_SETTINGS:
+            q.setValue(f"ssao/{name}", getattr(s, name))
+        q.setValue("view/buffer", self.state.buffer)
+        q.setValue("view/render_size", size_label(self.viewport.render_size))
+        q.setValue("output/folder", str(self.output_folder))
+        q.sync()
+
+    def restore_settings(self) -> None:
+        """Layout, parameters and the last scene (loaded in the worker) from QSettings;
+        anything unreadable falls back to its default."""
+        q = open_settings()
+        geometry, layout = q.value("window/geometry"), q.value("window/state")
+        if isinstance(geometry, QByteArray):
+            self.restoreGeometry(geometry)
+        if isinstance(layout, QByteArray):
+            self.restoreState(layout, LAYOUT_VERSION)
+        types = {f.name: f.type for f in fields(SSAOSettings)}
+        changes = {}
+        for name in PERSISTED_SETTINGS:
+            value = q.value(f"ssao/{name}")
+            if value is None:
+                continue
+            kind = {"float": float, "int": int, "bool": bool, "str": str}[types[name]]
+            try:
+                if kind is bool:
+                    value = value if isinstance(value, bool) else str(value).lower() == "true"
+                else:
+                    value = kind(value)
+            except (TypeError, ValueError):
+                continue
+            changes[name] = value
+        try:
+            self.state.update_settings(**changes)
+        except ValueError as exc:
+            log.warning("ignoring saved SSAO settings: %s", exc)
+        buffer = q.value("view/buffer")
+        if isinstance(buffer, str):
+            try:
+                self.state.set_buffer(buffer)
+            except ValueError:
+                pass
+        size = q.value("view/render_size")
+        if isinstance(size, str) and "×" in size:
+            try:
+                w, h = (int(v) for v in size.split("×"))
+                self.set_render_size((w, h))
+            except ValueError:
+                pass
+        folder = q.value("output/folder")
+        if isinstance(folder, str) and folder:
+            self.output_folder = Path(folder)
+        path = q.value("scene/path")
+        if isinstance(path, str) and path and self.state.scene_path is not None \
+                and Path(path) != self.state.scene_path \
+                and self.state.scene_path == default_scene_path():
+            self.load_scene(path)
+
+    # --- closing -------------------------------------------------------------------------------
+    def closeEvent(self, event) -> None:  # noqa: N802 (Qt's name)
+        if not self._closed:
+            self._closed = True
+            if self.persist:
+                self.save_settings()
+            self.loader.shutdown()
+            self.viewport.release_gl()
+            for box in (self._error_box, self._help):
+                if box is not None:
+                    box.close()
+        super().closeEvent(event)
+
+
+def application(argv: list[str] | None = None) -> QApplication:
+    """The QApplication, made once, with the attribute the docks' GL views need."""
+    app = QApplication.instance()
+    if app is None:
+        QApplication.setAttribute(Qt.ApplicationAttribute.AA_ShareOpenGLContexts)
+        app = QApplication(argv or ["ssao-inspector"])
+        app.setOrganizationName(ORGANIZATION)
+        app.setApplicationName(APPLICATION)
+    return app
+
+
+def process_events_until(predicate: Callable[[], bool], timeout_ms: int) -> bool:
+    """Run the event loop until ``predicate()`` or the timeout; returns ``predicate()``."""
+    from PySide6.QtCore import QElapsedTimer, QEventLoop
+
+    timer = QElapsedTimer()
+    timer.start()
+    app = QApplication.instance()
+    while not predicate() and timer.elapsed() < timeout_ms:
+        app.processEvents(QEventLoop.ProcessEventsFlag.AllEvents, 50)
+    return predicate()

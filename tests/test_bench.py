@@ -1,0 +1,149 @@
+"""The `bench` command: every field in the JSON and CSV, the plot, timing-only mode, the
+Pareto front, and bad input as one line with exit status 2."""
+
+import csv
+import json
+import math
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+from PIL import Image
+
+from inspector.bench import (
+    CSV_FIELDS,
+    RECORD_FIELDS,
+    BenchConfig,
+    pareto_front,
+    run_bench,
+    write_csv,
+    write_json,
+    write_plot,
+)
+from inspector.cli import main
+
+from .conftest import ROOT
+
+TINY = {"size": (64, 48), "rays": (4, 16), "distributions": ("uniform", "fibonacci"),
+        "repeat": 2, "truth_rays": 64, "converged_rays": 256}
+
+
+@pytest.mark.gl
+def test_bench_json_csv_and_plot_hold_every_field(ctx, default_scene, tmp_path):
+    stages = []
+    result = run_bench(ctx, default_scene, BenchConfig(**TINY),
+                       progress=lambda stage, done, total: stages.append((stage, done, total)))
+    paths = {"json": tmp_path / "b.json", "csv": tmp_path / "b.csv", "png": tmp_path / "b.png"}
+    write_json(result, paths["json"])
+    write_csv(result, paths["csv"])
+    write_plot(result, paths["png"])
+
+    data = json.loads(paths["json"].read_text())
+    assert {"machine", "scene", "size", "records"} <= set(data)
+    assert data["machine"]["gl_renderer"]
+    assert data["machine"]["cpu"]
+    assert data["size"] == [64, 48]
+    assert data["scene"]["name"] == "default"
+    assert data["scene"]["triangles"] > 0
+    assert data["references"]["raytraced"]["backend"] == "embree"
+    assert data["references"]["raytraced"]["rays_per_second"] > 0
+    records = data["records"]
+    assert [(r["distribution"], r["rays"]) for r in records] == [
+        ("uniform", 4), ("uniform", 16), ("fibonacci", 4), ("fibonacci", 16)]
+    for r in records:
+        assert set(RECORD_FIELDS) <= set(r)
+        assert r["radius"] == pytest.approx(0.1)
+        assert r["cosine"] is True
+        assert r["interpolate"] is False
+        assert 0 < r["ssao_ms"] <= r["frame_ms"]
+        assert len(r["ssao_ms_runs"]) == 2
+        for key in ("rmse_converged", "rmse_raytraced", "p99_raytraced"):
+            assert 0 < r[key] <= 1, key
+        assert -1 <= r["bias_raytraced"] <= 1
+    # more rays, less sampling error (the same distribution at 4x the count)
+    assert records[1]["rmse_converged"] < records[0]["rmse_converged"]
+    assert records[3]["rmse_converged"] < records[2]["rmse_converged"]
+    assert any(r["pareto_converged"] for r in records)
+
+    with open(paths["csv"], newline="") as f:
+        rows = list(csv.DictReader(f))
+    assert list(rows[0]) == list(CSV_FIELDS)
+    assert len(rows) == 4
+    assert float(rows[0]["rmse_raytraced"]) == pytest.approx(records[0]["rmse_raytraced"])
+
+    image = Image.open(paths["png"])
+    assert image.format == "PNG"
+    assert image.width > 800
+    assert image.height > 300
+    assert np.asarray(image.convert("L")).std() > 5  # something is drawn
+
+    names = list(dict.fromkeys(s for s, _, _ in stages))
+    assert names == ["converged reference", "ray-traced truth", "settings"]
+    assert stages[-1] == ("settings", 12, 12)  # 4 settings, a warm-up and 2 timed runs each
+
+
+@pytest.mark.gl
+def test_no_reference_only_times(ctx, default_scene, tmp_path):
+    config = BenchConfig(**{**TINY, "distributions": ("hammersley",), "references": False})
+    result = run_bench(ctx, default_scene, config)
+    assert result["references"] is None
+    write_json(result, tmp_path / "t.json")
+    for r in json.loads((tmp_path / "t.json").read_text())["records"]:
+        assert r["ssao_ms"] > 0
+        assert r["frame_ms"] > 0
+        assert r["rmse_converged"] is None
+        assert r["rmse_raytraced"] is None
+        assert r["bias_raytraced"] is None
+        assert r["p99_raytraced"] is None
+
+
+def test_pareto_front():
+    points = [(1.0, 0.5), (2.0, 0.2), (2.0, 0.3), (3.0, 0.25), (4.0, 0.1), (0.5, math.nan)]
+    assert pareto_front(points) == [True, True, False, False, True, False]
+    assert pareto_front([(1.0, 0.2), (1.0, 0.2)]) == [True, True]  # ties dominate nothing
+
+
+@pytest.mark.gl
+def test_bench_command_line(tmp_path):
+    # its own process: the command makes its own GL context (one per process)
+    out = tmp_path / "bench.json"
+    result = subprocess.run(
+        [sys.executable, "-m", "inspector", "bench", "--size", "48x32", "--rays", "4,8",
+         "--distributions", "hammersley", "--repeat", "1", "--truth-rays", "32",
+         "--converged-rays", "128", "--json", str(out), "--plot", str(tmp_path / "p.png")],
+        capture_output=True, text=True, cwd=ROOT, timeout=240,
+    )
+    assert result.returncode == 0, result.stderr
+    assert "hammersley" in result.stdout
+    assert "wrote" in result.stdout
+    assert "ray-traced truth" in result.stderr  # the tqdm bars
+    assert len(json.loads(out.read_text())["records"]) == 2
+    assert (tmp_path / "bench.csv").is_file()
+    assert (tmp_path / "p.png").is_file()
+
+
+@pytest.mark.parametrize(("argv", "message"), [
+    (["--rays", "4,abc"], "ray count must be an integer"),
+    (["--rays", "4,200"], "between 1 and 128"),
+    (["--rays", "4,,8"], "comma-separated"),
+    (["--distributions", "uniform,sobol"], "unknown ray distribution"),
+    (["--radius", "-1"], "radius must be a positive"),
+    (["--repeat", "0"], "positive integer"),
+    (["--size", "0x10"], "size must be between"),
+    (["--truth-rays", "0"], "positive integer"),
+    (["--plot", "{tmp}/p.jpg"], "expected a .png"),
+    (["--json", "{tmp}/missing/b.json"], "does not exist"),
+    (["--json", "{tmp}"], "is a folder"),
+    (["--no-reference", "--plot", "{tmp}/p.png"], "--no-reference"),
+    (["{tmp}/no_such_scene.toml"], "no such scene file"),
+])
+def test_bad_input_is_one_line_and_exit_2(argv, message, tmp_path, capsys):
+    # all of these are refused before a GL context is made
+    argv = [a.replace("{tmp}", str(tmp_path)) for a in argv]
+    assert main(["bench", *argv]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1, err
+    assert err.startswith("error: "), err
+    assert message in err, err
+    assert sorted(p.name for p in tmp_path.iterdir()) == []

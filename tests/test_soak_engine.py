@@ -1,0 +1,75 @@
+"""A thousand renders in one process: no GL object outlives its pipeline, the number of
+live objects stays flat, and memory does not grow."""
+
+from dataclasses import replace
+
+import moderngl
+import numpy as np
+import pytest
+
+from gl.pipeline import Pipeline
+from gl.scene import load_scene
+from gl.settings import SSAOSettings
+
+pytestmark = pytest.mark.gl
+
+CREATORS = ("texture", "depth_texture", "framebuffer", "buffer", "program", "vertex_array")
+
+
+@pytest.fixture
+def created(monkeypatch):
+    """Every GL object made through the context during the test."""
+    made = []
+    for name in CREATORS:
+        original = getattr(moderngl.Context, name)
+
+        def record(self, *args, _original=original, **kwargs):
+            obj = _original(self, *args, **kwargs)
+            made.append(obj)
+            return obj
+
+        monkeypatch.setattr(moderngl.Context, name, record)
+    return made
+
+
+def live(objects):
+    return [o for o in objects if type(o.mglo).__name__ != "InvalidObject"]
+
+
+def rss_mb():
+    with open("/proc/self/statm") as f:
+        return int(f.read().split()[1]) * 4096 / 1e6
+
+
+def test_a_thousand_renders_leak_nothing(ctx, created):
+    scenes = [load_scene(), load_scene(load_scene().path.parent / "outlined.toml")]
+    rng = np.random.default_rng(0)
+    live_counts, memory = [], []
+    renders = 0
+    for cycle in range(5):
+        pipeline = Pipeline(ctx, scenes[cycle % 2], SSAOSettings(ray_count=8), (160, 120))
+        for i in range(200):
+            s = pipeline.settings
+            pipeline.settings = replace(
+                s, radius=float(rng.uniform(0.02, 0.3)), enabled=bool(rng.random() > 0.2),
+                interpolate=bool(rng.random() > 0.5), silhouette=bool(rng.random() > 0.5),
+                ray_count=int(rng.integers(1, 33)))
+            if i % 10 == 0:
+                pipeline.camera = pipeline.camera.orbit(float(rng.uniform(-20, 20)), 2.0)
+            if i % 40 == 0:
+                pipeline.resize((int(rng.integers(1, 320)), int(rng.integers(1, 240))))
+            if i % 67 == 0:
+                pipeline.scene = scenes[(cycle + i) % 2]
+            pipeline.render(("final", "visibility") if i % 3 else ("normal",))
+            pipeline.read("normal")
+            renders += 1
+        live_counts.append(len(live(created)))
+        pipeline.release()
+        assert live(created) == [], "GL objects outlived their pipeline"
+        memory.append(rss_mb())
+        assert ctx.error == "GL_NO_ERROR"
+    assert renders == 1000
+    assert len(created) > 100  # the recorder really saw the pipeline's objects
+    assert max(live_counts) <= 30  # bounded: a pipeline holds a fixed set of objects
+    # after the first cycle (shader compilation, allocator warm-up) memory stays flat
+    assert memory[-1] - memory[1] < 25, memory
