@@ -45,6 +45,16 @@ def perspective(fov_y_degrees: float, aspect: float, near: float, far: float) ->
     return proj
 
 
+def perspective_terms(projection: np.ndarray) -> tuple[float, float, float, float]:
+    """(P00, P02, P11, P12): the only entries of a perspective projection that give clip
+    x and y; clip w = -z. Anything else (orthographic, oblique) is refused, not ignored."""
+    p = np.asarray(projection, dtype=np.float64)
+    zero = [p[0, 1], p[0, 3], p[1, 0], p[1, 3], p[3, 0], p[3, 1], p[3, 3]]
+    if p.shape != (4, 4) or any(v != 0 for v in zero) or p[3, 2] != -1:
+        raise ValueError("SSAO needs a perspective projection (clip w = -z)")
+    return float(p[0, 0]), float(p[0, 2]), float(p[1, 1]), float(p[1, 2])
+
+
 @dataclass(frozen=True)
 class Camera:
     eye: tuple[float, float, float] = (3.0, 2.0, 3.0)

@@ -78,6 +78,7 @@ class Capture:
 
         return {
             "position": flip(position, np.float32),
+            "view_z": flip(self.position[..., 2], np.float32),
             "normal": flip(normal, np.float32),
             "diffuse": flip(np.round(np.clip(diffuse, 0, 1) * 255), np.uint8),
             "material": flip(material, np.int32),

@@ -14,8 +14,9 @@ from typing import TYPE_CHECKING, ClassVar
 import moderngl
 import numpy as np
 
+from .camera import perspective_terms
 from .programs import build_program
-from .rays import MAX_RAYS
+from .rays import DEFAULT_RAY_COUNT, MAX_RAYS
 from .scene import MAX_LIGHTS, MAX_MATERIALS, SHADING_MODELS, VERTEX_ATTRIBUTES, VERTEX_FORMAT
 
 if TYPE_CHECKING:
@@ -58,6 +59,9 @@ class Pass:
         self.program = build_program(ctx, self.shader, SHADER_DEFINES)
         self.framebuffer: moderngl.Framebuffer | None = None
         self.last_key: tuple | None = None
+
+    def prepare(self, frame: FrameState) -> None:
+        """Called before the inputs are bound: pick what this frame needs (a variant)."""
 
     def inactive_reason(self, frame: FrameState) -> str | None:
         """Why this pass does not run in this frame, or None when it may run."""
@@ -113,6 +117,50 @@ class ScreenPass(Pass):
         super().release()
 
 
+class VariantPass(ScreenPass):
+    """A screen pass compiled once per variant: the ray count (RAY_COUNT) and the
+    filtering (INTERPOLATE) are defines, not uniforms. The loop then has a length known
+    at compile time, which llvmpipe unrolls, with no dynamic indexing into the ray array,
+    and the unused filtering path is not compiled at all (llvmpipe runs both sides of a
+    branch, even on a uniform). Variants are built on first use and kept."""
+
+    def __init__(self, ctx: moderngl.Context):
+        self.ctx = ctx
+        self.framebuffer = None
+        self.last_key = None
+        self._variants: dict[tuple, tuple[moderngl.Program, moderngl.VertexArray]] = {}
+        self.use_variant(DEFAULT_RAY_COUNT, False)
+
+    max_variants = 8  # the most recently used are kept; e/E steps through a few counts
+
+    def use_variant(self, ray_count: int, interpolate: bool) -> None:
+        key = (ray_count, interpolate)
+        if key in self._variants:
+            self._variants[key] = self._variants.pop(key)  # most recent last
+        else:
+            defines = {**SHADER_DEFINES, "RAY_COUNT": ray_count}
+            if interpolate:
+                defines["INTERPOLATE"] = 1
+            program = build_program(self.ctx, self.shader, defines)
+            self._variants[key] = (program, self.ctx.vertex_array(program, []))
+            while len(self._variants) > self.max_variants:
+                oldest = next(iter(self._variants))
+                old_program, old_vao = self._variants.pop(oldest)
+                old_vao.release()
+                old_program.release()
+        self.program, self.vao = self._variants[key]
+
+    def prepare(self, frame: FrameState) -> None:
+        self.use_variant(len(frame.rays), frame.settings.interpolate)
+
+    def release(self) -> None:
+        self.release_framebuffer()
+        for program, vao in self._variants.values():
+            vao.release()
+            program.release()
+        self._variants.clear()
+
+
 class GBufferPass(Pass):
     name = "gbuffer"
     shader = "gbuffer.glsl"
@@ -121,6 +169,7 @@ class GBufferPass(Pass):
         "position": BufferSpec(4, "f4"),
         "normal": BufferSpec(4, "f4"),
         "material": BufferSpec(1, "i4"),
+        "view_z": BufferSpec(1, "f4"),
         "depth": BufferSpec(1, "f4", depth=True),
     }
 
@@ -174,10 +223,10 @@ class GBufferPass(Pass):
         super().release()
 
 
-class SSAOPass(ScreenPass):
+class SSAOPass(VariantPass):
     name = "ssao"
     shader = "ssao.glsl"
-    inputs = ("position", "normal")
+    inputs = ("position", "normal", "view_z")
     outputs: ClassVar = {"visibility": BufferSpec(1, "f4")}
     effect = "ssao"
 
@@ -193,15 +242,11 @@ class SSAOPass(ScreenPass):
 
     def run(self, frame: FrameState, textures: dict[str, moderngl.Texture]) -> None:
         s = frame.settings
-        rays = np.zeros((MAX_RAYS, 3), dtype=np.float32)
-        rays[: len(frame.rays)] = frame.rays
-        self.program["rays"].write(rays.tobytes())
-        self.program["ray_count"].value = len(frame.rays)
+        self.program["rays"].write(np.ascontiguousarray(frame.rays, dtype=np.float32).tobytes())
         self.program["radius"].value = s.radius
-        self.program["projection"].write(_matrix(frame.projection))
+        self.program["projection_xy"].value = perspective_terms(frame.projection)
         self.program["screen_size"].value = frame.size
         self.program["cosine_weighted"].value = s.cosine
-        self.program["interpolate"].value = s.interpolate
         self.draw()
 
 
@@ -259,3 +304,22 @@ class FinalPass(ScreenPass):
 
 
 PASS_TYPES: tuple[type[Pass], ...] = (GBufferPass, SSAOPass, SilhouettePass, FinalPass)
+
+
+class FetchFloorPass(VariantPass):
+    """Not part of a frame: the bench times it beside the SSAO pass (shaders/fetch_floor.glsl)."""
+
+    name = "fetch_floor"
+    shader = "fetch_floor.glsl"
+    inputs = ("position", "normal", "view_z")
+    outputs: ClassVar = {"fetch_floor": BufferSpec(1, "f4")}
+    typical_depth = 1.0  # eye-space distance; the pipeline sets the frame's median
+
+    def run(self, frame: FrameState, textures: dict[str, moderngl.Texture]) -> None:
+        s = frame.settings
+        # the rays' typical pixel offsets: their xy at the projected radius of the median
+        # covered depth, so the floor reads texels as spread out as the samples are
+        scale = s.radius * frame.projection[1, 1] / self.typical_depth * frame.size[1] / 2.0
+        offsets = np.round(frame.rays[:, :2] * scale).astype(np.int32)
+        self.program["offsets"].write(offsets.tobytes())
+        self.draw()

@@ -22,7 +22,7 @@ import numpy as np
 
 from .camera import Camera
 from .capture import Capture
-from .passes import PASS_TYPES, Pass
+from .passes import PASS_TYPES, FetchFloorPass, Pass
 from .present import Presenter, fit_rect
 from .rays import sample_rays
 from .scene import Scene
@@ -123,6 +123,7 @@ class Pipeline:
         self._size = check_size(size)
         self.last_frame: FrameState | None = None
         self._capture: Capture | None = None
+        self._floor: FetchFloorPass | None = None  # made by the first time_fetch_floor()
         self._presenter: Presenter | None = None  # made on the first present()
 
     # --- state ---------------------------------------------------------------------
@@ -232,6 +233,7 @@ class Pipeline:
                 continue
             if p.framebuffer is None:
                 p.bind_framebuffer({name: self._texture(name) for name in p.outputs})
+            p.prepare(frame)
             p.bind_inputs(self.textures, active)
             self.ctx.viewport = (0, 0, *self._size)
             self.ctx.finish()
@@ -301,6 +303,36 @@ class Pipeline:
         )
         return rect
 
+    # --- benchmarking ----------------------------------------------------------------
+    def time_fetch_floor(self, repeat: int = 5) -> dict[str, list[float]]:
+        """Wall times (ms) of the SSAO pass and of its fetch floor (the same texel fetches
+        with no other work), interleaved on the current frame so both see the same
+        machine state. The first run of each is a warm-up and is not returned."""
+        self.render(("visibility",))
+        if not self.is_active("visibility"):
+            raise RuntimeError("the fetch floor is measured against an active SSAO pass")
+        if self._floor is None:
+            self._floor = FetchFloorPass(self.ctx)
+        floor, ssao = self._floor, self.passes["ssao"]
+        if floor.framebuffer is None:
+            self.textures["fetch_floor"] = self.ctx.texture(self._size, 1, dtype="f4")
+            floor.bind_framebuffer(self.textures)
+        z = self.read("position")[..., 2]
+        floor.typical_depth = float(np.median(-z[z != 0])) if (z != 0).any() else 1.0
+        times: dict[str, list[float]] = {ssao.name: [], floor.name: []}
+        for i in range(repeat + 1):
+            for p in (ssao, floor):
+                p.prepare(self.last_frame)
+                p.bind_inputs(self.textures, set(self.textures))
+                self.ctx.viewport = (0, 0, *self._size)
+                self.ctx.finish()
+                start = time.perf_counter()
+                p.run(self.last_frame, self.textures)
+                self.ctx.finish()
+                if i > 0:
+                    times[p.name].append((time.perf_counter() - start) * 1e3)
+        return times
+
     # --- releasing -------------------------------------------------------------------
     def _release_pass_targets(self, p: Pass) -> None:
         if p.framebuffer is not None:
@@ -316,6 +348,13 @@ class Pipeline:
     def _release_targets(self) -> None:
         for p in self.passes.values():
             self._release_pass_targets(p)
+        if self._floor is not None:
+            if self._floor.framebuffer is not None:
+                self.ctx.detect_framebuffer(0).use()
+            self._floor.release_framebuffer()
+            texture = self.textures.pop("fetch_floor", None)
+            if texture is not None:
+                texture.release()
 
     def release(self) -> None:
         """Free every GL object this pipeline made (call with its context current)."""
@@ -323,6 +362,9 @@ class Pipeline:
         for p in self.passes.values():
             p.release()
         self.passes.clear()
+        if self._floor is not None:
+            self._floor.release()
+            self._floor = None
         if self._presenter is not None:
             self._presenter.release()
             self._presenter = None

@@ -17,6 +17,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .basis import duff_basis
+from .camera import perspective_terms
 from .progress import Cancel, Progress, check_cancel
 
 _F = np.float32
@@ -64,25 +65,35 @@ def _trace(p, n, own, rays, radius, projection, z_window, interpolate, details=F
     window texels (x, y). Returns per-sample (M, N) arrays.
 
     Written per component on (M, N) arrays (not (M, N, 3) stacks): half the memory
-    traffic, which is what bounds numpy here.
+    traffic, which is what bounds numpy here. ``sz`` and the window position are computed
+    exactly as the shader computes them; they alone decide blocked or not.
     """
     h, w = z_window.shape
-    P = projection.astype(_F)
+    p00, p02, p11, p12 = (_F(v) for v in perspective_terms(projection))
     radius = _F(radius)
     t, bt = duff_basis(n)
     rx, ry, rz = (rays[:, i].astype(_F)[None, :] for i in range(3))
-    # d = T r.x + B r.y + N r.z; s = p + radius d; weight = dot(N, d)
-    d = [(t[:, i, None] * rx + bt[:, i, None] * ry) + n[:, i, None] * rz for i in range(3)]
-    sp = [p[:, i, None] + radius * d[i] for i in range(3)]
-    weight = (n[:, 0, None] * d[0] + n[:, 1, None] * d[1]) + n[:, 2, None] * d[2]
-    sx, sy, sz = sp
-    rows = (0, 1, 2, 3) if details else (0, 1, 3)  # clip.z is not needed to decide
-    clip = {i: ((P[i, 0] * sx + P[i, 1] * sy) + P[i, 2] * sz) + P[i, 3] for i in rows}
-    cw = clip[3]
-    half = _F(0.5)
+
+    def col(a, i):
+        return a[:, i, None]
+
+    # The shader's per-pixel projected basis (shaders/ssao.glsl): the sample's clip x, y
+    # and eye z are linear in the ray, so each is three multiply-adds per sample.
+    cp = (p00 * col(p, 0) + p02 * col(p, 2), p11 * col(p, 1) + p12 * col(p, 2))
+    ct = [radius * (p00 * col(v, 0) + p02 * col(v, 2)) for v in (t, bt, n)]
+    cu = [radius * (p11 * col(v, 1) + p12 * col(v, 2)) for v in (t, bt, n)]
+    zs = [radius * col(v, 2) for v in (t, bt, n)]
+    nw = [(col(n, 0) * col(v, 0) + col(n, 1) * col(v, 1)) + col(n, 2) * col(v, 2)
+          for v in (t, bt, n)]
+    weight = (nw[0] * rx + nw[1] * ry) + nw[2] * rz  # dot(N, d)
+    sz = col(p, 2) + ((zs[0] * rx + zs[1] * ry) + zs[2] * rz)
+    clip_x = cp[0] + ((ct[0] * rx + ct[1] * ry) + ct[2] * rz)
+    clip_y = cp[1] + ((cu[0] * rx + cu[1] * ry) + cu[2] * rz)
+    cw = -sz
+    half_w, half_h = _F(w * 0.5), _F(h * 0.5)
     with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
-        px = (clip[0] / cw * half + half) * _F(w)
-        py = (clip[1] / cw * half + half) * _F(h)
+        px = clip_x * (half_w / cw) + half_w
+        py = clip_y * (half_h / cw) + half_h
         in_front = cw > 0
         on_screen = in_front & (px >= 0) & (py >= 0) & (px < _F(w)) & (py < _F(h))
     # read only where the sample is on screen; elsewhere the stored z is irrelevant
@@ -105,9 +116,15 @@ def _trace(p, n, own, rays, radius, projection, z_window, interpolate, details=F
     with np.errstate(invalid="ignore"):
         out["blocked"] = on_screen & ~own_texel & (z < 0) & (sz < z)
     if details:
+        # the sample as the assignment writes it, for display: d = T r.x + B r.y + N r.z,
+        # s = p + radius d (its z equals the decision's ``sample_z`` up to rounding)
+        d = [(col(t, i) * rx + col(bt, i) * ry) + col(n, i) * rz for i in range(3)]
+        sp = [col(p, i) + radius * d[i] for i in range(3)]
+        pz = projection.astype(_F)[2]
+        clip_z = ((pz[0] * sp[0] + pz[1] * sp[1]) + pz[2] * sp[2]) + pz[3]
         out.update(
-            direction=np.stack(d, axis=-1), sample=np.stack(sp, axis=-1),
-            clip=np.stack([clip[i] for i in range(4)], axis=-1), in_front=in_front,
+            direction=np.stack(d, axis=-1), sample=np.stack(sp, axis=-1), sample_z=sz,
+            clip=np.stack([clip_x, clip_y, clip_z, cw], axis=-1), in_front=in_front,
             window=np.stack([px, py], axis=-1), own_texel=own_texel,
             stored_z_nearest=z_near, stored_z_linear=z_lin,
             tangent=t, bitangent=bt,
@@ -187,6 +204,7 @@ class PixelInspection:
     rays: np.ndarray
     direction: np.ndarray
     sample: np.ndarray
+    sample_z: np.ndarray  # the eye z the depth test used (as the shader computes it)
     clip: np.ndarray
     window: np.ndarray
     texel: np.ndarray
@@ -219,7 +237,7 @@ class PixelInspection:
                 "texel": self.texel[i].tolist(),
                 "stored_z_nearest": float(self.stored_z_nearest[i]),
                 "stored_z_linear": float(self.stored_z_linear[i]),
-                "sample_z": float(self.sample[i, 2]),
+                "sample_z": float(self.sample_z[i]),
                 "on_screen": bool(self.on_screen[i]),
                 "own_texel": bool(self.own_texel[i]),
                 "blocked": bool(self.blocked[i]),
@@ -270,7 +288,7 @@ def inspect_pixel(
     return PixelInspection(
         pixel=(col, row), status=status, position=p[0], normal=n[0], tangent=s["tangent"],
         bitangent=s["bitangent"], rays=np.asarray(rays, dtype=_F), direction=s["direction"],
-        sample=s["sample"], clip=s["clip"], window=window, texel=texel,
+        sample=s["sample"], sample_z=s["sample_z"], clip=s["clip"], window=window, texel=texel,
         stored_z_nearest=s["stored_z_nearest"], stored_z_linear=s["stored_z_linear"],
         on_screen=on, own_texel=s["own_texel"], blocked=blocked, weight=weight, contribution=contribution,
         visibility=visibility, interpolate=interpolate, cosine=cosine,

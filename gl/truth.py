@@ -269,8 +269,8 @@ def converged_visibility(
 
     The same screen-space algorithm as the shader (gl.reference), with the same
     projection, radius, weighting and depth filtering: what the pass converges to as its
-    ray count grows. About 9 M samples per second on two cores: 4096 rays over 56 k
-    covered pixels (320x240, the default scene) take about 25 s.
+    ray count grows. 4096 rays over the 56 k covered pixels of the default scene at
+    320x240 (230 M samples) took 10-15 s on two cores.
     """
     radius = _check_radius(radius)
     rays = hemisphere_rays(ray_count, distribution)

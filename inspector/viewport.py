@@ -127,6 +127,7 @@ class Viewport(QOpenGLWidget):
         self.framebuffer_size: tuple[int, int] = (1, 1)
         self.frame: Frame | None = None
         self.failure: str | None = None
+        self.render_error: str | None = None  # the last frame's failure, if it failed
         self.gl_errors: list[str] = []
         self.released_pipelines: list[Pipeline] = []  # for tests: what release freed
         self._wanted: dict[str, frozenset[str]] = {}
@@ -212,6 +213,8 @@ class Viewport(QOpenGLWidget):
             self.pipeline = None
             self.ctx = None
             self.frame = None
+            self._version += 1  # every frame handed out is stale now
+            self._cache = {}
             self.doneCurrent()
 
     def release_gl(self) -> None:
@@ -231,7 +234,14 @@ class Viewport(QOpenGLWidget):
         ctx, pipeline, state = self.ctx, self.pipeline, self.state
         screen = ctx.detect_framebuffer(self.defaultFramebufferObject())
         self.framebuffer_size = screen.size
-        report = self._render(self.outputs())
+        try:
+            report = self._render(self.outputs())
+        except Exception as exc:  # an engine failure must not become an endless traceback
+            self._render_failed(exc)
+            screen.use()
+            screen.clear(0.3, 0.05, 0.05, 1.0)
+            return
+        self.render_error = None
         size = pipeline.size
         available = self._available(report)
         shown = state.buffer
@@ -293,6 +303,14 @@ class Viewport(QOpenGLWidget):
         if report.ran:
             self.update()  # the frame on screen is no longer the latest
         return data
+
+    def _render_failed(self, exc: Exception) -> None:
+        message = f"rendering failed: {type(exc).__name__}: {str(exc).strip().splitlines()[0]}" \
+            if str(exc).strip() else f"rendering failed: {type(exc).__name__}"
+        if message != self.render_error:  # once per distinct failure, not once per frame
+            self.render_error = message
+            log.exception("viewport: %s", message)
+            QTimer.singleShot(0, lambda: self.gl_failed.emit(message))
 
     def _available(self, report) -> frozenset[str]:
         pipeline = self.pipeline

@@ -37,6 +37,7 @@ layout(location = 0) out vec4 out_diffuse;
 layout(location = 1) out vec4 out_position;  // background stays 0 (the clear value)
 layout(location = 2) out vec4 out_normal;
 layout(location = 3) out int out_material;
+layout(location = 4) out float out_view_z;  // eye-space z alone: what SSAO samples read
 
 void main() {
     out_diffuse = vec4(v_diffuse, 1.0);
@@ -46,6 +47,7 @@ void main() {
     float len2 = dot(v_normal, v_normal);
     out_normal = vec4(len2 > 0.0 ? v_normal * inversesqrt(len2) : vec3(0.0), 0.0);
     out_material = v_material;
+    out_view_z = v_position.z;
 }
 
 #endif

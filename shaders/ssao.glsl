@@ -10,15 +10,18 @@
 
 #elif defined FRAGMENT_SHADER
 
-uniform sampler2D position_buffer;  // eye-space xyz; background z = 0
+uniform sampler2D position_buffer;  // eye-space xyz; background z = 0 (own pixel only)
 uniform sampler2D normal_buffer;    // eye-space unit normal
-uniform vec3 rays[MAX_RAYS];        // local frame: +z is the normal
-uniform int ray_count;
+uniform sampler2D view_z_buffer;    // eye-space z alone, 4 bytes a texel: the samples' reads
+uniform vec3 rays[RAY_COUNT];       // local frame: +z is the normal
 uniform float radius;
-uniform mat4 projection;
+// A perspective projection's only entries for clip x, y: P00, P02, P11, P12; clip w = -z.
+// The products and sums are those of the full matrix product minus exact zeros, so the
+// result is the same to the bit (gl/reference.py does the full product).
+uniform vec4 projection_xy;
 uniform vec2 screen_size;
 uniform bool cosine_weighted;
-uniform bool interpolate;
+// INTERPOLATE (a define, set per program variant): bilinear reads of the eye z
 
 out float visibility;
 
@@ -28,22 +31,23 @@ out float visibility;
 // blends a foreground z with the background's 0 or a far surface, the artifact the
 // assignment's appendix explains.
 float stored_z(vec2 pixel) {
-    if (!interpolate) {
-        return texelFetch(position_buffer, ivec2(floor(pixel)), 0).z;
-    }
+#if !defined INTERPOLATE
+    return texelFetch(view_z_buffer, ivec2(floor(pixel)), 0).r;
+#else
     ivec2 last = ivec2(screen_size) - 1;
     vec2 u = pixel - 0.5;
     vec2 base = floor(u);
     vec2 f = u - base;
     ivec2 lo = clamp(ivec2(base), ivec2(0), last);
     ivec2 hi = clamp(ivec2(base) + 1, ivec2(0), last);
-    float z00 = texelFetch(position_buffer, lo, 0).z;
-    float z10 = texelFetch(position_buffer, ivec2(hi.x, lo.y), 0).z;
-    float z01 = texelFetch(position_buffer, ivec2(lo.x, hi.y), 0).z;
-    float z11 = texelFetch(position_buffer, hi, 0).z;
+    float z00 = texelFetch(view_z_buffer, lo, 0).r;
+    float z10 = texelFetch(view_z_buffer, ivec2(hi.x, lo.y), 0).r;
+    float z01 = texelFetch(view_z_buffer, ivec2(lo.x, hi.y), 0).r;
+    float z11 = texelFetch(view_z_buffer, hi, 0).r;
     float bottom = z00 * (1.0 - f.x) + z10 * f.x;
     float top = z01 * (1.0 - f.x) + z11 * f.x;
     return bottom * (1.0 - f.y) + top * f.y;
+#endif
 }
 
 void main() {
@@ -69,16 +73,29 @@ void main() {
     bool front_facing = n.x * p.x + n.y * p.y + n.z * p.z < 0.0;  // the eye is at 0
     float blocked_sum = 0.0;
     float weight_sum = 0.0;
-    for (int i = 0; i < MAX_RAYS; ++i) {  // compile-time bound, early exit at ray_count
-        if (i >= ray_count) break;
+    // RAY_COUNT is a define (one program per ray count): a loop of known length, which
+    // llvmpipe unrolls, and no dynamic indexing into the ray array
+    // The sample s = p + radius (T r.x + B r.y + N r.z) is linear in the ray, and so are
+    // its clip x, y (clip w = -s.z) and the weight dot(N, d). Projecting the basis once
+    // per pixel leaves three multiply-adds per quantity per sample. gl/reference.py
+    // computes the same expressions in the same order.
+    vec4 P = projection_xy;
+    vec2 cp = vec2(P.x * p.x + P.y * p.z, P.z * p.y + P.w * p.z);
+    vec2 ct = radius * vec2(P.x * t.x + P.y * t.z, P.z * t.y + P.w * t.z);
+    vec2 cb = radius * vec2(P.x * bt.x + P.y * bt.z, P.z * bt.y + P.w * bt.z);
+    vec2 cn = radius * vec2(P.x * n.x + P.y * n.z, P.z * n.y + P.w * n.z);
+    vec3 zs = radius * vec3(t.z, bt.z, n.z);
+    vec3 nw = vec3(dot(n, t), dot(n, bt), dot(n, n));
+    vec2 half_size = 0.5 * screen_size;
+    for (int i = 0; i < RAY_COUNT; ++i) {
         vec3 r = rays[i];
-        vec3 d = t * r.x + bt * r.y + n * r.z;
-        vec3 sp = p + radius * d;
-        float w = cosine_weighted ? dot(n, d) : 1.0;
+        float w = cosine_weighted ? nw.x * r.x + nw.y * r.y + nw.z * r.z : 1.0;
         weight_sum += w;
-        vec4 clip = projection * vec4(sp, 1.0);
-        if (!(clip.w > 0.0)) continue;  // behind the camera: unblocked
-        vec2 pixel = (clip.xy / clip.w * 0.5 + 0.5) * screen_size;
+        float sz = p.z + (zs.x * r.x + zs.y * r.y + zs.z * r.z);
+        float clip_w = -sz;
+        if (!(clip_w > 0.0)) continue;  // behind the camera: unblocked
+        vec2 clip_xy = cp + (ct * r.x + cb * r.y + cn * r.z);
+        vec2 pixel = clip_xy * (half_size / clip_w) + half_size;
         if (!(pixel.x >= 0.0 && pixel.y >= 0.0 && pixel.x < screen_size.x
               && pixel.y < screen_size.y)) continue;  // off screen: unblocked
         // On a surface that faces the camera, a sample in the pixel's own texel is never
@@ -88,7 +105,7 @@ void main() {
         // plane seen from below, has its whole hemisphere behind it and stays occluded.)
         if (front_facing && ivec2(floor(pixel)) == texel) continue;
         float z = stored_z(pixel);
-        if (z < 0.0 && sp.z < z) blocked_sum += w;
+        if (z < 0.0 && sz < z) blocked_sum += w;
     }
     visibility = weight_sum > 0.0 ? clamp(1.0 - blocked_sum / weight_sum, 0.0, 1.0) : 1.0;
 }

@@ -56,6 +56,10 @@ def make_window(gui, qtbot, default_scene):
             window.set_render_size(render_size)
         window.show()
         qtbot.waitExposed(window)
+        # shortcuts go to the active window (there is no window manager on Xvfb to do it)
+        window.activateWindow()
+        qtbot.waitActive(window)
+        window.viewport.setFocus()
         made.append(window)
         wait_for_frame(qtbot, window)
         return window
@@ -72,6 +76,7 @@ def wait_for_frame(qtbot, window, timeout=30000):
     def painted():
         frame = viewport.frame
         assert viewport.failure is None, viewport.failure
+        assert viewport.render_error is None, viewport.render_error
         assert frame is not None and frame.is_current
         assert frame.settings == window.state.settings
         assert frame.camera == window.state.camera

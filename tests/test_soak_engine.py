@@ -70,6 +70,8 @@ def test_a_thousand_renders_leak_nothing(ctx, created):
         assert ctx.error == "GL_NO_ERROR"
     assert renders == 1000
     assert len(created) > 100  # the recorder really saw the pipeline's objects
-    assert max(live_counts) <= 30  # bounded: a pipeline holds a fixed set of objects
+    # bounded: a pipeline holds a fixed set (4 passes with their programs, framebuffers and
+    # 10 targets, the scene's buffer) plus at most 8 SSAO program variants (16 objects)
+    assert max(live_counts) <= 40, live_counts
     # after the first cycle (shader compilation, allocator warm-up) memory stays flat
     assert memory[-1] - memory[1] < 25, memory

@@ -62,6 +62,8 @@ COLUMNS = (
     Column("sample z", lambda s, i: float(s.sample[i, 2]), _number, "the sample point's z"),
     Column("blocked", lambda s, i: bool(s.blocked[i]), lambda v: "yes" if v else "no",
            "stored z < 0 and sample z < stored z"),
+    Column("own texel", lambda s, i: bool(s.own_texel[i]), lambda v: "yes" if v else "",
+           "in the pixel's own texel on a camera-facing surface: never blocked"),
     Column("weight", lambda s, i: float(s.weight[i]), _number,
            "dot(N, d) with cosine weighting, else 1"),
     Column("contribution", lambda s, i: float(s.contribution[i]), _number,
