@@ -16,7 +16,7 @@ import numpy as np
 
 from .camera import perspective_terms
 from .programs import build_program
-from .rays import DEFAULT_RAY_COUNT, MAX_RAYS
+from .rays import DEFAULT_RAY_COUNT, MAX_RAYS, interleave_rotations
 from .scene import MAX_LIGHTS, MAX_MATERIALS, SHADING_MODELS, VERTEX_ATTRIBUTES, VERTEX_FORMAT
 
 if TYPE_CHECKING:
@@ -129,29 +129,31 @@ class VariantPass(ScreenPass):
         self.framebuffer = None
         self.last_key = None
         self._variants: dict[tuple, tuple[moderngl.Program, moderngl.VertexArray]] = {}
-        self.use_variant(DEFAULT_RAY_COUNT, False)
+        self.use_variant({"RAY_COUNT": DEFAULT_RAY_COUNT})
 
     max_variants = 8  # the most recently used are kept; e/E steps through a few counts
 
-    def use_variant(self, ray_count: int, interpolate: bool) -> None:
-        key = (ray_count, interpolate)
+    def variant_defines(self, frame: FrameState) -> dict[str, object]:
+        defines: dict[str, object] = {"RAY_COUNT": len(frame.rays)}
+        if frame.settings.interpolate:
+            defines["INTERPOLATE"] = 1
+        return defines
+
+    def use_variant(self, defines: dict[str, object]) -> None:
+        key = tuple(sorted(defines.items()))
         if key in self._variants:
             self._variants[key] = self._variants.pop(key)  # most recent last
         else:
-            defines = {**SHADER_DEFINES, "RAY_COUNT": ray_count}
-            if interpolate:
-                defines["INTERPOLATE"] = 1
-            program = build_program(self.ctx, self.shader, defines)
+            program = build_program(self.ctx, self.shader, {**SHADER_DEFINES, **defines})
             self._variants[key] = (program, self.ctx.vertex_array(program, []))
             while len(self._variants) > self.max_variants:
-                oldest = next(iter(self._variants))
-                old_program, old_vao = self._variants.pop(oldest)
+                old_program, old_vao = self._variants.pop(next(iter(self._variants)))
                 old_vao.release()
                 old_program.release()
         self.program, self.vao = self._variants[key]
 
     def prepare(self, frame: FrameState) -> None:
-        self.use_variant(len(frame.rays), frame.settings.interpolate)
+        self.use_variant(self.variant_defines(frame))
 
     def release(self) -> None:
         self.release_framebuffer()
@@ -238,15 +240,47 @@ class SSAOPass(VariantPass):
     def state_key(self, frame: FrameState) -> tuple:
         s = frame.settings
         return (frame.size, s.radius, s.ray_count, s.distribution, s.seed, s.cosine,
-                s.interpolate)
+                s.interpolate, s.interleave)
+
+    def variant_defines(self, frame: FrameState) -> dict[str, object]:
+        defines = super().variant_defines(frame)
+        if frame.settings.interleave:
+            defines["INTERLEAVE"] = 1
+        return defines
 
     def run(self, frame: FrameState, textures: dict[str, moderngl.Texture]) -> None:
         s = frame.settings
         self.program["rays"].write(np.ascontiguousarray(frame.rays, dtype=np.float32).tobytes())
+        if s.interleave:
+            self.program["rotations"].write(interleave_rotations().tobytes())
         self.program["radius"].value = s.radius
         self.program["projection_xy"].value = perspective_terms(frame.projection)
         self.program["screen_size"].value = frame.size
         self.program["cosine_weighted"].value = s.cosine
+        self.draw()
+
+
+class BlurPass(ScreenPass):
+    """Interleaved SSAO's depth-aware 4x4 blur (shaders/blur.glsl)."""
+
+    name = "blur"
+    shader = "blur.glsl"
+    inputs = ("visibility", "view_z", "normal")
+    outputs: ClassVar = {"blurred_visibility": BufferSpec(1, "f4")}
+    effect = "ssao"
+
+    def inactive_reason(self, frame: FrameState) -> str | None:
+        if not frame.settings.enabled:
+            return "SSAO is off"
+        if not frame.settings.interleave:
+            return "interleaving is off"
+        return super().inactive_reason(frame)
+
+    def state_key(self, frame: FrameState) -> tuple:
+        return (frame.size, frame.settings.radius)
+
+    def run(self, frame: FrameState, textures: dict[str, moderngl.Texture]) -> None:
+        self.program["depth_tolerance"].value = frame.settings.radius
         self.draw()
 
 
@@ -270,7 +304,7 @@ class FinalPass(ScreenPass):
     name = "final"
     shader = "final.glsl"
     inputs = ("diffuse", "position", "normal", "material")
-    optional_inputs = ("visibility", "silhouette")
+    optional_inputs = ("visibility", "blurred_visibility", "silhouette")
     outputs: ClassVar = {"final": BufferSpec(4, "f1")}
 
     def state_key(self, frame: FrameState) -> tuple:
@@ -299,11 +333,13 @@ class FinalPass(ScreenPass):
         p["background"].value = tuple(scene.background)
         p["ambient"].value = scene.ambient
         _set(p, "use_visibility", "visibility" in frame.active_outputs)
+        _set(p, "use_blurred", "blurred_visibility" in frame.active_outputs)
         _set(p, "use_silhouette", "silhouette" in frame.active_outputs)
         self.draw()
 
 
-PASS_TYPES: tuple[type[Pass], ...] = (GBufferPass, SSAOPass, SilhouettePass, FinalPass)
+PASS_TYPES: tuple[type[Pass], ...] = (
+    GBufferPass, SSAOPass, BlurPass, SilhouettePass, FinalPass)
 
 
 class FetchFloorPass(VariantPass):

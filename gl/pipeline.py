@@ -29,7 +29,7 @@ from .scene import Scene
 from .settings import SSAOSettings
 
 # What a buffer reads as when the pass that writes it is not active.
-NEUTRAL_VALUES = {"visibility": 1.0, "silhouette": 0.0}
+NEUTRAL_VALUES = {"visibility": 1.0, "blurred_visibility": 1.0, "silhouette": 0.0}
 MAX_SIZE = 16384
 
 
@@ -247,6 +247,10 @@ class Pipeline:
         return report
 
     # --- reading back ----------------------------------------------------------------
+    def ambient_buffer(self) -> str:
+        """The buffer the final image is multiplied by: the blurred one when interleaved."""
+        return "blurred_visibility" if self.is_active("blurred_visibility") else "visibility"
+
     def is_active(self, buffer: str) -> bool:
         return self.producers[buffer].inactive_reason(self.frame_state()) is None
 

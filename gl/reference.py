@@ -18,6 +18,7 @@ import numpy as np
 
 from .basis import duff_basis
 from .camera import perspective_terms
+from .rays import interleave_rotations
 from .progress import Cancel, Progress, check_cancel
 
 _F = np.float32
@@ -60,7 +61,7 @@ def _stored_z_linear(padded: np.ndarray, px: np.ndarray, py: np.ndarray) -> np.n
 
 
 def _trace(p, n, own, rays, radius, projection, z_window, interpolate, details=False,
-           z_padded=None):
+           z_padded=None, interleave=False):
     """Samples of M pixels x N rays. p, n: (M, 3) float32; own: (M, 2) the pixels' own
     window texels (x, y). Returns per-sample (M, N) arrays.
 
@@ -72,6 +73,11 @@ def _trace(p, n, own, rays, radius, projection, z_window, interpolate, details=F
     p00, p02, p11, p12 = (_F(v) for v in perspective_terms(projection))
     radius = _F(radius)
     t, bt = duff_basis(n)
+    if interleave:  # turn the tangent frame by each pixel's angle in its 4x4 tile
+        ox, oy = own[:, 0].astype(np.int64), own[:, 1].astype(np.int64)
+        cs = interleave_rotations()[(oy & 3) * 4 + (ox & 3)]
+        c, sn = cs[:, 0, None], cs[:, 1, None]
+        t, bt = c * t + sn * bt, c * bt - sn * t
     rx, ry, rz = (rays[:, i].astype(_F)[None, :] for i in range(3))
 
     def col(a, i):
@@ -156,10 +162,12 @@ def ssao_reference(
     cosine: bool = True,
     interpolate: bool = False,
     *,
+    interleave: bool = False,
     progress: Progress | None = None,
     cancel: Cancel | None = None,
 ) -> np.ndarray:
-    """Visibility (H, W), float32, top row first: the SSAO pass computed on the CPU.
+    """Visibility (H, W), float32, top row first: the SSAO pass computed on the CPU
+    (with ``interleave``, before the blur: see ``depth_aware_blur``).
 
     Any number of rays (the converged reference uses thousands); pixels go in chunks of
     about two million samples. ``progress(done, total)`` is called with covered pixels
@@ -178,7 +186,7 @@ def ssao_reference(
         r, c = rows[start:start + step], cols[start:start + step]
         own = np.stack([c, h - 1 - r], axis=1).astype(_F)
         s = _trace(position[r, c], normal[r, c], own, rays, radius, projection, z_window,
-                   interpolate, z_padded=z_padded)
+                   interpolate, z_padded=z_padded, interleave=interleave)
         visibility[r, c] = visibility_from_samples(s["blocked"], s["weight"], cosine)
         if progress is not None:
             progress(start + len(r), len(rows))
@@ -256,6 +264,7 @@ def inspect_pixel(
     pixel: tuple[int, int],
     cosine: bool = True,
     interpolate: bool = False,
+    interleave: bool = False,
 ) -> PixelInspection:
     """Every sample of the pixel at (column, row), top row first, and its visibility."""
     position = np.asarray(position, dtype=_F)
@@ -267,7 +276,7 @@ def inspect_pixel(
     p, n = position[row, col][None], normal[row, col][None]
     own = np.array([[col, h - 1 - row]], dtype=_F)
     s = _trace(p, n, own, rays, radius, projection, _window_z(position), interpolate,
-               details=True)
+               details=True, interleave=interleave)
     s = {k: v[0] for k, v in s.items()}
     status = "ok"
     if p[0, 2] == 0:
@@ -293,3 +302,30 @@ def inspect_pixel(
         on_screen=on, own_texel=s["own_texel"], blocked=blocked, weight=weight, contribution=contribution,
         visibility=visibility, interpolate=interpolate, cosine=cosine,
     )
+
+
+def depth_aware_blur(visibility: np.ndarray, position: np.ndarray, normal: np.ndarray,
+                     depth_tolerance: float) -> np.ndarray:
+    """Interleaved SSAO's blur, as shaders/blur.glsl: the mean over the 4x4 window
+    (window offsets -2..1 in x and y, so one pixel of each ray rotation) of the neighbours
+    on the same surface (eye z within ``depth_tolerance``, normals' dot >= 0.8).
+    Arrays top row first; background pixels keep their value."""
+    vis = np.asarray(visibility, dtype=_F)[::-1]  # window rows: y up
+    z = np.asarray(position, dtype=_F)[::-1, :, 2]
+    n = np.asarray(normal, dtype=_F)[::-1]
+    h, w = z.shape
+    total = np.zeros((h, w), dtype=_F)
+    count = np.zeros((h, w), dtype=_F)
+    for dy in range(-2, 2):
+        for dx in range(-2, 2):
+            ys, xs = slice(max(0, -dy), min(h, h - dy)), slice(max(0, -dx), min(w, w - dx))
+            yq, xq = slice(ys.start + dy, ys.stop + dy), slice(xs.start + dx, xs.stop + dx)
+            qz, qn = z[yq, xq], n[yq, xq]
+            with np.errstate(invalid="ignore"):
+                same = ((qz != 0) & (np.abs(qz - z[ys, xs]) <= _F(depth_tolerance))
+                        & (np.einsum("...i,...i->...", n[ys, xs], qn) >= _F(0.8)))
+            total[ys, xs] += np.where(same, vis[yq, xq], _F(0))
+            count[ys, xs] += same
+    with np.errstate(invalid="ignore", divide="ignore"):
+        out = np.where((z != 0) & (count > 0), total / count, vis)
+    return np.ascontiguousarray(out[::-1], dtype=_F)

@@ -20,6 +20,7 @@ class SSAOSettings:
     cosine: bool = True
     interpolate: bool = False
     silhouette: bool = True
+    interleave: bool = False  # 4x4 per-pixel ray rotation plus a depth-aware blur
 
     def __post_init__(self) -> None:
         if isinstance(self.ray_count, bool) or not isinstance(self.ray_count, int):

@@ -7,6 +7,7 @@ no SSAO state (InspectorState does).
 
 from __future__ import annotations
 
+import contextlib
 import logging
 import os
 from collections.abc import Callable
@@ -14,7 +15,7 @@ from dataclasses import dataclass, fields
 from pathlib import Path
 
 from PIL import Image
-from PySide6.QtCore import QByteArray, QSettings, Qt, QTimer
+from PySide6.QtCore import QByteArray, QSettings, Qt
 from PySide6.QtGui import QAction, QKeySequence
 from PySide6.QtWidgets import (
     QApplication,
@@ -40,7 +41,7 @@ from .docks.gbuffers import GBufferDock
 from .docks.hemisphere import HemisphereDock
 from .docks.pixel_inspector import PixelInspectorDock
 from .export import write_csv, write_json
-from .frame import Frame, StaleFrame
+from .frame import Frame, StaleFrameError
 from .loader import SceneLoader
 from .probe import PROBE_BUFFERS, PixelProbe, Probe
 from .state import BUFFER_KEYS, RADIUS_STEP, RAY_STEP, InspectorState, initial_settings
@@ -390,7 +391,7 @@ class MainWindow(QMainWindow):
         try:
             folder.mkdir(parents=True, exist_ok=True)
             _write_png(path, self._picture(name))
-        except (OSError, RuntimeError, StaleFrame) as exc:
+        except (OSError, RuntimeError, StaleFrameError) as exc:
             self.show_error(f"cannot save {path}: {exc}")
             return None
         self.last_saved = [path]
@@ -486,10 +487,8 @@ class MainWindow(QMainWindow):
             log.warning("ignoring saved SSAO settings: %s", exc)
         buffer = q.value("view/buffer")
         if isinstance(buffer, str):
-            try:
+            with contextlib.suppress(ValueError):  # a buffer of another version
                 self.state.set_buffer(buffer)
-            except ValueError:
-                pass
         size = q.value("view/render_size")
         if isinstance(size, str) and "×" in size:
             try:

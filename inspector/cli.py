@@ -126,6 +126,7 @@ def run_render(args: argparse.Namespace) -> int:
 
     from gl.context import create_headless_context
     from gl.pipeline import Pipeline
+    from gl.reference import covered_pixels
     from gl.scene import load_scene
 
     from .display import BUFFERS, to_rgb8
@@ -179,6 +180,10 @@ def run_render(args: argparse.Namespace) -> int:
     print(f"{scene.name}: {scene.triangle_count} triangles, {w}x{h}, "
           f"{settings.ray_count} rays ({settings.distribution}), radius {settings.radius:g}")
     print(f"{ctx.info['GL_RENDERER']}: {report.summary()}")
+    unusable = int((foreground & ~covered_pixels(buffers["position"], buffers["normal"])).sum())
+    if unusable:
+        print(f"{unusable} pixels have a zero or non-finite normal (degenerate triangles): "
+              "their visibility is 1")
     for path in written:
         print(f"wrote {path}")
     return 0

@@ -19,7 +19,7 @@ from gl.scene import Scene
 from gl.settings import SSAOSettings
 
 
-class StaleFrame(RuntimeError):
+class StaleFrameError(RuntimeError):
     """The frame was replaced by a newer one before its buffers were read."""
 
 
@@ -50,7 +50,7 @@ class Frame:
             if name not in self.available:
                 raise KeyError(f"buffer {name!r} was not rendered in this frame")
             if not self._is_current():
-                raise StaleFrame(f"frame {self.version} was replaced before {name} was read")
+                raise StaleFrameError(f"frame {self.version} was replaced before {name} was read")
             self._cache[name] = self._read(name)
         return self._cache[name]
 

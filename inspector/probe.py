@@ -13,7 +13,7 @@ from PySide6.QtCore import QObject, Signal
 from gl.reference import PixelInspection, inspect_pixel
 from gl.settings import SSAOSettings
 
-from .frame import Frame, StaleFrame
+from .frame import Frame, StaleFrameError
 from .state import InspectorState
 
 # The CPU reference repeats the shader's float32 expressions in order, and the visibility
@@ -71,7 +71,8 @@ class Probe:
         i = self.inspection
         stored = i.stored_z
         with np.errstate(invalid="ignore"):
-            close = np.abs(i.sample[:, 2] - stored) <= TIE_TOLERANCE * np.maximum(1.0, np.abs(stored))
+            scale = np.maximum(1.0, np.abs(stored))
+            close = np.abs(i.sample[:, 2] - stored) <= TIE_TOLERANCE * scale
         return np.nonzero(i.on_screen & (stored < 0) & close)[0]
 
 
@@ -123,7 +124,7 @@ class PixelProbe(QObject):
             return
         try:
             self.probe = probe_frame(frame, pixel)
-        except StaleFrame:
+        except StaleFrameError:
             return
         self._key = key
         self.probed.emit(self.probe)

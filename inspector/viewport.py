@@ -103,10 +103,10 @@ class MarkerOverlay(QWidget):
             painter.setPen(QPen(SELECTION_COLOR, 1.5))
             painter.drawRect(QRectF(center.x() - half - 2, center.y() - half - 2,
                                     2 * half + 4, 2 * half + 4))
+            x, y = center.x(), center.y()
             for dx, dy in ((1, 0), (-1, 0), (0, 1), (0, -1)):
-                painter.drawLine(QPointF(center.x() + dx * (half + 4), center.y() + dy * (half + 4)),
-                                 QPointF(center.x() + dx * (half + 12),
-                                         center.y() + dy * (half + 12)))
+                painter.drawLine(QPointF(x + dx * (half + 4), y + dy * (half + 4)),
+                                 QPointF(x + dx * (half + 12), y + dy * (half + 12)))
         painter.end()
 
 
@@ -248,10 +248,8 @@ class Viewport(QOpenGLWidget):
         mapping = {"lut": self._lut, "palette": self._palette}
         if shown in ("position", "depth"):
             mapping["value_range"] = self._value_range(shown)
-        if self.render_size is None:
-            rect = (0, 0, *screen.size)
-        else:
-            rect = fit_rect(size, screen.size)
+        # a fixed render size is shown scaled to fit, with its aspect ratio
+        rect = (0, 0, *screen.size) if self.render_size is None else fit_rect(size, screen.size)
         pipeline.present(screen, shown, rect, **mapping)
         collect_garbage(ctx)
         ctx.finish()
@@ -377,7 +375,7 @@ class Viewport(QOpenGLWidget):
         v = (pos.y() * dpr - top) * height / h
         if not (0 <= u < width and 0 <= v < height):
             return None
-        return int(math.floor(u)), int(math.floor(v))
+        return math.floor(u), math.floor(v)
 
     def texel_center(self, col: float, row: float) -> QPointF:
         """Widget position of a texel's centre."""

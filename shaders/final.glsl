@@ -14,8 +14,10 @@ uniform sampler2D position_buffer;
 uniform sampler2D normal_buffer;
 uniform isampler2D material_buffer;
 uniform sampler2D visibility_buffer;
+uniform sampler2D blurred_visibility_buffer;  // interleaved SSAO, after its blur
 uniform sampler2D silhouette_buffer;
 uniform bool use_visibility;
+uniform bool use_blurred;
 uniform bool use_silhouette;
 
 uniform vec3 background;
@@ -51,7 +53,8 @@ void main() {
                 lit += light_colors[i] * params.y * pow(max(dot(n, h), 0.0), params.z);
             }
         }
-        if (use_visibility) lit *= texelFetch(visibility_buffer, texel, 0).r;
+        if (use_blurred) lit *= texelFetch(blurred_visibility_buffer, texel, 0).r;
+        else if (use_visibility) lit *= texelFetch(visibility_buffer, texel, 0).r;
     }
     if (use_silhouette) lit *= 1.0 - 0.85 * texelFetch(silhouette_buffer, texel, 0).r;
     color = vec4(clamp(lit, 0.0, 1.0), 1.0);

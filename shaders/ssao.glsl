@@ -21,6 +21,9 @@ uniform float radius;
 uniform vec4 projection_xy;
 uniform vec2 screen_size;
 uniform bool cosine_weighted;
+// INTERLEAVE (a define): turn the rays about the normal by the angle of this pixel's place
+// in a 4x4 tile (gl/rays.py); the blur pass then averages the tile.
+uniform vec2 rotations[16];
 // INTERPOLATE (a define, set per program variant): bilinear reads of the eye z
 
 out float visibility;
@@ -69,12 +72,17 @@ void main() {
     float b = n.x * n.y * a;
     vec3 t = vec3(1.0 + s * n.x * n.x * a, s * b, -s * n.x);
     vec3 bt = vec3(b, s + n.y * n.y * a, -n.y);
+#if defined INTERLEAVE
+    // rotating every ray by an angle about N is rotating the tangent frame the other way
+    vec2 cs = rotations[(texel.y & 3) * 4 + (texel.x & 3)];
+    vec3 t0 = t;
+    t = cs.x * t0 + cs.y * bt;
+    bt = cs.x * bt - cs.y * t0;
+#endif
 
     bool front_facing = n.x * p.x + n.y * p.y + n.z * p.z < 0.0;  // the eye is at 0
     float blocked_sum = 0.0;
     float weight_sum = 0.0;
-    // RAY_COUNT is a define (one program per ray count): a loop of known length, which
-    // llvmpipe unrolls, and no dynamic indexing into the ray array
     // The sample s = p + radius (T r.x + B r.y + N r.z) is linear in the ray, and so are
     // its clip x, y (clip w = -s.z) and the weight dot(N, d). Projecting the basis once
     // per pixel leaves three multiply-adds per quantity per sample. gl/reference.py
@@ -87,6 +95,8 @@ void main() {
     vec3 zs = radius * vec3(t.z, bt.z, n.z);
     vec3 nw = vec3(dot(n, t), dot(n, bt), dot(n, n));
     vec2 half_size = 0.5 * screen_size;
+    // RAY_COUNT is a define (one program per ray count): a loop of known length, which
+    // llvmpipe unrolls, and no dynamic indexing into the ray array
     for (int i = 0; i < RAY_COUNT; ++i) {
         vec3 r = rays[i];
         float w = cosine_weighted ? nw.x * r.x + nw.y * r.y + nw.z * r.z : 1.0;

@@ -77,7 +77,8 @@ def wait_for_frame(qtbot, window, timeout=30000):
         frame = viewport.frame
         assert viewport.failure is None, viewport.failure
         assert viewport.render_error is None, viewport.render_error
-        assert frame is not None and frame.is_current
+        assert frame is not None
+        assert frame.is_current
         assert frame.settings == window.state.settings
         assert frame.camera == window.state.camera
         assert frame.scene is window.state.scene

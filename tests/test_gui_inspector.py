@@ -57,7 +57,8 @@ def reference_for(window, pixel):
 def wait_probe(qtbot, window, pixel):
     def probed():
         probe = window.probe.probe
-        assert probe is not None and probe.pixel == pixel
+        assert probe is not None
+        assert probe.pixel == pixel
         assert probe.frame_version == window.viewport.frame.version
         assert window.inspector.model.rowCount() == window.state.settings.ray_count
     qtbot.waitUntil(probed, timeout=20000)
@@ -89,7 +90,8 @@ def assert_table_equals(model, ref):
         raw, text = table_value(model, i, "texel")
         assert tuple(raw) == tuple(ref.texel[i])
         raw, text = table_value(model, i, "blocked")
-        assert raw == bool(ref.blocked[i]) and text == ("yes" if ref.blocked[i] else "no")
+        assert raw == bool(ref.blocked[i])
+        assert text == ("yes" if ref.blocked[i] else "no")
 
 
 def test_a_click_fills_the_table_with_the_cpu_reference(qtbot, make_window):
@@ -100,7 +102,8 @@ def test_a_click_fills_the_table_with_the_cpu_reference(qtbot, make_window):
     probe = wait_probe(qtbot, window, pixel)
 
     ref, gpu = reference_for(window, pixel)
-    assert ref.status == "ok" and 0 < np.count_nonzero(ref.blocked) < len(ref.rays)
+    assert ref.status == "ok"
+    assert 0 < np.count_nonzero(ref.blocked) < len(ref.rays)
     assert_table_equals(window.inspector.model, ref)
     assert probe.cpu_visibility == ref.visibility
     assert probe.gpu_visibility == gpu
@@ -148,7 +151,8 @@ def test_a_parameter_change_updates_the_selected_pixels_table(qtbot, make_window
     ref, gpu = reference_for(window, pixel)
     assert_table_equals(window.inspector.model, ref)
     np.testing.assert_array_equal(probe.inspection.weight, 1.0)
-    assert probe.agree and probe.gpu_visibility == gpu
+    assert probe.agree
+    assert probe.gpu_visibility == gpu
 
 
 def test_with_ssao_off_the_table_says_there_is_nothing_to_compare(qtbot, make_window):
@@ -156,7 +160,8 @@ def test_with_ssao_off_the_table_says_there_is_nothing_to_compare(qtbot, make_wi
     pixel = (96, 100)
     click_pixel(qtbot, window, pixel)
     probe = wait_probe(qtbot, window, pixel)
-    assert probe.gpu_visibility is None and probe.agree is None
+    assert probe.gpu_visibility is None
+    assert probe.agree is None
     assert "SSAO is off" in window.inspector.verdict.text()
 
 
@@ -182,7 +187,8 @@ def test_export_csv_and_json_hold_the_table(qtbot, make_window, tmp_path):
     data = json.loads((tmp_path / "samples.json").read_text())
     assert data["pixel"] == list(pixel)
     assert data["visibility_cpu"] == probe.cpu_visibility
-    assert data["visibility_gpu"] == probe.gpu_visibility and data["agree"] is True
+    assert data["visibility_gpu"] == probe.gpu_visibility
+    assert data["agree"] is True
     assert data["settings"]["ray_count"] == len(data["samples"])
     for sample, record in zip(data["samples"], records, strict=True):
         subset = {k: sample[k] for k in record}
@@ -194,11 +200,11 @@ def test_a_click_on_a_gbuffer_view_selects_that_pixel(qtbot, make_window):
     dock = window.gbuffers
     qtbot.waitUntil(lambda: dock.pictured_version == window.viewport.frame.version)
     pixel = partly_occluded_pixel(window)
-    plot = dock.plots["normal"]
+    view = dock.views["normal"]
     # zoomed in, as one would to hit a single texel (the views are linked: all zoom)
-    plot.vb.setRange(xRange=(pixel[0] - 8, pixel[0] + 8), yRange=(pixel[1] - 8, pixel[1] + 8),
+    view.setRange(xRange=(pixel[0] - 8, pixel[0] + 8), yRange=(pixel[1] - 8, pixel[1] + 8),
                      padding=0)
-    scene_pos = plot.vb.mapViewToScene(QPointF(pixel[0] + 0.5, pixel[1] + 0.5))
+    scene_pos = view.mapViewToScene(QPointF(pixel[0] + 0.5, pixel[1] + 0.5))
     pos = dock.graphics.mapFromScene(scene_pos)
 
     qtbot.mouseMove(dock.graphics.viewport(), pos)

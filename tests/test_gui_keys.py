@@ -38,7 +38,8 @@ def test_s_toggles_ssao_which_starts_off(qtbot, make_window):
     assert on["visibility"][covered].min() < 0.5  # the sponge's holes are occluded
     np.testing.assert_array_equal(on["visibility"][~covered], 1.0)
     darker = off["final"].sum(-1) - on["final"].sum(-1)
-    assert darker.min() >= 0 and np.count_nonzero(darker > 0.05) > 100
+    assert darker.min() >= 0
+    assert np.count_nonzero(darker > 0.05) > 100
 
     press(qtbot, window, Qt.Key.Key_S)
     assert window.state.settings.enabled is False

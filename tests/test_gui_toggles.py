@@ -36,7 +36,8 @@ def reference(window, buffers):
 def window(qtbot, make_window):
     window = make_window()
     toggle(qtbot, window, window.controls.ssao)
-    assert window.state.settings.enabled and ran(window) == ["ssao", "final"]
+    assert window.state.settings.enabled
+    assert ran(window) == ["ssao", "final"]
     return window
 
 
@@ -44,16 +45,19 @@ def test_the_ssao_box_turns_the_pass_off_and_visibility_to_one(qtbot, window):
     on = read_buffers(window)
     assert agreement(on["visibility"], reference(window, on)) > 0.999
     toggle(qtbot, window, window.controls.ssao)
-    assert not window.state.settings.enabled and ran(window) == ["final"]
+    assert not window.state.settings.enabled
+    assert ran(window) == ["final"]
     off = read_buffers(window)
     np.testing.assert_array_equal(off["visibility"], 1.0)
-    assert (off["final"] >= on["final"]).all() and (off["final"] > on["final"]).any()
+    assert (off["final"] >= on["final"]).all()
+    assert (off["final"] > on["final"]).any()
 
 
 def test_cosine_weighting_changes_only_partly_occluded_pixels(qtbot, window):
     weighted = read_buffers(window)
     toggle(qtbot, window, window.controls.cosine)
-    assert window.state.settings.cosine is False and ran(window) == ["ssao", "final"]
+    assert window.state.settings.cosine is False
+    assert ran(window) == ["ssao", "final"]
     plain = read_buffers(window)
     assert agreement(plain["visibility"], reference(window, plain)) > 0.999
     changed = np.abs(plain["visibility"] - weighted["visibility"]) > 1e-6
@@ -65,7 +69,8 @@ def test_cosine_weighting_changes_only_partly_occluded_pixels(qtbot, window):
 def test_interpolation_changes_visibility_a_lot_only_near_silhouettes(qtbot, window):
     nearest = read_buffers(window)
     toggle(qtbot, window, window.controls.interpolate)
-    assert window.state.settings.interpolate is True and ran(window) == ["ssao", "final"]
+    assert window.state.settings.interpolate is True
+    assert ran(window) == ["ssao", "final"]
     linear = read_buffers(window)
     assert agreement(linear["visibility"], reference(window, linear)) > 0.999
 

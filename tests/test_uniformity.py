@@ -16,7 +16,8 @@ def test_mean_z_of_a_large_uniform_set_is_one_half():
 def test_chi_square_of_random_sets_spreads_around_its_dof():
     values = [uniformity(sample_rays(128, "uniform", seed)).chi_square for seed in range(200)]
     u = uniformity(sample_rays(128, "uniform", 0))
-    assert (u.z_bins, u.phi_bins) == (4, 4) and u.dof == 15
+    assert (u.z_bins, u.phi_bins) == (4, 4)
+    assert u.dof == 15
     assert np.mean(values) == pytest.approx(u.dof, rel=0.15)
     assert np.std(values) == pytest.approx(u.chi_square_spread, rel=0.25)
 
@@ -29,7 +30,8 @@ def test_low_discrepancy_sets_are_far_more_even_than_random(distribution):
 
 
 def test_bins_keep_five_expected_rays_each():
-    assert equal_area_bins(1) == (1, 1) and uniformity(sample_rays(1)).chi_square is None
+    assert equal_area_bins(1) == (1, 1)
+    assert uniformity(sample_rays(1)).chi_square is None
     for n in (10, 20, 40, 80, 160, 320, 1000):
         z, phi = equal_area_bins(n)
         assert n / (z * phi) >= 5

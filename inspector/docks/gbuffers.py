@@ -15,7 +15,7 @@ from PySide6.QtCore import Qt, QTimer, Signal
 from PySide6.QtWidgets import QDockWidget, QLabel, QVBoxLayout, QWidget
 
 from ..display import BUFFERS, linear_depth, to_rgb8
-from ..frame import Frame, StaleFrame
+from ..frame import Frame, StaleFrameError
 
 COLUMNS = 4
 REFRESH_DELAY_MS = 60  # frames arriving faster than this (a drag) are pictured once
@@ -53,29 +53,27 @@ class GBufferDock(QDockWidget):
         layout.setContentsMargins(2, 2, 2, 2)
         self.graphics = pg.GraphicsLayoutWidget()
         self.graphics.setBackground((40, 40, 44))
-        self.plots: dict[str, pg.PlotItem] = {}
+        # bare view boxes with titles: a PlotItem would make a dozen parentless menus
+        self.views: dict[str, pg.ViewBox] = {}
         self.images: dict[str, pg.ImageItem] = {}
         self.markers: dict[str, pg.ScatterPlotItem] = {}
         first = None
         for i, name in enumerate(BUFFERS):
-            plot = self.graphics.addPlot(row=i // COLUMNS, col=i % COLUMNS, title=name)
-            plot.hideAxis("left")
-            plot.hideAxis("bottom")
-            plot.setMenuEnabled(False)
-            plot.hideButtons()
-            plot.invertY(True)
-            plot.setAspectLocked(True)
+            row, col = divmod(i, COLUMNS)
+            self.graphics.addLabel(name, row=2 * row, col=col, color=(200, 200, 205))
+            view = self.graphics.addViewBox(row=2 * row + 1, col=col, enableMenu=False,
+                                            invertY=True, lockAspect=True)
             image = pg.ImageItem(axisOrder="row-major")
-            plot.addItem(image)
+            view.addItem(image)
             marker = pg.ScatterPlotItem(size=14, symbol="s", pen=pg.mkPen((255, 215, 0), width=2),
                                         brush=None, pxMode=True)
-            plot.addItem(marker)
+            view.addItem(marker)
             if first is None:
-                first = plot
+                first = view
             else:
-                plot.setXLink(first)
-                plot.setYLink(first)
-            self.plots[name], self.images[name], self.markers[name] = plot, image, marker
+                view.setXLink(first)
+                view.setYLink(first)
+            self.views[name], self.images[name], self.markers[name] = view, image, marker
         self.value_label = QLabel("Hover over a buffer for its values; click to inspect a pixel.")
         self.value_label.setTextInteractionFlags(Qt.TextInteractionFlag.TextSelectableByMouse)
         self.value_label.setWordWrap(True)
@@ -109,16 +107,16 @@ class GBufferDock(QDockWidget):
             return
         try:
             data = {name: frame.buffer(name) for name in BUFFERS}
-        except (StaleFrame, KeyError):
+        except (StaleFrameError, KeyError):
             return  # a newer frame is on its way
         foreground = data["position"][..., 2] != 0
         near, far = frame.camera.near, frame.camera.far
         for name in BUFFERS:
             rgb = to_rgb8(name, data[name], foreground, near, far)
             self.images[name].setImage(rgb, autoLevels=False, levels=(0, 255))
-        first = self.plots[BUFFERS[0]]
+        first = self.views[BUFFERS[0]]
         if self.pictured_version is None or (self.frame and self.frame.size != frame.size):
-            first.vb.setRange(xRange=(0, frame.size[0]), yRange=(0, frame.size[1]), padding=0.02)
+            first.setRange(xRange=(0, frame.size[0]), yRange=(0, frame.size[1]), padding=0.02)
         self.frame = frame
         self.pictured_version = frame.version
         self._pending = None
@@ -145,9 +143,9 @@ class GBufferDock(QDockWidget):
     def _pixel_at(self, scene_pos) -> tuple[str, int, int] | None:
         if self.frame is None:
             return None
-        for name, plot in self.plots.items():
-            if plot.vb.sceneBoundingRect().contains(scene_pos):
-                point = plot.vb.mapSceneToView(scene_pos)
+        for name, view in self.views.items():
+            if view.sceneBoundingRect().contains(scene_pos):
+                point = view.mapSceneToView(scene_pos)
                 col, row = math.floor(point.x()), math.floor(point.y())
                 width, height = self.frame.size
                 if 0 <= col < width and 0 <= row < height:
@@ -168,7 +166,7 @@ class GBufferDock(QDockWidget):
             parts = [f"<b>{name} {describe_value(name, frame, col, row)}</b>"]
             parts += [f"{other} {describe_value(other, frame, col, row)}"
                       for other in BUFFERS if other != name]
-        except (StaleFrame, KeyError):
+        except (StaleFrameError, KeyError):
             return self.value_label.text()
         return f"pixel ({col}, {row}): " + " · ".join(parts)
 
