@@ -57,7 +57,7 @@ RECORD_FIELDS = (
     "rmse_converged", "rmse_raytraced", "bias_raytraced", "p99_raytraced",
 )
 EXTRA_FIELDS = (
-    "seed", "bias_converged", "p99_converged", "max_converged", "max_raytraced",
+    "interleave", "blur_ms", "pass_ms", "floor_ms", "floor_ratio", "seed", "bias_converged", "p99_converged", "max_converged", "max_raytraced",
     "pareto_converged", "pareto_raytraced",
 )
 
@@ -71,6 +71,7 @@ class BenchConfig:
     repeat: int = DEFAULT_REPEAT
     cosine: bool = True
     interpolate: bool = False
+    interleave: tuple[bool, ...] = (False, True)
     seed: int = 0
     references: bool = True
     truth_rays: int = TRUTH_RAYS
@@ -82,6 +83,8 @@ class BenchConfig:
                 raise ValueError(f"ray counts must be integers from 1 to {MAX_RAYS}, got {n!r}")
         if not self.rays or not self.distributions:
             raise ValueError("the bench needs at least one ray count and one distribution")
+        if not self.interleave:
+            raise ValueError("the bench needs interleaving off, on or both")
         for d in self.distributions:
             if d not in DISTRIBUTIONS:
                 raise ValueError(
@@ -98,8 +101,8 @@ class BenchConfig:
     def settings(self) -> list[SSAOSettings]:
         return [
             SSAOSettings(radius=self.radius, ray_count=n, distribution=d, seed=self.seed,
-                         cosine=self.cosine, interpolate=self.interpolate)
-            for d in self.distributions for n in self.rays
+                         cosine=self.cosine, interpolate=self.interpolate, interleave=i)
+            for i in self.interleave for d in self.distributions for n in self.rays
         ]
 
 
@@ -215,11 +218,13 @@ def run_bench(ctx, scene, config: BenchConfig, *, progress: StageProgress | None
             check_cancel(cancel)
             pipeline.settings = s
             pipeline.render(("final",), force=True)
-            visibility = pipeline.read("visibility")
+            # what the final image is multiplied by: blurred when interleaved
+            visibility = pipeline.read(pipeline.ambient_buffer())
             record = {
                 "rays": s.ray_count, "distribution": s.distribution, "radius": s.radius,
-                "cosine": s.cosine, "interpolate": s.interpolate, "seed": s.seed,
-                "ssao_ms_runs": [], "frame_ms_runs": [],
+                "cosine": s.cosine, "interpolate": s.interpolate, "interleave": s.interleave,
+                "seed": s.seed, "ssao_ms_runs": [], "frame_ms_runs": [], "blur_ms_runs": [],
+                "pass_runs": [], "floor_runs": [],
             }
             for name, ref in (("converged", converged), ("raytraced", raytraced)):
                 if ref is None:
@@ -238,14 +243,25 @@ def run_bench(ctx, scene, config: BenchConfig, *, progress: StageProgress | None
                 check_cancel(cancel)
                 pipeline.settings = s
                 report = pipeline.render(("final",), force=True)
-                record["ssao_ms_runs"].append(report.ms("ssao"))
+                # the cost of the ambient term: the SSAO pass, plus its blur when interleaved
+                blur = report.ms("blur") or 0.0
+                record["ssao_ms_runs"].append(report.ms("ssao") + blur)
+                record["blur_ms_runs"].append(blur)
                 record["frame_ms_runs"].append(report.total_ms)
+                # the SSAO pass against its fetch floor, back to back in the same run
+                floor = pipeline.time_fetch_floor(1)
+                record["pass_runs"] += floor["ssao"]
+                record["floor_runs"] += floor["fetch_floor"]
                 done += 1
                 if settings_progress is not None:
                     settings_progress(done, steps)
         for record in records:
             record["ssao_ms"] = statistics.median(record["ssao_ms_runs"])
             record["frame_ms"] = statistics.median(record["frame_ms_runs"])
+            record["blur_ms"] = statistics.median(record.pop("blur_ms_runs"))
+            record["pass_ms"] = statistics.median(record.pop("pass_runs"))
+            record["floor_ms"] = statistics.median(record.pop("floor_runs"))
+            record["floor_ratio"] = record["pass_ms"] / record["floor_ms"]
     finally:
         pipeline.release()
     for name in ("converged", "raytraced"):
@@ -310,11 +326,13 @@ def write_plot(result: dict, path: Path) -> None:
     for name, title in (("converged", "sampling error: RMSE vs the converged SSAO"),
                         ("raytraced", "total error: RMSE vs the ray-traced truth")):
         series = []
-        for d in dict.fromkeys(r["distribution"] for r in result["records"]):
-            rows = sorted((r for r in result["records"] if r["distribution"] == d),
+        lines = dict.fromkeys((r["distribution"], r["interleave"]) for r in result["records"])
+        for d, interleaved in lines:
+            rows = sorted((r for r in result["records"]
+                           if (r["distribution"], r["interleave"]) == (d, interleaved)),
                           key=lambda r: r["rays"])
             series.append(Series(
-                label=d,
+                label=f"{d} interleaved" if interleaved else d,
                 x=[r["ssao_ms"] for r in rows],
                 y=[r[f"rmse_{name}"] for r in rows],
                 tags=[str(r["rays"]) for r in rows],
@@ -335,14 +353,15 @@ def _fmt(value, spec: str) -> str:
 
 
 def format_table(result: dict) -> str:
-    head = (f"{'distribution':<12} {'rays':>4} {'ssao ms':>8} {'frame ms':>9} "
-            f"{'rmse conv':>9} {'rmse rt':>8} {'bias rt':>8} {'p99 rt':>7}  front")
+    head = (f"{'distribution':<12} {'il':>2} {'rays':>4} {'ssao ms':>8} {'frame ms':>9} "
+            f"{'/floor':>6} {'rmse conv':>9} {'rmse rt':>8} {'bias rt':>8} {'p99 rt':>7}  front")
     lines = [head]
     for r in result["records"]:
         front = "".join(flag for flag, key in (("c", "pareto_converged"),
                                                ("r", "pareto_raytraced")) if r[key])
         lines.append(
-            f"{r['distribution']:<12} {r['rays']:>4} {r['ssao_ms']:>8.2f} {r['frame_ms']:>9.2f} "
+            f"{r['distribution']:<12} {'y' if r['interleave'] else 'n':>2} {r['rays']:>4} "
+            f"{r['ssao_ms']:>8.2f} {r['frame_ms']:>9.2f} {r['floor_ratio']:>6.2f} "
             f"{_fmt(r['rmse_converged'], '9.4f')} {_fmt(r['rmse_raytraced'], '8.4f')} "
             f"{_fmt(r['bias_raytraced'], '+8.4f')} {_fmt(r['p99_raytraced'], '7.4f')}  {front}"
         )
@@ -409,6 +428,9 @@ def add_bench_parser(sub) -> argparse.ArgumentParser:
     bench.add_argument("--no-cosine", action="store_true", help="unweighted: 1 - blocked/N")
     bench.add_argument("--interpolate", action="store_true",
                        help="read the position buffer with linear filtering in the SSAO pass")
+    bench.add_argument("--interleave", choices=("off", "on", "both"), default="both",
+                       help="interleaved SSAO (4x4 ray rotation and a depth-aware blur): "
+                            "off, on, or both as separate records (default)")
     bench.add_argument("--json", type=Path, metavar="FILE",
                        help="write the results as JSON, and as CSV next to it")
     bench.add_argument("--csv", type=Path, metavar="FILE",
@@ -467,6 +489,7 @@ def run_bench_command(args: argparse.Namespace) -> int:
     config = BenchConfig(
         size=args.size, rays=args.rays, distributions=args.distributions, radius=args.radius,
         repeat=args.repeat, cosine=not args.no_cosine, interpolate=args.interpolate,
+        interleave={"off": (False,), "on": (True,), "both": (False, True)}[args.interleave],
         seed=args.seed, references=not args.no_reference, truth_rays=args.truth_rays,
         converged_rays=args.converged_rays,
     )

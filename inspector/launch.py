@@ -150,13 +150,19 @@ def screenshot(window, path: Path) -> int:
 
 
 def _time_frames(window, frames: int, change) -> tuple[list[float], list[float], list[str]]:
-    """Run ``frames`` repaints, each after ``change(i)``; (paint ms, wall ms, passes)."""
+    """``frames`` frames, each after ``change(i)``: (paintGL ms, wall ms from the change to
+    the frame being painted and handed on, passes of the last frame)."""
+    from .app import process_events_until
+
     viewport = window.viewport
     paint, wall, passes = [], [], []
     for i in range(frames):
-        change(i)
+        count = viewport.paint_count
         start = time.perf_counter()
-        viewport.repaint()
+        change(i)
+        if not process_events_until(lambda count=count: viewport.paint_count > count, 60_000):
+            raise GLUnavailableError("the viewport stopped painting")
+        process_events_until(lambda: not viewport._announce_pending, 1_000)
         wall.append((time.perf_counter() - start) * 1e3)
         frame = viewport.frame
         paint.append(frame.frame_ms)

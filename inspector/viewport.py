@@ -128,6 +128,7 @@ class Viewport(QOpenGLWidget):
         self.frame: Frame | None = None
         self.failure: str | None = None
         self.render_error: str | None = None  # the last frame's failure, if it failed
+        self.paint_count = 0
         self.gl_errors: list[str] = []
         self.released_pipelines: list[Pipeline] = []  # for tests: what release freed
         self._wanted: dict[str, frozenset[str]] = {}
@@ -230,6 +231,7 @@ class Viewport(QOpenGLWidget):
     def paintGL(self) -> None:  # noqa: N802 (Qt's name)
         if self.pipeline is None or self.ctx is None:
             return
+        self.paint_count += 1
         start = time.perf_counter()
         ctx, pipeline, state = self.ctx, self.pipeline, self.state
         screen = ctx.detect_framebuffer(self.defaultFramebufferObject())

@@ -26,7 +26,7 @@ from inspector.cli import main
 from .conftest import ROOT
 
 TINY = {"size": (64, 48), "rays": (4, 16), "distributions": ("uniform", "fibonacci"),
-        "repeat": 2, "truth_rays": 64, "converged_rays": 256}
+        "repeat": 2, "truth_rays": 64, "converged_rays": 256, "interleave": (False,)}
 
 
 @pytest.mark.gl
@@ -118,7 +118,9 @@ def test_bench_command_line(tmp_path):
     assert "hammersley" in result.stdout
     assert "wrote" in result.stdout
     assert "ray-traced truth" in result.stderr  # the tqdm bars
-    assert len(json.loads(out.read_text())["records"]) == 2
+    records = json.loads(out.read_text())["records"]  # 2 counts, plain and interleaved
+    assert [(r["interleave"], r["rays"]) for r in records] == [
+        (False, 4), (False, 8), (True, 4), (True, 8)]
     assert (tmp_path / "bench.csv").is_file()
     assert (tmp_path / "p.png").is_file()
 
@@ -147,3 +149,19 @@ def test_bad_input_is_one_line_and_exit_2(argv, message, tmp_path, capsys):
     assert err.startswith("error: "), err
     assert message in err, err
     assert sorted(p.name for p in tmp_path.iterdir()) == []
+
+
+@pytest.mark.gl
+def test_bench_sets_interleaved_records_beside_plain_ones(ctx, default_scene):
+    config = BenchConfig(**{**TINY, "size": (96, 64), "rays": (8,),
+                            "distributions": ("hammersley",), "interleave": (False, True)})
+    plain, interleaved = run_bench(ctx, default_scene, config)["records"]
+    assert (plain["interleave"], interleaved["interleave"]) == (False, True)
+    assert plain["blur_ms"] == 0 and interleaved["blur_ms"] > 0
+    # the cost of the ambient term includes the blur; the floor ratio is the pass's alone
+    assert interleaved["ssao_ms"] > interleaved["blur_ms"]
+    for r in (plain, interleaved):
+        assert r["floor_ms"] > 0 and r["pass_ms"] > 0
+        assert r["floor_ratio"] == pytest.approx(r["pass_ms"] / r["floor_ms"])
+    # the blurred, interleaved result is a different estimate from the plain one
+    assert interleaved["rmse_converged"] != plain["rmse_converged"]
