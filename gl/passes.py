@@ -40,9 +40,15 @@ def _matrix(m: np.ndarray) -> bytes:
 
 
 def _set(program: moderngl.Program, name: str, value) -> None:
-    # a uniform the compiler found unused is absent from the program; skip it
+    # a uniform the compiler found unused is absent from the program (after an edit of
+    # the shader, any of them may be); skip it
     if name in program:
         program[name].value = value
+
+
+def _write(program: moderngl.Program, name: str, data: bytes) -> None:
+    if name in program:
+        program[name].write(data)
 
 
 class Pass:
@@ -89,6 +95,14 @@ class Pass:
     def run(self, frame: FrameState, textures: dict[str, moderngl.Texture]) -> None:
         raise NotImplementedError
 
+    def reload(self) -> None:
+        """Rebuild the program from the shader file on disk. On a ShaderError the old
+        program stays in use (and the error, with its log, goes to the caller)."""
+        program = build_program(self.ctx, self.shader, SHADER_DEFINES)
+        self.program.release()
+        self.program = program
+        self.last_key = None
+
     def release_framebuffer(self) -> None:
         if self.framebuffer is not None:
             self.framebuffer.release()
@@ -111,6 +125,11 @@ class ScreenPass(Pass):
         self.framebuffer.use()
         self.ctx.disable(moderngl.DEPTH_TEST | moderngl.BLEND)
         self.vao.render(moderngl.TRIANGLES, vertices=3)
+
+    def reload(self) -> None:
+        super().reload()
+        self.vao.release()
+        self.vao = self.ctx.vertex_array(self.program, [])
 
     def release(self) -> None:
         self.vao.release()
@@ -154,6 +173,17 @@ class VariantPass(ScreenPass):
 
     def prepare(self, frame: FrameState) -> None:
         self.use_variant(self.variant_defines(frame))
+
+    def reload(self) -> None:
+        # build the variant in use first: if it fails, every old variant stays
+        key = next(k for k, v in self._variants.items() if v[0] is self.program)
+        program = build_program(self.ctx, self.shader, {**SHADER_DEFINES, **dict(key)})
+        for old_program, old_vao in self._variants.values():
+            old_vao.release()
+            old_program.release()
+        self._variants = {key: (program, self.ctx.vertex_array(program, []))}
+        self.program, self.vao = self._variants[key]
+        self.last_key = None
 
     def release(self) -> None:
         self.release_framebuffer()
@@ -209,9 +239,13 @@ class GBufferPass(Pass):
         self.framebuffer.clear(0.0, 0.0, 0.0, 0.0, depth=1.0)
         self.ctx.enable(moderngl.DEPTH_TEST)
         self.ctx.disable(moderngl.CULL_FACE | moderngl.BLEND)
-        self.program["projection"].write(_matrix(frame.projection))
+        _write(self.program, "projection", _matrix(frame.projection))
         self.vao.render(moderngl.TRIANGLES)
         self.ctx.disable(moderngl.DEPTH_TEST)
+
+    def reload(self) -> None:
+        super().reload()
+        self._release_geometry()  # the vertex array belongs to the old program
 
     def _release_geometry(self) -> None:
         for obj in (self.vao, self.vbo):
@@ -250,13 +284,14 @@ class SSAOPass(VariantPass):
 
     def run(self, frame: FrameState, textures: dict[str, moderngl.Texture]) -> None:
         s = frame.settings
-        self.program["rays"].write(np.ascontiguousarray(frame.rays, dtype=np.float32).tobytes())
+        rays = np.ascontiguousarray(frame.rays, dtype=np.float32)
+        _write(self.program, "rays", rays.tobytes())
         if s.interleave:
-            self.program["rotations"].write(interleave_rotations().tobytes())
-        self.program["radius"].value = s.radius
-        self.program["projection_xy"].value = perspective_terms(frame.projection)
-        self.program["screen_size"].value = frame.size
-        self.program["cosine_weighted"].value = s.cosine
+            _write(self.program, "rotations", interleave_rotations().tobytes())
+        _set(self.program, "radius", s.radius)
+        _set(self.program, "projection_xy", perspective_terms(frame.projection))
+        _set(self.program, "screen_size", frame.size)
+        _set(self.program, "cosine_weighted", s.cosine)
         self.draw()
 
 
@@ -280,7 +315,7 @@ class BlurPass(ScreenPass):
         return (frame.size, frame.settings.radius)
 
     def run(self, frame: FrameState, textures: dict[str, moderngl.Texture]) -> None:
-        self.program["depth_tolerance"].value = frame.settings.radius
+        _set(self.program, "depth_tolerance", frame.settings.radius)
         self.draw()
 
 
@@ -326,12 +361,12 @@ class FinalPass(ScreenPass):
             materials[mid] = (SHADING_MODELS.index(material.shading), material.specular,
                               material.shininess)
         p = self.program
-        p["light_vectors"].write(vectors.tobytes())
-        p["light_colors"].write(colors.tobytes())
+        _write(p, "light_vectors", vectors.tobytes())
+        _write(p, "light_colors", colors.tobytes())
         _set(p, "materials", [tuple(m) for m in materials])
-        p["light_count"].value = len(scene.lights)
-        p["background"].value = tuple(scene.background)
-        p["ambient"].value = scene.ambient
+        _set(p, "light_count", len(scene.lights))
+        _set(p, "background", tuple(scene.background))
+        _set(p, "ambient", scene.ambient)
         _set(p, "use_visibility", "visibility" in frame.active_outputs)
         _set(p, "use_blurred", "blurred_visibility" in frame.active_outputs)
         _set(p, "use_silhouette", "silhouette" in frame.active_outputs)
@@ -357,5 +392,5 @@ class FetchFloorPass(VariantPass):
         # covered depth, so the floor reads texels as spread out as the samples are
         scale = s.radius * frame.projection[1, 1] / self.typical_depth * frame.size[1] / 2.0
         offsets = np.round(frame.rays[:, :2] * scale).astype(np.int32)
-        self.program["offsets"].write(offsets.tobytes())
+        _write(self.program, "offsets", offsets.tobytes())
         self.draw()

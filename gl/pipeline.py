@@ -23,6 +23,7 @@ import numpy as np
 from .camera import Camera
 from .capture import Capture
 from .passes import PASS_TYPES, FetchFloorPass, Pass
+from .programs import ShaderError
 from .present import Presenter, fit_rect
 from .rays import sample_rays
 from .scene import Scene
@@ -306,6 +307,24 @@ class Pipeline:
             near=self.camera.near, far=self.camera.far, constant=constant, **mapping,
         )
         return rect
+
+    # --- shaders ---------------------------------------------------------------------
+    def reload_shaders(self) -> dict[str, str]:
+        """Rebuild every pass's program from shaders/ on disk (after an edit). A pass whose
+        shader no longer builds keeps its last good program; returns {pass: compiler log}
+        for those, empty when all built. The next render re-runs every pass."""
+        failed = {}
+        for p in self.passes.values():
+            try:
+                p.reload()
+            except ShaderError as exc:
+                failed[p.name] = exc.log
+        if self._presenter is not None:
+            try:
+                self._presenter.reload()
+            except ShaderError as exc:
+                failed["present"] = exc.log
+        return failed
 
     # --- benchmarking ----------------------------------------------------------------
     def time_fetch_floor(self, repeat: int = 5) -> dict[str, list[float]]:

@@ -95,14 +95,24 @@ class Presenter:
 
     def __init__(self, ctx: moderngl.Context):
         self.ctx = ctx
-        self.program = build_program(ctx, "present.glsl", {**SHADER_DEFINES, **PRESENT_DEFINES})
-        self.vao = ctx.vertex_array(self.program, [])
+        self.program, self.vao = self._build()
         self._color_table = _TableTexture(ctx)
         self._palette = _TableTexture(ctx)
+
+    def _build(self) -> tuple[moderngl.Program, moderngl.VertexArray]:
+        program = build_program(self.ctx, "present.glsl", {**SHADER_DEFINES, **PRESENT_DEFINES})
         # Two sampler types must never share a unit, even when one is unused in a draw.
         for name, unit in _UNITS.items():
-            if name in self.program:
-                self.program[name].value = unit
+            if name in program:
+                program[name].value = unit
+        return program, self.ctx.vertex_array(program, [])
+
+    def reload(self) -> None:
+        """Rebuild from present.glsl on disk; on a ShaderError the old program stays."""
+        program, vao = self._build()
+        self.vao.release()
+        self.program.release()
+        self.program, self.vao = program, vao
 
     def _set(self, name: str, value) -> None:
         if name in self.program:

@@ -37,7 +37,7 @@ from gl.settings import SSAOSettings
 
 from .display import BUFFERS, to_rgb8
 from .docks.controls import ControlsDock, size_label
-from .docks.gbuffers import GBufferDock
+from .docks.gbuffers import GBufferDock, describe_value
 from .docks.hemisphere import HemisphereDock
 from .docks.pixel_inspector import PixelInspectorDock
 from .export import write_csv, write_json
@@ -320,7 +320,16 @@ class MainWindow(QMainWindow):
         self.viewport.want("gbuffers", BUFFERS if visible else ())
 
     def _on_hovered(self, pixel) -> None:
-        self.hover_label.setText("" if pixel is None else f"pixel ({pixel[0]}, {pixel[1]})")
+        """The shown buffer's exact value under the cursor, in the status bar."""
+        if pixel is None:
+            self.hover_label.setText("")
+            return
+        text = f"pixel ({pixel[0]}, {pixel[1]})"
+        frame, shown = self.viewport.frame, self.state.buffer
+        if frame is not None and shown in frame.available and frame.is_current:
+            with contextlib.suppress(StaleFrameError, KeyError):  # a newer frame comes
+                text += f": {shown} {describe_value(shown, frame, *pixel)}"
+        self.hover_label.setText(text)
 
     # --- scenes ------------------------------------------------------------------------------
     def open_scene_dialog(self) -> None:

@@ -149,25 +149,21 @@ def screenshot(window, path: Path) -> int:
     return 0
 
 
-def _time_frames(window, frames: int, change) -> tuple[list[float], list[float], list[str]]:
-    """``frames`` frames, each after ``change(i)``: (paintGL ms, wall ms from the change to
-    the frame being painted and handed on, passes of the last frame)."""
+def _time_frame(window, change) -> tuple[float, float, list[str]]:
+    """One frame after ``change()``: (paintGL ms, wall ms from the change until the frame
+    is painted and handed on, the passes that ran)."""
     from .app import process_events_until
 
     viewport = window.viewport
-    paint, wall, passes = [], [], []
-    for i in range(frames):
-        count = viewport.paint_count
-        start = time.perf_counter()
-        change(i)
-        if not process_events_until(lambda count=count: viewport.paint_count > count, 60_000):
-            raise GLUnavailableError("the viewport stopped painting")
-        process_events_until(lambda: not viewport._announce_pending, 1_000)
-        wall.append((time.perf_counter() - start) * 1e3)
-        frame = viewport.frame
-        paint.append(frame.frame_ms)
-        passes = [t.name for t in frame.report.ran]
-    return paint, wall, passes
+    count = viewport.paint_count
+    start = time.perf_counter()
+    change()
+    if not process_events_until(lambda: viewport.paint_count > count, 60_000):
+        raise GLUnavailableError("the viewport stopped painting")
+    process_events_until(lambda: not viewport._announce_pending, 1_000)
+    wall = (time.perf_counter() - start) * 1e3
+    frame = viewport.frame
+    return frame.frame_ms, wall, [t.name for t in frame.report.ran]
 
 
 def benchmark(window, frames: int) -> int:
@@ -188,22 +184,35 @@ def benchmark(window, frames: int) -> int:
           f"{BENCHMARK_SIZE[0]}x{BENCHMARK_SIZE[1]}, {BENCHMARK_RAYS} rays, {renderer}, "
           f"{os.cpu_count()} cores")
 
-    def orbit(i: int) -> None:
-        state.set_camera(state.camera.orbit(1.0, 0.0))
+    def orbit(enabled: bool):
+        def change() -> None:
+            state.update_settings(enabled=enabled)
+            state.set_camera(state.camera.orbit(1.0, 0.0))
+        return change
 
-    def radius(i: int) -> None:
-        state.step_radius(+1 if i % 2 == 0 else -1)
+    flip = [1]
 
-    results = []
-    for label, enabled, change in (("SSAO off, orbiting", False, orbit),
-                                   ("SSAO on, orbiting", True, orbit),
-                                   ("SSAO on, radius changes", True, radius)):
-        state.update_settings(enabled=enabled)
-        _time_frames(window, 2, change)  # warm up
-        paint, wall, passes = _time_frames(window, frames, change)
-        fps = 1000.0 / statistics.median(wall)
-        results.append((label, fps))
-        print(f"{label:26s} {fps:6.2f} fps  (median frame {statistics.median(wall):.1f} ms, "
-              f"paintGL {statistics.median(paint):.1f} ms; passes: {', '.join(passes)})")
+    def radius() -> None:
+        flip[0] = -flip[0]
+        state.step_radius(flip[0])
+
+    # Interleaved, so that both halves of a comparison see the same background load
+    # (timings on a shared 2-core machine drift by tens of percent from minute to minute).
+    cases = {"SSAO off, orbiting": orbit(False), "SSAO on, orbiting": orbit(True),
+             "SSAO on, radius changes": radius}
+    times: dict[str, list[tuple[float, float]]] = {label: [] for label in cases}
+    passes: dict[str, list[str]] = {}
+    for i in range(frames + 2):
+        for label, change in cases.items():
+            paint, wall, ran = _time_frame(window, change)
+            if i >= 2:  # the first two rounds warm up (shader compiles, allocations)
+                times[label].append((paint, wall))
+                passes[label] = ran
+    for label, values in times.items():
+        paint = statistics.median(v[0] for v in values)
+        wall = statistics.median(v[1] for v in values)
+        print(f"{label:24s} {1000.0 / wall:6.2f} fps  (median frame {wall:.1f} ms; "
+              f"in paintGL {paint:.1f} ms = {1000.0 / paint:.1f} fps; "
+              f"passes: {', '.join(passes[label])})")
     state.reset_camera()
     return 0

@@ -66,7 +66,10 @@ def make_window(gui, qtbot, default_scene):
 
     yield make
     for window in made:
+        errors = list(window.viewport.gl_errors)
         window.close()
+        assert errors == [], f"GL errors during the test: {errors}"
+        assert window.viewport.render_error is None
 
 
 def wait_for_frame(qtbot, window, timeout=30000):

@@ -217,3 +217,15 @@ def test_a_click_on_a_gbuffer_view_selects_that_pixel(qtbot, make_window):
     wait_probe(qtbot, window, pixel)
     ref, _ = reference_for(window, pixel)
     assert_table_equals(window.inspector.model, ref)
+
+
+def test_the_status_bar_shows_the_value_under_the_cursor(qtbot, make_window):
+    window = make_window()
+    window.state.set_buffer("position")
+    wait_for_frame(qtbot, window)
+    pixel = (100, 90)
+    center = window.viewport.texel_center(*pixel)
+    qtbot.mouseMove(window.viewport, QPoint(math.floor(center.x()), math.floor(center.y())))
+    position = read_buffers(window, ("position",))["position"][pixel[1], pixel[0]]
+    qtbot.waitUntil(lambda: "pixel (100, 90): position" in window.hover_label.text())
+    assert f"{position[2]:+.5f}" in window.hover_label.text()

@@ -10,6 +10,8 @@ from gl.programs import ShaderError, build_program
 from gl.scene import load_scene
 from gl.settings import SSAOSettings
 
+from .conftest import ROOT
+
 pytestmark = pytest.mark.gl
 
 
@@ -138,3 +140,35 @@ def test_shader_error_names_the_file_and_line(ctx, tmp_path, monkeypatch):
     monkeypatch.setattr(gl.programs, "shader_dir", lambda: tmp_path)
     with pytest.raises(ShaderError, match=r"broken\.glsl:4"):
         build_program(ctx, "broken.glsl")
+
+
+def test_reload_keeps_the_last_good_program_and_reports_the_log(make_pipeline, default_scene,
+                                                                  tmp_path, monkeypatch):
+    import shutil
+
+    import gl.programs
+
+    shaders = tmp_path / "shaders"
+    shutil.copytree(ROOT / "shaders", shaders)
+    monkeypatch.setattr(gl.programs, "shader_dir", lambda: shaders)
+    pipeline = make_pipeline(default_scene)
+    pipeline.render(("final",))
+    before = pipeline.read("final")
+    assert pipeline.reload_shaders() == {}  # an unchanged tree rebuilds cleanly
+    # an edit that breaks the SSAO shader: its old program stays, the others reload
+    source = (shaders / "ssao.glsl").read_text()
+    (shaders / "ssao.glsl").write_text(source.replace("float blocked_sum = 0.0;",
+                                                      "float blocked_sum = 0.0 +;"))
+    failed = pipeline.reload_shaders()
+    assert list(failed) == ["ssao"]
+    assert "ssao.glsl:" in failed["ssao"]  # the log names the file and line
+    report = pipeline.render(("final",))
+    assert [t.name for t in report.ran] == ["gbuffer", "ssao", "final"]
+    np.testing.assert_array_equal(pipeline.read("final"), before)
+    # an edit that builds and changes the picture takes effect
+    (shaders / "ssao.glsl").write_text(source)
+    (shaders / "final.glsl").write_text((shaders / "final.glsl").read_text().replace(
+        "color = vec4(clamp(lit, 0.0, 1.0), 1.0);", "color = vec4(1.0, 0.0, 0.0, 1.0);"))
+    assert pipeline.reload_shaders() == {}
+    pipeline.render(("final",))
+    assert np.all(pipeline.read("final") == [1.0, 0.0, 0.0])
