@@ -64,7 +64,7 @@ class Capture:
         """Each g-buffer as the bytes of its texture (bottom row first)."""
         covered = self.position[..., 2] != 0
         position = np.concatenate([self.position, covered[..., None]], axis=-1)
-        normal = np.concatenate([self.normal, np.zeros_like(self.normal[..., :1])], axis=-1)
+        normal = np.concatenate([self.normal, self.position[..., 2:3]], axis=-1)
         diffuse = self.diffuse if self.diffuse is not None else np.full_like(self.position, 0.8)
         diffuse = np.concatenate([diffuse, np.ones_like(diffuse[..., :1])], axis=-1)
         material = self.material if self.material is not None else covered.astype(np.int32)

@@ -300,7 +300,7 @@ class BlurPass(ScreenPass):
 
     name = "blur"
     shader = "blur.glsl"
-    inputs = ("visibility", "view_z", "normal")
+    inputs = ("visibility", "normal")
     outputs: ClassVar = {"blurred_visibility": BufferSpec(1, "f4")}
     effect = "ssao"
 

@@ -2,6 +2,7 @@
 // Depth-aware blur for interleaved SSAO: the mean visibility over the 4x4 window that
 // holds one pixel of each ray rotation (offsets -2..1), counting only neighbours on the
 // same surface: eye depth within `depth_tolerance` and normals within about 37 degrees.
+// Two fetches a tap: the normal buffer's w holds the eye z (shaders/gbuffer.glsl).
 // gl/reference.py (depth_aware_blur) is the same in numpy.
 
 #if defined VERTEX_SHADER
@@ -11,30 +12,31 @@
 #elif defined FRAGMENT_SHADER
 
 uniform sampler2D visibility_buffer;
-uniform sampler2D view_z_buffer;
-uniform sampler2D normal_buffer;
+uniform sampler2D normal_buffer;  // xyz: unit normal, w: eye z
 uniform float depth_tolerance;
 
 out float blurred_visibility;
 
 void main() {
     ivec2 texel = ivec2(gl_FragCoord.xy);
-    ivec2 last = textureSize(view_z_buffer, 0) - 1;
-    float z = texelFetch(view_z_buffer, texel, 0).r;
+    ivec2 last = textureSize(normal_buffer, 0) - 1;
+    vec4 nz = texelFetch(normal_buffer, texel, 0);
+    float z = nz.w;
+    vec3 n = nz.xyz;
     float own = texelFetch(visibility_buffer, texel, 0).r;
     if (z == 0.0) {  // background
         blurred_visibility = own;
         return;
     }
-    vec3 n = texelFetch(normal_buffer, texel, 0).xyz;
     float sum = 0.0;
     float count = 0.0;
     for (int dy = -2; dy < 2; ++dy) {
         for (int dx = -2; dx < 2; ++dx) {
             ivec2 q = texel + ivec2(dx, dy);
             if (q.x < 0 || q.y < 0 || q.x > last.x || q.y > last.y) continue;
-            float qz = texelFetch(view_z_buffer, q, 0).r;
-            vec3 qn = texelFetch(normal_buffer, q, 0).xyz;
+            vec4 q_nz = texelFetch(normal_buffer, q, 0);
+            float qz = q_nz.w;
+            vec3 qn = q_nz.xyz;
             if (qz == 0.0 || !(abs(qz - z) <= depth_tolerance) || !(dot(n, qn) >= 0.8)) continue;
             sum += texelFetch(visibility_buffer, q, 0).r;
             count += 1.0;

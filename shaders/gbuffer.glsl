@@ -45,7 +45,8 @@ void main() {
     // Interpolated normals are shorter than 1; a zero normal (degenerate triangle) stays
     // zero so the SSAO pass can recognise it instead of dividing by zero.
     float len2 = dot(v_normal, v_normal);
-    out_normal = vec4(len2 > 0.0 ? v_normal * inversesqrt(len2) : vec3(0.0), 0.0);
+    // w: the eye z again, so that one fetch gives the blur both of what it compares
+    out_normal = vec4(len2 > 0.0 ? v_normal * inversesqrt(len2) : vec3(0.0), v_position.z);
     out_material = v_material;
     out_view_z = v_position.z;
 }
