@@ -117,6 +117,31 @@ def _cpu_name() -> str:
     return platform.processor() or platform.machine()
 
 
+# Published timings of a production SSAO to set a GPU figure beside (XeGTAO's README);
+# no anchor publishes error against time.
+ANCHORS = (
+    {"name": "XeGTAO High (18 samples per pixel)", "size": (1920, 1080), "ms": 0.56,
+     "device": "NVIDIA RTX 2060"},
+    {"name": "XeGTAO High (18 samples per pixel)", "size": (3840, 2160), "ms": 1.4,
+     "device": "NVIDIA RTX 3070"},
+    {"name": "XeGTAO High (18 samples per pixel)", "size": (1920, 1080), "ms": 2.39,
+     "device": "Intel Iris Xe (i7-1195G7)"},
+)
+
+
+def anchor_lines(result: dict) -> list[str]:
+    """The published anchors at this run's size, each beside this run's SSAO pass."""
+    size = tuple(result["size"])
+    lines = []
+    for anchor in (a for a in ANCHORS if a["size"] == size):
+        for r in result["records"]:
+            lines.append(
+                f"{r['distribution']} {r['rays']} rays{' interleaved' if r['interleave'] else ''}"
+                f": {r['ssao_ms']:.2f} ms on {result['machine']['gl_renderer']}; "
+                f"{anchor['name']}: {anchor['ms']} ms on {anchor['device']}")
+    return lines
+
+
 def machine_info(ctx) -> dict:
     """What the timings were taken on: the GL renderer and the CPU."""
     from gl.context import describe
@@ -516,6 +541,8 @@ def run_bench_command(args: argparse.Namespace) -> int:
               f"{rt['seconds']:.1f} s ({rt['backend']}, {rt['rays_per_second'] / 1e6:.1f} M "
               f"rays/s tracing, {rt['rays_per_second_overall'] / 1e6:.1f} M rays/s overall)")
     print(format_table(result))
+    for line in anchor_lines(result):
+        print(line)
     written = []
     if args.json:
         write_json(result, args.json)

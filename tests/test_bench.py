@@ -165,3 +165,15 @@ def test_bench_sets_interleaved_records_beside_plain_ones(ctx, default_scene):
         assert r["floor_ratio"] == pytest.approx(r["pass_ms"] / r["floor_ms"])
     # the blurred, interleaved result is a different estimate from the plain one
     assert interleaved["rmse_converged"] != plain["rmse_converged"]
+
+
+def test_anchor_lines_set_the_published_figure_beside_the_run():
+    from inspector.bench import anchor_lines
+
+    result = {"size": [1920, 1080], "machine": {"gl_renderer": "NVIDIA H100"},
+              "records": [{"distribution": "fibonacci", "rays": 18, "interleave": False,
+                           "ssao_ms": 0.25}]}
+    lines = anchor_lines(result)
+    assert len(lines) == 2  # RTX 2060 and Iris Xe publish 1080p figures
+    assert "0.25 ms on NVIDIA H100" in lines[0] and "0.56 ms on NVIDIA RTX 2060" in lines[0]
+    assert anchor_lines({**result, "size": [640, 480]}) == []
