@@ -25,6 +25,7 @@ MODE_OF_BUFFER = {
     "final": "color",
     "diffuse": "color",
     "visibility": "gray",
+    "blurred_visibility": "gray",
     "silhouette": "gray",
     "normal": "normal",
     "position": "position",
@@ -142,7 +143,12 @@ class Presenter:
         (lo, hi) eye distance for depth. ``constant`` draws a uniform gray instead (a
         buffer whose pass is inactive and reads as a neutral value).
         """
-        mode = "constant" if constant is not None else MODE_OF_BUFFER[buffer]
+        if constant is not None:
+            mode = "constant"
+        elif buffer in MODE_OF_BUFFER:
+            mode = MODE_OF_BUFFER[buffer]
+        else:  # a buffer added since: one channel as gray, more as colour
+            mode = "gray" if textures[buffer].components == 1 else "color"
         framebuffer.use()
         self.ctx.disable(moderngl.DEPTH_TEST | moderngl.BLEND | moderngl.CULL_FACE)
         self.ctx.scissor = None

@@ -56,7 +56,8 @@ LAYOUT_VERSION = 1
 SCENE_FILTER = "Scenes and meshes (*.toml {});;All files (*)".format(
     " ".join(f"*{s}" for s in MESH_SUFFIXES))
 # The settings that persist (SSAO itself always starts off: the `s` key's contract).
-PERSISTED_SETTINGS = ("radius", "ray_count", "distribution", "seed", "cosine", "interpolate")
+PERSISTED_SETTINGS = ("radius", "ray_count", "distribution", "seed", "cosine", "interpolate",
+                      "interleave")
 
 
 def open_settings() -> QSettings:
@@ -289,7 +290,8 @@ class MainWindow(QMainWindow):
         text = (f"SSAO {'on' if s.enabled else 'off'} · radius {s.radius:g} · "
                 f"{s.ray_count} rays ({s.distribution}, seed {s.seed}) · "
                 f"{'cosine' if s.cosine else 'unweighted'} · "
-                f"{'linear' if s.interpolate else 'nearest'} z · showing {self.state.buffer}")
+                f"{'linear' if s.interpolate else 'nearest'} z · "
+                f"{'interleaved · ' if s.interleave else ''}showing {self.state.buffer}")
         if size is not None:
             text += f" · {size[0]}×{size[1]}"
         self.params_label.setText(text)

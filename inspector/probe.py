@@ -81,9 +81,9 @@ def probe_frame(frame: Frame, pixel: tuple[int, int]) -> Probe:
     s = frame.settings
     inspection = inspect_pixel(
         frame.buffer("position"), frame.buffer("normal"), frame.projection, frame.rays,
-        s.radius, pixel, cosine=s.cosine, interpolate=s.interpolate,
+        s.radius, pixel, cosine=s.cosine, interpolate=s.interpolate, interleave=s.interleave,
     )
-    gpu = None
+    gpu = None  # the SSAO pass's own output: with interleaving, before the blur
     if frame.ssao_active:
         gpu = float(frame.buffer("visibility")[pixel[1], pixel[0]])
     return Probe(inspection, gpu, s, frame.version, sample_kinds(inspection))

@@ -20,8 +20,9 @@ from gl.settings import SSAOSettings
 
 from .display import BUFFERS
 
-# Buffers the viewport can show: the display ones and the silhouette edges.
-SHOWABLE = (*BUFFERS, "silhouette")
+# Buffers the viewport can show: the display ones, interleaved SSAO's blurred visibility
+# and the silhouette edges.
+SHOWABLE = (*BUFFERS, "blurred_visibility", "silhouette")
 # The assignment's keys: 1-5 the g-buffers, 6 the SSAO buffer alone, 0 the final image.
 BUFFER_KEYS = {
     "1": "diffuse", "2": "position", "3": "normal", "4": "depth", "5": "material",

@@ -124,3 +124,26 @@ def test_the_radius_box_and_the_buffer_box_follow_the_keys(qtbot, window):
     assert window.state.buffer == "normal"
     window.controls.rays.setValue(0)  # below the minimum: the spin box clamps it
     assert window.state.settings.ray_count == 1
+
+
+def test_interleaving_adds_the_blur_and_the_inspector_still_agrees(qtbot, window):
+    from .test_gui_inspector import click_pixel, partly_occluded_pixel, wait_probe
+
+    plain = read_buffers(window)
+    toggle(qtbot, window, window.controls.interleave)
+    assert window.state.settings.interleave is True
+    assert ran(window) == ["ssao", "blur", "final"]
+    rotated = read_buffers(window)
+    s = window.state.settings
+    w, h = window.viewport.frame.size
+    expected = ssao_reference(rotated["position"], rotated["normal"],
+                              window.state.camera.projection(w / h),
+                              sample_rays(s.ray_count, s.distribution, s.seed), s.radius,
+                              cosine=s.cosine, interleave=True)
+    assert agreement(rotated["visibility"], expected) > 0.999
+    assert np.abs(rotated["visibility"] - plain["visibility"]).max() > 0.05
+    pixel = partly_occluded_pixel(window)
+    click_pixel(qtbot, window, pixel)
+    probe = wait_probe(qtbot, window, pixel)
+    assert probe.agree is True  # the pixel's own rotated rays, before the blur
+    assert probe.gpu_visibility == rotated["visibility"][pixel[1], pixel[0]]

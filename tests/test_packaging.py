@@ -28,6 +28,7 @@ def test_installed_package_has_its_shaders_and_scenes(installed, tmp_path):
         "print(r.shader_dir())\n"
         "print(len(list(r.shader_dir().glob('*.glsl'))))\n"
         "print(s.load_scene().triangle_count)\n"
+        "import inspector.app, inspector.docks.controls\n"
     )
     result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                             cwd=tmp_path, env={"PYTHONPATH": str(installed), "PATH": "/usr/bin"})

@@ -63,6 +63,7 @@ class ControlsDock(QDockWidget):
         self.seed.setKeyboardTracking(False)
         self.cosine = QCheckBox("cosine weighting (dot(N, d))")
         self.interpolate = QCheckBox("linear depth lookup (else nearest)")
+        self.interleave = QCheckBox("interleaved rays (4×4 rotations) and blur")
         self.buffer = QComboBox()
         for name in SHOWABLE:
             key = _KEY_OF_BUFFER.get(name)
@@ -77,6 +78,7 @@ class ControlsDock(QDockWidget):
         form.addRow("seed", self.seed)
         form.addRow(self.cosine)
         form.addRow(self.interpolate)
+        form.addRow(self.interleave)
         form.addRow("buffer shown", self.buffer)
         form.addRow("render size", self.render_size)
         outer.addLayout(form)
@@ -98,6 +100,7 @@ class ControlsDock(QDockWidget):
         self.seed.valueChanged.connect(lambda v: self._update(seed=int(v)))
         self.cosine.toggled.connect(lambda on: self._update(cosine=on))
         self.interpolate.toggled.connect(lambda on: self._update(interpolate=on))
+        self.interleave.toggled.connect(lambda on: self._update(interleave=on))
         self.buffer.currentIndexChanged.connect(
             lambda i: state.set_buffer(self.buffer.itemData(i)))
         self.render_size.currentTextChanged.connect(
@@ -119,7 +122,7 @@ class ControlsDock(QDockWidget):
     def _on_settings_changed(self) -> None:
         s = self.state.settings
         widgets = (self.ssao, self.radius, self.rays, self.distribution, self.seed,
-                   self.cosine, self.interpolate)
+                   self.cosine, self.interpolate, self.interleave)
         blockers = [QSignalBlocker(w) for w in widgets]
         self.ssao.setChecked(s.enabled)
         self.radius.setValue(s.radius)
@@ -128,6 +131,7 @@ class ControlsDock(QDockWidget):
         self.seed.setValue(s.seed)
         self.cosine.setChecked(s.cosine)
         self.interpolate.setChecked(s.interpolate)
+        self.interleave.setChecked(s.interleave)
         del blockers
 
     def _on_buffer_changed(self) -> None:
