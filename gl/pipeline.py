@@ -23,8 +23,8 @@ import numpy as np
 from .camera import Camera
 from .capture import Capture
 from .passes import PASS_TYPES, FetchFloorPass, Pass
-from .programs import ShaderError
 from .present import Presenter, fit_rect
+from .programs import ShaderError
 from .rays import sample_rays
 from .scene import Scene
 from .settings import SSAOSettings

@@ -18,8 +18,8 @@ import numpy as np
 
 from .basis import duff_basis
 from .camera import perspective_terms
-from .rays import interleave_rotations
 from .progress import Cancel, Progress, check_cancel
+from .rays import interleave_rotations
 
 _F = np.float32
 _CHUNK_SAMPLES = 1 << 18  # per chunk: arrays stay in cache-sized blocks
@@ -299,7 +299,8 @@ def inspect_pixel(
         bitangent=s["bitangent"], rays=np.asarray(rays, dtype=_F), direction=s["direction"],
         sample=s["sample"], sample_z=s["sample_z"], clip=s["clip"], window=window, texel=texel,
         stored_z_nearest=s["stored_z_nearest"], stored_z_linear=s["stored_z_linear"],
-        on_screen=on, own_texel=s["own_texel"], blocked=blocked, weight=weight, contribution=contribution,
+        on_screen=on, own_texel=s["own_texel"], blocked=blocked, weight=weight,
+        contribution=contribution,
         visibility=visibility, interpolate=interpolate, cosine=cosine,
     )
 

@@ -8,12 +8,12 @@ before anything is rounded to float32.
 
 from __future__ import annotations
 
-import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 import numpy as np
+import tomllib
 import trimesh
 
 from .camera import Camera

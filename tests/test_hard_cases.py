@@ -59,7 +59,7 @@ TROUBLE_NORMALS = [
 def test_normals_at_the_basis_trouble_spots(make_pipeline, default_scene):
     capture = wall_capture()
     normal = capture.normal.copy()
-    h, w, _ = normal.shape
+    w = normal.shape[1]
     for i, n in enumerate(TROUBLE_NORMALS):  # a band of columns per normal
         n = np.asarray(n, dtype=np.float64)
         normal[:, i * w // len(TROUBLE_NORMALS):(i + 1) * w // len(TROUBLE_NORMALS)] = (

@@ -16,3 +16,12 @@ def test_gl_imports_no_qt():
     result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
     assert result.returncode == 0, result.stderr
     assert result.stdout.strip() == ""
+
+
+def test_ruff_is_clean():
+    """The lint rules in pyproject.toml hold for the whole tree."""
+    from .conftest import ROOT
+
+    result = subprocess.run([sys.executable, "-m", "ruff", "check", "gl", "inspector", "tests"],
+                            capture_output=True, text=True, cwd=ROOT)
+    assert result.returncode == 0, result.stdout + result.stderr

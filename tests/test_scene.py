@@ -84,7 +84,7 @@ def test_bad_scene_names_the_key(data, message, tmp_path):
 def test_not_toml_says_so(tmp_path):
     path = tmp_path / "broken.toml"
     path.write_text("camera = [1, 2\n")
-    with pytest.raises(SceneError, match="broken.toml: not valid TOML"):
+    with pytest.raises(SceneError, match=r"broken\.toml: not valid TOML"):
         load_scene(path)
 
 
