@@ -34,9 +34,9 @@ class BufferSpec:
     depth: bool = False
 
 
-def _matrix(m: np.ndarray) -> bytes:
-    """A row-major float64 matrix as the column-major float32 bytes GLSL expects."""
-    return np.ascontiguousarray(m.T, dtype=np.float32).tobytes()
+def _matrix(m: np.ndarray) -> np.ndarray:
+    """A row-major float64 matrix as the column-major float32 GLSL expects."""
+    return np.ascontiguousarray(m.T, dtype=np.float32)
 
 
 def _set(program: moderngl.Program, name: str, value) -> None:
@@ -46,9 +46,14 @@ def _set(program: moderngl.Program, name: str, value) -> None:
         program[name].value = value
 
 
-def _write(program: moderngl.Program, name: str, data: bytes) -> None:
+def _write(program: moderngl.Program, name: str, data: np.ndarray) -> None:
+    """Write a uniform (array) from numpy; the compiler may have shortened an array to the
+    elements the shader can reach (a loop with a defined bound), so write only those."""
     if name in program:
-        program[name].write(data)
+        uniform = program[name]
+        if data.ndim == 2 and data.shape[1] == uniform.dimension:  # an array of vectors
+            data = data[: uniform.array_length]
+        uniform.write(np.ascontiguousarray(data).tobytes())
 
 
 class Pass:
@@ -137,26 +142,24 @@ class ScreenPass(Pass):
 
 
 class VariantPass(ScreenPass):
-    """A screen pass compiled once per variant: the ray count (RAY_COUNT) and the
-    filtering (INTERPOLATE) are defines, not uniforms. The loop then has a length known
-    at compile time, which llvmpipe unrolls, with no dynamic indexing into the ray array,
-    and the unused filtering path is not compiled at all (llvmpipe runs both sides of a
-    branch, even on a uniform). Variants are built on first use and kept."""
+    """A screen pass compiled once per variant of its defines (``variant_defines``):
+    a loop count that is a define has a length known at compile time, which llvmpipe
+    unrolls, with no dynamic indexing into uniform arrays, and a path that is off is not
+    compiled at all (llvmpipe runs both sides of a branch, even on a uniform).
+    Variants are built on first use; the most recent ``max_variants`` are kept."""
+
+    max_variants = 8
+    default_defines: ClassVar[dict[str, object]] = {}
 
     def __init__(self, ctx: moderngl.Context):
         self.ctx = ctx
         self.framebuffer = None
         self.last_key = None
         self._variants: dict[tuple, tuple[moderngl.Program, moderngl.VertexArray]] = {}
-        self.use_variant({"RAY_COUNT": DEFAULT_RAY_COUNT})
-
-    max_variants = 8  # the most recently used are kept; e/E steps through a few counts
+        self.use_variant(self.default_defines)
 
     def variant_defines(self, frame: FrameState) -> dict[str, object]:
-        defines: dict[str, object] = {"RAY_COUNT": len(frame.rays)}
-        if frame.settings.interpolate:
-            defines["INTERPOLATE"] = 1
-        return defines
+        raise NotImplementedError
 
     def use_variant(self, defines: dict[str, object]) -> None:
         key = tuple(sorted(defines.items()))
@@ -193,6 +196,18 @@ class VariantPass(ScreenPass):
         self._variants.clear()
 
 
+class RayVariantPass(VariantPass):
+    """Variants by ray count (RAY_COUNT) and filtering (INTERPOLATE)."""
+
+    default_defines: ClassVar = {"RAY_COUNT": DEFAULT_RAY_COUNT}
+
+    def variant_defines(self, frame: FrameState) -> dict[str, object]:
+        defines: dict[str, object] = {"RAY_COUNT": len(frame.rays)}
+        if frame.settings.interpolate:
+            defines["INTERPOLATE"] = 1
+        return defines
+
+
 class GBufferPass(Pass):
     name = "gbuffer"
     shader = "gbuffer.glsl"
@@ -208,6 +223,7 @@ class GBufferPass(Pass):
     def __init__(self, ctx: moderngl.Context):
         super().__init__(ctx)
         self.vbo: moderngl.Buffer | None = None
+        self.ibo: moderngl.Buffer | None = None
         self.vao: moderngl.VertexArray | None = None
         self._geometry_key: tuple | None = None
 
@@ -215,17 +231,21 @@ class GBufferPass(Pass):
         return (frame.size, frame.scene_version, frame.camera)
 
     def _upload(self, frame: FrameState) -> None:
+        """Eye-space vertices on every camera change; the indices once per scene."""
         key = (frame.scene_version, frame.camera)
         if key == self._geometry_key:
             return
         data = frame.scene.vertex_data(frame.camera.view()).tobytes()
-        if self.vbo is not None and self.vbo.size == len(data):
+        same_scene = self._geometry_key is not None and self._geometry_key[0] == key[0]
+        if same_scene and self.vbo is not None and self.vbo.size == len(data):
             self.vbo.write(data)
         else:
             self._release_geometry()
             self.vbo = self.ctx.buffer(data)
+            self.ibo = self.ctx.buffer(frame.scene.triangle_indices().tobytes())
             self.vao = self.ctx.vertex_array(
-                self.program, [(self.vbo, VERTEX_FORMAT, *VERTEX_ATTRIBUTES)]
+                self.program, [(self.vbo, VERTEX_FORMAT, *VERTEX_ATTRIBUTES)],
+                index_buffer=self.ibo, index_element_size=4,
             )
         self._geometry_key = key
 
@@ -248,10 +268,10 @@ class GBufferPass(Pass):
         self._release_geometry()  # the vertex array belongs to the old program
 
     def _release_geometry(self) -> None:
-        for obj in (self.vao, self.vbo):
+        for obj in (self.vao, self.vbo, self.ibo):
             if obj is not None:
                 obj.release()
-        self.vao = self.vbo = None
+        self.vao = self.vbo = self.ibo = None
         self._geometry_key = None
 
     def release(self) -> None:
@@ -259,7 +279,7 @@ class GBufferPass(Pass):
         super().release()
 
 
-class SSAOPass(VariantPass):
+class SSAOPass(RayVariantPass):
     name = "ssao"
     shader = "ssao.glsl"
     inputs = ("position", "normal", "view_z")
@@ -285,9 +305,9 @@ class SSAOPass(VariantPass):
     def run(self, frame: FrameState, textures: dict[str, moderngl.Texture]) -> None:
         s = frame.settings
         rays = np.ascontiguousarray(frame.rays, dtype=np.float32)
-        _write(self.program, "rays", rays.tobytes())
+        _write(self.program, "rays", rays)
         if s.interleave:
-            _write(self.program, "rotations", interleave_rotations().tobytes())
+            _write(self.program, "rotations", interleave_rotations())
         _set(self.program, "radius", s.radius)
         _set(self.program, "projection_xy", perspective_terms(frame.projection))
         _set(self.program, "screen_size", frame.size)
@@ -335,12 +355,16 @@ class SilhouettePass(ScreenPass):
         self.draw()
 
 
-class FinalPass(ScreenPass):
+class FinalPass(VariantPass):
     name = "final"
     shader = "final.glsl"
     inputs = ("diffuse", "position", "normal", "material")
     optional_inputs = ("visibility", "blurred_visibility", "silhouette")
     outputs: ClassVar = {"final": BufferSpec(4, "f1")}
+    default_defines: ClassVar = {"LIGHT_COUNT": 1}
+
+    def variant_defines(self, frame: FrameState) -> dict[str, object]:
+        return {"LIGHT_COUNT": len(frame.scene.lights)}
 
     def state_key(self, frame: FrameState) -> tuple:
         return (frame.size, frame.scene_version, frame.camera, frozenset(frame.active_outputs))
@@ -361,10 +385,9 @@ class FinalPass(ScreenPass):
             materials[mid] = (SHADING_MODELS.index(material.shading), material.specular,
                               material.shininess)
         p = self.program
-        _write(p, "light_vectors", vectors.tobytes())
-        _write(p, "light_colors", colors.tobytes())
+        _write(p, "light_vectors", vectors)
+        _write(p, "light_colors", colors)
         _set(p, "materials", [tuple(m) for m in materials])
-        _set(p, "light_count", len(scene.lights))
         _set(p, "background", tuple(scene.background))
         _set(p, "ambient", scene.ambient)
         _set(p, "use_visibility", "visibility" in frame.active_outputs)
@@ -377,7 +400,7 @@ PASS_TYPES: tuple[type[Pass], ...] = (
     GBufferPass, SSAOPass, BlurPass, SilhouettePass, FinalPass)
 
 
-class FetchFloorPass(VariantPass):
+class FetchFloorPass(RayVariantPass):
     """Not part of a frame: the bench times it beside the SSAO pass (shaders/fetch_floor.glsl)."""
 
     name = "fetch_floor"
@@ -392,5 +415,5 @@ class FetchFloorPass(VariantPass):
         # covered depth, so the floor reads texels as spread out as the samples are
         scale = s.radius * frame.projection[1, 1] / self.typical_depth * frame.size[1] / 2.0
         offsets = np.round(frame.rays[:, :2] * scale).astype(np.int32)
-        _write(self.program, "offsets", offsets.tobytes())
+        _write(self.program, "offsets", offsets)
         self.draw()

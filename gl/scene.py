@@ -9,6 +9,7 @@ before anything is rounded to float32.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from functools import cached_property
 from pathlib import Path
 from typing import Any
 
@@ -70,6 +71,21 @@ class SceneObject:
     def triangle_count(self) -> int:
         return len(self.positions) // 3
 
+    @cached_property
+    def indexed(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Unique (position, normal) corners, float64, and each triangle corner's index
+        into them (uint32): shared corners are transformed and shaded once."""
+        rows = np.ascontiguousarray(np.concatenate([self.positions, self.normals], axis=1))
+        keys = rows.view(np.dtype((np.void, rows.itemsize * 6))).ravel()
+        _, first, inverse = np.unique(keys, return_index=True, return_inverse=True)
+        # in order of first use (not of np.unique's byte order), so that the same mesh
+        # anywhere in the world gives its vertices in the same order
+        order = np.argsort(first)
+        rank = np.empty_like(order)
+        rank[order] = np.arange(len(order))
+        unique = rows[first[order]]
+        return unique[:, :3], unique[:, 3:], rank[inverse.ravel()].astype(np.uint32)
+
 
 @dataclass
 class Scene:
@@ -94,23 +110,34 @@ class Scene:
         return {obj.material.id: obj.material for obj in self.objects}
 
     def vertex_data(self, view: np.ndarray) -> np.ndarray:
-        """Interleaved eye-space vertices (VERTEX_DTYPE) for the g-buffer pass.
+        """Interleaved eye-space vertices (VERTEX_DTYPE) for the g-buffer pass, the unique
+        corners of every object in order (``triangle_indices`` says which make a triangle).
 
         Positions and normals are transformed in float64 and only then rounded to float32.
         """
-        count = sum(len(o.positions) for o in self.objects)
+        count = sum(len(o.indexed[0]) for o in self.objects)
         data = np.empty(count, dtype=VERTEX_DTYPE)
         rotation = view[:3, :3]
         # the view is a rigid motion, so its rotation also transforms normals
         start = 0
         for obj in self.objects:
-            stop = start + len(obj.positions)
-            data["position"][start:stop] = obj.positions @ rotation.T + view[:3, 3]
-            data["normal"][start:stop] = obj.normals @ rotation.T
+            positions, normals, _ = obj.indexed
+            stop = start + len(positions)
+            data["position"][start:stop] = positions @ rotation.T + view[:3, 3]
+            data["normal"][start:stop] = normals @ rotation.T
             data["diffuse"][start:stop] = obj.material.diffuse
             data["material"][start:stop] = obj.material.id
             start = stop
         return data
+
+    def triangle_indices(self) -> np.ndarray:
+        """(3 T,) uint32 indices into ``vertex_data``, three per triangle."""
+        out, start = [], 0
+        for obj in self.objects:
+            positions, _, indices = obj.indexed
+            out.append(indices + np.uint32(start))
+            start += len(positions)
+        return np.concatenate(out)
 
 
 # --- loading -----------------------------------------------------------------------------

@@ -22,7 +22,6 @@ uniform bool use_silhouette;
 
 uniform vec3 background;
 uniform float ambient;
-uniform int light_count;
 uniform vec4 light_vectors[MAX_LIGHTS];  // eye space: w = 0 direction to the light, w = 1 position
 uniform vec3 light_colors[MAX_LIGHTS];   // colour times intensity
 uniform vec3 materials[MAX_MATERIALS];   // x: 0 Lambert, 1 Blinn-Phong; y: specular; z: shininess
@@ -42,8 +41,7 @@ void main() {
         vec3 params = materials[clamp(id, 0, MAX_MATERIALS - 1)];
         vec3 view_dir = normalize(-position.xyz);
         lit = ambient * albedo;
-        for (int i = 0; i < MAX_LIGHTS; ++i) {
-            if (i >= light_count) break;
+        for (int i = 0; i < LIGHT_COUNT; ++i) {  // a define: one program per light count
             vec3 l = light_vectors[i].w == 0.0 ? light_vectors[i].xyz
                                                : normalize(light_vectors[i].xyz - position.xyz);
             float lambert = max(dot(n, l), 0.0);

@@ -151,3 +151,16 @@ def test_bundled_scenes_load():
     for path in sorted(Path(default_scene_path()).parent.glob("*.toml")):
         scene = load_scene(path)
         assert scene.triangle_count > 0, path
+
+
+def test_indexed_corners_rebuild_every_triangle(default_scene):
+    for obj in default_scene.objects:
+        positions, normals, indices = obj.indexed
+        assert len(indices) == len(obj.positions) and indices.dtype == np.uint32
+        np.testing.assert_array_equal(positions[indices], obj.positions)
+        np.testing.assert_array_equal(normals[indices], obj.normals)
+        assert len(positions) <= len(obj.positions)
+    total = sum(len(o.indexed[0]) for o in default_scene.objects)
+    assert total < 0.4 * sum(len(o.positions) for o in default_scene.objects)  # shared
+    indices = default_scene.triangle_indices()
+    assert indices.max() == total - 1
