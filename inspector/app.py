@@ -1,5 +1,6 @@
 """The main window: the viewport in the middle, the docks around it, the keys, the status
-bar, opening scenes (file dialog, drag and drop, a worker thread) and QSettings.
+bar, opening scenes (file dialog, drag and drop, a worker thread), reloading the shaders
+when a file in shaders/ changes, and QSettings.
 
 The window wires parts together; it owns no GL object (the viewport's pipeline does) and
 no SSAO state (InspectorState does).
@@ -31,6 +32,7 @@ from PySide6.QtWidgets import (
     QWidget,
 )
 
+from gl import programs
 from gl.resources import default_scene_path, scene_dir
 from gl.scene import MESH_SUFFIXES, Scene
 from gl.settings import SSAOSettings
@@ -40,10 +42,12 @@ from .docks.controls import ControlsDock, size_label
 from .docks.gbuffers import GBufferDock, describe_value
 from .docks.hemisphere import HemisphereDock
 from .docks.pixel_inspector import PixelInspectorDock
+from .docks.shader_log import ShaderLogDock, shader_error_line
 from .export import write_csv, write_json
 from .frame import Frame, StaleFrameError
 from .loader import SceneLoader
 from .probe import PROBE_BUFFERS, PixelProbe, Probe
+from .shader_watch import ShaderWatcher
 from .state import BUFFER_KEYS, RADIUS_STEP, RAY_STEP, InspectorState, initial_settings
 from .viewport import Viewport
 
@@ -107,6 +111,8 @@ OTHER_KEYS = (
     ("left click", "select a pixel (viewport or a G-buffer view)"),
     ("double click a G-buffer view", "show that buffer in the viewport"),
     ("Ctrl+O, or drop a file", "open a scene (.toml) or a mesh"),
+    ("F5", "reload the shaders (done by itself when a .glsl file changes; "
+           "a shader that fails keeps its last good program)"),
     ("F1", "this help"),
 )
 
@@ -154,6 +160,7 @@ class MainWindow(QMainWindow):
         self.output_folder = Path.cwd() / "out"
         self.last_error: str | None = None
         self.last_saved: list[Path] = []
+        self.shader_failures: dict[str, str] = {}  # of the last reload: {pass: log}
         self._error_box: QMessageBox | None = None
         self._help: HelpDialog | None = None
         self._closed = False
@@ -162,11 +169,13 @@ class MainWindow(QMainWindow):
         self.hemisphere = HemisphereDock(self)
         self.gbuffers = GBufferDock(self)
         self.inspector = PixelInspectorDock(self)
+        self.shader_log = ShaderLogDock(self)
         self.addDockWidget(Qt.DockWidgetArea.LeftDockWidgetArea, self.controls)
         self.addDockWidget(Qt.DockWidgetArea.RightDockWidgetArea, self.hemisphere)
         self.addDockWidget(Qt.DockWidgetArea.BottomDockWidgetArea, self.gbuffers)
         self.addDockWidget(Qt.DockWidgetArea.BottomDockWidgetArea, self.inspector)
         self.splitDockWidget(self.gbuffers, self.inspector, Qt.Orientation.Horizontal)
+        self.addDockWidget(Qt.DockWidgetArea.BottomDockWidgetArea, self.shader_log)
         self.resizeDocks([self.controls, self.hemisphere], [290, 380], Qt.Orientation.Horizontal)
         self.resizeDocks([self.gbuffers, self.inspector], [620, 880], Qt.Orientation.Horizontal)
         self.resizeDocks([self.gbuffers], [340], Qt.Orientation.Vertical)
@@ -184,10 +193,14 @@ class MainWindow(QMainWindow):
         self._on_settings_changed()
         if restore and persist:
             self.restore_settings()
+        self.shader_log.hide()  # until a reload fails (a saved layout may have it open)
+        # through gl.programs, whose shader_dir is where the pipeline reads (tests move it)
+        self.shader_watcher = ShaderWatcher(programs.shader_dir(), parent=self)
+        self.shader_watcher.changed.connect(self.reload_shaders)
 
     @property
     def docks(self):
-        return (self.controls, self.hemisphere, self.gbuffers, self.inspector)
+        return (self.controls, self.hemisphere, self.gbuffers, self.inspector, self.shader_log)
 
     # --- building ----------------------------------------------------------------------------
     def _build_status_bar(self) -> None:
@@ -196,12 +209,16 @@ class MainWindow(QMainWindow):
         self.hover_label = QLabel()
         self.params_label = QLabel()
         self.fps_label = QLabel()
+        self.shader_label = QLabel()  # a shader that failed to build, until one builds
+        self.shader_label.setStyleSheet("QLabel { color: #c00000; font-weight: bold; }")
+        self.shader_label.hide()
         self.progress = QProgressBar()
         self.progress.setRange(0, 0)  # loading has no measurable progress: busy
         self.progress.setMaximumWidth(160)
         self.progress.setFormat("loading…")
         self.progress.hide()
         bar.addWidget(self.passes_label, 1)
+        bar.addPermanentWidget(self.shader_label)  # permanent: a message does not hide it
         bar.addWidget(self.hover_label)
         bar.addPermanentWidget(self.params_label)
         bar.addPermanentWidget(self.fps_label)
@@ -213,6 +230,10 @@ class MainWindow(QMainWindow):
         self.open_action.setShortcut(QKeySequence.StandardKey.Open)
         self.open_action.triggered.connect(self.open_scene_dialog)
         file_menu.addAction(self.open_action)
+        self.reload_shaders_action = QAction("&Reload shaders", self)
+        self.reload_shaders_action.setShortcut(QKeySequence(Qt.Key.Key_F5))
+        self.reload_shaders_action.triggered.connect(lambda _=False: self.reload_shaders())
+        file_menu.addAction(self.reload_shaders_action)
         for text, slot in (("Save &viewport image", self.save_viewport_image),
                            ("Save &SSAO buffer", self.save_visibility_image),
                            ("Choose the image &folder…", self.choose_output_folder)):
@@ -248,6 +269,7 @@ class MainWindow(QMainWindow):
         viewport.frame_rendered.connect(self._on_frame)
         viewport.gl_failed.connect(self.show_error)
         viewport.hovered.connect(self._on_hovered)
+        viewport.shaders_reloaded.connect(self._on_shaders_reloaded)
         state.scene_changed.connect(self._on_scene_changed)
         state.settings_changed.connect(self._on_settings_changed)
         state.buffer_changed.connect(self._on_settings_changed)
@@ -374,6 +396,25 @@ class MainWindow(QMainWindow):
             self._error_box.setWindowModality(Qt.WindowModality.WindowModal)
         self._error_box.setText(message)
         self._error_box.open()
+
+    # --- shaders -----------------------------------------------------------------------------
+    def reload_shaders(self) -> dict[str, str] | None:
+        """Rebuild the shaders from disk (F5, and the watcher after an edit); returns
+        {pass: compiler log} of those that failed, None if the viewport has no GL yet."""
+        failures = self.viewport.reload_shaders()
+        if failures is None:
+            self.statusBar().showMessage("no GL pipeline to reload the shaders into", 5000)
+        return failures
+
+    def _on_shaders_reloaded(self, failures: dict[str, str]) -> None:
+        self.shader_failures = dict(failures)
+        line = shader_error_line(failures)
+        self.shader_label.setText(line)
+        self.shader_label.setToolTip("\n\n".join(failures.values()))
+        self.shader_label.setVisible(bool(line))
+        self.shader_log.set_failures(failures)
+        if not failures:
+            self.statusBar().showMessage("shaders reloaded", 3000)
 
     # --- view --------------------------------------------------------------------------------
     def set_render_size(self, size: tuple[int, int] | None) -> None:
@@ -523,6 +564,7 @@ class MainWindow(QMainWindow):
             if self.persist:
                 self.save_settings()
             self.loader.shutdown()
+            self.shader_watcher.stop()
             self.viewport.release_gl()
             for box in (self._error_box, self._help):
                 if box is not None:

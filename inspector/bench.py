@@ -370,7 +370,8 @@ def write_plot(result: dict, path: Path) -> None:
     caption = (f"{result['scene']['name']}, {w}x{h}, radius {result['records'][0]['radius']:g}; "
                f"SSAO pass ms (median of {result['config']['repeat']}) on {m['gl_renderer']}; "
                "labels: ray count; ringed: Pareto front")
-    image = loglog_panels(panels, "SSAO pass [ms]", "RMSE of visibility", caption)
+    image = loglog_panels(panels, "SSAO [ms]: the pass, plus its blur when interleaved",
+                          "RMSE of visibility", caption)
     _write_atomic(path, lambda tmp: image.save(tmp, format="PNG"))
 
 

@@ -147,25 +147,39 @@ def loglog_panels(panels: list[tuple[str, list[Series]]], xlabel: str, ylabel: s
     the series labels and the front, and a caption line under it."""
     s = _SCALE
     pw, ph = panel_size[0] * s, panel_size[1] * s
-    legend_h, caption_h = 30 * s, 26 * s if caption else 0
+    font = _font(13)
+    labels = list(dict.fromkeys(sr.label for _, series in panels for sr in series))
+    front_label = "Pareto front (over all settings)"
+    probe = ImageDraw.Draw(Image.new("RGB", (1, 1)))
+    widths = [(44 + _text_size(probe, t, font)[0] / s) * s for t in [*labels, front_label]]
+    # lay the legend out in rows that fit the image's width
+    rows, row, used = [], [], 80 * s
+    for item, w in zip([*labels, front_label], widths, strict=True):
+        if row and used + w > pw * len(panels) - 16 * s:
+            rows.append(row)
+            row, used = [], 80 * s
+        row.append((item, w))
+        used += w
+    rows.append(row)
+    legend_h, caption_h = (6 + 24 * len(rows)) * s, 26 * s if caption else 0
     image = Image.new("RGB", (pw * len(panels), ph + legend_h + caption_h), "white")
     draw = ImageDraw.Draw(image)
     for i, (title, series) in enumerate(panels):
         _panel(image, draw, (i * pw, 0, (i + 1) * pw, ph), title, series, xlabel, ylabel)
-    font = _font(13)
-    labels = list(dict.fromkeys(sr.label for _, series in panels for sr in series))
-    x, y = 80 * s, ph + 6 * s
-    for i, label in enumerate(labels):
-        colour = _colour(label, i)
-        draw.line((x, y + 9 * s, x + 26 * s, y + 9 * s), fill=colour, width=2 * s)
-        draw.ellipse((x + 9 * s, y + 5.5 * s, x + 16 * s, y + 12.5 * s), fill=colour)
-        draw.text((x + 32 * s, y), label, fill=_AXIS, font=font)
-        x += (44 + _text_size(draw, label, font)[0] / s) * s
-    draw.line((x, y + 9 * s, x + 26 * s, y + 9 * s), fill=_FRONT, width=5 * s)
-    r = 8 * s
-    draw.ellipse((x + 13 * s - r, y + 9 * s - r, x + 13 * s + r, y + 9 * s + r),
-                 outline=(0, 0, 0), width=s)
-    draw.text((x + 32 * s, y), "Pareto front (over all distributions)", fill=_AXIS, font=font)
+    for r, items in enumerate(rows):
+        x, y = 80 * s, ph + (6 + 24 * r) * s
+        for label, w in items:
+            if label == front_label:
+                draw.line((x, y + 9 * s, x + 26 * s, y + 9 * s), fill=_FRONT, width=5 * s)
+                rad = 8 * s
+                draw.ellipse((x + 13 * s - rad, y + 9 * s - rad, x + 13 * s + rad,
+                              y + 9 * s + rad), outline=(0, 0, 0), width=s)
+            else:
+                colour = _colour(label, labels.index(label))
+                draw.line((x, y + 9 * s, x + 26 * s, y + 9 * s), fill=colour, width=2 * s)
+                draw.ellipse((x + 9 * s, y + 5.5 * s, x + 16 * s, y + 12.5 * s), fill=colour)
+            draw.text((x + 32 * s, y), label, fill=_AXIS, font=font)
+            x += w
     if caption:
         draw.text((16 * s, ph + legend_h + 2 * s), caption, fill=_AXIS, font=_font(12))
     return image.resize((image.width // s, image.height // s), Image.LANCZOS)

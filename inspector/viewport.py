@@ -17,6 +17,7 @@ import logging
 import math
 import time
 from collections.abc import Iterable
+from pathlib import Path
 
 import moderngl
 import numpy as np
@@ -116,6 +117,7 @@ class Viewport(QOpenGLWidget):
     frame_rendered = Signal(object)  # Frame, sent after the paint, outside paintGL
     gl_failed = Signal(str)
     hovered = Signal(object)  # (col, row) under the cursor, or None
+    shaders_reloaded = Signal(object)  # {pass name: compiler log}; empty: every one built
 
     def __init__(self, state: InspectorState, parent: QWidget | None = None):
         super().__init__(parent)
@@ -130,6 +132,8 @@ class Viewport(QOpenGLWidget):
         self.render_error: str | None = None  # the last frame's failure, if it failed
         self.paint_count = 0
         self.gl_errors: list[str] = []
+        self.shader_reloads = 0
+        self.shader_failures: dict[str, str] = {}  # of the last reload
         self.released_pipelines: list[Pipeline] = []  # for tests: what release freed
         self._wanted: dict[str, frozenset[str]] = {}
         self._version = 0
@@ -221,6 +225,35 @@ class Viewport(QOpenGLWidget):
     def release_gl(self) -> None:
         """Release the pipeline now (before closing); safe to call twice."""
         self._release_gl()
+
+    def reload_shaders(self) -> dict[str, str] | None:
+        """Rebuild the pipeline's programs from the shader files, with the context current,
+        and paint again. Returns (and sends with ``shaders_reloaded``) {pass name: compiler
+        log} of the passes that keep their last good program; None with no pipeline yet
+        (one made later reads the files anyway)."""
+        if self.pipeline is None or self.ctx is None:
+            return None
+        self.makeCurrent()
+        try:
+            failures = self.pipeline.reload_shaders()
+        except (OSError, UnicodeDecodeError) as exc:
+            # a file that is gone or half written while an editor saves: the passes not
+            # rebuilt keep their programs, and the save's next event reloads again
+            name = getattr(exc, "filename", None) or "shaders"
+            failures = {Path(name).name: f"{Path(name).name}: cannot read ({exc})"}
+        finally:
+            error = self.ctx.error
+            self.doneCurrent()
+        if error != "GL_NO_ERROR":
+            self.gl_errors.append(error)
+            log.error("viewport: %s after reloading the shaders", error)
+        self.shader_reloads += 1
+        self.shader_failures = dict(failures)
+        for name, text in failures.items():
+            log.warning("viewport: %s keeps its last good program:\n%s", name, text)
+        self.update()  # every pass runs again in the next frame
+        self.shaders_reloaded.emit(self.shader_failures)
+        return self.shader_failures
 
     # --- painting -------------------------------------------------------------------------
     def _target_size(self, framebuffer_size: tuple[int, int]) -> tuple[int, int]:
