@@ -15,7 +15,8 @@ class SSAOSettings:
     enabled: bool = True
     radius: float = 0.1
     ray_count: int = DEFAULT_RAY_COUNT
-    distribution: str = "uniform"
+    # on the accuracy-per-millisecond Pareto front at the default 64 rays (README, bench)
+    distribution: str = "fibonacci"
     seed: int = 0
     cosine: bool = True
     interpolate: bool = False

@@ -98,10 +98,13 @@ def test_interpolation_changes_visibility_a_lot_only_near_silhouettes(qtbot, win
 
 @pytest.mark.parametrize("control", ["distribution", "seed"])
 def test_a_new_ray_set_changes_visibility_and_the_hemisphere(qtbot, window, control):
+    if control == "seed":  # the seed draws the uniform set; the others ignore it
+        window.controls.distribution.setCurrentText("uniform")
+        wait_for_frame(qtbot, window)
     before = read_buffers(window)
     points = window.hemisphere.points.pos.copy()
     if control == "distribution":
-        window.controls.distribution.setCurrentText("fibonacci")
+        window.controls.distribution.setCurrentText("hammersley")
     else:
         window.controls.seed.setValue(11)
     wait_for_frame(qtbot, window)
