@@ -98,3 +98,17 @@ def test_console_entry_points_agree(tmp_path):
                             capture_output=True, text=True, cwd=tmp_path)
     assert result.returncode == 2
     assert result.stderr.strip().count("\n") == 0 and "between 1 and" in result.stderr
+
+
+def test_no_opengl_context_is_one_line_naming_what_to_install(monkeypatch, tmp_path, capsys):
+    import moderngl
+
+    def no_context(**kwargs):
+        raise Exception("eglGetDisplay failed")  # what glcontext raises without Mesa's EGL
+
+    monkeypatch.setattr(moderngl, "create_standalone_context", no_context)
+    assert main(["render", "--out", str(tmp_path)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and "Traceback" not in err
+    assert "no OpenGL 3.3 context" in err and "apt-get install" in err and "libegl" in err
+    assert list(tmp_path.iterdir()) == []
