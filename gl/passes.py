@@ -64,6 +64,8 @@ class Pass:
     optional_inputs: ClassVar[tuple[str, ...]] = ()
     outputs: ClassVar[dict[str, BufferSpec]]
     effect: ClassVar[str | None] = None  # the scene effect that calls for this pass
+    # settings that must be on for this pass to run: (SSAOSettings field, why not if off)
+    toggles: ClassVar[tuple[tuple[str, str], ...]] = ()
 
     def __init__(self, ctx: moderngl.Context):
         self.ctx = ctx
@@ -76,6 +78,9 @@ class Pass:
 
     def inactive_reason(self, frame: FrameState) -> str | None:
         """Why this pass does not run in this frame, or None when it may run."""
+        for setting, reason in self.toggles:
+            if not getattr(frame.settings, setting):
+                return reason
         if self.effect is not None and self.effect not in frame.scene.effects:
             return f"the scene does not call for {self.effect}"
         return None
@@ -285,11 +290,7 @@ class SSAOPass(RayVariantPass):
     inputs = ("position", "normal", "view_z")
     outputs: ClassVar = {"visibility": BufferSpec(1, "f4")}
     effect = "ssao"
-
-    def inactive_reason(self, frame: FrameState) -> str | None:
-        if not frame.settings.enabled:
-            return "SSAO is off"
-        return super().inactive_reason(frame)
+    toggles = (("enabled", "SSAO is off"),)
 
     def state_key(self, frame: FrameState) -> tuple:
         s = frame.settings
@@ -323,13 +324,7 @@ class BlurPass(ScreenPass):
     inputs = ("visibility", "normal")
     outputs: ClassVar = {"blurred_visibility": BufferSpec(1, "f4")}
     effect = "ssao"
-
-    def inactive_reason(self, frame: FrameState) -> str | None:
-        if not frame.settings.enabled:
-            return "SSAO is off"
-        if not frame.settings.interleave:
-            return "interleaving is off"
-        return super().inactive_reason(frame)
+    toggles = (("enabled", "SSAO is off"), ("interleave", "interleaving is off"))
 
     def state_key(self, frame: FrameState) -> tuple:
         return (frame.size, frame.settings.radius)
@@ -345,11 +340,7 @@ class SilhouettePass(ScreenPass):
     inputs = ("position", "normal", "material")
     outputs: ClassVar = {"silhouette": BufferSpec(1, "f1")}
     effect = "silhouette"
-
-    def inactive_reason(self, frame: FrameState) -> str | None:
-        if not frame.settings.silhouette:
-            return "silhouettes are off"
-        return super().inactive_reason(frame)
+    toggles = (("silhouette", "silhouettes are off"),)
 
     def run(self, frame: FrameState, textures: dict[str, moderngl.Texture]) -> None:
         self.draw()
