@@ -18,6 +18,7 @@ from .resources import shader_dir
 
 STAGES = {"vertex_shader": "VERTEX_SHADER", "fragment_shader": "FRAGMENT_SHADER"}
 _INCLUDE = re.compile(r'^\s*#include\s+"([^"]+)"\s*$')
+_CONDITIONAL = re.compile(r"^\s*#\s*(if|ifdef|ifndef|elif|else|endif)\b")
 _MAX_INCLUDE_DEPTH = 8
 _MESSAGE_LOCATION = re.compile(r"\b(\d+):(\d+)\((\d+)\)")
 
@@ -48,6 +49,10 @@ def _expand(path: Path, files: list[Path], depth: int = 0) -> list[str]:
             continue  # the #version line is emitted once, first
         else:
             out.append(line)
+            if _CONDITIONAL.match(line):
+                # a #line inside a branch not compiled (after an #include in the other
+                # stage's branch) is skipped; set the count again where each branch starts
+                out.append(f"#line {number + 1} {index}")
     return [f"#line {1 if depth else 2} {index}", *out]
 
 

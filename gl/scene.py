@@ -328,6 +328,8 @@ def load_mesh(path: Path) -> trimesh.Trimesh:
     try:
         # unprocessed first: processing would silently drop non-finite vertices
         mesh = trimesh.load(path, force="mesh", process=False)
+    except ImportError:  # a loader's optional helper, tried only on files it cannot parse
+        raise SceneError(f"{path}: cannot read mesh (not a valid {path.suffix} file)") from None
     except Exception as exc:  # trimesh raises many kinds for a corrupt file
         raise SceneError(f"{path}: cannot read mesh ({type(exc).__name__}: {exc})") from None
     if not isinstance(mesh, trimesh.Trimesh) or len(mesh.faces) == 0:

@@ -82,7 +82,8 @@ def underside_scene(tmp_path):
 
 
 def test_single_sided_plane_seen_from_below_has_visibility_zero(make_pipeline, tmp_path):
-    pipeline = make_pipeline(underside_scene(tmp_path), SSAOSettings(radius=0.05, distribution="uniform"), (160, 120))
+    settings = SSAOSettings(radius=0.05, distribution="uniform")
+    pipeline = make_pipeline(underside_scene(tmp_path), settings, (160, 120))
     pipeline.render(("visibility",))
     vis, pos, nor = pipeline.read("visibility"), pipeline.read("position"), pipeline.read("normal")
     covered = pos[..., 2] != 0
