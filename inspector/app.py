@@ -37,6 +37,7 @@ from gl.resources import default_scene_path, scene_dir
 from gl.scene import MESH_SUFFIXES, Scene
 from gl.settings import SSAOSettings
 
+from .accuracy_ui import install_accuracy
 from .display import BUFFERS, to_rgb8
 from .docks.controls import ControlsDock, size_label
 from .docks.gbuffers import GBufferDock, describe_value
@@ -176,6 +177,7 @@ class MainWindow(QMainWindow):
         self.addDockWidget(Qt.DockWidgetArea.BottomDockWidgetArea, self.inspector)
         self.splitDockWidget(self.gbuffers, self.inspector, Qt.Orientation.Horizontal)
         self.addDockWidget(Qt.DockWidgetArea.BottomDockWidgetArea, self.shader_log)
+        self.accuracy_model, self.accuracy = install_accuracy(self)  # tabbed with hemisphere
         self.resizeDocks([self.controls, self.hemisphere], [290, 380], Qt.Orientation.Horizontal)
         self.resizeDocks([self.gbuffers, self.inspector], [620, 880], Qt.Orientation.Horizontal)
         self.resizeDocks([self.gbuffers], [340], Qt.Orientation.Vertical)
@@ -200,7 +202,8 @@ class MainWindow(QMainWindow):
 
     @property
     def docks(self):
-        return (self.controls, self.hemisphere, self.gbuffers, self.inspector, self.shader_log)
+        return (self.controls, self.hemisphere, self.gbuffers, self.inspector, self.shader_log,
+                self.accuracy)
 
     # --- building ----------------------------------------------------------------------------
     def _build_status_bar(self) -> None:
@@ -564,6 +567,7 @@ class MainWindow(QMainWindow):
             if self.persist:
                 self.save_settings()
             self.loader.shutdown()
+            self.accuracy_model.shutdown()
             self.shader_watcher.stop()
             self.viewport.release_gl()
             for box in (self._error_box, self._help):

@@ -95,3 +95,22 @@ def value_range(name: str, data: np.ndarray, foreground: np.ndarray, near: float
         distance = linear_depth(data[foreground], near, far)
         return float(np.nanmin(distance)), float(np.nanmax(distance))
     return None
+
+
+# --- error maps: an estimate minus a reference, through a diverging colour map ----------
+# the error maps the accuracy model makes: visibility - each reference
+ERROR_BUFFERS = ("error_converged", "error_raytraced")
+ERROR_COLORMAP = "CET-D1"  # blue (negative) - near white (0) - red (positive)
+ERROR_LIMIT = 0.25  # default half range: |error| >= this gets the map's end colour
+
+
+def error_rgb8(diff: np.ndarray, foreground: np.ndarray, limit: float = ERROR_LIMIT) -> np.ndarray:
+    """(H, W, 3) uint8 picture of a signed error (estimate - reference), symmetric about
+    0: 0 is the map's middle colour, +limit and above its red end, -limit and below its
+    blue end. Pixels outside ``foreground`` (and NaN ones) get the background colour."""
+    if not (np.isfinite(limit) and limit > 0):
+        raise ValueError(f"the error map's limit must be positive, got {limit!r}")
+    diff = np.asarray(diff, dtype=np.float64)
+    rgb = _colormap(ERROR_COLORMAP, 0.5 + 0.5 * diff / limit)
+    rgb[~np.asarray(foreground, dtype=bool) | np.isnan(diff)] = BACKGROUND_RGB
+    return rgb

@@ -13,8 +13,21 @@ VECTOR_FIELDS = {"ray": "xyz", "direction": "xyz", "sample": "xyz", "window": "x
                  "texel": ("col", "row")}
 
 
+def reference_fields(probe: Probe) -> dict:
+    """The pixel's visibility as the CPU, the GPU and both references give it (None where
+    there is none: SSAO off, no current references)."""
+    refs = probe.references
+    return {
+        "visibility_cpu": probe.cpu_visibility,
+        "visibility_gpu": probe.gpu_visibility,
+        "visibility_converged": None if refs is None else refs.converged,
+        "visibility_raytraced": None if refs is None else refs.raytraced,
+    }
+
+
 def probe_summary(probe: Probe, scene_name: str = "") -> dict:
     i = probe.inspection
+    refs = probe.references
     return {
         "scene": scene_name,
         "pixel": list(probe.pixel),
@@ -25,12 +38,17 @@ def probe_summary(probe: Probe, scene_name: str = "") -> dict:
         "visibility_cpu": probe.cpu_visibility,
         "visibility_gpu": probe.gpu_visibility,
         "agree": probe.agree,
+        "visibility_converged": None if refs is None else refs.converged,
+        "visibility_raytraced": None if refs is None else refs.raytraced,
+        "reference_rays": None if refs is None else {"converged": refs.converged_rays,
+                                                     "raytraced": refs.truth_rays},
     }
 
 
 def table_rows(probe: Probe) -> list[dict]:
     """One flat dict per sample: vectors split into columns, plus the sample's kind."""
     rows = []
+    pixel = reference_fields(probe)  # the same on every row: the pixel's, not the sample's
     for record, kind in zip(probe.inspection.records(), probe.kinds, strict=True):
         row = {}
         for key, value in record.items():
@@ -40,6 +58,7 @@ def table_rows(probe: Probe) -> list[dict]:
             else:
                 row[key] = value
         row["kind"] = str(kind)
+        row.update(pixel)
         rows.append(row)
     return rows
 

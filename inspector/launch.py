@@ -43,6 +43,12 @@ def add_gui_arguments(parser: argparse.ArgumentParser, parse_size, parse_rays,
                         help="select a pixel (column, row from the top-left) for the inspector")
     parser.add_argument("--window-size", type=parse_size, metavar="WxH", default=None,
                         help="main window size (default 1600x1000)")
+    parser.add_argument("--references", action="store_true",
+                        help="compute the references of the first frame (Accuracy vs cost "
+                        "dock, brought to the front) before the screenshot or the window")
+    parser.add_argument("--sweep", metavar="N,N,...", nargs="?", const="4,8,16,32,64,128",
+                        help="then run the dock's sweep over these ray counts (default the "
+                        "bench's; implies --references)")
     parser.add_argument("--no-settings", action="store_true",
                         help="neither read nor write the saved layout and parameters "
                         "(always so with --screenshot and --benchmark-fps)")
@@ -104,9 +110,13 @@ def run_gui(args: argparse.Namespace) -> int:
             return benchmark(window, args.benchmark_fps)
         finally:
             window.close()
+    accuracy = args.references or args.sweep is not None
+    if (pixel is not None or accuracy) and not process_events_until(
+            lambda: window.viewport.frame is not None, READY_TIMEOUT_MS):
+        raise GLUnavailableError(window.viewport.failure or "the viewport never rendered")
+    if accuracy:
+        prepare_accuracy(window, args.sweep)
     if pixel is not None:
-        if not process_events_until(lambda: window.viewport.frame is not None, READY_TIMEOUT_MS):
-            raise GLUnavailableError(window.viewport.failure or "the viewport never rendered")
         window.state.select_pixel(pixel)
     if args.screenshot is not None:
         try:
@@ -114,6 +124,45 @@ def run_gui(args: argparse.Namespace) -> int:
         finally:
             window.close()
     return app.exec()
+
+
+def prepare_accuracy(window, sweep: str | None = None) -> None:
+    """Compute the references of the frame on screen (and run a sweep over the ray counts
+    ``sweep``), waiting for them; the accuracy dock comes to the front."""
+    from PySide6.QtCore import QEventLoop
+
+    from .docks.accuracy import parse_ray_list
+
+    def wait(*signals) -> None:
+        # a blocking event loop rather than a polling one: polling holds the GIL so often
+        # that the worker threads take half as long again
+        loop = QEventLoop()
+        for signal in signals:
+            signal.connect(loop.quit)
+        loop.exec()
+        for signal in signals:
+            signal.disconnect(loop.quit)
+
+    model, dock = window.accuracy_model, window.accuracy
+    dock.show()
+    dock.raise_()
+    start = time.perf_counter()
+    rays = parse_ray_list(sweep) if sweep is not None else None  # bad input: before the wait
+    model.compute_references(dock.converged_rays.value(), dock.truth_rays.value())
+    computer = model.computer
+    wait(computer.finished, computer.cancelled, computer.failed)
+    if model.references is None:
+        raise RuntimeError(f"the references were not computed: {model.message}")
+    print(f"references: {model.message} ({time.perf_counter() - start:.1f} s in all)")
+    if rays is not None:
+        dock.sweep_rays.setText(",".join(map(str, rays)))
+        start = time.perf_counter()
+        model.run_sweep(dock.sweep_settings(), dock.sweep_repeat.value())
+        wait(model.sweep.finished)
+        if model.curves is None or model.curves["source"] != "sweep":
+            raise RuntimeError(f"the sweep did not finish: {model.sweep.stopped}")
+        print(f"sweep: {len(model.curves['records'])} settings in "
+              f"{time.perf_counter() - start:.1f} s")
 
 
 def _ready(window) -> bool:

@@ -5,7 +5,8 @@ all show the same probe.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from collections.abc import Callable
+from dataclasses import dataclass, replace
 
 import numpy as np
 from PySide6.QtCore import QObject, Signal
@@ -39,12 +40,23 @@ def sample_kinds(inspection: PixelInspection) -> np.ndarray:
 
 
 @dataclass(frozen=True)
+class PixelReferences:
+    """The references' visibility at the probed pixel (inspector/references.py)."""
+
+    converged: float
+    raytraced: float
+    converged_rays: int
+    truth_rays: int
+
+
+@dataclass(frozen=True)
 class Probe:
     inspection: PixelInspection
     gpu_visibility: float | None  # None when the SSAO pass did not run (SSAO off)
     settings: SSAOSettings
     frame_version: int
     kinds: np.ndarray
+    references: PixelReferences | None = None  # when references of this frame exist
 
     @property
     def pixel(self) -> tuple[int, int]:
@@ -100,7 +112,15 @@ class PixelProbe(QObject):
         self.probe: Probe | None = None
         self.frame: Frame | None = None
         self._key: tuple | None = None
+        # (frame, pixel) -> PixelReferences or None: set by the accuracy model
+        self.reference_lookup: Callable[[Frame, tuple[int, int]], PixelReferences | None] \
+            | None = None
         state.selection_changed.connect(self._update)
+
+    def refresh(self) -> None:
+        """Probe again (the references changed: computed, or stale)."""
+        self._key = None
+        self._update()
 
     def on_frame(self, frame: Frame) -> None:
         self.frame = frame
@@ -117,14 +137,18 @@ class PixelProbe(QObject):
         if not (0 <= pixel[0] < width and 0 <= pixel[1] < height):
             self.state.select_pixel(None)
             return
-        if not all(name in frame.available for name in ("position", "normal")):
+        needed = PROBE_BUFFERS if frame.ssao_active else ("position", "normal")
+        if not all(name in frame.available for name in needed):
             return  # the next frame brings them (the viewport was asked to)
         key = (frame.version, pixel, frame.settings)
         if key == self._key:
             return
         try:
-            self.probe = probe_frame(frame, pixel)
+            probe = probe_frame(frame, pixel)
+            if self.reference_lookup is not None:
+                probe = replace(probe, references=self.reference_lookup(frame, pixel))
         except StaleFrameError:
             return
+        self.probe = probe
         self._key = key
         self.probed.emit(self.probe)

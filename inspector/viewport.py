@@ -314,9 +314,11 @@ class Viewport(QOpenGLWidget):
             pipeline.scene = state.scene
         pipeline.camera = state.camera
         pipeline.settings = state.settings
+        size = pipeline.size
         pipeline.resize(self._target_size(self.framebuffer_size))
         report = pipeline.render(tuple(outputs))
-        if report.ran:
+        # a resize with no pass to run (only neutral buffers shown) changes the buffers too
+        if report.ran or pipeline.size != size:
             self._version += 1
             self._cache = {}
         return report
@@ -327,15 +329,41 @@ class Viewport(QOpenGLWidget):
         if self.pipeline is None:
             raise RuntimeError(self.failure or "the viewport has no GL context yet")
         names = list(names)
+        version = self._version
         self.makeCurrent()
         try:
-            report = self._render(names)
+            self._render(names)
             data = {name: self._read_buffer(name, current=True) for name in names}
         finally:
             self.doneCurrent()
-        if report.ran:
+        if self._version != version:
             self.update()  # the frame on screen is no longer the latest
         return data
+
+    def render_setting(self, settings, repeat: int = 1):
+        """Render the state's scene and camera with other SSAO ``settings`` (a step of the
+        accuracy dock's sweep), outside a paint: one untimed run (it may compile a
+        program), then ``repeat`` forced runs. Returns (their FrameReports, the ambient
+        buffer of the last: blurred when interleaved). The state is untouched: the next
+        paint renders its own settings again (the passes' keys differ, so they re-run)."""
+        if self.pipeline is None:
+            raise RuntimeError(self.failure or "the viewport has no GL context yet")
+        pipeline = self.pipeline
+        self.makeCurrent()
+        try:
+            self._render(())  # scene, camera and size of the state
+            pipeline.settings = settings
+            ambient = pipeline.ambient_buffer()
+            pipeline.render((ambient,), force=True)
+            reports = [pipeline.render((ambient,), force=True) for _ in range(max(1, repeat))]
+            data = pipeline.read(ambient)
+        finally:
+            pipeline.settings = self.state.settings
+            self._version += 1  # the textures hold the sweep's setting: no frame reads them
+            self._cache = {}
+            self.doneCurrent()
+        self.update()
+        return reports, data
 
     def _render_failed(self, exc: Exception) -> None:
         message = f"rendering failed: {type(exc).__name__}: {str(exc).strip().splitlines()[0]}" \

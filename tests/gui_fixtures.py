@@ -106,3 +106,13 @@ def grab_rgb(viewport) -> np.ndarray:
     h, w = image.height(), image.width()
     data = np.frombuffer(image.constBits(), dtype=np.uint8, count=image.sizeInBytes())
     return data.reshape(h, image.bytesPerLine())[:, : 3 * w].reshape(h, w, 3).copy()
+
+
+def gl_error(window) -> str:
+    """glGetError of the viewport's context (made current for the query)."""
+    viewport = window.viewport
+    viewport.makeCurrent()
+    try:
+        return viewport.ctx.error
+    finally:
+        viewport.doneCurrent()

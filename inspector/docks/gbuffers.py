@@ -1,5 +1,6 @@
 """G-buffers dock: every buffer side by side, mapped for the eye as the PNG files are
-(inspector.display.to_rgb8), with the exact stored values under the cursor.
+(inspector.display.to_rgb8), with the exact stored values under the cursor; and the error
+maps (SSAO minus each reference, inspector.display.error_rgb8) once references exist.
 
 A click on any view selects that pixel; a double click shows the buffer in the viewport.
 The views are linked: zooming one zooms all, so one spot can be compared across buffers.
@@ -14,10 +15,11 @@ import pyqtgraph as pg
 from PySide6.QtCore import Qt, QTimer, Signal
 from PySide6.QtWidgets import QDockWidget, QLabel, QVBoxLayout, QWidget
 
-from ..display import BUFFERS, linear_depth, to_rgb8
+from ..display import BUFFERS, ERROR_BUFFERS, ERROR_LIMIT, error_rgb8, linear_depth, to_rgb8
 from ..frame import Frame, StaleFrameError
 
-COLUMNS = 4
+COLUMNS = 5
+VIEWS = (*BUFFERS, *ERROR_BUFFERS)
 REFRESH_DELAY_MS = 60  # frames arriving faster than this (a drag) are pictured once
 
 
@@ -57,10 +59,12 @@ class GBufferDock(QDockWidget):
         self.views: dict[str, pg.ViewBox] = {}
         self.images: dict[str, pg.ImageItem] = {}
         self.markers: dict[str, pg.ScatterPlotItem] = {}
+        self.titles: dict[str, pg.LabelItem] = {}
         first = None
-        for i, name in enumerate(BUFFERS):
+        for i, name in enumerate(VIEWS):
             row, col = divmod(i, COLUMNS)
-            self.graphics.addLabel(name, row=2 * row, col=col, color=(200, 200, 205))
+            self.titles[name] = self.graphics.addLabel(name, row=2 * row, col=col,
+                                                       color=(200, 200, 205))
             view = self.graphics.addViewBox(row=2 * row + 1, col=col, enableMenu=False,
                                             invertY=True, lockAspect=True)
             image = pg.ImageItem(axisOrder="row-major")
@@ -84,6 +88,13 @@ class GBufferDock(QDockWidget):
         self.pictured_version: int | None = None
         self._pending: Frame | None = None
         self._selection: tuple[int, int] | None = None
+        # error maps: {name: (H, W) visibility - reference}, the covered pixels, and what
+        # to say when there are none (no references, stale, SSAO off)
+        self.error_maps: dict[str, np.ndarray] | None = None
+        self.error_mask: np.ndarray | None = None
+        self.error_limit = ERROR_LIMIT
+        self.pictured_errors: object = None  # the maps last pictured
+        self._error_note = "no references"
         self._timer = QTimer(self)
         self._timer.setSingleShot(True)
         self._timer.setInterval(REFRESH_DELAY_MS)
@@ -100,8 +111,36 @@ class GBufferDock(QDockWidget):
         if self.isVisible():
             self._timer.start()
 
+    def set_error_maps(self, maps: dict[str, np.ndarray] | None, mask: np.ndarray | None,
+                       note: str = "") -> None:
+        """The error maps to show (None: none, with ``note`` saying why in the titles)."""
+        self.error_maps, self.error_mask = maps, mask
+        self._error_note = note
+        if self.isVisible():
+            self._picture_errors()
+
+    def set_error_limit(self, limit: float) -> None:
+        self.error_limit = float(limit)
+        self.pictured_errors = None
+        self._picture_errors()
+
+    def _picture_errors(self) -> None:
+        maps = self.error_maps
+        if maps is not None and maps is self.pictured_errors:
+            return
+        for name in ERROR_BUFFERS:
+            if maps is None:
+                self.images[name].clear()
+                self.titles[name].setText(f"{name} ({self._error_note})")
+            else:
+                rgb = error_rgb8(maps[name], self.error_mask, self.error_limit)
+                self.images[name].setImage(rgb, autoLevels=False, levels=(0, 255))
+                self.titles[name].setText(f"{name} (±{self.error_limit:g})")
+        self.pictured_errors = maps
+
     def refresh(self) -> None:
         """Picture the latest frame now."""
+        self._picture_errors()
         frame = self._pending
         if frame is None or not frame.is_current:
             return
@@ -124,6 +163,7 @@ class GBufferDock(QDockWidget):
 
     def showEvent(self, event) -> None:  # noqa: N802 (Qt's name)
         super().showEvent(event)
+        self._picture_errors()  # maps that changed while the dock was hidden
         if self._pending is not None:
             self._timer.start()
 
@@ -160,14 +200,22 @@ class GBufferDock(QDockWidget):
         self.value_label.setText(self.describe(*hit))
 
     def describe(self, name: str, col: int, row: int) -> str:
-        """The values of every buffer at (col, row), the hovered one first."""
+        """The values of every buffer (and error map) at (col, row), the hovered one first."""
         frame = self.frame
+        values: dict[str, str] = {}
         try:
-            parts = [f"<b>{name} {describe_value(name, frame, col, row)}</b>"]
-            parts += [f"{other} {describe_value(other, frame, col, row)}"
-                      for other in BUFFERS if other != name]
+            for other in BUFFERS:
+                values[other] = describe_value(other, frame, col, row)
         except (StaleFrameError, KeyError):
             return self.value_label.text()
+        if self.error_maps is not None and self.error_maps[ERROR_BUFFERS[0]].shape == \
+                (frame.size[1], frame.size[0]):
+            for other in ERROR_BUFFERS:
+                values[other] = f"{float(self.error_maps[other][row, col]):+.6f}"
+        elif name in ERROR_BUFFERS:
+            values[name] = f"— ({self._error_note})"
+        parts = [f"<b>{name} {values.pop(name)}</b>"] if name in values else []
+        parts += [f"{other} {text}" for other, text in values.items()]
         return f"pixel ({col}, {row}): " + " · ".join(parts)
 
     def _on_mouse_clicked(self, event) -> None:
@@ -178,6 +226,7 @@ class GBufferDock(QDockWidget):
             return
         name, col, row = hit
         if event.double():
-            self.buffer_chosen.emit(name)
+            if name in BUFFERS:  # an error map is not a buffer the viewport can show
+                self.buffer_chosen.emit(name)
         else:
             self.pixel_clicked.emit(col, row)

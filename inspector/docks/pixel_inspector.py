@@ -126,16 +126,20 @@ def describe_probe(probe: Probe) -> tuple[str, str]:
                f" · normal {_vector(i.normal)} · {int(np.count_nonzero(i.blocked))} of "
                f"{len(i.rays)} blocked · stored z {'linear' if i.interpolate else 'nearest'}")
     cpu = f"CPU visibility {i.visibility:.6f}"
+    refs = probe.references
+    references = "" if refs is None else (
+        f" · references: converged {refs.converged:.6f} ({refs.converged_rays} rays), "
+        f"ray-traced {refs.raytraced:.6f} ({refs.truth_rays} rays)")
     if probe.gpu_visibility is None:
-        return summary, f"{cpu} · GPU: SSAO is off (press s), nothing to compare"
+        return summary, f"{cpu} · GPU: SSAO is off (press s), nothing to compare{references}"
     gpu = f"GPU {probe.gpu_visibility:.6f}"
     if probe.agree:
-        return summary, f"{cpu} · {gpu} · agree (|Δ| = {probe.difference:.1e})"
+        return summary, f"{cpu} · {gpu} · agree (|Δ| = {probe.difference:.1e}){references}"
     ties = probe.near_ties()
     why = (f"; samples {', '.join(map(str, ties))} are decided within float32 rounding"
            if len(ties) else "")
     return summary, (f"{cpu} · {gpu} · DIFFER by {probe.difference:.6f} "
-                     f"(> {AGREEMENT_TOLERANCE:g}){why}")
+                     f"(> {AGREEMENT_TOLERANCE:g}){why}{references}")
 
 
 class PixelInspectorDock(QDockWidget):
@@ -152,6 +156,7 @@ class PixelInspectorDock(QDockWidget):
         self.summary.setWordWrap(True)
         self.summary.setTextInteractionFlags(Qt.TextInteractionFlag.TextSelectableByMouse)
         self.verdict = QLabel("")
+        self.verdict.setWordWrap(True)  # the references' values make it long
         self.verdict.setTextInteractionFlags(Qt.TextInteractionFlag.TextSelectableByMouse)
         self.model = SampleTableModel(self)
         self.table = QTableView()

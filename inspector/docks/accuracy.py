@@ -1,0 +1,476 @@
+"""Accuracy vs cost dock: error against milliseconds, log-log, as the bench plots it, with
+the current setting marked live; the references it is measured against (computed in a
+worker thread, cancellable); a sweep of settings or a bench JSON file for the curves.
+
+It shows what inspector.accuracy.AccuracyModel holds and asks it to compute; no GL here.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pyqtgraph as pg
+from PySide6.QtCore import Qt, Signal
+from PySide6.QtGui import QFont
+from PySide6.QtWidgets import (
+    QCheckBox,
+    QComboBox,
+    QDockWidget,
+    QFileDialog,
+    QGridLayout,
+    QHBoxLayout,
+    QLabel,
+    QLineEdit,
+    QProgressBar,
+    QPushButton,
+    QSpinBox,
+    QVBoxLayout,
+    QWidget,
+)
+
+from gl.rays import DISTRIBUTIONS, MAX_RAYS
+from gl.truth import ErrorStats
+
+from ..accuracy import SWEEP_RAYS, SWEEP_REPEAT, AccuracyModel
+from ..bench import MAX_REFERENCE_RAYS
+from ..display import ERROR_LIMIT
+from ..references import STAGE_TITLES, STAGES
+
+# the bench plot's colours (inspector/plot.py), so the two pictures read alike
+COLORS = {"uniform": (214, 39, 40), "hammersley": (31, 119, 180), "fibonacci": (44, 160, 44)}
+OTHER_COLOR = (148, 103, 189)
+FRONT_COLOR = (150, 150, 150)
+CURRENT_COLOR = (255, 200, 0)
+REFERENCES = {"converged": "converged SSAO (sampling error)",
+              "raytraced": "ray-traced truth (total error)"}
+ERROR_LIMITS = (0.05, 0.1, 0.25, 0.5, 1.0)
+INTERLEAVE_CHOICES = {"plain": (False,), "interleaved": (True,), "both": (False, True)}
+
+
+def parse_ray_list(text: str) -> tuple[int, ...]:
+    """'4, 8,16' -> (4, 8, 16); ValueError on anything else or a count out of range."""
+    try:
+        counts = tuple(int(part) for part in text.replace(" ", "").split(",") if part)
+    except ValueError:
+        raise ValueError(f"ray counts must look like 4,8,16, got {text!r}") from None
+    if not counts or any(not 1 <= n <= MAX_RAYS for n in counts):
+        raise ValueError(f"ray counts must be between 1 and {MAX_RAYS}, got {text!r}")
+    return counts
+
+
+def _stats_cells(stats: ErrorStats) -> str:
+    return "".join(f"<td align='right'>&nbsp;{v:+.4f}&nbsp;</td>" if k == "bias"
+                   else f"<td align='right'>&nbsp;{v:.4f}&nbsp;</td>"
+                   for k, v in (("rmse", stats.rmse), ("bias", stats.bias), ("p99", stats.p99)))
+
+
+class AccuracyDock(QDockWidget):
+    error_limit_changed = Signal(float)  # the error maps' half range
+
+    def __init__(self, model: AccuracyModel, parent: QWidget | None = None):
+        super().__init__("Accuracy vs cost", parent)
+        self.setObjectName("accuracy_dock")
+        self.model = model
+        body = QWidget()
+        layout = QVBoxLayout(body)
+        layout.setContentsMargins(4, 4, 4, 4)
+        layout.setSpacing(4)
+
+        # references
+        self.converged_rays = QSpinBox()
+        self.converged_rays.setRange(16, MAX_REFERENCE_RAYS)
+        self.converged_rays.setValue(model.converged_rays)
+        self.converged_rays.setToolTip("rays per pixel of the converged screen-space result "
+                                       "(Fibonacci); the bench uses 4096")
+        self.truth_rays = QSpinBox()
+        self.truth_rays.setRange(1, MAX_REFERENCE_RAYS)
+        self.truth_rays.setValue(model.truth_rays)
+        self.truth_rays.setToolTip("rays per pixel of the ray-traced truth; the bench uses 1024")
+        rays_row = QHBoxLayout()
+        rays_row.addWidget(QLabel("rays: converged"))
+        rays_row.addWidget(self.converged_rays, 1)
+        rays_row.addWidget(QLabel("ray-traced"))
+        rays_row.addWidget(self.truth_rays, 1)
+        buttons = QHBoxLayout()
+        self.compute = QPushButton("Compute references")
+        self.compute.setToolTip("both references of the frame on screen, at the render size, "
+                                "in a worker thread")
+        self.cancel = QPushButton("Cancel")
+        self.cancel.setEnabled(False)
+        buttons.addWidget(self.compute, 1)
+        buttons.addWidget(self.cancel)
+        self.status = QLabel()
+        self.status.setWordWrap(True)
+        self.status.setTextInteractionFlags(Qt.TextInteractionFlag.TextSelectableByMouse)
+        self.bars: dict[str, QProgressBar] = {}
+        bars = QHBoxLayout()
+        for stage in STAGES:
+            bar = QProgressBar()
+            bar.setFormat(f"{STAGE_TITLES[stage]} %p%")
+            bar.setRange(0, 1)
+            bar.hide()
+            bars.addWidget(bar)
+            self.bars[stage] = bar
+        layout.addLayout(rays_row)
+        layout.addLayout(buttons)
+        layout.addLayout(bars)
+        layout.addWidget(self.status)
+
+        # sweep or file
+        sweep = QGridLayout()
+        sweep.setContentsMargins(0, 0, 0, 0)
+        self.sweep_rays = QLineEdit(",".join(map(str, SWEEP_RAYS)))
+        self.sweep_rays.setToolTip("ray counts of the sweep, as the bench's --rays")
+        self.sweep_repeat = QSpinBox()
+        self.sweep_repeat.setRange(1, 15)
+        self.sweep_repeat.setValue(SWEEP_REPEAT)
+        self.sweep_repeat.setToolTip("timed runs per setting; the median is kept")
+        self.distributions = {d: QCheckBox(d) for d in DISTRIBUTIONS}
+        for box in self.distributions.values():
+            box.setChecked(True)
+        self.interleave = QComboBox()
+        for text, choice in INTERLEAVE_CHOICES.items():
+            self.interleave.addItem(text, choice)
+        self.interleave.setCurrentText("both")
+        self.interleave.setToolTip("interleaved SSAO (4×4 rotations and the blur): without, "
+                                   "with, or both as separate lines")
+        sweep.addWidget(QLabel("sweep rays"), 0, 0)
+        sweep.addWidget(self.sweep_rays, 0, 1)
+        sweep.addWidget(QLabel("runs"), 0, 2)
+        sweep.addWidget(self.sweep_repeat, 0, 3)
+        sweep.setColumnStretch(1, 1)
+        row = QHBoxLayout()
+        for box in self.distributions.values():
+            row.addWidget(box)
+        row.addStretch(1)
+        row.addWidget(self.interleave)
+        sweep.addLayout(row, 1, 0, 1, 4)
+        self.run_sweep = QPushButton("Run sweep")
+        self.run_sweep.setToolTip("render every setting through the viewport, time it and "
+                                  "measure it against the references; your setting is "
+                                  "restored after each step")
+        self.load = QPushButton("Load bench JSON…")
+        self.load.setToolTip("the records of ssao-inspector bench --json")
+        self.sweep_bar = QProgressBar()
+        self.sweep_bar.setFormat("sweep %v of %m")
+        self.sweep_bar.hide()
+        sweep_buttons = QHBoxLayout()
+        sweep_buttons.addWidget(self.run_sweep, 1)
+        sweep_buttons.addWidget(self.load, 1)
+        layout.addLayout(sweep)
+        layout.addLayout(sweep_buttons)
+        layout.addWidget(self.sweep_bar)
+
+        # the plot
+        choose = QHBoxLayout()
+        self.reference = QComboBox()
+        for key, text in REFERENCES.items():
+            self.reference.addItem(f"RMSE vs {text}", key)
+        self.error_limit = QComboBox()
+        for v in ERROR_LIMITS:
+            self.error_limit.addItem(f"±{v:g}", v)
+        self.error_limit.setCurrentIndex(ERROR_LIMITS.index(ERROR_LIMIT))
+        self.error_limit.setToolTip("range of the error maps in the G-buffers dock (blue: "
+                                    "SSAO darker than the reference, red: brighter)")
+        choose.addWidget(self.reference, 1)
+        choose.addWidget(QLabel("maps"))
+        choose.addWidget(self.error_limit)
+        layout.addLayout(choose)
+        # a bare view box with two axes: a PlotItem would leave parentless menus and
+        # widgets behind when the window closes
+        self.plot = pg.GraphicsLayoutWidget()
+        self.plot.setBackground("w")
+        self.plot.setMinimumHeight(200)
+        self.plot.setMinimumWidth(240)
+        self.view = pg.ViewBox(enableMenu=False)
+        self.axes = {"bottom": LogAxis("bottom"), "left": LogAxis("left")}
+        for side, axis in self.axes.items():
+            axis.linkToView(self.view)
+            axis.setLogMode(True)
+            axis.enableAutoSIPrefix(False)
+            axis.setGrid(60)
+            axis.setPen((90, 90, 90))
+            axis.setTextPen((60, 60, 60))
+            axis.setLabel("SSAO ms (pass + blur)" if side == "bottom" else "RMSE",
+                          color=(60, 60, 60))
+        self.plot.ci.addItem(self.axes["left"], row=0, col=0)
+        self.plot.ci.addItem(self.view, row=0, col=1)
+        self.plot.ci.addItem(self.axes["bottom"], row=1, col=1)
+        # the legend is a line of text under the plot: inside, it would cover the curves
+        self.legend = QLabel()
+        self.legend.setTextFormat(Qt.TextFormat.RichText)
+        self.legend.setWordWrap(True)
+        self.curve_items: list = []
+        self.current_item = pg.PlotDataItem(
+            [], [], pen=None, symbol="star", symbolSize=20, symbolBrush=CURRENT_COLOR,
+            symbolPen=pg.mkPen((0, 0, 0), width=1.2), name="current setting")
+        self.current_item.setLogMode(True, True)
+        self.current_item.setZValue(10)
+        self.current_label = pg.TextItem("", color=(0, 0, 0), anchor=(1.08, 1.05),
+                                         fill=pg.mkBrush(255, 255, 255, 190))
+        self.current_label.setZValue(10)
+        self.view.addItem(self.current_item)
+        self.view.addItem(self.current_label, ignoreBounds=True)
+        self.source = QLabel()
+        self.source.setWordWrap(True)
+        self.source.setStyleSheet("color: #555;")
+        self.numbers = QLabel()
+        self.numbers.setTextFormat(Qt.TextFormat.RichText)
+        self.numbers.setWordWrap(True)
+        self.numbers.setTextInteractionFlags(Qt.TextInteractionFlag.TextSelectableByMouse)
+        layout.addWidget(self.plot, 1)
+        layout.addWidget(self.legend)
+        layout.addWidget(self.source)
+        layout.addWidget(self.numbers)
+        self.setWidget(body)
+        self._tag_font = QFont()
+        self._tag_font.setPointSize(7)
+        self.pictured_curves = None  # the curves object last drawn
+        self.current_point: tuple[float, float] | None = None  # (ms, RMSE) marked
+
+        self.compute.clicked.connect(self._on_compute_clicked)
+        self.cancel.clicked.connect(model.cancel)
+        self.run_sweep.clicked.connect(self._on_sweep_clicked)
+        self.load.clicked.connect(self._on_load_clicked)
+        self.reference.currentIndexChanged.connect(lambda _: self._draw(force=True))
+        self.error_limit.currentIndexChanged.connect(
+            lambda i: self.error_limit_changed.emit(float(self.error_limit.itemData(i))))
+        model.changed.connect(self._draw)
+        model.progress.connect(self._on_progress)
+        model.computer.busy_changed.connect(self._on_busy)
+        model.sweep.progress.connect(self._on_sweep_progress)
+        model.sweep.finished.connect(lambda _: self._on_busy())
+        self._on_busy()
+        self._draw(force=True)
+
+    # --- actions ------------------------------------------------------------------------
+    def _on_compute_clicked(self) -> None:
+        self.model.compute_references(self.converged_rays.value(), self.truth_rays.value())
+
+    def sweep_settings(self):
+        """The settings the sweep controls describe (ValueError if they describe none)."""
+        rays = parse_ray_list(self.sweep_rays.text())
+        distributions = [d for d, box in self.distributions.items() if box.isChecked()]
+        if not distributions:
+            raise ValueError("tick at least one distribution")
+        return self.model.sweep_settings(rays, distributions, self.interleave.currentData())
+
+    def _on_sweep_clicked(self) -> None:
+        try:
+            self.model.run_sweep(self.sweep_settings(), self.sweep_repeat.value())
+        except (ValueError, RuntimeError) as exc:
+            self.source.setText(f"<span style='color:#b3261e'>Sweep: {exc}</span>")
+            return
+        self._on_busy()
+
+    def _on_load_clicked(self) -> None:
+        path, _ = QFileDialog.getOpenFileName(self, "Load a bench result", "",
+                                              "Bench JSON (*.json);;All files (*)")
+        if path:
+            self.load_file(path)
+
+    def load_file(self, path) -> bool:
+        try:
+            self.model.load_curves(path)
+        except ValueError as exc:
+            self.source.setText(f"<span style='color:#b3261e'>{exc}</span>")
+            return False
+        return True
+
+    # --- progress -----------------------------------------------------------------------
+    def _on_busy(self, _=None) -> None:
+        computing = self.model.computer.busy
+        sweeping = self.model.sweep.busy
+        self.cancel.setEnabled(computing or sweeping)
+        self.compute.setEnabled(not sweeping)
+        self.run_sweep.setEnabled(not (computing or sweeping))
+        for bar in self.bars.values():
+            if computing and not bar.isVisible():
+                # not a busy indicator: its animation would repaint the window all along
+                bar.setRange(0, 1)
+                bar.setValue(0)
+            bar.setVisible(computing)
+        self.sweep_bar.setVisible(sweeping)
+        self._draw()
+
+    def _on_progress(self, stage: str, done: int, total: int) -> None:
+        bar = self.bars.get(stage)
+        if bar is not None:
+            bar.setRange(0, max(1, total))
+            bar.setValue(done)
+
+    def _on_sweep_progress(self, done: int, total: int) -> None:
+        self.sweep_bar.setRange(0, max(1, total))
+        self.sweep_bar.setValue(done)
+        self.sweep_bar.setVisible(done < total)
+
+    # --- drawing ------------------------------------------------------------------------
+    @property
+    def reference_key(self) -> str:
+        return self.reference.currentData()
+
+    def _draw(self, force: bool = False) -> None:
+        model = self.model
+        status = model.message
+        if model.references is not None and model.stale_reason is not None:
+            status = (f"<span style='color:#b3261e'><b>Stale</b>: {model.stale_reason}; "
+                      "the maps and the marker are hidden until the references are computed "
+                      "again.</span><br>" + model.message)
+        elif model.references is None and not model.busy:
+            status = model.message + " Compute them to see the error of this setting."
+        self.status.setText(status)
+        if force or model.curves is not self.pictured_curves:
+            self._draw_curves()
+        self._draw_current()
+
+    def _draw_curves(self) -> None:
+        for item in self.curve_items:
+            self.view.removeItem(item)
+        self.curve_items = []
+        curves, key = self.model.curves, self.reference_key
+        self.pictured_curves = curves
+        if curves is None:
+            self.source.setText("No curves yet: run a sweep, or load a bench JSON.")
+            self.legend.setText(_legend_html(()))
+            return
+        records = [r for r in curves["records"]
+                   if _positive(r.get("ssao_ms")) and _positive(r.get(f"rmse_{key}"))]
+        front = sorted((r["ssao_ms"], r[f"rmse_{key}"]) for r in records
+                       if r.get(f"pareto_{key}"))
+        if len(front) > 1:  # the staircase: the least error reachable within a time
+            xs, ys = [front[0][0]], [front[0][1]]
+            for x, y in front[1:]:
+                xs += [x, x]
+                ys += [ys[-1], y]
+            self._add(pg.PlotDataItem(xs, ys, pen=pg.mkPen(FRONT_COLOR, width=5)))
+        lines = dict.fromkeys((r["distribution"], bool(r.get("interleave"))) for r in records)
+        for d, interleaved in lines:
+            rows = sorted((r for r in records
+                           if (r["distribution"], bool(r.get("interleave"))) == (d, interleaved)),
+                          key=lambda r: r["rays"])
+            color = COLORS.get(d, OTHER_COLOR)
+            style = Qt.PenStyle.DashLine if interleaved else Qt.PenStyle.SolidLine
+            item = pg.PlotDataItem(
+                [r["ssao_ms"] for r in rows], [r[f"rmse_{key}"] for r in rows],
+                pen=pg.mkPen(color, width=2, style=style), symbol="s" if interleaved else "o",
+                symbolSize=6, symbolBrush=color, symbolPen=None)
+            self._add(item)
+            for r in rows:
+                tag = pg.TextItem(str(r["rays"]), color=color, anchor=(-0.1, 1.0))
+                tag.setFont(self._tag_font)
+                tag.setPos(math.log10(r["ssao_ms"]), math.log10(r[f"rmse_{key}"]))
+                self._add(tag)
+        if front:
+            rings = pg.PlotDataItem([x for x, _ in front], [y for _, y in front], pen=None,
+                                    symbol="o", symbolSize=13, symbolBrush=None,
+                                    symbolPen=pg.mkPen((0, 0, 0), width=1))
+            self._add(rings)
+        self.legend.setText(_legend_html(lines))
+        size = curves.get("size")
+        frame = self.model.frame
+        where = f"{curves['scene']}, {size[0]}×{size[1]}" if size else curves["scene"]
+        what = "sweep" if curves["source"] == "sweep" else f"file {curves['source']}"
+        text = f"{what}: {where}, {len(curves['records'])} settings"
+        if size and frame is not None and tuple(size) != tuple(frame.size):
+            text += (f". <b>Its size differs from the render size ({frame.size[0]}×"
+                     f"{frame.size[1]}): times and errors do not compare with the marker.</b>")
+        self.source.setText(text)
+
+    def _add(self, item) -> None:
+        """Add to the plot; data items get log axes (their data stays linear)."""
+        if isinstance(item, pg.PlotDataItem):
+            item.setLogMode(True, True)
+        self.view.addItem(item, ignoreBounds=isinstance(item, pg.TextItem))
+        self.curve_items.append(item)
+
+    def _draw_current(self) -> None:
+        current, key = self.model.current, self.reference_key
+        point = None
+        if current is not None and current.ssao_ms is not None \
+                and _positive(current.rmse(key)):
+            point = (current.ssao_ms, current.rmse(key))
+        self.current_point = point
+        if point is None:
+            self.current_item.setData([], [])
+            self.current_label.setText("")
+        else:
+            self.current_item.setData([point[0]], [point[1]])
+            s = current.settings
+            self.current_label.setText(
+                f"{s.ray_count} {s.distribution}{' interleaved' if s.interleave else ''}")
+            self.current_label.setPos(math.log10(point[0]), math.log10(point[1]))
+        self.numbers.setText(self._numbers_html())
+
+    def _numbers_html(self) -> str:
+        model, current = self.model, self.model.current
+        if model.references is None or model.stale_reason is not None:
+            return ""
+        if current is None:
+            return "SSAO is off (press s): nothing to measure."
+        s = current.settings
+        ms = "—" if current.ssao_ms is None else f"{current.ssao_ms:.2f} ms"
+        head = (f"<b>current</b>: {s.ray_count} {s.distribution}"
+                f"{' interleaved' if s.interleave else ''}, radius {s.radius:g} · SSAO {ms} · "
+                f"{current.converged.pixels} covered pixels")
+        rows = "".join(f"<tr><td>vs {name}</td>{_stats_cells(getattr(current, key))}</tr>"
+                       for key, name in (("converged", "converged"),
+                                         ("raytraced", "ray-traced")))
+        return (f"{head}<table cellspacing='0'><tr><th></th><th>&nbsp;RMSE</th>"
+                f"<th>&nbsp;bias</th><th>&nbsp;p99 |err|</th></tr>{rows}</table>")
+
+
+class LogAxis(pg.AxisItem):
+    """A log axis labelled with plain numbers (0.005, 0.01, 0.02, 20, 50): at 1, 2 and 5
+    times a power of ten where the range shows two of those, else at every tick
+    (pyqtgraph's own labels every minor tick as 7·10¹)."""
+
+    def logTickValues(self, minVal, maxVal, size, stdTicks):  # noqa: N802
+        ticks = super().logTickValues(minVal, maxVal, size, stdTicks)
+        if sum(len(values) for _, values in ticks) >= 2:
+            return ticks
+        # a range within one decade between two whole mantissas: finer steps
+        for mantissas in ((1, 1.2, 1.5, 2, 2.5, 3, 4, 5, 6, 7, 8, 9), np.arange(1, 10, 0.1),
+                          np.arange(1, 10, 0.01)):
+            fine = [math.log10(m) + e for e in range(math.floor(minVal), math.ceil(maxVal))
+                    for m in mantissas]
+            fine = [v for v in fine if minVal < v < maxVal]
+            if len(fine) >= 2:
+                return [(None, fine)]
+        return ticks
+
+    def logTickStrings(self, values, scale, spacing):  # noqa: N802 (pyqtgraph's name)
+        numbers = [10.0 ** (v * scale) for v in values]
+
+        def at(mantissas) -> list[str]:
+            out = []
+            for x in numbers:
+                m = x / 10.0 ** math.floor(math.log10(x) + 1e-9)
+                out.append(f"{x:.3g}" if any(abs(m - k) < 1e-6 * k for k in mantissas)
+                           else "")
+            return out
+
+        for mantissas in ((1, 2, 5), range(1, 10)):
+            labels = at(mantissas)
+            if sum(1 for t in labels if t) >= 2:
+                return labels
+        return [f"{x:.3g}" for x in numbers]
+
+
+def _legend_html(lines) -> str:
+    """The legend: a colour per distribution, the line's style for interleaving."""
+    def swatch(color, text):
+        return f"<span style='color: rgb{tuple(color)}'>■</span>&nbsp;{text}"
+
+    names = list(dict.fromkeys(d for d, _ in lines))
+    parts = [swatch(COLORS.get(d, OTHER_COLOR), d) for d in names]
+    if any(interleaved for _, interleaved in lines):
+        parts.append("dashed: interleaved")
+    parts += [swatch(FRONT_COLOR, "Pareto front (ringed)"),
+              f"<span style='color: rgb{CURRENT_COLOR}'>★</span>&nbsp;current setting"]
+    return " &nbsp; ".join(parts)
+
+
+def _positive(value) -> bool:
+    return value is not None and np.isfinite(value) and value > 0
+
