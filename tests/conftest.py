@@ -67,3 +67,35 @@ def render_buffers(pipeline, names=("position", "normal", "visibility")):
 
 def agreement(a: np.ndarray, b: np.ndarray, tol: float = 1e-3) -> float:
     return float(np.mean(np.abs(a - b) <= tol))
+
+
+CREATORS = ("texture", "depth_texture", "framebuffer", "buffer", "program", "vertex_array")
+
+
+@pytest.fixture
+def created(monkeypatch):
+    """Every moderngl object made through any context while the test runs (the creators
+    are wrapped at class level, so this also sees the window's context)."""
+    import moderngl
+
+    made = []
+    for name in CREATORS:
+        original = getattr(moderngl.Context, name)
+
+        def record(self, *args, _original=original, **kwargs):
+            obj = _original(self, *args, **kwargs)
+            made.append(obj)
+            return obj
+
+        monkeypatch.setattr(moderngl.Context, name, record)
+    return made
+
+
+def live(objects):
+    """The ones not released yet."""
+    return [o for o in objects if type(o.mglo).__name__ != "InvalidObject"]
+
+
+def rss_mb() -> float:
+    with open("/proc/self/statm") as f:
+        return int(f.read().split()[1]) * 4096 / 1e6

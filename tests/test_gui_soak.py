@@ -16,7 +16,6 @@ import traceback
 from collections import Counter
 from dataclasses import fields, replace
 
-import moderngl
 import numpy as np
 import pytest
 from PySide6.QtCore import QPoint, QPointF, Qt
@@ -28,9 +27,8 @@ from gl.resources import default_scene_path
 from inspector.docks.gbuffers import REFRESH_DELAY_MS
 from inspector.state import initial_settings
 
-from .conftest import MESHES
+from .conftest import MESHES, live, rss_mb
 from .gui_fixtures import gl_error, wait_for_frame
-from .test_soak_engine import CREATORS, live, rss_mb
 
 pytestmark = pytest.mark.gui
 
@@ -62,23 +60,6 @@ ACTIONS = {  # kind: weight
     "key": 30, "click": 10, "drag": 10, "wheel": 8, "resize": 6, "tiny viewport": 2,
     "render size": 5, "toggle": 12, "scene": 4, "bad file": 4,
 }
-
-
-@pytest.fixture
-def created(monkeypatch):
-    """Every moderngl object made through a context while the test runs (as in
-    test_soak_engine: the creators are wrapped at class level, before the window)."""
-    made = []
-    for name in CREATORS:
-        original = getattr(moderngl.Context, name)
-
-        def record(self, *args, _original=original, **kwargs):
-            obj = _original(self, *args, **kwargs)
-            made.append(obj)
-            return obj
-
-        monkeypatch.setattr(moderngl.Context, name, record)
-    return made
 
 
 @pytest.fixture

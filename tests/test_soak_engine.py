@@ -3,7 +3,6 @@ live objects stays flat, and memory does not grow."""
 
 from dataclasses import replace
 
-import moderngl
 import numpy as np
 import pytest
 
@@ -11,34 +10,9 @@ from gl.pipeline import Pipeline
 from gl.scene import load_scene
 from gl.settings import SSAOSettings
 
+from .conftest import live, rss_mb
+
 pytestmark = pytest.mark.gl
-
-CREATORS = ("texture", "depth_texture", "framebuffer", "buffer", "program", "vertex_array")
-
-
-@pytest.fixture
-def created(monkeypatch):
-    """Every GL object made through the context during the test."""
-    made = []
-    for name in CREATORS:
-        original = getattr(moderngl.Context, name)
-
-        def record(self, *args, _original=original, **kwargs):
-            obj = _original(self, *args, **kwargs)
-            made.append(obj)
-            return obj
-
-        monkeypatch.setattr(moderngl.Context, name, record)
-    return made
-
-
-def live(objects):
-    return [o for o in objects if type(o.mglo).__name__ != "InvalidObject"]
-
-
-def rss_mb():
-    with open("/proc/self/statm") as f:
-        return int(f.read().split()[1]) * 4096 / 1e6
 
 
 def test_a_thousand_renders_leak_nothing(ctx, created):
