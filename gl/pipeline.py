@@ -109,14 +109,16 @@ class Pipeline:
     ):
         self.ctx = ctx
         self.passes: dict[str, Pass] = {}
+        self.textures: dict[str, moderngl.Texture] = {}
+        self._floor: FetchFloorPass | None = None  # made by the first time_fetch_floor()
+        self._presenter: Presenter | None = None  # made on the first present()
         try:
             for pass_type in PASS_TYPES:
                 self.passes[pass_type.name] = pass_type(ctx)
-        except Exception:
+        except Exception:  # a shader that does not build: free the passes made so far
             self.release()
             raise
         self.producers = {out: p for p in self.passes.values() for out in p.outputs}
-        self.textures: dict[str, moderngl.Texture] = {}
         self._scene = scene
         self._scene_version = 0
         self.camera = scene.camera
@@ -124,8 +126,6 @@ class Pipeline:
         self._size = check_size(size)
         self.last_frame: FrameState | None = None
         self._capture: Capture | None = None
-        self._floor: FetchFloorPass | None = None  # made by the first time_fetch_floor()
-        self._presenter: Presenter | None = None  # made on the first present()
 
     # --- state ---------------------------------------------------------------------
     @property

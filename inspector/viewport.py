@@ -186,18 +186,27 @@ class Viewport(QOpenGLWidget):
             self._fail(f"no OpenGL 3.3 context for the viewport ({exc})")
             return
         ctx.gc_mode = "context_gc"  # Qt owns the context: GL objects die only through it
+        self.context().aboutToBeDestroyed.connect(self._release_gl)
+        self._make_pipeline(ctx)
+
+    def _make_pipeline(self, ctx: moderngl.Context) -> dict[str, str]:
+        """Build the pipeline (the context current). A shader that does not build leaves
+        the viewport without one, but with its context, so that a fixed file brings it
+        back on the next reload; returns {shader: log} of what failed."""
+        self.ctx = ctx
         try:
             self.pipeline = Pipeline(ctx, self.state.scene, self.state.settings,
                                      self._target_size((self.width(), self.height())))
         except (ShaderError, moderngl.Error, ValueError) as exc:
-            ctx.gc()
+            collect_garbage(ctx)
             self._fail(str(exc).strip().splitlines()[0])
-            return
-        self.ctx = ctx
+            name = exc.name if isinstance(exc, ShaderError) else "pipeline"
+            return {name: exc.log if isinstance(exc, ShaderError) else str(exc)}
+        self.failure = None
         self._version += 1
         self._cache = {}
         self._ranges.clear()
-        self.context().aboutToBeDestroyed.connect(self._release_gl)
+        return {}
 
     def _fail(self, message: str) -> None:
         self.failure = message
@@ -206,12 +215,13 @@ class Viewport(QOpenGLWidget):
 
     def _release_gl(self) -> None:
         """Free every GL object, with the context current (Qt is about to destroy it)."""
-        if self.pipeline is None:
+        if self.pipeline is None and self.ctx is None:
             return
         self.makeCurrent()
         try:
-            self.pipeline.release()
-            self.released_pipelines.append(self.pipeline)
+            if self.pipeline is not None:
+                self.pipeline.release()
+                self.released_pipelines.append(self.pipeline)
             if self.ctx is not None:
                 collect_garbage(self.ctx)
         finally:
@@ -231,11 +241,14 @@ class Viewport(QOpenGLWidget):
         and paint again. Returns (and sends with ``shaders_reloaded``) {pass name: compiler
         log} of the passes that keep their last good program; None with no pipeline yet
         (one made later reads the files anyway)."""
-        if self.pipeline is None or self.ctx is None:
+        if self.ctx is None:
             return None
         self.makeCurrent()
         try:
-            failures = self.pipeline.reload_shaders()
+            if self.pipeline is None:  # it failed to build: try again with the new files
+                failures = self._make_pipeline(self.ctx)
+            else:
+                failures = self.pipeline.reload_shaders()
         except (OSError, UnicodeDecodeError) as exc:
             # a file that is gone or half written while an editor saves: the passes not
             # rebuilt keep their programs, and the save's next event reloads again

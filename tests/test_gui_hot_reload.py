@@ -136,3 +136,32 @@ def test_a_save_that_changes_nothing_reloads_nothing(qtbot, make_window, shaders
     qtbot.waitUntil(lambda: window.viewport.shader_reloads == reloads + 1,
                     timeout=RELOAD_TIMEOUT_MS)
     assert window.shader_failures == {}
+
+
+def test_a_shader_broken_at_start_comes_back_when_fixed(qtbot, default_scene, gui, shaders):
+    from inspector.app import MainWindow
+
+    ssao = shaders / "ssao.glsl"
+    source = ssao.read_text()
+    broken, _ = break_before_the_stages(source)
+    ssao.write_text(broken)
+    window = MainWindow(default_scene, persist=False, restore=False)
+    qtbot.addWidget(window)
+    window.resize(1000, 700)
+    window.set_render_size((160, 120))
+    window.show()
+    qtbot.waitExposed(window)
+    viewport = window.viewport
+    qtbot.waitUntil(lambda: viewport.failure is not None, timeout=RELOAD_TIMEOUT_MS)
+    assert viewport.pipeline is None and "ssao.glsl" in viewport.failure
+    assert viewport.ctx is not None  # the context stays, for the next try
+    with qtbot.waitSignal(viewport.shaders_reloaded, timeout=RELOAD_TIMEOUT_MS) as reloaded:
+        save_atomically(ssao, source)
+    assert reloaded.args[0] == {}
+    assert viewport.pipeline is not None and viewport.failure is None
+    window.state.toggle_ssao()
+    wait_for_frame(qtbot, window)
+    visibility = read_buffers(window, ("visibility",))["visibility"]
+    assert visibility.min() < 0.5 and gl_error(window) == "GL_NO_ERROR"
+    window.close()
+    assert viewport.gl_errors == []

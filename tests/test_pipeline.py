@@ -172,3 +172,21 @@ def test_reload_keeps_the_last_good_program_and_reports_the_log(make_pipeline, d
     assert pipeline.reload_shaders() == {}
     pipeline.render(("final",))
     assert np.all(pipeline.read("final") == [1.0, 0.0, 0.0])
+
+
+def test_a_shader_that_fails_at_creation_frees_what_was_made(ctx, default_scene, tmp_path,
+                                                             monkeypatch, created):
+    import shutil
+
+    import gl.programs
+    from gl.pipeline import Pipeline
+
+    from .conftest import live
+
+    shaders = tmp_path / "shaders"
+    shutil.copytree(ROOT / "shaders", shaders)
+    (shaders / "final.glsl").write_text("#version 330 core\nnot glsl at all\n")
+    monkeypatch.setattr(gl.programs, "shader_dir", lambda: shaders)
+    with pytest.raises(ShaderError, match=r"final\.glsl"):
+        Pipeline(ctx, default_scene)
+    assert len(created) > 3 and live(created) == []  # the passes before final were freed
