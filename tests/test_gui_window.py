@@ -17,18 +17,9 @@ from PySide6.QtWidgets import QApplication
 from inspector.display import to_rgb8
 
 from .conftest import MESHES, ROOT
-from .gui_fixtures import read_buffers, wait_for_frame
+from .gui_fixtures import gl_error, read_buffers, wait_for_frame
 
 pytestmark = pytest.mark.gui
-
-
-def gl_error(window):
-    viewport = window.viewport
-    viewport.makeCurrent()
-    try:
-        return viewport.ctx.error
-    finally:
-        viewport.doneCurrent()
 
 
 def test_no_gl_error_through_keys_resizes_buffers_and_a_floating_dock(qtbot, make_window):
