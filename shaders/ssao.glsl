@@ -13,6 +13,9 @@
 uniform sampler2D position_buffer;  // eye-space xyz; background z = 0 (own pixel only)
 uniform sampler2D normal_buffer;    // eye-space unit normal
 uniform sampler2D view_z_buffer;    // eye-space z alone, 4 bytes a texel: the samples' reads
+#if RAY_COUNT < 1 || RAY_COUNT > MAX_RAYS  // both defines come from gl/rays.py
+#error RAY_COUNT must be between 1 and MAX_RAYS
+#endif
 uniform vec3 rays[RAY_COUNT];       // local frame: +z is the normal
 uniform float radius;
 // A perspective projection's only entries for clip x, y: P00, P02, P11, P12; clip w = -z.

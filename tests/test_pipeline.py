@@ -190,3 +190,14 @@ def test_a_shader_that_fails_at_creation_frees_what_was_made(ctx, default_scene,
     with pytest.raises(ShaderError, match=r"final\.glsl"):
         Pipeline(ctx, default_scene)
     assert len(created) > 3 and live(created) == []  # the passes before final were freed
+
+
+def test_the_shader_refuses_more_rays_than_max_rays(ctx):
+    from gl.passes import SHADER_DEFINES
+    from gl.rays import MAX_RAYS
+
+    program = build_program(ctx, "ssao.glsl", {**SHADER_DEFINES, "RAY_COUNT": MAX_RAYS})
+    assert program["rays"].array_length == MAX_RAYS
+    program.release()
+    with pytest.raises(ShaderError, match="RAY_COUNT must be between 1 and MAX_RAYS"):
+        build_program(ctx, "ssao.glsl", {**SHADER_DEFINES, "RAY_COUNT": MAX_RAYS + 1})
