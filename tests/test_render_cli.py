@@ -112,3 +112,42 @@ def test_no_opengl_context_is_one_line_naming_what_to_install(monkeypatch, tmp_p
     assert len(err.splitlines()) == 1 and "Traceback" not in err
     assert "no OpenGL 3.3 context" in err and "apt-get install" in err and "libegl" in err
     assert list(tmp_path.iterdir()) == []
+
+
+BUNNY = (MESHES / "bunny.ply").read_bytes()
+BAD_FILES = {
+    "empty.ply": (b"", "no triangles|cannot read"),
+    "truncated.ply": (BUNNY[: len(BUNNY) // 3], "cannot read|no triangles"),
+    "corrupt.obj": (b"\x00\xff garbage \x13" * 50, "cannot read|no triangles"),
+    "corrupt.stl": (b"solid x\nfacet normal nan\nendsolid\x00\xff" * 20,
+                    "cannot read|no triangles"),
+    "nan.obj": (b"v 0 0 0\nv 1 0 0\nv nan 1 0\nf 1 2 3\n", "NaN or infinite"),
+    "inf.obj": (b"v 0 0 0\nv 1 0 0\nv inf 1 0\nf 1 2 3\n", "NaN or infinite"),
+    "not_toml.toml": (b"camera = [1, 2\n", "not valid TOML"),
+    "unknown_key.toml": (b"colour = 1\n[camera]\neye = [0, 1, 2]\n[[objects]]\ntype = 'box'\n"
+                         b"[objects.material]\nid = 1\n", "unknown key 'colour'"),
+    "wrong_type.toml": (b"ambient = 'bright'\n[camera]\neye = [0, 1, 2]\n[[objects]]\n"
+                        b"type = 'box'\n[objects.material]\nid = 1\n",
+                        "ambient: expected a number"),
+}
+
+
+@pytest.mark.parametrize("command", ["render", "bench"])
+@pytest.mark.parametrize("name", sorted(BAD_FILES))
+def test_a_bad_scene_or_mesh_file_is_one_line_and_exit_2(command, name, tmp_path, capsys):
+    import re
+
+    content, message = BAD_FILES[name]
+    path = tmp_path / name
+    path.write_bytes(content)
+    out = tmp_path / "out"
+    out.mkdir()
+    keep = out / "final_radius0_1_rays64.png"
+    keep.write_bytes(b"the user's file")
+    extra = ["--out", str(out)] if command == "render" else ["--json", str(out / "b.json")]
+    assert main([command, str(path), *extra]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and "Traceback" not in err
+    assert re.search(message, err) and name in err
+    assert sorted(p.name for p in out.iterdir()) == [keep.name]
+    assert keep.read_bytes() == b"the user's file"
