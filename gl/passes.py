@@ -225,6 +225,8 @@ class GBufferPass(Pass):
         "depth": BufferSpec(1, "f4", depth=True),
     }
 
+    cull_closed = True  # cull the back faces of closed objects seen from outside
+
     def __init__(self, ctx: moderngl.Context):
         super().__init__(ctx)
         self.vbo: moderngl.Buffer | None = None
@@ -263,10 +265,21 @@ class GBufferPass(Pass):
         self.framebuffer.use()
         self.framebuffer.clear(0.0, 0.0, 0.0, 0.0, depth=1.0)
         self.ctx.enable(moderngl.DEPTH_TEST)
-        self.ctx.disable(moderngl.CULL_FACE | moderngl.BLEND)
+        self.ctx.disable(moderngl.BLEND)
         _write(self.program, "projection", _matrix(frame.projection))
-        self.vao.render(moderngl.TRIANGLES)
-        self.ctx.disable(moderngl.DEPTH_TEST)
+        # Faces are drawn from both sides (the ground plane seen from below keeps its +y
+        # normal), except the back faces of closed objects seen from outside, which are
+        # always hidden: culling them halves llvmpipe's setup work for those objects.
+        scene = frame.scene
+        cull = scene.cullable(frame.camera, frame.size[0] / frame.size[1]) \
+            if self.cull_closed else [False] * len(scene.objects)
+        for (first, count), on in zip(scene.index_ranges(), cull, strict=True):
+            if on:
+                self.ctx.enable(moderngl.CULL_FACE)
+            else:
+                self.ctx.disable(moderngl.CULL_FACE)
+            self.vao.render(moderngl.TRIANGLES, vertices=count, first=first)
+        self.ctx.disable(moderngl.DEPTH_TEST | moderngl.CULL_FACE)
 
     def reload(self) -> None:
         super().reload()

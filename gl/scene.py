@@ -72,6 +72,18 @@ class SceneObject:
         return len(self.positions) // 3
 
     @cached_property
+    def closed(self) -> bool:
+        """A watertight, consistently wound, outward-facing surface: from outside it, its
+        back faces are always hidden behind its front faces, so they need no drawing."""
+        mesh = trimesh.Trimesh(self.positions, np.arange(len(self.positions)).reshape(-1, 3))
+        return bool(mesh.is_volume)
+
+    @cached_property
+    def bounds(self) -> np.ndarray:
+        """(2, 3) world-space box: min and max corner."""
+        return np.stack([self.positions.min(axis=0), self.positions.max(axis=0)])
+
+    @cached_property
     def indexed(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Unique (position, normal) corners, float64, and each triangle corner's index
         into them (uint32): shared corners are transformed and shaded once."""
@@ -129,6 +141,28 @@ class Scene:
             data["material"][start:stop] = obj.material.id
             start = stop
         return data
+
+    def cullable(self, camera: Camera, aspect: float) -> list[bool]:
+        """Per object: may its back faces be culled for this camera? Only a closed object
+        whose box the camera is outside of, by more than the reach of the near plane
+        (which would otherwise cut its front faces open and show the back ones)."""
+        t = np.tan(np.radians(camera.fov) / 2.0)
+        reach = camera.near * np.sqrt(1.0 + t * t * (1.0 + aspect * aspect)) * 1.01
+        eye = np.asarray(camera.eye, dtype=np.float64)
+        out = []
+        for obj in self.objects:
+            lo, hi = obj.bounds
+            inside = bool(np.all(eye > lo - reach) and np.all(eye < hi + reach))
+            out.append(obj.closed and not inside)
+        return out
+
+    def index_ranges(self) -> list[tuple[int, int]]:
+        """Per object, (first index, index count) in ``triangle_indices``."""
+        out, first = [], 0
+        for obj in self.objects:
+            out.append((first, len(obj.positions)))
+            first += len(obj.positions)
+        return out
 
     def triangle_indices(self) -> np.ndarray:
         """(3 T,) uint32 indices into ``vertex_data``, three per triangle."""

@@ -201,3 +201,36 @@ def test_the_shader_refuses_more_rays_than_max_rays(ctx):
     program.release()
     with pytest.raises(ShaderError, match="RAY_COUNT must be between 1 and MAX_RAYS"):
         build_program(ctx, "ssao.glsl", {**SHADER_DEFINES, "RAY_COUNT": MAX_RAYS + 1})
+
+
+def test_culling_closed_objects_changes_no_pixel(make_pipeline, default_scene, monkeypatch):
+    from gl.passes import GBufferPass
+
+    assert [o.closed for o in default_scene.objects] == [False, True, True, True, False]
+    assert default_scene.cullable(default_scene.camera, 4 / 3) == [False, True, True, True,
+                                                                     False]
+    names = ("position", "normal", "material")
+    culled = make_pipeline(default_scene, size=(320, 240))
+    culled.render(("normal",))
+    with_culling = {n: culled.read(n) for n in names}
+    monkeypatch.setattr(GBufferPass, "cull_closed", False)
+    both = make_pipeline(default_scene, size=(320, 240))
+    both.render(("normal",))
+    for n in names:  # a closed surface's front faces hide all of its back faces
+        same = np.all(both.read(n) == with_culling[n], axis=-1) if n != "material" else \
+            both.read(n) == with_culling[n]
+        assert same.mean() >= 0.9999, n
+
+
+def test_no_culling_inside_or_within_the_near_planes_reach(default_scene):
+    from dataclasses import replace as dc_replace
+
+    crate = next(i for i, o in enumerate(default_scene.objects) if o.name == "crate")
+    lo, hi = default_scene.objects[crate].bounds
+    inside = dc_replace(default_scene.camera, eye=tuple((lo + hi) / 2), near=0.01)
+    assert not default_scene.cullable(inside, 4 / 3)[crate]
+    # just outside the box, but closer than the near plane's corners reach
+    grazing = dc_replace(default_scene.camera, eye=(hi[0] + 0.01, hi[1], hi[2]), near=0.05)
+    assert not default_scene.cullable(grazing, 4 / 3)[crate]
+    far = dc_replace(default_scene.camera, eye=(hi[0] + 1.0, hi[1], hi[2]), near=0.05)
+    assert default_scene.cullable(far, 4 / 3)[crate]
