@@ -150,3 +150,10 @@ def test_interleaving_adds_the_blur_and_the_inspector_still_agrees(qtbot, window
     probe = wait_probe(qtbot, window, pixel)
     assert probe.agree is True  # the pixel's own rotated rays, before the blur
     assert probe.gpu_visibility == rotated["visibility"][pixel[1], pixel[0]]
+
+
+def test_the_seed_box_is_live_only_for_the_random_set(qtbot, window):
+    window.controls.distribution.setCurrentText("fibonacci")
+    assert not window.controls.seed.isEnabled()
+    window.controls.distribution.setCurrentText("uniform")
+    assert window.controls.seed.isEnabled()

@@ -129,6 +129,11 @@ class ControlsDock(QDockWidget):
         self.rays.setValue(s.ray_count)
         self.distribution.setCurrentText(s.distribution)
         self.seed.setValue(s.seed)
+        # only the uniform set is drawn at random; the others are the same for every seed
+        random_set = s.distribution == "uniform"
+        self.seed.setEnabled(random_set)
+        self.seed.setToolTip("" if random_set else f"{s.distribution} rays do not depend on "
+                             "the seed")
         self.cosine.setChecked(s.cosine)
         self.interpolate.setChecked(s.interpolate)
         self.interleave.setChecked(s.interleave)
