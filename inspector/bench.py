@@ -41,7 +41,7 @@ from gl.truth import (
     raytraced_visibility,
 )
 
-from .cli import UsageError, parse_radius, parse_rays, parse_size
+from .cli import UsageError, integer_argument, parse_radius, parse_rays, parse_size
 
 DEFAULT_RAYS = (4, 8, 16, 32, 64, 128)
 DEFAULT_SIZE = (320, 240)
@@ -415,23 +415,6 @@ def _parse_distribution(text: str) -> str:
     return text
 
 
-def _positive_int(text: str) -> int:
-    try:
-        n = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a positive integer, got {text!r}") from None
-    if n < 1:
-        raise argparse.ArgumentTypeError(f"expected a positive integer, got {n}")
-    return n
-
-
-def _reference_rays(text: str) -> int:
-    n = _positive_int(text)
-    if n > MAX_REFERENCE_RAYS:
-        raise argparse.ArgumentTypeError(f"at most {MAX_REFERENCE_RAYS} rays, got {n}")
-    return n
-
-
 def add_bench_parser(sub) -> argparse.ArgumentParser:
     """The ``bench`` subcommand's arguments (called from cli.build_parser)."""
     defaults = BenchConfig()
@@ -447,7 +430,8 @@ def add_bench_parser(sub) -> argparse.ArgumentParser:
                        help=f"ray distributions (default {','.join(DISTRIBUTIONS)})")
     bench.add_argument("--radius", type=parse_radius, default=defaults.radius, metavar="R",
                        help=f"hemisphere radius in scene units (default {defaults.radius})")
-    bench.add_argument("--repeat", type=_positive_int, default=defaults.repeat, metavar="K",
+    bench.add_argument("--repeat", type=integer_argument("--repeat"), default=defaults.repeat,
+                       metavar="K",
                        help=f"timed runs per setting; the median is kept (default "
                        f"{defaults.repeat})")
     bench.add_argument("--seed", type=int, default=defaults.seed,
@@ -466,10 +450,13 @@ def add_bench_parser(sub) -> argparse.ArgumentParser:
                        help="error against milliseconds, log-log, one line per distribution")
     bench.add_argument("--no-reference", action="store_true",
                        help="skip both references: only time the settings")
-    bench.add_argument("--truth-rays", type=_reference_rays, default=defaults.truth_rays,
+    bench.add_argument("--truth-rays",
+                       type=integer_argument("--truth-rays", 1, MAX_REFERENCE_RAYS),
+                       default=defaults.truth_rays,
                        metavar="K", help=f"rays per pixel of the ray-traced truth "
                        f"(default {defaults.truth_rays})")
-    bench.add_argument("--converged-rays", type=_reference_rays,
+    bench.add_argument("--converged-rays",
+                       type=integer_argument("--converged-rays", 1, MAX_REFERENCE_RAYS),
                        default=defaults.converged_rays, metavar="N",
                        help=f"rays per pixel of the converged screen-space reference "
                        f"(default {defaults.converged_rays})")
@@ -530,9 +517,11 @@ def run_bench_command(args: argparse.Namespace) -> int:
     ctx = create_headless_context()
     bars = _TqdmStages()
     try:
-        result = run_bench(ctx, scene, config, progress=bars)
+        with ctx:  # current for the run only (see run_render)
+            result = run_bench(ctx, scene, config, progress=bars)
     finally:
         bars.close()
+        ctx.release()
     print(f"{scene.name}: {scene.triangle_count} triangles, {config.size[0]}x{config.size[1]}, "
           f"radius {config.radius:g}, {result['machine']['gl_renderer']}")
     refs = result["references"]

@@ -44,14 +44,23 @@ def parse_size(text: str) -> tuple[int, int]:
     return w, h
 
 
-def parse_rays(text: str) -> int:
-    try:
-        n = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"ray count must be an integer, got {text!r}") from None
-    if not 1 <= n <= MAX_RAYS:
-        raise argparse.ArgumentTypeError(f"ray count must be between 1 and {MAX_RAYS}, got {n}")
-    return n
+def integer_argument(what: str, low: int = 1, high: int | None = None):
+    """An argparse type: an integer from ``low`` to ``high``, named ``what`` in its error."""
+
+    def parse(text: str) -> int:
+        try:
+            n = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{what} must be an integer, got {text!r}") from None
+        if n < low or (high is not None and n > high):
+            bound = f"between {low} and {high}" if high is not None else f"at least {low}"
+            raise argparse.ArgumentTypeError(f"{what} must be {bound}, got {n}")
+        return n
+
+    return parse
+
+
+parse_rays = integer_argument("ray count", 1, MAX_RAYS)
 
 
 def parse_radius(text: str) -> float:
@@ -136,14 +145,22 @@ def run_render(args: argparse.Namespace) -> int:
     if args.out.exists() and not args.out.is_dir():
         raise UsageError(f"--out {args.out}: exists and is not a folder")
     ctx = create_headless_context()
-    pipeline = Pipeline(ctx, scene, settings, args.size)
+    renderer = ctx.info["GL_RENDERER"]
+    # A standalone context is made current and stays so: `with ctx` makes it current for
+    # this work and then restores what was current before (nothing), so that main() run
+    # in a process with another GL context (a test run, a window) leaves that one alone.
     try:
-        report = pipeline.render(("final", "visibility", "depth"), force=True)
-        buffers = {name: pipeline.read(name) for name in BUFFERS}
-        projection = pipeline.last_frame.projection
-        rays = pipeline.last_frame.rays
+        with ctx:
+            pipeline = Pipeline(ctx, scene, settings, args.size)
+            try:
+                report = pipeline.render(("final", "visibility", "depth"), force=True)
+                buffers = {name: pipeline.read(name) for name in BUFFERS}
+                projection = pipeline.last_frame.projection
+                rays = pipeline.last_frame.rays
+            finally:
+                pipeline.release()
     finally:
-        pipeline.release()
+        ctx.release()
     foreground = buffers["position"][..., 2] != 0
     cam = scene.camera
     images = {
@@ -179,7 +196,7 @@ def run_render(args: argparse.Namespace) -> int:
     w, h = args.size
     print(f"{scene.name}: {scene.triangle_count} triangles, {w}x{h}, "
           f"{settings.ray_count} rays ({settings.distribution}), radius {settings.radius:g}")
-    print(f"{ctx.info['GL_RENDERER']}: {report.summary()}")
+    print(f"{renderer}: {report.summary()}")
     unusable = int((foreground & ~covered_pixels(buffers["position"], buffers["normal"])).sum())
     if unusable:
         print(f"{unusable} pixels have a zero or non-finite normal (degenerate triangles): "

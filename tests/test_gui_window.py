@@ -203,3 +203,14 @@ def test_gui_without_a_display_says_how_to_get_one(tmp_path):
     assert result.returncode == 2
     assert "xvfb-run" in result.stderr
     assert result.stderr.count("\n") == 1
+
+
+def test_a_window_opens_after_render_ran_in_the_same_process(qtbot, make_window, tmp_path):
+    """render's standalone EGL context is current only while it works: left current, it
+    kept Qt's GLX context from being made current ("Failed to make context current")."""
+    from inspector.cli import main
+
+    assert main(["render", "--size", "32x24", "--rays", "4", "--out", str(tmp_path)]) == 0
+    window = make_window()
+    assert window.viewport.pipeline is not None and window.viewport.frame is not None
+    assert gl_error(window) == "GL_NO_ERROR"
