@@ -151,3 +151,33 @@ def test_a_bad_scene_or_mesh_file_is_one_line_and_exit_2(command, name, tmp_path
     assert re.search(message, err) and name in err
     assert sorted(p.name for p in out.iterdir()) == [keep.name]
     assert keep.read_bytes() == b"the user's file"
+
+
+def test_a_render_npz_replays_to_the_same_visibility(tmp_path, ctx, default_scene):
+    """The README's captured frames: `render --npz`, then Capture.from_npz through the
+    pipeline's SSAO pass gives back the visibility the GPU wrote into the file."""
+    from gl.capture import Capture
+    from gl.pipeline import Pipeline
+    from gl.settings import SSAOSettings
+
+    # in its own process: render makes its own context (one per process, FACTS.md)
+    result = subprocess.run([sys.executable, "-m", "inspector", "render", "--size", "96x64",
+                             "--rays", "16", "--out", str(tmp_path), "--npz"],
+                            capture_output=True, text=True, cwd=tmp_path)
+    assert result.returncode == 0, result.stderr
+    path = tmp_path / "buffers_radius0_1_rays16.npz"
+    capture = Capture.from_npz(path)
+    assert capture.size == (96, 64) and capture.rays.shape == (16, 3)
+    pipeline = Pipeline(ctx, default_scene, SSAOSettings(ray_count=16), (8, 8))
+    try:
+        pipeline.replay(capture)
+        pipeline.render(("visibility",))
+        assert pipeline.size == (96, 64)
+        stored = np.load(path)["visibility"]
+        np.testing.assert_array_equal(pipeline.read("visibility"), stored)
+        np.testing.assert_array_equal(pipeline.read("material"), np.load(path)["material"])
+    finally:
+        pipeline.release()
+    (tmp_path / "broken.npz").write_bytes(b"")
+    with pytest.raises(Exception):  # noqa: B017, PT011 (numpy's error for an empty file)
+        Capture.from_npz(tmp_path / "broken.npz")
