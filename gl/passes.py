@@ -238,23 +238,19 @@ class GBufferPass(Pass):
         return (frame.size, frame.scene_version, frame.camera)
 
     def _upload(self, frame: FrameState) -> None:
-        """Eye-space vertices on every camera change; the indices once per scene."""
-        key = (frame.scene_version, frame.camera)
-        if key == self._geometry_key:
+        """The vertices and indices, once per scene (a camera move changes only the
+        per-object matrices)."""
+        if frame.scene_version == self._geometry_key and self.vao is not None:
             return
-        data = frame.scene.vertex_data(frame.camera.view()).tobytes()
-        same_scene = self._geometry_key is not None and self._geometry_key[0] == key[0]
-        if same_scene and self.vbo is not None and self.vbo.size == len(data):
-            self.vbo.write(data)
-        else:
-            self._release_geometry()
-            self.vbo = self.ctx.buffer(data)
-            self.ibo = self.ctx.buffer(frame.scene.triangle_indices().tobytes())
-            self.vao = self.ctx.vertex_array(
-                self.program, [(self.vbo, VERTEX_FORMAT, *VERTEX_ATTRIBUTES)],
-                index_buffer=self.ibo, index_element_size=4,
-            )
-        self._geometry_key = key
+        self._release_geometry()
+        scene = frame.scene
+        self.vbo = self.ctx.buffer(scene.vertex_data().tobytes())
+        self.ibo = self.ctx.buffer(scene.triangle_indices().tobytes())
+        self.vao = self.ctx.vertex_array(
+            self.program, [(self.vbo, VERTEX_FORMAT, *VERTEX_ATTRIBUTES)],
+            index_buffer=self.ibo, index_element_size=4,
+        )
+        self._geometry_key = frame.scene_version
 
     def run(self, frame: FrameState, textures: dict[str, moderngl.Texture]) -> None:
         if frame.capture is not None:
@@ -266,18 +262,25 @@ class GBufferPass(Pass):
         self.framebuffer.clear(0.0, 0.0, 0.0, 0.0, depth=1.0)
         self.ctx.enable(moderngl.DEPTH_TEST)
         self.ctx.disable(moderngl.BLEND)
+        scene, view = frame.scene, frame.camera.view()
         _write(self.program, "projection", _matrix(frame.projection))
+        # the view is a rigid motion: its rotation turns world normals into eye space
+        _write(self.program, "normal_matrix", _matrix(view[:3, :3]))
         # Faces are drawn from both sides (the ground plane seen from below keeps its +y
         # normal), except the back faces of closed objects seen from outside, which are
         # always hidden: culling them halves llvmpipe's setup work for those objects.
-        scene = frame.scene
         cull = scene.cullable(frame.camera, frame.size[0] / frame.size[1]) \
             if self.cull_closed else [False] * len(scene.objects)
-        for (first, count), on in zip(scene.index_ranges(), cull, strict=True):
+        parts = zip(scene.objects, scene.object_to_eye(view), scene.index_ranges(), cull,
+                    strict=True)
+        for obj, to_eye, (first, count), on in parts:
             if on:
                 self.ctx.enable(moderngl.CULL_FACE)
             else:
                 self.ctx.disable(moderngl.CULL_FACE)
+            _write(self.program, "object_to_eye", _matrix(to_eye))
+            _set(self.program, "diffuse", tuple(float(c) for c in obj.material.diffuse))
+            _set(self.program, "material", int(obj.material.id))
             self.vao.render(moderngl.TRIANGLES, vertices=count, first=first)
         self.ctx.disable(moderngl.DEPTH_TEST | moderngl.CULL_FACE)
 

@@ -1,9 +1,11 @@
 """Scenes: TOML files (or a bare mesh file) turned into world-space triangles.
 
-World-space geometry is kept in float64. The GPU gets float32 *eye-space* vertices,
-composed on the CPU in float64 (``Scene.vertex_data``): a mesh 1e4 units from the origin
-then renders like the same mesh at the origin, because the large offset cancels in float64
-before anything is rounded to float32.
+World-space geometry is kept in float64. The GPU gets each object's vertices once, in
+float32 relative to the object's own centre (``Scene.vertex_data``), and per frame one
+object-to-eye matrix per object, composed in float64 (``Scene.object_to_eye``): a mesh 1e4
+units from the origin then renders like the same mesh at the origin, because the large
+offset cancels in float64 before anything is rounded to float32, and a camera move uploads
+a few matrices instead of every vertex.
 """
 
 from __future__ import annotations
@@ -27,11 +29,9 @@ MAX_LIGHTS = 4
 MAX_MATERIALS = 32
 MAX_MENGER_LEVEL = 4
 
-VERTEX_DTYPE = np.dtype(
-    [("position", "<f4", 3), ("normal", "<f4", 3), ("diffuse", "<f4", 3), ("material", "<i4")]
-)
-VERTEX_FORMAT = "3f 3f 3f 1i"
-VERTEX_ATTRIBUTES = ("in_position", "in_normal", "in_diffuse", "in_material")
+VERTEX_DTYPE = np.dtype([("position", "<f4", 3), ("normal", "<f4", 3)])
+VERTEX_FORMAT = "3f 3f"
+VERTEX_ATTRIBUTES = ("in_position", "in_normal")
 
 
 class SceneError(ValueError):
@@ -84,6 +84,12 @@ class SceneObject:
         return np.stack([self.positions.min(axis=0), self.positions.max(axis=0)])
 
     @cached_property
+    def origin(self) -> np.ndarray:
+        """(3,) float64: the centre of the object's box, what its float32 vertices are
+        relative to (so they keep their precision wherever the object is)."""
+        return self.bounds.mean(axis=0)
+
+    @cached_property
     def indexed(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Unique (position, normal) corners, float64, and each triangle corner's index
         into them (uint32): shared corners are transformed and shaded once."""
@@ -121,26 +127,32 @@ class Scene:
     def materials(self) -> dict[int, Material]:
         return {obj.material.id: obj.material for obj in self.objects}
 
-    def vertex_data(self, view: np.ndarray) -> np.ndarray:
-        """Interleaved eye-space vertices (VERTEX_DTYPE) for the g-buffer pass, the unique
-        corners of every object in order (``triangle_indices`` says which make a triangle).
-
-        Positions and normals are transformed in float64 and only then rounded to float32.
-        """
+    def vertex_data(self) -> np.ndarray:
+        """Interleaved vertices (VERTEX_DTYPE) for the g-buffer pass: the unique corners of
+        every object in order (``triangle_indices`` says which make a triangle), positions
+        relative to the object's ``origin`` and world-space normals, rounded to float32
+        once. They do not depend on the camera: uploaded once per scene."""
         count = sum(len(o.indexed[0]) for o in self.objects)
         data = np.empty(count, dtype=VERTEX_DTYPE)
-        rotation = view[:3, :3]
-        # the view is a rigid motion, so its rotation also transforms normals
         start = 0
         for obj in self.objects:
             positions, normals, _ = obj.indexed
             stop = start + len(positions)
-            data["position"][start:stop] = positions @ rotation.T + view[:3, 3]
-            data["normal"][start:stop] = normals @ rotation.T
-            data["diffuse"][start:stop] = obj.material.diffuse
-            data["material"][start:stop] = obj.material.id
+            data["position"][start:stop] = positions - obj.origin
+            data["normal"][start:stop] = normals
             start = stop
         return data
+
+    def object_to_eye(self, view: np.ndarray) -> list[np.ndarray]:
+        """Per object, the (4, 4) float64 matrix from its ``vertex_data`` positions to eye
+        space: the view composed with the move to the object's origin, in float64 (the
+        large terms of a far-away scene cancel here, before the GPU's float32)."""
+        out = []
+        for obj in self.objects:
+            m = view.copy()
+            m[:3, 3] = view[:3, :3] @ obj.origin + view[:3, 3]
+            out.append(m)
+        return out
 
     def cullable(self, camera: Camera, aspect: float) -> list[bool]:
         """Per object: may its back faces be culled for this camera? Only a closed object

@@ -138,13 +138,26 @@ def test_far_from_origin_gives_the_same_eye_space_vertices(tmp_path):
         )
 
     near, far = scene_at([0.0, 0.0, 0.0]), scene_at([1e4, -1e4, 1e4])
-    a = near.vertex_data(near.camera.view())
-    b = far.vertex_data(far.camera.view())
+    a, b = near.vertex_data(), far.vertex_data()
     assert a["position"].dtype == np.float32
-    # float64 composition: the 1e4 offset cancels before rounding (float32 world positions
-    # at 1e4 would be off by about 1e-3, i.e. a whole sample radius)
+    # relative to the object's centre, the float32 vertices do not see the 1e4 offset
+    # (float32 world positions at 1e4 would be off by about 1e-3, a whole sample radius)
     assert np.abs(a["position"] - b["position"]).max() < 1e-6
-    assert np.abs(a["normal"] - b["normal"]).max() < 1e-6
+    np.testing.assert_array_equal(a["normal"], b["normal"])
+    # and the float64 object-to-eye matrices cancel it before anything is rounded
+    (ma,), (mb,) = near.object_to_eye(near.camera.view()), far.object_to_eye(far.camera.view())
+    assert np.abs(ma - mb).max() < 1e-9
+
+    def eye(scene, m):
+        p = scene.vertex_data()["position"].astype(np.float32)
+        return (p @ m[:3, :3].T.astype(np.float32)) + m[:3, 3].astype(np.float32)
+
+    assert np.abs(eye(near, ma) - eye(far, mb)).max() < 1e-6
+    # the eye-space vertices are the world-space ones seen by the camera
+    view = far.camera.view()
+    world = far.objects[0].indexed[0]
+    expected = world @ view[:3, :3].T + view[:3, 3]
+    assert np.abs(eye(far, mb) - expected).max() < 1e-6
 
 
 def test_bundled_scenes_load():
