@@ -371,7 +371,16 @@ class FinalPass(VariantPass):
     default_defines: ClassVar = {"LIGHT_COUNT": 1}
 
     def variant_defines(self, frame: FrameState) -> dict[str, object]:
-        return {"LIGHT_COUNT": len(frame.scene.lights)}
+        # what multiplies the lit colour is a define too: a uniform `if` costs every branch
+        active = frame.active_outputs
+        defines: dict[str, object] = {"LIGHT_COUNT": len(frame.scene.lights)}
+        if "blurred_visibility" in active:
+            defines["USE_BLURRED"] = 1
+        elif "visibility" in active:
+            defines["USE_VISIBILITY"] = 1
+        if "silhouette" in active:
+            defines["USE_SILHOUETTE"] = 1
+        return defines
 
     def state_key(self, frame: FrameState) -> tuple:
         return (frame.size, frame.scene_version, frame.camera, frozenset(frame.active_outputs))
@@ -397,9 +406,6 @@ class FinalPass(VariantPass):
         _set(p, "materials", [tuple(m) for m in materials])
         _set(p, "background", tuple(scene.background))
         _set(p, "ambient", scene.ambient)
-        _set(p, "use_visibility", "visibility" in frame.active_outputs)
-        _set(p, "use_blurred", "blurred_visibility" in frame.active_outputs)
-        _set(p, "use_silhouette", "silhouette" in frame.active_outputs)
         self.draw()
 
 

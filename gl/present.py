@@ -92,28 +92,44 @@ class _TableTexture:
 
 
 class Presenter:
-    """Owns the present program, its (empty) vertex array and the colour tables."""
+    """Owns the present programs (one per display mapping, built on first use), their
+    (empty) vertex arrays and the colour tables."""
 
     def __init__(self, ctx: moderngl.Context):
         self.ctx = ctx
-        self.program, self.vao = self._build()
+        self.programs: dict[str, tuple[moderngl.Program, moderngl.VertexArray]] = {}
+        self.program, self.vao = self._use("color")  # a shader error shows at once
         self._color_table = _TableTexture(ctx)
         self._palette = _TableTexture(ctx)
 
-    def _build(self) -> tuple[moderngl.Program, moderngl.VertexArray]:
-        program = build_program(self.ctx, "present.glsl", {**SHADER_DEFINES, **PRESENT_DEFINES})
+    def _build(self, mode: str) -> tuple[moderngl.Program, moderngl.VertexArray]:
+        defines = {**SHADER_DEFINES, **PRESENT_DEFINES, "PRESENT_MODE": MODES.index(mode)}
+        program = build_program(self.ctx, "present.glsl", defines)
         # Two sampler types must never share a unit, even when one is unused in a draw.
         for name, unit in _UNITS.items():
             if name in program:
                 program[name].value = unit
         return program, self.ctx.vertex_array(program, [])
 
+    def _use(self, mode: str) -> tuple[moderngl.Program, moderngl.VertexArray]:
+        if mode not in self.programs:
+            self.programs[mode] = self._build(mode)
+        self.program, self.vao = self.programs[mode]
+        return self.program, self.vao
+
     def reload(self) -> None:
-        """Rebuild from present.glsl on disk; on a ShaderError the old program stays."""
-        program, vao = self._build()
-        self.vao.release()
-        self.program.release()
-        self.program, self.vao = program, vao
+        """Rebuild the programs made so far from present.glsl on disk; on a ShaderError the
+        old ones stay."""
+        built = {mode: self._build(mode) for mode in self.programs}
+        self._release_programs()
+        self.programs = built
+        self.program, self.vao = built["color"]
+
+    def _release_programs(self) -> None:
+        for program, vao in self.programs.values():
+            vao.release()
+            program.release()
+        self.programs = {}
 
     def _set(self, name: str, value) -> None:
         if name in self.program:
@@ -149,6 +165,7 @@ class Presenter:
             mode = MODE_OF_BUFFER[buffer]
         else:  # a buffer added since: one channel as gray, more as colour
             mode = "gray" if textures[buffer].components == 1 else "color"
+        self._use(mode)
         framebuffer.use()
         self.ctx.disable(moderngl.DEPTH_TEST | moderngl.BLEND | moderngl.CULL_FACE)
         self.ctx.scissor = None
@@ -179,7 +196,6 @@ class Presenter:
             lo, hi = value_range
             low = tuple(float(v) for v in np.broadcast_to(np.asarray(lo, dtype=float), 3))
             high = tuple(float(v) for v in np.broadcast_to(np.asarray(hi, dtype=float), 3))
-        self._set("mode", MODES.index(mode))
         self._set("has_mask", has_mask)
         self._set("target", tuple(int(v) for v in rect))
         self._set("buffer_size", tuple(int(v) for v in buffer_size))
@@ -195,5 +211,4 @@ class Presenter:
     def release(self) -> None:
         self._color_table.release()
         self._palette.release()
-        self.vao.release()
-        self.program.release()
+        self._release_programs()

@@ -11,12 +11,13 @@ from __future__ import annotations
 import contextlib
 import logging
 import os
+import statistics
 from collections.abc import Callable
 from dataclasses import dataclass, fields
 from pathlib import Path
 
 from PIL import Image
-from PySide6.QtCore import QByteArray, QSettings, Qt
+from PySide6.QtCore import QByteArray, QElapsedTimer, QSettings, Qt, QTimer
 from PySide6.QtGui import QAction, QKeySequence
 from PySide6.QtWidgets import (
     QApplication,
@@ -58,6 +59,11 @@ ORGANIZATION = "ssao-inspector"
 APPLICATION = "SSAO Inspector"
 SETTINGS_ENV = "SSAO_INSPECTOR_SETTINGS"  # an .ini file to use instead of the user's
 LAYOUT_VERSION = 1
+# The frame counters in the status bar are repainted at most this often: a changed label
+# costs a repaint and a texture upload of the window's raster content, which on llvmpipe
+# costs about as much as the g-buffer pass (and a number changing 30 times a second cannot
+# be read anyway).
+STATUS_INTERVAL_MS = 250
 SCENE_FILTER = "Scenes and meshes (*.toml {});;All files (*)".format(
     " ".join(f"*{s}" for s in MESH_SUFFIXES))
 # The settings that persist (SSAO itself always starts off: the `s` key's contract).
@@ -212,6 +218,13 @@ class MainWindow(QMainWindow):
         self.hover_label = QLabel()
         self.params_label = QLabel()
         self.fps_label = QLabel()
+        self._clock = QElapsedTimer()
+        self._clock.start()
+        self._status_frames: list[tuple[int, Frame]] = []  # (ms, frame) since the last update
+        self._status_timer = QTimer(self)
+        self._status_timer.setSingleShot(True)
+        self._status_timer.setInterval(STATUS_INTERVAL_MS)
+        self._status_timer.timeout.connect(self._show_frame_counters)
         self.shader_label = QLabel()  # a shader that failed to build, until one builds
         self.shader_label.setStyleSheet("QLabel { color: #c00000; font-weight: bold; }")
         self.shader_label.hide()
@@ -294,19 +307,31 @@ class MainWindow(QMainWindow):
 
     # --- reacting ----------------------------------------------------------------------------
     def _on_frame(self, frame: Frame) -> None:
-        report = frame.report
-        if report.ran:  # a frame that only re-presented keeps the last account
-            ran = " · ".join(f"{t.name} {t.ms:.1f} ms" for t in report.ran)
-            reused = ", ".join(report.reused) or "—"
-            self.passes_label.setText(f"ran: {ran} | reused: {reused}")
-            self.passes_label.setToolTip(report.summary())
-            self.fps_label.setText(f"{1000.0 / frame.frame_ms:.1f} fps "
-                                   f"({frame.frame_ms:.0f} ms/frame)")
+        if frame.report.ran:  # a frame that only re-presented keeps the last account
+            self._status_frames.append((self._clock.elapsed(), frame))
+            if not self._status_timer.isActive():
+                self._status_timer.start()
         w, h = frame.size
         self._on_settings_changed(size=(w, h))
         self.hemisphere.set_rays(frame.rays, frame.settings.distribution)
         self.gbuffers.on_frame(frame)
         self.probe.on_frame(frame)
+
+    def _show_frame_counters(self) -> None:
+        """The passes of the latest frame that ran any; over the frames since the last
+        update, the frame rate (when there are two or more) and paintGL's median time."""
+        frames, self._status_frames = self._status_frames, []
+        if not frames:
+            return
+        report = frames[-1][1].report
+        ran = " · ".join(f"{t.name} {t.ms:.1f} ms" for t in report.ran)
+        reused = ", ".join(report.reused) or "—"
+        self.passes_label.setText(f"ran: {ran} | reused: {reused}")
+        self.passes_label.setToolTip(report.summary())
+        paint = statistics.median(f.frame_ms for _, f in frames)
+        span = frames[-1][0] - frames[0][0]
+        rate = f"{1000.0 * (len(frames) - 1) / span:.1f} fps · " if span > 0 else ""
+        self.fps_label.setText(f"{rate}paintGL {paint:.1f} ms")
 
     def _on_settings_changed(self, size: tuple[int, int] | None = None) -> None:
         s = self.state.settings

@@ -18,6 +18,7 @@ from gl.rays import DISTRIBUTIONS
 READY_TIMEOUT_MS = 120_000
 BENCHMARK_SIZE = (640, 480)
 BENCHMARK_RAYS = 32
+BURST = 5  # consecutive timed frames of one case in --benchmark-fps
 
 
 def add_gui_arguments(parser: argparse.ArgumentParser, parse_size, parse_rays,
@@ -245,18 +246,22 @@ def benchmark(window, frames: int) -> int:
         flip[0] = -flip[0]
         state.step_radius(flip[0])
 
-    # Interleaved, so that both halves of a comparison see the same background load
+    # Each case runs as a burst of consecutive frames, as a user's drag does (the first
+    # frame of a burst, which switches SSAO on or off and so repaints the controls, is not
+    # timed); the bursts are interleaved, so that the cases see the same background load
     # (timings on a shared 2-core machine drift by tens of percent from minute to minute).
     cases = {"SSAO off, orbiting": orbit(False), "SSAO on, orbiting": orbit(True),
              "SSAO on, radius changes": radius}
     times: dict[str, list[tuple[float, float]]] = {label: [] for label in cases}
     passes: dict[str, list[str]] = {}
-    for i in range(frames + 2):
+    rounds = 1 + -(-frames // BURST)  # the first round warms up (compiles, allocations)
+    for i in range(rounds):
         for label, change in cases.items():
-            paint, wall, ran = _time_frame(window, change)
-            if i >= 2:  # the first two rounds warm up (shader compiles, allocations)
-                times[label].append((paint, wall))
-                passes[label] = ran
+            for j in range(BURST + 1):
+                paint, wall, ran = _time_frame(window, change)
+                if i > 0 and j > 0 and len(times[label]) < frames:
+                    times[label].append((paint, wall))
+                    passes[label] = ran
     for label, values in times.items():
         paint = statistics.median(v[0] for v in values)
         wall = statistics.median(v[1] for v in values)

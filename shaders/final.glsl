@@ -1,7 +1,8 @@
 #version 330 core
 // Ubershader: the lit colour (Lambert or Blinn-Phong, per material, with an ambient term)
-// times visibility. With SSAO off the pipeline does not run the SSAO pass and
-// `use_visibility` is false: visibility is 1.
+// times visibility. With SSAO off the pipeline does not run the SSAO pass and neither
+// USE_VISIBILITY nor USE_BLURRED is defined: visibility is 1. (The pass compiles one
+// program per combination of these defines and LIGHT_COUNT.)
 
 #if defined VERTEX_SHADER
 
@@ -16,9 +17,6 @@ uniform isampler2D material_buffer;
 uniform sampler2D visibility_buffer;
 uniform sampler2D blurred_visibility_buffer;  // interleaved SSAO, after its blur
 uniform sampler2D silhouette_buffer;
-uniform bool use_visibility;
-uniform bool use_blurred;
-uniform bool use_silhouette;
 
 uniform vec3 background;
 uniform float ambient;
@@ -51,10 +49,15 @@ void main() {
                 lit += light_colors[i] * params.y * pow(max(dot(n, h), 0.0), params.z);
             }
         }
-        if (use_blurred) lit *= texelFetch(blurred_visibility_buffer, texel, 0).r;
-        else if (use_visibility) lit *= texelFetch(visibility_buffer, texel, 0).r;
+#if defined USE_BLURRED
+        lit *= texelFetch(blurred_visibility_buffer, texel, 0).r;
+#elif defined USE_VISIBILITY
+        lit *= texelFetch(visibility_buffer, texel, 0).r;
+#endif
     }
-    if (use_silhouette) lit *= 1.0 - 0.85 * texelFetch(silhouette_buffer, texel, 0).r;
+#if defined USE_SILHOUETTE
+    lit *= 1.0 - 0.85 * texelFetch(silhouette_buffer, texel, 0).r;
+#endif
     color = vec4(clamp(lit, 0.0, 1.0), 1.0);
 }
 

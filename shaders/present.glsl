@@ -15,7 +15,6 @@ uniform isampler2D id_buffer;       // the material buffer, when it is the one s
 uniform sampler2D position_buffer;  // foreground mask: eye-space z != 0
 uniform sampler2D color_table;      // (N, 1) RGB colour map for depth, N >= 2
 uniform sampler2D palette;          // (MAX_MATERIALS, 1) RGB, one colour per material id
-uniform int mode;
 uniform bool has_mask;
 uniform ivec4 target;               // x, y, width, height of the picture, window pixels
 uniform ivec2 buffer_size;
@@ -47,31 +46,35 @@ vec3 color_map(float t) {
 void main() {
     vec2 local = (gl_FragCoord.xy - vec2(target.xy)) * vec2(buffer_size) / vec2(target.zw);
     ivec2 texel = clamp(ivec2(floor(local)), ivec2(0), buffer_size - 1);
-    bool covered = !has_mask || texelFetch(position_buffer, texel, 0).z != 0.0;
     vec3 rgb;
-    if (mode == PRESENT_CONSTANT) {
-        rgb = vec3(constant_value);
-    } else if (mode == PRESENT_MATERIAL) {
-        int id = texelFetch(id_buffer, texel, 0).r;
-        rgb = texelFetch(palette, ivec2(clamp(id, 0, MAX_MATERIALS - 1), 0), 0).rgb;
-    } else {
-        vec4 value = texelFetch(value_buffer, texel, 0);
-        if (mode == PRESENT_COLOR) {
-            rgb = value.rgb;
-        } else if (mode == PRESENT_GRAY) {
-            rgb = vec3(value.r);
-        } else if (mode == PRESENT_NORMAL) {
-            rgb = covered ? value.xyz * 0.5 + 0.5 : background;
-        } else if (mode == PRESENT_POSITION) {
-            rgb = covered ? unit_range(value.xyz) : background;
-        } else {  // PRESENT_DEPTH: window depth -> eye distance -> near is bright
-            float ndc = value.r * 2.0 - 1.0;
-            float distance = 2.0 * near * far / (far + near - ndc * (far - near));
-            float span = range_high.x - range_low.x;
-            float t = span > 0.0 ? (distance - range_low.x) / span : 0.5;
-            rgb = covered ? color_map(1.0 - t) : background;
-        }
-    }
+    // PRESENT_MODE is a define (one program per mapping): llvmpipe runs every branch of a
+    // run-time `if` on a uniform, which made this pass cost five times a plain fetch.
+#if PRESENT_MODE == PRESENT_CONSTANT
+    rgb = vec3(constant_value);
+#elif PRESENT_MODE == PRESENT_MATERIAL
+    int id = texelFetch(id_buffer, texel, 0).r;
+    rgb = texelFetch(palette, ivec2(clamp(id, 0, MAX_MATERIALS - 1), 0), 0).rgb;
+#else
+    vec4 value = texelFetch(value_buffer, texel, 0);
+#if PRESENT_MODE == PRESENT_COLOR
+    rgb = value.rgb;
+#elif PRESENT_MODE == PRESENT_GRAY
+    rgb = vec3(value.r);
+#else
+    bool covered = !has_mask || texelFetch(position_buffer, texel, 0).z != 0.0;
+#if PRESENT_MODE == PRESENT_NORMAL
+    rgb = covered ? value.xyz * 0.5 + 0.5 : background;
+#elif PRESENT_MODE == PRESENT_POSITION
+    rgb = covered ? unit_range(value.xyz) : background;
+#else  // PRESENT_DEPTH: window depth -> eye distance -> near is bright
+    float ndc = value.r * 2.0 - 1.0;
+    float distance = 2.0 * near * far / (far + near - ndc * (far - near));
+    float span = range_high.x - range_low.x;
+    float t = span > 0.0 ? (distance - range_low.x) / span : 0.5;
+    rgb = covered ? color_map(1.0 - t) : background;
+#endif
+#endif
+#endif
     color = vec4(clamp(rgb, 0.0, 1.0), 1.0);
 }
 

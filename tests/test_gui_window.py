@@ -60,7 +60,7 @@ def test_closing_releases_every_gl_object_and_leaves_no_widget(qtbot, gui, defau
     objects = list(pipeline.textures.values())
     for p in pipeline.passes.values():
         objects += [p.program, p.framebuffer, getattr(p, "vao", None), getattr(p, "vbo", None)]
-    objects += [pipeline._presenter.program, pipeline._presenter.vao]
+    objects += [o for pair in pipeline._presenter.programs.values() for o in pair]
     objects = [o for o in objects if o is not None]
     assert len(objects) > 15
 

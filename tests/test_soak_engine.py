@@ -46,9 +46,10 @@ def test_a_thousand_renders_leak_nothing(ctx, created):
     assert len(created) > 100  # the recorder really saw the pipeline's objects
     # bounded by the pipeline's structure: g-buffer 11 (program, vertex and index buffers,
     # vertex array, framebuffer, 6 targets), SSAO 18 (at most 8 program variants with
-    # their vertex arrays, framebuffer, target), blur 4, silhouette 4, final 6 (one variant
-    # per light count: these scenes have 1 and 2 lights) = 43. Measured: 37 to 39.
-    assert max(live_counts) <= 43, live_counts
+    # their vertex arrays, framebuffer, target), blur 4, silhouette 4, final 18 (at most 8
+    # variants: light count 1 or 2 here, times SSAO on/off, times silhouette) = 55.
+    # Measured: 45 to 47.
+    assert max(live_counts) <= 55, live_counts
     # after the first cycle (shader compilation, allocator warm-up) memory stays flat
     print(f"renders {renders}, live GL objects per cycle {live_counts}, RSS MB {memory}")
     assert memory[-1] - memory[1] < 25, memory
