@@ -17,8 +17,8 @@ from dataclasses import dataclass, fields
 from pathlib import Path
 
 from PIL import Image
-from PySide6.QtCore import QByteArray, QElapsedTimer, QSettings, Qt, QTimer
-from PySide6.QtGui import QAction, QKeySequence
+from PySide6.QtCore import QByteArray, QElapsedTimer, QSettings, QSize, Qt, QTimer
+from PySide6.QtGui import QAction, QKeySequence, QPainter, QPalette
 from PySide6.QtWidgets import (
     QApplication,
     QDialog,
@@ -29,6 +29,7 @@ from PySide6.QtWidgets import (
     QMainWindow,
     QMessageBox,
     QProgressBar,
+    QSizePolicy,
     QVBoxLayout,
     QWidget,
 )
@@ -64,6 +65,9 @@ LAYOUT_VERSION = 1
 # costs about as much as the g-buffer pass (and a number changing 30 times a second cannot
 # be read anyway).
 STATUS_INTERVAL_MS = 250
+# The first window (before any saved geometry): this size, or 90 % of the screen where that
+# is smaller (a laptop's 1366x768 screen gets a window that fits on it).
+WINDOW_SIZE = (1600, 1000)
 SCENE_FILTER = "Scenes and meshes (*.toml {});;All files (*)".format(
     " ".join(f"*{s}" for s in MESH_SUFFIXES))
 # The settings that persist (SSAO itself always starts off: the `s` key's contract).
@@ -154,6 +158,53 @@ def _write_png(path: Path, rgb) -> None:
         raise
 
 
+class StatusText(QWidget):
+    """One line of status-bar text that changes often (frame counters, the value under
+    the cursor). Unlike a QLabel, a new text only repaints it: a QLabel asks for a new
+    layout with every text, and the status bar answers a layout request by repainting all
+    of itself after the frame, one more window composite per frame (on llvmpipe as costly
+    as the g-buffer pass). Its size hint grows only when a text needs more room than it has
+    had; a text wider than the widget is elided."""
+
+    SLACK = 32  # pixels to spare when it grows
+    PADDING = 3
+
+    def __init__(self):
+        super().__init__()
+        self._text = ""
+        self._room = 0
+        self.setSizePolicy(QSizePolicy.Policy.Preferred, QSizePolicy.Policy.Fixed)
+
+    def text(self) -> str:
+        return self._text
+
+    def setText(self, text: str) -> None:  # noqa: N802 (Qt's name)
+        if text == self._text:
+            return
+        self._text = text
+        need = self.fontMetrics().horizontalAdvance(text) + 2 * self.PADDING
+        if need > self._room:
+            self._room = need + self.SLACK
+            self.updateGeometry()
+        self.update()
+
+    def sizeHint(self) -> QSize:  # noqa: N802 (Qt's name)
+        return QSize(self._room, self.fontMetrics().height() + 2 * self.PADDING)
+
+    def minimumSizeHint(self) -> QSize:  # noqa: N802 (Qt's name)
+        return QSize(min(self._room, 48), self.sizeHint().height())
+
+    def paintEvent(self, event) -> None:  # noqa: N802 (Qt's name)
+        painter = QPainter(self)
+        painter.setPen(self.palette().color(QPalette.ColorRole.WindowText))
+        area = self.rect().adjusted(self.PADDING, 0, -self.PADDING, 0)
+        text = self.fontMetrics().elidedText(self._text, Qt.TextElideMode.ElideRight,
+                                             area.width())
+        painter.drawText(area, int(Qt.AlignmentFlag.AlignLeft | Qt.AlignmentFlag.AlignVCenter),
+                         text)
+        painter.end()
+
+
 class MainWindow(QMainWindow):
     def __init__(self, scene: Scene, settings: SSAOSettings | None = None, *,
                  persist: bool = True, restore: bool = True, parent: QWidget | None = None):
@@ -196,7 +247,7 @@ class MainWindow(QMainWindow):
         self._build_menus()
         self._connect()
         self.setAcceptDrops(True)
-        self.resize(1600, 1000)
+        self.resize(*initial_window_size(self.screen().availableGeometry().size().toTuple()))
         self._on_scene_changed()
         self._on_settings_changed()
         if restore and persist:
@@ -214,10 +265,10 @@ class MainWindow(QMainWindow):
     # --- building ----------------------------------------------------------------------------
     def _build_status_bar(self) -> None:
         bar = self.statusBar()
-        self.passes_label = QLabel()
-        self.hover_label = QLabel()
-        self.params_label = QLabel()
-        self.fps_label = QLabel()
+        self.passes_label = StatusText()
+        self.hover_label = StatusText()
+        self.params_label = StatusText()
+        self.fps_label = StatusText()
         self._clock = QElapsedTimer()
         self._clock.start()
         self._status_frames: list[tuple[int, Frame]] = []  # (ms, frame) since the last update
@@ -599,6 +650,12 @@ class MainWindow(QMainWindow):
                 if box is not None:
                     box.close()
         super().closeEvent(event)
+
+
+def initial_window_size(available: tuple[int, int]) -> tuple[int, int]:
+    """WINDOW_SIZE, or 90 % of the ``available`` screen area (width, height) if smaller."""
+    return tuple(min(size, int(0.9 * room)) for size, room in zip(WINDOW_SIZE, available,
+                                                                    strict=True))
 
 
 def application(argv: list[str] | None = None) -> QApplication:

@@ -43,7 +43,8 @@ def add_gui_arguments(parser: argparse.ArgumentParser, parse_size, parse_rays,
     parser.add_argument("--select", metavar="COL,ROW",
                         help="select a pixel (column, row from the top-left) for the inspector")
     parser.add_argument("--window-size", type=parse_size, metavar="WxH", default=None,
-                        help="main window size (default 1600x1000)")
+                        help="main window size (default 1600x1000, or 90 %% of the screen "
+                        "where that is smaller)")
     parser.add_argument("--references", action="store_true",
                         help="compute the references of the first frame (Accuracy vs cost "
                         "dock, brought to the front) before the screenshot or the window")
@@ -232,7 +233,8 @@ def benchmark(window, frames: int) -> int:
     renderer = viewport.ctx.info.get("GL_RENDERER", "?")
     print(f"{state.scene.name}: {state.scene.triangle_count} triangles, "
           f"{BENCHMARK_SIZE[0]}x{BENCHMARK_SIZE[1]}, {BENCHMARK_RAYS} rays, {renderer}, "
-          f"{os.cpu_count()} cores")
+          f"{os.cpu_count()} cores; window {window.width()}x{window.height()}, viewport "
+          f"{viewport.width()}x{viewport.height()}")
 
     def orbit(enabled: bool):
         def change() -> None:

@@ -120,24 +120,28 @@ class ControlsDock(QDockWidget):
             self._on_settings_changed()  # put the control back to the valid value
 
     def _on_settings_changed(self) -> None:
+        """Show the state's settings. Only the controls whose value differs are set: a
+        spin box repaints on every setValue, and every repaint in the window costs a
+        texture upload on llvmpipe."""
         s = self.state.settings
-        widgets = (self.ssao, self.radius, self.rays, self.distribution, self.seed,
-                   self.cosine, self.interpolate, self.interleave)
-        blockers = [QSignalBlocker(w) for w in widgets]
-        self.ssao.setChecked(s.enabled)
-        self.radius.setValue(s.radius)
-        self.rays.setValue(s.ray_count)
-        self.distribution.setCurrentText(s.distribution)
-        self.seed.setValue(s.seed)
-        # only the uniform set is drawn at random; the others are the same for every seed
-        random_set = s.distribution == "uniform"
+        random_set = s.distribution == "uniform"  # the others are the same for every seed
+        values = ((self.ssao, s.enabled), (self.radius, s.radius), (self.rays, s.ray_count),
+                  (self.distribution, s.distribution), (self.seed, s.seed),
+                  (self.cosine, s.cosine), (self.interpolate, s.interpolate),
+                  (self.interleave, s.interleave))
+        for widget, value in values:
+            with QSignalBlocker(widget):
+                if isinstance(widget, QCheckBox):
+                    if widget.isChecked() != value:
+                        widget.setChecked(value)
+                elif isinstance(widget, QComboBox):
+                    if widget.currentText() != value:
+                        widget.setCurrentText(value)
+                elif widget.value() != value:
+                    widget.setValue(value)
         self.seed.setEnabled(random_set)
         self.seed.setToolTip("" if random_set else f"{s.distribution} rays do not depend on "
                              "the seed")
-        self.cosine.setChecked(s.cosine)
-        self.interpolate.setChecked(s.interpolate)
-        self.interleave.setChecked(s.interleave)
-        del blockers
 
     def _on_buffer_changed(self) -> None:
         with QSignalBlocker(self.buffer):
