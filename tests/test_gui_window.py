@@ -3,6 +3,7 @@ drag and drop (bad ones keep the scene), settings that persist, images under the
 `render` command's names, and the `gui` command line."""
 
 import os
+import re
 import subprocess
 import sys
 
@@ -214,3 +215,24 @@ def test_a_window_opens_after_render_ran_in_the_same_process(qtbot, make_window,
     window = make_window()
     assert window.viewport.pipeline is not None and window.viewport.frame is not None
     assert gl_error(window) == "GL_NO_ERROR"
+
+
+def test_benchmark_fps_times_the_three_cases_and_the_passes_each_runs(gui, tmp_path):
+    result = run_gui("--benchmark-fps", "2", "--window-size", "1200x800",
+                     env={"SSAO_INSPECTOR_SETTINGS": str(tmp_path / "s.ini")})
+    assert result.returncode == 0, result.stderr
+    lines = result.stdout.strip().splitlines()
+    assert "window 1200x800" in lines[0] and "640x480, 32 rays" in lines[0]
+    cases = {}
+    for line in lines[1:]:
+        match = re.fullmatch(r"(.+?)\s+(\d+\.\d+) fps  \(median frame (\d+\.\d) ms; in paintGL "
+                             r"(\d+\.\d) ms = \d+\.\d fps; passes: (.+)\)", line)
+        assert match, line
+        label, fps, frame_ms, paint_ms, passes = match.groups()
+        assert float(frame_ms) >= float(paint_ms) > 0
+        assert float(fps) == pytest.approx(1000.0 / float(frame_ms), rel=0.01)
+        cases[label] = passes
+    # orbiting re-runs the g-buffer; a radius change only the SSAO and final passes
+    assert cases == {"SSAO off, orbiting": "gbuffer, final",
+                     "SSAO on, orbiting": "gbuffer, ssao, final",
+                     "SSAO on, radius changes": "ssao, final"}
