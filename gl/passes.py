@@ -213,6 +213,81 @@ class RayVariantPass(VariantPass):
         return defines
 
 
+class SceneGeometry:
+    """The scene's vertices and indices on the GPU, uploaded once per scene, the vertex
+    arrays that bind them to programs, and the per-object draw loop. Owned by each pass
+    that draws the scene's objects (the g-buffer and forward passes)."""
+
+    def __init__(self, ctx: moderngl.Context):
+        self.ctx = ctx
+        self.vbo: moderngl.Buffer | None = None
+        self.ibo: moderngl.Buffer | None = None
+        self._scene_version: int | None = None
+        self._arrays: dict[int, tuple[moderngl.Program, moderngl.VertexArray]] = {}
+
+    def vertex_array(self, program: moderngl.Program, frame: FrameState):
+        """The vertex array of ``program`` over the frame's scene (a camera move changes
+        only the per-object matrices, not the buffers)."""
+        if frame.scene_version != self._scene_version or self.vbo is None:
+            self.release()
+            scene = frame.scene
+            self.vbo = self.ctx.buffer(scene.vertex_data().tobytes())
+            self.ibo = self.ctx.buffer(scene.triangle_indices().tobytes())
+            self._scene_version = frame.scene_version
+        entry = self._arrays.get(id(program))
+        if entry is None or entry[0] is not program:
+            vao = self.ctx.vertex_array(
+                program, [(self.vbo, VERTEX_FORMAT, *VERTEX_ATTRIBUTES)],
+                index_buffer=self.ibo, index_element_size=4,
+            )
+            entry = self._arrays[id(program)] = (program, vao)
+        return entry[1]
+
+    def draw(self, program: moderngl.Program, frame: FrameState, per_object,
+             cull_closed: bool = True) -> None:
+        """Draw every object with ``program`` into the bound framebuffer (depth test on);
+        ``per_object(obj)`` sets that object's own uniforms."""
+        vao = self.vertex_array(program, frame)
+        self.ctx.enable(moderngl.DEPTH_TEST)
+        self.ctx.disable(moderngl.BLEND)
+        scene, view = frame.scene, frame.camera.view()
+        _write(program, "projection", _matrix(frame.projection))
+        # the view is a rigid motion: its rotation turns world normals into eye space
+        _write(program, "normal_matrix", _matrix(view[:3, :3]))
+        # Faces are drawn from both sides (the ground plane seen from below keeps its +y
+        # normal), except the back faces of closed objects seen from outside, which are
+        # always hidden: culling them halves llvmpipe's setup work for those objects.
+        cull = scene.cullable(frame.camera, frame.size[0] / frame.size[1]) \
+            if cull_closed else [False] * len(scene.objects)
+        parts = zip(scene.objects, scene.object_to_eye(view), scene.index_ranges(), cull,
+                    strict=True)
+        for obj, to_eye, (first, count), on in parts:
+            if on:
+                self.ctx.enable(moderngl.CULL_FACE)
+            else:
+                self.ctx.disable(moderngl.CULL_FACE)
+            _write(program, "object_to_eye", _matrix(to_eye))
+            per_object(obj)
+            vao.render(moderngl.TRIANGLES, vertices=count, first=first)
+        self.ctx.disable(moderngl.DEPTH_TEST | moderngl.CULL_FACE)
+
+    def forget(self, program: moderngl.Program) -> None:
+        """Release the vertex array of a program about to be released."""
+        entry = self._arrays.pop(id(program), None)
+        if entry is not None:
+            entry[1].release()
+
+    def release(self) -> None:
+        for _, vao in self._arrays.values():
+            vao.release()
+        self._arrays.clear()
+        for buffer in (self.vbo, self.ibo):
+            if buffer is not None:
+                buffer.release()
+        self.vbo = self.ibo = None
+        self._scene_version = None
+
+
 class GBufferPass(Pass):
     name = "gbuffer"
     shader = "gbuffer.glsl"
@@ -229,74 +304,33 @@ class GBufferPass(Pass):
 
     def __init__(self, ctx: moderngl.Context):
         super().__init__(ctx)
-        self.vbo: moderngl.Buffer | None = None
-        self.ibo: moderngl.Buffer | None = None
-        self.vao: moderngl.VertexArray | None = None
-        self._geometry_key: tuple | None = None
+        self.geometry = SceneGeometry(ctx)
 
     def state_key(self, frame: FrameState) -> tuple:
         return (frame.size, frame.scene_version, frame.camera)
-
-    def _upload(self, frame: FrameState) -> None:
-        """The vertices and indices, once per scene (a camera move changes only the
-        per-object matrices)."""
-        if frame.scene_version == self._geometry_key and self.vao is not None:
-            return
-        self._release_geometry()
-        scene = frame.scene
-        self.vbo = self.ctx.buffer(scene.vertex_data().tobytes())
-        self.ibo = self.ctx.buffer(scene.triangle_indices().tobytes())
-        self.vao = self.ctx.vertex_array(
-            self.program, [(self.vbo, VERTEX_FORMAT, *VERTEX_ATTRIBUTES)],
-            index_buffer=self.ibo, index_element_size=4,
-        )
-        self._geometry_key = frame.scene_version
 
     def run(self, frame: FrameState, textures: dict[str, moderngl.Texture]) -> None:
         if frame.capture is not None:
             for name, data in frame.capture.texture_bytes().items():
                 textures[name].write(data)
             return
-        self._upload(frame)
         self.framebuffer.use()
         self.framebuffer.clear(0.0, 0.0, 0.0, 0.0, depth=1.0)
-        self.ctx.enable(moderngl.DEPTH_TEST)
-        self.ctx.disable(moderngl.BLEND)
-        scene, view = frame.scene, frame.camera.view()
-        _write(self.program, "projection", _matrix(frame.projection))
-        # the view is a rigid motion: its rotation turns world normals into eye space
-        _write(self.program, "normal_matrix", _matrix(view[:3, :3]))
-        # Faces are drawn from both sides (the ground plane seen from below keeps its +y
-        # normal), except the back faces of closed objects seen from outside, which are
-        # always hidden: culling them halves llvmpipe's setup work for those objects.
-        cull = scene.cullable(frame.camera, frame.size[0] / frame.size[1]) \
-            if self.cull_closed else [False] * len(scene.objects)
-        parts = zip(scene.objects, scene.object_to_eye(view), scene.index_ranges(), cull,
-                    strict=True)
-        for obj, to_eye, (first, count), on in parts:
-            if on:
-                self.ctx.enable(moderngl.CULL_FACE)
-            else:
-                self.ctx.disable(moderngl.CULL_FACE)
-            _write(self.program, "object_to_eye", _matrix(to_eye))
-            _set(self.program, "diffuse", tuple(float(c) for c in obj.material.diffuse))
-            _set(self.program, "material", int(obj.material.id))
-            self.vao.render(moderngl.TRIANGLES, vertices=count, first=first)
-        self.ctx.disable(moderngl.DEPTH_TEST | moderngl.CULL_FACE)
+        program = self.program
+
+        def per_object(obj) -> None:
+            _set(program, "diffuse", tuple(float(c) for c in obj.material.diffuse))
+            _set(program, "material", int(obj.material.id))
+
+        self.geometry.draw(program, frame, per_object, self.cull_closed)
 
     def reload(self) -> None:
+        old = self.program
         super().reload()
-        self._release_geometry()  # the vertex array belongs to the old program
-
-    def _release_geometry(self) -> None:
-        for obj in (self.vao, self.vbo, self.ibo):
-            if obj is not None:
-                obj.release()
-        self.vao = self.vbo = self.ibo = None
-        self._geometry_key = None
+        self.geometry.forget(old)  # its vertex array belongs to the old program
 
     def release(self) -> None:
-        self._release_geometry()
+        self.geometry.release()
         super().release()
 
 
@@ -386,31 +420,138 @@ class FinalPass(VariantPass):
         return (frame.size, frame.scene_version, frame.camera, frozenset(frame.active_outputs))
 
     def run(self, frame: FrameState, textures: dict[str, moderngl.Texture]) -> None:
-        scene, view = frame.scene, frame.camera.view()
-        vectors = np.zeros((MAX_LIGHTS, 4), dtype=np.float32)
-        colors = np.zeros((MAX_LIGHTS, 3), dtype=np.float32)
-        for i, light in enumerate(scene.lights):
-            if light.kind == "directional":
-                to_light = -view[:3, :3] @ np.asarray(light.direction, dtype=np.float64)
-                vectors[i, :3] = to_light / np.linalg.norm(to_light)
-            else:
-                vectors[i] = (*(view @ np.array([*light.position, 1.0]))[:3], 1.0)
-            colors[i] = np.asarray(light.color) * light.intensity
-        materials = np.zeros((MAX_MATERIALS, 3), dtype=np.float32)
-        for mid, material in scene.materials().items():
-            materials[mid] = (SHADING_MODELS.index(material.shading), material.specular,
-                              material.shininess)
+        scene = frame.scene
         p = self.program
-        _write(p, "light_vectors", vectors)
-        _write(p, "light_colors", colors)
-        _set(p, "materials", [tuple(m) for m in materials])
+        _set_lights(p, frame)
+        _set(p, "materials", [tuple(m) for m in material_table(scene)])
         _set(p, "background", tuple(scene.background))
-        _set(p, "ambient", scene.ambient)
         self.draw()
+
+
+def _set_lights(program: moderngl.Program, frame: FrameState) -> None:
+    """The lighting uniforms of lighting.glsl: the scene's lights in eye space."""
+    scene, view = frame.scene, frame.camera.view()
+    vectors = np.zeros((MAX_LIGHTS, 4), dtype=np.float32)
+    colors = np.zeros((MAX_LIGHTS, 3), dtype=np.float32)
+    for i, light in enumerate(scene.lights):
+        if light.kind == "directional":
+            to_light = -view[:3, :3] @ np.asarray(light.direction, dtype=np.float64)
+            vectors[i, :3] = to_light / np.linalg.norm(to_light)
+        else:
+            vectors[i] = (*(view @ np.array([*light.position, 1.0]))[:3], 1.0)
+        colors[i] = np.asarray(light.color) * light.intensity
+    _write(program, "light_vectors", vectors)
+    _write(program, "light_colors", colors)
+    _set(program, "ambient", scene.ambient)
+
+
+def material_table(scene) -> np.ndarray:
+    """(MAX_MATERIALS, 3) float32 by material id: shading model, specular, shininess (an id
+    two objects share gets the later one's, in both the final and the forward pass)."""
+    table = np.zeros((MAX_MATERIALS, 3), dtype=np.float32)
+    for mid, material in scene.materials().items():
+        table[mid] = (SHADING_MODELS.index(material.shading), material.specular,
+                      material.shininess)
+    return table
+
+
+def unorm8(color) -> tuple[float, float, float]:
+    """A colour as an 8-bit normalised target stores it (the g-buffer's diffuse)."""
+    return tuple(float(v) for v in np.round(np.clip(np.asarray(color, float), 0, 1) * 255) / 255)
+
+
+class ForwardPass(Pass):
+    """The final image drawn straight from the objects (shaders/forward.glsl). Not a step
+    of the deferred graph but a shortcut for two of its passes (``replaces``): the pipeline
+    runs it instead of the g-buffer and final passes when those are all a frame needs and
+    only the final image is asked for (SSAO and silhouettes off, no g-buffer shown or
+    read), and they are not already up to date. One colour target and a depth buffer of
+    its own instead of five targets, and no screen pass: about 30 % less time than the
+    two passes on llvmpipe at 640x480. A captured g-buffer has no objects to draw."""
+
+    name = "forward"
+    shader = "forward.glsl"
+    outputs: ClassVar = {"final": BufferSpec(4, "f1")}
+    replaces: ClassVar = ("gbuffer", "final")
+    cull_closed = True
+
+    def __init__(self, ctx: moderngl.Context):
+        self.ctx = ctx
+        self.framebuffer: moderngl.Framebuffer | None = None
+        self.last_key: tuple | None = None
+        self.geometry = SceneGeometry(ctx)
+        self._depth: moderngl.Renderbuffer | None = None
+        self._programs: dict[int, moderngl.Program] = {}  # by light count
+        self.program = self._variant(1)  # a shader that does not build shows at once
+
+    def _build(self, light_count: int) -> moderngl.Program:
+        return build_program(self.ctx, self.shader, {**SHADER_DEFINES,
+                                                     "LIGHT_COUNT": light_count})
+
+    def _variant(self, light_count: int) -> moderngl.Program:
+        if light_count not in self._programs:
+            self._programs[light_count] = self._build(light_count)
+        return self._programs[light_count]
+
+    def inactive_reason(self, frame: FrameState) -> str | None:
+        if frame.capture is not None:
+            return "a captured g-buffer has no objects to draw"
+        return None
+
+    def state_key(self, frame: FrameState) -> tuple:
+        return (frame.size, frame.scene_version, frame.camera)
+
+    def prepare(self, frame: FrameState) -> None:
+        self.program = self._variant(len(frame.scene.lights))
+
+    def bind_framebuffer(self, textures: dict[str, moderngl.Texture]) -> None:
+        target = textures["final"]
+        self._depth = self.ctx.depth_renderbuffer(target.size)
+        self.framebuffer = self.ctx.framebuffer([target], self._depth)
+
+    def run(self, frame: FrameState, textures: dict[str, moderngl.Texture]) -> None:
+        scene, program = frame.scene, self.program
+        self.framebuffer.use()
+        background = np.clip(np.asarray(scene.background, dtype=float), 0.0, 1.0)
+        self.framebuffer.clear(*background, 1.0, depth=1.0)
+        _set_lights(program, frame)
+        table = material_table(scene)
+
+        def per_object(obj) -> None:
+            _set(program, "diffuse", unorm8(obj.material.diffuse))
+            _set(program, "params", tuple(float(v) for v in table[obj.material.id]))
+
+        self.geometry.draw(program, frame, per_object, self.cull_closed)
+
+    def reload(self) -> None:
+        # build every variant first: if one fails, the old ones all stay
+        built = {count: self._build(count) for count in self._programs}
+        for program in self._programs.values():
+            self.geometry.forget(program)
+            program.release()
+        self._programs = built
+        self.program = next(iter(built.values()))
+        self.last_key = None
+
+    def release_framebuffer(self) -> None:
+        super().release_framebuffer()
+        if self._depth is not None:
+            self._depth.release()
+            self._depth = None
+
+    def release(self) -> None:
+        self.release_framebuffer()
+        self.geometry.release()
+        for program in self._programs.values():
+            program.release()
+        self._programs.clear()
 
 
 PASS_TYPES: tuple[type[Pass], ...] = (
     GBufferPass, SSAOPass, BlurPass, SilhouettePass, FinalPass)
+# Passes that stand for a chain of the ones above (``replaces``) where that chain is all
+# a frame needs; they produce no buffer of their own in the graph.
+SHORTCUT_TYPES: tuple[type[Pass], ...] = (ForwardPass,)
 
 
 class FetchFloorPass(RayVariantPass):

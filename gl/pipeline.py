@@ -22,7 +22,7 @@ import numpy as np
 
 from .camera import Camera
 from .capture import Capture
-from .passes import PASS_TYPES, FetchFloorPass, Pass
+from .passes import PASS_TYPES, SHORTCUT_TYPES, FetchFloorPass, Pass
 from .present import Presenter, fit_rect
 from .programs import ShaderError
 from .rays import sample_rays
@@ -113,12 +113,14 @@ class Pipeline:
         self._floor: FetchFloorPass | None = None  # made by the first time_fetch_floor()
         self._presenter: Presenter | None = None  # made on the first present()
         try:
-            for pass_type in PASS_TYPES:
+            for pass_type in PASS_TYPES + SHORTCUT_TYPES:
                 self.passes[pass_type.name] = pass_type(ctx)
         except Exception:  # a shader that does not build: free the passes made so far
             self.release()
             raise
-        self.producers = {out: p for p in self.passes.values() for out in p.outputs}
+        self.shortcuts = [p for p in self.passes.values() if hasattr(p, "replaces")]
+        self.producers = {out: p for p in self.passes.values() if p not in self.shortcuts
+                          for out in p.outputs}
         self._scene = scene
         self._scene_version = 0
         self.camera = scene.camera
@@ -215,19 +217,61 @@ class Pipeline:
             self.textures[name] = texture
         return texture
 
+    def _key(self, p: Pass, frame: FrameState) -> tuple:
+        """What ``p``'s output depends on, besides its inputs' contents."""
+        active = frame.active_outputs
+        return (p.state_key(frame), tuple(sorted(i for i in p.optional_inputs if i in active)))
+
+    def _stale(self, p: Pass, frame: FrameState, force: bool) -> bool:
+        return force or p.last_key != self._key(p, frame) or p.framebuffer is None
+
+    def _take_shortcuts(self, order: list[Pass], skipped: dict[str, str], outputs,
+                        force: bool) -> list[Pass]:
+        """Put a shortcut pass (the forward pass) in place of the passes it replaces when
+        they are exactly the frame's passes, only its outputs are asked for, and the first
+        of them would have to run (else the others run or are reused on its buffers).
+        Notes why in ``skipped``."""
+        names = [p.name for p in order]
+        asked = {o for o in outputs if not (o in NEUTRAL_VALUES and not self.is_active(o))}
+        for shortcut in self.shortcuts:
+            frame = self.frame_state()
+            reason = shortcut.inactive_reason(frame)
+            if reason is None and (names != list(shortcut.replaces)
+                                   or not asked <= set(shortcut.outputs)):
+                others = sorted(asked - set(shortcut.outputs)) or \
+                    [n for n in names if n not in shortcut.replaces]
+                reason = f"the frame needs the g-buffers ({', '.join(others)})"
+            if reason is None:
+                # the chain's first pass (the g-buffer) is what the shortcut saves; when it
+                # is up to date, the rest of the chain alone is cheaper than the shortcut
+                deferred = self.frame_state(frozenset(o for p in order for o in p.outputs))
+                if not self._stale(order[0], deferred, force):
+                    reason = f"{names[0]} is up to date"
+            if reason is not None:
+                skipped[shortcut.name] = reason
+                continue
+            skipped.pop(shortcut.name, None)
+            for name in names:
+                skipped[name] = (f"the {shortcut.name} pass drew {', '.join(shortcut.outputs)}"
+                                 " directly: nothing else asked for needs this pass")
+            order = [shortcut]
+            names = [shortcut.name]
+        return order
+
     def render(self, outputs=("final",), force: bool = False) -> FrameReport:
         """Bring the requested buffers up to date; ``force`` re-runs every needed pass."""
         order, skipped = self.plan(outputs)
-        for name in skipped:
-            if skipped[name] != "not needed for this frame":
-                self._release_pass_targets(self.passes[name])
+        order = self._take_shortcuts(order, skipped, outputs, force)
+        state = self.frame_state()
+        for name, p in self.passes.items():
+            if name not in {q.name for q in order} and p.inactive_reason(state) is not None:
+                self._release_pass_targets(p)
         active = frozenset(out for p in order for out in p.outputs)
         frame = self.frame_state(active)
         report = FrameReport(skipped=skipped)
         ran: set[str] = set()
         for p in order:
-            key = (p.state_key(frame), tuple(sorted(i for i in p.optional_inputs if i in active)))
-            stale = force or p.last_key != key or p.framebuffer is None
+            stale = self._stale(p, frame, force)
             if not (stale or any(self.producers[i].name in ran
                                  for i in p.inputs + p.optional_inputs if i in active)):
                 report.reused.append(p.name)
@@ -242,8 +286,13 @@ class Pipeline:
             p.run(frame, self.textures)
             self.ctx.finish()
             report.ran.append(PassTime(p.name, (time.perf_counter() - start) * 1e3))
-            p.last_key = key
+            p.last_key = self._key(p, frame)
             ran.add(p.name)
+            for q in self.passes.values():  # another writer of the same texture: now stale
+                if q is not p and set(q.outputs) & set(p.outputs):
+                    q.last_key = None
+                    if q in self.shortcuts:
+                        self._release_pass_targets(q)  # its depth buffer; not the shared ones
         self.last_frame = frame
         return report
 
@@ -357,20 +406,26 @@ class Pipeline:
         return times
 
     # --- releasing -------------------------------------------------------------------
-    def _release_pass_targets(self, p: Pass) -> None:
+    def _release_pass_targets(self, p: Pass, keep_shared: bool = True) -> None:
+        """Free ``p``'s framebuffer and the textures it writes, except (``keep_shared``)
+        those another pass writes too (the final image, which the forward pass shares)."""
         if p.framebuffer is not None:
             # moderngl re-binds the last used framebuffer when it makes a new one; if that
             # were this (deleted) one, GL would raise INVALID_OPERATION. Bind 0 first.
             self.ctx.detect_framebuffer(0).use()
         p.release_framebuffer()
+        shared = {n for q in self.passes.values() if q is not p for n in q.outputs} \
+            if keep_shared else set()
         for name in p.outputs:
+            if name in shared:
+                continue
             texture = self.textures.pop(name, None)
             if texture is not None:
                 texture.release()
 
     def _release_targets(self) -> None:
         for p in self.passes.values():
-            self._release_pass_targets(p)
+            self._release_pass_targets(p, keep_shared=False)
         if self._floor is not None:
             if self._floor.framebuffer is not None:
                 self.ctx.detect_framebuffer(0).use()

@@ -19,10 +19,9 @@ uniform sampler2D blurred_visibility_buffer;  // interleaved SSAO, after its blu
 uniform sampler2D silhouette_buffer;
 
 uniform vec3 background;
-uniform float ambient;
-uniform vec4 light_vectors[MAX_LIGHTS];  // eye space: w = 0 direction to the light, w = 1 position
-uniform vec3 light_colors[MAX_LIGHTS];   // colour times intensity
 uniform vec3 materials[MAX_MATERIALS];   // x: 0 Lambert, 1 Blinn-Phong; y: specular; z: shininess
+
+#include "lighting.glsl"
 
 out vec4 color;
 
@@ -37,18 +36,7 @@ void main() {
         vec3 n = texelFetch(normal_buffer, texel, 0).xyz;
         int id = texelFetch(material_buffer, texel, 0).r;
         vec3 params = materials[clamp(id, 0, MAX_MATERIALS - 1)];
-        vec3 view_dir = normalize(-position.xyz);
-        lit = ambient * albedo;
-        for (int i = 0; i < LIGHT_COUNT; ++i) {  // a define: one program per light count
-            vec3 l = light_vectors[i].w == 0.0 ? light_vectors[i].xyz
-                                               : normalize(light_vectors[i].xyz - position.xyz);
-            float lambert = max(dot(n, l), 0.0);
-            lit += light_colors[i] * albedo * lambert;
-            if (params.x > 0.5 && lambert > 0.0) {
-                vec3 h = normalize(l + view_dir);
-                lit += light_colors[i] * params.y * pow(max(dot(n, h), 0.0), params.z);
-            }
-        }
+        lit = shade(position.xyz, n, albedo, params);
 #if defined USE_BLURRED
         lit *= texelFetch(blurred_visibility_buffer, texel, 0).r;
 #elif defined USE_VISIBILITY

@@ -232,7 +232,8 @@ def test_benchmark_fps_times_the_three_cases_and_the_passes_each_runs(gui, tmp_p
         assert float(frame_ms) >= float(paint_ms) > 0
         assert float(fps) == pytest.approx(1000.0 / float(frame_ms), rel=0.01)
         cases[label] = passes
-    # orbiting re-runs the g-buffer; a radius change only the SSAO and final passes
-    assert cases == {"SSAO off, orbiting": "gbuffer, final",
+    # orbiting re-runs the g-buffer (with SSAO off, the forward pass stands for it and
+    # the final pass); a radius change only the SSAO and final passes
+    assert cases == {"SSAO off, orbiting": "forward",
                      "SSAO on, orbiting": "gbuffer, ssao, final",
                      "SSAO on, radius changes": "ssao, final"}

@@ -49,8 +49,9 @@ def test_scene_without_ssao_effect_never_runs_it(make_pipeline, default_scene):
     scene = replace(default_scene, effects=())
     pipeline = make_pipeline(scene)
     report = pipeline.render(("final",), force=True)
-    assert ran(report) == ["gbuffer", "final"]
+    assert ran(report) == ["forward"]  # nothing but the final image: no g-buffer
     assert "does not call for ssao" in report.skipped["ssao"]
+    assert "forward pass drew final" in report.skipped["gbuffer"]
     assert "visibility" not in pipeline.textures
 
 
@@ -234,3 +235,98 @@ def test_no_culling_inside_or_within_the_near_planes_reach(default_scene):
     assert not default_scene.cullable(grazing, 4 / 3)[crate]
     far = dc_replace(default_scene.camera, eye=(hi[0] + 1.0, hi[1], hi[2]), near=0.05)
     assert default_scene.cullable(far, 4 / 3)[crate]
+
+
+# --- the forward shortcut --------------------------------------------------------------
+
+def _two_light_scene(tmp_path):
+    from gl.scene import parse_scene
+
+    return parse_scene({
+        "camera": {"eye": [0.4, 0.5, 1.6], "target": [0.0, 0.1, 0.0]},
+        "lights": [{"type": "point", "position": [0.5, 1.0, 0.8], "intensity": 0.8},
+                   {"type": "directional", "direction": [0.3, -1.0, -0.2]}],
+        "objects": [
+            {"type": "plane", "size": 4.0, "material": {"id": 1, "shading": "lambert"}},
+            {"type": "sphere", "radius": 0.25, "translate": [-0.3, 0.25, 0.0],
+             "material": {"id": 2, "diffuse": [0.2, 0.5, 0.9], "shininess": 50.0}},
+            # the same id with other parameters: both paths look them up by id
+            {"type": "box", "extents": [0.3, 0.3, 0.3], "translate": [0.35, 0.15, 0.1],
+             "material": {"id": 2, "diffuse": [0.9, 0.4, 0.1], "specular": 0.6}},
+        ]}, tmp_path)
+
+
+@pytest.mark.parametrize("which", ["default", "outlined", "two lights"])
+def test_forward_pass_draws_the_deferred_final_image(make_pipeline, default_scene,
+                                                              which, tmp_path):
+    scene = {"default": default_scene, "two lights": _two_light_scene(tmp_path),
+             "outlined": load_scene(ROOT / "scenes" / "outlined.toml")}[which]
+    pipeline = make_pipeline(scene, SSAOSettings(enabled=False, silhouette=False),
+                             size=(320, 240))
+    report = pipeline.render(("final",))
+    assert ran(report) == ["forward"]
+    assert "position" not in pipeline.textures  # no g-buffer was allocated
+    forward = pipeline.read("final")
+    report = pipeline.render(("final", "normal"))  # a g-buffer asked for: deferred
+    assert ran(report) == ["gbuffer", "final"]
+    assert report.skipped["forward"].startswith("the frame needs the g-buffers (normal)")
+    deferred = pipeline.read("final")
+    covered = pipeline.read("position")[..., 2] != 0
+    assert 0.2 < covered.mean() < 1.0  # objects and background both on screen
+    # the same lighting code on the same values: equal but for a rare rounding step
+    # (measured: 0 to 1 pixel in 76,800, by one 8-bit step)
+    differ = np.any(forward != deferred, axis=-1)
+    assert differ.mean() < 1e-4
+    assert np.abs(forward - deferred).max() <= 1 / 255 + 1e-6
+
+
+def test_forward_or_deferred_is_chosen_by_what_would_have_to_run(make_pipeline, default_scene):
+    pipeline = make_pipeline(default_scene, SSAOSettings(enabled=False))
+    assert ran(pipeline.render(("final",))) == ["forward"]
+    assert ran(pipeline.render(("final",))) == []  # nothing changed: reused
+    pipeline.camera = pipeline.camera.orbit(5.0, 0.0)
+    assert ran(pipeline.render(("final",))) == ["forward"]
+    assert ran(pipeline.render(("final", "depth"))) == ["gbuffer", "final"]
+    report = pipeline.render(("final",))
+    # the g-buffer and final image of this camera are there: reused, not drawn again
+    assert ran(report) == [] and report.reused == ["gbuffer", "final"]
+    assert report.skipped["forward"] == "gbuffer is up to date"
+    # SSAO on: its pass needs the g-buffers
+    pipeline.settings = replace(pipeline.settings, enabled=True)
+    report = pipeline.render(("final",))
+    assert ran(report) == ["ssao", "final"]
+    assert "g-buffers" in report.skipped["forward"]
+    # off again with the g-buffer up to date: the final pass alone beats the forward pass
+    pipeline.settings = replace(pipeline.settings, enabled=False)
+    assert ran(pipeline.render(("final",))) == ["final"]
+
+
+def test_a_pass_that_overwrites_the_final_image_makes_the_other_writer_stale(
+        make_pipeline, default_scene):
+    """The forward pass writes the final pass's texture: after it, the final pass must not
+    count its own old picture as up to date (it would show another camera's image)."""
+    pipeline = make_pipeline(default_scene, SSAOSettings(enabled=False))
+    camera = pipeline.camera
+    assert ran(pipeline.render(("final", "normal"))) == ["gbuffer", "final"]
+    here = pipeline.read("final")
+    pipeline.camera = camera.orbit(10.0, 0.0)
+    assert ran(pipeline.render(("final",))) == ["forward"]
+    assert np.any(pipeline.read("final") != here)
+    pipeline.camera = camera
+    report = pipeline.render(("final", "normal"))
+    # the g-buffer of this camera is still there; the final image is not
+    assert ran(report) == ["final"] and report.reused == ["gbuffer"]
+    np.testing.assert_array_equal(pipeline.read("final"), here)
+
+
+def test_a_captured_gbuffer_never_takes_the_forward_pass(make_pipeline, default_scene):
+    from gl.capture import Capture
+
+    pipeline = make_pipeline(default_scene, SSAOSettings(enabled=False))
+    pipeline.render(("position", "normal"))
+    capture = Capture(pipeline.read("position"), pipeline.read("normal"),
+                      pipeline.last_frame.projection)
+    pipeline.replay(capture)
+    report = pipeline.render(("final",))
+    assert ran(report) == ["gbuffer", "final"]
+    assert report.skipped["forward"] == "a captured g-buffer has no objects to draw"

@@ -35,7 +35,7 @@ def test_a_thousand_renders_leak_nothing(ctx, created):
             if i % 67 == 0:
                 pipeline.scene = scenes[(cycle + i) % 2]
             pipeline.render(("final", "visibility") if i % 3 else ("normal",))
-            pipeline.read("normal")
+            pipeline.read("final" if i % 3 else "normal")
             renders += 1
         live_counts.append(len(live(created)))
         pipeline.release()
@@ -47,9 +47,10 @@ def test_a_thousand_renders_leak_nothing(ctx, created):
     # bounded by the pipeline's structure: g-buffer 11 (program, vertex and index buffers,
     # vertex array, framebuffer, 6 targets), SSAO 18 (at most 8 program variants with
     # their vertex arrays, framebuffer, target), blur 4, silhouette 4, final 18 (at most 8
-    # variants: light count 1 or 2 here, times SSAO on/off, times silhouette) = 55.
-    # Measured: 45 to 47.
-    assert max(live_counts) <= 55, live_counts
+    # variants: light count 1 or 2 here, times SSAO on/off, times silhouette), forward 8
+    # (vertex and index buffers, a program and vertex array per light count, framebuffer,
+    # depth buffer; its target is the final pass's) = 63. Measured: 50 to 52.
+    assert max(live_counts) <= 63, live_counts
     # after the first cycle (shader compilation, allocator warm-up) memory stays flat
     print(f"renders {renders}, live GL objects per cycle {live_counts}, RSS MB {memory}")
     assert memory[-1] - memory[1] < 25, memory
