@@ -347,14 +347,14 @@ class MainWindow(QMainWindow):
         self.loader.busy_changed.connect(self.progress.setVisible)
         self.gbuffers.pixel_clicked.connect(lambda c, r: state.select_pixel((c, r)))
         self.gbuffers.buffer_chosen.connect(state.set_buffer)
-        self.gbuffers.visibilityChanged.connect(self._on_gbuffers_visible)
+        self.gbuffers.needs_buffers.connect(
+            lambda on: viewport.want("gbuffers", BUFFERS if on else (), repaint=on))
         self.inspector.export_requested.connect(self.export_dialog)
         self.inspector.clear_requested.connect(lambda: state.select_pixel(None))
         self.controls.render_size_chosen.connect(self.set_render_size)
         self.controls.save_viewport_requested.connect(self.save_viewport_image)
         self.controls.save_visibility_requested.connect(self.save_visibility_image)
         self.controls.reset_camera_requested.connect(state.reset_camera)
-        viewport.want("gbuffers", BUFFERS)
 
     # --- reacting ----------------------------------------------------------------------------
     def _on_frame(self, frame: Frame) -> None:
@@ -418,9 +418,6 @@ class MainWindow(QMainWindow):
         markers = [(int(c), int(r), str(k)) for (c, r), k in zip(i.texel, probe.kinds, strict=True)
                    if c >= 0]
         self.viewport.overlay.set_markers(markers, probe.pixel)
-
-    def _on_gbuffers_visible(self, visible: bool) -> None:
-        self.viewport.want("gbuffers", BUFFERS if visible else ())
 
     def _on_hovered(self, pixel) -> None:
         """The shown buffer's exact value under the cursor, in the status bar."""

@@ -155,15 +155,16 @@ class Viewport(QOpenGLWidget):
         state.selection_changed.connect(self._on_selection_changed)
 
     # --- what to render -------------------------------------------------------------------
-    def want(self, key: str, buffers: Iterable[str]) -> None:
+    def want(self, key: str, buffers: Iterable[str], repaint: bool = True) -> None:
         """Ask every frame to bring ``buffers`` up to date too (a dock that reads them);
-        an empty list withdraws the request."""
+        an empty list withdraws the request. ``repaint``: render a frame for it now."""
         buffers = frozenset(buffers)
         if buffers:
             self._wanted[key] = buffers
         else:
             self._wanted.pop(key, None)
-        self.update()
+        if repaint:
+            self.update()
 
     def set_render_size(self, size: tuple[int, int] | None) -> None:
         """Render at a fixed (width, height), shown scaled to fit; None: the widget's size."""

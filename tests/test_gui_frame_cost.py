@@ -127,3 +127,31 @@ def test_status_text_asks_for_room_only_when_it_needs_more(qtbot, gui):
 ])
 def test_the_first_window_fits_the_screen(screen, expected):
     assert initial_window_size(screen) == expected
+
+
+def test_gbuffer_dock_has_the_gbuffers_drawn_only_when_it_pictures(qtbot, make_window):
+    """With SSAO off, frames of a drag draw only the final image (the forward pass), even
+    with the G-buffers dock open; once the frames stop, the dock has one frame draw the
+    g-buffers, pictures it, and the next drag is forward again."""
+    window = make_window()
+    state, viewport, dock = window.state, window.viewport, window.gbuffers
+    assert dock.isVisible() and not state.settings.enabled
+    qtbot.waitUntil(lambda: dock.pictured_version == viewport.frame.version)
+    runs = []
+    viewport.frame_rendered.connect(lambda f: runs.append([t.name for t in f.report.ran]))
+    for _ in range(5):  # a burst, faster than the dock's refresh delay
+        state.set_camera(state.camera.orbit(2.0, 0.0))
+        wait_for_frame(qtbot, window)
+    drag = [r for r in runs if r]
+    assert drag and all(r == ["forward"] for r in drag), runs
+    # at rest: one frame draws the g-buffers (the final pass too, as the forward pass
+    # wrote its texture), and the dock pictures that frame
+    qtbot.waitUntil(lambda: dock.pictured_version == viewport.frame.version, timeout=10000)
+    assert ["gbuffer", "final"] in runs[len(drag):]
+    frame = viewport.frame
+    assert {"diffuse", "position", "normal", "depth", "material"} <= frame.available
+    assert not dock._asking and "gbuffers" not in viewport._wanted
+    runs.clear()
+    state.set_camera(state.camera.orbit(2.0, 0.0))
+    wait_for_frame(qtbot, window)
+    assert [r for r in runs if r] == [["forward"]]

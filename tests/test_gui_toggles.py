@@ -35,6 +35,11 @@ def reference(window, buffers):
 @pytest.fixture
 def window(qtbot, make_window):
     window = make_window()
+    # SSAO off: a frame draws the final image alone (forward pass); at rest, the
+    # G-buffers dock has the g-buffers drawn to picture them ...
+    qtbot.waitUntil(lambda: window.gbuffers.pictured_version == window.viewport.frame.version)
+    assert window.viewport.frame.available >= {"position", "normal", "diffuse"}
+    # ... so turning SSAO on runs only the SSAO and final passes
     toggle(qtbot, window, window.controls.ssao)
     assert window.state.settings.enabled
     assert ran(window) == ["ssao", "final"]

@@ -46,6 +46,11 @@ def describe_value(name: str, frame: Frame, col: int, row: int) -> str:
 class GBufferDock(QDockWidget):
     pixel_clicked = Signal(int, int)  # col, row
     buffer_chosen = Signal(str)
+    # True: the frames should bring every buffer pictured here (the frame at hand lacks
+    # some: with SSAO off, a frame asked for the final image alone draws only that);
+    # False: pictured, frames need not bring them any more. The dock asks only when it is
+    # about to picture (after a burst of frames), so that frames in a drag stay cheap.
+    needs_buffers = Signal(bool)
 
     def __init__(self, parent: QWidget | None = None):
         super().__init__("G-buffers", parent)
@@ -95,6 +100,7 @@ class GBufferDock(QDockWidget):
         self.error_limit = ERROR_LIMIT
         self.pictured_errors: object = None  # the maps last pictured
         self._error_note = "no references"
+        self._asking = False  # needs_buffers(True) was sent and not withdrawn
         self._timer = QTimer(self)
         self._timer.setSingleShot(True)
         self._timer.setInterval(REFRESH_DELAY_MS)
@@ -144,9 +150,12 @@ class GBufferDock(QDockWidget):
         frame = self._pending
         if frame is None or not frame.is_current:
             return
+        if not all(name in frame.available for name in BUFFERS):
+            self._ask(True)  # the next frame brings them
+            return
         try:
             data = {name: frame.buffer(name) for name in BUFFERS}
-        except (StaleFrameError, KeyError):
+        except StaleFrameError:
             return  # a newer frame is on its way
         foreground = data["position"][..., 2] != 0
         near, far = frame.camera.near, frame.camera.far
@@ -160,6 +169,16 @@ class GBufferDock(QDockWidget):
         self.pictured_version = frame.version
         self._pending = None
         self._draw_selection()
+        self._ask(False)
+
+    def _ask(self, on: bool) -> None:
+        if on != self._asking:
+            self._asking = on
+            self.needs_buffers.emit(on)
+
+    def hideEvent(self, event) -> None:  # noqa: N802 (Qt's name)
+        super().hideEvent(event)
+        self._ask(False)  # hidden: no frame needs to bring its buffers
 
     def showEvent(self, event) -> None:  # noqa: N802 (Qt's name)
         super().showEvent(event)
