@@ -23,7 +23,7 @@ import statistics
 import sys
 import time
 from collections.abc import Callable
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, replace
 from pathlib import Path
 
 import numpy as np
@@ -288,6 +288,7 @@ def run_bench(ctx, scene, config: BenchConfig, *, progress: StageProgress | None
             record["pass_ms"] = statistics.median(record.pop("pass_runs"))
             record["floor_ms"] = statistics.median(record.pop("floor_runs"))
             record["floor_ratio"] = record["pass_ms"] / record["floor_ms"]
+        without_ssao = _time_without_ssao(pipeline, settings[0], config.repeat)
     finally:
         pipeline.release()
     for name in ("converged", "raytraced"):
@@ -307,7 +308,28 @@ def run_bench(ctx, scene, config: BenchConfig, *, progress: StageProgress | None
         "covered_pixels": int(mask.sum()),
         "references": references,
         "records": records,
+        "without_ssao": without_ssao,
     }
+
+
+def _time_without_ssao(pipeline, settings: SSAOSettings, repeat: int) -> dict:
+    """The final image with SSAO off, both ways, interleaved: the forward pass (what a frame
+    asking for the final image alone runs) and the g-buffer and final passes (what it runs
+    when a g-buffer is asked for too). Medians of ``repeat`` forced runs, after a warm-up."""
+    pipeline.settings = replace(settings, enabled=False)
+    runs: dict[str, list[float]] = {"forward": [], "deferred": []}
+    for i in range(repeat + 1):
+        forward = pipeline.render(("final",), force=True)
+        deferred = pipeline.render(("final", "normal"), force=True)
+        if [t.name for t in forward.ran] != ["forward"] or \
+                [t.name for t in deferred.ran] != ["gbuffer", "final"]:
+            raise RuntimeError("the SSAO-off frames did not take the passes they should")
+        if i > 0:
+            runs["forward"].append(forward.total_ms)
+            runs["deferred"].append(deferred.total_ms)
+    forward_ms, deferred_ms = (statistics.median(runs[k]) for k in ("forward", "deferred"))
+    return {"forward_ms": forward_ms, "deferred_ms": deferred_ms,
+            "ratio": deferred_ms / forward_ms, "runs": runs}
 
 
 # --- output ----------------------------------------------------------------------------
@@ -532,6 +554,10 @@ def run_bench_command(args: argparse.Namespace) -> int:
               f"{rt['seconds']:.1f} s ({rt['backend']}, {rt['rays_per_second'] / 1e6:.1f} M "
               f"rays/s tracing, {rt['rays_per_second_overall'] / 1e6:.1f} M rays/s overall)")
     print(format_table(result))
+    w = result["without_ssao"]
+    print(f"SSAO off, the final image alone: forward pass {w['forward_ms']:.1f} ms, g-buffer "
+          f"and final passes {w['deferred_ms']:.1f} ms ({w['ratio']:.2f}x; medians of "
+          f"{len(w['runs']['forward'])})")
     for line in anchor_lines(result):
         print(line)
     written = []

@@ -4,6 +4,7 @@ Pareto front, and bad input as one line with exit status 2."""
 import csv
 import json
 import math
+import re
 import subprocess
 import sys
 
@@ -96,6 +97,11 @@ def test_no_reference_only_times(ctx, default_scene, tmp_path):
         assert r["rmse_raytraced"] is None
         assert r["bias_raytraced"] is None
         assert r["p99_raytraced"] is None
+    # the final image with SSAO off, both ways, timed in the same run
+    without = json.loads((tmp_path / "t.json").read_text())["without_ssao"]
+    assert len(without["runs"]["forward"]) == len(without["runs"]["deferred"]) == TINY["repeat"]
+    assert without["forward_ms"] > 0 and without["deferred_ms"] > 0
+    assert without["ratio"] == pytest.approx(without["deferred_ms"] / without["forward_ms"])
 
 
 def test_pareto_front():
@@ -117,6 +123,8 @@ def test_bench_command_line(tmp_path):
     assert result.returncode == 0, result.stderr
     assert "hammersley" in result.stdout
     assert "wrote" in result.stdout
+    assert re.search(r"SSAO off, the final image alone: forward pass \d+\.\d ms, g-buffer and "
+                     r"final passes \d+\.\d ms \(\d+\.\d\dx; medians of 1\)", result.stdout)
     assert "ray-traced truth" in result.stderr  # the tqdm bars
     records = json.loads(out.read_text())["records"]  # 2 counts, plain and interleaved
     assert [(r["interleave"], r["rays"]) for r in records] == [
