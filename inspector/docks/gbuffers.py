@@ -137,11 +137,13 @@ class GBufferDock(QDockWidget):
         for name in ERROR_BUFFERS:
             if maps is None:
                 self.images[name].clear()
-                self.titles[name].setText(f"{name} ({self._error_note})")
+                # the note on a line of its own: a wide title widens its column, and
+                # every linked view then shows the buffers smaller
+                self.titles[name].setText(f"{name}<br>({self._error_note})")
             else:
                 rgb = error_rgb8(maps[name], self.error_mask, self.error_limit)
                 self.images[name].setImage(rgb, autoLevels=False, levels=(0, 255))
-                self.titles[name].setText(f"{name} (±{self.error_limit:g})")
+                self.titles[name].setText(f"{name}<br>(±{self.error_limit:g})")
         self.pictured_errors = maps
 
     def refresh(self) -> None:
