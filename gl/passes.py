@@ -465,9 +465,9 @@ class ForwardPass(Pass):
     of the deferred graph but a shortcut for two of its passes (``replaces``): the pipeline
     runs it instead of the g-buffer and final passes when those are all a frame needs and
     only the final image is asked for (SSAO and silhouettes off, no g-buffer shown or
-    read), and they are not already up to date. One colour target and a depth buffer of
-    its own instead of five targets, and no screen pass: about 30 % less time than the
-    two passes on llvmpipe at 640x480. A captured g-buffer has no objects to draw."""
+    read), and the g-buffer would have to be drawn. One colour target and a depth buffer
+    of its own instead of five targets, and no screen pass: 1.3-1.8x faster than the two
+    passes on llvmpipe at 640x480 (``bench``). A captured g-buffer has no objects to draw."""
 
     name = "forward"
     shader = "forward.glsl"

@@ -5,7 +5,9 @@ those outputs need run: among those that the scene's effects call for and the cu
 toggles allow (SSAO off, or a scene without "ssao", never runs the SSAO pass), and only
 when something they depend on changed since they last ran (a radius change re-runs SSAO
 and final, not the g-buffer). Textures of passes that do not run are not allocated, and a
-pass that becomes inactive gives its textures back.
+pass that becomes inactive gives its textures back. Where the g-buffer and final passes
+are all a frame needs, for the final image alone, and the g-buffer would have to be drawn,
+the forward pass stands in for both (``_take_shortcuts``).
 
 Each pass is timed by wall clock between two ``ctx.finish()`` calls: GL timer queries are
 off by more than 100x on llvmpipe.
@@ -236,8 +238,10 @@ class Pipeline:
         for shortcut in self.shortcuts:
             frame = self.frame_state()
             reason = shortcut.inactive_reason(frame)
-            if reason is None and (names != list(shortcut.replaces)
-                                   or not asked <= set(shortcut.outputs)):
+            if reason is None and not names:
+                reason = "no image was asked for"
+            elif reason is None and (names != list(shortcut.replaces)
+                                     or not asked <= set(shortcut.outputs)):
                 others = sorted(asked - set(shortcut.outputs)) or \
                     [n for n in names if n not in shortcut.replaces]
                 reason = f"the frame needs the g-buffers ({', '.join(others)})"
@@ -263,8 +267,8 @@ class Pipeline:
         order, skipped = self.plan(outputs)
         order = self._take_shortcuts(order, skipped, outputs, force)
         state = self.frame_state()
-        for name, p in self.passes.items():
-            if name not in {q.name for q in order} and p.inactive_reason(state) is not None:
+        for p in self.passes.values():
+            if p not in order and p.inactive_reason(state) is not None:
                 self._release_pass_targets(p)
         active = frozenset(out for p in order for out in p.outputs)
         frame = self.frame_state(active)

@@ -60,10 +60,10 @@ ORGANIZATION = "ssao-inspector"
 APPLICATION = "SSAO Inspector"
 SETTINGS_ENV = "SSAO_INSPECTOR_SETTINGS"  # an .ini file to use instead of the user's
 LAYOUT_VERSION = 1
-# The frame counters in the status bar are repainted at most this often: a changed label
-# costs a repaint and a texture upload of the window's raster content, which on llvmpipe
-# costs about as much as the g-buffer pass (and a number changing 30 times a second cannot
-# be read anyway).
+# The frame counters in the status bar are repainted at most this often: set after a
+# frame, a new text is painted in a composite of the whole window of its own, which on
+# llvmpipe costs about as much as the g-buffer pass (and a number that changes 30 times a
+# second cannot be read anyway).
 STATUS_INTERVAL_MS = 250
 # The first window (before any saved geometry): this size, or 90 % of the screen where that
 # is smaller (a laptop's 1366x768 screen gets a window that fits on it).
