@@ -120,7 +120,7 @@ class Pipeline:
         except Exception:  # a shader that does not build: free the passes made so far
             self.release()
             raise
-        self.shortcuts = [p for p in self.passes.values() if hasattr(p, "replaces")]
+        self.shortcuts = [self.passes[t.name] for t in SHORTCUT_TYPES]
         self.producers = {out: p for p in self.passes.values() if p not in self.shortcuts
                           for out in p.outputs}
         self._scene = scene
