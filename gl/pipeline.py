@@ -2,12 +2,13 @@
 
 A frame is asked for a set of outputs (``{"normal"}``, ``{"final"}``, ...). Only the passes
 those outputs need run: among those that the scene's effects call for and the current
-toggles allow (SSAO off, or a scene without "ssao", never runs the SSAO pass), and only
-when something they depend on changed since they last ran (a radius change re-runs SSAO
-and final, not the g-buffer). Textures of passes that do not run are not allocated, and a
-pass that becomes inactive gives its textures back. Where the g-buffer and final passes
-are all a frame needs, for the final image alone, and the g-buffer would have to be drawn,
-the forward pass stands in for both (``_take_shortcuts``).
+toggles allow (SSAO off, or a scene without "ssao", never runs an AO pass), and only
+when something they depend on changed since they last ran (a radius change re-runs the AO
+pass and final, not the g-buffer). The ``visibility`` buffer comes from the AO technique
+the settings name (gl/techniques.py). Textures of passes that do not run are not
+allocated, and a pass that becomes inactive gives its textures back. Where the g-buffer
+and final passes are all a frame needs, for the final image alone, and the g-buffer would
+have to be drawn, the forward pass stands in for both (``_take_shortcuts``).
 
 Each pass is timed by wall clock between two ``ctx.finish()`` calls: GL timer queries are
 off by more than 100x on llvmpipe.
@@ -16,91 +17,37 @@ off by more than 100x on llvmpipe.
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass, field
-from functools import cached_property
 
 import moderngl
 import numpy as np
 
-from .camera import Camera
 from .capture import Capture
-from .passes import PASS_TYPES, SHORTCUT_TYPES, FetchFloorPass, Pass
+from .frame import NEUTRAL_VALUES, FrameReport, FrameState, PassTime, ambient_buffer, check_size
+from .passes.base import SHADER_DEFINES, BufferSpec, Pass, PassResources
+from .passes.blur import BlurPass
+from .passes.final import FinalPass
+from .passes.forward import ForwardPass
+from .passes.gbuffer import GBufferPass
+from .passes.geometry import SceneGeometry
+from .passes.silhouette import SilhouettePass
 from .present import Presenter, fit_rect
-from .programs import ShaderError
-from .rays import sample_rays
-from .scene import Scene
+from .programs import ProgramCache
+from .scene.model import Scene
 from .settings import SSAOSettings
+from .techniques import TECHNIQUES, technique
 
-# What a buffer reads as when the pass that writes it is not active.
-NEUTRAL_VALUES = {"visibility": 1.0, "blurred_visibility": 1.0, "silhouette": 0.0}
-MAX_SIZE = 16384
-
-
-@dataclass(frozen=True)
-class FrameState:
-    """Everything a pass may read besides its input textures."""
-
-    scene: Scene
-    scene_version: int
-    camera: Camera
-    settings: SSAOSettings
-    size: tuple[int, int]
-    active_outputs: frozenset[str] = frozenset()
-    capture: Capture | None = None
-
-    @cached_property
-    def projection(self) -> np.ndarray:
-        if self.capture is not None:
-            return self.capture.projection
-        return self.camera.projection(self.size[0] / self.size[1])
-
-    @cached_property
-    def rays(self) -> np.ndarray:
-        if self.capture is not None and self.capture.rays is not None:
-            return np.asarray(self.capture.rays, dtype=np.float32)
-        s = self.settings
-        return sample_rays(s.ray_count, s.distribution, s.seed)
-
-
-@dataclass
-class PassTime:
-    name: str
-    ms: float
-
-
-@dataclass
-class FrameReport:
-    """Which passes ran (with wall times), which were reused, which were not needed."""
-
-    ran: list[PassTime] = field(default_factory=list)
-    reused: list[str] = field(default_factory=list)
-    skipped: dict[str, str] = field(default_factory=dict)
-
-    @property
-    def total_ms(self) -> float:
-        return sum(t.ms for t in self.ran)
-
-    def ms(self, name: str) -> float | None:
-        return next((t.ms for t in self.ran if t.name == name), None)
-
-    def summary(self) -> str:
-        parts = [f"{t.name} {t.ms:.2f} ms" for t in self.ran]
-        parts += [f"{name} (reused)" for name in self.reused]
-        text = "ran: " + (", ".join(parts) or "nothing")
-        if self.skipped:
-            text += "; not run: " + ", ".join(f"{k} ({v})" for k, v in self.skipped.items())
-        return text
-
-
-def check_size(size: tuple[int, int]) -> tuple[int, int]:
-    w, h = (int(v) for v in size)
-    if not (1 <= w <= MAX_SIZE and 1 <= h <= MAX_SIZE):
-        raise ValueError(f"image size must be between 1x1 and {MAX_SIZE}x{MAX_SIZE}, got {w}x{h}")
-    return w, h
+# The deferred graph in the order its passes run; the AO technique's pass runs after the
+# g-buffer (every technique's pass is made, the settings pick one).
+BEFORE_AO: tuple[type[Pass], ...] = (GBufferPass,)
+AFTER_AO: tuple[type[Pass], ...] = (BlurPass, SilhouettePass, FinalPass)
+# Passes that stand for a chain of the graph's (``replaces``) where that chain is all a
+# frame needs; they produce no buffer of their own in the graph.
+SHORTCUT_TYPES: tuple[type[Pass], ...] = (ForwardPass,)
 
 
 class Pipeline:
-    """Owns the passes, their textures and framebuffers; ``release()`` frees them all."""
+    """Owns the passes, their textures and framebuffers, every program (one cache), the
+    scene's vertex buffers and the presenter; ``release()`` frees them all."""
 
     def __init__(
         self,
@@ -110,19 +57,25 @@ class Pipeline:
         size: tuple[int, int] = (640, 480),
     ):
         self.ctx = ctx
+        self.programs = ProgramCache(ctx, SHADER_DEFINES)
+        self.geometry = SceneGeometry(ctx)
+        self.programs.on_release.append(self.geometry.forget)
+        self.resources = PassResources(ctx, self.programs, self.geometry)
         self.passes: dict[str, Pass] = {}
         self.textures: dict[str, moderngl.Texture] = {}
-        self._floor: FetchFloorPass | None = None  # made by the first time_fetch_floor()
+        self._instruments: dict[type[Pass], Pass] = {}  # passes outside the graph (bench)
         self._presenter: Presenter | None = None  # made on the first present()
+        ao_types = tuple(t.pass_type for t in TECHNIQUES.values())
         try:
-            for pass_type in PASS_TYPES + SHORTCUT_TYPES:
-                self.passes[pass_type.name] = pass_type(ctx)
-        except Exception:  # a shader that does not build: free the passes made so far
+            for pass_type in BEFORE_AO + ao_types + AFTER_AO + SHORTCUT_TYPES:
+                self.passes[pass_type.name] = pass_type(self.resources)
+        except Exception:  # a shader that does not build: free what was made so far
             self.release()
             raise
         self.shortcuts = [self.passes[t.name] for t in SHORTCUT_TYPES]
-        self.producers = {out: p for p in self.passes.values() if p not in self.shortcuts
-                          for out in p.outputs}
+        self._ao_passes = {name: self.passes[t.pass_type.name] for name, t in TECHNIQUES.items()}
+        self._graph_outputs = {out: p.outputs[out] for p in self.passes.values()
+                               if p not in self.shortcuts for out in p.outputs}
         self._scene = scene
         self._scene_version = 0
         self.camera = scene.camera
@@ -171,19 +124,41 @@ class Pipeline:
             active_outputs, self._capture,
         )
 
-    # --- planning ------------------------------------------------------------------
+    # --- the graph -----------------------------------------------------------------
+    @property
+    def ambient_pass(self) -> Pass:
+        """The pass of the settings' AO technique: it writes ``visibility``."""
+        return self._ao_passes[technique(self.settings.technique).name]
+
+    def producer(self, buffer: str) -> Pass:
+        """The pass that writes ``buffer`` in this frame's graph."""
+        if buffer in self.ambient_pass.outputs:
+            return self.ambient_pass
+        for p in self.passes.values():
+            if p not in self.shortcuts and p not in self._ao_passes.values() \
+                    and buffer in p.outputs:
+                return p
+        raise KeyError(f"unknown buffer {buffer!r}")
+
+    def _graph(self) -> list[Pass]:
+        """This frame's graph in running order: the AO passes of other techniques out."""
+        ambient = self.ambient_pass
+        return [p for p in self.passes.values() if p not in self.shortcuts
+                and (p not in self._ao_passes.values() or p is ambient)]
+
     def plan(self, outputs) -> tuple[list[Pass], dict[str, str]]:
         """The passes the requested outputs need, in pipeline order, and why the others
         do not run."""
         frame = self.frame_state()
-        unknown = set(outputs) - set(self.producers)
+        unknown = set(outputs) - set(self._graph_outputs)
         if unknown:
             raise KeyError(f"unknown buffer(s): {', '.join(sorted(unknown))}")
-        inactive = {n: r for n, p in self.passes.items() if (r := p.inactive_reason(frame))}
+        graph = self._graph()
+        inactive = {p.name: r for p in graph if (r := p.inactive_reason(frame))}
         needed: set[str] = set()
 
         def need(buffer: str, optional: bool) -> None:
-            producer = self.producers[buffer]
+            producer = self.producer(buffer)
             if producer.name in inactive:
                 if not optional and buffer not in NEUTRAL_VALUES:
                     raise RuntimeError(f"{buffer} needs {producer.name}: {inactive[producer.name]}")
@@ -198,22 +173,21 @@ class Pipeline:
 
         for buffer in outputs:
             need(buffer, True)
-        order = [p for p in self.passes.values() if p.name in needed]
-        skipped = {n: inactive.get(n, "not needed for this frame")
-                   for n in self.passes if n not in needed}
+        order = [p for p in graph if p.name in needed]
+        skipped = {p.name: inactive.get(p.name, "not needed for this frame")
+                   for p in graph + self.shortcuts if p.name not in needed}
         return order, skipped
 
     # --- running -------------------------------------------------------------------
-    def _texture(self, name: str) -> moderngl.Texture:
+    def _texture(self, name: str, spec: BufferSpec) -> moderngl.Texture:
         texture = self.textures.get(name)
         if texture is None:
-            spec = self.producers[name].outputs[name]
             if spec.depth:
                 texture = self.ctx.depth_texture(self._size)
             else:
                 texture = self.ctx.texture(self._size, spec.components, dtype=spec.dtype)
             # every pass reads texels exactly (texelFetch); filtering, where wanted, is
-            # written out in the shader so that it matches the CPU reference
+            # written out in the shader so that it matches the CPU twin
             texture.filter = (moderngl.NEAREST, moderngl.NEAREST)
             texture.repeat_x = texture.repeat_y = False
             self.textures[name] = texture
@@ -262,34 +236,41 @@ class Pipeline:
             names = [shortcut.name]
         return order
 
+    def run_pass(self, p: Pass, frame: FrameState, active) -> float:
+        """Run one pass on ``frame`` with its inputs bound (those in ``active``); returns
+        its wall time in ms, between two ``ctx.finish()``."""
+        if p.framebuffer is None:
+            p.bind_framebuffer({name: self._texture(name, spec)
+                                for name, spec in p.outputs.items()})
+        p.prepare(frame)
+        p.bind_inputs(self.textures, active)
+        self.ctx.viewport = (0, 0, *self._size)
+        self.ctx.finish()
+        start = time.perf_counter()
+        p.run(frame, self.textures)
+        self.ctx.finish()
+        return (time.perf_counter() - start) * 1e3
+
     def render(self, outputs=("final",), force: bool = False) -> FrameReport:
         """Bring the requested buffers up to date; ``force`` re-runs every needed pass."""
         order, skipped = self.plan(outputs)
         order = self._take_shortcuts(order, skipped, outputs, force)
         state = self.frame_state()
         for p in self.passes.values():
-            if p not in order and p.inactive_reason(state) is not None:
+            if p not in order and (p.inactive_reason(state) is not None
+                                   or p not in self._graph() + self.shortcuts):
                 self._release_pass_targets(p)
         active = frozenset(out for p in order for out in p.outputs)
         frame = self.frame_state(active)
-        report = FrameReport(skipped=skipped)
+        report = FrameReport(skipped=skipped, ambient_passes=self.ambient_passes())
         ran: set[str] = set()
         for p in order:
             stale = self._stale(p, frame, force)
-            if not (stale or any(self.producers[i].name in ran
+            if not (stale or any(self.producer(i).name in ran
                                  for i in p.inputs + p.optional_inputs if i in active)):
                 report.reused.append(p.name)
                 continue
-            if p.framebuffer is None:
-                p.bind_framebuffer({name: self._texture(name) for name in p.outputs})
-            p.prepare(frame)
-            p.bind_inputs(self.textures, active)
-            self.ctx.viewport = (0, 0, *self._size)
-            self.ctx.finish()
-            start = time.perf_counter()
-            p.run(frame, self.textures)
-            self.ctx.finish()
-            report.ran.append(PassTime(p.name, (time.perf_counter() - start) * 1e3))
+            report.ran.append(PassTime(p.name, self.run_pass(p, frame, active)))
             p.last_key = self._key(p, frame)
             ran.add(p.name)
             for q in self.passes.values():  # another writer of the same texture: now stale
@@ -300,13 +281,28 @@ class Pipeline:
         self.last_frame = frame
         return report
 
+    def ambient_passes(self) -> tuple[str, ...]:
+        """The passes whose time is the ambient term's cost: the AO pass, and its blur
+        when interleaved."""
+        names = (self.ambient_pass.name,)
+        if ambient_buffer(self.settings) == "blurred_visibility":
+            names += (self.passes[BlurPass.name].name,)
+        return names
+
+    def instrument(self, pass_type: type[Pass]) -> Pass:
+        """A pass outside the frame graph (the bench's fetch floor), made on first use from
+        this pipeline's resources, its targets allocated and released by this pipeline."""
+        if pass_type not in self._instruments:
+            self._instruments[pass_type] = pass_type(self.resources)
+        return self._instruments[pass_type]
+
     # --- reading back ----------------------------------------------------------------
     def ambient_buffer(self) -> str:
         """The buffer the final image is multiplied by: the blurred one when interleaved."""
-        return "blurred_visibility" if self.is_active("blurred_visibility") else "visibility"
+        return ambient_buffer(self.settings) if self.is_active("visibility") else "visibility"
 
     def is_active(self, buffer: str) -> bool:
-        return self.producers[buffer].inactive_reason(self.frame_state()) is None
+        return self.producer(buffer).inactive_reason(self.frame_state()) is None
 
     def read(self, name: str) -> np.ndarray:
         """A buffer as numpy, top row first (row r is window y = H - 1 - r).
@@ -321,7 +317,7 @@ class Pipeline:
         texture = self.textures.get(name)
         if texture is None:
             raise RuntimeError(f"buffer {name!r} has not been rendered")
-        spec = self.producers[name].outputs[name]
+        spec = self._graph_outputs[name]
         dtype = {"f1": np.uint8, "f4": np.float32, "i4": np.int32}[spec.dtype]
         data = np.frombuffer(texture.read(), dtype=dtype).reshape(h, w, spec.components)
         data = data[::-1]
@@ -345,7 +341,7 @@ class Pipeline:
         ``viewport`` is (x, y, w, h) in framebuffer pixels from the bottom-left; by default
         the largest rectangle of this pipeline's aspect ratio, centred. Returns it.
         """
-        if buffer not in self.producers:
+        if buffer not in self._graph_outputs:
             raise KeyError(f"unknown buffer {buffer!r}")
         rect = viewport or fit_rect(self._size, framebuffer.size)
         constant = None
@@ -354,7 +350,7 @@ class Pipeline:
         elif buffer not in self.textures:
             raise RuntimeError(f"buffer {buffer!r} has not been rendered")
         if self._presenter is None:
-            self._presenter = Presenter(self.ctx)
+            self._presenter = Presenter(self.ctx, self.programs)
         self._presenter.draw(
             framebuffer, buffer, self.textures, self._size, rect,
             near=self.camera.near, far=self.camera.far, constant=constant, **mapping,
@@ -363,51 +359,18 @@ class Pipeline:
 
     # --- shaders ---------------------------------------------------------------------
     def reload_shaders(self) -> dict[str, str]:
-        """Rebuild every pass's program from shaders/ on disk (after an edit). A pass whose
+        """Rebuild every program from shaders/ on disk (after an edit). A pass whose
         shader no longer builds keeps its last good program; returns {pass: compiler log}
-        for those, empty when all built. The next render re-runs every pass."""
-        failed = {}
-        for p in self.passes.values():
-            try:
-                p.reload()
-            except ShaderError as exc:
-                failed[p.name] = exc.log
-        if self._presenter is not None:
-            try:
-                self._presenter.reload()
-            except ShaderError as exc:
-                failed["present"] = exc.log
-        return failed
-
-    # --- benchmarking ----------------------------------------------------------------
-    def time_fetch_floor(self, repeat: int = 5) -> dict[str, list[float]]:
-        """Wall times (ms) of the SSAO pass and of its fetch floor (the same texel fetches
-        with no other work), interleaved on the current frame so both see the same
-        machine state. The first run of each is a warm-up and is not returned."""
-        self.render(("visibility",))
-        if not self.is_active("visibility"):
-            raise RuntimeError("the fetch floor is measured against an active SSAO pass")
-        if self._floor is None:
-            self._floor = FetchFloorPass(self.ctx)
-        floor, ssao = self._floor, self.passes["ssao"]
-        if floor.framebuffer is None:
-            self.textures["fetch_floor"] = self.ctx.texture(self._size, 1, dtype="f4")
-            floor.bind_framebuffer(self.textures)
-        z = self.read("position")[..., 2]
-        floor.typical_depth = float(np.median(-z[z != 0])) if (z != 0).any() else 1.0
-        times: dict[str, list[float]] = {ssao.name: [], floor.name: []}
-        for i in range(repeat + 1):
-            for p in (ssao, floor):
-                p.prepare(self.last_frame)
-                p.bind_inputs(self.textures, set(self.textures))
-                self.ctx.viewport = (0, 0, *self._size)
-                self.ctx.finish()
-                start = time.perf_counter()
-                p.run(self.last_frame, self.textures)
-                self.ctx.finish()
-                if i > 0:
-                    times[p.name].append((time.perf_counter() - start) * 1e3)
-        return times
+        for those (``present`` for the presenter), empty when all built. The next render
+        re-runs every pass."""
+        failed = self.programs.reload()
+        users = [*self.passes.values(), *self._instruments.values()]
+        out = {p.name: failed[p.shader] for p in users if p.shader in failed}
+        if self._presenter is not None and self._presenter.shader in failed:
+            out["present"] = failed[self._presenter.shader]
+        for p in users:
+            p.last_key = None
+        return out
 
     # --- releasing -------------------------------------------------------------------
     def _release_pass_targets(self, p: Pass, keep_shared: bool = True) -> None:
@@ -418,8 +381,8 @@ class Pipeline:
             # were this (deleted) one, GL would raise INVALID_OPERATION. Bind 0 first.
             self.ctx.detect_framebuffer(0).use()
         p.release_framebuffer()
-        shared = {n for q in self.passes.values() if q is not p for n in q.outputs} \
-            if keep_shared else set()
+        others = [q for q in [*self.passes.values(), *self._instruments.values()] if q is not p]
+        shared = {n for q in others for n in q.outputs} if keep_shared else set()
         for name in p.outputs:
             if name in shared:
                 continue
@@ -428,25 +391,19 @@ class Pipeline:
                 texture.release()
 
     def _release_targets(self) -> None:
-        for p in self.passes.values():
+        for p in [*self.passes.values(), *self._instruments.values()]:
             self._release_pass_targets(p, keep_shared=False)
-        if self._floor is not None:
-            if self._floor.framebuffer is not None:
-                self.ctx.detect_framebuffer(0).use()
-            self._floor.release_framebuffer()
-            texture = self.textures.pop("fetch_floor", None)
-            if texture is not None:
-                texture.release()
 
     def release(self) -> None:
         """Free every GL object this pipeline made (call with its context current)."""
         self._release_targets()
-        for p in self.passes.values():
+        for p in [*self.passes.values(), *self._instruments.values()]:
             p.release()
         self.passes.clear()
-        if self._floor is not None:
-            self._floor.release()
-            self._floor = None
+        self._instruments.clear()
         if self._presenter is not None:
             self._presenter.release()
             self._presenter = None
+        self.programs.release()
+        self.geometry.release()
+

@@ -1,7 +1,7 @@
 """The presenter: draws one pipeline buffer onto a framebuffer someone else owns (a Qt
 widget's), with a display mapping, through shaders/present.glsl.
 
-The mappings are those of ``inspector.display.to_rgb8`` (the PNG files): diffuse and final
+The mappings are those of ``inspector.results.pictures.to_rgb8`` (the PNG files): diffuse and final
 as they are, visibility and silhouette gray, normals remapped from [-1, 1], positions
 remapped by a per-channel range, depth turned into eye distance and through a colour map,
 material ids through a palette. Colour maps and palettes are plain arrays from the caller:
@@ -15,9 +15,8 @@ from collections.abc import Mapping
 import moderngl
 import numpy as np
 
-from .passes import SHADER_DEFINES
-from .programs import build_program
-from .scene import MAX_MATERIALS
+from .programs import ProgramCache, UniformDeclaration
+from .scene.model import MAX_MATERIALS
 
 # Display mappings; they reach present.glsl as defines (PRESENT_COLOR, ...).
 MODES = ("color", "gray", "normal", "position", "depth", "material", "constant")
@@ -33,13 +32,16 @@ MODE_OF_BUFFER = {
     "material": "material",
 }
 PRESENT_DEFINES = {f"PRESENT_{mode.upper()}": i for i, mode in enumerate(MODES)}
-# Pixels no surface covers, in the remapped buffers (inspector.display.BACKGROUND_RGB).
+# Pixels no surface covers, in the remapped buffers (inspector.results.pictures).
 DEFAULT_BACKGROUND = (24 / 255, 24 / 255, 28 / 255)
 # The grey round a picture that does not fill its framebuffer.
 DEFAULT_CLEAR = (0.16, 0.16, 0.17)
 
 _UNITS = {"value_buffer": 0, "id_buffer": 1, "position_buffer": 2, "color_table": 3,
           "palette": 4}
+_UNIFORMS = UniformDeclaration("present", frozenset(
+    (*_UNITS, "has_mask", "target", "buffer_size", "range_low", "range_high", "near", "far",
+     "background", "constant_value")))
 
 
 def _as_rgb_float(table: np.ndarray, what: str) -> np.ndarray:
@@ -92,48 +94,22 @@ class _TableTexture:
 
 
 class Presenter:
-    """Owns the present programs (one per display mapping, built on first use), their
-    (empty) vertex arrays and the colour tables."""
+    """Draws with present.glsl, one program per display mapping (from the pipeline's
+    program cache), and owns the colour tables."""
 
-    def __init__(self, ctx: moderngl.Context):
+    shader = "present.glsl"
+
+    def __init__(self, ctx: moderngl.Context, programs: ProgramCache):
         self.ctx = ctx
-        self.programs: dict[str, tuple[moderngl.Program, moderngl.VertexArray]] = {}
-        self.program, self.vao = self._use("color")  # a shader error shows at once
+        self.programs = programs
+        self.program = self._use("color")  # a shader error shows at once
         self._color_table = _TableTexture(ctx)
         self._palette = _TableTexture(ctx)
 
-    def _build(self, mode: str) -> tuple[moderngl.Program, moderngl.VertexArray]:
-        defines = {**SHADER_DEFINES, **PRESENT_DEFINES, "PRESENT_MODE": MODES.index(mode)}
-        program = build_program(self.ctx, "present.glsl", defines)
-        # Two sampler types must never share a unit, even when one is unused in a draw.
-        for name, unit in _UNITS.items():
-            if name in program:
-                program[name].value = unit
-        return program, self.ctx.vertex_array(program, [])
-
-    def _use(self, mode: str) -> tuple[moderngl.Program, moderngl.VertexArray]:
-        if mode not in self.programs:
-            self.programs[mode] = self._build(mode)
-        self.program, self.vao = self.programs[mode]
-        return self.program, self.vao
-
-    def reload(self) -> None:
-        """Rebuild the programs made so far from present.glsl on disk; on a ShaderError the
-        old ones stay."""
-        built = {mode: self._build(mode) for mode in self.programs}
-        self._release_programs()
-        self.programs = built
-        self.program, self.vao = built["color"]
-
-    def _release_programs(self) -> None:
-        for program, vao in self.programs.values():
-            vao.release()
-            program.release()
-        self.programs = {}
-
-    def _set(self, name: str, value) -> None:
-        if name in self.program:
-            self.program[name].value = value
+    def _use(self, mode: str) -> moderngl.Program:
+        defines = {**PRESENT_DEFINES, "PRESENT_MODE": MODES.index(mode)}
+        self.program = self.programs.get(self.shader, defines, _UNIFORMS)
+        return self.program
 
     def draw(
         self,
@@ -165,7 +141,7 @@ class Presenter:
             mode = MODE_OF_BUFFER[buffer]
         else:  # a buffer added since: one channel as gray, more as colour
             mode = "gray" if textures[buffer].components == 1 else "color"
-        self._use(mode)
+        program = self._use(mode)
         framebuffer.use()
         self.ctx.disable(moderngl.DEPTH_TEST | moderngl.BLEND | moderngl.CULL_FACE)
         self.ctx.scissor = None
@@ -196,19 +172,22 @@ class Presenter:
             lo, hi = value_range
             low = tuple(float(v) for v in np.broadcast_to(np.asarray(lo, dtype=float), 3))
             high = tuple(float(v) for v in np.broadcast_to(np.asarray(hi, dtype=float), 3))
-        self._set("has_mask", has_mask)
-        self._set("target", tuple(int(v) for v in rect))
-        self._set("buffer_size", tuple(int(v) for v in buffer_size))
-        self._set("range_low", low)
-        self._set("range_high", high)
-        self._set("near", float(near))
-        self._set("far", float(far))
-        self._set("background", tuple(float(v) for v in background))
-        self._set("constant_value", float(constant if constant is not None else 0.0))
+        _UNIFORMS.write(program, {
+            **_UNITS,  # two sampler types must never share a unit, even when one is unused
+            "has_mask": has_mask,
+            "target": tuple(int(v) for v in rect),
+            "buffer_size": tuple(int(v) for v in buffer_size),
+            "range_low": low,
+            "range_high": high,
+            "near": float(near),
+            "far": float(far),
+            "background": tuple(float(v) for v in background),
+            "constant_value": float(constant if constant is not None else 0.0),
+        })
         self.ctx.viewport = tuple(int(v) for v in rect)
-        self.vao.render(moderngl.TRIANGLES, vertices=3)
+        self.programs.screen_vertex_array(program).render(moderngl.TRIANGLES, vertices=3)
 
     def release(self) -> None:
+        """Free the colour tables (the programs belong to the cache)."""
         self._color_table.release()
         self._palette.release()
-        self._release_programs()

@@ -1,18 +1,28 @@
-"""Shader programs from shaders/*.glsl: one file per pass, stages selected by defines.
+"""Shader programs from shaders/*.glsl: one file per pass, stages selected by defines, and
+the one cache every program of a pipeline comes from.
 
 Each file starts with ``#version`` and holds ``#if defined VERTEX_SHADER ... #elif defined
 FRAGMENT_SHADER ... #endif``. Constants (MAX_RAYS, ...) come in as defines, so they are
 defined once, in Python. ``#include "file.glsl"`` is resolved recursively. Every piece
 gets a ``#line`` directive with its own source-string number, so a compiler message
 ``K:N(..)`` is turned back into ``file.glsl:N``.
+
+A program is named by its file and its defines (a variant: one per ray count, per light
+count, ...). ``ProgramCache`` builds each variant on first use, keeps the most recent ones
+of each file, checks them against the uniforms their pass declares (``UniformDeclaration``)
+and rebuilds them all when the files change.
 """
 
 from __future__ import annotations
 
 import re
+from collections import OrderedDict
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass
 from pathlib import Path
 
 import moderngl
+import numpy as np
 
 from .resources import shader_dir
 
@@ -92,3 +102,162 @@ def build_program(
         return ctx.program(**sources)
     except moderngl.Error as exc:
         raise ShaderError(name, _translate_log(str(exc), files)) from None
+
+
+_UNIFORM = re.compile(r"^\s*uniform\s+(?:(?:lowp|mediump|highp)\s+)?\w+\s+([^;]+);", re.M)
+
+
+def declared_uniforms(name: str) -> set[str]:
+    """The uniform names the file ``shaders/<name>`` (with its includes) declares, in any
+    branch of its preprocessor conditionals."""
+    source, _ = shader_source(name, "fragment_shader", {})
+    vertex, _ = shader_source(name, "vertex_shader", {})
+    names = set()
+    for text in _UNIFORM.findall(source + "\n" + vertex):
+        for part in text.split(","):
+            names.add(part.split("[")[0].strip())
+    return names
+
+
+class UniformError(KeyError):
+    """A pass set a uniform it does not declare (a typo on the Python side)."""
+
+
+@dataclass(frozen=True)
+class UniformDeclaration:
+    """The uniforms a pass sets, by name. A program is checked against them when it is
+    built: the shader file must declare every one (else a typo on either side would set
+    nothing, silently), and the pass must declare every uniform the program uses (else
+    one would never be set). A declared uniform the compiler removed from a variant (only
+    an undefined branch reads it) is skipped when set: it is known to be in the file."""
+
+    pass_name: str
+    names: frozenset[str] = frozenset()
+
+    def check(self, shader: str, program: moderngl.Program) -> None:
+        """Raise ShaderError unless the file declares every uniform the pass sets and the
+        pass declares every uniform the program uses."""
+        problems = []
+        for name in sorted(self.names - declared_uniforms(shader)):
+            problems.append(f"the {self.pass_name} pass sets uniform '{name}', which "
+                            f"{shader} does not declare")
+        active = {n for n in program if isinstance(program[n], moderngl.Uniform)}
+        for name in sorted(active - self.names):
+            problems.append(f"{shader} uses uniform '{name}', which the {self.pass_name} "
+                            "pass does not declare (and so never sets)")
+        if problems:
+            raise ShaderError(shader, "\n".join(f"{shader}: {p}" for p in problems))
+
+    def write(self, program: moderngl.Program, values: Mapping[str, object]) -> None:
+        """Set uniforms; an undeclared name raises UniformError, a declared one the
+        compiler removed is skipped. Arrays are written from numpy (only the elements the
+        compiler kept: a loop with a defined bound may shorten an array)."""
+        for name, value in values.items():
+            if name not in self.names:
+                raise UniformError(f"the {self.pass_name} pass sets uniform '{name}', which "
+                                   "it does not declare")
+            if name not in program:
+                continue  # declared in the file (checked), compiled away in this variant
+            uniform = program[name]
+            if isinstance(value, np.ndarray):
+                if value.ndim == 2 and value.shape[1] == uniform.dimension:
+                    value = value[: uniform.array_length]
+                uniform.write(np.ascontiguousarray(value).tobytes())
+            else:
+                uniform.value = value
+
+
+def _key(shader: str, defines: Mapping[str, object]) -> tuple:
+    return (shader, tuple(sorted(defines.items())))
+
+
+class ProgramCache:
+    """Every program of one pipeline, by shader file and defines.
+
+    A variant is built on first use (its ``UniformDeclaration`` checked) and kept while it
+    is among the ``capacity`` most recently used variants of its file; each program's empty
+    vertex array (for the screen passes' one triangle) is made with it. Callbacks in
+    ``on_release`` hear of every program about to be released (a scene's vertex arrays are
+    bound to programs). ``base_defines`` reach every program.
+    """
+
+    capacity = 8
+
+    def __init__(self, ctx: moderngl.Context, base_defines: Mapping[str, object]):
+        self.ctx = ctx
+        self.base_defines = dict(base_defines)
+        self._programs: dict[str, OrderedDict[tuple, moderngl.Program]] = {}
+        self._declarations: dict[tuple, UniformDeclaration | None] = {}
+        self._screen_arrays: dict[int, moderngl.VertexArray] = {}
+        self.on_release: list[Callable[[moderngl.Program], None]] = []
+
+    def get(self, shader: str, defines: Mapping[str, object] | None = None,
+            uniforms: UniformDeclaration | None = None) -> moderngl.Program:
+        defines = {**self.base_defines, **(defines or {})}
+        key = _key(shader, defines)
+        variants = self._programs.setdefault(shader, OrderedDict())
+        if key in variants:
+            variants.move_to_end(key)
+            return variants[key]
+        program = self._build(shader, defines, uniforms)
+        variants[key] = program
+        self._declarations[key] = uniforms
+        while len(variants) > self.capacity:
+            old_key, old = variants.popitem(last=False)
+            self._declarations.pop(old_key, None)
+            self._release(old)
+        return program
+
+    def screen_vertex_array(self, program: moderngl.Program) -> moderngl.VertexArray:
+        """The program's vertex array with no buffers (a screen pass draws 3 vertices)."""
+        vao = self._screen_arrays.get(id(program))
+        if vao is None:
+            vao = self._screen_arrays[id(program)] = self.ctx.vertex_array(program, [])
+        return vao
+
+    def _build(self, shader: str, defines: Mapping[str, object],
+               uniforms: UniformDeclaration | None) -> moderngl.Program:
+        program = build_program(self.ctx, shader, defines)
+        if uniforms is not None:
+            try:
+                uniforms.check(shader, program)
+            except ShaderError:
+                program.release()
+                raise
+        return program
+
+    def reload(self) -> dict[str, str]:
+        """Rebuild every cached variant from the files on disk. A file whose variants do
+        not all build keeps its old ones; returns {shader file: log} of those."""
+        failed = {}
+        for shader, variants in self._programs.items():
+            built: OrderedDict[tuple, moderngl.Program] = OrderedDict()
+            try:
+                for key in variants:
+                    built[key] = self._build(shader, dict(key[1]), self._declarations.get(key))
+            except BaseException as exc:  # a file half written by an editor: OSError
+                for program in built.values():
+                    program.release()
+                if not isinstance(exc, ShaderError):
+                    raise
+                failed[shader] = exc.log
+                continue
+            for old in variants.values():
+                self._release(old)
+            self._programs[shader] = built
+        return failed
+
+    def _release(self, program: moderngl.Program) -> None:
+        for callback in self.on_release:
+            callback(program)
+        vao = self._screen_arrays.pop(id(program), None)
+        if vao is not None:
+            vao.release()
+        program.release()
+
+    def release(self) -> None:
+        for variants in self._programs.values():
+            for program in variants.values():
+                self._release(program)
+        self._programs.clear()
+        self._declarations.clear()

@@ -10,9 +10,12 @@ from .rays import DEFAULT_RAY_COUNT, DISTRIBUTIONS, MAX_RAYS
 
 @dataclass(frozen=True)
 class SSAOSettings:
-    """``radius`` is in eye-space (scene) units; ``enabled`` is the `s` key's toggle."""
+    """``radius`` is in eye-space (scene) units; ``enabled`` is the `s` key's toggle.
+    ``technique`` names the AO technique (gl/techniques.py, which checks the name); the
+    ray fields are the hemisphere technique's."""
 
     enabled: bool = True
+    technique: str = "hemisphere"
     radius: float = 0.1
     ray_count: int = DEFAULT_RAY_COUNT
     # on the accuracy-per-millisecond Pareto front at the default 64 rays (README, bench)
@@ -32,6 +35,8 @@ class SSAOSettings:
             raise ValueError(f"radius must be a finite number, got {self.radius!r}")
         if self.radius <= 0:
             raise ValueError(f"radius must be positive, got {self.radius!r}")
+        if not isinstance(self.technique, str):
+            raise ValueError(f"technique must be a name, got {self.technique!r}")
         if self.distribution not in DISTRIBUTIONS:
             raise ValueError(
                 f"unknown ray distribution {self.distribution!r} "

@@ -7,6 +7,11 @@ released when Qt is about to destroy the context (the widget is reparented or cl
 the context current. This module issues no GL calls of its own and holds no shader: it
 asks the pipeline to render and to present.
 
+It is the one view that holds GL: it renders the state (models/state.py), publishes each
+frame to the frame feed (models/feed.py), brings the buffers the feed's subscribers ask
+for, answers the feed's measurement requests (a sweep's settings) in its context, and
+reports shader reloads to the shader status. Its marker overlay subscribes to the probe.
+
 Mouse: left drag orbits, right or middle drag (or shift + left) pans, the wheel zooms, a
 left click selects a pixel; the arrow keys move the selection by one pixel.
 """
@@ -26,14 +31,20 @@ from PySide6.QtGui import QColor, QPainter, QPen
 from PySide6.QtOpenGLWidgets import QOpenGLWidget
 from PySide6.QtWidgets import QWidget
 
-from gl.pipeline import NEUTRAL_VALUES, Pipeline
+from gl.frame import NEUTRAL_VALUES
+from gl.pipeline import Pipeline
 from gl.present import fit_rect
 from gl.programs import ShaderError
-from gl.scene import MAX_MATERIALS
+from gl.scene.model import MAX_MATERIALS
 
-from .display import depth_lut, material_palette, value_range
-from .frame import Frame
-from .state import InspectorState
+from .models.feed import FrameFeed, Measurement
+from .models.probe import PixelProbe
+from .models.shader_watch import ShaderStatus
+from .models.state import InspectorState
+from .models.subscriptions import Subscriptions
+from .results.frame import Frame
+from .results.pictures import depth_lut, material_palette, value_range
+from .results.probe import Probe
 
 log = logging.getLogger(__name__)
 
@@ -65,15 +76,32 @@ def collect_garbage(ctx: moderngl.Context) -> int:
 
 class MarkerOverlay(QWidget):
     """Sample markers and the selection cross, painted over the GL picture by QPainter
-    (a child widget, so no GL state is shared with the pipeline)."""
+    (a child widget, so no GL state is shared with the pipeline). It subscribes to the
+    probe (the markers) and the state (the selection)."""
 
-    def __init__(self, viewport: Viewport):
+    def __init__(self, viewport: Viewport, state: InspectorState, probe: PixelProbe):
         super().__init__(viewport)
         self.viewport = viewport
+        self.state = state
         self.setAttribute(Qt.WidgetAttribute.WA_TransparentForMouseEvents)
         self.setAttribute(Qt.WidgetAttribute.WA_NoSystemBackground)
         self.markers: list[tuple[int, int, str]] = []  # (col, row, kind)
         self.selection: tuple[int, int] | None = None
+        self.subscriptions = Subscriptions()
+        self.subscriptions.connect(probe.probed, self._on_probed)
+        self.subscriptions.connect(state.selection_changed, self._on_selection_changed)
+
+    def _on_probed(self, probe: Probe | None) -> None:
+        if probe is None:
+            self.set_markers([], self.state.selected_pixel)
+            return
+        i = probe.inspection
+        self.set_markers([(int(c), int(r), str(k)) for (c, r), k
+                          in zip(i.texel, probe.kinds, strict=True) if c >= 0], probe.pixel)
+
+    def _on_selection_changed(self) -> None:
+        selected = self.state.selected_pixel
+        self.set_markers(self.markers if selected is not None else [], selected)
 
     def set_markers(self, markers: Iterable[tuple[int, int, str]],
                     selection: tuple[int, int] | None) -> None:
@@ -114,17 +142,17 @@ class MarkerOverlay(QWidget):
 class Viewport(QOpenGLWidget):
     """Renders the state's scene with the pipeline and shows ``state.buffer``."""
 
-    frame_rendered = Signal(object)  # Frame, sent after the paint, outside paintGL
     gl_failed = Signal(str)
     hovered = Signal(object)  # (col, row) under the cursor, or None
-    shaders_reloaded = Signal(object)  # {pass name: compiler log}; empty: every one built
 
-    def __init__(self, state: InspectorState, parent: QWidget | None = None):
+    def __init__(self, state: InspectorState, feed: FrameFeed, probe: PixelProbe,
+                 shaders: ShaderStatus, parent: QWidget | None = None):
         super().__init__(parent)
         self.state = state
+        self.feed = feed
+        self.shaders = shaders
         self.ctx: moderngl.Context | None = None
         self.pipeline: Pipeline | None = None
-        self.render_size: tuple[int, int] | None = None  # None: the widget's own size
         self.display_rect: tuple[int, int, int, int] | None = None  # framebuffer px, GL
         self.framebuffer_size: tuple[int, int] = (1, 1)
         self.frame: Frame | None = None
@@ -132,10 +160,6 @@ class Viewport(QOpenGLWidget):
         self.render_error: str | None = None  # the last frame's failure, if it failed
         self.paint_count = 0
         self.gl_errors: list[str] = []
-        self.shader_reloads = 0
-        self.shader_failures: dict[str, str] = {}  # of the last reload
-        self.released_pipelines: list[Pipeline] = []  # for tests: what release freed
-        self._wanted: dict[str, frozenset[str]] = {}
         self._version = 0
         self._cache: dict[str, np.ndarray] = {}
         self._ranges: dict[tuple, object] = {}
@@ -145,35 +169,30 @@ class Viewport(QOpenGLWidget):
         self._last: QPointF | None = None
         self._dragged = False
         self._announce_pending = False
-        self.overlay = MarkerOverlay(self)
+        self.overlay = MarkerOverlay(self, state, probe)
         self.setFocusPolicy(Qt.FocusPolicy.StrongFocus)
         self.setMouseTracking(True)
         self.setMinimumSize(160, 120)
+        self.subscriptions = Subscriptions()
         for signal in (state.scene_changed, state.camera_changed, state.settings_changed,
-                       state.buffer_changed):
-            signal.connect(self.update)
-        state.selection_changed.connect(self._on_selection_changed)
+                       state.buffer_changed, state.render_size_changed):
+            self.subscriptions.connect(signal, self.update)
+        self.subscriptions.connect(feed.wants_changed, self._on_wants_changed)
+        self.subscriptions.connect(feed.measure_requested, self.measure)
 
     # --- what to render -------------------------------------------------------------------
-    def want(self, key: str, buffers: Iterable[str], repaint: bool = True) -> None:
-        """Ask every frame to bring ``buffers`` up to date too (a dock that reads them);
-        an empty list withdraws the request. ``repaint``: render a frame for it now."""
-        buffers = frozenset(buffers)
-        if buffers:
-            self._wanted[key] = buffers
-        else:
-            self._wanted.pop(key, None)
+    @property
+    def render_size(self) -> tuple[int, int] | None:
+        """The state's fixed render size (shown scaled to fit); None: the widget's size."""
+        return self.state.render_size
+
+    def _on_wants_changed(self, repaint: bool) -> None:
         if repaint:
             self.update()
 
-    def set_render_size(self, size: tuple[int, int] | None) -> None:
-        """Render at a fixed (width, height), shown scaled to fit; None: the widget's size."""
-        self.render_size = None if size is None else (int(size[0]), int(size[1]))
-        self.update()
-
     def outputs(self) -> tuple[str, ...]:
         shown = self.state.buffer
-        wanted = {shown}.union(*self._wanted.values())
+        wanted = {shown} | self.feed.wanted()
         if shown in ("normal", "position", "depth"):
             wanted.add("position")  # the foreground mask and the value range
         return tuple(sorted(wanted))
@@ -222,7 +241,6 @@ class Viewport(QOpenGLWidget):
         try:
             if self.pipeline is not None:
                 self.pipeline.release()
-                self.released_pipelines.append(self.pipeline)
             if self.ctx is not None:
                 collect_garbage(self.ctx)
         finally:
@@ -234,12 +252,15 @@ class Viewport(QOpenGLWidget):
             self.doneCurrent()
 
     def release_gl(self) -> None:
-        """Release the pipeline now (before closing); safe to call twice."""
+        """Release the pipeline now (before closing) and stop listening to the models;
+        safe to call twice."""
         self._release_gl()
+        self.subscriptions.disconnect_all()
+        self.overlay.subscriptions.disconnect_all()
 
     def reload_shaders(self) -> dict[str, str] | None:
         """Rebuild the pipeline's programs from the shader files, with the context current,
-        and paint again. Returns (and sends with ``shaders_reloaded``) {pass name: compiler
+        and paint again. Returns (and reports to the shader status) {pass name: compiler
         log} of the passes that keep their last good program; None with no pipeline yet
         (one made later reads the files anyway)."""
         if self.ctx is None:
@@ -261,13 +282,11 @@ class Viewport(QOpenGLWidget):
         if error != "GL_NO_ERROR":
             self.gl_errors.append(error)
             log.error("viewport: %s after reloading the shaders", error)
-        self.shader_reloads += 1
-        self.shader_failures = dict(failures)
         for name, text in failures.items():
             log.warning("viewport: %s keeps its last good program:\n%s", name, text)
         self.update()  # every pass runs again in the next frame
-        self.shaders_reloaded.emit(self.shader_failures)
-        return self.shader_failures
+        self.shaders.set_failures(failures)
+        return dict(failures)
 
     # --- painting -------------------------------------------------------------------------
     def _target_size(self, framebuffer_size: tuple[int, int]) -> tuple[int, int]:
@@ -314,8 +333,8 @@ class Viewport(QOpenGLWidget):
             settings=state.settings, projection=last.projection, rays=last.rays,
             report=report, frame_ms=(time.perf_counter() - start) * 1e3,
             available=available, ssao_active=pipeline.is_active("visibility"),
-            _read=self._read_buffer, _is_current=lambda: self._version == version,
-            _cache=self._cache,
+            reader=self._read_buffer, still_current=lambda: self._version == version,
+            read_buffers=self._cache,
         )
         if not self._announce_pending:
             self._announce_pending = True
@@ -354,30 +373,34 @@ class Viewport(QOpenGLWidget):
             self.update()  # the frame on screen is no longer the latest
         return data
 
-    def render_setting(self, settings, repeat: int = 1):
-        """Render the state's scene and camera with other SSAO ``settings`` (a step of the
-        accuracy dock's sweep), outside a paint: one untimed run (it may compile a
-        program), then ``repeat`` forced runs. Returns (their FrameReports, the ambient
-        buffer of the last: blurred when interleaved). The state is untouched: the next
-        paint renders its own settings again (the passes' keys differ, so they re-run)."""
+    def measure(self, measurement: Measurement) -> None:
+        """Answer the feed's request: render the state's scene and camera with other SSAO
+        settings (a step of the accuracy dock's sweep), outside a paint: one untimed run
+        (it may compile a program), then ``repeat`` forced runs; their reports and the
+        ambient buffer of the last (blurred when interleaved) go into ``measurement``. The
+        state is untouched: the next paint renders its own settings again (the passes'
+        keys differ, so they re-run)."""
         if self.pipeline is None:
-            raise RuntimeError(self.failure or "the viewport has no GL context yet")
+            measurement.error = self.failure or "the viewport has no GL context yet"
+            return
         pipeline = self.pipeline
         self.makeCurrent()
         try:
             self._render(())  # scene, camera and size of the state
-            pipeline.settings = settings
+            pipeline.settings = measurement.settings
             ambient = pipeline.ambient_buffer()
             pipeline.render((ambient,), force=True)
-            reports = [pipeline.render((ambient,), force=True) for _ in range(max(1, repeat))]
-            data = pipeline.read(ambient)
+            measurement.reports = [pipeline.render((ambient,), force=True)
+                                   for _ in range(measurement.repeat)]
+            measurement.visibility = pipeline.read(ambient)
+        except Exception as exc:  # a shader that fails to build, a lost context
+            measurement.error = f"{type(exc).__name__}: {exc}"
         finally:
             pipeline.settings = self.state.settings
             self._version += 1  # the textures hold the sweep's setting: no frame reads them
             self._cache = {}
             self.doneCurrent()
         self.update()
-        return reports, data
 
     def _render_failed(self, exc: Exception) -> None:
         message = f"rendering failed: {type(exc).__name__}: {str(exc).strip().splitlines()[0]}" \
@@ -423,7 +446,7 @@ class Viewport(QOpenGLWidget):
     def _announce(self) -> None:
         self._announce_pending = False
         if self.frame is not None:
-            self.frame_rendered.emit(self.frame)
+            self.feed.publish(self.frame)
 
     def resizeEvent(self, event) -> None:  # noqa: N802 (Qt's name)
         super().resizeEvent(event)
@@ -524,6 +547,3 @@ class Viewport(QOpenGLWidget):
             return
         super().keyPressEvent(event)
 
-    def _on_selection_changed(self) -> None:
-        self.overlay.set_markers(self.overlay.markers if self.state.selected_pixel else [],
-                                 self.state.selected_pixel)

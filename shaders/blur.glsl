@@ -3,7 +3,7 @@
 // holds one pixel of each ray rotation (offsets -2..1), counting only neighbours on the
 // same surface: eye depth within `depth_tolerance` and normals within about 37 degrees.
 // Two fetches a tap: the normal buffer's w holds the eye z (shaders/gbuffer.glsl).
-// gl/reference.py (depth_aware_blur) is the same in numpy.
+// gl/twin/blur.py is the same in numpy.
 
 #if defined VERTEX_SHADER
 

@@ -38,7 +38,7 @@ def ctx(_gl_context):
 
 @pytest.fixture(scope="session")
 def default_scene():
-    from gl.scene import load_scene
+    from gl.scene.loading import load_scene
 
     return load_scene()
 
@@ -69,7 +69,8 @@ def agreement(a: np.ndarray, b: np.ndarray, tol: float = 1e-3) -> float:
     return float(np.mean(np.abs(a - b) <= tol))
 
 
-CREATORS = ("texture", "depth_texture", "framebuffer", "buffer", "program", "vertex_array")
+CREATORS = ("texture", "depth_texture", "depth_renderbuffer", "framebuffer", "buffer", "program",
+            "vertex_array")
 
 
 @pytest.fixture

@@ -25,7 +25,7 @@ def pytest_configure(config):
 
 @pytest.fixture
 def settings_file(tmp_path, monkeypatch):
-    from inspector.app import SETTINGS_ENV
+    from inspector.app.window import SETTINGS_ENV
 
     path = tmp_path / "settings" / "inspector.ini"
     monkeypatch.setenv(SETTINGS_ENV, str(path))
@@ -43,7 +43,7 @@ def gui(qapp, settings_file):
 @pytest.fixture
 def make_window(gui, qtbot, default_scene):
     """Open main windows; each is closed (releasing its GL objects) after the test."""
-    from inspector.app import MainWindow
+    from inspector.app.window import MainWindow
 
     made = []
 

@@ -12,17 +12,10 @@ import numpy as np
 import pytest
 from PIL import Image
 
-from inspector.bench import (
-    CSV_FIELDS,
-    RECORD_FIELDS,
-    BenchConfig,
-    pareto_front,
-    run_bench,
-    write_csv,
-    write_json,
-    write_plot,
-)
-from inspector.cli import main
+from inspector.commands.bench import BenchConfig, run_bench
+from inspector.main import main
+from inspector.results.bench_files import write_csv, write_json, write_plot
+from inspector.results.records import CSV_FIELDS, RECORD_FIELDS, pareto_front
 
 from .conftest import ROOT
 
@@ -88,7 +81,7 @@ def test_bench_json_csv_and_plot_hold_every_field(ctx, default_scene, tmp_path):
 def test_no_reference_only_times(ctx, default_scene, tmp_path):
     config = BenchConfig(**{**TINY, "distributions": ("hammersley",), "references": False})
     result = run_bench(ctx, default_scene, config)
-    assert result["references"] is None
+    assert result.references is None
     write_json(result, tmp_path / "t.json")
     for r in json.loads((tmp_path / "t.json").read_text())["records"]:
         assert r["ssao_ms"] > 0
@@ -163,25 +156,29 @@ def test_bad_input_is_one_line_and_exit_2(argv, message, tmp_path, capsys):
 def test_bench_sets_interleaved_records_beside_plain_ones(ctx, default_scene):
     config = BenchConfig(**{**TINY, "size": (96, 64), "rays": (8,),
                             "distributions": ("hammersley",), "interleave": (False, True)})
-    plain, interleaved = run_bench(ctx, default_scene, config)["records"]
-    assert (plain["interleave"], interleaved["interleave"]) == (False, True)
-    assert plain["blur_ms"] == 0 and interleaved["blur_ms"] > 0
+    plain, interleaved = run_bench(ctx, default_scene, config).records
+    assert (plain.interleave, interleaved.interleave) == (False, True)
+    assert plain.blur_ms == 0 and interleaved.blur_ms > 0
     # the cost of the ambient term includes the blur; the floor ratio is the pass's alone
-    assert interleaved["ssao_ms"] > interleaved["blur_ms"]
+    assert interleaved.ssao_ms > interleaved.blur_ms
     for r in (plain, interleaved):
-        assert r["floor_ms"] > 0 and r["pass_ms"] > 0
-        assert r["floor_ratio"] == pytest.approx(r["pass_ms"] / r["floor_ms"])
+        assert r.floor_ms > 0 and r.pass_ms > 0
+        assert r.floor_ratio == pytest.approx(r.pass_ms / r.floor_ms)
     # the blurred, interleaved result is a different estimate from the plain one
-    assert interleaved["rmse_converged"] != plain["rmse_converged"]
+    assert interleaved.rmse("converged") != plain.rmse("converged")
 
 
 def test_anchor_lines_set_the_published_figure_beside_the_run():
-    from inspector.bench import anchor_lines
+    from dataclasses import replace
 
-    result = {"size": [1920, 1080], "machine": {"gl_renderer": "NVIDIA H100"},
-              "records": [{"distribution": "fibonacci", "rays": 18, "interleave": False,
-                           "ssao_ms": 0.25}]}
+    from inspector.commands.bench import anchor_lines
+    from inspector.results.records import BenchRecord, BenchResult
+
+    record = BenchRecord(rays=18, distribution="fibonacci", radius=0.1, ssao_ms=0.25)
+    result = BenchResult(machine={"gl_renderer": "NVIDIA H100"}, scene={}, size=(1920, 1080),
+                         config={}, covered_pixels=0, references=None, records=[record],
+                         without_ssao={})
     lines = anchor_lines(result)
     assert len(lines) == 2  # RTX 2060 and Iris Xe publish 1080p figures
     assert "0.25 ms on NVIDIA H100" in lines[0] and "0.56 ms on NVIDIA RTX 2060" in lines[0]
-    assert anchor_lines({**result, "size": [640, 480]}) == []
+    assert anchor_lines(replace(result, size=(640, 480))) == []

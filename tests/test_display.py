@@ -4,7 +4,7 @@ import numpy as np
 import pyqtgraph as pg
 import pytest
 
-from inspector.display import BACKGROUND_RGB, ERROR_COLORMAP, error_rgb8
+from inspector.results.pictures import BACKGROUND_RGB, ERROR_COLORMAP, error_rgb8
 
 
 def map_colors(*positions):

@@ -5,9 +5,9 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from gl.reference import inspect_pixel, ssao_reference
-from gl.scene import parse_scene, scene_for_mesh
+from gl.scene.loading import parse_scene, scene_for_mesh
 from gl.settings import SSAOSettings
+from gl.twin.hemisphere import hemisphere_visibility, inspect_pixel
 
 from .conftest import MESHES, agreement
 
@@ -16,8 +16,8 @@ pytestmark = pytest.mark.gl
 
 def cpu_visibility(pipeline):
     s, frame = pipeline.settings, pipeline.last_frame
-    return ssao_reference(pipeline.read("position"), pipeline.read("normal"), frame.projection,
-                          frame.rays, s.radius, s.cosine, s.interpolate)
+    return hemisphere_visibility(pipeline.read("position"), pipeline.read("normal"),
+                                 frame.projection, frame.rays, s.radius, s.cosine, s.interpolate)
 
 
 @pytest.mark.parametrize("scene_name", ["default", "bunny"])

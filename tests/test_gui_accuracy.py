@@ -1,5 +1,5 @@
 """The window's accuracy against cost: references computed in a worker thread from the
-frame on screen, the error maps and the current setting's error (checked against gl.truth
+frame on screen, the error maps and the current setting's error (checked against gl.references
 and numpy on the same buffers), staleness, cancelling, a sweep through the viewport, a
 bench file, and the pixel inspector's reference values."""
 
@@ -10,9 +10,9 @@ import math
 import numpy as np
 import pytest
 
-from gl.truth import converged_visibility, error_stats, raytraced_visibility
-from inspector.accuracy import ssao_ms
-from inspector.display import ERROR_BUFFERS, error_rgb8
+from gl.references import error_stats, raytraced_visibility
+from gl.twin.hemisphere import converged_visibility
+from inspector.results.pictures import ERROR_BUFFERS, error_rgb8
 
 from .gui_fixtures import read_buffers, wait_for_frame
 from .test_gui_inspector import wait_probe
@@ -44,7 +44,7 @@ def compute(qtbot, window, converged_rays=CONVERGED_RAYS, truth_rays=TRUTH_RAYS)
 
 
 def references_in_test(window, converged_rays=CONVERGED_RAYS, truth_rays=TRUTH_RAYS):
-    """Both references computed here, with gl.truth, from the viewport's buffers."""
+    """Both references computed here, with gl.references, from the viewport's buffers."""
     data = read_buffers(window, ("position", "normal", "visibility"))
     s, frame = window.state.settings, window.viewport.frame
     converged = converged_visibility(data["position"], data["normal"], frame.projection,
@@ -58,7 +58,7 @@ def references_in_test(window, converged_rays=CONVERGED_RAYS, truth_rays=TRUTH_R
 
 def record_frames(window):
     frames = []
-    window.viewport.frame_rendered.connect(frames.append)
+    window.feed.frame_changed.connect(frames.append)
     return frames
 
 
@@ -66,9 +66,9 @@ def marked_ms(frames, current):
     """The SSAO time the marker should stand at: that of the announced frame that ran the
     pass for the current setting (the viewport announces only the latest of two quick
     paints: when that one ran nothing, the model timed the setting itself)."""
-    ran = [f for f in frames if f.settings == current.settings and f.report.ms("ssao")]
+    ran = [f for f in frames if f.settings == current.settings and f.report.ms("hemisphere")]
     if current.ms_source == "frame":
-        return ssao_ms(ran[-1].report)
+        return ran[-1].report.ambient_ms
     assert current.ms_source == "measured"
     assert not any(f.version == current.frame_version for f in ran)
     return current.ssao_ms
@@ -236,14 +236,14 @@ def test_a_short_sweep_measures_each_setting_and_restores_the_users(qtbot, make_
     qtbot.waitUntil(lambda: not model.sweep.busy, timeout=60000)
 
     assert model.sweep.stopped is None
-    records = model.curves["records"]
-    assert [(r["rays"], r["distribution"], r["interleave"]) for r in records] == \
+    records = model.curves.records
+    assert [(r.rays, r.distribution, r.interleave) for r in records] == \
         [(4, "fibonacci", False), (16, "fibonacci", False)]
     for r in records:
-        assert r["ssao_ms"] > 0 and len(r["ssao_ms_runs"]) == 1
-        assert (r["radius"], r["cosine"], r["seed"]) == (before.radius, before.cosine, 3)
-        assert isinstance(r["pareto_converged"], bool)
-    assert records[1]["rmse_converged"] < records[0]["rmse_converged"]
+        assert r.ssao_ms > 0 and len(r.ssao_ms_runs) == 1
+        assert (r.radius, r.cosine, r.seed) == (before.radius, before.cosine, 3)
+        assert isinstance(r.pareto["converged"], bool)
+    assert records[1].rmse("converged") < records[0].rmse("converged")
     assert dock.pictured_curves is model.curves
     # the user's setting, exactly, in the state and on screen
     assert window.state.settings == before
@@ -257,8 +257,8 @@ def test_a_short_sweep_measures_each_setting_and_restores_the_users(qtbot, make_
     window.state.update_settings(ray_count=4, distribution="fibonacci")
     wait_for_frame(qtbot, window)
     visibility = read_buffers(window, ("visibility",))["visibility"]
-    assert error_stats(visibility, refs.converged, refs.mask).rmse == records[0]["rmse_converged"]
-    assert error_stats(visibility, refs.raytraced, refs.mask).rmse == records[0]["rmse_raytraced"]
+    assert error_stats(visibility, refs.converged, refs.mask).rmse == records[0].rmse("converged")
+    assert error_stats(visibility, refs.raytraced, refs.mask).rmse == records[0].rmse("raytraced")
 
 
 def test_the_sweep_needs_current_references(qtbot, make_window):
@@ -279,10 +279,10 @@ def test_a_bench_file_gives_the_curves(qtbot, make_window, tmp_path):
     path.write_text(json.dumps({"size": [320, 240], "scene": {"name": "default"},
                                 "records": records}))
     assert dock.load_file(path)
-    loaded = model.curves["records"]
-    assert [{k: r[k] for k in records[0]} for r in loaded] == records
+    loaded = model.curves.records
+    assert [{k: r.to_json()[k] for k in records[0]} for r in loaded] == records
     # a file without the front gets it computed: uniform is beaten at both ray counts
-    assert [r["pareto_converged"] for r in loaded] == [False, False, True, True]
+    assert [r.pareto["converged"] for r in loaded] == [False, False, True, True]
     assert dock.pictured_curves is model.curves
     assert "320×240" in dock.source.text() and "differs from the render size" in \
         dock.source.text()
@@ -291,7 +291,7 @@ def test_a_bench_file_gives_the_curves(qtbot, make_window, tmp_path):
     bad.write_text("{\"records\": []}")
     assert not dock.load_file(bad)
     assert "no 'records'" in dock.source.text()
-    assert model.curves["records"] is loaded  # the last good curves stay
+    assert model.curves.records is loaded  # the last good curves stay
 
 
 def test_the_pixel_inspector_shows_the_pixels_reference_values(qtbot, make_window, tmp_path):

@@ -7,7 +7,8 @@ import re
 import pytest
 from PySide6.QtCore import QEvent, QObject
 
-from inspector.app import STATUS_INTERVAL_MS, WINDOW_SIZE, StatusText, initial_window_size
+from inspector.app.status import StatusText
+from inspector.app.window import STATUS_INTERVAL_MS, WINDOW_SIZE, initial_window_size
 
 from .gui_fixtures import wait_for_frame
 
@@ -51,7 +52,7 @@ def test_a_frame_is_one_window_composite(qtbot, make_window, gui, what):
     gui.installEventFilter(updates)
     gui.installEventFilter(layouts)
     counters = []
-    window._status_timer.timeout.connect(lambda: counters.append(1))
+    window.status_timer.timeout.connect(lambda: counters.append(1))
     if what == "radius":
         def change(i):
             state.step_radius(1 if i % 2 else -1)
@@ -138,7 +139,7 @@ def test_gbuffer_dock_has_the_gbuffers_drawn_only_when_it_pictures(qtbot, make_w
     assert dock.isVisible() and not state.settings.enabled
     qtbot.waitUntil(lambda: dock.pictured_version == viewport.frame.version)
     runs = []
-    viewport.frame_rendered.connect(lambda f: runs.append([t.name for t in f.report.ran]))
+    window.feed.frame_changed.connect(lambda f: runs.append([t.name for t in f.report.ran]))
     for _ in range(5):  # a burst, faster than the dock's refresh delay
         state.set_camera(state.camera.orbit(2.0, 0.0))
         wait_for_frame(qtbot, window)
@@ -150,7 +151,7 @@ def test_gbuffer_dock_has_the_gbuffers_drawn_only_when_it_pictures(qtbot, make_w
     assert ["gbuffer", "final"] in runs[len(drag):]
     frame = viewport.frame
     assert {"diffuse", "position", "normal", "depth", "material"} <= frame.available
-    assert not dock._asking and "gbuffers" not in viewport._wanted
+    assert not dock.asking and window.feed.wanted("gbuffers") == frozenset()
     runs.clear()
     state.set_camera(state.camera.orbit(2.0, 0.0))
     wait_for_frame(qtbot, window)

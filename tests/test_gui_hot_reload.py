@@ -59,24 +59,24 @@ def test_a_broken_shader_keeps_the_last_good_program_until_an_edit_builds(
     assert before["visibility"][covered].min() < 0.5  # a real SSAO picture to keep
     frame = viewport.frame
 
-    ssao = shaders / "ssao.glsl"
+    ssao = shaders / "hemisphere.glsl"
     source = ssao.read_text()
     broken, line = break_before_the_stages(source)
-    with qtbot.waitSignal(viewport.shaders_reloaded, timeout=RELOAD_TIMEOUT_MS) as reloaded:
+    with qtbot.waitSignal(window.shader_status.changed, timeout=RELOAD_TIMEOUT_MS):
         save_atomically(ssao, broken)
-    assert list(reloaded.args[0]) == ["ssao"]
+    assert list(window.shader_status.failures) == ["hemisphere"]
     # the window says where, and shows the log
-    assert window.shader_failures.keys() == {"ssao"}
+    assert window.shader_failures.keys() == {"hemisphere"}
     assert window.shader_label.isVisible()
     assert window.shader_label.text() == \
-        f"shader error in ssao.glsl:{line} — keeping the last good program"
+        f"shader error in hemisphere.glsl:{line} — keeping the last good program"
     assert window.shader_log.isVisible()
-    assert f"ssao.glsl:{line}" in window.shader_log.text()
+    assert f"hemisphere.glsl:{line}" in window.shader_log.text()
     assert "error" in window.shader_log.text().lower()
     # the picture goes on: every pass ran again (the reload drops what it had) with the
     # SSAO pass's last good program, so the buffers are the same, bit for bit
     qtbot.waitUntil(lambda: viewport.frame is not frame and viewport.frame.is_current)
-    assert "ssao" in [t.name for t in viewport.frame.report.ran]
+    assert "hemisphere" in [t.name for t in viewport.frame.report.ran]
     after = read_buffers(window, ("visibility", "final"))
     np.testing.assert_array_equal(after["visibility"], before["visibility"])
     np.testing.assert_array_equal(after["final"], before["final"])
@@ -109,39 +109,39 @@ def test_a_broken_shader_keeps_the_last_good_program_until_an_edit_builds(
 
 
 def test_f5_reloads_the_shaders_and_the_help_says_so(qtbot, make_window, shaders):
-    from inspector.app import help_html
+    from inspector.app.keys import help_html
 
     window = make_window()
     assert window.reload_shaders_action.shortcut().toString() == "F5"
     assert "Reload shaders" in window.reload_shaders_action.text().replace("&", "")
     assert "<b>F5</b>" in help_html()
-    reloads = window.viewport.shader_reloads
-    with qtbot.waitSignal(window.viewport.shaders_reloaded, timeout=RELOAD_TIMEOUT_MS) as done:
+    reloads = window.shader_status.reloads
+    with qtbot.waitSignal(window.shader_status.changed, timeout=RELOAD_TIMEOUT_MS):
         qtbot.keyClick(window.viewport, Qt.Key.Key_F5)
-    assert done.args == [{}]
-    assert window.viewport.shader_reloads == reloads + 1
+    assert window.shader_status.failures == {}
+    assert window.shader_status.reloads == reloads + 1
     assert not window.shader_label.isVisible()
     wait_for_frame(qtbot, window)
 
 
 def test_a_save_that_changes_nothing_reloads_nothing(qtbot, make_window, shaders):
     window = make_window()
-    reloads = window.viewport.shader_reloads
+    reloads = window.shader_status.reloads
     blur = shaders / "blur.glsl"
     save_atomically(blur, blur.read_text())  # the same bytes: an editor's "save all"
     (shaders / "notes.txt").write_text("not a shader")  # the folder changes, no shader
     qtbot.wait(800)  # well past the debounce
-    assert window.viewport.shader_reloads == reloads
+    assert window.shader_status.reloads == reloads
     blur.write_text(blur.read_text() + "\n// an edit\n")
-    qtbot.waitUntil(lambda: window.viewport.shader_reloads == reloads + 1,
+    qtbot.waitUntil(lambda: window.shader_status.reloads == reloads + 1,
                     timeout=RELOAD_TIMEOUT_MS)
     assert window.shader_failures == {}
 
 
 def test_a_shader_broken_at_start_comes_back_when_fixed(qtbot, default_scene, gui, shaders):
-    from inspector.app import MainWindow
+    from inspector.app.window import MainWindow
 
-    ssao = shaders / "ssao.glsl"
+    ssao = shaders / "hemisphere.glsl"
     source = ssao.read_text()
     broken, _ = break_before_the_stages(source)
     ssao.write_text(broken)
@@ -153,11 +153,11 @@ def test_a_shader_broken_at_start_comes_back_when_fixed(qtbot, default_scene, gu
     qtbot.waitExposed(window)
     viewport = window.viewport
     qtbot.waitUntil(lambda: viewport.failure is not None, timeout=RELOAD_TIMEOUT_MS)
-    assert viewport.pipeline is None and "ssao.glsl" in viewport.failure
+    assert viewport.pipeline is None and "hemisphere.glsl" in viewport.failure
     assert viewport.ctx is not None  # the context stays, for the next try
-    with qtbot.waitSignal(viewport.shaders_reloaded, timeout=RELOAD_TIMEOUT_MS) as reloaded:
+    with qtbot.waitSignal(window.shader_status.changed, timeout=RELOAD_TIMEOUT_MS):
         save_atomically(ssao, source)
-    assert reloaded.args[0] == {}
+    assert window.shader_status.failures == {}
     assert viewport.pipeline is not None and viewport.failure is None
     window.state.toggle_ssao()
     wait_for_frame(qtbot, window)

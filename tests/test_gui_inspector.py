@@ -10,8 +10,7 @@ import pytest
 from PySide6.QtCore import QPoint, QPointF, Qt
 
 from gl.rays import sample_rays
-from gl.reference import inspect_pixel
-from inspector.docks.pixel_inspector import COLUMNS
+from gl.twin.hemisphere import HemisphereInspection, inspect_pixel
 
 from .gui_fixtures import read_buffers, wait_for_frame
 
@@ -66,7 +65,7 @@ def wait_probe(qtbot, window, pixel):
 
 
 def table_value(model, row, title):
-    column = [c.title for c in COLUMNS].index(title)
+    column = [c.title for c in HemisphereInspection.fields].index(title)
     index = model.index(row, column)
     return model.data(index, Qt.ItemDataRole.UserRole), model.data(index)
 

@@ -6,7 +6,7 @@ import pytest
 from PySide6.QtCore import Qt
 
 from gl.rays import DEFAULT_RAY_COUNT, MAX_RAYS
-from inspector.display import to_rgb8
+from inspector.results.pictures import to_rgb8
 
 from .gui_fixtures import grab_rgb, read_buffers, wait_for_frame
 
@@ -32,7 +32,7 @@ def test_s_toggles_ssao_which_starts_off(qtbot, make_window):
 
     frame = press(qtbot, window, Qt.Key.Key_S)
     assert window.state.settings.enabled is True
-    assert ran(frame) == ["ssao", "final"]  # the g-buffer is reused
+    assert ran(frame) == ["hemisphere", "final"]  # the g-buffer is reused
     on = read_buffers(window)
     covered = on["position"][..., 2] != 0
     assert on["visibility"][covered].min() < 0.5  # the sponge's holes are occluded
@@ -54,7 +54,7 @@ def test_r_and_shift_r_change_the_radius_and_rerun_only_ssao(qtbot, make_window)
 
     frame = press(qtbot, window, Qt.Key.Key_R)
     assert window.state.settings.radius == pytest.approx(radius - 0.01)
-    assert ran(frame) == ["ssao", "final"]
+    assert ran(frame) == ["hemisphere", "final"]
     smaller = read_buffers(window)["visibility"]
     # a smaller hemisphere reaches fewer occluders: never darker on average, and different
     assert np.abs(smaller - before).max() > 0.1
@@ -63,7 +63,7 @@ def test_r_and_shift_r_change_the_radius_and_rerun_only_ssao(qtbot, make_window)
     frame = press(qtbot, window, Qt.Key.Key_R, shift=True)
     frame = press(qtbot, window, Qt.Key.Key_R, shift=True)
     assert window.state.settings.radius == pytest.approx(radius + 0.01)
-    assert ran(frame) == ["ssao", "final"]
+    assert ran(frame) == ["hemisphere", "final"]
     assert read_buffers(window)["visibility"].mean() < before.mean()
 
 
@@ -75,7 +75,7 @@ def test_e_and_shift_e_change_the_ray_count_and_the_rays(qtbot, make_window):
 
     frame = press(qtbot, window, Qt.Key.Key_E)
     assert window.state.settings.ray_count == DEFAULT_RAY_COUNT - 1
-    assert ran(frame) == ["ssao", "final"]
+    assert ran(frame) == ["hemisphere", "final"]
     assert frame.rays.shape == (DEFAULT_RAY_COUNT - 1, 3)
     assert not np.allclose(frame.rays, rays_before[: DEFAULT_RAY_COUNT - 1])  # a new set
     assert window.hemisphere.point_count == DEFAULT_RAY_COUNT - 1
@@ -113,7 +113,7 @@ def test_digit_keys_show_that_buffer_as_the_png_files_map_it(qtbot, make_window,
 
 
 def test_the_help_dialog_lists_every_key(qtbot, make_window):
-    from inspector.app import KEY_BINDINGS
+    from inspector.app.keys import KEY_BINDINGS
 
     window = make_window()
     qtbot.keyClick(window.viewport, Qt.Key.Key_F1)

@@ -22,10 +22,9 @@ from PySide6.QtCore import QPoint, QPointF, Qt
 from PySide6.QtGui import QWheelEvent
 from PySide6.QtWidgets import QApplication
 
-from gl.passes import VariantPass
 from gl.resources import default_scene_path
 from inspector.docks.gbuffers import REFRESH_DELAY_MS
-from inspector.state import initial_settings
+from inspector.models.state import initial_settings
 
 from .conftest import MESHES, live, rss_mb
 from .gui_fixtures import gl_error, wait_for_frame
@@ -235,10 +234,11 @@ def trimmed_rss_mb() -> float:
 
 
 def variant_objects_bound(pipeline) -> int:
-    """How many more live objects the variant caches may hold at the end than after the
-    warm-up: a program and a vertex array per variant, at most ``max_variants`` of each
-    pass compiled by variant (the SSAO pass by ray count, the final pass by light count)."""
-    return sum(2 * p.max_variants for p in pipeline.passes.values() if isinstance(p, VariantPass))
+    """How many more live objects the program cache may hold at the end than after the
+    warm-up: a program and a vertex array per variant, at most ``capacity`` of each shader
+    file compiled by variant (the SSAO pass by ray count, the final pass by light count)."""
+    shaders = {p.shader for p in pipeline.passes.values()} | {"present.glsl"}
+    return sum(2 * pipeline.programs.capacity for _ in shaders)
 
 
 def test_the_window_survives_a_random_soak(qtbot, make_window, created, bad_files, caplog):

@@ -6,7 +6,7 @@ import pytest
 from scipy import ndimage
 
 from gl.rays import sample_rays
-from gl.reference import ssao_reference
+from gl.twin.hemisphere import hemisphere_visibility
 
 from .conftest import agreement
 from .gui_fixtures import read_buffers, wait_for_frame
@@ -26,7 +26,7 @@ def toggle(qtbot, window, widget):
 def reference(window, buffers):
     s = window.state.settings
     w, h = window.viewport.frame.size
-    return ssao_reference(buffers["position"], buffers["normal"],
+    return hemisphere_visibility(buffers["position"], buffers["normal"],
                           window.state.camera.projection(w / h),
                           sample_rays(s.ray_count, s.distribution, s.seed), s.radius,
                           cosine=s.cosine, interpolate=s.interpolate)
@@ -42,7 +42,7 @@ def window(qtbot, make_window):
     # ... so turning SSAO on runs only the SSAO and final passes
     toggle(qtbot, window, window.controls.ssao)
     assert window.state.settings.enabled
-    assert ran(window) == ["ssao", "final"]
+    assert ran(window) == ["hemisphere", "final"]
     return window
 
 
@@ -62,7 +62,7 @@ def test_cosine_weighting_changes_only_partly_occluded_pixels(qtbot, window):
     weighted = read_buffers(window)
     toggle(qtbot, window, window.controls.cosine)
     assert window.state.settings.cosine is False
-    assert ran(window) == ["ssao", "final"]
+    assert ran(window) == ["hemisphere", "final"]
     plain = read_buffers(window)
     assert agreement(plain["visibility"], reference(window, plain)) > 0.999
     changed = np.abs(plain["visibility"] - weighted["visibility"]) > 1e-6
@@ -75,7 +75,7 @@ def test_interpolation_changes_visibility_a_lot_only_near_silhouettes(qtbot, win
     nearest = read_buffers(window)
     toggle(qtbot, window, window.controls.interpolate)
     assert window.state.settings.interpolate is True
-    assert ran(window) == ["ssao", "final"]
+    assert ran(window) == ["hemisphere", "final"]
     linear = read_buffers(window)
     assert agreement(linear["visibility"], reference(window, linear)) > 0.999
 
@@ -113,7 +113,7 @@ def test_a_new_ray_set_changes_visibility_and_the_hemisphere(qtbot, window, cont
     else:
         window.controls.seed.setValue(11)
     wait_for_frame(qtbot, window)
-    assert ran(window) == ["ssao", "final"]
+    assert ran(window) == ["hemisphere", "final"]
     after = read_buffers(window)
     assert agreement(after["visibility"], reference(window, after)) > 0.999
     assert np.abs(after["visibility"] - before["visibility"]).max() > 0.05
@@ -140,11 +140,11 @@ def test_interleaving_adds_the_blur_and_the_inspector_still_agrees(qtbot, window
     plain = read_buffers(window)
     toggle(qtbot, window, window.controls.interleave)
     assert window.state.settings.interleave is True
-    assert ran(window) == ["ssao", "blur", "final"]
+    assert ran(window) == ["hemisphere", "blur", "final"]
     rotated = read_buffers(window)
     s = window.state.settings
     w, h = window.viewport.frame.size
-    expected = ssao_reference(rotated["position"], rotated["normal"],
+    expected = hemisphere_visibility(rotated["position"], rotated["normal"],
                               window.state.camera.projection(w / h),
                               sample_rays(s.ray_count, s.distribution, s.seed), s.radius,
                               cosine=s.cosine, interleave=True)

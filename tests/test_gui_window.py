@@ -15,7 +15,7 @@ from PySide6.QtCore import QMimeData, QPointF, Qt, QUrl
 from PySide6.QtGui import QDropEvent
 from PySide6.QtWidgets import QApplication
 
-from inspector.display import to_rgb8
+from inspector.results.pictures import to_rgb8
 
 from .conftest import MESHES, ROOT
 from .gui_fixtures import gl_error, read_buffers, wait_for_frame
@@ -46,8 +46,13 @@ def test_no_gl_error_through_keys_resizes_buffers_and_a_floating_dock(qtbot, mak
     assert gl_error(window) == "GL_NO_ERROR"
 
 
-def test_closing_releases_every_gl_object_and_leaves_no_widget(qtbot, gui, default_scene):
-    from inspector.app import MainWindow
+def test_closing_releases_every_gl_object_and_leaves_no_widget(qtbot, gui, default_scene,
+                                                               created):
+    from PySide6.QtCore import SIGNAL
+
+    from inspector.app.window import MainWindow
+
+    from .conftest import live
 
     before = set(QApplication.topLevelWidgets())
     window = MainWindow(default_scene, persist=False, restore=False)
@@ -58,19 +63,21 @@ def test_closing_releases_every_gl_object_and_leaves_no_widget(qtbot, gui, defau
     window.show_error("a message box that is still open at close")
     wait_for_frame(qtbot, window)
     pipeline = window.viewport.pipeline
-    objects = list(pipeline.textures.values())
-    for p in pipeline.passes.values():
-        objects += [p.program, p.framebuffer, getattr(p, "vao", None), getattr(p, "vbo", None)]
-    objects += [o for pair in pipeline._presenter.programs.values() for o in pair]
-    objects = [o for o in objects if o is not None]
+    objects = live(created)
     assert len(objects) > 15
+    frames = SIGNAL("frame_changed(PyObject)")
+    listening = window.feed.receivers(frames)
+    assert listening >= 2  # the G-buffers and hemisphere docks, the probe, the window...
 
     window.close()
     assert window.viewport.pipeline is None
-    assert window.viewport.released_pipelines == [pipeline]
     assert pipeline.textures == {}
     assert pipeline.passes == {}
     assert all(isinstance(o.mglo, moderngl.InvalidObject) for o in objects)
+    assert live(created) == []
+    # the views (the two docks that show frames) no longer listen to the models
+    assert window.feed.receivers(frames) == listening - 2
+    assert window.state.receivers(SIGNAL("selection_changed()")) == 1  # the probe
     window.deleteLater()
     qtbot.waitUntil(lambda: set(QApplication.topLevelWidgets()) <= before)
 
@@ -209,7 +216,7 @@ def test_gui_without_a_display_says_how_to_get_one(tmp_path):
 def test_a_window_opens_after_render_ran_in_the_same_process(qtbot, make_window, tmp_path):
     """render's standalone EGL context is current only while it works: left current, it
     kept Qt's GLX context from being made current ("Failed to make context current")."""
-    from inspector.cli import main
+    from inspector.main import main
 
     assert main(["render", "--size", "32x24", "--rays", "4", "--out", str(tmp_path)]) == 0
     window = make_window()
@@ -235,5 +242,5 @@ def test_benchmark_fps_times_the_three_cases_and_the_passes_each_runs(gui, tmp_p
     # orbiting re-runs the g-buffer (with SSAO off, the forward pass stands for it and
     # the final pass); a radius change only the SSAO and final passes
     assert cases == {"SSAO off, orbiting": "forward",
-                     "SSAO on, orbiting": "gbuffer, ssao, final",
-                     "SSAO on, radius changes": "ssao, final"}
+                     "SSAO on, orbiting": "gbuffer, hemisphere, final",
+                     "SSAO on, radius changes": "hemisphere, final"}

@@ -11,10 +11,11 @@ from hypothesis import strategies as st
 
 from gl.camera import perspective
 from gl.capture import Capture
+from gl.estimate import covered_pixels
 from gl.rays import MAX_RAYS, sample_rays
-from gl.reference import covered_pixels, ssao_reference
-from gl.scene import parse_scene, scene_for_mesh
+from gl.scene.loading import parse_scene, scene_for_mesh
 from gl.settings import SSAOSettings
+from gl.twin.hemisphere import hemisphere_visibility
 
 from .conftest import MESHES, agreement
 
@@ -29,8 +30,8 @@ def gpu_and_cpu(pipeline):
     pipeline.render(("visibility",))
     frame, s = pipeline.last_frame, pipeline.settings
     gpu = pipeline.read("visibility")
-    cpu = ssao_reference(pipeline.read("position"), pipeline.read("normal"), frame.projection,
-                         frame.rays, s.radius, s.cosine, s.interpolate)
+    cpu = hemisphere_visibility(pipeline.read("position"), pipeline.read("normal"),
+                                frame.projection, frame.rays, s.radius, s.cosine, s.interpolate)
     return gpu, cpu
 
 
@@ -154,7 +155,7 @@ def test_huge_radius_throws_samples_behind_the_camera_and_off_screen(make_pipeli
     frame = pipeline.last_frame
     p, n = pipeline.read("position"), pipeline.read("normal")
     row, col = np.argwhere(p[..., 2] != 0)[len(np.argwhere(p[..., 2] != 0)) // 2]
-    from gl.reference import inspect_pixel
+    from gl.twin.hemisphere import inspect_pixel
 
     info = inspect_pixel(p, n, frame.projection, frame.rays, 100.0, (col, row))
     assert (~info.on_screen).sum() > len(info.rays) // 2  # most samples leave the screen
@@ -268,7 +269,7 @@ def test_reference_on_garbage_buffers_stays_in_range(seed, rays, radius, cosine,
     position[rng.random((12, 10)) < 0.2] = 0
     normal = rng.normal(size=(12, 10, 3)).astype(np.float32)
     normal[rng.random((12, 10)) < 0.1] = np.nan
-    vis = ssao_reference(position, normal, perspective(50, 10 / 12, 0.1, 100), sample_rays(
+    vis = hemisphere_visibility(position, normal, perspective(50, 10 / 12, 0.1, 100), sample_rays(
         rays, "uniform", seed), radius, cosine, interpolate)
     assert sane(vis)
     assert np.all(vis[position[..., 2] == 0] == 1)
@@ -281,8 +282,8 @@ def test_reference_is_exactly_scale_invariant_by_powers_of_two(seed, k, interpol
     capture = wall_capture(48, 32)
     rays = sample_rays(32, "uniform", seed)
     args = (capture.projection, rays)
-    vis = ssao_reference(capture.position, capture.normal, *args, 0.3, True, interpolate)
-    scaled = ssao_reference(capture.position * np.float32(2.0**k), capture.normal, *args,
+    vis = hemisphere_visibility(capture.position, capture.normal, *args, 0.3, True, interpolate)
+    scaled = hemisphere_visibility(capture.position * np.float32(2.0**k), capture.normal, *args,
                             0.3 * 2.0**k, True, interpolate)
     np.testing.assert_array_equal(vis, scaled)
     assert vis.min() < 1

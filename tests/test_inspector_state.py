@@ -4,8 +4,8 @@ and which signal each change sends."""
 import pytest
 
 from gl.rays import DEFAULT_RAY_COUNT, MAX_RAYS
-from gl.scene import load_scene
-from inspector.state import (
+from gl.scene.loading import load_scene
+from inspector.models.state import (
     BUFFER_KEYS,
     SHOWABLE,
     InspectorState,

@@ -6,8 +6,9 @@ import numpy as np
 import pytest
 
 from gl.rays import hemisphere_rays, interleave_rotations
-from gl.reference import depth_aware_blur, ssao_reference
 from gl.settings import SSAOSettings
+from gl.twin.blur import depth_aware_blur
+from gl.twin.hemisphere import hemisphere_visibility
 
 from .conftest import agreement
 
@@ -29,15 +30,15 @@ def test_gpu_equals_cpu_before_and_after_the_blur(make_pipeline, default_scene):
     settings = SSAOSettings(ray_count=8, distribution="hammersley", interleave=True)
     pipeline = make_pipeline(default_scene, settings, (200, 150))
     report = pipeline.render(("final",))
-    assert [t.name for t in report.ran] == ["gbuffer", "ssao", "blur", "final"]
+    assert [t.name for t in report.ran] == ["gbuffer", "hemisphere", "blur", "final"]
     assert pipeline.ambient_buffer() == "blurred_visibility"
     raw, blurred = pipeline.read("visibility"), pipeline.read("blurred_visibility")
     pos, nor, frame = pipeline.read("position"), pipeline.read("normal"), pipeline.last_frame
-    cpu = ssao_reference(pos, nor, frame.projection, frame.rays, 0.1, interleave=True)
+    cpu = hemisphere_visibility(pos, nor, frame.projection, frame.rays, 0.1, interleave=True)
     assert agreement(raw, cpu) >= 0.999
     assert agreement(blurred, depth_aware_blur(raw, pos, nor, 0.1)) >= 0.999
     # the rotation really changes the samples: not the plain pass's result
-    plain = ssao_reference(pos, nor, frame.projection, frame.rays, 0.1)
+    plain = hemisphere_visibility(pos, nor, frame.projection, frame.rays, 0.1)
     assert agreement(raw, plain) < 0.9
 
 
@@ -49,8 +50,8 @@ def test_interleaving_cuts_sampling_error_at_the_same_ray_count(make_pipeline, d
                              (320, 240))
     pipeline.render(("final",))
     pos, nor, frame = pipeline.read("position"), pipeline.read("normal"), pipeline.last_frame
-    converged = ssao_reference(pos, nor, frame.projection, hemisphere_rays(2048, "fibonacci"),
-                               0.1)
+    converged = hemisphere_visibility(pos, nor, frame.projection,
+                                      hemisphere_rays(2048, "fibonacci"), 0.1)
     covered = pos[..., 2] != 0
 
     def rmse(v):

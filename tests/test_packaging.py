@@ -23,17 +23,19 @@ def installed(tmp_path_factory):
 
 def test_installed_package_has_its_shaders_and_scenes(installed, tmp_path):
     code = (
-        "import gl, gl.resources as r, gl.scene as s\n"
+        "import gl, gl.resources as r, gl.scene.loading as s\n"
         "print(gl.__file__)\n"
         "print(r.shader_dir())\n"
         "print(len(list(r.shader_dir().glob('*.glsl'))))\n"
         "print(s.load_scene().triangle_count)\n"
-        "import inspector.app, inspector.docks.controls\n"
+        "import inspector.app.window, inspector.docks.controls, inspector.results.colormaps as c\n"
+        "print(len(c.stops('viridis')))\n"
     )
     result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                             cwd=tmp_path, env={"PYTHONPATH": str(installed), "PATH": "/usr/bin"})
     assert result.returncode == 0, result.stderr
-    module, shaders, count, triangles = result.stdout.split()
+    module, shaders, count, triangles, stops = result.stdout.split()
     assert module.startswith(str(installed)) and shaders.startswith(str(installed))
     assert int(count) == len(list((ROOT / "shaders").glob("*.glsl")))
     assert int(triangles) > 50000
+    assert int(stops) == 256  # the colour maps are package data too

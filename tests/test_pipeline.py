@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from gl.programs import ShaderError, build_program
-from gl.scene import load_scene
+from gl.scene.loading import load_scene
 from gl.settings import SSAOSettings
 
 from .conftest import ROOT
@@ -21,7 +21,7 @@ def ran(report):
 
 def test_final_runs_gbuffer_ssao_final(make_pipeline, default_scene):
     report = make_pipeline(default_scene).render(("final",))
-    assert ran(report) == ["gbuffer", "ssao", "final"]
+    assert ran(report) == ["gbuffer", "hemisphere", "final"]
     assert all(t.ms > 0 for t in report.ran)
     assert "silhouette" in report.skipped
 
@@ -39,8 +39,8 @@ def test_normal_alone_runs_only_the_gbuffer(make_pipeline, default_scene):
 def test_ssao_off_never_runs_the_ssao_pass(make_pipeline, default_scene):
     pipeline = make_pipeline(default_scene, SSAOSettings(enabled=False))
     report = pipeline.render(("final", "visibility"), force=True)
-    assert "ssao" not in ran(report)
-    assert report.skipped["ssao"] == "SSAO is off"
+    assert "hemisphere" not in ran(report)
+    assert report.skipped["hemisphere"] == "SSAO is off"
     assert "visibility" not in pipeline.textures
     assert np.all(pipeline.read("visibility") == 1)
 
@@ -50,7 +50,7 @@ def test_scene_without_ssao_effect_never_runs_it(make_pipeline, default_scene):
     pipeline = make_pipeline(scene)
     report = pipeline.render(("final",), force=True)
     assert ran(report) == ["forward"]  # nothing but the final image: no g-buffer
-    assert "does not call for ssao" in report.skipped["ssao"]
+    assert "does not call for ssao" in report.skipped["hemisphere"]
     assert "forward pass drew final" in report.skipped["gbuffer"]
     assert "visibility" not in pipeline.textures
 
@@ -75,7 +75,7 @@ def test_radius_change_reruns_only_ssao_and_final(make_pipeline, default_scene):
     before = pipeline.read("visibility")
     pipeline.settings = replace(pipeline.settings, radius=0.3)
     report = pipeline.render(("final",))
-    assert ran(report) == ["ssao", "final"]
+    assert ran(report) == ["hemisphere", "final"]
     assert report.reused == ["gbuffer"]
     assert np.abs(pipeline.read("visibility") - before).max() > 0.1
     assert ran(pipeline.render(("final",))) == []  # nothing changed: nothing runs
@@ -85,13 +85,13 @@ def test_camera_change_reruns_everything(make_pipeline, default_scene):
     pipeline = make_pipeline(default_scene)
     pipeline.render(("final",))
     pipeline.camera = pipeline.camera.orbit(15, 0)
-    assert ran(pipeline.render(("final",))) == ["gbuffer", "ssao", "final"]
+    assert ran(pipeline.render(("final",))) == ["gbuffer", "hemisphere", "final"]
 
 
 def test_silhouette_effect_runs_when_the_scene_calls_for_it(make_pipeline):
     scene = load_scene(load_scene().path.parent / "outlined.toml")
     pipeline = make_pipeline(scene)
-    assert ran(pipeline.render(("final",))) == ["gbuffer", "ssao", "silhouette", "final"]
+    assert ran(pipeline.render(("final",))) == ["gbuffer", "hemisphere", "silhouette", "final"]
     edges = pipeline.read("silhouette")
     material = pipeline.read("material")
     boundary = np.zeros_like(material, dtype=bool)
@@ -157,17 +157,17 @@ def test_reload_keeps_the_last_good_program_and_reports_the_log(make_pipeline, d
     before = pipeline.read("final")
     assert pipeline.reload_shaders() == {}  # an unchanged tree rebuilds cleanly
     # an edit that breaks the SSAO shader: its old program stays, the others reload
-    source = (shaders / "ssao.glsl").read_text()
-    (shaders / "ssao.glsl").write_text(source.replace("float blocked_sum = 0.0;",
+    source = (shaders / "hemisphere.glsl").read_text()
+    (shaders / "hemisphere.glsl").write_text(source.replace("float blocked_sum = 0.0;",
                                                       "float blocked_sum = 0.0 +;"))
     failed = pipeline.reload_shaders()
-    assert list(failed) == ["ssao"]
-    assert "ssao.glsl:" in failed["ssao"]  # the log names the file and line
+    assert list(failed) == ["hemisphere"]
+    assert "hemisphere.glsl:" in failed["hemisphere"]  # the log names the file and line
     report = pipeline.render(("final",))
-    assert [t.name for t in report.ran] == ["gbuffer", "ssao", "final"]
+    assert [t.name for t in report.ran] == ["gbuffer", "hemisphere", "final"]
     np.testing.assert_array_equal(pipeline.read("final"), before)
     # an edit that builds and changes the picture takes effect
-    (shaders / "ssao.glsl").write_text(source)
+    (shaders / "hemisphere.glsl").write_text(source)
     (shaders / "final.glsl").write_text((shaders / "final.glsl").read_text().replace(
         "color = vec4(clamp(lit, 0.0, 1.0), 1.0);", "color = vec4(1.0, 0.0, 0.0, 1.0);"))
     assert pipeline.reload_shaders() == {}
@@ -194,18 +194,18 @@ def test_a_shader_that_fails_at_creation_frees_what_was_made(ctx, default_scene,
 
 
 def test_the_shader_refuses_more_rays_than_max_rays(ctx):
-    from gl.passes import SHADER_DEFINES
+    from gl.passes.base import SHADER_DEFINES
     from gl.rays import MAX_RAYS
 
-    program = build_program(ctx, "ssao.glsl", {**SHADER_DEFINES, "RAY_COUNT": MAX_RAYS})
+    program = build_program(ctx, "hemisphere.glsl", {**SHADER_DEFINES, "RAY_COUNT": MAX_RAYS})
     assert program["rays"].array_length == MAX_RAYS
     program.release()
     with pytest.raises(ShaderError, match="RAY_COUNT must be between 1 and MAX_RAYS"):
-        build_program(ctx, "ssao.glsl", {**SHADER_DEFINES, "RAY_COUNT": MAX_RAYS + 1})
+        build_program(ctx, "hemisphere.glsl", {**SHADER_DEFINES, "RAY_COUNT": MAX_RAYS + 1})
 
 
 def test_culling_closed_objects_changes_no_pixel(make_pipeline, default_scene, monkeypatch):
-    from gl.passes import GBufferPass
+    from gl.passes.gbuffer import GBufferPass
 
     assert [o.closed for o in default_scene.objects] == [False, True, True, True, False]
     assert default_scene.cullable(default_scene.camera, 4 / 3) == [False, True, True, True,
@@ -240,7 +240,7 @@ def test_no_culling_inside_or_within_the_near_planes_reach(default_scene):
 # --- the forward shortcut --------------------------------------------------------------
 
 def _two_light_scene(tmp_path):
-    from gl.scene import parse_scene
+    from gl.scene.loading import parse_scene
 
     return parse_scene({
         "camera": {"eye": [0.4, 0.5, 1.6], "target": [0.0, 0.1, 0.0]},
@@ -294,7 +294,7 @@ def test_forward_or_deferred_is_chosen_by_what_would_have_to_run(make_pipeline, 
     # SSAO on: its pass needs the g-buffers
     pipeline.settings = replace(pipeline.settings, enabled=True)
     report = pipeline.render(("final",))
-    assert ran(report) == ["ssao", "final"]
+    assert ran(report) == ["hemisphere", "final"]
     assert "g-buffers" in report.skipped["forward"]
     # off again with the g-buffer up to date: the final pass alone beats the forward pass
     pipeline.settings = replace(pipeline.settings, enabled=False)

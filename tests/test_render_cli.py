@@ -8,9 +8,9 @@ import numpy as np
 import pytest
 from PIL import Image
 
-from gl.reference import ssao_reference
-from inspector.cli import main
-from inspector.display import BUFFERS
+from gl.twin.hemisphere import hemisphere_visibility
+from inspector.main import main
+from inspector.results.pictures import BUFFERS
 
 from .conftest import MESHES, agreement
 
@@ -31,7 +31,7 @@ def test_render_writes_every_buffer_and_the_npz(tmp_path, capsys):
         assert image.size == (96, 64) and image.mode == "RGB"
         assert np.asarray(image).std() > 1  # not a flat (all black) picture
     printed = capsys.readouterr().out
-    assert "gbuffer" in printed and "ssao" in printed and " ms" in printed
+    assert "gbuffer" in printed and "hemisphere" in printed and " ms" in printed
 
     data = np.load(out / "buffers_radius0_05_rays50.npz")
     for key, shape in [("diffuse", (64, 96, 3)), ("position", (64, 96, 3)),
@@ -52,7 +52,7 @@ def test_render_writes_every_buffer_and_the_npz(tmp_path, capsys):
     x, y = (clip[:2] / clip[3] * 0.5 + 0.5) * [w, h]
     assert (x, y) == pytest.approx((col + 0.5, h - row - 0.5), abs=1e-3)
     # and the npz is enough to recompute the GPU's visibility on the CPU
-    cpu = ssao_reference(data["position"], data["normal"], data["projection"], data["rays"],
+    cpu = hemisphere_visibility(data["position"], data["normal"], data["projection"], data["rays"],
                          float(data["radius"]), bool(data["cosine"]), bool(data["interpolate"]))
     assert agreement(cpu, data["visibility"]) >= 0.999
 

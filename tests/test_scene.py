@@ -5,9 +5,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from gl.geometry import menger_solid, menger_sponge
 from gl.resources import default_scene_path
-from gl.scene import SceneError, load_scene, parse_scene, scene_for_mesh
+from gl.scene.loading import SceneError, load_scene, parse_scene, scene_for_mesh
+from gl.scene.primitives import menger_solid, menger_sponge
 
 from .conftest import MESHES
 

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from gl.pipeline import Pipeline
-from gl.scene import load_scene
+from gl.scene.loading import load_scene
 from gl.settings import SSAOSettings
 
 from .conftest import live, rss_mb

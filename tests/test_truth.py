@@ -10,19 +10,20 @@ import pytest
 import trimesh
 
 from gl.camera import Camera
-from gl.geometry import plane, triangle_corners
+from gl.estimate import covered_pixels
 from gl.progress import CancelledError
 from gl.rays import hemisphere_rays
-from gl.reference import covered_pixels
-from gl.scene import Material, Scene, SceneObject, euler_matrix
-from gl.settings import SSAOSettings
-from gl.truth import (
+from gl.references import (
     OcclusionTracer,
     SlowRayBackendWarning,
-    converged_visibility,
     error_stats,
     raytraced_visibility,
 )
+from gl.scene.loading import euler_matrix
+from gl.scene.model import Material, Scene, SceneObject
+from gl.scene.primitives import plane, triangle_corners
+from gl.settings import SSAOSettings
+from gl.twin.hemisphere import converged_visibility
 
 CAMERA = Camera(eye=(-1.2, 1.0, 0.3), target=(0.3, 0.1, 0.0), near=0.05, far=20.0)
 UP = (0.0, 1.0, 0.0)

@@ -2,7 +2,8 @@
 the current setting marked live; the references it is measured against (computed in a
 worker thread, cancellable); a sweep of settings or a bench JSON file for the curves.
 
-It shows what inspector.accuracy.AccuracyModel holds and asks it to compute; no GL here.
+It shows what the accuracy model (models/accuracy.py) holds, subscribed to its signals,
+and asks it to compute; no GL here.
 """
 
 from __future__ import annotations
@@ -11,7 +12,7 @@ import math
 
 import numpy as np
 import pyqtgraph as pg
-from PySide6.QtCore import Qt, Signal
+from PySide6.QtCore import Qt
 from PySide6.QtGui import QFont
 from PySide6.QtWidgets import (
     QCheckBox,
@@ -30,14 +31,14 @@ from PySide6.QtWidgets import (
 )
 
 from gl.rays import DISTRIBUTIONS, MAX_RAYS
-from gl.truth import ErrorStats
+from gl.references import ErrorStats
 
-from ..accuracy import SWEEP_RAYS, SWEEP_REPEAT, AccuracyModel
-from ..bench import MAX_REFERENCE_RAYS
-from ..display import ERROR_LIMIT
-from ..references import STAGE_TITLES, STAGES
+from ..commands.bench import MAX_REFERENCE_RAYS
+from ..models.accuracy import SWEEP_RAYS, SWEEP_REPEAT, AccuracyModel
+from ..models.subscriptions import Subscriptions
+from ..results.references import STAGE_TITLES, STAGES
 
-# the bench plot's colours (inspector/plot.py), so the two pictures read alike
+# the bench plot's colours (inspector/results/plot.py), so the two pictures read alike
 COLORS = {"uniform": (214, 39, 40), "hammersley": (31, 119, 180), "fibonacci": (44, 160, 44)}
 OTHER_COLOR = (148, 103, 189)
 FRONT_COLOR = (150, 150, 150)
@@ -66,8 +67,6 @@ def _stats_cells(stats: ErrorStats) -> str:
 
 
 class AccuracyDock(QDockWidget):
-    error_limit_changed = Signal(float)  # the error maps' half range
-
     def __init__(self, model: AccuracyModel, parent: QWidget | None = None):
         super().__init__("Accuracy vs cost", parent)
         self.setObjectName("accuracy_dock")
@@ -170,7 +169,7 @@ class AccuracyDock(QDockWidget):
         self.error_limit = QComboBox()
         for v in ERROR_LIMITS:
             self.error_limit.addItem(f"±{v:g}", v)
-        self.error_limit.setCurrentIndex(ERROR_LIMITS.index(ERROR_LIMIT))
+        self.error_limit.setCurrentIndex(ERROR_LIMITS.index(model.error_limit))
         self.error_limit.setToolTip("range of the error maps in the G-buffers dock (blue: "
                                     "SSAO darker than the reference, red: brighter)")
         choose.addWidget(self.reference, 1)
@@ -235,12 +234,13 @@ class AccuracyDock(QDockWidget):
         self.load.clicked.connect(self._on_load_clicked)
         self.reference.currentIndexChanged.connect(lambda _: self._draw(force=True))
         self.error_limit.currentIndexChanged.connect(
-            lambda i: self.error_limit_changed.emit(float(self.error_limit.itemData(i))))
-        model.changed.connect(self._draw)
-        model.progress.connect(self._on_progress)
-        model.computer.busy_changed.connect(self._on_busy)
-        model.sweep.progress.connect(self._on_sweep_progress)
-        model.sweep.finished.connect(lambda _: self._on_busy())
+            lambda i: model.set_error_limit(float(self.error_limit.itemData(i))))
+        self.subscriptions = Subscriptions()
+        for signal, slot in ((model.changed, self._draw), (model.progress, self._on_progress),
+                             (model.computer.busy_changed, self._on_busy),
+                             (model.sweep.progress, self._on_sweep_progress),
+                             (model.sweep.finished, self._on_busy)):
+            self.subscriptions.connect(signal, slot)
         self._on_busy()
         self._draw(force=True)
 
@@ -334,32 +334,30 @@ class AccuracyDock(QDockWidget):
             self.source.setText("No curves yet: run a sweep, or load a bench JSON.")
             self.legend.setText(_legend_html(()))
             return
-        records = [r for r in curves["records"]
-                   if _positive(r.get("ssao_ms")) and _positive(r.get(f"rmse_{key}"))]
-        front = sorted((r["ssao_ms"], r[f"rmse_{key}"]) for r in records
-                       if r.get(f"pareto_{key}"))
+        records = [r for r in curves.records if _positive(r.ssao_ms) and _positive(r.rmse(key))]
+        front = sorted((r.ssao_ms, r.rmse(key)) for r in records if r.pareto.get(key))
         if len(front) > 1:  # the staircase: the least error reachable within a time
             xs, ys = [front[0][0]], [front[0][1]]
             for x, y in front[1:]:
                 xs += [x, x]
                 ys += [ys[-1], y]
             self._add(pg.PlotDataItem(xs, ys, pen=pg.mkPen(FRONT_COLOR, width=5)))
-        lines = dict.fromkeys((r["distribution"], bool(r.get("interleave"))) for r in records)
+        lines = dict.fromkeys((r.distribution, r.interleave) for r in records)
         for d, interleaved in lines:
             rows = sorted((r for r in records
-                           if (r["distribution"], bool(r.get("interleave"))) == (d, interleaved)),
-                          key=lambda r: r["rays"])
+                           if (r.distribution, r.interleave) == (d, interleaved)),
+                          key=lambda r: r.rays)
             color = COLORS.get(d, OTHER_COLOR)
             style = Qt.PenStyle.DashLine if interleaved else Qt.PenStyle.SolidLine
             item = pg.PlotDataItem(
-                [r["ssao_ms"] for r in rows], [r[f"rmse_{key}"] for r in rows],
+                [r.ssao_ms for r in rows], [r.rmse(key) for r in rows],
                 pen=pg.mkPen(color, width=2, style=style), symbol="s" if interleaved else "o",
                 symbolSize=6, symbolBrush=color, symbolPen=None)
             self._add(item)
             for r in rows:
-                tag = pg.TextItem(str(r["rays"]), color=color, anchor=(-0.1, 1.0))
+                tag = pg.TextItem(str(r.rays), color=color, anchor=(-0.1, 1.0))
                 tag.setFont(self._tag_font)
-                tag.setPos(math.log10(r["ssao_ms"]), math.log10(r[f"rmse_{key}"]))
+                tag.setPos(math.log10(r.ssao_ms), math.log10(r.rmse(key)))
                 self._add(tag)
         if front:
             rings = pg.PlotDataItem([x for x, _ in front], [y for _, y in front], pen=None,
@@ -367,11 +365,11 @@ class AccuracyDock(QDockWidget):
                                     symbolPen=pg.mkPen((0, 0, 0), width=1))
             self._add(rings)
         self.legend.setText(_legend_html(lines))
-        size = curves.get("size")
+        size = curves.size
         frame = self.model.frame
-        where = f"{curves['scene']}, {size[0]}×{size[1]}" if size else curves["scene"]
-        what = "sweep" if curves["source"] == "sweep" else f"file {curves['source']}"
-        text = f"{what}: {where}, {len(curves['records'])} settings"
+        where = f"{curves.scene}, {size[0]}×{size[1]}" if size else curves.scene
+        what = "sweep" if curves.source == "sweep" else f"file {curves.source}"
+        text = f"{what}: {where}, {len(curves.records)} settings"
         if size and frame is not None and tuple(size) != tuple(frame.size):
             text += (f". <b>Its size differs from the render size ({frame.size[0]}×"
                      f"{frame.size[1]}): times and errors do not compare with the marker.</b>")

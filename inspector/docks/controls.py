@@ -22,7 +22,8 @@ from PySide6.QtWidgets import (
 
 from gl.rays import DISTRIBUTIONS, MAX_RAYS
 
-from ..state import BUFFER_KEYS, RADIUS_STEP, SHOWABLE, InspectorState
+from ..models.state import BUFFER_KEYS, RADIUS_STEP, SHOWABLE, InspectorState
+from ..models.subscriptions import Subscriptions
 
 RENDER_SIZES = {"window": None, "640×480": (640, 480), "320×240": (320, 240),
                 "1280×720": (1280, 720), "160×120": (160, 120)}
@@ -34,10 +35,8 @@ def size_label(size: tuple[int, int] | None) -> str:
 
 
 class ControlsDock(QDockWidget):
-    render_size_chosen = Signal(object)  # (w, h) or None
     save_viewport_requested = Signal()
     save_visibility_requested = Signal()
-    reset_camera_requested = Signal()
 
     def __init__(self, state: InspectorState, parent: QWidget | None = None):
         super().__init__("Controls", parent)
@@ -104,14 +103,17 @@ class ControlsDock(QDockWidget):
         self.buffer.currentIndexChanged.connect(
             lambda i: state.set_buffer(self.buffer.itemData(i)))
         self.render_size.currentTextChanged.connect(
-            lambda t: self.render_size_chosen.emit(self._sizes[t]))
+            lambda t: state.set_render_size(self._sizes[t]))
         self.save_viewport.clicked.connect(self.save_viewport_requested)
         self.save_visibility.clicked.connect(self.save_visibility_requested)
-        self.reset_camera.clicked.connect(self.reset_camera_requested)
-        state.settings_changed.connect(self._on_settings_changed)
-        state.buffer_changed.connect(self._on_buffer_changed)
+        self.reset_camera.clicked.connect(state.reset_camera)
+        self.subscriptions = Subscriptions()
+        self.subscriptions.connect(state.settings_changed, self._on_settings_changed)
+        self.subscriptions.connect(state.buffer_changed, self._on_buffer_changed)
+        self.subscriptions.connect(state.render_size_changed, self._on_render_size_changed)
         self._on_settings_changed()
         self._on_buffer_changed()
+        self._on_render_size_changed()
 
     def _update(self, **changes) -> None:
         try:
@@ -147,7 +149,8 @@ class ControlsDock(QDockWidget):
         with QSignalBlocker(self.buffer):
             self.buffer.setCurrentIndex(self.buffer.findData(self.state.buffer))
 
-    def show_render_size(self, size: tuple[int, int] | None) -> None:
+    def _on_render_size_changed(self) -> None:
+        size = self.state.render_size
         label = size_label(size)
         with QSignalBlocker(self.render_size):
             if self.render_size.findText(label) < 0:

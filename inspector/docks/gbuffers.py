@@ -1,9 +1,10 @@
 """G-buffers dock: every buffer side by side, mapped for the eye as the PNG files are
-(inspector.display.to_rgb8), with the exact stored values under the cursor; and the error
-maps (SSAO minus each reference, inspector.display.error_rgb8) once references exist.
+(inspector.results.pictures.to_rgb8), with the exact stored values under the cursor; and
+the error maps (SSAO minus each reference, pictures.error_rgb8) once references exist.
 
 A click on any view selects that pixel; a double click shows the buffer in the viewport.
 The views are linked: zooming one zooms all, so one spot can be compared across buffers.
+It subscribes to the frames, the state (the selection) and the accuracy model (the maps).
 """
 
 from __future__ import annotations
@@ -12,11 +13,15 @@ import math
 
 import numpy as np
 import pyqtgraph as pg
-from PySide6.QtCore import Qt, QTimer, Signal
+from PySide6.QtCore import Qt, QTimer
 from PySide6.QtWidgets import QDockWidget, QLabel, QVBoxLayout, QWidget
 
-from ..display import BUFFERS, ERROR_BUFFERS, ERROR_LIMIT, error_rgb8, linear_depth, to_rgb8
-from ..frame import Frame, StaleFrameError
+from ..models.accuracy import AccuracyModel
+from ..models.feed import FrameFeed
+from ..models.state import InspectorState
+from ..models.subscriptions import Subscriptions
+from ..results.frame import Frame, StaleFrameError
+from ..results.pictures import BUFFERS, ERROR_BUFFERS, error_rgb8, linear_depth, to_rgb8
 
 COLUMNS = 5
 VIEWS = (*BUFFERS, *ERROR_BUFFERS)
@@ -43,16 +48,25 @@ def describe_value(name: str, frame: Frame, col: int, row: int) -> str:
     return _vector(value)
 
 
-class GBufferDock(QDockWidget):
-    pixel_clicked = Signal(int, int)  # col, row
-    buffer_chosen = Signal(str)
-    # True: the frames should bring every buffer pictured here (the frame at hand lacks
-    # some: with SSAO off, a frame asked for the final image alone draws only that);
-    # False: pictured, frames need not bring them any more. The dock asks only when it is
-    # about to picture (after a burst of frames), so that frames in a drag stay cheap.
-    needs_buffers = Signal(bool)
+def error_map_note(model: AccuracyModel) -> str:
+    """Why there are no error maps, in a word or two (the views' titles)."""
+    if model.references is None:
+        return "computing…" if model.busy else "no references"
+    if model.stale_reason is not None:
+        return "stale"
+    if model.current is None:
+        return "SSAO off"
+    return ""
 
-    def __init__(self, parent: QWidget | None = None):
+
+class GBufferDock(QDockWidget):
+    """The frames bring every buffer pictured here only while the dock asks (the frame at
+    hand lacks some: with SSAO off, a frame asked for the final image alone draws only
+    that). It asks only when it is about to picture (after a burst of frames) and
+    withdraws after, so that frames in a drag stay cheap."""
+
+    def __init__(self, state: InspectorState, feed: FrameFeed, accuracy: AccuracyModel,
+                 parent: QWidget | None = None):
         super().__init__("G-buffers", parent)
         self.setObjectName("gbuffers_dock")
         body = QWidget()
@@ -95,18 +109,32 @@ class GBufferDock(QDockWidget):
         self._selection: tuple[int, int] | None = None
         # error maps: {name: (H, W) visibility - reference}, the covered pixels, and what
         # to say when there are none (no references, stale, SSAO off)
+        self.state, self.feed, self.accuracy = state, feed, accuracy
         self.error_maps: dict[str, np.ndarray] | None = None
         self.error_mask: np.ndarray | None = None
-        self.error_limit = ERROR_LIMIT
+        self.error_limit = accuracy.error_limit
         self.pictured_errors: object = None  # the maps last pictured
         self._error_note = "no references"
-        self._asking = False  # needs_buffers(True) was sent and not withdrawn
+        self.asking = False  # the frames are asked to bring every buffer pictured here
         self._timer = QTimer(self)
         self._timer.setSingleShot(True)
         self._timer.setInterval(REFRESH_DELAY_MS)
         self._timer.timeout.connect(self.refresh)
         self.graphics.scene().sigMouseMoved.connect(self._on_mouse_moved)
         self.graphics.scene().sigMouseClicked.connect(self._on_mouse_clicked)
+        self.subscriptions = Subscriptions()
+        self.subscriptions.connect(feed.frame_changed, self.on_frame)
+        self.subscriptions.connect(state.selection_changed,
+                                   lambda: self.set_selection(state.selected_pixel))
+        self.subscriptions.connect(accuracy.changed, self._on_accuracy_changed)
+        self.subscriptions.connect(accuracy.error_limit_changed, self.set_error_limit)
+        self._on_accuracy_changed()
+
+    def _on_accuracy_changed(self) -> None:
+        model = self.accuracy
+        self.set_error_maps(model.error_maps,
+                            None if model.references is None else model.references.mask,
+                            error_map_note(model))
 
     # --- frames ----------------------------------------------------------------------------
     def on_frame(self, frame: Frame) -> None:
@@ -174,9 +202,9 @@ class GBufferDock(QDockWidget):
         self._ask(False)
 
     def _ask(self, on: bool) -> None:
-        if on != self._asking:
-            self._asking = on
-            self.needs_buffers.emit(on)
+        if on != self.asking:
+            self.asking = on
+            self.feed.want("gbuffers", BUFFERS if on else (), repaint=on)
 
     def hideEvent(self, event) -> None:  # noqa: N802 (Qt's name)
         super().hideEvent(event)
@@ -248,6 +276,6 @@ class GBufferDock(QDockWidget):
         name, col, row = hit
         if event.double():
             if name in BUFFERS:  # an error map is not a buffer the viewport can show
-                self.buffer_chosen.emit(name)
+                self.state.set_buffer(name)
         else:
-            self.pixel_clicked.emit(col, row)
+            self.state.select_pixel((col, row))

@@ -14,7 +14,11 @@ from PySide6.QtWidgets import QCheckBox, QDockWidget, QLabel, QVBoxLayout, QWidg
 
 from gl.uniformity import RANDOM_DISTRIBUTIONS, uniformity
 
-from ..probe import Probe
+from ..models.feed import FrameFeed
+from ..models.probe import PixelProbe
+from ..models.subscriptions import Subscriptions
+from ..results.frame import Frame
+from ..results.probe import Probe
 
 POINT_SIZE = 9
 LOCAL_COLOR = (0.35, 0.7, 1.0, 1.0)
@@ -62,7 +66,9 @@ def describe_uniformity(rays: np.ndarray, distribution: str) -> str:
 
 
 class HemisphereDock(QDockWidget):
-    def __init__(self, parent: QWidget | None = None):
+    """Subscribes to the frames (their rays) and to the probe (the selected pixel's)."""
+
+    def __init__(self, feed: FrameFeed, probe: PixelProbe, parent: QWidget | None = None):
         super().__init__("Ray hemisphere", parent)
         self.setObjectName("hemisphere_dock")
         body = QWidget()
@@ -97,6 +103,12 @@ class HemisphereDock(QDockWidget):
         self.probe: Probe | None = None
         self.mode = "local"
         self._set_camera("local")
+        self.subscriptions = Subscriptions()
+        self.subscriptions.connect(feed.frame_changed, self._on_frame)
+        self.subscriptions.connect(probe.probed, self.set_probe)
+
+    def _on_frame(self, frame: Frame) -> None:
+        self.set_rays(frame.rays, frame.settings.distribution)
 
     def set_rays(self, rays: np.ndarray, distribution: str) -> None:
         rays = np.asarray(rays, dtype=np.float32)

@@ -1,11 +1,11 @@
-"""Pixel inspector dock: every sample of the selected pixel, as the CPU reference
-(gl.reference.inspect_pixel) computes it, and the CPU visibility next to the GPU's.
+"""Pixel inspector dock: every sample of the selected pixel, as the CPU twin of the frame's
+technique computes it (the probe: models/probe.py), and the CPU visibility next to the
+GPU's. Its columns are the inspection's own ``fields``.
 """
 
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass
 
 import numpy as np
 from PySide6.QtCore import QAbstractTableModel, QModelIndex, Qt, Signal
@@ -21,7 +21,10 @@ from PySide6.QtWidgets import (
     QWidget,
 )
 
-from ..probe import AGREEMENT_TOLERANCE, Probe
+from ..models.probe import PixelProbe
+from ..models.state import InspectorState
+from ..models.subscriptions import Subscriptions
+from ..results.probe import AGREEMENT_TOLERANCE, Probe
 
 
 def _vector(v) -> str:
@@ -33,42 +36,18 @@ def _number(x) -> str:
     return "—" if np.isnan(x) else f"{x:.6g}"
 
 
-@dataclass(frozen=True)
-class Column:
-    title: str
-    value: Callable  # (inspection, i) -> raw value
-    text: Callable  # raw value -> display text
-    tip: str
+# How a sample field of each kind (gl/twin/*: the inspection's ``fields``) is shown.
+TEXT_OF_KIND: dict[str, Callable[[object], str]] = {
+    "index": str,
+    "vector": _vector,
+    "window": lambda v: f"({v[0]:.2f}, {v[1]:.2f})",
+    "texel": lambda v: "off screen" if v[0] < 0 else f"({v[0]}, {v[1]})",
+    "number": _number,
+    "yes/no": lambda v: "yes" if v else "no",
+    "mark": lambda v: "yes" if v else "",
+}
 
 
-COLUMNS = (
-    Column("#", lambda s, i: i, str, "sample (ray) index"),
-    Column("ray (local)", lambda s, i: tuple(s.rays[i].tolist()), _vector,
-           "the ray in the normal's frame: +z is the normal"),
-    Column("direction (eye)", lambda s, i: tuple(s.direction[i].tolist()), _vector,
-           "d = T r.x + B r.y + N r.z, eye space"),
-    Column("sample point", lambda s, i: tuple(s.sample[i].tolist()), _vector,
-           "p + radius d, eye space"),
-    Column("window", lambda s, i: tuple(s.window[i].tolist()),
-           lambda v: f"({v[0]:.2f}, {v[1]:.2f})",
-           "projected position in window pixels, origin bottom-left"),
-    Column("texel", lambda s, i: tuple(int(v) for v in s.texel[i]),
-           lambda v: "off screen" if v[0] < 0 else f"({v[0]}, {v[1]})",
-           "the (column, row) read, top row first"),
-    Column("stored z nearest", lambda s, i: float(s.stored_z_nearest[i]), _number,
-           "eye-space z stored at the texel (nearest)"),
-    Column("stored z linear", lambda s, i: float(s.stored_z_linear[i]), _number,
-           "eye-space z bilinearly interpolated there"),
-    Column("sample z", lambda s, i: float(s.sample[i, 2]), _number, "the sample point's z"),
-    Column("blocked", lambda s, i: bool(s.blocked[i]), lambda v: "yes" if v else "no",
-           "stored z < 0 and sample z < stored z"),
-    Column("own texel", lambda s, i: bool(s.own_texel[i]), lambda v: "yes" if v else "",
-           "in the pixel's own texel on a camera-facing surface: never blocked"),
-    Column("weight", lambda s, i: float(s.weight[i]), _number,
-           "dot(N, d) with cosine weighting, else 1"),
-    Column("contribution", lambda s, i: float(s.contribution[i]), _number,
-           "what this sample takes off the visibility"),
-)
 ROW_COLORS = {
     "unblocked": QColor(205, 240, 210),
     "blocked": QColor(250, 205, 205),
@@ -89,18 +68,23 @@ class SampleTableModel(QAbstractTableModel):
         self.probe = probe
         self.endResetModel()
 
+    @property
+    def fields(self):
+        return () if self.probe is None else type(self.probe.inspection).fields
+
     def rowCount(self, parent=QModelIndex()) -> int:  # noqa: N802, B008 (Qt's API)
-        return 0 if self.probe is None or parent.isValid() else len(self.probe.inspection.rays)
+        return 0 if self.probe is None or parent.isValid() else \
+            self.probe.inspection.sample_count
 
     def columnCount(self, parent=QModelIndex()) -> int:  # noqa: N802, B008 (Qt's API)
-        return 0 if parent.isValid() else len(COLUMNS)
+        return 0 if parent.isValid() else len(self.fields)
 
     def data(self, index, role=Qt.ItemDataRole.DisplayRole):
         if self.probe is None or not index.isValid():
             return None
-        column, row = COLUMNS[index.column()], index.row()
+        column, row = self.fields[index.column()], index.row()
         if role == Qt.ItemDataRole.DisplayRole:
-            return column.text(column.value(self.probe.inspection, row))
+            return TEXT_OF_KIND[column.kind](column.value(self.probe.inspection, row))
         if role == Qt.ItemDataRole.UserRole:
             return column.value(self.probe.inspection, row)
         if role == Qt.ItemDataRole.BackgroundRole:
@@ -112,10 +96,12 @@ class SampleTableModel(QAbstractTableModel):
         return None
 
     def headerData(self, section, orientation, role=Qt.ItemDataRole.DisplayRole):  # noqa: N802
-        if role == Qt.ItemDataRole.DisplayRole and orientation == Qt.Orientation.Horizontal:
-            return COLUMNS[section].title
-        if role == Qt.ItemDataRole.ToolTipRole and orientation == Qt.Orientation.Horizontal:
-            return COLUMNS[section].tip
+        if orientation != Qt.Orientation.Horizontal or section >= len(self.fields):
+            return None
+        if role == Qt.ItemDataRole.DisplayRole:
+            return self.fields[section].title
+        if role == Qt.ItemDataRole.ToolTipRole:
+            return self.fields[section].tip
         return None
 
 
@@ -144,9 +130,8 @@ def describe_probe(probe: Probe) -> tuple[str, str]:
 
 class PixelInspectorDock(QDockWidget):
     export_requested = Signal(str)  # "csv" or "json"
-    clear_requested = Signal()
 
-    def __init__(self, parent: QWidget | None = None):
+    def __init__(self, probe: PixelProbe, state: InspectorState, parent: QWidget | None = None):
         super().__init__("Pixel inspector", parent)
         self.setObjectName("pixel_inspector_dock")
         body = QWidget()
@@ -173,7 +158,7 @@ class PixelInspectorDock(QDockWidget):
             button.setEnabled(False)
         self.export_csv.clicked.connect(lambda: self.export_requested.emit("csv"))
         self.export_json.clicked.connect(lambda: self.export_requested.emit("json"))
-        self.clear.clicked.connect(self.clear_requested)
+        self.clear.clicked.connect(lambda: state.select_pixel(None))
         buttons.addWidget(self.export_csv)
         buttons.addWidget(self.export_json)
         buttons.addStretch(1)
@@ -184,6 +169,8 @@ class PixelInspectorDock(QDockWidget):
         layout.addLayout(buttons)
         self.setWidget(body)
         self.probe: Probe | None = None
+        self.subscriptions = Subscriptions()
+        self.subscriptions.connect(probe.probed, self.set_probe)
 
     def set_probe(self, probe: Probe | None) -> None:
         self.probe = probe

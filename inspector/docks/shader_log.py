@@ -1,6 +1,7 @@
 """Shader log dock: the compiler's log of the shaders that did not build on the last reload.
 
-It shows text only; reloading is the viewport's (it has the GL context).
+It shows text only and subscribes to the shader status; reloading is the viewport's (it
+has the GL context).
 """
 
 from __future__ import annotations
@@ -9,6 +10,9 @@ import re
 
 from PySide6.QtGui import QFontDatabase
 from PySide6.QtWidgets import QDockWidget, QPlainTextEdit, QWidget
+
+from ..models.shader_watch import ShaderStatus
+from ..models.subscriptions import Subscriptions
 
 # gl.programs turns the compiler's "0:90(12)" into "ssao.glsl:90(12)"
 _LOCATION = re.compile(r"([\w.-]+\.glsl):(\d+)")
@@ -35,7 +39,7 @@ class ShaderLogDock(QDockWidget):
     """Hidden until a reload fails; shown with the log then, and hidden again when the
     shaders build (unless the user had opened it)."""
 
-    def __init__(self, parent: QWidget | None = None):
+    def __init__(self, shaders: ShaderStatus, parent: QWidget | None = None):
         super().__init__("Shader log", parent)
         self.setObjectName("shader_log_dock")
         self.view = QPlainTextEdit()
@@ -45,6 +49,8 @@ class ShaderLogDock(QDockWidget):
         self.view.setPlaceholderText("every shader built")
         self.setWidget(self.view)
         self._shown_for_error = False
+        self.subscriptions = Subscriptions()
+        self.subscriptions.connect(shaders.changed, lambda: self.set_failures(shaders.failures))
 
     def text(self) -> str:
         return self.view.toPlainText()

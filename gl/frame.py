@@ -1,0 +1,100 @@
+"""What one frame is made of: the state every pass reads besides its input textures
+(``FrameState``), and what rendering it reports (``FrameReport``)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from functools import cached_property
+
+import numpy as np
+
+from .camera import Camera
+from .capture import Capture
+from .rays import sample_rays
+from .scene.model import Scene
+from .settings import SSAOSettings
+
+# What a buffer reads as when the pass that writes it is not active.
+NEUTRAL_VALUES = {"visibility": 1.0, "blurred_visibility": 1.0, "silhouette": 0.0}
+MAX_SIZE = 16384
+
+
+def check_size(size: tuple[int, int]) -> tuple[int, int]:
+    w, h = (int(v) for v in size)
+    if not (1 <= w <= MAX_SIZE and 1 <= h <= MAX_SIZE):
+        raise ValueError(f"image size must be between 1x1 and {MAX_SIZE}x{MAX_SIZE}, got {w}x{h}")
+    return w, h
+
+
+def ambient_buffer(settings: SSAOSettings) -> str:
+    """The buffer the final image is multiplied by when SSAO runs: the blurred visibility
+    when interleaved, else the SSAO pass's own."""
+    return "blurred_visibility" if settings.interleave else "visibility"
+
+
+@dataclass(frozen=True)
+class FrameState:
+    """Everything a pass may read besides its input textures."""
+
+    scene: Scene
+    scene_version: int
+    camera: Camera
+    settings: SSAOSettings
+    size: tuple[int, int]
+    active_outputs: frozenset[str] = frozenset()
+    capture: Capture | None = None
+
+    @cached_property
+    def projection(self) -> np.ndarray:
+        if self.capture is not None:
+            return self.capture.projection
+        return self.camera.projection(self.size[0] / self.size[1])
+
+    @cached_property
+    def rays(self) -> np.ndarray:
+        if self.capture is not None and self.capture.rays is not None:
+            return np.asarray(self.capture.rays, dtype=np.float32)
+        s = self.settings
+        return sample_rays(s.ray_count, s.distribution, s.seed)
+
+
+@dataclass
+class PassTime:
+    name: str
+    ms: float
+
+
+@dataclass
+class FrameReport:
+    """Which passes ran (with wall times), which were reused, which were not needed.
+
+    ``ambient_passes`` are the passes whose time is the cost of the ambient term: the AO
+    pass, then its blur when interleaved (set by the pipeline)."""
+
+    ran: list[PassTime] = field(default_factory=list)
+    reused: list[str] = field(default_factory=list)
+    skipped: dict[str, str] = field(default_factory=dict)
+    ambient_passes: tuple[str, ...] = ()
+
+    @property
+    def total_ms(self) -> float:
+        return sum(t.ms for t in self.ran)
+
+    def ms(self, name: str) -> float | None:
+        return next((t.ms for t in self.ran if t.name == name), None)
+
+    @property
+    def ambient_ms(self) -> float | None:
+        """What the ambient term cost in this frame: the AO pass plus its blur; None when
+        the AO pass did not run."""
+        if not self.ambient_passes or self.ms(self.ambient_passes[0]) is None:
+            return None
+        return sum(self.ms(name) or 0.0 for name in self.ambient_passes)
+
+    def summary(self) -> str:
+        parts = [f"{t.name} {t.ms:.2f} ms" for t in self.ran]
+        parts += [f"{name} (reused)" for name in self.reused]
+        text = "ran: " + (", ".join(parts) or "nothing")
+        if self.skipped:
+            text += "; not run: " + ", ".join(f"{k} ({v})" for k, v in self.skipped.items())
+        return text

@@ -1,0 +1,161 @@
+"""What a pass is: one shader file, the buffers it reads and writes, the effect and toggles
+that let it run, the parameters its output depends on, and the uniforms it sets.
+
+A pass gets its programs from the pipeline's one ``ProgramCache`` (a variant per set of
+defines) and the scene's vertex buffers from the pipeline's one ``SceneGeometry``; it owns
+only its framebuffer (and what it attaches to it), and ``release()`` frees that.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import ClassVar
+
+import moderngl
+import numpy as np
+
+from ..frame import FrameState
+from ..programs import ProgramCache, UniformDeclaration
+from ..rays import MAX_RAYS
+from ..scene.model import MAX_LIGHTS, MAX_MATERIALS
+from .geometry import SceneGeometry
+
+# Defines every program gets: constants defined once, in Python.
+SHADER_DEFINES = {"MAX_RAYS": MAX_RAYS, "MAX_LIGHTS": MAX_LIGHTS, "MAX_MATERIALS": MAX_MATERIALS}
+
+
+@dataclass(frozen=True)
+class BufferSpec:
+    """A texture a pass writes: components and moderngl dtype ('f1', 'f4', 'i4'), or depth."""
+
+    components: int = 4
+    dtype: str = "f4"
+    depth: bool = False
+
+
+@dataclass(frozen=True)
+class PassResources:
+    """What the pipeline lends every pass: its context, its programs, the scene's buffers."""
+
+    ctx: moderngl.Context
+    programs: ProgramCache
+    geometry: SceneGeometry
+
+
+def gl_matrix(m: np.ndarray) -> np.ndarray:
+    """A row-major float64 matrix as the column-major float32 GLSL expects."""
+    return np.ascontiguousarray(m.T, dtype=np.float32)
+
+
+class Pass:
+    name: ClassVar[str]
+    shader: ClassVar[str]
+    inputs: ClassVar[tuple[str, ...]] = ()
+    # read when their producer is active this frame, otherwise replaced by a neutral value
+    optional_inputs: ClassVar[tuple[str, ...]] = ()
+    outputs: ClassVar[dict[str, BufferSpec]]
+    effect: ClassVar[str | None] = None  # the scene effect that calls for this pass
+    # settings that must be on for this pass to run: (SSAOSettings field, why not if off)
+    toggles: ClassVar[tuple[tuple[str, str], ...]] = ()
+    # The uniforms it sets (``uniforms()`` and the draw loop), checked against the shader
+    # file (gl/programs.py: UniformDeclaration). Input samplers are declared by ``inputs``.
+    uniforms_set: ClassVar[tuple[str, ...]] = ()
+    # defines of the variant built when the pass is made (so a broken shader shows at once)
+    default_defines: ClassVar[dict[str, object]] = {}
+
+    def __init__(self, resources: PassResources):
+        self.ctx = resources.ctx
+        self.programs = resources.programs
+        self.geometry = resources.geometry
+        self.framebuffer: moderngl.Framebuffer | None = None
+        self.last_key: tuple | None = None
+        self._attachments: list = []  # what bind_framebuffer made beside the textures
+        samplers = [f"{name}_buffer" for name in self.inputs + self.optional_inputs]
+        self.declaration = UniformDeclaration(self.name,
+                                              frozenset(self.uniforms_set) | frozenset(samplers))
+        self.program = self.variant(self.default_defines)
+
+    # --- what runs -----------------------------------------------------------------------
+    def variant(self, defines: dict[str, object]) -> moderngl.Program:
+        return self.programs.get(self.shader, defines, self.declaration)
+
+    def defines(self, frame: FrameState) -> dict[str, object]:
+        """The defines of the program variant this frame needs (a loop count that is a
+        define has a length known at compile time, which llvmpipe unrolls; a path that is
+        off is not compiled at all: llvmpipe runs both sides of a branch on a uniform)."""
+        return dict(self.default_defines)
+
+    def prepare(self, frame: FrameState) -> None:
+        """Called before the inputs are bound: pick the variant this frame needs."""
+        self.program = self.variant(self.defines(frame))
+
+    def inactive_reason(self, frame: FrameState) -> str | None:
+        """Why this pass does not run in this frame, or None when it may run."""
+        for setting, reason in self.toggles:
+            if not getattr(frame.settings, setting):
+                return reason
+        if self.effect is not None and self.effect not in frame.scene.effects:
+            return f"the scene does not call for {self.effect}"
+        return None
+
+    def state_key(self, frame: FrameState) -> tuple:
+        """Everything besides its inputs that its output depends on."""
+        return (frame.size,)
+
+    def uniforms(self, frame: FrameState) -> dict[str, object]:
+        """Every uniform of this frame, filled from the frame's settings in one place."""
+        return {}
+
+    def set_uniforms(self, values: dict[str, object]) -> None:
+        self.declaration.write(self.program, values)
+
+    def run(self, frame: FrameState, textures: dict[str, moderngl.Texture]) -> None:
+        raise NotImplementedError
+
+    # --- targets -------------------------------------------------------------------------
+    def bind_framebuffer(self, textures: dict[str, moderngl.Texture]) -> None:
+        color = [textures[n] for n, spec in self.outputs.items() if not spec.depth]
+        depth = [textures[n] for n, spec in self.outputs.items() if spec.depth]
+        self.framebuffer = self.ctx.framebuffer(
+            color_attachments=color, depth_attachment=depth[0] if depth else None
+        )
+
+    def attach(self, obj):
+        """Keep ``obj`` (a renderbuffer made for the framebuffer) to release with it."""
+        self._attachments.append(obj)
+        return obj
+
+    def bind_inputs(self, textures: dict[str, moderngl.Texture], active: set[str]) -> None:
+        units = {}
+        for unit, name in enumerate(self.inputs + self.optional_inputs):
+            if name in active:
+                textures[name].use(unit)
+                units[f"{name}_buffer"] = unit
+        self.set_uniforms(units)
+
+    def release_framebuffer(self) -> None:
+        if self.framebuffer is not None:
+            self.framebuffer.release()
+            self.framebuffer = None
+        for obj in self._attachments:
+            obj.release()
+        self._attachments.clear()
+        self.last_key = None
+
+    def release(self) -> None:
+        """Free what this pass owns (its framebuffer); its programs belong to the cache.
+        Safe to call twice."""
+        self.release_framebuffer()
+
+
+class ScreenPass(Pass):
+    """A pass that draws one triangle over the viewport."""
+
+    def draw(self) -> None:
+        self.framebuffer.use()
+        self.ctx.disable(moderngl.DEPTH_TEST | moderngl.BLEND)
+        self.programs.screen_vertex_array(self.program).render(moderngl.TRIANGLES, vertices=3)
+
+    def run(self, frame: FrameState, textures: dict[str, moderngl.Texture]) -> None:
+        self.set_uniforms(self.uniforms(frame))
+        self.draw()

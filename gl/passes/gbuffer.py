@@ -1,0 +1,56 @@
+"""The g-buffer pass (shaders/gbuffer.glsl): the scene's objects into diffuse, eye-space
+position, normal, material id, eye z and depth."""
+
+from __future__ import annotations
+
+from typing import ClassVar
+
+import moderngl
+
+from ..frame import FrameState
+from .base import BufferSpec, Pass, gl_matrix
+
+# The vertex stage both object passes include (shaders/object_vertex.glsl).
+OBJECT_VERTEX_UNIFORMS = ("projection", "object_to_eye", "normal_matrix")
+
+
+def camera_uniforms(frame: FrameState) -> dict[str, object]:
+    view = frame.camera.view()
+    # the view is a rigid motion: its rotation turns world normals into eye space
+    return {"projection": gl_matrix(frame.projection), "normal_matrix": gl_matrix(view[:3, :3])}
+
+
+class GBufferPass(Pass):
+    name = "gbuffer"
+    shader = "gbuffer.glsl"
+    outputs: ClassVar = {
+        "diffuse": BufferSpec(4, "f1"),
+        "position": BufferSpec(4, "f4"),
+        "normal": BufferSpec(4, "f4"),
+        "material": BufferSpec(1, "i4"),
+        "view_z": BufferSpec(1, "f4"),
+        "depth": BufferSpec(1, "f4", depth=True),
+    }
+    uniforms_set = (*OBJECT_VERTEX_UNIFORMS, "diffuse", "material")
+    cull_closed = True  # cull the back faces of closed objects seen from outside
+
+    def state_key(self, frame: FrameState) -> tuple:
+        return (frame.size, frame.scene_version, frame.camera)
+
+    def run(self, frame: FrameState, textures: dict[str, moderngl.Texture]) -> None:
+        if frame.capture is not None:
+            for name, data in frame.capture.texture_bytes().items():
+                textures[name].write(data)
+            return
+        self.framebuffer.use()
+        self.framebuffer.clear(0.0, 0.0, 0.0, 0.0, depth=1.0)
+        self.set_uniforms(camera_uniforms(frame))
+
+        def per_object(obj, to_eye) -> None:
+            self.set_uniforms({
+                "object_to_eye": gl_matrix(to_eye),
+                "diffuse": tuple(float(c) for c in obj.material.diffuse),
+                "material": int(obj.material.id),
+            })
+
+        self.geometry.draw(self.program, frame, per_object, self.cull_closed)

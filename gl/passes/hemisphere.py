@@ -1,0 +1,82 @@
+"""The hemisphere technique's passes: the assignment's SSAO pass (shaders/hemisphere.glsl,
+CPU twin gl/twin/hemisphere.py) and the fetch floor the bench times it against
+(shaders/hemisphere_floor.glsl)."""
+
+from __future__ import annotations
+
+from typing import ClassVar
+
+import numpy as np
+
+from ..camera import perspective_terms
+from ..frame import FrameState
+from ..rays import DEFAULT_RAY_COUNT, interleave_rotations
+from .base import BufferSpec, ScreenPass
+
+
+class _RayVariants(ScreenPass):
+    """Variants by ray count (RAY_COUNT) and filtering (INTERPOLATE)."""
+
+    default_defines: ClassVar = {"RAY_COUNT": DEFAULT_RAY_COUNT}
+
+    def defines(self, frame: FrameState) -> dict[str, object]:
+        defines: dict[str, object] = {"RAY_COUNT": len(frame.rays)}
+        if frame.settings.interpolate:
+            defines["INTERPOLATE"] = 1
+        return defines
+
+
+class HemispherePass(_RayVariants):
+    """Rays on the normal-oriented hemisphere, projected; blocked where the stored surface
+    is in front of the sample. Writes the visibility the final image is multiplied by."""
+
+    name = "hemisphere"
+    shader = "hemisphere.glsl"
+    inputs = ("position", "normal", "view_z")
+    outputs: ClassVar = {"visibility": BufferSpec(1, "f4")}
+    effect = "ssao"
+    toggles = (("enabled", "SSAO is off"),)
+    uniforms_set = ("rays", "rotations", "radius", "projection_xy", "screen_size",
+                    "cosine_weighted")
+
+    def state_key(self, frame: FrameState) -> tuple:
+        s = frame.settings
+        return (frame.size, s.radius, s.ray_count, s.distribution, s.seed, s.cosine,
+                s.interpolate, s.interleave)
+
+    def defines(self, frame: FrameState) -> dict[str, object]:
+        defines = super().defines(frame)
+        if frame.settings.interleave:
+            defines["INTERLEAVE"] = 1
+        return defines
+
+    def uniforms(self, frame: FrameState) -> dict[str, object]:
+        s = frame.settings
+        return {
+            "rays": np.ascontiguousarray(frame.rays, dtype=np.float32),
+            "rotations": interleave_rotations(),
+            "radius": s.radius,
+            "projection_xy": perspective_terms(frame.projection),
+            "screen_size": frame.size,
+            "cosine_weighted": s.cosine,
+        }
+
+
+class HemisphereFloorPass(_RayVariants):
+    """Not part of a frame: the same texel fetches as the hemisphere pass and no other work,
+    which the bench times beside it (gl/floor.py)."""
+
+    name = "hemisphere_floor"
+    shader = "hemisphere_floor.glsl"
+    inputs = ("position", "normal", "view_z")
+    outputs: ClassVar = {"fetch_floor": BufferSpec(1, "f4")}
+    uniforms_set = ("offsets",)
+    typical_depth = 1.0  # eye-space distance; gl/floor.py sets the frame's median
+
+    def uniforms(self, frame: FrameState) -> dict[str, object]:
+        # The rays' typical pixel offsets: their xy at the projected radius of the median
+        # covered depth (``typical_depth``), so the floor reads texels as spread out as the
+        # samples do.
+        scale = frame.settings.radius * frame.projection[1, 1] / self.typical_depth \
+            * frame.size[1] / 2.0
+        return {"offsets": np.round(frame.rays[:, :2] * scale).astype(np.int32)}

@@ -1,0 +1,379 @@
+"""Scene files: a TOML scene, or a bare mesh file, turned into a ``Scene``.
+
+Every key is checked and a bad one is named (``default.toml: objects[2].material: unknown key
+'colour' (expected one of: ...)``). Defaults are those of the model's dataclasses
+(``gl.scene.model``), stated once there.
+"""
+
+from __future__ import annotations
+
+from dataclasses import MISSING, fields
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import tomllib
+import trimesh
+
+from ..camera import Camera
+from ..resources import default_scene_path
+from .model import (
+    EFFECTS,
+    MAX_LIGHTS,
+    MAX_MATERIALS,
+    SHADING_MODELS,
+    Light,
+    Material,
+    Scene,
+    SceneObject,
+)
+from .primitives import menger_sponge, plane, triangle_corners
+
+MESH_SUFFIXES = (".obj", ".ply", ".stl", ".glb", ".gltf", ".off")
+MAX_MENGER_LEVEL = 4
+# Edges whose faces meet at less than this (degrees) are smoothed over: a scanned mesh looks
+# smooth and a CAD part keeps its creases (``smooth_angle`` of a scene's mesh object).
+DEFAULT_SMOOTH_ANGLE = 30.0
+
+
+class SceneError(ValueError):
+    """A scene or mesh file that cannot be used; the message names the file and the key."""
+
+
+_REQUIRED = object()
+
+
+def _float(value: Any, where: str) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise SceneError(f"{where}: expected a number, got {type(value).__name__} {value!r}")
+    if not np.isfinite(value):
+        raise SceneError(f"{where}: expected a finite number, got {value!r}")
+    return float(value)
+
+
+def _positive(value: Any, where: str) -> float:
+    number = _float(value, where)
+    if number <= 0:
+        raise SceneError(f"{where}: expected a positive number, got {value!r}")
+    return number
+
+
+def _int(value: Any, where: str) -> int:
+    if isinstance(value, bool) or not isinstance(value, int):
+        raise SceneError(f"{where}: expected an integer, got {type(value).__name__} {value!r}")
+    return value
+
+
+def _bool(value: Any, where: str) -> bool:
+    if not isinstance(value, bool):
+        raise SceneError(f"{where}: expected true or false, got {value!r}")
+    return value
+
+
+def _str(value: Any, where: str) -> str:
+    if not isinstance(value, str):
+        raise SceneError(f"{where}: expected a string, got {type(value).__name__} {value!r}")
+    return value
+
+
+def _vec3(value: Any, where: str) -> tuple[float, float, float]:
+    if not isinstance(value, list) or len(value) != 3:
+        raise SceneError(f"{where}: expected a list of 3 numbers, got {value!r}")
+    x, y, z = (_float(v, f"{where}[{i}]") for i, v in enumerate(value))
+    return (x, y, z)
+
+
+def _color(value: Any, where: str) -> tuple[float, float, float]:
+    rgb = _vec3(value, where)
+    if min(rgb) < 0 or max(rgb) > 1:
+        raise SceneError(f"{where}: colour components must lie in [0, 1], got {list(rgb)}")
+    return rgb
+
+
+def _scale(value: Any, where: str) -> tuple[float, float, float]:
+    if isinstance(value, list):
+        xyz = _vec3(value, where)
+        if min(xyz) <= 0:
+            raise SceneError(f"{where}: scale factors must be positive, got {list(xyz)}")
+        return xyz
+    s = _positive(value, where)
+    return (s, s, s)
+
+
+def _effects(value: Any, where: str) -> tuple[str, ...]:
+    if not isinstance(value, list):
+        raise SceneError(f"{where}: expected a list of effect names, got {value!r}")
+    for i, name in enumerate(value):
+        if name not in EFFECTS:
+            raise SceneError(
+                f"{where}[{i}]: unknown effect {name!r} (known: {', '.join(EFFECTS)})"
+            )
+    return tuple(dict.fromkeys(value))
+
+
+def _choice(options: tuple[str, ...]):
+    def check(value: Any, where: str) -> str:
+        text = _str(value, where)
+        if text not in options:
+            raise SceneError(f"{where}: {text!r} is not one of {', '.join(options)}")
+        return text
+
+    return check
+
+
+def _table(value: Any, where: str) -> dict:
+    if not isinstance(value, dict):
+        raise SceneError(f"{where}: expected a table, got {type(value).__name__}")
+    return value
+
+
+def _fields(table: Any, spec: dict[str, tuple], where: str) -> dict[str, Any]:
+    """Check a TOML table against ``spec`` (key -> (checker, default)); name the bad key."""
+    table = _table(table, where)
+    for key in table:
+        if key not in spec:
+            raise SceneError(
+                f"{where}: unknown key '{key}' (expected one of: {', '.join(spec)})"
+            )
+    out = {}
+    for key, (check, default) in spec.items():
+        if key in table:
+            out[key] = check(table[key], f"{where}.{key}")
+        elif default is _REQUIRED:
+            raise SceneError(f"{where}: missing key '{key}'")
+        else:
+            out[key] = default
+    return out
+
+
+def _spec_of(cls, checks: dict[str, Any], required: tuple[str, ...] = (),
+             keys: dict[str, str] | None = None) -> dict[str, tuple]:
+    """A key -> (checker, default) spec whose defaults are ``cls``'s field defaults; a key
+    in ``required`` has none. ``keys`` maps a TOML key to its field where they differ."""
+    keys = keys or {}
+    defaults = {f.name: f.default for f in fields(cls) if f.default is not MISSING}
+    return {key: (check, _REQUIRED if key in required else defaults[keys.get(key, key)])
+            for key, check in checks.items()}
+
+
+_CAMERA_SPEC = _spec_of(Camera, {"eye": _vec3, "target": _vec3, "up": _vec3,
+                                 "fov": _positive, "near": _positive, "far": _positive},
+                        required=("eye",))
+_LIGHT_SPEC = _spec_of(Light, {"type": _choice(("directional", "point")), "direction": _vec3,
+                               "position": _vec3, "color": _color, "intensity": _float},
+                       keys={"type": "kind"})
+_MATERIAL_SPEC = _spec_of(Material, {"diffuse": _color, "id": _int,
+                                     "shading": _choice(SHADING_MODELS), "specular": _float,
+                                     "shininess": _positive}, required=("id",))
+_OBJECT_SPEC = {
+    "type": (_choice(("plane", "box", "sphere", "menger", "mesh")), _REQUIRED),
+    "name": (_str, None),
+    "translate": (_vec3, (0.0, 0.0, 0.0)),
+    "rotate": (_vec3, (0.0, 0.0, 0.0)),
+    "scale": (_scale, (1.0, 1.0, 1.0)),
+    "material": (_table, _REQUIRED),
+    # type-specific
+    "size": (_positive, None),
+    "extents": (_vec3, None),
+    "radius": (_positive, None),
+    "subdivisions": (_int, None),
+    "level": (_int, None),
+    "file": (_str, None),
+    "normalize": (_bool, False),
+    "smooth_angle": (_float, DEFAULT_SMOOTH_ANGLE),
+}
+_SCENE_SPEC = {
+    "name": (_str, None),  # the file's stem
+    "camera": (_table, _REQUIRED),
+    "lights": (lambda v, w: v, []),  # none: the model's default light
+    "objects": (lambda v, w: v, _REQUIRED),
+    **_spec_of(Scene, {"background": _color, "ambient": _float, "effects": _effects}),
+}
+_TYPE_KEYS = {
+    "plane": {"size"},
+    "box": {"extents"},
+    "sphere": {"radius", "subdivisions"},
+    "menger": {"level", "size"},
+    "mesh": {"file", "normalize", "smooth_angle"},
+}
+_SHARED_TYPE_KEYS = set().union(*_TYPE_KEYS.values())
+
+
+def euler_matrix(degrees_xyz: tuple[float, float, float]) -> np.ndarray:
+    """Rotation about x, then y, then z (degrees), float64 (3, 3)."""
+    ax, ay, az = np.radians(degrees_xyz)
+    cx, sx, cy, sy, cz, sz = np.cos(ax), np.sin(ax), np.cos(ay), np.sin(ay), np.cos(az), np.sin(az)
+    rx = np.array([[1, 0, 0], [0, cx, -sx], [0, sx, cx]])
+    ry = np.array([[cy, 0, sy], [0, 1, 0], [-sy, 0, cy]])
+    rz = np.array([[cz, -sz, 0], [sz, cz, 0], [0, 0, 1]])
+    return rz @ ry @ rx
+
+
+def load_mesh(path: Path) -> trimesh.Trimesh:
+    """A mesh file as one Trimesh; SceneError (naming the file) if it is unusable."""
+    path = Path(path)
+    if not path.is_file():
+        raise SceneError(f"{path}: no such mesh file")
+    if path.suffix.lower() not in MESH_SUFFIXES:
+        raise SceneError(
+            f"{path}: unsupported mesh format '{path.suffix}' (use {', '.join(MESH_SUFFIXES)})"
+        )
+    try:
+        # unprocessed first: processing would silently drop non-finite vertices
+        mesh = trimesh.load(path, force="mesh", process=False)
+    except ImportError:  # a loader's optional helper, tried only on files it cannot parse
+        raise SceneError(f"{path}: cannot read mesh (not a valid {path.suffix} file)") from None
+    except Exception as exc:  # trimesh raises many kinds for a corrupt file
+        raise SceneError(f"{path}: cannot read mesh ({type(exc).__name__}: {exc})") from None
+    if not isinstance(mesh, trimesh.Trimesh) or len(mesh.faces) == 0:
+        raise SceneError(f"{path}: the file holds no triangles")
+    bad = int(np.count_nonzero(~np.isfinite(mesh.vertices).all(axis=1)))
+    if bad:
+        raise SceneError(f"{path}: {bad} vertices have NaN or infinite coordinates")
+    mesh.merge_vertices()
+    return mesh
+
+
+def _fit_unit_cube(positions: np.ndarray) -> np.ndarray:
+    """Scale to fit a unit cube, centred in x and z, resting on y = 0."""
+    lo, hi = positions.min(axis=0), positions.max(axis=0)
+    extent = float(np.max(hi - lo))
+    if not extent > 0:
+        raise SceneError("the mesh has no extent (all vertices coincide)")
+    centre = (lo + hi) / 2.0
+    out = (positions - centre) / extent
+    out[:, 1] -= out[:, 1].min()
+    return out
+
+
+def _object_geometry(spec: dict, where: str, base: Path) -> tuple[np.ndarray, np.ndarray]:
+    kind = spec["type"]
+    if kind == "plane":
+        return plane(spec["size"] or 10.0)
+    if kind == "box":
+        return triangle_corners(trimesh.creation.box(extents=spec["extents"] or (1, 1, 1)), 0)
+    if kind == "sphere":
+        subdivisions = 4 if spec["subdivisions"] is None else spec["subdivisions"]
+        if not 0 <= subdivisions <= 6:
+            raise SceneError(f"{where}.subdivisions: expected 0 to 6, got {subdivisions}")
+        sphere = trimesh.creation.icosphere(subdivisions, radius=spec["radius"] or 0.5)
+        return triangle_corners(sphere, 180.0)
+    if kind == "menger":
+        level = 3 if spec["level"] is None else spec["level"]
+        if not 0 <= level <= MAX_MENGER_LEVEL:
+            raise SceneError(f"{where}.level: expected 0 to {MAX_MENGER_LEVEL}, got {level}")
+        return menger_sponge(level, spec["size"] or 1.0)
+    if spec["file"] is None:
+        raise SceneError(f"{where}: a mesh needs 'file'")
+    try:
+        mesh = load_mesh(base / spec["file"])
+    except SceneError as exc:
+        raise SceneError(f"{where}.file: {exc}") from None
+    positions, normals = triangle_corners(mesh, spec["smooth_angle"])
+    if spec["normalize"]:
+        positions = _fit_unit_cube(positions)
+    return positions, normals
+
+
+def _build_object(table: Any, index: int, base: Path, prefix: str) -> SceneObject:
+    where = f"{prefix}objects[{index}]"
+    spec = _fields(table, _OBJECT_SPEC, where)
+    for key in sorted((set(table) & _SHARED_TYPE_KEYS) - _TYPE_KEYS[spec["type"]]):
+        raise SceneError(f"{where}: key '{key}' does not apply to a {spec['type']}")
+    material = Material(**_fields(spec["material"], _MATERIAL_SPEC, f"{where}.material"))
+    if not 1 <= material.id < MAX_MATERIALS:
+        raise SceneError(
+            f"{where}.material.id: expected 1 to {MAX_MATERIALS - 1} (0 is the background), "
+            f"got {material.id}"
+        )
+    positions, normals = _object_geometry(spec, where, base)
+    linear = euler_matrix(spec["rotate"]) @ np.diag(spec["scale"])
+    positions = positions @ linear.T + np.asarray(spec["translate"])
+    # normals transform by the inverse transpose; renormalise after a non-uniform scale
+    normals = normals @ np.linalg.inv(linear)
+    lengths = np.linalg.norm(normals, axis=1, keepdims=True)
+    normals = np.divide(normals, lengths, out=np.zeros_like(normals), where=lengths > 0)
+    return SceneObject(
+        name=spec["name"] or f"{spec['type']}{index}",
+        kind=spec["type"],
+        positions=positions,
+        normals=normals,
+        material=material,
+    )
+
+
+def parse_scene(data: dict, base: Path, prefix: str = "", path: Path | None = None) -> Scene:
+    """A Scene from already-parsed TOML data; paths inside are relative to ``base``."""
+    spec = _fields(data, _SCENE_SPEC, prefix.rstrip(": ") or "scene")
+    camera_spec = _fields(spec["camera"], _CAMERA_SPEC, f"{prefix}camera")
+    try:
+        camera = Camera(**camera_spec)
+    except ValueError as exc:
+        raise SceneError(f"{prefix}camera: {exc}") from None
+    if not isinstance(spec["lights"], list) or len(spec["lights"]) > MAX_LIGHTS:
+        raise SceneError(f"{prefix}lights: expected a list of at most {MAX_LIGHTS} [[lights]]")
+    lights = []
+    for i, table in enumerate(spec["lights"]):
+        fields = _fields(table, _LIGHT_SPEC, f"{prefix}lights[{i}]")
+        lights.append(Light(kind=fields.pop("type"), **fields))
+    if not isinstance(spec["objects"], list) or not spec["objects"]:
+        raise SceneError(f"{prefix}objects: expected at least one [[objects]] table")
+    objects = [_build_object(t, i, base, prefix) for i, t in enumerate(spec["objects"])]
+    return Scene(
+        camera=camera,
+        objects=objects,
+        **({"lights": lights} if lights else {}),
+        background=spec["background"],
+        ambient=spec["ambient"],
+        effects=spec["effects"],
+        name=spec["name"] or (path.stem if path else "scene"),
+        path=path,
+    )
+
+
+def load_scene_file(path: Path) -> Scene:
+    path = Path(path)
+    if not path.is_file():
+        raise SceneError(f"{path}: no such scene file")
+    try:
+        data = tomllib.loads(path.read_text(encoding="utf-8"))
+    except UnicodeDecodeError:
+        raise SceneError(f"{path}: not a text file") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise SceneError(f"{path}: not valid TOML ({exc})") from None
+    return parse_scene(data, path.parent, prefix=f"{path.name}: ", path=path)
+
+
+def scene_for_mesh(path: Path) -> Scene:
+    """A bare mesh, scaled to fit a unit cube, on a ground plane, framed by the camera."""
+    path = Path(path)
+    mesh = load_mesh(path)
+    positions, normals = triangle_corners(mesh, DEFAULT_SMOOTH_ANGLE)
+    positions = _fit_unit_cube(positions)
+    ground_p, ground_n = plane(8.0)
+    height = float(positions[:, 1].max())
+    target = np.array([0.0, height / 2.0, 0.0])
+    radius = float(np.linalg.norm(positions - target, axis=1).max())
+    fov = 40.0
+    distance = 1.15 * radius / np.sin(np.radians(fov) / 2.0)
+    direction = np.array([0.55, 0.45, 0.70])
+    eye = target + distance * direction / np.linalg.norm(direction)
+    camera = Camera(eye=tuple(eye), target=tuple(target), fov=fov, near=0.02, far=50.0)
+    return Scene(
+        camera=camera,
+        objects=[
+            SceneObject("ground", "plane", ground_p, ground_n, Material((0.75, 0.75, 0.72), 1)),
+            SceneObject(path.stem, "mesh", positions, normals, Material((0.85, 0.62, 0.45), 2)),
+        ],
+        lights=[Light(direction=(-0.4, -1.0, -0.3))],
+        name=path.stem,
+        path=path,
+    )
+
+
+def load_scene(path: Path | str | None = None) -> Scene:
+    """A scene file (.toml) or a mesh file; the default scene when ``path`` is None."""
+    path = default_scene_path() if path is None else Path(path)
+    if path.suffix.lower() == ".toml":
+        return load_scene_file(path)
+    return scene_for_mesh(path)

@@ -1,0 +1,129 @@
+"""``ssao-inspector gui``: open the window, or take a screenshot of it, or time it.
+
+This module imports no Qt itself: ``ssao-inspector`` builds every command's arguments
+from here and inspector/commands, so that ``render`` and ``bench`` never load Qt. The
+window's modules are imported when ``run`` opens it.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+from pathlib import Path
+
+from gl.context import GLUnavailableError
+from gl.rays import DISTRIBUTIONS
+from gl.scene.loading import load_scene
+
+from ..commands.args import add_scene_argument, parse_radius, parse_rays, parse_size
+
+READY_TIMEOUT_MS = 120_000
+BENCHMARK_SIZE = (640, 480)
+BENCHMARK_RAYS = 32
+
+
+def add_parser(sub) -> argparse.ArgumentParser:
+    parser = sub.add_parser("gui", help="open the inspector window (the default command)")
+    add_scene_argument(parser, "the last scene, else the built-in default scene")
+    parser.add_argument("--screenshot", type=Path, metavar="FILE",
+                        help="render, save a PNG of the whole window with its docks, exit")
+    parser.add_argument("--benchmark-fps", type=int, metavar="FRAMES", nargs="?", const=20,
+                        help=f"time FRAMES orbiting frames at {BENCHMARK_SIZE[0]}x"
+                        f"{BENCHMARK_SIZE[1]} with {BENCHMARK_RAYS} rays, SSAO off and on; "
+                        "print the frame rates and exit")
+    parser.add_argument("--size", type=parse_size, metavar="WxH",
+                        help="render at a fixed size (default: the viewport's own size)")
+    parser.add_argument("--ssao", action="store_true", help="start with SSAO on (s toggles)")
+    parser.add_argument("--rays", type=parse_rays, metavar="N")
+    parser.add_argument("--radius", type=parse_radius, metavar="R")
+    parser.add_argument("--distribution", choices=DISTRIBUTIONS)
+    parser.add_argument("--seed", type=int)
+    parser.add_argument("--buffer", help="the buffer shown (final, diffuse, position, normal, "
+                        "depth, material, visibility, silhouette)")
+    parser.add_argument("--select", metavar="COL,ROW",
+                        help="select a pixel (column, row from the top-left) for the inspector")
+    parser.add_argument("--window-size", type=parse_size, metavar="WxH", default=None,
+                        help="main window size (default 1600x1000, or 90 %% of the screen "
+                        "where that is smaller)")
+    parser.add_argument("--references", action="store_true",
+                        help="compute the references of the first frame (Accuracy vs cost "
+                        "dock, brought to the front) before the screenshot or the window")
+    parser.add_argument("--sweep", metavar="N,N,...", nargs="?", const="4,8,16,32,64,128",
+                        help="then run the dock's sweep over these ray counts (default the "
+                        "bench's; implies --references)")
+    parser.add_argument("--no-settings", action="store_true",
+                        help="neither read nor write the saved layout and parameters "
+                        "(always so with --screenshot and --benchmark-fps)")
+    return parser
+
+
+def _parse_pixel(text: str) -> tuple[int, int]:
+    parts = text.split(",")
+    if len(parts) != 2 or not all(p.strip().lstrip("-").isdigit() for p in parts):
+        raise ValueError(f"--select must look like 320,240, got {text!r}")
+    return int(parts[0]), int(parts[1])
+
+
+def _check_display() -> None:
+    """Qt aborts the process when it cannot reach a display: say so in one line first."""
+    platform = os.environ.get("QT_QPA_PLATFORM", "")
+    if platform.startswith("offscreen"):
+        raise GLUnavailableError(
+            "Qt's offscreen platform has no OpenGL here; run on an X server "
+            "(e.g. xvfb-run -a ssao-inspector gui ...) with QT_QPA_PLATFORM=xcb")
+    if sys.platform.startswith("linux") and platform in ("", "xcb") \
+            and not os.environ.get("DISPLAY") and not os.environ.get("WAYLAND_DISPLAY"):
+        raise GLUnavailableError(
+            "no display (DISPLAY is not set); run on a desktop or under a virtual X server: "
+            "xvfb-run -a -s '-screen 0 1600x1000x24' ssao-inspector gui ...")
+
+
+def run(args: argparse.Namespace) -> int:
+    _check_display()
+    pixel = _parse_pixel(args.select) if args.select else None
+    # the window (and Qt) from here on: imported when it opens, see the module's docstring
+    from ..models.state import SHOWABLE
+    from . import scripted
+    from .window import MainWindow, application, process_events_until
+
+    if args.buffer is not None and args.buffer not in SHOWABLE:
+        raise ValueError(f"--buffer must be one of {', '.join(SHOWABLE)}, got {args.buffer!r}")
+    scene = load_scene(args.scene)  # a bad SCENE is one line and exit 2, before any window
+
+    app = application(sys.argv[:1])
+    one_shot = args.screenshot is not None or args.benchmark_fps is not None
+    persist = not (one_shot or args.no_settings)
+    window = MainWindow(scene, persist=persist, restore=persist and args.scene is None)
+    if args.window_size:
+        window.resize(*args.window_size)
+    changes = {k: v for k, v in (("ray_count", args.rays), ("radius", args.radius),
+                                 ("distribution", args.distribution), ("seed", args.seed))
+               if v is not None}
+    if args.ssao:
+        changes["enabled"] = True
+    window.state.update_settings(**changes)
+    if args.buffer:
+        window.state.set_buffer(args.buffer)
+    if args.size:
+        window.set_render_size(args.size)
+    window.show()
+    if args.benchmark_fps is not None:
+        try:
+            return scripted.benchmark(window, args.benchmark_fps, BENCHMARK_SIZE, BENCHMARK_RAYS)
+        finally:
+            window.close()
+    accuracy = args.references or args.sweep is not None
+    if (pixel is not None or accuracy) and not process_events_until(
+            lambda: window.feed.frame is not None, READY_TIMEOUT_MS):
+        raise GLUnavailableError(window.viewport.failure or "the viewport never rendered")
+    if accuracy:
+        scripted.prepare_accuracy(window, args.sweep)
+    if pixel is not None:
+        window.state.select_pixel(pixel)
+    if args.screenshot is not None:
+        try:
+            return scripted.screenshot(window, args.screenshot, READY_TIMEOUT_MS)
+        finally:
+            window.close()
+    return app.exec()

@@ -1,0 +1,143 @@
+"""The window run by a script instead of a user: ``gui --references/--sweep`` (compute the
+accuracy dock's contents first), ``gui --screenshot`` (save the whole window once it has
+settled) and ``gui --benchmark-fps`` (time frames while orbiting)."""
+
+from __future__ import annotations
+
+import os
+import statistics
+import time
+from pathlib import Path
+
+from PySide6.QtCore import QEventLoop
+
+from gl.context import GLUnavailableError
+
+from ..docks.accuracy import parse_ray_list
+from .window import MainWindow, process_events_until
+
+BURST = 5  # consecutive timed frames of one case in --benchmark-fps
+
+
+def _wait(*signals) -> None:
+    # a blocking event loop rather than a polling one: polling holds the GIL so often that
+    # the worker threads take half as long again
+    loop = QEventLoop()
+    for signal in signals:
+        signal.connect(loop.quit)
+    loop.exec()
+    for signal in signals:
+        signal.disconnect(loop.quit)
+
+
+def prepare_accuracy(window: MainWindow, sweep: str | None = None) -> None:
+    """Compute the references of the frame on screen (and run a sweep over the ray counts
+    ``sweep``, the bench's grid), waiting for them; the accuracy dock comes to the front."""
+    model = window.accuracy_model
+    window.accuracy.show()
+    window.accuracy.raise_()
+    start = time.perf_counter()
+    rays = parse_ray_list(sweep) if sweep is not None else None  # bad input: before the wait
+    model.compute_references()
+    computer = model.computer
+    _wait(computer.finished, computer.cancelled, computer.failed)
+    if model.references is None:
+        raise RuntimeError(f"the references were not computed: {model.message}")
+    print(f"references: {model.message} ({time.perf_counter() - start:.1f} s in all)")
+    if rays is not None:
+        start = time.perf_counter()
+        model.run_sweep(model.sweep_settings(rays))
+        _wait(model.sweep.finished)
+        if model.curves is None or model.curves.source != "sweep":
+            raise RuntimeError(f"the sweep did not finish: {model.sweep.stopped}")
+        print(f"sweep: {len(model.curves.records)} settings in "
+              f"{time.perf_counter() - start:.1f} s")
+
+
+def screenshot(window: MainWindow, path: Path, timeout_ms: int) -> int:
+    """Save a PNG of the whole window, with its docks, once it has settled."""
+    if not process_events_until(lambda: window.settled() or window.viewport.failure,
+                                timeout_ms):
+        raise GLUnavailableError("the window did not finish rendering in time")
+    if window.viewport.failure:
+        raise GLUnavailableError(window.viewport.failure)
+    process_events_until(lambda: False, 300)  # let the GL docks paint their last frame
+    image = window.grab()
+    path.parent.mkdir(parents=True, exist_ok=True)
+    if not image.save(str(path)):
+        raise OSError(f"cannot write {path}")
+    frame = window.feed.frame
+    print(f"{window.state.scene.name}: {frame.size[0]}x{frame.size[1]}, "
+          f"{frame.report.summary()}")
+    print(f"wrote {path} ({image.width()}x{image.height()})")
+    return 0
+
+
+def _time_frame(window: MainWindow, change) -> tuple[float, float, list[str]]:
+    """One frame after ``change()``: (paintGL ms, wall ms from the change until the frame
+    is painted and published, the passes that ran)."""
+    viewport, feed = window.viewport, window.feed
+    count, published = viewport.paint_count, feed.published
+    start = time.perf_counter()
+    change()
+    if not process_events_until(lambda: viewport.paint_count > count, 60_000):
+        raise GLUnavailableError("the viewport stopped painting")
+    process_events_until(lambda: feed.published > published, 1_000)
+    wall = (time.perf_counter() - start) * 1e3
+    frame = viewport.frame
+    return frame.frame_ms, wall, [t.name for t in frame.report.ran]
+
+
+def benchmark(window: MainWindow, frames: int, size: tuple[int, int], rays: int) -> int:
+    """Frames per second of the window's viewport on the default scene (or SCENE)."""
+    if frames < 2:
+        raise ValueError("--benchmark-fps needs at least 2 frames")
+    state, viewport = window.state, window.viewport
+    window.gbuffers.close()  # the docks' read-backs are not part of a frame
+    window.set_render_size(size)
+    state.update_settings(ray_count=rays, enabled=False)
+    if not process_events_until(lambda: window.feed.frame is not None or viewport.failure,
+                                120_000) or viewport.failure:
+        raise GLUnavailableError(viewport.failure or "the viewport never rendered")
+    renderer = viewport.ctx.info.get("GL_RENDERER", "?")
+    print(f"{state.scene.name}: {state.scene.triangle_count} triangles, "
+          f"{size[0]}x{size[1]}, {rays} rays, {renderer}, "
+          f"{os.cpu_count()} cores; window {window.width()}x{window.height()}, viewport "
+          f"{viewport.width()}x{viewport.height()}")
+
+    def orbit(enabled: bool):
+        def change() -> None:
+            state.update_settings(enabled=enabled)
+            state.set_camera(state.camera.orbit(1.0, 0.0))
+        return change
+
+    flip = [1]
+
+    def radius() -> None:
+        flip[0] = -flip[0]
+        state.step_radius(flip[0])
+
+    # Each case runs as a burst of consecutive frames, as a user's drag does (the first
+    # frame of a burst, which switches SSAO on or off and so repaints the controls, is not
+    # timed); the bursts are interleaved, so that the cases see the same background load
+    # (timings on a shared 2-core machine drift by tens of percent from minute to minute).
+    cases = {"SSAO off, orbiting": orbit(False), "SSAO on, orbiting": orbit(True),
+             "SSAO on, radius changes": radius}
+    times: dict[str, list[tuple[float, float]]] = {label: [] for label in cases}
+    passes: dict[str, list[str]] = {}
+    rounds = 1 + -(-frames // BURST)  # the first round warms up (compiles, allocations)
+    for i in range(rounds):
+        for label, change in cases.items():
+            for j in range(BURST + 1):
+                paint, wall, ran = _time_frame(window, change)
+                if i > 0 and j > 0 and len(times[label]) < frames:
+                    times[label].append((paint, wall))
+                    passes[label] = ran
+    for label, values in times.items():
+        paint = statistics.median(v[0] for v in values)
+        wall = statistics.median(v[1] for v in values)
+        print(f"{label:24s} {1000.0 / wall:6.2f} fps  (median frame {wall:.1f} ms; "
+              f"in paintGL {paint:.1f} ms = {1000.0 / paint:.1f} fps; "
+              f"passes: {', '.join(passes[label])})")
+    state.reset_camera()
+    return 0

@@ -1,0 +1,54 @@
+"""Status-bar text that changes often, without costing a window repaint per change."""
+
+from __future__ import annotations
+
+from PySide6.QtCore import QSize, Qt
+from PySide6.QtGui import QPainter, QPalette
+from PySide6.QtWidgets import QSizePolicy, QWidget
+
+
+class StatusText(QWidget):
+    """One line of status-bar text that changes often (frame counters, the value under
+    the cursor). Unlike a QLabel, a new text only repaints it: a QLabel asks for a new
+    layout with every text, and the status bar answers a layout request by repainting all
+    of itself after the frame, one more window composite per frame (on llvmpipe as costly
+    as the g-buffer pass). Its size hint grows only when a text needs more room than it has
+    had; a text wider than the widget is elided."""
+
+    SLACK = 32  # pixels to spare when it grows
+    PADDING = 3
+
+    def __init__(self):
+        super().__init__()
+        self._text = ""
+        self._room = 0
+        self.setSizePolicy(QSizePolicy.Policy.Preferred, QSizePolicy.Policy.Fixed)
+
+    def text(self) -> str:
+        return self._text
+
+    def setText(self, text: str) -> None:  # noqa: N802 (Qt's name)
+        if text == self._text:
+            return
+        self._text = text
+        need = self.fontMetrics().horizontalAdvance(text) + 2 * self.PADDING
+        if need > self._room:
+            self._room = need + self.SLACK
+            self.updateGeometry()
+        self.update()
+
+    def sizeHint(self) -> QSize:  # noqa: N802 (Qt's name)
+        return QSize(self._room, self.fontMetrics().height() + 2 * self.PADDING)
+
+    def minimumSizeHint(self) -> QSize:  # noqa: N802 (Qt's name)
+        return QSize(min(self._room, 48), self.sizeHint().height())
+
+    def paintEvent(self, event) -> None:  # noqa: N802 (Qt's name)
+        painter = QPainter(self)
+        painter.setPen(self.palette().color(QPalette.ColorRole.WindowText))
+        area = self.rect().adjusted(self.PADDING, 0, -self.PADDING, 0)
+        text = self.fontMetrics().elidedText(self._text, Qt.TextElideMode.ElideRight,
+                                             area.width())
+        painter.drawText(area, int(Qt.AlignmentFlag.AlignLeft | Qt.AlignmentFlag.AlignVCenter),
+                         text)
+        painter.end()

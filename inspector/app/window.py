@@ -1,0 +1,557 @@
+"""The main window: the viewport in the middle, the docks around it, the keys, the status
+bar, opening scenes (file dialog, drag and drop, a worker thread), reloading the shaders
+when a file in shaders/ changes, and QSettings.
+
+The window makes the models (models/) and the views, and wires what is not a view's own
+subscription (menus, file dialogs, messages); it owns no GL object (the viewport's pipeline
+does) and no SSAO state (InspectorState does). Every view subscribes to the models it
+shows and is detached when the window closes.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import logging
+import os
+import statistics
+from collections.abc import Callable
+from dataclasses import fields
+from pathlib import Path
+
+from PySide6.QtCore import QByteArray, QElapsedTimer, QEventLoop, QSettings, Qt, QTimer
+from PySide6.QtGui import QAction, QKeySequence
+from PySide6.QtWidgets import (
+    QApplication,
+    QDockWidget,
+    QFileDialog,
+    QLabel,
+    QMainWindow,
+    QMessageBox,
+    QProgressBar,
+    QWidget,
+)
+
+from gl import programs
+from gl.resources import default_scene_path, scene_dir
+from gl.scene.loading import MESH_SUFFIXES
+from gl.scene.model import Scene
+from gl.settings import SSAOSettings
+
+from ..docks.accuracy import AccuracyDock
+from ..docks.controls import ControlsDock, size_label
+from ..docks.gbuffers import GBufferDock, describe_value
+from ..docks.hemisphere import HemisphereDock
+from ..docks.pixel_inspector import PixelInspectorDock
+from ..docks.shader_log import ShaderLogDock, shader_error_line
+from ..models.accuracy import AccuracyModel
+from ..models.feed import FrameFeed
+from ..models.loader import SceneLoader
+from ..models.probe import PixelProbe
+from ..models.shader_watch import ShaderStatus, ShaderWatcher
+from ..models.state import InspectorState, initial_settings
+from ..results.export import write_csv, write_json
+from ..results.files import write_png
+from ..results.frame import Frame, StaleFrameError
+from ..results.pictures import to_rgb8
+from ..viewport import Viewport
+from .keys import KEY_BINDINGS, HelpDialog
+from .status import StatusText
+
+log = logging.getLogger(__name__)
+
+ORGANIZATION = "ssao-inspector"
+APPLICATION = "SSAO Inspector"
+SETTINGS_ENV = "SSAO_INSPECTOR_SETTINGS"  # an .ini file to use instead of the user's
+LAYOUT_VERSION = 1
+# The frame counters in the status bar are repainted at most this often: set after a
+# frame, a new text is painted in a composite of the whole window of its own, which on
+# llvmpipe costs about as much as the g-buffer pass (and a number that changes 30 times a
+# second cannot be read anyway).
+STATUS_INTERVAL_MS = 250
+# The first window (before any saved geometry): this size, or 90 % of the screen where that
+# is smaller (a laptop's 1366x768 screen gets a window that fits on it).
+WINDOW_SIZE = (1600, 1000)
+SCENE_FILTER = "Scenes and meshes (*.toml {});;All files (*)".format(
+    " ".join(f"*{s}" for s in MESH_SUFFIXES))
+# The settings that persist (SSAO itself always starts off: the `s` key's contract).
+PERSISTED_SETTINGS = ("radius", "ray_count", "distribution", "seed", "cosine", "interpolate",
+                      "interleave")
+
+
+def open_settings() -> QSettings:
+    """The inspector's QSettings: the file named by $SSAO_INSPECTOR_SETTINGS (tests point
+    it at a temporary folder) or the user's, as an .ini file."""
+    path = os.environ.get(SETTINGS_ENV)
+    if path:
+        return QSettings(path, QSettings.Format.IniFormat)
+    return QSettings(QSettings.Format.IniFormat, QSettings.Scope.UserScope, ORGANIZATION,
+                     APPLICATION)
+
+
+class MainWindow(QMainWindow):
+    def __init__(self, scene: Scene, settings: SSAOSettings | None = None, *,
+                 persist: bool = True, restore: bool = True, parent: QWidget | None = None):
+        super().__init__(parent)
+        self.persist = persist
+        # the models
+        self.state = InspectorState(scene, settings or initial_settings(), self)
+        self.feed = FrameFeed(self)
+        self.accuracy_model = AccuracyModel(self.state, self.feed, self)
+        self.probe = PixelProbe(self.state, self.feed, self.accuracy_model, self)
+        self.shader_status = ShaderStatus(self)
+        self.loader = SceneLoader(self)
+        # the views, each subscribed to the models it shows
+        self.viewport = Viewport(self.state, self.feed, self.probe, self.shader_status)
+        self.setCentralWidget(self.viewport)
+        self.output_folder = Path.cwd() / "out"
+        self.last_error: str | None = None
+        self.last_saved: list[Path] = []
+        self._error_box: QMessageBox | None = None
+        self._help: HelpDialog | None = None
+        self._closed = False
+
+        self.controls = ControlsDock(self.state, self)
+        self.hemisphere = HemisphereDock(self.feed, self.probe, self)
+        self.gbuffers = GBufferDock(self.state, self.feed, self.accuracy_model, self)
+        self.inspector = PixelInspectorDock(self.probe, self.state, self)
+        self.shader_log = ShaderLogDock(self.shader_status, self)
+        self.accuracy = AccuracyDock(self.accuracy_model, self)
+        self.addDockWidget(Qt.DockWidgetArea.LeftDockWidgetArea, self.controls)
+        self.addDockWidget(Qt.DockWidgetArea.RightDockWidgetArea, self.hemisphere)
+        self.addDockWidget(Qt.DockWidgetArea.BottomDockWidgetArea, self.gbuffers)
+        self.addDockWidget(Qt.DockWidgetArea.BottomDockWidgetArea, self.inspector)
+        self.splitDockWidget(self.gbuffers, self.inspector, Qt.Orientation.Horizontal)
+        self.addDockWidget(Qt.DockWidgetArea.BottomDockWidgetArea, self.shader_log)
+        self.addDockWidget(Qt.DockWidgetArea.RightDockWidgetArea, self.accuracy)
+        self.tabifyDockWidget(self.hemisphere, self.accuracy)
+        self.hemisphere.raise_()  # in front of the accuracy dock
+        self.resizeDocks([self.controls, self.hemisphere], [290, 380], Qt.Orientation.Horizontal)
+        self.resizeDocks([self.gbuffers, self.inspector], [620, 880], Qt.Orientation.Horizontal)
+        self.resizeDocks([self.gbuffers], [340], Qt.Orientation.Vertical)
+        movable = QDockWidget.DockWidgetFeature
+        for dock in self.docks:
+            dock.setFeatures(movable.DockWidgetMovable | movable.DockWidgetClosable
+                             | movable.DockWidgetFloatable)
+
+        self._build_status_bar()
+        self._build_menus()
+        self._connect()
+        self.setAcceptDrops(True)
+        self.resize(*initial_window_size(self.screen().availableGeometry().size().toTuple()))
+        self._on_scene_changed()
+        self._on_settings_changed()
+        if restore and persist:
+            self.restore_settings()
+        self.shader_log.hide()  # until a reload fails (a saved layout may have it open)
+        # through gl.programs, whose shader_dir is where the pipeline reads (tests move it)
+        self.shader_watcher = ShaderWatcher(programs.shader_dir(), parent=self)
+        self.shader_watcher.changed.connect(self.reload_shaders)
+
+    @property
+    def docks(self):
+        return (self.controls, self.hemisphere, self.gbuffers, self.inspector, self.shader_log,
+                self.accuracy)
+
+    # --- building ----------------------------------------------------------------------------
+    def _build_status_bar(self) -> None:
+        bar = self.statusBar()
+        self.passes_label = StatusText()
+        self.hover_label = StatusText()
+        self.params_label = StatusText()
+        self.fps_label = StatusText()
+        self._clock = QElapsedTimer()
+        self._clock.start()
+        self.status_frames: list[tuple[int, Frame]] = []  # (ms, frame) since the last update
+        self.status_timer = QTimer(self)
+        self.status_timer.setSingleShot(True)
+        self.status_timer.setInterval(STATUS_INTERVAL_MS)
+        self.status_timer.timeout.connect(self._show_frame_counters)
+        self.shader_label = QLabel()  # a shader that failed to build, until one builds
+        self.shader_label.setStyleSheet("QLabel { color: #c00000; font-weight: bold; }")
+        self.shader_label.hide()
+        self.progress = QProgressBar()
+        self.progress.setRange(0, 0)  # loading has no measurable progress: busy
+        self.progress.setMaximumWidth(160)
+        self.progress.setFormat("loading…")
+        self.progress.hide()
+        bar.addWidget(self.passes_label, 1)
+        bar.addPermanentWidget(self.shader_label)  # permanent: a message does not hide it
+        bar.addWidget(self.hover_label)
+        bar.addPermanentWidget(self.params_label)
+        bar.addPermanentWidget(self.fps_label)
+        bar.addPermanentWidget(self.progress)
+
+    def _build_menus(self) -> None:
+        file_menu = self.menuBar().addMenu("&File")
+        self.open_action = QAction("&Open scene or mesh…", self)
+        self.open_action.setShortcut(QKeySequence.StandardKey.Open)
+        self.open_action.triggered.connect(self.open_scene_dialog)
+        file_menu.addAction(self.open_action)
+        self.reload_shaders_action = QAction("&Reload shaders", self)
+        self.reload_shaders_action.setShortcut(QKeySequence(Qt.Key.Key_F5))
+        self.reload_shaders_action.triggered.connect(lambda _=False: self.reload_shaders())
+        file_menu.addAction(self.reload_shaders_action)
+        for text, slot in (("Save &viewport image", self.save_viewport_image),
+                           ("Save &SSAO buffer", self.save_visibility_image),
+                           ("Choose the image &folder…", self.choose_output_folder)):
+            action = QAction(text, self)
+            action.triggered.connect(lambda _=False, slot=slot: slot())
+            file_menu.addAction(action)
+        file_menu.addSeparator()
+        quit_action = QAction("&Quit", self)
+        quit_action.setShortcut(QKeySequence.StandardKey.Quit)
+        quit_action.triggered.connect(self.close)
+        file_menu.addAction(quit_action)
+
+        view_menu = self.menuBar().addMenu("&SSAO")
+        self.key_actions: dict[str, QAction] = {}
+        for binding in KEY_BINDINGS:
+            action = QAction(binding.help, self)
+            action.setShortcut(QKeySequence(binding.shortcut))
+            action.setShortcutContext(Qt.ShortcutContext.WindowShortcut)
+            action.triggered.connect(lambda _=False, b=binding: b.run(self.state))
+            view_menu.addAction(action)
+            self.key_actions[binding.shortcut] = action
+        docks_menu = self.menuBar().addMenu("&Docks")
+        for dock in self.docks:
+            docks_menu.addAction(dock.toggleViewAction())
+        help_menu = self.menuBar().addMenu("&Help")
+        help_action = QAction("&Keys…", self)
+        help_action.setShortcut(QKeySequence.StandardKey.HelpContents)
+        help_action.triggered.connect(self.show_help)
+        help_menu.addAction(help_action)
+
+    def _connect(self) -> None:
+        state, viewport = self.state, self.viewport
+        self.feed.frame_changed.connect(self._on_frame)
+        viewport.gl_failed.connect(self.show_error)
+        viewport.hovered.connect(self._on_hovered)
+        self.shader_status.changed.connect(self._on_shaders_reloaded)
+        state.scene_changed.connect(self._on_scene_changed)
+        state.settings_changed.connect(self._on_settings_changed)
+        state.buffer_changed.connect(self._on_settings_changed)
+        state.render_size_changed.connect(self._on_settings_changed)
+        self.loader.loaded.connect(self._on_scene_loaded)
+        self.loader.failed.connect(self._on_scene_failed)
+        self.loader.busy_changed.connect(self.progress.setVisible)
+        self.inspector.export_requested.connect(self.export_dialog)
+        self.controls.save_viewport_requested.connect(self.save_viewport_image)
+        self.controls.save_visibility_requested.connect(self.save_visibility_image)
+
+    # --- reacting ----------------------------------------------------------------------------
+    def _on_frame(self, frame: Frame) -> None:
+        if frame.report.ran:  # a frame that only re-presented keeps the last account
+            self.status_frames.append((self._clock.elapsed(), frame))
+            if not self.status_timer.isActive():
+                self.status_timer.start()
+        self._on_settings_changed(size=frame.size)
+
+    def _show_frame_counters(self) -> None:
+        """The passes of the latest frame that ran any; over the frames since the last
+        update, the frame rate (when there are two or more) and paintGL's median time."""
+        frames, self.status_frames = self.status_frames, []
+        if not frames:
+            return
+        report = frames[-1][1].report
+        ran = " · ".join(f"{t.name} {t.ms:.1f} ms" for t in report.ran)
+        reused = ", ".join(report.reused) or "—"
+        self.passes_label.setText(f"ran: {ran} | reused: {reused}")
+        self.passes_label.setToolTip(report.summary())
+        paint = statistics.median(f.frame_ms for _, f in frames)
+        span = frames[-1][0] - frames[0][0]
+        rate = f"{1000.0 * (len(frames) - 1) / span:.1f} fps · " if span > 0 else ""
+        self.fps_label.setText(f"{rate}paintGL {paint:.1f} ms")
+
+    def _on_settings_changed(self, size: tuple[int, int] | None = None) -> None:
+        s = self.state.settings
+        if size is None and self.feed.frame is not None:
+            size = self.feed.frame.size
+        text = (f"SSAO {'on' if s.enabled else 'off'} · radius {s.radius:g} · "
+                f"{s.ray_count} rays ({s.distribution}, seed {s.seed}) · "
+                f"{'cosine' if s.cosine else 'unweighted'} · "
+                f"{'linear' if s.interpolate else 'nearest'} z · "
+                f"{'interleaved · ' if s.interleave else ''}showing {self.state.buffer}")
+        if size is not None:
+            text += f" · {size[0]}×{size[1]}"
+        self.params_label.setText(text)
+
+    def _on_scene_changed(self) -> None:
+        scene = self.state.scene
+        self.setWindowTitle(f"SSAO Inspector — {scene.name}")
+
+    def _on_hovered(self, pixel) -> None:
+        """The shown buffer's exact value under the cursor, in the status bar."""
+        if pixel is None:
+            self.hover_label.setText("")
+            return
+        text = f"pixel ({pixel[0]}, {pixel[1]})"
+        frame, shown = self.feed.frame, self.state.buffer
+        if frame is not None and shown in frame.available and frame.is_current:
+            with contextlib.suppress(StaleFrameError, KeyError):  # a newer frame comes
+                text += f": {shown} {describe_value(shown, frame, *pixel)}"
+        self.hover_label.setText(text)
+
+    # --- scenes ------------------------------------------------------------------------------
+    def open_scene_dialog(self) -> None:
+        start = str(self.state.scene_path.parent if self.state.scene_path else scene_dir())
+        path, _ = QFileDialog.getOpenFileName(self, "Open a scene or a mesh", start, SCENE_FILTER)
+        if path:
+            self.load_scene(path)
+
+    def load_scene(self, path: Path | str) -> None:
+        """Load in the worker thread; the current scene stays until the new one is ready."""
+        self.statusBar().showMessage(f"loading {path} …")
+        self.loader.load(path)
+
+    def _on_scene_loaded(self, scene: Scene, path: str) -> None:
+        self.state.set_scene(scene)
+        self.statusBar().showMessage(
+            f"loaded {path}: {scene.triangle_count} triangles", 5000)
+
+    def _on_scene_failed(self, message: str, path: str) -> None:
+        self.show_error(f"{message} (the current scene stays)")
+
+    def dragEnterEvent(self, event) -> None:  # noqa: N802 (Qt's name)
+        if any(url.isLocalFile() for url in event.mimeData().urls()):
+            event.acceptProposedAction()
+
+    def dropEvent(self, event) -> None:  # noqa: N802 (Qt's name)
+        paths = [url.toLocalFile() for url in event.mimeData().urls() if url.isLocalFile()]
+        if paths:
+            event.acceptProposedAction()
+            self.load_scene(paths[0])
+
+    def show_error(self, message: str) -> None:
+        """A one-line message in the status bar and a (non-blocking) message box."""
+        self.last_error = message
+        log.warning("%s", message)
+        self.statusBar().showMessage(message, 15000)
+        if self._error_box is None:
+            self._error_box = QMessageBox(QMessageBox.Icon.Warning, "SSAO Inspector", "",
+                                          QMessageBox.StandardButton.Ok, self)
+            self._error_box.setWindowModality(Qt.WindowModality.WindowModal)
+        self._error_box.setText(message)
+        self._error_box.open()
+
+    # --- shaders -----------------------------------------------------------------------------
+    def reload_shaders(self) -> dict[str, str] | None:
+        """Rebuild the shaders from disk (F5, and the watcher after an edit); returns
+        {pass: compiler log} of those that failed, None if the viewport has no GL yet."""
+        failures = self.viewport.reload_shaders()
+        if failures is None:
+            self.statusBar().showMessage("no GL pipeline to reload the shaders into", 5000)
+        return failures
+
+    @property
+    def shader_failures(self) -> dict[str, str]:
+        """{pass: compiler log} of the passes that failed to build on the last reload."""
+        return self.shader_status.failures
+
+    def _on_shaders_reloaded(self) -> None:
+        failures = self.shader_status.failures
+        line = shader_error_line(failures)
+        self.shader_label.setText(line)
+        self.shader_label.setToolTip("\n\n".join(failures.values()))
+        self.shader_label.setVisible(bool(line))
+        if not failures:
+            self.statusBar().showMessage("shaders reloaded", 3000)
+
+    # --- view --------------------------------------------------------------------------------
+    def set_render_size(self, size: tuple[int, int] | None) -> None:
+        """Render at a fixed (width, height), shown scaled to fit; None: the viewport's."""
+        self.state.set_render_size(size)
+
+    def show_help(self) -> None:
+        if self._help is None:
+            self._help = HelpDialog(self)
+        self._help.show()
+        self._help.raise_()
+
+    # --- saving ------------------------------------------------------------------------------
+    def _picture(self, name: str):
+        frame = self.feed.frame
+        if frame is None:
+            raise RuntimeError("nothing has been rendered yet")
+        data = self.viewport.read_now([name, "position"])
+        foreground = data["position"][..., 2] != 0
+        return to_rgb8(name, data[name], foreground, frame.camera.near, frame.camera.far)
+
+    def _save(self, name: str, folder: Path | str | None) -> Path | None:
+        folder = Path(folder) if folder is not None else self.output_folder
+        path = folder / f"{name}_{self.state.settings.tag}.png"
+        try:
+            folder.mkdir(parents=True, exist_ok=True)
+            write_png(path, self._picture(name))
+        except (OSError, RuntimeError, StaleFrameError) as exc:
+            self.show_error(f"cannot save {path}: {exc}")
+            return None
+        self.last_saved = [path]
+        self.statusBar().showMessage(f"wrote {path}", 8000)
+        return path
+
+    def save_viewport_image(self, folder: Path | str | None = None) -> Path | None:
+        """The buffer shown, as ``render`` names it: final_radius0_1_rays64.png."""
+        return self._save(self.state.buffer, folder)
+
+    def save_visibility_image(self, folder: Path | str | None = None) -> Path | None:
+        """The SSAO buffer: visibility_radius0_05_rays50.png."""
+        return self._save("visibility", folder)
+
+    def choose_output_folder(self) -> None:
+        folder = QFileDialog.getExistingDirectory(self, "Folder for images",
+                                                  str(self.output_folder))
+        if folder:
+            self.output_folder = Path(folder)
+
+    def export_dialog(self, kind: str) -> None:
+        probe = self.probe.probe
+        if probe is None:
+            return
+        c, r = probe.pixel
+        suggestion = str(self.output_folder / f"pixel_{c}_{r}_{probe.settings.tag}.{kind}")
+        path, _ = QFileDialog.getSaveFileName(self, f"Export the samples as {kind.upper()}",
+                                              suggestion, f"{kind.upper()} (*.{kind})")
+        if path:
+            self.export_samples(path, kind)
+
+    def export_samples(self, path: Path | str, kind: str | None = None) -> Path | None:
+        probe = self.probe.probe
+        if probe is None:
+            return None
+        path = Path(path)
+        kind = kind or path.suffix.lstrip(".").lower()
+        try:
+            if kind == "csv":
+                write_csv(path, probe)
+            elif kind == "json":
+                write_json(path, probe, self.state.scene.name)
+            else:
+                raise ValueError(f"unknown export format {kind!r} (csv or json)")
+        except (OSError, ValueError) as exc:
+            self.show_error(f"cannot export {path}: {exc}")
+            return None
+        self.statusBar().showMessage(f"wrote {path}", 8000)
+        return path
+
+    # --- persistence ---------------------------------------------------------------------------
+    def save_settings(self) -> None:
+        q = open_settings()
+        q.setValue("window/geometry", self.saveGeometry())
+        q.setValue("window/state", self.saveState(LAYOUT_VERSION))
+        path = self.state.scene_path
+        q.setValue("scene/path", str(path) if path else "")
+        s = self.state.settings
+        for name in PERSISTED_SETTINGS:
+            q.setValue(f"ssao/{name}", getattr(s, name))
+        q.setValue("view/buffer", self.state.buffer)
+        q.setValue("view/render_size", size_label(self.state.render_size))
+        q.setValue("output/folder", str(self.output_folder))
+        q.sync()
+
+    def restore_settings(self) -> None:
+        """Layout, parameters and the last scene (loaded in the worker) from QSettings;
+        anything unreadable falls back to its default."""
+        q = open_settings()
+        geometry, layout = q.value("window/geometry"), q.value("window/state")
+        if isinstance(geometry, QByteArray):
+            self.restoreGeometry(geometry)
+        if isinstance(layout, QByteArray):
+            self.restoreState(layout, LAYOUT_VERSION)
+        types = {f.name: f.type for f in fields(SSAOSettings)}
+        changes = {}
+        for name in PERSISTED_SETTINGS:
+            value = q.value(f"ssao/{name}")
+            if value is None:
+                continue
+            kind = {"float": float, "int": int, "bool": bool, "str": str}[types[name]]
+            try:
+                if kind is bool:
+                    value = value if isinstance(value, bool) else str(value).lower() == "true"
+                else:
+                    value = kind(value)
+            except (TypeError, ValueError):
+                continue
+            changes[name] = value
+        try:
+            self.state.update_settings(**changes)
+        except ValueError as exc:
+            log.warning("ignoring saved SSAO settings: %s", exc)
+        buffer = q.value("view/buffer")
+        if isinstance(buffer, str):
+            with contextlib.suppress(ValueError):  # a buffer of another version
+                self.state.set_buffer(buffer)
+        size = q.value("view/render_size")
+        if isinstance(size, str) and "×" in size:
+            try:
+                w, h = (int(v) for v in size.split("×"))
+                self.set_render_size((w, h))
+            except ValueError:
+                pass
+        folder = q.value("output/folder")
+        if isinstance(folder, str) and folder:
+            self.output_folder = Path(folder)
+        path = q.value("scene/path")
+        if isinstance(path, str) and path and self.state.scene_path is not None \
+                and Path(path) != self.state.scene_path \
+                and self.state.scene_path == default_scene_path():
+            self.load_scene(path)
+
+    # --- settled ------------------------------------------------------------------------------
+    def settled(self) -> bool:
+        """Whether everything on screen shows the latest frame: it is rendered and
+        published, no scene is loading, the G-buffers dock (if shown) pictured it and the
+        probe (if a pixel is selected) inspected it. Asks the dock to picture it now."""
+        viewport, frame = self.viewport, self.feed.frame
+        if viewport.failure or frame is None or frame is not viewport.frame \
+                or not frame.is_current or self.loader.busy:
+            return False
+        if self.gbuffers.isVisible() and self.gbuffers.pictured_version != frame.version:
+            self.gbuffers.refresh()
+            return False
+        probe = self.probe.probe
+        return self.state.selected_pixel is None or (
+            probe is not None and probe.frame_version == frame.version)
+
+    # --- closing -------------------------------------------------------------------------------
+    def closeEvent(self, event) -> None:  # noqa: N802 (Qt's name)
+        if not self._closed:
+            self._closed = True
+            if self.persist:
+                self.save_settings()
+            self.loader.shutdown()
+            self.accuracy_model.shutdown()
+            self.shader_watcher.stop()
+            self.viewport.release_gl()  # and its subscriptions
+            for dock in self.docks:
+                dock.subscriptions.disconnect_all()
+            for box in (self._error_box, self._help):
+                if box is not None:
+                    box.close()
+        super().closeEvent(event)
+
+
+def initial_window_size(available: tuple[int, int]) -> tuple[int, int]:
+    """WINDOW_SIZE, or 90 % of the ``available`` screen area (width, height) if smaller."""
+    return tuple(min(size, int(0.9 * room)) for size, room in zip(WINDOW_SIZE, available,
+                                                                    strict=True))
+
+
+def application(argv: list[str] | None = None) -> QApplication:
+    """The QApplication, made once, with the attribute the docks' GL views need."""
+    app = QApplication.instance()
+    if app is None:
+        QApplication.setAttribute(Qt.ApplicationAttribute.AA_ShareOpenGLContexts)
+        app = QApplication(argv or ["ssao-inspector"])
+        app.setOrganizationName(ORGANIZATION)
+        app.setApplicationName(APPLICATION)
+    return app
+
+
+def process_events_until(predicate: Callable[[], bool], timeout_ms: int) -> bool:
+    """Run the event loop until ``predicate()`` or the timeout; returns ``predicate()``."""
+    timer = QElapsedTimer()
+    timer.start()
+    app = QApplication.instance()
+    while not predicate() and timer.elapsed() < timeout_ms:
+        app.processEvents(QEventLoop.ProcessEventsFlag.AllEvents, 50)
+    return predicate()

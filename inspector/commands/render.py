@@ -1,0 +1,87 @@
+"""``ssao-inspector render``: the buffers of one frame as PNG files (and, with ``--npz``, as
+the arrays the GPU computed)."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+import numpy as np
+
+from gl.context import create_headless_context
+from gl.estimate import covered_pixels
+from gl.pipeline import Pipeline
+from gl.scene.loading import load_scene
+
+from ..results.files import write_atomic, write_png
+from ..results.pictures import BUFFERS, to_rgb8
+from .args import UsageError, add_ssao_arguments, settings_from
+
+
+def add_parser(sub) -> argparse.ArgumentParser:
+    render = sub.add_parser("render", help="render the buffers to PNG (and npz) files")
+    add_ssao_arguments(render)
+    render.add_argument("--out", type=Path, default=Path("out"), metavar="DIR")
+    render.add_argument("--npz", action="store_true", help="also write the raw buffers")
+    return render
+
+
+def run(args: argparse.Namespace) -> int:
+    settings = settings_from(args)
+    scene = load_scene(args.scene)
+    if args.out.exists() and not args.out.is_dir():
+        raise UsageError(f"--out {args.out}: exists and is not a folder")
+    ctx = create_headless_context()
+    renderer = ctx.info["GL_RENDERER"]
+    # A standalone context is made current and stays so: `with ctx` makes it current for
+    # this work and then restores what was current before (nothing), so that main() run
+    # in a process with another GL context (a test run, a window) leaves that one alone.
+    try:
+        with ctx:
+            pipeline = Pipeline(ctx, scene, settings, args.size)
+            try:
+                report = pipeline.render(("final", "visibility", "depth"), force=True)
+                buffers = {name: pipeline.read(name) for name in BUFFERS}
+                projection = pipeline.last_frame.projection
+                rays = pipeline.last_frame.rays
+            finally:
+                pipeline.release()
+    finally:
+        ctx.release()
+    foreground = buffers["position"][..., 2] != 0
+    cam = scene.camera
+    images = {name: to_rgb8(name, buffers[name], foreground, cam.near, cam.far)
+              for name in BUFFERS}
+    args.out.mkdir(parents=True, exist_ok=True)
+    written = [write_png(args.out / f"{name}_{settings.tag}.png", rgb)
+               for name, rgb in images.items()]
+    if args.npz:
+        arrays = {
+            "diffuse": buffers["diffuse"].astype(np.float32),
+            "position": buffers["position"],
+            "normal": buffers["normal"],
+            "visibility": buffers["visibility"],
+            "material": buffers["material"].astype(np.int32),
+            "projection": projection.astype(np.float32),
+            "rays": rays,
+            "radius": np.float32(settings.radius),
+            "cosine": np.bool_(settings.cosine),
+            "interpolate": np.bool_(settings.interpolate),
+        }
+
+        def save(tmp: str) -> None:
+            with open(tmp, "wb") as f:
+                np.savez(f, **arrays)
+
+        written.append(write_atomic(args.out / f"buffers_{settings.tag}.npz", save))
+    w, h = args.size
+    print(f"{scene.name}: {scene.triangle_count} triangles, {w}x{h}, "
+          f"{settings.ray_count} rays ({settings.distribution}), radius {settings.radius:g}")
+    print(f"{renderer}: {report.summary()}")
+    unusable = int((foreground & ~covered_pixels(buffers["position"], buffers["normal"])).sum())
+    if unusable:
+        print(f"{unusable} pixels have a zero or non-finite normal (degenerate triangles): "
+              "their visibility is 1")
+    for path in written:
+        print(f"wrote {path}")
+    return 0

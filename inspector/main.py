@@ -1,0 +1,46 @@
+"""The command line: ``ssao-inspector [gui|render|bench] ...``.
+
+Bad input (a scene or mesh that cannot be read, a parameter out of range, no OpenGL)
+gets one line on stderr and exit status 2, and no file in the output folder is touched.
+``render`` and ``bench`` never load Qt: the window's modules are imported only when the
+``gui`` command runs (inspector/app/launch.py keeps its own imports of Qt inside ``run``).
+"""
+
+from __future__ import annotations
+
+import sys
+
+from gl.context import GLUnavailableError
+from gl.programs import ShaderError
+from gl.scene.loading import SceneError
+
+from .app import launch
+from .commands import bench, render
+from .commands.args import EXIT_BAD_INPUT, Parser, UsageError, one_line
+
+COMMANDS = {"render": render, "bench": bench, "gui": launch}
+
+
+def build_parser() -> Parser:
+    parser = Parser(prog="ssao-inspector", description=__doc__.splitlines()[0])
+    sub = parser.add_subparsers(dest="command", parser_class=Parser)
+    for command in COMMANDS.values():
+        command.add_parser(sub)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    argv = sys.argv[1:] if argv is None else argv
+    parser = build_parser()
+    try:
+        args = parser.parse_args(argv or ["gui"])  # no command at all: the window
+        if args.command is None:
+            parser.print_help()
+            return 0
+        return COMMANDS[args.command].run(args)
+    except (UsageError, SceneError, GLUnavailableError, ValueError, OSError) as exc:
+        print(f"error: {one_line(exc)}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    except ShaderError as exc:
+        print(f"error: {exc.log.strip().splitlines()[0]}", file=sys.stderr)
+        return EXIT_BAD_INPUT

@@ -1,0 +1,405 @@
+"""Accuracy against cost in the window: the references of the frame on screen, the error
+of the current setting against them (numbers and error maps, live), and a sweep of
+settings measured through the frames' renderer.
+
+No widget and no GL here: the references are computed in a worker thread
+(models/reference_worker.py); the sweep asks the frame feed to render each setting (the
+viewport answers, in its context), one step per turn of the event loop, so the window
+stays responsive; the docks (the accuracy dock, the G-buffers dock, the pixel inspector)
+subscribe to what this model holds.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+from PySide6.QtCore import QObject, QTimer, Signal
+
+from gl.rays import DISTRIBUTIONS
+from gl.references import ErrorStats, error_stats
+from gl.settings import SSAOSettings
+
+from ..commands.bench import DEFAULT_RAYS, bench_settings
+from ..results.frame import Frame, StaleFrameError
+from ..results.pictures import ERROR_BUFFERS, ERROR_LIMIT
+from ..results.probe import PixelReferences
+from ..results.records import BenchRecord, Curves, load_bench_json, mark_pareto
+from ..results.references import (
+    DEFAULT_CONVERGED_RAYS,
+    DEFAULT_TRUTH_RAYS,
+    ReferenceRequest,
+    References,
+)
+from .feed import FrameFeed
+from .reference_worker import ReferenceComputer
+from .state import InspectorState
+
+REFERENCE_OF_MAP = dict(zip(ERROR_BUFFERS, ("converged", "raytraced"), strict=True))
+ACCURACY_BUFFERS = ("position", "normal", "visibility", "blurred_visibility")
+SWEEP_RAYS = DEFAULT_RAYS  # the bench's
+SWEEP_REPEAT = 3  # timed runs per setting (the median is kept), after one untimed run
+# The next step waits for the viewport to paint the user's setting again (its frame), or
+# this long when no frame comes (a hidden viewport does not paint).
+STEP_FALLBACK_MS = 250
+
+
+def _measured_key(frame: Frame) -> tuple:
+    """What the SSAO pass's time depends on: equal keys, comparable times."""
+    s = frame.settings
+    return (frame.size, s.ray_count, s.distribution, s.seed, s.cosine, s.interpolate,
+            s.interleave, s.radius)
+
+
+@dataclass(frozen=True)
+class CurrentAccuracy:
+    """The frame on screen against the references."""
+
+    frame_version: int
+    settings: SSAOSettings
+    ssao_ms: float | None  # None until the SSAO pass's time with these settings is known
+    converged: ErrorStats
+    raytraced: ErrorStats
+    # "frame": from the report of the frame that ran the SSAO pass; "measured": that frame
+    # was never announced (the viewport announces only the latest of two quick paints), so
+    # the model timed the setting itself through the viewport, as a sweep step does
+    ms_source: str | None = None
+
+    def rmse(self, reference: str) -> float:
+        return getattr(self, reference).rmse
+
+
+def sweep_record(settings: SSAOSettings, reports, visibility: np.ndarray,
+                 references: References) -> BenchRecord:
+    """A bench record from one sweep step: its times from the frames' reports, its errors
+    against the references."""
+    record = BenchRecord.of(settings)
+    record.time_runs(reports)
+    for name in ("converged", "raytraced"):
+        record.errors[name] = error_stats(visibility, getattr(references, name),
+                                          references.mask)
+    return record
+
+
+class SweepRunner(QObject):
+    """Renders a list of settings through the frame feed, one per turn of the event loop,
+    and measures each against the references; ``finished(records)`` (None when
+    cancelled or stopped, with ``stopped`` saying why)."""
+
+    progress = Signal(int, int)  # done, total
+    finished = Signal(object)  # list of records, or None
+
+    def __init__(self, model: AccuracyModel):
+        super().__init__(model)
+        self.model = model
+        self.settings: list[SSAOSettings] = []
+        self.records: list[BenchRecord] = []
+        self.repeat = SWEEP_REPEAT
+        self.stopped: str | None = None
+        self._references: References | None = None
+        self._running = False
+        self._cancel = False
+        self._timer = QTimer(self)
+        self._timer.setSingleShot(True)
+        self._timer.timeout.connect(self._step)
+        model.feed.frame_changed.connect(self._on_frame)
+
+    @property
+    def busy(self) -> bool:
+        return self._running
+
+    def start(self, settings: list[SSAOSettings], repeat: int = SWEEP_REPEAT) -> None:
+        references = self.model.current_references()
+        if references is None:
+            raise RuntimeError("the sweep needs current references: compute them first")
+        if "ssao" not in self.model.state.scene.effects:
+            raise RuntimeError("the scene does not call for SSAO (its effects)")
+        self.settings, self.records, self.repeat = list(settings), [], int(repeat)
+        self._references, self._cancel, self.stopped = references, False, None
+        self._running = True
+        self.progress.emit(0, len(self.settings))
+        self._timer.start(0)
+
+    def cancel(self) -> None:
+        if self._running:
+            self._cancel = True
+
+    def _on_frame(self, frame) -> None:
+        if self._running and self._timer.isActive():
+            self._timer.start(0)  # the user's setting is back on screen: next step
+
+    def _end(self, records: list[BenchRecord] | None, why: str | None = None) -> None:
+        self._running = False
+        self.stopped = why
+        self.finished.emit(records)
+
+    def _step(self) -> None:
+        if not self._running:
+            return
+        if self._cancel:
+            self._end(None, "cancelled")
+            return
+        frame = self.model.feed.frame
+        if self.model.current_references() is not self._references:
+            self._end(None, "stopped: " + (self.model.stale_reason or "the references changed"))
+            return
+        s = self.settings[len(self.records)]
+        try:
+            measured = self.model.feed.measure(s, self.repeat)
+        except Exception as exc:  # a shader that fails to build, a lost context
+            self._end(None, f"stopped: {type(exc).__name__}: {exc}")
+            return
+        visibility = measured.visibility
+        if frame is not None and tuple(visibility.shape[::-1]) != tuple(frame.size):
+            self._end(None, "stopped: the render size changed")
+            return
+        self.records.append(sweep_record(s, measured.reports, visibility, self._references))
+        self.progress.emit(len(self.records), len(self.settings))
+        if len(self.records) == len(self.settings):
+            records = self.records
+            mark_pareto(records)
+            self._end(records)
+        else:
+            self._timer.start(STEP_FALLBACK_MS)  # sooner: on the viewport's next frame
+
+
+class AccuracyModel(QObject):
+    """References of the frame on screen and the current setting's error against them.
+
+    ``changed`` is sent when the references, their staleness, the current error or the
+    curves change; the error maps are (H, W) float32 visibility - reference, top row
+    first, over the covered pixels (0 elsewhere)."""
+
+    changed = Signal()
+    references_changed = Signal()  # computed, cleared, stale or current again
+    progress = Signal(str, int, int)  # stage, done, total (references)
+    sweep_progress = Signal(int, int)
+    error_limit_changed = Signal(float)
+
+    def __init__(self, state: InspectorState, feed: FrameFeed, parent: QObject | None = None):
+        super().__init__(parent)
+        self.state = state
+        self.feed = feed
+        self.error_limit = ERROR_LIMIT  # the error maps' half range
+        self.computer = ReferenceComputer(self)
+        self.sweep = SweepRunner(self)
+        self.references: References | None = None
+        self.stale_reason: str | None = None
+        self.message = "No references yet."
+        self.frame: Frame | None = None
+        self.current: CurrentAccuracy | None = None
+        self.error_maps: dict[str, np.ndarray] | None = None
+        self.error_frame_version: int | None = None
+        self.curves: Curves | None = None  # of a sweep or a bench file
+        self.converged_rays = DEFAULT_CONVERGED_RAYS
+        self.truth_rays = DEFAULT_TRUTH_RAYS
+        self._pending_request = False
+        # (_measured_key, SSAO ms, "frame" or "measured")
+        self._measured: tuple[tuple, float, str] | None = None
+        self._measure_tried: tuple | None = None
+        self._evaluated: tuple | None = None
+        self.computer.progress.connect(self.progress)
+        self.computer.finished.connect(self._on_references)
+        self.computer.cancelled.connect(self._on_cancelled)
+        self.computer.failed.connect(self._on_failed)
+        self.sweep.progress.connect(self.sweep_progress)
+        self.sweep.finished.connect(self._on_sweep_finished)
+        feed.frame_changed.connect(self.on_frame)
+
+    # --- references ---------------------------------------------------------------------
+    @property
+    def busy(self) -> bool:
+        return self.computer.busy or self._pending_request
+
+    def compute_references(self, converged_rays: int | None = None,
+                           truth_rays: int | None = None) -> None:
+        """Start computing both references of the frame on screen (or of the next one,
+        if that frame cannot give its g-buffers any more)."""
+        if converged_rays is not None:
+            self.converged_rays = int(converged_rays)
+        if truth_rays is not None:
+            self.truth_rays = int(truth_rays)
+        self.feed.want("accuracy", ACCURACY_BUFFERS)  # every frame brings them from now on
+        frame = self.feed.frame
+        if frame is not None and self._request_from(frame):
+            return
+        self._pending_request = True  # taken from the next frame
+
+    def _request_from(self, frame: Frame) -> bool:
+        try:
+            request = ReferenceRequest.from_frame(frame, self.converged_rays, self.truth_rays)
+        except (StaleFrameError, KeyError):
+            return False
+        self._pending_request = False
+        self.message = (f"computing: converged {request.converged_rays} rays, ray-traced "
+                        f"{request.truth_rays} rays at {request.size[0]}×{request.size[1]} …")
+        self.computer.start(request)
+        self.changed.emit()
+        return True
+
+    def cancel(self) -> None:
+        """Stop computing references, or the sweep."""
+        self._pending_request = False
+        self.computer.cancel()
+        self.sweep.cancel()
+
+    def clear(self) -> None:
+        self.references = None
+        self.stale_reason = None
+        self.current = None
+        self.error_maps = None
+        self.message = "No references yet."
+        self.feed.want("accuracy", ())
+        self.references_changed.emit()
+        self.changed.emit()
+
+    def current_references(self) -> References | None:
+        """The references, if they describe the frame on screen."""
+        return self.references if self.references is not None and self.stale_reason is None \
+            else None
+
+    def _on_references(self, references: References) -> None:
+        self.references = references
+        self.stale_reason = None
+        self._evaluated = None
+        r = references.request
+        self.message = (f"{r.size[0]}×{r.size[1]}, radius {r.radius:g}: converged "
+                        f"{r.converged_rays} rays ({references.converged_seconds:.1f} s), "
+                        f"ray-traced {r.truth_rays} rays ({references.raytraced_seconds:.1f} s,"
+                        f" {references.backend})")
+        if self.frame is not None:
+            self._evaluate(self.frame)
+        self.references_changed.emit()
+        self.changed.emit()
+
+    def _on_cancelled(self) -> None:
+        self.message = "Cancelled: " + ("the references are kept" if self.references
+                                        else "no references")
+        self.changed.emit()
+
+    def _on_failed(self, message: str) -> None:
+        self.message = f"The references failed: {message}"
+        self.changed.emit()
+
+    # --- frames -------------------------------------------------------------------------
+    def on_frame(self, frame: Frame) -> None:
+        self.frame = frame
+        ms = frame.report.ambient_ms
+        if ms is not None:
+            self._measured = (_measured_key(frame), ms, "frame")
+        if self._pending_request:
+            self._request_from(frame)
+        if self.references is not None:
+            self._evaluate(frame)
+
+    def _evaluate(self, frame: Frame) -> None:
+        references = self.references
+        was_stale = self.stale_reason
+        self.stale_reason = references.stale_reason(frame)
+        if self.stale_reason is not None:
+            self._evaluated = None
+            if self.stale_reason != was_stale or self.current is not None \
+                    or self.error_maps is not None:
+                self.current, self.error_maps, self.error_frame_version = None, None, None
+                self.references_changed.emit()
+                self.changed.emit()
+            return
+        key = (frame.version, frame.settings, id(references), self._measured)
+        if key == self._evaluated:
+            return
+        if not frame.ssao_active:
+            self._evaluated = key
+            self.current, self.error_maps, self.error_frame_version = None, None, None
+        else:
+            try:
+                visibility = frame.buffer(frame.ambient_buffer)
+            except (StaleFrameError, KeyError):
+                return  # the next frame brings it (the viewport was asked to)
+            self._evaluated = key
+            mask = references.mask
+            self.error_maps = {}
+            for name, ref in REFERENCE_OF_MAP.items():
+                diff = np.where(mask, visibility - getattr(references, ref), 0.0)
+                self.error_maps[name] = diff.astype(np.float32)
+            self.error_frame_version = frame.version
+            measured = self._measured
+            if measured is not None and measured[0] == _measured_key(frame):
+                ms, source = measured[1], measured[2]
+            else:
+                ms, source = None, None
+                if self._measure_tried != _measured_key(frame):
+                    QTimer.singleShot(0, self._measure)
+            self.current = CurrentAccuracy(
+                frame_version=frame.version, settings=frame.settings, ssao_ms=ms,
+                converged=error_stats(visibility, references.converged, mask),
+                raytraced=error_stats(visibility, references.raytraced, mask),
+                ms_source=source,
+            )
+        if was_stale is not None:
+            self.references_changed.emit()
+        self.changed.emit()
+
+    def _measure(self) -> None:
+        """Time the SSAO pass of the frame on screen when no announced frame ran it."""
+        frame = self.frame
+        if frame is None or not frame.is_current or not frame.ssao_active \
+                or frame.settings != self.state.settings or self.sweep.busy \
+                or self.current_references() is None:
+            return
+        key = _measured_key(frame)
+        if self._measured is not None and self._measured[0] == key:
+            return
+        self._measure_tried = key  # once per setting, whatever comes of it
+        try:
+            measured = self.feed.measure(frame.settings, 1)
+        except Exception:  # no GL any more: the marker stays without a time
+            return
+        ms = measured.reports[-1].ambient_ms
+        if ms is not None:
+            self._measured = (key, ms, "measured")  # the viewport paints again: evaluated
+
+    def pixel_references(self, frame: Frame, pixel: tuple[int, int]) -> PixelReferences | None:
+        """The references' visibility at ``pixel`` (col, row) if they describe ``frame``,
+        else None (the pixel probe's reference_lookup)."""
+        references = self.references
+        if references is None or references.stale_reason(frame) is not None:
+            return None
+        converged, raytraced = references.at(pixel)
+        r = references.request
+        return PixelReferences(converged, raytraced, r.converged_rays, r.truth_rays)
+
+    # --- curves ------------------------------------------------------------------------
+    def sweep_settings(self, rays=SWEEP_RAYS, distributions=None,
+                       interleave=(False, True)) -> list[SSAOSettings]:
+        """The bench's grid of settings (commands.bench.bench_settings) around the user's
+        radius, weighting, depth lookup and seed."""
+        return bench_settings(self.state.settings, tuple(rays),
+                              tuple(distributions or DISTRIBUTIONS), tuple(interleave))
+
+    def run_sweep(self, settings: list[SSAOSettings], repeat: int = SWEEP_REPEAT) -> None:
+        self.sweep.start(settings, repeat)
+        self.changed.emit()
+
+    def _on_sweep_finished(self, records) -> None:
+        if records is not None:
+            frame = self.frame
+            self.curves = Curves("sweep", records, tuple(frame.size) if frame else None,
+                                 self.state.scene.name)
+        self.changed.emit()
+
+    def load_curves(self, path: Path | str) -> None:
+        """Show a bench JSON's records (raises ValueError on a file that is not one)."""
+        self.curves = load_bench_json(path)
+        self.changed.emit()
+
+    def set_error_limit(self, limit: float) -> None:
+        """The error maps' half range: |error| >= limit gets the colour map's end."""
+        limit = float(limit)
+        if limit != self.error_limit:
+            self.error_limit = limit
+            self.error_limit_changed.emit(limit)
+
+    def shutdown(self) -> None:
+        self.sweep.cancel()
+        self.computer.shutdown()

@@ -1,0 +1,79 @@
+"""The frames the window shows, as a model: the viewport publishes each frame it renders
+here, and every other part (docks, the probe, the accuracy model, the status bar)
+subscribes to ``frame_changed``. What the frames must bring, and other renders the models
+need (a sweep's settings), are asked for here too; the viewport, subscribed, answers. So
+no model and no dock holds the viewport or its GL context.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable
+from dataclasses import dataclass
+
+import numpy as np
+from PySide6.QtCore import QObject, Signal
+
+from gl.frame import FrameReport
+from gl.settings import SSAOSettings
+
+from ..results.frame import Frame
+
+
+@dataclass
+class Measurement:
+    """A render of the state's scene and camera with other settings (answered by the
+    viewport): one untimed run, then ``repeat`` forced runs."""
+
+    settings: SSAOSettings
+    repeat: int
+    reports: list[FrameReport] | None = None  # of the forced runs
+    visibility: np.ndarray | None = None  # the ambient buffer of the last, top row first
+    error: str | None = None  # why it could not be made, in one line
+
+
+class FrameFeed(QObject):
+    """``frame_changed(frame)`` after each paint (the latest of a quick burst);
+    ``wants_changed(repaint)`` when the buffers frames must bring change;
+    ``measure_requested(measurement)`` for the renderer to fill in, synchronously."""
+
+    frame_changed = Signal(object)
+    wants_changed = Signal(bool)
+    measure_requested = Signal(object)
+
+    def __init__(self, parent: QObject | None = None):
+        super().__init__(parent)
+        self.frame: Frame | None = None
+        self.published = 0  # frames published so far
+        self._wants: dict[str, frozenset[str]] = {}
+
+    def publish(self, frame: Frame) -> None:
+        self.frame = frame
+        self.published += 1
+        self.frame_changed.emit(frame)
+
+    def want(self, key: str, buffers: Iterable[str], repaint: bool = True) -> None:
+        """Ask every frame to bring ``buffers`` up to date too (``key`` names who asks);
+        an empty list withdraws the request. ``repaint``: render a frame for it now."""
+        buffers = frozenset(buffers)
+        if buffers:
+            self._wants[key] = buffers
+        else:
+            self._wants.pop(key, None)
+        self.wants_changed.emit(repaint)
+
+    def wanted(self, key: str | None = None) -> frozenset[str]:
+        """The buffers asked for (by ``key``, or by anyone)."""
+        if key is not None:
+            return self._wants.get(key, frozenset())
+        return frozenset().union(*self._wants.values())
+
+    def measure(self, settings: SSAOSettings, repeat: int = 1) -> Measurement:
+        """Render ``settings`` through the renderer and time it (a sweep step); the
+        state is untouched. RuntimeError when nothing answers or it failed."""
+        measurement = Measurement(settings, max(1, int(repeat)))
+        self.measure_requested.emit(measurement)  # answered before emit returns
+        if measurement.error is not None:
+            raise RuntimeError(measurement.error)
+        if measurement.reports is None:
+            raise RuntimeError("no viewport renders the frames")
+        return measurement

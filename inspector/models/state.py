@@ -1,0 +1,181 @@
+"""The inspector's state: what the user chose, with no widget and no GL in it.
+
+Widgets change it (keys, controls, the mouse); the viewport turns it into frames; docks
+listen to it. Each kind of change has its own signal, so that a radius change does not
+make the G-buffer dock re-read its buffers, and ``changed`` is sent after any of them.
+Pixel coordinates are (column, row) of the render buffers, row 0 at the top.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import replace
+from pathlib import Path
+
+from PySide6.QtCore import QObject, Signal
+
+from gl.camera import Camera
+from gl.rays import DEFAULT_RAY_COUNT, MAX_RAYS
+from gl.scene.model import Scene
+from gl.settings import SSAOSettings
+from gl.techniques import technique
+
+from ..results.pictures import BUFFERS
+
+# Buffers the viewport can show: the display ones, interleaved SSAO's blurred visibility
+# and the silhouette edges.
+SHOWABLE = (*BUFFERS, "blurred_visibility", "silhouette")
+# The assignment's keys: 1-5 the g-buffers, 6 the SSAO buffer alone, 0 the final image.
+BUFFER_KEYS = {
+    "1": "diffuse", "2": "position", "3": "normal", "4": "depth", "5": "material",
+    "6": "visibility", "0": "final",
+}
+RADIUS_STEP = 0.01  # r / R; radii are kept on this grid, so tags stay short (radius0_05)
+RAY_STEP = 1  # e / E
+
+
+def initial_settings() -> SSAOSettings:
+    """What the window starts with: SSAO off (the `s` key turns it on), half the maximum
+    ray count."""
+    return SSAOSettings(enabled=False, ray_count=DEFAULT_RAY_COUNT)
+
+
+def step_radius(radius: float, steps: int) -> float:
+    """``radius`` moved by ``steps`` grid steps of RADIUS_STEP, never below one step (a
+    smaller radius, typed in, is not decreased further by a step)."""
+    requested = steps
+    on_grid = round(radius / RADIUS_STEP)
+    if not math.isclose(on_grid * RADIUS_STEP, radius, rel_tol=1e-9, abs_tol=1e-12):
+        # off the grid (typed in or from a file): the first step lands on it
+        on_grid = math.floor(radius / RADIUS_STEP) if steps < 0 else math.ceil(radius / RADIUS_STEP)
+        steps -= int(math.copysign(1, steps)) if steps else 0
+    stepped = round(max(1, on_grid + steps) * RADIUS_STEP, 10)
+    return radius if requested < 0 and stepped > radius else stepped
+
+
+class InspectorState(QObject):
+    """Scene, camera, SSAO settings, the buffer shown, the render size and the selected
+    pixel."""
+
+    scene_changed = Signal()
+    camera_changed = Signal()
+    settings_changed = Signal()
+    buffer_changed = Signal()
+    render_size_changed = Signal()
+    selection_changed = Signal()
+    changed = Signal()
+
+    def __init__(self, scene: Scene, settings: SSAOSettings | None = None,
+                 parent: QObject | None = None):
+        super().__init__(parent)
+        self._scene = scene
+        self._camera = scene.camera
+        self._settings = settings or initial_settings()
+        self._buffer = "final"
+        self._render_size: tuple[int, int] | None = None
+        self._selected: tuple[int, int] | None = None
+
+    # --- scene and camera ----------------------------------------------------------------
+    @property
+    def scene(self) -> Scene:
+        return self._scene
+
+    @property
+    def scene_path(self) -> Path | None:
+        return self._scene.path
+
+    def set_scene(self, scene: Scene) -> None:
+        """A new scene, seen through its own camera; the selection is cleared."""
+        self._scene = scene
+        self._camera = scene.camera
+        self._selected = None
+        self.scene_changed.emit()
+        self.camera_changed.emit()
+        self.selection_changed.emit()
+        self.changed.emit()
+
+    @property
+    def camera(self) -> Camera:
+        return self._camera
+
+    def set_camera(self, camera: Camera) -> None:
+        if camera != self._camera:
+            self._camera = camera
+            self.camera_changed.emit()
+            self.changed.emit()
+
+    def reset_camera(self) -> None:
+        self.set_camera(self._scene.camera)
+
+    # --- SSAO settings --------------------------------------------------------------------
+    @property
+    def settings(self) -> SSAOSettings:
+        return self._settings
+
+    def update_settings(self, **changes) -> SSAOSettings:
+        """Change some settings; raises ValueError (and changes nothing) on a bad value."""
+        settings = replace(self._settings, **changes)
+        technique(settings.technique)  # a registered one
+        if settings != self._settings:
+            self._settings = settings
+            self.settings_changed.emit()
+            self.changed.emit()
+        return settings
+
+    def toggle_ssao(self) -> None:
+        self.update_settings(enabled=not self._settings.enabled)
+
+    def step_radius(self, steps: int) -> None:
+        self.update_settings(radius=step_radius(self._settings.radius, steps))
+
+    def step_ray_count(self, steps: int) -> None:
+        count = min(MAX_RAYS, max(1, self._settings.ray_count + steps * RAY_STEP))
+        self.update_settings(ray_count=count)
+
+    # --- what is shown and selected ---------------------------------------------------------
+    @property
+    def buffer(self) -> str:
+        return self._buffer
+
+    def set_buffer(self, name: str) -> None:
+        if name not in SHOWABLE:
+            raise ValueError(f"unknown buffer {name!r} (expected one of {', '.join(SHOWABLE)})")
+        if name != self._buffer:
+            self._buffer = name
+            self.buffer_changed.emit()
+            self.changed.emit()
+
+    @property
+    def render_size(self) -> tuple[int, int] | None:
+        """(width, height) the frames are rendered at, shown scaled to fit; None: the
+        viewport's own size."""
+        return self._render_size
+
+    def set_render_size(self, size: tuple[int, int] | None) -> None:
+        """A new render size; the selection is cleared (its pixel is another one now)."""
+        size = None if size is None else (int(size[0]), int(size[1]))
+        if size != self._render_size:
+            self._render_size = size
+            self.render_size_changed.emit()
+            self.changed.emit()
+        self.select_pixel(None)
+
+    @property
+    def selected_pixel(self) -> tuple[int, int] | None:
+        """(column, row) of the render buffers, top row first, or None."""
+        return self._selected
+
+    def select_pixel(self, pixel: tuple[int, int] | None) -> None:
+        pixel = None if pixel is None else (int(pixel[0]), int(pixel[1]))
+        if pixel != self._selected:
+            self._selected = pixel
+            self.selection_changed.emit()
+            self.changed.emit()
+
+    def move_selection(self, dx: int, dy: int, size: tuple[int, int]) -> None:
+        """Move the selected pixel by (dx, dy), staying inside a (width, height) image."""
+        if self._selected is None:
+            return
+        col = min(size[0] - 1, max(0, self._selected[0] + dx))
+        row = min(size[1] - 1, max(0, self._selected[1] + dy))
+        self.select_pixel((col, row))

@@ -1,0 +1,91 @@
+"""A bench result as files (JSON, CSV, a plot) and as the table the command prints."""
+
+from __future__ import annotations
+
+import csv
+import json
+import math
+from pathlib import Path
+
+from .files import write_atomic, write_text
+from .plot import Series, loglog_panels, save_png
+from .records import CSV_FIELDS, REFERENCE_NAMES, BenchResult
+
+PANEL_TITLES = {"converged": "sampling error: RMSE vs the converged SSAO",
+                "raytraced": "total error: RMSE vs the ray-traced truth"}
+
+
+def _json_safe(value):
+    """NaN and infinities as null (JSON has neither)."""
+    if isinstance(value, dict):
+        return {k: _json_safe(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_json_safe(v) for v in value]
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    return value
+
+
+def write_json(result: BenchResult, path: Path) -> None:
+    text = json.dumps(_json_safe(result.to_json()), indent=2, allow_nan=False) + "\n"
+    write_text(path, text)
+
+
+def write_csv(result: BenchResult, path: Path) -> None:
+    def write(tmp: str) -> None:
+        with open(tmp, "w", newline="", encoding="utf-8") as f:
+            writer = csv.DictWriter(f, fieldnames=CSV_FIELDS, extrasaction="ignore")
+            writer.writeheader()
+            for r in result.records:
+                row = _json_safe(r.to_json())
+                writer.writerow({k: "" if row[k] is None else row[k] for k in CSV_FIELDS})
+
+    write_atomic(path, write)
+
+
+def plot_panels(records) -> list[tuple[str, list[Series]]]:
+    """One panel per reference: a series per line (distribution, interleaved or not), its
+    points in order of ray count, tagged with it."""
+    panels = []
+    for name in REFERENCE_NAMES:
+        series = []
+        for label in dict.fromkeys(r.label for r in records):
+            rows = sorted((r for r in records if r.label == label), key=lambda r: r.rays)
+            series.append(Series(label=label, x=[r.ssao_ms for r in rows],
+                                 y=[r.rmse(name) for r in rows],
+                                 tags=[str(r.rays) for r in rows],
+                                 front=[r.pareto.get(name, False) for r in rows]))
+        panels.append((PANEL_TITLES[name], series))
+    return panels
+
+
+def write_plot(result: BenchResult, path: Path) -> None:
+    w, h = result.size
+    caption = (f"{result.scene['name']}, {w}x{h}, radius {result.records[0].radius:g}; "
+               f"SSAO pass ms (median of {result.config['repeat']}) on "
+               f"{result.machine['gl_renderer']}; labels: ray count; ringed: Pareto front")
+    figure = loglog_panels(plot_panels(result.records),
+                           "SSAO [ms]: the pass, plus its blur when interleaved",
+                           "RMSE of visibility", caption)
+    write_atomic(path, lambda tmp: save_png(figure, tmp))
+
+
+def _fmt(value, spec: str) -> str:
+    return "-" if value is None else format(value, spec)
+
+
+def format_table(result: BenchResult) -> str:
+    head = (f"{'distribution':<12} {'il':>2} {'rays':>4} {'ssao ms':>8} {'frame ms':>9} "
+            f"{'/floor':>6} {'rmse conv':>9} {'rmse rt':>8} {'bias rt':>8} {'p99 rt':>7}  front")
+    lines = [head]
+    for record in result.records:
+        r = _json_safe(record.to_json())
+        front = "".join(flag for flag, key in (("c", "pareto_converged"),
+                                               ("r", "pareto_raytraced")) if r[key])
+        lines.append(
+            f"{r['distribution']:<12} {'y' if r['interleave'] else 'n':>2} {r['rays']:>4} "
+            f"{r['ssao_ms']:>8.2f} {r['frame_ms']:>9.2f} {r['floor_ratio']:>6.2f} "
+            f"{_fmt(r['rmse_converged'], '9.4f')} {_fmt(r['rmse_raytraced'], '8.4f')} "
+            f"{_fmt(r['bias_raytraced'], '+8.4f')} {_fmt(r['p99_raytraced'], '7.4f')}  {front}"
+        )
+    return "\n".join(lines)

@@ -1,0 +1,84 @@
+"""The pixel inspector's table as CSV or JSON (no Qt: plain files from a probe), written
+atomically like every other output."""
+
+from __future__ import annotations
+
+import csv
+import json
+from dataclasses import asdict
+from pathlib import Path
+
+from .files import write_atomic, write_text
+from .probe import Probe
+
+VECTOR_FIELDS = {"ray": "xyz", "direction": "xyz", "sample": "xyz", "window": "xy",
+                 "texel": ("col", "row")}
+
+
+def reference_fields(probe: Probe) -> dict:
+    """The pixel's visibility as the CPU, the GPU and both references give it (None where
+    there is none: SSAO off, no current references)."""
+    refs = probe.references
+    return {
+        "visibility_cpu": probe.cpu_visibility,
+        "visibility_gpu": probe.gpu_visibility,
+        "visibility_converged": None if refs is None else refs.converged,
+        "visibility_raytraced": None if refs is None else refs.raytraced,
+    }
+
+
+def probe_summary(probe: Probe, scene_name: str = "") -> dict:
+    i = probe.inspection
+    refs = probe.references
+    return {
+        "scene": scene_name,
+        "pixel": list(probe.pixel),
+        "status": i.status,
+        "position": i.position.tolist(),
+        "normal": i.normal.tolist(),
+        "settings": asdict(probe.settings),
+        "visibility_cpu": probe.cpu_visibility,
+        "visibility_gpu": probe.gpu_visibility,
+        "agree": probe.agree,
+        "visibility_converged": None if refs is None else refs.converged,
+        "visibility_raytraced": None if refs is None else refs.raytraced,
+        "reference_rays": None if refs is None else {"converged": refs.converged_rays,
+                                                     "raytraced": refs.truth_rays},
+    }
+
+
+def table_rows(probe: Probe) -> list[dict]:
+    """One flat dict per sample: vectors split into columns, plus the sample's kind."""
+    rows = []
+    pixel = reference_fields(probe)  # the same on every row: the pixel's, not the sample's
+    for record, kind in zip(probe.inspection.records(), probe.kinds, strict=True):
+        row = {}
+        for key, value in record.items():
+            if key in VECTOR_FIELDS:
+                for suffix, component in zip(VECTOR_FIELDS[key], value, strict=True):
+                    row[f"{key}_{suffix}"] = component
+            else:
+                row[key] = value
+        row["kind"] = str(kind)
+        row.update(pixel)
+        rows.append(row)
+    return rows
+
+
+def write_csv(path: Path | str, probe: Probe) -> Path:
+    rows = table_rows(probe)
+
+    def write(tmp: str) -> None:
+        with open(tmp, "w", newline="", encoding="utf-8") as f:
+            writer = csv.DictWriter(f, fieldnames=list(rows[0]))
+            writer.writeheader()
+            writer.writerows(rows)
+
+    return write_atomic(path, write)
+
+
+def write_json(path: Path | str, probe: Probe, scene_name: str = "") -> Path:
+    data = probe_summary(probe, scene_name)
+    data["samples"] = [dict(r, kind=str(k))
+                       for r, k in zip(probe.inspection.records(), probe.kinds, strict=True)]
+    return write_text(path, json.dumps(data, indent=1, allow_nan=True) + "\n")

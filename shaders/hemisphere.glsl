@@ -1,0 +1,126 @@
+#version 330 core
+// Hemisphere SSAO pass: the assignment's algorithm. For each pixel, rays on the surface of
+// the normal-oriented hemisphere of the given radius are projected to the screen; a sample
+// is blocked when the surface stored at its pixel is in front of it. Its CPU twin,
+// gl/twin/hemisphere.py, is the same computation in numpy, expression for expression.
+
+#if defined VERTEX_SHADER
+
+#include "fullscreen.glsl"
+
+#elif defined FRAGMENT_SHADER
+
+uniform sampler2D position_buffer;  // eye-space xyz; background z = 0 (own pixel only)
+uniform sampler2D normal_buffer;    // eye-space unit normal
+uniform sampler2D view_z_buffer;    // eye-space z alone, 4 bytes a texel: the samples' reads
+#if RAY_COUNT < 1 || RAY_COUNT > MAX_RAYS  // both defines come from gl/rays.py
+#error RAY_COUNT must be between 1 and MAX_RAYS
+#endif
+uniform vec3 rays[RAY_COUNT];       // local frame: +z is the normal
+uniform float radius;
+// A perspective projection's only entries for clip x, y: P00, P02, P11, P12; clip w = -z.
+// The products and sums are those of the full matrix product minus exact zeros, so the
+// result is the same to the bit (gl/twin/hemisphere.py does the full product).
+uniform vec4 projection_xy;
+uniform vec2 screen_size;
+uniform bool cosine_weighted;
+// INTERLEAVE (a define): turn the rays about the normal by the angle of this pixel's place
+// in a 4x4 tile (gl/rays.py); the blur pass then averages the tile.
+uniform vec2 rotations[16];
+// INTERPOLATE (a define, set per program variant): bilinear reads of the eye z
+
+out float visibility;
+
+// Eye-space z stored at a window position. Nearest filtering by default: the z of one
+// real surface. With `interpolate`, bilinear filtering written out with texelFetch (the
+// same float32 weights on every driver as in the CPU reference): near a silhouette it
+// blends a foreground z with the background's 0 or a far surface, the artifact the
+// assignment's appendix explains.
+float stored_z(vec2 pixel) {
+#if !defined INTERPOLATE
+    return texelFetch(view_z_buffer, ivec2(floor(pixel)), 0).r;
+#else
+    ivec2 last = ivec2(screen_size) - 1;
+    vec2 u = pixel - 0.5;
+    vec2 base = floor(u);
+    vec2 f = u - base;
+    ivec2 lo = clamp(ivec2(base), ivec2(0), last);
+    ivec2 hi = clamp(ivec2(base) + 1, ivec2(0), last);
+    float z00 = texelFetch(view_z_buffer, lo, 0).r;
+    float z10 = texelFetch(view_z_buffer, ivec2(hi.x, lo.y), 0).r;
+    float z01 = texelFetch(view_z_buffer, ivec2(lo.x, hi.y), 0).r;
+    float z11 = texelFetch(view_z_buffer, hi, 0).r;
+    float bottom = z00 * (1.0 - f.x) + z10 * f.x;
+    float top = z01 * (1.0 - f.x) + z11 * f.x;
+    return bottom * (1.0 - f.y) + top * f.y;
+#endif
+}
+
+void main() {
+    ivec2 texel = ivec2(gl_FragCoord.xy);
+    vec3 p = texelFetch(position_buffer, texel, 0).xyz;
+    if (p.z == 0.0) {  // background: nothing to occlude
+        visibility = 1.0;
+        return;
+    }
+    vec3 n = texelFetch(normal_buffer, texel, 0).xyz;
+    float len2 = dot(n, n);
+    if (!(len2 > 1e-12 && len2 < 1e12)) {  // zero or non-finite normal: no hemisphere
+        visibility = 1.0;
+        return;
+    }
+    // Duff et al. 2017; n.z >= 0 rather than sign(), which is 0 at n.z = 0.
+    float s = n.z >= 0.0 ? 1.0 : -1.0;
+    float a = -1.0 / (s + n.z);
+    float b = n.x * n.y * a;
+    vec3 t = vec3(1.0 + s * n.x * n.x * a, s * b, -s * n.x);
+    vec3 bt = vec3(b, s + n.y * n.y * a, -n.y);
+#if defined INTERLEAVE
+    // rotating every ray by an angle about N is rotating the tangent frame the other way
+    vec2 cs = rotations[(texel.y & 3) * 4 + (texel.x & 3)];
+    vec3 t0 = t;
+    t = cs.x * t0 + cs.y * bt;
+    bt = cs.x * bt - cs.y * t0;
+#endif
+
+    bool front_facing = n.x * p.x + n.y * p.y + n.z * p.z < 0.0;  // the eye is at 0
+    float blocked_sum = 0.0;
+    float weight_sum = 0.0;
+    // The sample s = p + radius (T r.x + B r.y + N r.z) is linear in the ray, and so are
+    // its clip x, y (clip w = -s.z) and the weight dot(N, d). Projecting the basis once
+    // per pixel leaves three multiply-adds per quantity per sample. gl/twin/hemisphere.py
+    // computes the same expressions in the same order.
+    vec4 P = projection_xy;
+    vec2 cp = vec2(P.x * p.x + P.y * p.z, P.z * p.y + P.w * p.z);
+    vec2 ct = radius * vec2(P.x * t.x + P.y * t.z, P.z * t.y + P.w * t.z);
+    vec2 cb = radius * vec2(P.x * bt.x + P.y * bt.z, P.z * bt.y + P.w * bt.z);
+    vec2 cn = radius * vec2(P.x * n.x + P.y * n.z, P.z * n.y + P.w * n.z);
+    vec3 zs = radius * vec3(t.z, bt.z, n.z);
+    vec3 nw = vec3(dot(n, t), dot(n, bt), dot(n, n));
+    vec2 half_size = 0.5 * screen_size;
+    // RAY_COUNT is a define (one program per ray count): a loop of known length, which
+    // llvmpipe unrolls, and no dynamic indexing into the ray array
+    for (int i = 0; i < RAY_COUNT; ++i) {
+        vec3 r = rays[i];
+        float w = cosine_weighted ? nw.x * r.x + nw.y * r.y + nw.z * r.z : 1.0;
+        weight_sum += w;
+        float sz = p.z + (zs.x * r.x + zs.y * r.y + zs.z * r.z);
+        float clip_w = -sz;
+        if (!(clip_w > 0.0)) continue;  // behind the camera: unblocked
+        vec2 clip_xy = cp + (ct * r.x + cb * r.y + cn * r.z);
+        vec2 pixel = clip_xy * (half_size / clip_w) + half_size;
+        if (!(pixel.x >= 0.0 && pixel.y >= 0.0 && pixel.x < screen_size.x
+              && pixel.y < screen_size.y)) continue;  // off screen: unblocked
+        // On a surface that faces the camera, a sample in the pixel's own texel is never
+        // blocked: the surface stored there is p itself, and a sample on the camera's side
+        // of p's tangent plane cannot lie behind it. Without this rule a tiny radius on a
+        // tilted plane gives self-occlusion acne. (A back-facing surface, like the ground
+        // plane seen from below, has its whole hemisphere behind it and stays occluded.)
+        if (front_facing && ivec2(floor(pixel)) == texel) continue;
+        float z = stored_z(pixel);
+        if (z < 0.0 && sz < z) blocked_sum += w;
+    }
+    visibility = weight_sum > 0.0 ? clamp(1.0 - blocked_sum / weight_sum, 0.0, 1.0) : 1.0;
+}
+
+#endif

@@ -1,0 +1,43 @@
+#version 330 core
+// The hemisphere pass's fetch floor, for the bench: per pixel the same texel fetches as
+// shaders/hemisphere.glsl (own position and normal, then one eye-z fetch per ray, four with
+// INTERPOLATE), at offsets like the samples', each with one compare and one accumulate,
+// and no other work. The SSAO pass's time over this one's says how close it is to the
+// cost of its memory reads alone.
+
+#if defined VERTEX_SHADER
+
+#include "fullscreen.glsl"
+
+#elif defined FRAGMENT_SHADER
+
+uniform sampler2D position_buffer;
+uniform sampler2D normal_buffer;
+uniform sampler2D view_z_buffer;
+uniform ivec2 offsets[RAY_COUNT];  // each ray's typical pixel offset
+
+out float floor_value;
+
+void main() {
+    ivec2 texel = ivec2(gl_FragCoord.xy);
+    ivec2 last = textureSize(view_z_buffer, 0) - 1;
+    float pz = texelFetch(position_buffer, texel, 0).z;
+    if (pz == 0.0) {
+        floor_value = 1.0;
+        return;
+    }
+    float acc = texelFetch(normal_buffer, texel, 0).x;
+    for (int i = 0; i < RAY_COUNT; ++i) {
+        ivec2 q = clamp(texel + offsets[i], ivec2(0), last);
+        if (texelFetch(view_z_buffer, q, 0).r < pz) acc += 1.0;
+#if defined INTERPOLATE
+        ivec2 q1 = min(q + 1, last);
+        if (texelFetch(view_z_buffer, ivec2(q1.x, q.y), 0).r < pz) acc += 1.0;
+        if (texelFetch(view_z_buffer, ivec2(q.x, q1.y), 0).r < pz) acc += 1.0;
+        if (texelFetch(view_z_buffer, q1, 0).r < pz) acc += 1.0;
+#endif
+    }
+    floor_value = acc;
+}
+
+#endif
