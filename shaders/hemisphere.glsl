@@ -33,9 +33,9 @@ out float visibility;
 
 // Eye-space z stored at a window position. Nearest filtering by default: the z of one
 // real surface. With `interpolate`, bilinear filtering written out with texelFetch (the
-// same float32 weights on every driver as in the CPU reference): near a silhouette it
-// blends a foreground z with the background's 0 or a far surface, the artifact the
-// assignment's appendix explains.
+// same float32 weights on every driver as in the CPU twin): near a silhouette it blends a
+// foreground z with the background's 0 or a far surface, a z that no surface has, and
+// samples there come out blocked or not by that blend: a halo along every silhouette.
 float stored_z(vec2 pixel) {
 #if !defined INTERPOLATE
     return texelFetch(view_z_buffer, ivec2(floor(pixel)), 0).r;

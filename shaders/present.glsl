@@ -1,8 +1,9 @@
 #version 330 core
 // Presenter: draws one pipeline buffer into a rectangle of a window's framebuffer, mapped
-// for the eye the way inspector/display.py maps it on the CPU (the PNG files), so that the
-// viewport and the saved pictures show the same colours. The GPU values are never changed.
-// Texels are fetched exactly (nearest, no filtering): a pixel of the picture is a texel.
+// for the eye the way inspector/results/pictures.py maps it on the CPU (the PNG files), so
+// that the viewport and the saved pictures show the same colours. The GPU values are never
+// changed. Texels are fetched exactly (nearest, no filtering): a pixel of the picture is a
+// texel.
 
 #if defined VERTEX_SHADER
 
@@ -48,7 +49,7 @@ void main() {
     ivec2 texel = clamp(ivec2(floor(local)), ivec2(0), buffer_size - 1);
     vec3 rgb;
     // PRESENT_MODE is a define (one program per mapping): llvmpipe runs every branch of a
-    // run-time `if` on a uniform, which made this pass cost five times a plain fetch.
+    // run-time `if` on a uniform, so a mapping not shown must not be compiled at all.
 #if PRESENT_MODE == PRESENT_CONSTANT
     rgb = vec3(constant_value);
 #elif PRESENT_MODE == PRESENT_MATERIAL

@@ -141,7 +141,7 @@ def test_interpolation_changes_visibility_only_near_silhouettes(make_pipeline, d
     projection, covered = pipeline.last_frame.projection, z > -1e3
     footprint = radius * projection[1, 1] / np.abs(z[covered]) * h / 2
     near = binary_dilation(step, iterations=int(np.ceil(footprint.max())) + 1)
-    assert (change[near] > 0.1).sum() > 500  # the appendix's artifact is real and large
+    assert (change[near] > 0.1).sum() > 500  # the halo of linear filtering is real and large
     # away from silhouettes only grazing samples of tiny cosine weight can flip
     # (measured: at most 0.02)
     assert change[~near].max() < 0.03

@@ -1,5 +1,5 @@
 """Numerical hard cases: every one gives finite visibility in [0, 1], and the GPU equals
-the CPU reference wherever both compute it."""
+the CPU twin wherever both compute it."""
 
 from dataclasses import replace
 

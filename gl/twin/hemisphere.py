@@ -28,8 +28,8 @@ from .depth import pad_edges, stored_z_linear, window_z
 _F = np.float32
 _CHUNK_SAMPLES = 1 << 18  # per chunk: arrays stay in cache-sized blocks
 # The technique's converged reference: its own algorithm with this many deterministic rays.
-# Fibonacci: per FACTS.md its error falls like N^-0.76 against N^-0.5 for random rays, so
-# 4096 of them leave a residual far below any setting's error.
+# Fibonacci: its error falls like N^-0.78 against N^-0.52 for random rays (the bench's
+# curves, README), so 4096 of them leave a residual far below any setting's error.
 CONVERGED_RAYS = 4096
 CONVERGED_DISTRIBUTION = "fibonacci"
 
@@ -327,10 +327,9 @@ def converged_visibility(
 ) -> np.ndarray:
     """The SSAO pass's visibility with ``ray_count`` deterministic rays (H, W), float32.
 
-    The same screen-space algorithm as the shader, with the same
-    projection, radius, weighting and depth filtering: what the pass converges to as its
-    ray count grows. 4096 rays over the 56 k covered pixels of the default scene at
-    320x240 (230 M samples) took 10-15 s on two cores.
+    The same screen-space algorithm as the shader, with the same projection, radius,
+    weighting and depth filtering: what the pass converges to as its ray count grows. It
+    costs ``ray_count`` samples per covered pixel (the README gives its time).
     """
     radius = check_radius(radius)
     rays = hemisphere_rays(ray_count, distribution)

@@ -14,7 +14,7 @@ from PySide6.QtWidgets import QDockWidget, QPlainTextEdit, QWidget
 from ..models.shader_watch import ShaderStatus
 from ..models.subscriptions import Subscriptions
 
-# gl.programs turns the compiler's "0:90(12)" into "ssao.glsl:90(12)"
+# gl.programs turns the compiler's "0:90(12)" into "hemisphere.glsl:90(12)"
 _LOCATION = re.compile(r"([\w.-]+\.glsl):(\d+)")
 
 

@@ -15,7 +15,7 @@ from gl.twin.hemisphere import HemisphereInspection
 
 from .frame import Frame
 
-# The CPU reference repeats the shader's float32 expressions in order, and the visibility
+# The CPU twin repeats the shader's float32 expressions in order, and the visibility
 # is a float32 sum of at most 128 weights: beyond a few float32 ulps of 1 the two differ
 # in a sample's outcome, not in rounding.
 AGREEMENT_TOLERANCE = 1e-5

@@ -28,9 +28,8 @@ from gl.settings import SSAOSettings
 
 from .frame import Frame, StaleFrameError
 
-# Quick enough to wait for at the render size: at 640x480 on two cores (224 k covered
-# pixels of the default scene) a few seconds for each, computed side by side. The
-# command line's bench uses 4096 and 1024.
+# Fewer rays than the bench's (4096 and 1024), so that references at the render size come
+# in seconds rather than tens of seconds (the README gives the times).
 DEFAULT_CONVERGED_RAYS = 1024
 DEFAULT_TRUTH_RAYS = 256
 STAGES = ("converged", "raytraced")  # the progress's stage names

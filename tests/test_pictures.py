@@ -1,4 +1,4 @@
-"""The error maps' diverging colour map (inspector.display.error_rgb8): pure numpy."""
+"""The error maps' diverging colour map (inspector.results.pictures.error_rgb8): pure numpy."""
 
 import numpy as np
 import pyqtgraph as pg
