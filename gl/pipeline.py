@@ -376,10 +376,6 @@ class Pipeline:
     def _release_pass_targets(self, p: Pass, keep_shared: bool = True) -> None:
         """Free ``p``'s framebuffer and the textures it writes, except (``keep_shared``)
         those another pass writes too (the final image, which the forward pass shares)."""
-        if p.framebuffer is not None:
-            # moderngl re-binds the last used framebuffer when it makes a new one; if that
-            # were this (deleted) one, GL would raise INVALID_OPERATION. Bind 0 first.
-            self.ctx.detect_framebuffer(0).use()
         p.release_framebuffer()
         others = [q for q in [*self.passes.values(), *self._instruments.values()] if q is not p]
         shared = {n for q in others for n in q.outputs} if keep_shared else set()

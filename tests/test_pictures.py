@@ -1,4 +1,5 @@
-"""The error maps' diverging colour map (inspector.results.pictures.error_rgb8): pure numpy."""
+"""The pictures of the buffers (inspector.results.pictures): the error maps' diverging
+colour map, and the colour tables against the pyqtgraph maps they were taken from."""
 
 import numpy as np
 import pyqtgraph as pg
@@ -51,3 +52,22 @@ def test_uncovered_and_nan_pixels_get_the_background():
 def test_a_limit_that_is_not_positive_is_refused(limit):
     with pytest.raises(ValueError, match="limit"):
         error_rgb8(np.zeros((2, 2)), np.ones((2, 2), dtype=bool), limit)
+
+
+@pytest.mark.parametrize("name", ["viridis", "CET-C6s", "CET-D1"])
+def test_the_colour_tables_give_exactly_pyqtgraphs_colours(name):
+    """The maps are plain tables now (the headless side loads no pyqtgraph); every colour a
+    picture or the viewport gets is the one pyqtgraph's map gave, byte for byte."""
+    import pyqtgraph as pg
+
+    from inspector.results import colormaps
+
+    values = np.concatenate([np.random.default_rng(7).uniform(-0.3, 1.3, 20000),
+                             np.linspace(0.0, 1.0, 1001)])
+    expected = pg.colormap.get(name).map(values, mode="byte")[:, :3]
+    np.testing.assert_array_equal(colormaps.to_bytes(name, values), expected)
+    table = pg.colormap.get(name).getLookupTable(0.0, 1.0, 256, alpha=False, mode="float")
+    np.testing.assert_array_equal(colormaps.lookup_table(name, 256),
+                                  np.asarray(table[:, :3], dtype=np.float32))
+    with pytest.raises(KeyError, match="no colour map 'jet'"):
+        colormaps.stops("jet")

@@ -135,6 +135,9 @@ class Pass:
 
     def release_framebuffer(self) -> None:
         if self.framebuffer is not None:
+            # moderngl re-binds the last used framebuffer when it makes a new one; if that
+            # were this (deleted) one, GL would raise INVALID_OPERATION. Bind 0 first.
+            self.ctx.detect_framebuffer(0).use()
             self.framebuffer.release()
             self.framebuffer = None
         for obj in self._attachments:

@@ -14,6 +14,7 @@ from PySide6.QtCore import QEventLoop
 from gl.context import GLUnavailableError
 
 from ..docks.accuracy import parse_ray_list
+from ..results.files import write_atomic
 from .window import MainWindow, process_events_until
 
 BURST = 5  # consecutive timed frames of one case in --benchmark-fps
@@ -64,8 +65,12 @@ def screenshot(window: MainWindow, path: Path, timeout_ms: int) -> int:
     process_events_until(lambda: False, 300)  # let the GL docks paint their last frame
     image = window.grab()
     path.parent.mkdir(parents=True, exist_ok=True)
-    if not image.save(str(path)):
-        raise OSError(f"cannot write {path}")
+
+    def save(tmp: str) -> None:
+        if not image.save(tmp, "PNG"):
+            raise OSError(f"cannot write {path}")
+
+    write_atomic(path, save)
     frame = window.feed.frame
     print(f"{window.state.scene.name}: {frame.size[0]}x{frame.size[1]}, "
           f"{frame.report.summary()}")

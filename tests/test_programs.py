@@ -1,0 +1,138 @@
+"""The program machinery every pass shares: one cache of variants with one policy, uniforms
+declared by the pass and checked against the shader file, the scene's buffers uploaded
+once and shared, and releasing that is safe to repeat."""
+
+from __future__ import annotations
+
+import shutil
+
+import numpy as np
+import pytest
+
+import gl.programs
+from gl.passes.base import SHADER_DEFINES
+from gl.programs import ProgramCache, ShaderError, UniformDeclaration, UniformError
+from gl.settings import SSAOSettings
+
+from .conftest import ROOT, live
+
+pytestmark = pytest.mark.gl
+
+SCREEN_SHADER = """#version 330 core
+#if defined VERTEX_SHADER
+#include "fullscreen.glsl"
+#elif defined FRAGMENT_SHADER
+uniform float used;
+uniform float only_when_x;
+out vec4 color;
+void main() {
+#if defined X
+    color = vec4(used + only_when_x);
+#else
+    color = vec4(used);
+#endif
+}
+#endif
+"""
+
+
+@pytest.fixture
+def shaders(tmp_path, monkeypatch):
+    folder = tmp_path / "shaders"
+    shutil.copytree(ROOT / "shaders", folder)
+    (folder / "probe.glsl").write_text(SCREEN_SHADER)
+    monkeypatch.setattr(gl.programs, "shader_dir", lambda: folder)
+    return folder
+
+
+def test_a_uniform_compiled_away_is_skipped_and_an_undeclared_one_is_an_error(ctx, shaders):
+    cache = ProgramCache(ctx, {})
+    declaration = UniformDeclaration("probe", frozenset({"used", "only_when_x"}))
+    plain = cache.get("probe.glsl", {}, declaration)
+    with_x = cache.get("probe.glsl", {"X": 1}, declaration)
+    assert "only_when_x" not in plain and "only_when_x" in with_x  # the compiler's doing
+    declaration.write(plain, {"used": 0.5, "only_when_x": 2.0})  # skipped there, by name
+    declaration.write(with_x, {"used": 0.5, "only_when_x": 2.0})
+    assert with_x["only_when_x"].value == pytest.approx(2.0)
+    with pytest.raises(UniformError, match="'usde', which it does not declare"):
+        declaration.write(plain, {"usde": 1.0})
+    cache.release()
+
+
+def test_a_uniform_the_file_lacks_or_the_pass_forgets_fails_the_build(ctx, shaders, created):
+    cache = ProgramCache(ctx, {})
+    typo = UniformDeclaration("probe", frozenset({"used", "only_when_x", "radius"}))
+    with pytest.raises(ShaderError, match=r"sets uniform 'radius', which probe\.glsl does not"):
+        cache.get("probe.glsl", {}, typo)
+    forgotten = UniformDeclaration("probe", frozenset({"only_when_x"}))
+    with pytest.raises(ShaderError, match="uses uniform 'used', which the probe pass does not"):
+        cache.get("probe.glsl", {}, forgotten)
+    assert live(created) == []  # a program that failed its check is released
+    cache.release()
+
+
+def test_the_cache_keeps_the_most_recent_variants_of_each_file(ctx, shaders, created):
+    cache = ProgramCache(ctx, SHADER_DEFINES)
+    released = []
+    cache.on_release.append(released.append)
+    first = cache.get("hemisphere_floor.glsl", {"RAY_COUNT": 1})
+    programs = [cache.get("hemisphere_floor.glsl", {"RAY_COUNT": n})
+                for n in range(2, cache.capacity + 1)]
+    assert cache.get("hemisphere_floor.glsl", {"RAY_COUNT": 1}) is first  # used again: kept
+    other = cache.get("blur.glsl")  # another file has its own room
+    cache.screen_vertex_array(programs[0])
+    cache.get("hemisphere_floor.glsl", {"RAY_COUNT": 99})  # one too many: the oldest goes
+    assert released == [programs[0]]
+    assert cache.get("blur.glsl") is other
+    cache.release()
+    assert live(created) == []  # programs and their screen vertex arrays
+
+
+def test_a_reload_that_fails_keeps_every_old_variant_of_that_file(ctx, shaders, created):
+    cache = ProgramCache(ctx, SHADER_DEFINES)
+    old = [cache.get("hemisphere_floor.glsl", {"RAY_COUNT": n}) for n in (4, 8)]
+    blur = cache.get("blur.glsl")
+    source = (shaders / "hemisphere_floor.glsl").read_text()
+    (shaders / "hemisphere_floor.glsl").write_text(source.replace("acc += 1.0;", "acc += ;", 1))
+    (shaders / "blur.glsl").write_text((shaders / "blur.glsl").read_text() + "\n// edited\n")
+    failed = cache.reload()
+    assert list(failed) == ["hemisphere_floor.glsl"] and "hemisphere_floor.glsl:" in \
+        failed["hemisphere_floor.glsl"]
+    assert [cache.get("hemisphere_floor.glsl", {"RAY_COUNT": n}) for n in (4, 8)] == old
+    assert cache.get("blur.glsl") is not blur  # the other file was rebuilt
+    cache.release()
+    assert live(created) == []
+
+
+def test_the_scene_is_uploaded_once_for_both_object_passes(make_pipeline, default_scene,
+                                                           created):
+    pipeline = make_pipeline(default_scene, SSAOSettings(enabled=False))
+    vertex_bytes = default_scene.vertex_data().nbytes
+    pipeline.render(("final",))  # the forward pass draws the objects
+    pipeline.render(("final", "normal"))  # the g-buffer pass draws them too
+    pipeline.camera = pipeline.camera.orbit(10.0, 0.0)
+    pipeline.render(("final", "normal"))
+    uploads = [o for o in created if type(o).__name__ == "Buffer" and o.size == vertex_bytes]
+    assert len(uploads) == 1
+    assert {p.geometry for p in pipeline.passes.values()} == {pipeline.geometry}
+
+
+def test_passes_release_safely_twice(make_pipeline, default_scene, ctx):
+    pipeline = make_pipeline(default_scene)
+    pipeline.render(("final",))
+    for p in pipeline.passes.values():
+        p.release()
+        p.release()
+    assert all(p.framebuffer is None for p in pipeline.passes.values())
+
+
+def test_every_pass_of_the_pipeline_builds_with_its_declared_uniforms(make_pipeline,
+                                                                      default_scene):
+    """The declarations and the shader files agree for every variant a frame can take."""
+    pipeline = make_pipeline(default_scene, size=(32, 24))
+    for settings in (SSAOSettings(), SSAOSettings(interleave=True, interpolate=True),
+                     SSAOSettings(enabled=False), SSAOSettings(ray_count=1, cosine=False)):
+        pipeline.settings = settings
+        for outputs in (("final",), ("final", "normal"), ("visibility",)):
+            pipeline.render(outputs, force=True)
+    assert np.isfinite(pipeline.read("visibility")).all()
