@@ -74,6 +74,12 @@ def _draw(panels, caption="default, 640x480, radius 0.1; labels: ray count; ring
     return figure, figure.canvas.get_renderer()
 
 
+def _legend(figure):
+    """The one legend, wherever in the figure (or its subfigures) it is."""
+    (legend,) = [lg for f in (figure, *figure.subfigs) for lg in f.legends]
+    return legend
+
+
 def _by_gid(ax, gid: str):
     return [line for line in ax.get_lines() if line.get_gid() == gid]
 
@@ -93,7 +99,7 @@ def _markers(ax):
 
 
 def _check_layout(figure, renderer) -> None:
-    legend = figure.legends[0].get_window_extent(renderer)
+    legend = _legend(figure).get_window_extent(renderer)
     for ax in figure.axes:
         frame = ax.get_window_extent(renderer)
         boxes = [t.get_window_extent(renderer) for t in _tags(ax)]
@@ -145,10 +151,11 @@ def test_readme_data_layout_and_content():
         colours = [line.get_color() for line in ax.get_lines() if line.get_gid() is None]
         assert [t.get_color() for t in tags] == [c for s, c in zip(series, colours, strict=True)
                                                  for _ in s.tags]
-    legend = figure.legends[0]
+    legend = _legend(figure)
     assert [t.get_text() for t in legend.get_texts()] == [*(row[0] for row in README),
                                                           FRONT_LABEL]
-    caption = [t for t in figure.texts if t.get_text().startswith("default")]
+    caption = [t for f in (figure, *figure.subfigs) for t in f.texts
+               if t.get_text().startswith("default")]
     assert caption and caption[0].get_window_extent(renderer).y1 <= \
         legend.get_window_extent(renderer).y0 + 1
 
@@ -176,7 +183,7 @@ def test_crowded_bench_layout():
     figure, renderer = _draw(_panels(CROWDED))
     _check_layout(figure, renderer)
     # too wide for one row: the legend reads row by row, left to right
-    legend = figure.legends[0]
+    legend = _legend(figure)
     texts = sorted(legend.get_texts(), key=lambda t: (-round(t.get_window_extent(renderer).y0),
                                                       t.get_window_extent(renderer).x0))
     assert [t.get_text() for t in texts] == [*(row[0] for row in CROWDED), FRONT_LABEL]
@@ -205,7 +212,7 @@ def test_colours_follow_the_label():
     for line, s in zip(lines, series[:5] + series[5:] + series[:1], strict=True):
         assert to_rgb(line.get_color()) == pytest.approx([c / 255 for c in expected[s.label]])
         assert line.get_linestyle() == ("--" if s.label.endswith(" interleaved") else "-")
-    legend = figure.legends[0]
+    legend = _legend(figure)
     handles = dict(zip((t.get_text() for t in legend.get_texts()), legend.legend_handles,
                        strict=True))
     assert sorted(handles) == sorted([*labels, FRONT_LABEL])
