@@ -55,6 +55,10 @@ def perspective_terms(projection: np.ndarray) -> tuple[float, float, float, floa
     return float(p[0, 0]), float(p[0, 2]), float(p[1, 1]), float(p[1, 2])
 
 
+# Orbiting stops this many degrees short of straight above or below the target.
+MAX_ELEVATION = 89.0
+
+
 @dataclass(frozen=True)
 class Camera:
     eye: tuple[float, float, float] = (3.0, 2.0, 3.0)
@@ -80,17 +84,23 @@ class Camera:
         return perspective(self.fov, aspect, self.near, self.far)
 
     # Interactive moves, used by the inspector's viewport. Each returns a new camera.
+    def elevation(self) -> float:
+        """Degrees of the eye above the target's horizontal plane (up is ``self.up``)."""
+        offset = _normalized(np.array(self.eye) - np.array(self.target))
+        return float(np.degrees(np.arcsin(np.clip(offset @ _normalized(np.array(self.up)),
+                                                  -1.0, 1.0))))
+
     def orbit(self, yaw_degrees: float, pitch_degrees: float) -> Camera:
-        """Turn the eye around the target: yaw about world up, pitch about the side axis."""
+        """Turn the eye around the target: yaw about world up, pitch about the side axis,
+        the elevation clamped to +-MAX_ELEVATION so that it never passes over a pole (where
+        the view would flip upside down)."""
         target, up = np.array(self.target), _normalized(np.array(self.up))
-        offset = np.array(self.eye) - target
-        offset = _rotate(offset, up, np.radians(yaw_degrees))
+        offset = _rotate(np.array(self.eye) - target, up, np.radians(yaw_degrees))
         side = np.cross(up, offset)
         if np.linalg.norm(side) > 1e-12:
-            pitched = _rotate(offset, _normalized(side), np.radians(-pitch_degrees))
-            # stop just short of the poles, where look_at loses its up direction
-            if np.linalg.norm(np.cross(_normalized(pitched), up)) > 1e-3:
-                offset = pitched
+            elevation = self.elevation()
+            wanted = float(np.clip(elevation + pitch_degrees, -MAX_ELEVATION, MAX_ELEVATION))
+            offset = _rotate(offset, _normalized(side), np.radians(elevation - wanted))
         return replace(self, eye=tuple(target + offset))
 
     def dolly(self, factor: float) -> Camera:

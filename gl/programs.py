@@ -30,7 +30,9 @@ STAGES = {"vertex_shader": "VERTEX_SHADER", "fragment_shader": "FRAGMENT_SHADER"
 _INCLUDE = re.compile(r'^\s*#include\s+"([^"]+)"\s*$')
 _CONDITIONAL = re.compile(r"^\s*#\s*(if|ifdef|ifndef|elif|else|endif)\b")
 _MAX_INCLUDE_DEPTH = 8
+# Mesa writes "K:N(C): error: ..." and NVIDIA "K(N) : error ...": source string K, line N
 _MESSAGE_LOCATION = re.compile(r"\b(\d+):(\d+)\((\d+)\)")
+_NVIDIA_LOCATION = re.compile(r"^(\d+)\((\d+)\) ?:", re.M)
 
 
 class ShaderError(RuntimeError):
@@ -41,6 +43,13 @@ class ShaderError(RuntimeError):
         super().__init__(f"shader {name} failed to build:\n{log}")
         self.name = name
         self.log = log
+
+    def error_lines(self) -> list[str]:
+        """The log's errors, one line each, naming the file and line where the log does
+        (what a terminal should show); the whole log's first line if none says "error"."""
+        lines = [line.strip() for line in self.log.splitlines()
+                 if "error" in line.lower() and line.strip() != "GLSL Compiler failed"]
+        return lines or [self.log.strip().splitlines()[0] if self.log.strip() else self.name]
 
 
 def _expand(path: Path, files: list[Path], depth: int = 0) -> list[str]:
@@ -80,12 +89,12 @@ def shader_source(name: str, stage: str, defines: dict[str, object]) -> tuple[st
 
 
 def _translate_log(log: str, files: list[Path]) -> str:
-    def replace(match: re.Match) -> str:
-        index, line = int(match.group(1)), int(match.group(2))
-        name = files[index].name if index < len(files) else f"string {index}"
-        return f"{name}:{line}({match.group(3)})"
+    def name(index: int) -> str:
+        return files[index].name if index < len(files) else f"string {index}"
 
-    return _MESSAGE_LOCATION.sub(replace, log)
+    log = _MESSAGE_LOCATION.sub(
+        lambda m: f"{name(int(m.group(1)))}:{m.group(2)}({m.group(3)})", log)
+    return _NVIDIA_LOCATION.sub(lambda m: f"{name(int(m.group(1)))}:{m.group(2)}:", log)
 
 
 def build_program(

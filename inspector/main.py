@@ -1,7 +1,8 @@
 """The command line: ``ssao-inspector [gui|render|bench] ...``.
 
 Bad input (a scene or mesh that cannot be read, a parameter out of range, no OpenGL)
-gets one line on stderr and exit status 2, and no file in the output folder is touched.
+gets one line on stderr and exit status 2, and no file in the output folder is touched; a
+shader that does not build gets one line per compiler error (file, line, message).
 ``render`` and ``bench`` never load Qt: the window's modules are imported only when the
 ``gui`` command runs (inspector/app/launch.py keeps its own imports of Qt inside ``run``).
 """
@@ -41,6 +42,7 @@ def main(argv: list[str] | None = None) -> int:
     except (UsageError, SceneError, GLUnavailableError, ValueError, OSError) as exc:
         print(f"error: {one_line(exc)}", file=sys.stderr)
         return EXIT_BAD_INPUT
-    except ShaderError as exc:
-        print(f"error: {exc.log.strip().splitlines()[0]}", file=sys.stderr)
+    except ShaderError as exc:  # the file, the line and the compiler's words, per error
+        for line in exc.error_lines():
+            print(f"error: {line}", file=sys.stderr)
         return EXIT_BAD_INPUT

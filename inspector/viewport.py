@@ -48,7 +48,9 @@ from .results.probe import Probe
 
 log = logging.getLogger(__name__)
 
-ORBIT_DEGREES_PER_PIXEL = 0.4
+# A drag across the whole height of the viewport turns the camera this far (about 0.4 degrees
+# a pixel in a 500-pixel view): the same gesture turns as much in a small or a large window.
+ORBIT_DEGREES_PER_VIEW = 200.0
 ZOOM_PER_WHEEL_STEP = 0.88
 CLICK_SLOP_PIXELS = 3  # a press and release closer than this select a pixel, not a drag
 
@@ -513,8 +515,8 @@ class Viewport(QOpenGLWidget):
             scale = 2.0 * math.tan(math.radians(camera.fov) / 2.0) / max(1, self.height())
             self.state.set_camera(camera.pan(-dx * scale, dy * scale))
         elif button == Qt.MouseButton.LeftButton:
-            self.state.set_camera(camera.orbit(-dx * ORBIT_DEGREES_PER_PIXEL,
-                                               dy * ORBIT_DEGREES_PER_PIXEL))
+            per_pixel = ORBIT_DEGREES_PER_VIEW / max(1, self.height())
+            self.state.set_camera(camera.orbit(-dx * per_pixel, dy * per_pixel))
 
     def mouseReleaseEvent(self, event) -> None:  # noqa: N802 (Qt's name)
         if self._press is not None and not self._dragged \

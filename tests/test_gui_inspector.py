@@ -73,7 +73,7 @@ def table_value(model, row, title):
 def assert_table_equals(model, ref):
     assert model.rowCount() == len(ref.rays)
     vectors = {"ray (local)": ref.rays, "direction (eye)": ref.direction,
-               "sample point": ref.sample, "window": ref.window}
+               "sample point": ref.sample, "projected (x, y)": ref.image_xy}
     scalars = {"stored z nearest": ref.stored_z_nearest, "stored z linear": ref.stored_z_linear,
                "sample z": ref.sample[:, 2], "weight": ref.weight,
                "contribution": ref.contribution}
@@ -86,7 +86,7 @@ def assert_table_equals(model, ref):
             np.testing.assert_array_equal(np.float32(raw), values[i])
             if not np.isnan(values[i]):
                 assert float(text) == pytest.approx(float(values[i]), rel=1e-5, abs=1e-6)
-        raw, text = table_value(model, i, "texel")
+        raw, text = table_value(model, i, "texel (x, y)")
         assert tuple(raw) == tuple(ref.texel[i])
         raw, text = table_value(model, i, "blocked")
         assert raw == bool(ref.blocked[i])
@@ -178,7 +178,7 @@ def test_export_csv_and_json_hold_the_table(qtbot, make_window, tmp_path):
     for row, record in zip(rows, records, strict=True):
         assert int(row["index"]) == record["index"]
         assert [float(row[f"direction_{c}"]) for c in "xyz"] == record["direction"]
-        assert [int(row["texel_col"]), int(row["texel_row"])] == record["texel"]
+        assert [int(row["texel_x"]), int(row["texel_y"])] == record["texel"]
         assert float(row["weight"]) == record["weight"]
         assert (row["blocked"] == "True") == record["blocked"]
 
@@ -226,5 +226,5 @@ def test_the_status_bar_shows_the_value_under_the_cursor(qtbot, make_window):
     center = window.viewport.texel_center(*pixel)
     qtbot.mouseMove(window.viewport, QPoint(math.floor(center.x()), math.floor(center.y())))
     position = read_buffers(window, ("position",))["position"][pixel[1], pixel[0]]
-    qtbot.waitUntil(lambda: "pixel (100, 90): position" in window.hover_label.text())
+    qtbot.waitUntil(lambda: "pixel (100, 90) from top-left: position" in window.hover_label.text())
     assert f"{position[2]:+.5f}" in window.hover_label.text()

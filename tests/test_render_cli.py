@@ -181,3 +181,34 @@ def test_a_render_npz_replays_to_the_same_visibility(tmp_path, ctx, default_scen
     (tmp_path / "broken.npz").write_bytes(b"")
     with pytest.raises(Exception):  # noqa: B017, PT011 (numpy's error for an empty file)
         Capture.from_npz(tmp_path / "broken.npz")
+
+
+@pytest.mark.parametrize("command", ["render", "bench"])
+def test_a_shader_that_does_not_build_names_each_error_with_its_file_and_line(
+        command, tmp_path, monkeypatch, capsys):
+    """Not just "GLSL Compiler failed": each error on its own line, with the file, the line
+    and the compiler's message, as the window's shader log shows them; exit 2."""
+    import shutil
+
+    import gl.programs
+
+    from .conftest import ROOT
+
+    shaders = tmp_path / "shaders"
+    shutil.copytree(ROOT / "shaders", shaders)
+    source = (shaders / "hemisphere.glsl").read_text()
+    lines = source.splitlines()
+    first = next(i for i, line in enumerate(lines) if "float blocked_sum = 0.0;" in line)
+    lines[first] = lines[first].replace("0.0;", "0.0 +;")
+    lines.insert(first + 3, "    undefined_function();")
+    (shaders / "hemisphere.glsl").write_text("\n".join(lines) + "\n")
+    monkeypatch.setattr(gl.programs, "shader_dir", lambda: shaders)
+    out = tmp_path / "out"
+    argv = {"render": ["render", "--size", "32x24", "--out", str(out)],
+            "bench": ["bench", "--size", "32x24", "--rays", "4", "--no-reference"]}[command]
+    assert main(argv) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert err and all(line.startswith("error: hemisphere.glsl:") for line in err), err
+    assert f"hemisphere.glsl:{first + 1}(" in err[0] and "syntax error" in err[0], err
+    assert "GLSL Compiler failed" not in "\n".join(err)
+    assert not out.exists()

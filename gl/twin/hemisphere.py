@@ -172,10 +172,12 @@ def _tuple(a: np.ndarray) -> tuple:
 class HemisphereInspection:
     """Every sample of one pixel, as the pixel debugger shows it.
 
-    Per-sample arrays have one row per ray. ``window`` is the sample's projected window
-    position (origin bottom-left, in pixels); ``texel`` the (column, row) it reads, top row
-    first like the buffers, or (-1, -1) when it is off screen or behind the camera.
-    ``contribution`` is what the sample takes off the visibility.
+    Per-sample arrays have one row per ray. Pixel coordinates are the window's one
+    convention, from the image's top-left corner: ``pixel`` and ``texel`` are (column, row),
+    ``image_xy`` the sample's projected position (x, y) in pixels (its texel is their floor;
+    (-1, -1) when off screen or behind the camera). ``window`` is the same position in GL's
+    window coordinates (origin bottom-left), as the shader computes it. ``contribution``
+    is what the sample takes off the visibility.
     """
 
     pixel: tuple[int, int]  # (column, row), top row first
@@ -201,34 +203,46 @@ class HemisphereInspection:
     visibility: float
     interpolate: bool
     cosine: bool
+    image_size: tuple[int, int] = (0, 0)  # (width, height) of the buffers
 
+    # The table's columns, what decides a sample first.
     fields: ClassVar[tuple[SampleField, ...]] = (
         SampleField("#", lambda s, i: i, "index", "sample (ray) index"),
+        SampleField("blocked", lambda s, i: bool(s.blocked[i]), "yes/no",
+                    "stored z < 0 and sample z < stored z"),
+        SampleField("weight", lambda s, i: float(s.weight[i]), "number",
+                    "dot(N, d) with cosine weighting, else 1"),
+        SampleField("contribution", lambda s, i: float(s.contribution[i]), "number",
+                    "what this sample takes off the visibility"),
+        SampleField("stored z", lambda s, i: float(s.stored_z[i]), "number",
+                    "eye-space z stored at the texel, as the depth test read it (nearest "
+                    "or linear)"),
+        SampleField("sample z", lambda s, i: float(s.sample[i, 2]), "number",
+                    "the sample point's z"),
+        SampleField("texel (x, y)", lambda s, i: tuple(int(v) for v in s.texel[i]), "texel",
+                    "the (column, row) read, from the top-left corner"),
+        SampleField("projected (x, y)", lambda s, i: _tuple(s.image_xy[i]), "window",
+                    "where the sample projects, in pixels from the top-left corner"),
+        SampleField("stored z nearest", lambda s, i: float(s.stored_z_nearest[i]), "number",
+                    "eye-space z stored at the texel (nearest)"),
+        SampleField("stored z linear", lambda s, i: float(s.stored_z_linear[i]), "number",
+                    "eye-space z bilinearly interpolated there"),
+        SampleField("own texel", lambda s, i: bool(s.own_texel[i]), "mark",
+                    "in the pixel's own texel on a camera-facing surface: never blocked"),
         SampleField("ray (local)", lambda s, i: _tuple(s.rays[i]), "vector",
                     "the ray in the normal's frame: +z is the normal"),
         SampleField("direction (eye)", lambda s, i: _tuple(s.direction[i]), "vector",
                     "d = T r.x + B r.y + N r.z, eye space"),
         SampleField("sample point", lambda s, i: _tuple(s.sample[i]), "vector",
                     "p + radius d, eye space"),
-        SampleField("window", lambda s, i: _tuple(s.window[i]), "window",
-                    "projected position in window pixels, origin bottom-left"),
-        SampleField("texel", lambda s, i: tuple(int(v) for v in s.texel[i]), "texel",
-                    "the (column, row) read, top row first"),
-        SampleField("stored z nearest", lambda s, i: float(s.stored_z_nearest[i]), "number",
-                    "eye-space z stored at the texel (nearest)"),
-        SampleField("stored z linear", lambda s, i: float(s.stored_z_linear[i]), "number",
-                    "eye-space z bilinearly interpolated there"),
-        SampleField("sample z", lambda s, i: float(s.sample[i, 2]), "number",
-                    "the sample point's z"),
-        SampleField("blocked", lambda s, i: bool(s.blocked[i]), "yes/no",
-                    "stored z < 0 and sample z < stored z"),
-        SampleField("own texel", lambda s, i: bool(s.own_texel[i]), "mark",
-                    "in the pixel's own texel on a camera-facing surface: never blocked"),
-        SampleField("weight", lambda s, i: float(s.weight[i]), "number",
-                    "dot(N, d) with cosine weighting, else 1"),
-        SampleField("contribution", lambda s, i: float(s.contribution[i]), "number",
-                    "what this sample takes off the visibility"),
     )
+
+    @property
+    def image_xy(self) -> np.ndarray:
+        """(N, 2) float32: each sample's projected position (x, y) in pixels from the
+        image's top-left corner (NaN where it is behind the camera)."""
+        return np.stack([self.window[:, 0], np.float32(self.image_size[1]) - self.window[:, 1]],
+                        axis=1)
 
     @property
     def sample_count(self) -> int:
@@ -248,7 +262,7 @@ class HemisphereInspection:
                 "ray": self.rays[i].tolist(),
                 "direction": self.direction[i].tolist(),
                 "sample": self.sample[i].tolist(),
-                "window": self.window[i].tolist(),
+                "image_xy": self.image_xy[i].tolist(),
                 "texel": self.texel[i].tolist(),
                 "stored_z_nearest": float(self.stored_z_nearest[i]),
                 "stored_z_linear": float(self.stored_z_linear[i]),
@@ -308,7 +322,7 @@ def inspect_pixel(
         stored_z_nearest=s["stored_z_nearest"], stored_z_linear=s["stored_z_linear"],
         on_screen=on, own_texel=s["own_texel"], blocked=blocked, weight=weight,
         contribution=contribution,
-        visibility=visibility, interpolate=interpolate, cosine=cosine,
+        visibility=visibility, interpolate=interpolate, cosine=cosine, image_size=(w, h),
     )
 
 

@@ -79,22 +79,21 @@ def _check_display() -> None:
             "xvfb-run -a -s '-screen 0 1600x1000x24' ssao-inspector gui ...")
 
 
-def run(args: argparse.Namespace) -> int:
-    _check_display()
-    pixel = _parse_pixel(args.select) if args.select else None
-    # the window (and Qt) from here on: imported when it opens, see the module's docstring
+def open_window(args: argparse.Namespace):
+    """The main window the ``gui`` arguments describe, not shown yet: the saved layout and
+    parameters (unless a one-shot run or --no-settings), the last scene only when none is
+    named, and the flags over them for this run. Raises on bad arguments (one line)."""
     from ..models.state import SHOWABLE
-    from . import scripted
-    from .window import MainWindow, application, process_events_until
+    from .window import MainWindow, application
 
     if args.buffer is not None and args.buffer not in SHOWABLE:
         raise ValueError(f"--buffer must be one of {', '.join(SHOWABLE)}, got {args.buffer!r}")
     scene = load_scene(args.scene)  # a bad SCENE is one line and exit 2, before any window
-
-    app = application(sys.argv[:1])
+    application(sys.argv[:1])
     one_shot = args.screenshot is not None or args.benchmark_fps is not None
     persist = not (one_shot or args.no_settings)
-    window = MainWindow(scene, persist=persist, restore=persist and args.scene is None)
+    window = MainWindow(scene, persist=persist, restore=persist,
+                        restore_scene=args.scene is None)
     if args.window_size:
         window.resize(*args.window_size)
     changes = {k: v for k, v in (("ray_count", args.rays), ("radius", args.radius),
@@ -102,11 +101,19 @@ def run(args: argparse.Namespace) -> int:
                if v is not None}
     if args.ssao:
         changes["enabled"] = True
-    window.state.update_settings(**changes)
-    if args.buffer:
-        window.state.set_buffer(args.buffer)
-    if args.size:
-        window.set_render_size(args.size)
+    window.for_this_run(buffer=args.buffer, render_size=args.size, **changes)
+    return window
+
+
+def run(args: argparse.Namespace) -> int:
+    _check_display()
+    pixel = _parse_pixel(args.select) if args.select else None
+    # the window (and Qt) from here on: imported when it opens, see the module's docstring
+    from . import scripted
+    from .window import application, process_events_until
+
+    window = open_window(args)
+    app = application()
     window.show()
     if args.benchmark_fps is not None:
         try:

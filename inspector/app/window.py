@@ -53,6 +53,7 @@ from ..results.export import write_csv, write_json
 from ..results.files import write_png
 from ..results.frame import Frame, StaleFrameError
 from ..results.pictures import to_rgb8
+from ..results.probe import pixel_text
 from ..viewport import Viewport
 from .keys import KEY_BINDINGS, HelpDialog
 from .status import StatusText
@@ -90,9 +91,15 @@ def open_settings() -> QSettings:
 
 class MainWindow(QMainWindow):
     def __init__(self, scene: Scene, settings: SSAOSettings | None = None, *,
-                 persist: bool = True, restore: bool = True, parent: QWidget | None = None):
+                 persist: bool = True, restore: bool = True, restore_scene: bool = True,
+                 parent: QWidget | None = None):
+        """``restore``: the saved layout and parameters (and, with ``restore_scene``, the
+        last scene in place of the default one); ``persist``: save them on close."""
         super().__init__(parent)
         self.persist = persist
+        # settings given for this run only (command-line flags): saved key -> (the value
+        # that was saved, the value given); one still at the given value is not saved
+        self._run_only: dict[str, tuple[object, object]] = {}
         # the models
         self.state = InspectorState(scene, settings or initial_settings(), self)
         self.feed = FrameFeed(self)
@@ -141,7 +148,7 @@ class MainWindow(QMainWindow):
         self._on_scene_changed()
         self._on_settings_changed()
         if restore and persist:
-            self.restore_settings()
+            self.restore_settings(restore_scene)
         self.shader_log.hide()  # until a reload fails (a saved layout may have it open)
         # through gl.programs, whose shader_dir is where the pipeline reads (tests move it)
         self.shader_watcher = ShaderWatcher(programs.shader_dir(), parent=self)
@@ -284,7 +291,7 @@ class MainWindow(QMainWindow):
         if pixel is None:
             self.hover_label.setText("")
             return
-        text = f"pixel ({pixel[0]}, {pixel[1]})"
+        text = pixel_text(pixel)
         frame, shown = self.feed.frame, self.state.buffer
         if frame is not None and shown in frame.available and frame.is_current:
             with contextlib.suppress(StaleFrameError, KeyError):  # a newer frame comes
@@ -434,23 +441,42 @@ class MainWindow(QMainWindow):
         return path
 
     # --- persistence ---------------------------------------------------------------------------
+    def _saved_values(self) -> dict[str, object]:
+        s = self.state.settings
+        values = {f"ssao/{name}": getattr(s, name) for name in PERSISTED_SETTINGS}
+        values["view/buffer"] = self.state.buffer
+        values["view/render_size"] = size_label(self.state.render_size)
+        return values
+
+    def for_this_run(self, *, buffer: str | None = None,
+                     render_size: tuple[int, int] | None = None, **settings) -> None:
+        """Apply settings given for this run (the command line's flags) over the saved
+        ones: a setting still at the given value on close keeps its saved value."""
+        before = self._saved_values()
+        self.state.update_settings(**settings)
+        if buffer is not None:
+            self.state.set_buffer(buffer)
+        if render_size is not None:
+            self.set_render_size(render_size)
+        for key, value in self._saved_values().items():
+            if value != before[key]:
+                self._run_only[key] = (before[key], value)
+
     def save_settings(self) -> None:
         q = open_settings()
         q.setValue("window/geometry", self.saveGeometry())
         q.setValue("window/state", self.saveState(LAYOUT_VERSION))
         path = self.state.scene_path
         q.setValue("scene/path", str(path) if path else "")
-        s = self.state.settings
-        for name in PERSISTED_SETTINGS:
-            q.setValue(f"ssao/{name}", getattr(s, name))
-        q.setValue("view/buffer", self.state.buffer)
-        q.setValue("view/render_size", size_label(self.state.render_size))
+        for key, value in self._saved_values().items():
+            saved, given = self._run_only.get(key, (None, None))
+            q.setValue(key, saved if key in self._run_only and value == given else value)
         q.setValue("output/folder", str(self.output_folder))
         q.sync()
 
-    def restore_settings(self) -> None:
-        """Layout, parameters and the last scene (loaded in the worker) from QSettings;
-        anything unreadable falls back to its default."""
+    def restore_settings(self, scene: bool = True) -> None:
+        """Layout, parameters and (``scene``) the last scene, loaded in the worker, from
+        QSettings; anything unreadable falls back to its default."""
         q = open_settings()
         geometry, layout = q.value("window/geometry"), q.value("window/state")
         if isinstance(geometry, QByteArray):
@@ -491,7 +517,7 @@ class MainWindow(QMainWindow):
         if isinstance(folder, str) and folder:
             self.output_folder = Path(folder)
         path = q.value("scene/path")
-        if isinstance(path, str) and path and self.state.scene_path is not None \
+        if scene and isinstance(path, str) and path and self.state.scene_path is not None \
                 and Path(path) != self.state.scene_path \
                 and self.state.scene_path == default_scene_path():
             self.load_scene(path)

@@ -22,6 +22,7 @@ from ..models.state import InspectorState
 from ..models.subscriptions import Subscriptions
 from ..results.frame import Frame, StaleFrameError
 from ..results.pictures import BUFFERS, ERROR_BUFFERS, error_rgb8, linear_depth, to_rgb8
+from ..results.probe import pixel_text
 
 COLUMNS = 5
 VIEWS = (*BUFFERS, *ERROR_BUFFERS)
@@ -265,7 +266,7 @@ class GBufferDock(QDockWidget):
             values[name] = f"— ({self._error_note})"
         parts = [f"<b>{name} {values.pop(name)}</b>"] if name in values else []
         parts += [f"{other} {text}" for other, text in values.items()]
-        return f"pixel ({col}, {row}): " + " · ".join(parts)
+        return f"{pixel_text((col, row))}: " + " · ".join(parts)
 
     def _on_mouse_clicked(self, event) -> None:
         if event.button() != Qt.MouseButton.LeftButton:

@@ -24,7 +24,7 @@ from PySide6.QtWidgets import (
 from ..models.probe import PixelProbe
 from ..models.state import InspectorState
 from ..models.subscriptions import Subscriptions
-from ..results.probe import AGREEMENT_TOLERANCE, Probe
+from ..results.probe import AGREEMENT_TOLERANCE, Probe, pixel_text
 
 
 def _vector(v) -> str:
@@ -108,7 +108,7 @@ class SampleTableModel(QAbstractTableModel):
 def describe_probe(probe: Probe) -> tuple[str, str]:
     """(summary text, verdict text) for the dock's header."""
     i = probe.inspection
-    summary = (f"pixel ({i.pixel[0]}, {i.pixel[1]}) · {i.status} · position {_vector(i.position)}"
+    summary = (f"{pixel_text(i.pixel)} · {i.status} · position {_vector(i.position)}"
                f" · normal {_vector(i.normal)} · {int(np.count_nonzero(i.blocked))} of "
                f"{len(i.rays)} blocked · stored z {'linear' if i.interpolate else 'nearest'}")
     cpu = f"CPU visibility {i.visibility:.6f}"

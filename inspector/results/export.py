@@ -11,8 +11,10 @@ from pathlib import Path
 from .files import write_atomic, write_text
 from .probe import Probe
 
-VECTOR_FIELDS = {"ray": "xyz", "direction": "xyz", "sample": "xyz", "window": "xy",
-                 "texel": ("col", "row")}
+# Pixel coordinates are (x, y) = (column, row) from the image's top-left corner, as
+# everywhere in the window.
+VECTOR_FIELDS = {"ray": "xyz", "direction": "xyz", "sample": "xyz", "image_xy": "xy",
+                 "texel": "xy"}
 
 
 def reference_fields(probe: Probe) -> dict:

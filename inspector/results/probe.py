@@ -25,6 +25,12 @@ TIE_TOLERANCE = 1e-5
 PROBE_BUFFERS = ("position", "normal", "visibility")
 
 
+def pixel_text(pixel: tuple[int, int]) -> str:
+    """A pixel as every part of the window names it: (x, y) = (column, row), counted from
+    the image's top-left corner, with that convention said."""
+    return f"pixel ({pixel[0]}, {pixel[1]}) from top-left"
+
+
 def sample_kinds(inspection: HemisphereInspection) -> np.ndarray:
     """Per sample: "off screen" (or behind the camera), "background" (no surface stored at
     its texel), "blocked" or "unblocked"."""

@@ -1,0 +1,149 @@
+"""What a new user's first hour with the window found (each test fails without its fix):
+settings that survive a scene on the command line, one pixel convention, keys that work
+wherever the focus is, saving that asks where, the depth view's range, the status bar,
+the pixel inspector's columns, orbiting and the rest."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from PySide6.QtCore import QPoint, Qt
+
+from .conftest import ROOT
+from .gui_fixtures import wait_for_frame
+
+pytestmark = pytest.mark.gui
+
+
+def gui_args(*argv):
+    from inspector.main import build_parser
+
+    return build_parser().parse_args(["gui", *argv])
+
+
+def test_a_scene_on_the_command_line_keeps_the_saved_parameters_and_layout(
+        qtbot, gui, settings_file, default_scene):
+    """`gui scenes/default.toml` applies the saved radius, ray count and layout; a flag
+    overrides one for this run and is not written back on quit."""
+    from inspector.app.launch import open_window
+    from inspector.app.window import open_settings
+
+    first = open_window(gui_args())
+    qtbot.addWidget(first)
+    first.show()
+    first.state.update_settings(radius=0.12, ray_count=66, seed=5)
+    first.hemisphere.close()
+    first.close()
+
+    window = open_window(gui_args(str(ROOT / "scenes" / "default.toml"), "--rays", "32"))
+    qtbot.addWidget(window)
+    window.show()
+    qtbot.waitExposed(window)
+    s = window.state.settings
+    assert (s.radius, s.ray_count, s.seed) == (0.12, 32, 5)  # saved, but --rays for this run
+    assert window.hemisphere.isHidden()  # the saved layout
+    window.state.update_settings(radius=0.13)  # the user's own change is saved
+    window.close()
+    q = open_settings()
+    assert float(q.value("ssao/radius")) == 0.13
+    assert int(q.value("ssao/ray_count")) == 66  # not the flag's 32
+    assert int(q.value("ssao/seed")) == 5
+
+
+def drag(qtbot, widget, start: QPoint, delta: QPoint, steps: int = 20) -> None:
+    qtbot.mousePress(widget, Qt.MouseButton.LeftButton, pos=start)
+    for i in range(1, steps + 1):
+        qtbot.mouseMove(widget, start + delta * (i / steps))
+    qtbot.mouseRelease(widget, Qt.MouseButton.LeftButton, pos=start + delta)
+
+
+def test_a_long_vertical_drag_stops_short_of_the_pole(qtbot, make_window):
+    """A 200-pixel drag down turned the camera over the top and under the ground, upside
+    down; the elevation now stops at 89 degrees and the view keeps its up."""
+    from gl.camera import MAX_ELEVATION
+
+    window = make_window(render_size=None)
+    viewport, state = window.viewport, window.state
+    start = state.camera.elevation()
+    drag(qtbot, viewport, QPoint(viewport.width() // 2, 20), QPoint(0, 200))
+    camera = state.camera
+    assert start < camera.elevation() <= MAX_ELEVATION + 1e-9
+    assert camera.view()[1, :3] @ np.array(camera.up) > 0  # not upside down
+    for _ in range(3):  # more drags the same way stay at the limit
+        drag(qtbot, viewport, QPoint(viewport.width() // 2, 20), QPoint(0, 200))
+    assert state.camera.elevation() == pytest.approx(MAX_ELEVATION)
+    wait_for_frame(qtbot, window)
+
+
+def test_the_orbit_turns_as_far_for_a_drag_across_a_small_or_a_large_view(qtbot, make_window):
+    """The orbit's speed follows the view's size: a drag over a tenth of its height turns
+    the camera by the same angle whatever the height."""
+    window = make_window(render_size=None)
+    viewport, state = window.viewport, window.state
+    turns = []
+    for height in (300, 600):
+        window.resize(1200, height + 300)
+        qtbot.waitUntil(lambda h=height: abs(viewport.height() - h) < 250)
+        state.reset_camera()
+        state.set_camera(state.camera.orbit(0.0, -state.camera.elevation()))  # level
+        before = state.camera.elevation()
+        step = viewport.height() // 10
+        drag(qtbot, viewport, QPoint(viewport.width() // 2, 10), QPoint(0, step), steps=4)
+        turns.append((state.camera.elevation() - before) * viewport.height() / step)
+    assert turns[0] == pytest.approx(turns[1], rel=0.05)
+    assert turns[0] == pytest.approx(200.0, rel=0.05)
+
+
+def test_every_pixel_coordinate_counts_from_the_top_left(qtbot, make_window, tmp_path):
+    """The selected pixel, the table's projected positions and texels, the exports, the
+    status bar and the G-buffers dock all count (x, y) from the top-left, and say so."""
+    import csv
+
+    from .test_gui_inspector import click_pixel, partly_occluded_pixel, wait_probe
+
+    window = make_window()
+    window.state.update_settings(enabled=True)
+    wait_for_frame(qtbot, window)
+    pixel = partly_occluded_pixel(window)
+    click_pixel(qtbot, window, pixel)
+    probe = wait_probe(qtbot, window, pixel)
+    i = probe.inspection
+    on = i.texel[:, 0] >= 0
+    assert on.sum() > 10
+    # a sample's texel is where it projects, in the same convention
+    np.testing.assert_array_equal(np.floor(i.image_xy[on]).astype(int), i.texel[on])
+    # near the selected pixel: the first samples of a small radius land close to it
+    assert np.abs(i.image_xy[on] - (np.array(pixel) + 0.5)).max() < 60
+    model = window.inspector.model
+    titles = [model.headerData(c, Qt.Orientation.Horizontal) for c in range(model.columnCount())]
+    assert "projected (x, y)" in titles and "texel (x, y)" in titles
+    assert f"pixel ({pixel[0]}, {pixel[1]}) from top-left" in window.inspector.summary.text()
+    path = window.export_samples(tmp_path / "samples.csv")
+    with open(path, newline="") as f:
+        rows = list(csv.DictReader(f))
+    for row, xy, texel in zip(rows, i.image_xy, i.texel, strict=True):
+        if texel[0] >= 0:
+            assert int(float(row["image_xy_x"])) == int(row["texel_x"]) == texel[0]
+            assert int(float(row["image_xy_y"])) == int(row["texel_y"]) == texel[1]
+            assert float(row["image_xy_y"]) == pytest.approx(float(xy[1]), abs=1e-4)
+    window.gbuffers.refresh()
+    assert window.gbuffers.describe("final", *pixel).startswith(
+        f"pixel ({pixel[0]}, {pixel[1]}) from top-left")
+
+
+def test_the_table_shows_what_decides_a_sample_first(qtbot, make_window):
+    from gl.twin.hemisphere import HemisphereInspection
+
+    titles = [f.title for f in HemisphereInspection.fields]
+    assert titles[:6] == ["#", "blocked", "weight", "contribution", "stored z", "sample z"]
+    window = make_window()
+    window.resize(1366, 768)
+    window.state.update_settings(enabled=True)
+    wait_for_frame(qtbot, window)
+    window.state.select_pixel((96, 100))
+    qtbot.waitUntil(lambda: window.inspector.model.rowCount() > 0, timeout=20000)
+    table = window.inspector.table
+    header = table.horizontalHeader()
+    # those six columns are within the table's width, with no scrolling
+    right = header.sectionViewportPosition(5) + header.sectionSize(5)
+    assert 0 < right <= table.viewport().width()
