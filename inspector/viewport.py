@@ -13,7 +13,7 @@ for, answers the feed's measurement requests (a sweep's settings) in its context
 reports shader reloads to the shader status. Its marker overlay subscribes to the probe.
 
 Mouse: left drag orbits, right or middle drag (or shift + left) pans, the wheel zooms, a
-left click selects a pixel; the arrow keys move the selection by one pixel.
+left click selects a pixel (the keys are the window's, app/keys.py).
 """
 
 from __future__ import annotations
@@ -537,15 +537,4 @@ class Viewport(QOpenGLWidget):
         self.hovered.emit(None)
         super().leaveEvent(event)
 
-    def keyPressEvent(self, event) -> None:  # noqa: N802 (Qt's name)
-        moves = {Qt.Key.Key_Left: (-1, 0), Qt.Key.Key_Right: (1, 0),
-                 Qt.Key.Key_Up: (0, -1), Qt.Key.Key_Down: (0, 1)}
-        key = Qt.Key(event.key())
-        if key in moves and self.state.selected_pixel is not None and self.frame is not None:
-            self.state.move_selection(*moves[key], self.frame.size)
-            return
-        if key == Qt.Key.Key_Escape and self.state.selected_pixel is not None:
-            self.state.select_pixel(None)
-            return
-        super().keyPressEvent(event)
 

@@ -96,13 +96,14 @@ def test_frame_counters_are_repainted_a_few_times_a_second(qtbot, make_window):
     qtbot.wait(STATUS_INTERVAL_MS + 100)  # the last burst's counters arrive
     assert 1 <= len(texts) < frames
     last = texts[-1]
-    match = re.fullmatch(r"(?:(\d+\.\d) fps · )?paintGL (\d+\.\d) ms", last)
+    match = re.fullmatch(r"(?:(\d+\.\d) fps|idle \(up to \d+\.\d fps\)) · paintGL "
+                         r"(\d+\.\d) ms", last)
     assert match, last
     if match.group(1):
         assert 0.1 < float(match.group(1)) < 1000.0
     assert float(match.group(2)) > 0.0
     frame = window.viewport.frame
-    assert window.passes_label.text().startswith("ran: gbuffer ")
+    assert window.passes_label.text().startswith("ran gbuffer ")
     # the passes shown are those of the latest frame that ran any
     assert all(f"{t.name} " in window.passes_label.text() for t in frame.report.ran)
 

@@ -147,3 +147,119 @@ def test_the_table_shows_what_decides_a_sample_first(qtbot, make_window):
     # those six columns are within the table's width, with no scrolling
     right = header.sectionViewportPosition(5) + header.sectionSize(5)
     assert 0 < right <= table.viewport().width()
+
+
+@pytest.mark.parametrize("size", [(1366, 768), (1440, 900)])
+def test_the_status_bar_says_what_ran_in_full(qtbot, make_window, size):
+    """What ran and what was reused is never cut ("reused: gbu…"); the frame counter says
+    something from the first frame on; the value under the cursor follows the buffer."""
+    from inspector.app.window import STATUS_INTERVAL_MS
+
+    window = make_window(render_size=None)
+    window.resize(*size)
+    window.state.update_settings(enabled=True)
+    wait_for_frame(qtbot, window)
+    qtbot.wait(STATUS_INTERVAL_MS + 100)
+    assert "fps" in window.fps_label.text()  # no interaction yet: idle, with its bound
+    window.viewport.hovered.emit((40, 30))
+    assert "showing" not in window.hover_label.text() and ": final " in \
+        window.hover_label.text()
+    window.state.step_radius(+1)  # the g-buffer is reused
+    wait_for_frame(qtbot, window)
+    qtbot.waitUntil(lambda: "reused gbuffer" in window.passes_label.text(),
+                    timeout=STATUS_INTERVAL_MS * 8)
+    assert not window.passes_label.elided, window.passes_label.text()
+    window.state.set_buffer("depth")
+    wait_for_frame(qtbot, window)
+    assert ": depth " in window.hover_label.text()  # not the old buffer's name
+
+
+def test_saving_asks_where_and_remembers_the_folder(qtbot, make_window, tmp_path, monkeypatch,
+                                                    settings_file):
+    """The save buttons open a dialog in the last folder with render's name suggested,
+    write where the user says, remember that folder, and write nothing on Cancel."""
+    from PySide6.QtWidgets import QFileDialog
+
+    from inspector.app.window import open_settings
+
+    asked = []
+    answers = [str(tmp_path / "first" / "mine.png"), "", str(tmp_path / "second" / "again")]
+
+    def dialog(parent, title, suggestion, kinds):
+        asked.append(suggestion)
+        return answers.pop(0), kinds
+
+    monkeypatch.setattr(QFileDialog, "getSaveFileName", dialog)
+    (tmp_path / "first").mkdir()
+    (tmp_path / "second").mkdir()
+    window = make_window(render_size=(96, 64), persist=True)
+    window.state.update_settings(enabled=True, radius=0.05, ray_count=50)
+    wait_for_frame(qtbot, window)
+    window.controls.save_viewport.click()
+    assert (tmp_path / "first" / "mine.png").is_file()
+    assert asked[0].endswith("final_radius0_05_rays50.png")
+    window.controls.save_visibility.click()  # cancelled
+    assert asked[1] == str(tmp_path / "first" / "visibility_radius0_05_rays50.png")
+    assert sorted(p.name for p in (tmp_path / "first").iterdir()) == ["mine.png"]
+    window.controls.save_visibility.click()
+    assert (tmp_path / "second" / "again.png").is_file()  # the extension added
+    assert window.last_error is None
+    window.close()
+    assert open_settings().value("output/folder") == str(tmp_path / "second")
+
+
+def test_the_keys_work_wherever_the_focus_is_but_in_a_text_field(qtbot, make_window):
+    """After a click on a checkbox, the arrow keys, Esc and `s` still reach the window; a
+    text field being edited keeps them."""
+    window = make_window()
+    state = window.state
+    state.select_pixel((50, 40))
+    box = window.controls.cosine
+    qtbot.mouseClick(box, Qt.MouseButton.LeftButton)  # focus on the checkbox (and a toggle)
+    assert window.focusWidget() is box
+    cosine = state.settings.cosine
+    qtbot.keyClick(box, Qt.Key.Key_Right)
+    qtbot.keyClick(box, Qt.Key.Key_Down)
+    assert state.selected_pixel == (51, 41)
+    enabled = state.settings.enabled
+    qtbot.keyClick(box, Qt.Key.Key_S)
+    assert state.settings.enabled is not enabled
+    qtbot.keyClick(box, Qt.Key.Key_Escape)
+    assert state.selected_pixel is None
+    assert state.settings.cosine is cosine  # the keys did not toggle the box
+
+    state.select_pixel((50, 40))
+    field = window.accuracy.sweep_rays
+    window.accuracy.show()
+    window.accuracy.raise_()
+    field.setFocus()
+    qtbot.waitUntil(lambda: field.hasFocus())
+    text = field.text()
+    enabled = state.settings.enabled
+    qtbot.keyClick(field, Qt.Key.Key_Left)
+    qtbot.keyClick(field, Qt.Key.Key_S)
+    assert field.text() != text and "s" in field.text()  # typed into the field
+    assert state.settings.enabled is enabled and state.selected_pixel == (50, 40)
+
+
+def test_after_a_dialog_the_next_key_is_the_windows(qtbot, make_window, monkeypatch):
+    """The first `s` after the file dialog closed was lost: the window takes the focus
+    back (no window manager gives it back on Xvfb)."""
+    from PySide6.QtCore import QTimer
+    from PySide6.QtWidgets import QApplication, QDialog, QFileDialog
+
+    def dialog(parent, *args):  # a real window that takes the focus, closed by the user
+        box = QDialog()
+        box.show()
+        box.activateWindow()
+        QTimer.singleShot(300, box.reject)
+        box.exec()
+        return "", ""
+
+    monkeypatch.setattr(QFileDialog, "getOpenFileName", dialog)
+    window = make_window()
+    window.open_scene_dialog()
+    qtbot.waitUntil(lambda: QApplication.activeWindow() is window)
+    enabled = window.state.settings.enabled
+    qtbot.keyClick(QApplication.focusWidget(), Qt.Key.Key_S)
+    assert window.state.settings.enabled is not enabled

@@ -145,10 +145,17 @@ def test_a_dropped_mesh_is_loaded_in_the_worker_with_a_progress_bar(qtbot, make_
     assert "teapot" in window.windowTitle()
 
 
-def test_save_buttons_write_the_render_commands_files(qtbot, make_window, tmp_path):
+def test_save_buttons_write_the_render_commands_files(qtbot, make_window, tmp_path,
+                                                     monkeypatch):
+    from PySide6.QtWidgets import QFileDialog
+
     window = make_window(render_size=(96, 64))
     window.state.update_settings(enabled=True, radius=0.05, ray_count=50)
+    (tmp_path / "gui").mkdir()
     window.output_folder = tmp_path / "gui"
+    # the user takes the name the dialog suggests
+    monkeypatch.setattr(QFileDialog, "getSaveFileName",
+                        lambda parent, title, suggestion, kinds: (suggestion, kinds))
     wait_for_frame(qtbot, window)
     window.controls.save_viewport.click()
     window.controls.save_visibility.click()

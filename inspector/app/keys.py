@@ -40,8 +40,12 @@ KEY_BINDINGS = (
     _buffer_binding("0", "final"),
     KeyBinding("Home", "Home", "reset the camera", lambda state: state.reset_camera()),
 )
+# The selected pixel's keys: (shortcut, the move, or None to clear). Window-wide while a
+# pixel is selected, like the keys above (a text field being edited keeps its own keys).
+PIXEL_KEYS = (("Left", (-1, 0)), ("Right", (1, 0)), ("Up", (0, -1)), ("Down", (0, 1)),
+              ("Esc", None))
 OTHER_KEYS = (
-    ("arrow keys", "move the selected pixel by one pixel (viewport focused)"),
+    ("arrow keys", "move the selected pixel by one pixel"),
     ("Esc", "clear the selection"),
     ("left drag", "orbit"),
     ("right / middle drag, shift + left drag", "pan"),

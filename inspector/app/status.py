@@ -13,13 +13,15 @@ class StatusText(QWidget):
     layout with every text, and the status bar answers a layout request by repainting all
     of itself after the frame, one more window composite per frame (on llvmpipe as costly
     as the g-buffer pass). Its size hint grows only when a text needs more room than it has
-    had; a text wider than the widget is elided."""
+    had; a text wider than the widget is elided, unless it is to be kept ``whole``: then
+    the widget never gets less room than the widest text it has shown."""
 
     SLACK = 32  # pixels to spare when it grows
     PADDING = 3
 
-    def __init__(self):
+    def __init__(self, whole: bool = False):
         super().__init__()
+        self.whole = whole
         self._text = ""
         self._room = 0
         self.setSizePolicy(QSizePolicy.Policy.Preferred, QSizePolicy.Policy.Fixed)
@@ -41,7 +43,13 @@ class StatusText(QWidget):
         return QSize(self._room, self.fontMetrics().height() + 2 * self.PADDING)
 
     def minimumSizeHint(self) -> QSize:  # noqa: N802 (Qt's name)
-        return QSize(min(self._room, 48), self.sizeHint().height())
+        return QSize(self._room if self.whole else min(self._room, 48), self.sizeHint().height())
+
+    @property
+    def elided(self) -> bool:
+        """Whether the text is cut to fit the widget."""
+        area = self.width() - 2 * self.PADDING
+        return self.fontMetrics().horizontalAdvance(self._text) > area
 
     def paintEvent(self, event) -> None:  # noqa: N802 (Qt's name)
         painter = QPainter(self)

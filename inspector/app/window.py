@@ -55,7 +55,7 @@ from ..results.frame import Frame, StaleFrameError
 from ..results.pictures import to_rgb8
 from ..results.probe import pixel_text
 from ..viewport import Viewport
-from .keys import KEY_BINDINGS, HelpDialog
+from .keys import KEY_BINDINGS, PIXEL_KEYS, HelpDialog
 from .status import StatusText
 
 log = logging.getLogger(__name__)
@@ -162,8 +162,9 @@ class MainWindow(QMainWindow):
     # --- building ----------------------------------------------------------------------------
     def _build_status_bar(self) -> None:
         bar = self.statusBar()
-        self.passes_label = StatusText()
+        self.passes_label = StatusText(whole=True)  # what ran: never cut
         self.hover_label = StatusText()
+        self.hovered_pixel: tuple[int, int] | None = None
         self.params_label = StatusText()
         self.fps_label = StatusText()
         self._clock = QElapsedTimer()
@@ -198,9 +199,8 @@ class MainWindow(QMainWindow):
         self.reload_shaders_action.setShortcut(QKeySequence(Qt.Key.Key_F5))
         self.reload_shaders_action.triggered.connect(lambda _=False: self.reload_shaders())
         file_menu.addAction(self.reload_shaders_action)
-        for text, slot in (("Save &viewport image", self.save_viewport_image),
-                           ("Save &SSAO buffer", self.save_visibility_image),
-                           ("Choose the image &folder…", self.choose_output_folder)):
+        for text, slot in (("Save &viewport image…", self.save_viewport_image),
+                           ("Save &SSAO buffer…", self.save_visibility_image)):
             action = QAction(text, self)
             action.triggered.connect(lambda _=False, slot=slot: slot())
             file_menu.addAction(action)
@@ -219,6 +219,15 @@ class MainWindow(QMainWindow):
             action.triggered.connect(lambda _=False, b=binding: b.run(self.state))
             view_menu.addAction(action)
             self.key_actions[binding.shortcut] = action
+        self.pixel_actions: list[QAction] = []
+        for shortcut, move in PIXEL_KEYS:
+            action = QAction(f"selected pixel: {shortcut}", self)
+            action.setShortcut(QKeySequence(shortcut))
+            action.setShortcutContext(Qt.ShortcutContext.WindowShortcut)
+            action.setEnabled(False)  # while a pixel is selected
+            action.triggered.connect(lambda _=False, move=move: self._move_selection(move))
+            self.addAction(action)  # window-wide, not in a menu
+            self.pixel_actions.append(action)
         docks_menu = self.menuBar().addMenu("&Docks")
         for dock in self.docks:
             docks_menu.addAction(dock.toggleViewAction())
@@ -237,7 +246,9 @@ class MainWindow(QMainWindow):
         state.scene_changed.connect(self._on_scene_changed)
         state.settings_changed.connect(self._on_settings_changed)
         state.buffer_changed.connect(self._on_settings_changed)
+        state.buffer_changed.connect(lambda: self._on_hovered(self.hovered_pixel))
         state.render_size_changed.connect(self._on_settings_changed)
+        state.selection_changed.connect(self._on_selection_changed)
         self.loader.loaded.connect(self._on_scene_loaded)
         self.loader.failed.connect(self._on_scene_failed)
         self.loader.busy_changed.connect(self.progress.setVisible)
@@ -246,6 +257,17 @@ class MainWindow(QMainWindow):
         self.controls.save_visibility_requested.connect(self.save_visibility_image)
 
     # --- reacting ----------------------------------------------------------------------------
+    def _move_selection(self, move: tuple[int, int] | None) -> None:
+        frame = self.feed.frame
+        if move is None:
+            self.state.select_pixel(None)
+        elif frame is not None:
+            self.state.move_selection(*move, frame.size)
+
+    def _on_selection_changed(self) -> None:
+        for action in self.pixel_actions:
+            action.setEnabled(self.state.selected_pixel is not None)
+
     def _on_frame(self, frame: Frame) -> None:
         if frame.report.ran:  # a frame that only re-presented keeps the last account
             self.status_frames.append((self._clock.elapsed(), frame))
@@ -260,21 +282,26 @@ class MainWindow(QMainWindow):
         if not frames:
             return
         report = frames[-1][1].report
-        ran = " · ".join(f"{t.name} {t.ms:.1f} ms" for t in report.ran)
-        reused = ", ".join(report.reused) or "—"
-        self.passes_label.setText(f"ran: {ran} | reused: {reused}")
+        text = "ran " + ", ".join(f"{t.name} {t.ms:.1f}" for t in report.ran) + " ms"
+        if report.reused:
+            text += " · reused " + ", ".join(report.reused)
+        self.passes_label.setText(text)
         self.passes_label.setToolTip(report.summary())
         paint = statistics.median(f.frame_ms for _, f in frames)
         span = frames[-1][0] - frames[0][0]
-        rate = f"{1000.0 * (len(frames) - 1) / span:.1f} fps · " if span > 0 else ""
-        self.fps_label.setText(f"{rate}paintGL {paint:.1f} ms")
+        if span > 0:
+            rate = f"{1000.0 * (len(frames) - 1) / span:.1f} fps"
+        else:  # frames are drawn when something changes: at rest there is no rate
+            rate = f"idle (up to {1000.0 / max(paint, 1e-3):.1f} fps)"
+        self.fps_label.setText(f"{rate} · paintGL {paint:.1f} ms")
 
     def _on_settings_changed(self, size: tuple[int, int] | None = None) -> None:
         s = self.state.settings
         if size is None and self.feed.frame is not None:
             size = self.feed.frame.size
+        seed = f", seed {s.seed}" if s.distribution == "uniform" else ""  # the others have none
         text = (f"SSAO {'on' if s.enabled else 'off'} · radius {s.radius:g} · "
-                f"{s.ray_count} rays ({s.distribution}, seed {s.seed}) · "
+                f"{s.ray_count} {s.distribution} rays{seed} · "
                 f"{'cosine' if s.cosine else 'unweighted'} · "
                 f"{'linear' if s.interpolate else 'nearest'} z · "
                 f"{'interleaved · ' if s.interleave else ''}showing {self.state.buffer}")
@@ -287,7 +314,9 @@ class MainWindow(QMainWindow):
         self.setWindowTitle(f"SSAO Inspector — {scene.name}")
 
     def _on_hovered(self, pixel) -> None:
-        """The shown buffer's exact value under the cursor, in the status bar."""
+        """The shown buffer's exact value under the cursor, in the status bar (again when
+        the buffer shown changes)."""
+        self.hovered_pixel = pixel
         if pixel is None:
             self.hover_label.setText("")
             return
@@ -302,8 +331,16 @@ class MainWindow(QMainWindow):
     def open_scene_dialog(self) -> None:
         start = str(self.state.scene_path.parent if self.state.scene_path else scene_dir())
         path, _ = QFileDialog.getOpenFileName(self, "Open a scene or a mesh", start, SCENE_FILTER)
+        self.take_focus_back()
         if path:
             self.load_scene(path)
+
+    def take_focus_back(self) -> None:
+        """After a dialog: the window active again and the viewport focused, so that the
+        next key is the window's (without a window manager nobody else gives it back)."""
+        self.activateWindow()
+        self.raise_()
+        self.viewport.setFocus(Qt.FocusReason.ActiveWindowFocusReason)
 
     def load_scene(self, path: Path | str) -> None:
         """Load in the worker thread; the current scene stays until the new one is ready."""
@@ -383,11 +420,14 @@ class MainWindow(QMainWindow):
         foreground = data["position"][..., 2] != 0
         return to_rgb8(name, data[name], foreground, frame.camera.near, frame.camera.far)
 
-    def _save(self, name: str, folder: Path | str | None) -> Path | None:
-        folder = Path(folder) if folder is not None else self.output_folder
-        path = folder / f"{name}_{self.state.settings.tag}.png"
+    def image_name(self, name: str) -> str:
+        """``render``'s name for a picture of buffer ``name``: final_radius0_1_rays64.png."""
+        return f"{name}_{self.state.settings.tag}.png"
+
+    def save_image(self, name: str, path: Path | str) -> Path | None:
+        """Write the picture of buffer ``name`` to ``path``; a message (and None) if not."""
+        path = Path(path)
         try:
-            folder.mkdir(parents=True, exist_ok=True)
             write_png(path, self._picture(name))
         except (OSError, RuntimeError, StaleFrameError) as exc:
             self.show_error(f"cannot save {path}: {exc}")
@@ -396,29 +436,39 @@ class MainWindow(QMainWindow):
         self.statusBar().showMessage(f"wrote {path}", 8000)
         return path
 
-    def save_viewport_image(self, folder: Path | str | None = None) -> Path | None:
-        """The buffer shown, as ``render`` names it: final_radius0_1_rays64.png."""
-        return self._save(self.state.buffer, folder)
+    def _ask_where(self, title: str, name: str, kind: str) -> Path | None:
+        """A save dialog in the folder last saved to, ``name`` suggested; that folder is
+        remembered (and saved with the settings). None when cancelled."""
+        path, _ = QFileDialog.getSaveFileName(self, title, str(self.output_folder / name),
+                                              f"{kind.upper()} (*.{kind})")
+        self.take_focus_back()
+        if not path:
+            return None
+        path = Path(path)
+        if path.suffix.lower() != f".{kind}":
+            path = path.with_name(path.name + f".{kind}")
+        self.output_folder = path.parent
+        return path
 
-    def save_visibility_image(self, folder: Path | str | None = None) -> Path | None:
-        """The SSAO buffer: visibility_radius0_05_rays50.png."""
-        return self._save("visibility", folder)
+    def save_viewport_image(self) -> Path | None:
+        """Ask where, then save the buffer shown under ``render``'s name by default."""
+        buffer = self.state.buffer
+        path = self._ask_where(f"Save the {buffer} image", self.image_name(buffer), "png")
+        return None if path is None else self.save_image(buffer, path)
 
-    def choose_output_folder(self) -> None:
-        folder = QFileDialog.getExistingDirectory(self, "Folder for images",
-                                                  str(self.output_folder))
-        if folder:
-            self.output_folder = Path(folder)
+    def save_visibility_image(self) -> Path | None:
+        """Ask where, then save the SSAO buffer (visibility_radius0_05_rays50.png)."""
+        path = self._ask_where("Save the SSAO buffer", self.image_name("visibility"), "png")
+        return None if path is None else self.save_image("visibility", path)
 
     def export_dialog(self, kind: str) -> None:
         probe = self.probe.probe
         if probe is None:
             return
         c, r = probe.pixel
-        suggestion = str(self.output_folder / f"pixel_{c}_{r}_{probe.settings.tag}.{kind}")
-        path, _ = QFileDialog.getSaveFileName(self, f"Export the samples as {kind.upper()}",
-                                              suggestion, f"{kind.upper()} (*.{kind})")
-        if path:
+        path = self._ask_where(f"Export the samples as {kind.upper()}",
+                               f"pixel_{c}_{r}_{probe.settings.tag}.{kind}", kind)
+        if path is not None:
             self.export_samples(path, kind)
 
     def export_samples(self, path: Path | str, kind: str | None = None) -> Path | None:
