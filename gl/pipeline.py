@@ -351,10 +351,8 @@ class Pipeline:
             raise RuntimeError(f"buffer {buffer!r} has not been rendered")
         if self._presenter is None:
             self._presenter = Presenter(self.ctx, self.programs)
-        self._presenter.draw(
-            framebuffer, buffer, self.textures, self._size, rect,
-            near=self.camera.near, far=self.camera.far, constant=constant, **mapping,
-        )
+        self._presenter.draw(framebuffer, buffer, self.textures, self._size, rect,
+                             constant=constant, **mapping)
         return rect
 
     # --- shaders ---------------------------------------------------------------------

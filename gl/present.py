@@ -3,7 +3,8 @@ widget's), with a display mapping, through shaders/present.glsl.
 
 The mappings are those of ``inspector.results.pictures.to_rgb8`` (the PNG files): diffuse and final
 as they are, visibility and silhouette gray, normals remapped from [-1, 1], positions
-remapped by a per-channel range, depth turned into eye distance and through a colour map,
+remapped by a per-channel range, depth (window depth, affine in 1 / distance) stretched over
+a range and through a colour map,
 material ids through a palette. Colour maps and palettes are plain arrays from the caller:
 the engine knows no colour-map library.
 """
@@ -40,8 +41,8 @@ DEFAULT_CLEAR = (0.16, 0.16, 0.17)
 _UNITS = {"value_buffer": 0, "id_buffer": 1, "position_buffer": 2, "color_table": 3,
           "palette": 4}
 _UNIFORMS = UniformDeclaration("present", frozenset(
-    (*_UNITS, "has_mask", "target", "buffer_size", "range_low", "range_high", "near", "far",
-     "background", "constant_value")))
+    (*_UNITS, "has_mask", "target", "buffer_size", "range_low", "range_high", "background",
+     "constant_value")))
 
 
 def _as_rgb_float(table: np.ndarray, what: str) -> np.ndarray:
@@ -122,8 +123,6 @@ class Presenter:
         lut: np.ndarray | None = None,
         palette: np.ndarray | None = None,
         value_range=None,
-        near: float = 0.05,
-        far: float = 100.0,
         constant: float | None = None,
         background=DEFAULT_BACKGROUND,
         clear=DEFAULT_CLEAR,
@@ -132,7 +131,7 @@ class Presenter:
         ``framebuffer``; the rest of the framebuffer is cleared to ``clear``.
 
         ``value_range`` is ((lo_x, lo_y, lo_z), (hi_x, hi_y, hi_z)) for position and
-        (lo, hi) eye distance for depth. ``constant`` draws a uniform gray instead (a
+        (lo, hi) window depth for depth. ``constant`` draws a uniform gray instead (a
         buffer whose pass is inactive and reads as a neutral value).
         """
         if constant is not None:
@@ -179,8 +178,6 @@ class Presenter:
             "buffer_size": tuple(int(v) for v in buffer_size),
             "range_low": low,
             "range_high": high,
-            "near": float(near),
-            "far": float(far),
             "background": tuple(float(v) for v in background),
             "constant_value": float(constant if constant is not None else 0.0),
         })

@@ -425,9 +425,7 @@ class Viewport(QOpenGLWidget):
             self._ranges.clear()
             data = self._read_buffer(name, current=True)
             position = data if name == "position" else self._read_buffer("position", True)
-            camera = self.state.camera
-            self._ranges[key] = value_range(name, data, position[..., 2] != 0,
-                                            camera.near, camera.far)
+            self._ranges[key] = value_range(name, data, position[..., 2] != 0)
         return self._ranges[key]
 
     def _read_buffer(self, name: str, current: bool = False) -> np.ndarray:

@@ -19,10 +19,8 @@ uniform sampler2D palette;          // (MAX_MATERIALS, 1) RGB, one colour per ma
 uniform bool has_mask;
 uniform ivec4 target;               // x, y, width, height of the picture, window pixels
 uniform ivec2 buffer_size;
-uniform vec3 range_low;             // position: per-channel range; depth: x = linear range
+uniform vec3 range_low;             // position: per-channel range; depth: x = window depth
 uniform vec3 range_high;
-uniform float near;
-uniform float far;
 uniform vec3 background;            // uncovered pixels of position, normal, depth
 uniform float constant_value;       // PRESENT_CONSTANT: an inactive buffer's neutral value
 
@@ -67,11 +65,9 @@ void main() {
     rgb = covered ? value.xyz * 0.5 + 0.5 : background;
 #elif PRESENT_MODE == PRESENT_POSITION
     rgb = covered ? unit_range(value.xyz) : background;
-#else  // PRESENT_DEPTH: window depth -> eye distance -> near is bright
-    float ndc = value.r * 2.0 - 1.0;
-    float distance = 2.0 * near * far / (far + near - ndc * (far - near));
+#else  // PRESENT_DEPTH: window depth (affine in 1 / distance) over its range, near bright
     float span = range_high.x - range_low.x;
-    float t = span > 0.0 ? (distance - range_low.x) / span : 0.5;
+    float t = span > 0.0 ? (value.r - range_low.x) / span : 0.5;
     rgb = covered ? color_map(1.0 - t) : background;
 #endif
 #endif

@@ -263,3 +263,28 @@ def test_after_a_dialog_the_next_key_is_the_windows(qtbot, make_window, monkeypa
     enabled = window.state.settings.enabled
     qtbot.keyClick(QApplication.focusWidget(), Qt.Key.Key_S)
     assert window.state.settings.enabled is not enabled
+
+
+def test_the_depth_view_spreads_the_objects_over_the_colour_map(qtbot, make_window):
+    """Stretching distance linearly over the foreground (the far ground included) left the
+    objects nearly one yellow; the view now spans the colour map over them, and says what
+    range it shows."""
+    from inspector.results import colormaps
+    from inspector.results.pictures import DEPTH_COLORMAP, to_rgb8
+
+    from .gui_fixtures import read_buffers
+
+    window = make_window(render_size=(320, 240))
+    window.state.set_buffer("depth")
+    frame = wait_for_frame(qtbot, window)
+    data = read_buffers(window, ("depth", "position", "material"))
+    foreground = data["position"][..., 2] != 0
+    rgb = to_rgb8("depth", data["depth"], foreground, frame.camera.near, frame.camera.far)
+    table = colormaps.to_bytes(DEPTH_COLORMAP, np.linspace(0, 1, 256)).astype(int)
+    objects = foreground & (data["material"] != 1)  # not the ground (material 1)
+    index = np.abs(rgb[objects][:, None, :].astype(int) - table[None]).sum(axis=2).argmin(axis=1)
+    assert index.std() > 30  # of 255 (linear distance: about 12)
+    assert (index > 0.8 * 255).mean() < 0.6  # not nearly all the bright end
+    qtbot.waitUntil(lambda: "distance" in window.gbuffers.titles["depth"].text, timeout=5000)
+    assert "1/d" in window.gbuffers.titles["depth"].text
+    qtbot.waitUntil(lambda: "showing depth (distance" in window.params_label.text())

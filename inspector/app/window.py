@@ -52,7 +52,7 @@ from ..models.state import InspectorState, initial_settings
 from ..results.export import write_csv, write_json
 from ..results.files import write_png
 from ..results.frame import Frame, StaleFrameError
-from ..results.pictures import to_rgb8
+from ..results.pictures import depth_range_text, to_rgb8
 from ..results.probe import pixel_text
 from ..viewport import Viewport
 from .keys import KEY_BINDINGS, PIXEL_KEYS, HelpDialog
@@ -165,6 +165,7 @@ class MainWindow(QMainWindow):
         self.passes_label = StatusText(whole=True)  # what ran: never cut
         self.hover_label = StatusText()
         self.hovered_pixel: tuple[int, int] | None = None
+        self.depth_range: str | None = None  # what the depth view spans, when shown
         self.params_label = StatusText()
         self.fps_label = StatusText()
         self._clock = QElapsedTimer()
@@ -273,6 +274,11 @@ class MainWindow(QMainWindow):
             self.status_frames.append((self._clock.elapsed(), frame))
             if not self.status_timer.isActive():
                 self.status_timer.start()
+        self.depth_range = None
+        if self.state.buffer == "depth" and "depth" in frame.available:
+            with contextlib.suppress(StaleFrameError, KeyError):  # a newer frame comes
+                self.depth_range = depth_range_text(frame.buffer("depth"), frame.foreground,
+                                                    frame.camera.near, frame.camera.far)
         self._on_settings_changed(size=frame.size)
 
     def _show_frame_counters(self) -> None:
@@ -305,6 +311,8 @@ class MainWindow(QMainWindow):
                 f"{'cosine' if s.cosine else 'unweighted'} · "
                 f"{'linear' if s.interpolate else 'nearest'} z · "
                 f"{'interleaved · ' if s.interleave else ''}showing {self.state.buffer}")
+        if self.state.buffer == "depth" and self.depth_range:
+            text += f" ({self.depth_range})"
         if size is not None:
             text += f" · {size[0]}×{size[1]}"
         self.params_label.setText(text)

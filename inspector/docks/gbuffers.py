@@ -21,7 +21,14 @@ from ..models.feed import FrameFeed
 from ..models.state import InspectorState
 from ..models.subscriptions import Subscriptions
 from ..results.frame import Frame, StaleFrameError
-from ..results.pictures import BUFFERS, ERROR_BUFFERS, error_rgb8, linear_depth, to_rgb8
+from ..results.pictures import (
+    BUFFERS,
+    ERROR_BUFFERS,
+    depth_range_text,
+    error_rgb8,
+    linear_depth,
+    to_rgb8,
+)
 from ..results.probe import pixel_text
 
 COLUMNS = 5
@@ -193,6 +200,9 @@ class GBufferDock(QDockWidget):
         for name in BUFFERS:
             rgb = to_rgb8(name, data[name], foreground, near, far)
             self.images[name].setImage(rgb, autoLevels=False, levels=(0, 255))
+        # what the depth colours span, on a line of its own (a wide title widens the column)
+        self.titles["depth"].setText(
+            f"depth<br>({depth_range_text(data['depth'], foreground, near, far)})")
         first = self.views[BUFFERS[0]]
         if self.pictured_version is None or (self.frame and self.frame.size != frame.size):
             first.setRange(xRange=(0, frame.size[0]), yRange=(0, frame.size[1]), padding=0.02)

@@ -58,7 +58,9 @@ def to_rgb8(name: str, data: np.ndarray, foreground: np.ndarray, near: float = 0
         channels = [_unit(data[..., i], foreground) for i in range(3)]
         rgb = np.round(np.clip(np.stack(channels, axis=-1), 0, 1) * 255).astype(np.uint8)
     elif name == "depth":
-        rgb = _colormap(DEPTH_COLORMAP, 1.0 - _unit(linear_depth(data, near, far), foreground))
+        # window depth is affine in 1 / distance: stretched over the foreground's range it
+        # spreads the near objects that a linear distance would crowd into one colour
+        rgb = _colormap(DEPTH_COLORMAP, 1.0 - _unit(data.astype(np.float64), foreground))
     else:
         raise KeyError(f"no picture for buffer {name!r}")
     rgb[~foreground] = BACKGROUND_RGB
@@ -77,21 +79,27 @@ def material_palette(count: int) -> np.ndarray:
     return material_colors(np.arange(count))
 
 
-def value_range(name: str, data: np.ndarray, foreground: np.ndarray, near: float = 0.05,
-                far: float = 100.0):
+def value_range(name: str, data: np.ndarray, foreground: np.ndarray):
     """The range ``to_rgb8`` stretches a buffer by: ((lo_x, lo_y, lo_z), (hi_x, hi_y, hi_z))
-    for position, (lo, hi) eye distance for depth, None for the others."""
-    if name == "position":
+    for position, (lo, hi) window depth for depth, None for the others."""
+    if name in ("position", "depth"):
         if not foreground.any():
-            return (0.0, 0.0, 0.0), (0.0, 0.0, 0.0)
-        values = data[foreground]
-        return tuple(np.nanmin(values, axis=0).tolist()), tuple(np.nanmax(values, axis=0).tolist())
-    if name == "depth":
-        if not foreground.any():
-            return 0.0, 0.0
-        distance = linear_depth(data[foreground], near, far)
-        return float(np.nanmin(distance)), float(np.nanmax(distance))
+            return ((0.0,) * 3, (0.0,) * 3) if name == "position" else (0.0, 0.0)
+        values = data[foreground].astype(np.float64)
+        lo, hi = np.nanmin(values, axis=0), np.nanmax(values, axis=0)
+        if name == "depth":
+            return float(lo), float(hi)
+        return tuple(lo.tolist()), tuple(hi.tolist())
     return None
+
+
+def depth_range_text(depth: np.ndarray, foreground: np.ndarray, near: float,
+                     far: float) -> str:
+    """What the depth picture spans, in eye distance: "distance 2.11 to 11.5 (1/d)"."""
+    if not foreground.any():
+        return "no surface"
+    distance = linear_depth(depth[foreground], near, far)
+    return f"distance {np.nanmin(distance):.3g} to {np.nanmax(distance):.3g} (1/d)"
 
 
 # --- error maps: an estimate minus a reference, through a diverging colour map ----------
