@@ -355,6 +355,17 @@ class Pipeline:
                              constant=constant, **mapping)
         return rect
 
+    def present_picture(self, framebuffer: moderngl.Framebuffer, rgb: np.ndarray,
+                        viewport: tuple[int, int, int, int] | None = None,
+                        ) -> tuple[int, int, int, int]:
+        """Draw an (H, W, 3) uint8 picture made on the CPU (an error map), top row first,
+        into ``framebuffer`` as ``present`` draws a buffer; returns the rectangle."""
+        rect = viewport or fit_rect(rgb.shape[1::-1], framebuffer.size)
+        if self._presenter is None:
+            self._presenter = Presenter(self.ctx, self.programs)
+        self._presenter.draw_picture(framebuffer, rgb, rect)
+        return rect
+
     # --- shaders ---------------------------------------------------------------------
     def reload_shaders(self) -> dict[str, str]:
         """Rebuild every program from shaders/ on disk (after an edit). A pass whose

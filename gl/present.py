@@ -106,6 +106,7 @@ class Presenter:
         self.program = self._use("color")  # a shader error shows at once
         self._color_table = _TableTexture(ctx)
         self._palette = _TableTexture(ctx)
+        self._picture: moderngl.Texture | None = None  # a picture made on the CPU
 
     def _use(self, mode: str) -> moderngl.Program:
         defines = {**PRESENT_DEFINES, "PRESENT_MODE": MODES.index(mode)}
@@ -184,7 +185,24 @@ class Presenter:
         self.ctx.viewport = tuple(int(v) for v in rect)
         self.programs.screen_vertex_array(program).render(moderngl.TRIANGLES, vertices=3)
 
+    def draw_picture(self, framebuffer: moderngl.Framebuffer, rgb: np.ndarray,
+                     rect: tuple[int, int, int, int], clear=DEFAULT_CLEAR) -> None:
+        """Draw an (H, W, 3) uint8 picture made on the CPU (an error map), top row first,
+        into ``rect`` as ``draw`` draws a buffer."""
+        rgb = np.asarray(rgb, dtype=np.uint8)
+        h, w = rgb.shape[:2]
+        if self._picture is None or self._picture.size != (w, h):
+            if self._picture is not None:
+                self._picture.release()
+            self._picture = self.ctx.texture((w, h), 3, dtype="f1", alignment=1)
+            self._picture.filter = (moderngl.NEAREST, moderngl.NEAREST)
+        self._picture.write(np.ascontiguousarray(rgb[::-1]).tobytes())  # bottom row first
+        self.draw(framebuffer, "picture", {"picture": self._picture}, (w, h), rect, clear=clear)
+
     def release(self) -> None:
-        """Free the colour tables (the programs belong to the cache)."""
+        """Free the colour tables and the picture (the programs belong to the cache)."""
         self._color_table.release()
         self._palette.release()
+        if self._picture is not None:
+            self._picture.release()
+            self._picture = None

@@ -37,13 +37,14 @@ from gl.present import fit_rect
 from gl.programs import ShaderError
 from gl.scene.model import MAX_MATERIALS
 
+from .models.accuracy import AccuracyModel
 from .models.feed import FrameFeed, Measurement
 from .models.probe import PixelProbe
 from .models.shader_watch import ShaderStatus
 from .models.state import InspectorState
 from .models.subscriptions import Subscriptions
 from .results.frame import Frame
-from .results.pictures import depth_lut, material_palette, value_range
+from .results.pictures import ERROR_BUFFERS, depth_lut, material_palette, value_range
 from .results.probe import Probe
 
 log = logging.getLogger(__name__)
@@ -89,6 +90,7 @@ class MarkerOverlay(QWidget):
         self.setAttribute(Qt.WidgetAttribute.WA_NoSystemBackground)
         self.markers: list[tuple[int, int, str]] = []  # (col, row, kind)
         self.selection: tuple[int, int] | None = None
+        self.note = ""  # a line over the picture (why an error map is not shown)
         self.subscriptions = Subscriptions()
         self.subscriptions.connect(probe.probed, self._on_probed)
         self.subscriptions.connect(state.selection_changed, self._on_selection_changed)
@@ -116,6 +118,12 @@ class MarkerOverlay(QWidget):
             return
         painter = QPainter(self)
         painter.setRenderHint(QPainter.RenderHint.Antialiasing)
+        if self.note:
+            box = painter.boundingRect(self.rect().adjusted(8, 8, -8, -8),
+                                       int(Qt.AlignmentFlag.AlignLeft), self.note)
+            painter.fillRect(box.adjusted(-4, -2, 4, 2), QColor(255, 255, 255, 210))
+            painter.setPen(QColor(20, 20, 20))
+            painter.drawText(box, int(Qt.AlignmentFlag.AlignLeft), self.note)
         scale = self.viewport.texel_scale()
         radius = max(2.5, 0.5 * scale)
         for col, row, kind in self.markers:
@@ -148,11 +156,13 @@ class Viewport(QOpenGLWidget):
     hovered = Signal(object)  # (col, row) under the cursor, or None
 
     def __init__(self, state: InspectorState, feed: FrameFeed, probe: PixelProbe,
-                 shaders: ShaderStatus, parent: QWidget | None = None):
+                 shaders: ShaderStatus, accuracy: AccuracyModel,
+                 parent: QWidget | None = None):
         super().__init__(parent)
         self.state = state
         self.feed = feed
         self.shaders = shaders
+        self.accuracy = accuracy  # the error maps, when one is the buffer shown
         self.ctx: moderngl.Context | None = None
         self.pipeline: Pipeline | None = None
         self.display_rect: tuple[int, int, int, int] | None = None  # framebuffer px, GL
@@ -181,6 +191,8 @@ class Viewport(QOpenGLWidget):
             self.subscriptions.connect(signal, self.update)
         self.subscriptions.connect(feed.wants_changed, self._on_wants_changed)
         self.subscriptions.connect(feed.measure_requested, self.measure)
+        self.subscriptions.connect(accuracy.changed, self._on_accuracy_changed)
+        self.subscriptions.connect(accuracy.error_limit_changed, self._on_accuracy_changed)
 
     # --- what to render -------------------------------------------------------------------
     @property
@@ -192,9 +204,17 @@ class Viewport(QOpenGLWidget):
         if repaint:
             self.update()
 
+    def _on_accuracy_changed(self, *_) -> None:
+        if self.state.buffer in ERROR_BUFFERS:  # the map shown changed
+            self.update()
+
     def outputs(self) -> tuple[str, ...]:
         shown = self.state.buffer
-        wanted = {shown} | self.feed.wanted()
+        wanted = set(self.feed.wanted())
+        if shown in ERROR_BUFFERS:  # made by the accuracy model from these
+            wanted |= {"position", "normal", "visibility", "final"}
+        else:
+            wanted.add(shown)
         if shown in ("normal", "position", "depth"):
             wanted.add("position")  # the foreground mask and the value range
         return tuple(sorted(wanted))
@@ -320,7 +340,18 @@ class Viewport(QOpenGLWidget):
             mapping["value_range"] = self._value_range(shown)
         # a fixed render size is shown scaled to fit, with its aspect ratio
         rect = (0, 0, *screen.size) if self.render_size is None else fit_rect(size, screen.size)
-        pipeline.present(screen, shown, rect, **mapping)
+        if shown in ERROR_BUFFERS:
+            picture = self.accuracy.error_picture(shown)
+            if picture is not None and picture.shape[1::-1] == tuple(size):
+                pipeline.present_picture(screen, picture, rect)
+                self.overlay.note = ""
+            else:  # none to show: say why, over the plain final image
+                pipeline.present(screen, "final", rect)
+                self.overlay.note = (f"{shown}: {self.accuracy.error_map_note() or 'not yet'}"
+                                     " (Accuracy vs cost: compute the references)")
+        else:
+            pipeline.present(screen, shown, rect, **mapping)
+            self.overlay.note = ""
         collect_garbage(ctx)
         ctx.finish()
         error = ctx.error

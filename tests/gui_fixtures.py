@@ -85,7 +85,8 @@ def wait_for_frame(qtbot, window, timeout=30000):
         assert frame.settings == window.state.settings
         assert frame.camera == window.state.camera
         assert frame.scene is window.state.scene
-        assert window.state.buffer in frame.available or window.state.buffer == "silhouette"
+        assert window.state.buffer in frame.available or window.state.buffer in (
+            "silhouette", "error_converged", "error_raytraced")
 
     viewport.update()
     qtbot.waitUntil(painted, timeout=timeout)

@@ -7,7 +7,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from PySide6.QtCore import QPoint, Qt
+from PySide6.QtCore import QPoint, QPointF, Qt
 
 from .conftest import ROOT
 from .gui_fixtures import wait_for_frame
@@ -288,3 +288,82 @@ def test_the_depth_view_spreads_the_objects_over_the_colour_map(qtbot, make_wind
     qtbot.waitUntil(lambda: "distance" in window.gbuffers.titles["depth"].text, timeout=5000)
     assert "1/d" in window.gbuffers.titles["depth"].text
     qtbot.waitUntil(lambda: "showing depth (distance" in window.params_label.text())
+
+
+def test_an_error_map_is_shown_large_on_a_double_click(qtbot, make_window):
+    """A double click on an error map shows it in the viewport, as the dock pictures it;
+    with no references the viewport says why instead."""
+    from inspector.results.pictures import error_rgb8
+
+    from .gui_fixtures import grab_rgb
+    from .test_gui_accuracy import compute
+
+    window = make_window(render_size=None)
+    window.resize(900, 640)
+    window.state.update_settings(enabled=True)
+    wait_for_frame(qtbot, window)
+    window.state.set_buffer("error_converged")  # before any reference
+    wait_for_frame(qtbot, window)
+    assert "no references" in window.viewport.overlay.note
+    window.state.set_buffer("final")
+    frame = wait_for_frame(qtbot, window)
+    model = window.accuracy_model
+    refs = compute(qtbot, window, converged_rays=128, truth_rays=16)
+    view = window.gbuffers.views["error_raytraced"]
+    centre = view.mapViewToScene(QPointF(frame.size[0] / 2, frame.size[1] / 2))
+    where = window.gbuffers.graphics.mapFromScene(centre)
+    graphics = window.gbuffers.graphics.viewport()
+    qtbot.mouseClick(graphics, Qt.MouseButton.LeftButton, pos=where)  # as a real double click
+    qtbot.mouseDClick(graphics, Qt.MouseButton.LeftButton, pos=where)
+    qtbot.mouseRelease(graphics, Qt.MouseButton.LeftButton, pos=where)
+    qtbot.waitUntil(lambda: window.state.buffer == "error_raytraced")
+    wait_for_frame(qtbot, window)
+    qtbot.waitUntil(lambda: window.viewport.overlay.note == "")
+    expected = error_rgb8(model.error_maps["error_raytraced"], refs.mask, model.error_limit)
+    window.viewport.update()
+    wait_for_frame(qtbot, window)
+    shown = grab_rgb(window.viewport)
+    assert shown.shape == expected.shape  # one texel a pixel
+    np.testing.assert_array_equal(shown, expected)
+
+
+def test_text_changing_in_the_docks_never_makes_the_references_stale(qtbot, make_window):
+    """The chain a user met: references computed with the render size following the
+    window, then the docks' texts change (the accuracy dock's own, a pixel selected and
+    cleared, a refused sweep); the viewport keeps its size, the references stay current,
+    and a sweep runs."""
+    from .test_gui_accuracy import compute
+
+    window = make_window(render_size=None)
+    window.resize(1000, 700)
+    window.state.update_settings(enabled=True, ray_count=8)
+    wait_for_frame(qtbot, window)
+    model, dock, viewport = window.accuracy_model, window.accuracy, window.viewport
+    dock.show()
+    dock.raise_()
+    dock.run_sweep.click()  # refused: no references yet, said in red
+    assert "compute them first" in dock.source.text()
+    size = (viewport.width(), viewport.height())
+    compute(qtbot, window, converged_rays=64, truth_rays=8)
+    assert "compute them first" not in dock.source.text()  # the refusal is gone
+    window.state.select_pixel((40, 30))
+    qtbot.waitUntil(lambda: window.probe.probe is not None, timeout=20000)
+    wait_for_frame(qtbot, window)
+    window.inspector.clear.click()
+    wait_for_frame(qtbot, window)
+    qtbot.wait(100)
+    assert (viewport.width(), viewport.height()) == size
+    assert model.current_references() is model.references, model.stale_reason
+    # a size the user does make stale them, but they are kept, and said so
+    window.resize(1200, 700)
+    qtbot.waitUntil(lambda: model.stale_reason is not None)
+    assert model.references is not None and "kept for" in dock.status.text()
+    window.resize(1000, 700)
+    qtbot.waitUntil(lambda: model.current_references() is model.references)
+    dock.sweep_rays.setText("4")
+    for name, box in dock.distributions.items():
+        box.setChecked(name == "fibonacci")
+    dock.interleave.setCurrentText("plain")
+    dock.run_sweep.click()
+    qtbot.waitUntil(lambda: not model.sweep.busy, timeout=60000)
+    assert model.sweep.stopped is None and model.curves is not None

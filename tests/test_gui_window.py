@@ -77,7 +77,8 @@ def test_closing_releases_every_gl_object_and_leaves_no_widget(qtbot, gui, defau
     assert live(created) == []
     # the views (the two docks that show frames) no longer listen to the models
     assert window.feed.receivers(frames) == listening - 2
-    assert window.state.receivers(SIGNAL("selection_changed()")) == 1  # the probe
+    # the probe and the window itself (its pixel keys), not the views
+    assert window.state.receivers(SIGNAL("selection_changed()")) == 2
     window.deleteLater()
     qtbot.waitUntil(lambda: set(QApplication.topLevelWidgets()) <= before)
 

@@ -52,7 +52,7 @@ from ..models.state import InspectorState, initial_settings
 from ..results.export import write_csv, write_json
 from ..results.files import write_png
 from ..results.frame import Frame, StaleFrameError
-from ..results.pictures import depth_range_text, to_rgb8
+from ..results.pictures import ERROR_BUFFERS, depth_range_text, to_rgb8
 from ..results.probe import pixel_text
 from ..viewport import Viewport
 from .keys import KEY_BINDINGS, PIXEL_KEYS, HelpDialog
@@ -108,7 +108,8 @@ class MainWindow(QMainWindow):
         self.shader_status = ShaderStatus(self)
         self.loader = SceneLoader(self)
         # the views, each subscribed to the models it shows
-        self.viewport = Viewport(self.state, self.feed, self.probe, self.shader_status)
+        self.viewport = Viewport(self.state, self.feed, self.probe, self.shader_status,
+                                 self.accuracy_model)
         self.setCentralWidget(self.viewport)
         self.output_folder = Path.cwd() / "out"
         self.last_error: str | None = None
@@ -324,13 +325,21 @@ class MainWindow(QMainWindow):
     def _on_hovered(self, pixel) -> None:
         """The shown buffer's exact value under the cursor, in the status bar (again when
         the buffer shown changes)."""
+        frame = self.feed.frame
+        if pixel is not None and (frame is None or not (0 <= pixel[0] < frame.size[0]
+                                                        and 0 <= pixel[1] < frame.size[1])):
+            pixel = None  # the hovered pixel of a larger frame than this one
         self.hovered_pixel = pixel
         if pixel is None:
             self.hover_label.setText("")
             return
         text = pixel_text(pixel)
         frame, shown = self.feed.frame, self.state.buffer
-        if frame is not None and shown in frame.available and frame.is_current:
+        maps = self.accuracy_model.error_maps
+        if shown in ERROR_BUFFERS and maps is not None and maps[shown].shape[::-1] == \
+                tuple(frame.size if frame else (0, 0)):
+            text += f": {shown} {float(maps[shown][pixel[1], pixel[0]]):+.6f}"
+        elif frame is not None and shown in frame.available and frame.is_current:
             with contextlib.suppress(StaleFrameError, KeyError):  # a newer frame comes
                 text += f": {shown} {describe_value(shown, frame, *pixel)}"
         self.hover_label.setText(text)

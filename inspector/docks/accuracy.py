@@ -37,6 +37,7 @@ from ..commands.bench import MAX_REFERENCE_RAYS
 from ..models.accuracy import SWEEP_RAYS, SWEEP_REPEAT, AccuracyModel
 from ..models.subscriptions import Subscriptions
 from ..results.references import STAGE_TITLES, STAGES
+from .text import scrolling
 
 # the bench plot's colours (inspector/results/plot.py), so the two pictures read alike
 COLORS = {"uniform": (214, 39, 40), "hammersley": (31, 119, 180), "fibonacci": (44, 160, 44)}
@@ -222,7 +223,7 @@ class AccuracyDock(QDockWidget):
         layout.addWidget(self.legend)
         layout.addWidget(self.source)
         layout.addWidget(self.numbers)
-        self.setWidget(body)
+        self.setWidget(scrolling(body))
         self._tag_font = QFont()
         self._tag_font.setPointSize(7)
         self.pictured_curves = None  # the curves object last drawn
@@ -236,7 +237,10 @@ class AccuracyDock(QDockWidget):
         self.error_limit.currentIndexChanged.connect(
             lambda i: model.set_error_limit(float(self.error_limit.itemData(i))))
         self.subscriptions = Subscriptions()
-        for signal, slot in ((model.changed, self._draw), (model.progress, self._on_progress),
+        for signal, slot in ((model.changed, self._draw),
+                             # new or stale references: a sweep's refusal no longer applies
+                             (model.references_changed, lambda: self._draw(force=True)),
+                             (model.progress, self._on_progress),
                              (model.computer.busy_changed, self._on_busy),
                              (model.sweep.progress, self._on_sweep_progress),
                              (model.sweep.finished, self._on_busy)):
@@ -314,9 +318,11 @@ class AccuracyDock(QDockWidget):
         model = self.model
         status = model.message
         if model.references is not None and model.stale_reason is not None:
-            status = (f"<span style='color:#b3261e'><b>Stale</b>: {model.stale_reason}; "
-                      "the maps and the marker are hidden until the references are computed "
-                      "again.</span><br>" + model.message)
+            size = model.references.request.size
+            status = (f"<span style='color:#b3261e'><b>Stale</b>: {model.stale_reason}. "
+                      f"They are kept for {size[0]}×{size[1]} and that view: current again "
+                      "when the frame is, or compute them again; until then the maps and the "
+                      "marker are hidden.</span><br>" + model.message)
         elif model.references is None and not model.busy:
             status = model.message + " Compute them to see the error of this setting."
         self.status.setText(status)

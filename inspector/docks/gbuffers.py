@@ -30,6 +30,7 @@ from ..results.pictures import (
     to_rgb8,
 )
 from ..results.probe import pixel_text
+from .text import fixed_lines
 
 COLUMNS = 5
 VIEWS = (*BUFFERS, *ERROR_BUFFERS)
@@ -54,17 +55,6 @@ def describe_value(name: str, frame: Frame, col: int, row: int) -> str:
     if np.ndim(value) == 0:
         return f"{float(value):.6f}"
     return _vector(value)
-
-
-def error_map_note(model: AccuracyModel) -> str:
-    """Why there are no error maps, in a word or two (the views' titles)."""
-    if model.references is None:
-        return "computing…" if model.busy else "no references"
-    if model.stale_reason is not None:
-        return "stale"
-    if model.current is None:
-        return "SSAO off"
-    return ""
 
 
 class GBufferDock(QDockWidget):
@@ -105,9 +95,9 @@ class GBufferDock(QDockWidget):
                 view.setXLink(first)
                 view.setYLink(first)
             self.views[name], self.images[name], self.markers[name] = view, image, marker
-        self.value_label = QLabel("Hover over a buffer for its values; click to inspect a pixel.")
+        self.value_label = fixed_lines(
+            QLabel("Hover over a buffer for its values; click to inspect a pixel."), 2)
         self.value_label.setTextInteractionFlags(Qt.TextInteractionFlag.TextSelectableByMouse)
-        self.value_label.setWordWrap(True)
         layout.addWidget(self.graphics, 1)
         layout.addWidget(self.value_label)
         self.setWidget(body)
@@ -142,7 +132,7 @@ class GBufferDock(QDockWidget):
         model = self.accuracy
         self.set_error_maps(model.error_maps,
                             None if model.references is None else model.references.mask,
-                            error_map_note(model))
+                            model.error_map_note())
 
     # --- frames ----------------------------------------------------------------------------
     def on_frame(self, frame: Frame) -> None:
@@ -286,7 +276,6 @@ class GBufferDock(QDockWidget):
             return
         name, col, row = hit
         if event.double():
-            if name in BUFFERS:  # an error map is not a buffer the viewport can show
-                self.state.set_buffer(name)
+            self.state.set_buffer(name)  # an error map too: the viewport shows it large
         else:
             self.state.select_pixel((col, row))

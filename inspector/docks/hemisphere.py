@@ -19,6 +19,7 @@ from ..models.probe import PixelProbe
 from ..models.subscriptions import Subscriptions
 from ..results.frame import Frame
 from ..results.probe import Probe
+from .text import fixed_lines, set_text
 
 POINT_SIZE = 9
 LOCAL_COLOR = (0.35, 0.7, 1.0, 1.0)
@@ -89,10 +90,8 @@ class HemisphereDock(QDockWidget):
         self.at_pixel.setChecked(True)
         self.at_pixel.setEnabled(False)
         self.at_pixel.toggled.connect(self._redraw)
-        self.figures = QLabel()
-        self.figures.setWordWrap(True)
-        self.pixel_figures = QLabel()
-        self.pixel_figures.setWordWrap(True)
+        self.figures = fixed_lines(QLabel(), 3)
+        self.pixel_figures = fixed_lines(QLabel(), 2)
         layout.addWidget(self.view, 1)
         layout.addWidget(self.at_pixel)
         layout.addWidget(self.figures)
@@ -116,7 +115,7 @@ class HemisphereDock(QDockWidget):
                 and np.array_equal(rays, self.rays)):
             return
         self.rays, self.distribution = rays, distribution
-        self.figures.setText(describe_uniformity(rays, distribution))
+        set_text(self.figures, describe_uniformity(rays, distribution))
         self._redraw()
 
     def set_probe(self, probe: Probe | None) -> None:
@@ -146,15 +145,15 @@ class HemisphereDock(QDockWidget):
             axes = [to_view[:, 0], to_view[:, 1], to_view[:, 2]]
             blocked = int(np.count_nonzero(i.blocked))
             gpu = "SSAO off" if probe.gpu_visibility is None else f"{probe.gpu_visibility:.6f}"
-            self.pixel_figures.setText(
-                f"pixel {probe.pixel}: {blocked} of {len(i.rays)} samples blocked; "
-                f"visibility CPU {i.visibility:.6f}, GPU {gpu}")
+            set_text(self.pixel_figures,
+                     f"pixel {probe.pixel}: {blocked} of {len(i.rays)} samples blocked; "
+                     f"visibility CPU {i.visibility:.6f}, GPU {gpu}")
         else:
             points = self.rays.astype(np.float64)
             colors = np.tile(np.array(LOCAL_COLOR, dtype=np.float32), (len(points), 1))
             wire = self._wireframe
             axes = [np.array([1.0, 0, 0]), np.array([0, 1.0, 0]), np.array([0, 0, 1.0])]
-            self.pixel_figures.setText("" if probe is None else
+            set_text(self.pixel_figures, "" if probe is None else
                                        "Tick the box to see the selected pixel's samples.")
         self.points.setData(pos=np.ascontiguousarray(points, dtype=np.float32),
                             color=colors, size=POINT_SIZE)

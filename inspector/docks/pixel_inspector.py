@@ -25,6 +25,7 @@ from ..models.probe import PixelProbe
 from ..models.state import InspectorState
 from ..models.subscriptions import Subscriptions
 from ..results.probe import AGREEMENT_TOLERANCE, Probe, pixel_text
+from .text import fixed_lines, set_text
 
 
 def _vector(v) -> str:
@@ -137,11 +138,10 @@ class PixelInspectorDock(QDockWidget):
         body = QWidget()
         layout = QVBoxLayout(body)
         layout.setContentsMargins(2, 2, 2, 2)
-        self.summary = QLabel("Click a pixel of the viewport or of a buffer view.")
-        self.summary.setWordWrap(True)
+        self.summary = fixed_lines(QLabel("Click a pixel of the viewport or of a buffer view."),
+                                   2)
         self.summary.setTextInteractionFlags(Qt.TextInteractionFlag.TextSelectableByMouse)
-        self.verdict = QLabel("")
-        self.verdict.setWordWrap(True)  # the references' values make it long
+        self.verdict = fixed_lines(QLabel(""), 2)  # the references' values make it long
         self.verdict.setTextInteractionFlags(Qt.TextInteractionFlag.TextSelectableByMouse)
         self.model = SampleTableModel(self)
         self.table = QTableView()
@@ -178,13 +178,13 @@ class PixelInspectorDock(QDockWidget):
         for button in (self.export_csv, self.export_json):
             button.setEnabled(probe is not None)
         if probe is None:
-            self.summary.setText("Click a pixel of the viewport or of a buffer view "
+            set_text(self.summary, "Click a pixel of the viewport or of a buffer view "
                                  "(arrow keys move it by one pixel).")
-            self.verdict.setText("")
+            set_text(self.verdict, "")
             self.verdict.setStyleSheet("")
             return
         summary, verdict = describe_probe(probe)
-        self.summary.setText(summary)
-        self.verdict.setText(verdict)
+        set_text(self.summary, summary)
+        set_text(self.verdict, verdict)
         color = {True: "#1f7a33", False: "#b3261e", None: "#555555"}[probe.agree]
         self.verdict.setStyleSheet(f"color: {color}; font-weight: bold;")

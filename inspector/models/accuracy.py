@@ -23,7 +23,7 @@ from gl.settings import SSAOSettings
 
 from ..commands.bench import DEFAULT_RAYS, bench_settings
 from ..results.frame import Frame, StaleFrameError
-from ..results.pictures import ERROR_BUFFERS, ERROR_LIMIT
+from ..results.pictures import ERROR_BUFFERS, ERROR_LIMIT, error_rgb8
 from ..results.probe import PixelReferences
 from ..results.records import BenchRecord, Curves, load_bench_json, mark_pareto
 from ..results.references import (
@@ -182,6 +182,8 @@ class AccuracyModel(QObject):
         self.state = state
         self.feed = feed
         self.error_limit = ERROR_LIMIT  # the error maps' half range
+        self._picture: np.ndarray | None = None
+        self._picture_key: tuple | None = None
         self.computer = ReferenceComputer(self)
         self.sweep = SweepRunner(self)
         self.references: References | None = None
@@ -392,6 +394,29 @@ class AccuracyModel(QObject):
         """Show a bench JSON's records (raises ValueError on a file that is not one)."""
         self.curves = load_bench_json(path)
         self.changed.emit()
+
+    def error_picture(self, name: str) -> np.ndarray | None:
+        """The error map ``name`` as the G-buffers dock pictures it ((H, W, 3) uint8, top
+        row first, through the diverging colour map at the current limit), or None when
+        there is none (no current references, or SSAO off)."""
+        if self.error_maps is None or self.references is None:
+            return None
+        key = (id(self.error_maps), name, self.error_limit)
+        if self._picture_key != key:
+            self._picture = error_rgb8(self.error_maps[name], self.references.mask,
+                                       self.error_limit)
+            self._picture_key = key
+        return self._picture
+
+    def error_map_note(self) -> str:
+        """Why there are no error maps, in a word or two (the views' titles)."""
+        if self.references is None:
+            return "computing…" if self.busy else "no references"
+        if self.stale_reason is not None:
+            return "stale"
+        if self.current is None:
+            return "SSAO off"
+        return ""
 
     def set_error_limit(self, limit: float) -> None:
         """The error maps' half range: |error| >= limit gets the colour map's end."""

@@ -20,11 +20,11 @@ from gl.scene.model import Scene
 from gl.settings import SSAOSettings
 from gl.techniques import technique
 
-from ..results.pictures import BUFFERS
+from ..results.pictures import BUFFERS, ERROR_BUFFERS
 
-# Buffers the viewport can show: the display ones, interleaved SSAO's blurred visibility
-# and the silhouette edges.
-SHOWABLE = (*BUFFERS, "blurred_visibility", "silhouette")
+# What the viewport can show: the display buffers, interleaved SSAO's blurred visibility,
+# the silhouette edges, and the error maps (SSAO minus each reference, once there are any).
+SHOWABLE = (*BUFFERS, "blurred_visibility", "silhouette", *ERROR_BUFFERS)
 # The assignment's keys: 1-5 the g-buffers, 6 the SSAO buffer alone, 0 the final image.
 BUFFER_KEYS = {
     "1": "diffuse", "2": "position", "3": "normal", "4": "depth", "5": "material",
