@@ -134,7 +134,7 @@ def test_the_current_setting_marker_follows_the_ray_count_and_the_radius(qtbot, 
     assert dock.current_point == (ms, rmse)
     assert current.settings == window.state.settings
     first = dock.current_point
-    item = dock.current_item  # what is drawn (log axes: the item keeps the linear data)
+    item = dock.plot.current_item  # what is drawn (log axes: the item keeps the linear data)
     assert (float(item.xData[0]), float(item.yData[0])) == first
 
     window.state.update_settings(ray_count=8)

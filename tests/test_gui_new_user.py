@@ -367,3 +367,58 @@ def test_text_changing_in_the_docks_never_makes_the_references_stale(qtbot, make
     dock.run_sweep.click()
     qtbot.waitUntil(lambda: not model.sweep.busy, timeout=60000)
     assert model.sweep.stopped is None and model.curves is not None
+
+
+def test_the_accuracy_plots_tags_never_collide_and_it_can_be_enlarged(qtbot, make_window,
+                                                                     tmp_path):
+    """At the default window size the point tags overlapped and the x axis's title ran into
+    the legend: tags are now placed clear of each other and of the markers (or hidden when
+    there is no room), and the plot opens larger in a window of its own."""
+    import json
+
+    from .test_plot import CROWDED
+
+    window = make_window()
+    window.resize(1440, 900)
+    dock = window.accuracy
+    dock.show()
+    dock.raise_()
+    records = [{"rays": int(n), "distribution": label.split()[0],
+                "interleave": label.endswith("interleaved"), "ssao_ms": ms,
+                "rmse_converged": e, "rmse_raytraced": t}
+               for label, mss, es, ts, rays in CROWDED
+               for n, ms, e, t in zip(rays, mss, es, ts, strict=True)]
+    path = tmp_path / "bench.json"
+    path.write_text(json.dumps({"size": [640, 480], "records": records}))
+    assert dock.load_file(path)
+
+    def check(plot) -> int:
+        plot.place_tags()
+        frame = plot.view.sceneBoundingRect()
+        shown = [t for t in plot.tags if t.isVisible()]
+        boxes = [t.mapRectToScene(t.boundingRect()) for t in shown]
+        for i, box in enumerate(boxes):
+            assert frame.contains(box)
+            assert not any(box.intersects(other) for other in boxes[i + 1:])
+            for x, y in plot.points:
+                c = plot.view.mapViewToScene(QPointF(x, y))
+                assert not box.contains(c)
+        # the x axis's title stays above the legend
+        axis = plot.axes["bottom"]
+        title = axis.label.mapRectToScene(axis.label.boundingRect())
+        bottom = plot.graphics.mapFromScene(title.bottomLeft()).y()
+        legend_top = plot.legend.mapTo(plot, QPoint(0, 0)).y()
+        assert plot.graphics.mapTo(plot, QPoint(0, bottom)).y() <= legend_top
+        return len(shown)
+
+    qtbot.waitUntil(lambda: dock.plot.tags and dock.plot.view.width() > 50)
+    qtbot.wait(100)  # the view's range follows the new curves
+    in_dock = check(dock.plot)
+    assert len(dock.plot.tags) == 36 and in_dock >= 6
+    dock.enlarge.click()
+    big = dock.enlarged.plot
+    qtbot.waitExposed(dock.enlarged)
+    qtbot.waitUntil(lambda: big.view.width() > 600)
+    qtbot.wait(100)
+    enlarged = check(big)
+    assert enlarged > in_dock and enlarged >= 30

@@ -8,15 +8,11 @@ and asks it to compute; no GL here.
 
 from __future__ import annotations
 
-import math
-
-import numpy as np
-import pyqtgraph as pg
 from PySide6.QtCore import Qt
-from PySide6.QtGui import QFont
 from PySide6.QtWidgets import (
     QCheckBox,
     QComboBox,
+    QDialog,
     QDockWidget,
     QFileDialog,
     QGridLayout,
@@ -37,13 +33,9 @@ from ..commands.bench import MAX_REFERENCE_RAYS
 from ..models.accuracy import SWEEP_RAYS, SWEEP_REPEAT, AccuracyModel
 from ..models.subscriptions import Subscriptions
 from ..results.references import STAGE_TITLES, STAGES
+from .accuracy_plot import AccuracyPlot, positive
 from .text import scrolling
 
-# the bench plot's colours (inspector/results/plot.py), so the two pictures read alike
-COLORS = {"uniform": (214, 39, 40), "hammersley": (31, 119, 180), "fibonacci": (44, 160, 44)}
-OTHER_COLOR = (148, 103, 189)
-FRONT_COLOR = (150, 150, 150)
-CURRENT_COLOR = (255, 200, 0)
 REFERENCES = {"converged": "converged SSAO (sampling error)",
               "raytraced": "ray-traced truth (total error)"}
 ERROR_LIMITS = (0.05, 0.1, 0.25, 0.5, 1.0)
@@ -173,45 +165,15 @@ class AccuracyDock(QDockWidget):
         self.error_limit.setCurrentIndex(ERROR_LIMITS.index(model.error_limit))
         self.error_limit.setToolTip("range of the error maps in the G-buffers dock (blue: "
                                     "SSAO darker than the reference, red: brighter)")
-        choose.addWidget(self.reference, 1)
-        choose.addWidget(QLabel("maps"))
+        layout.addWidget(self.reference)  # a row of its own: the dock stays narrow
+        choose.addWidget(QLabel("error maps"))
         choose.addWidget(self.error_limit)
+        choose.addStretch(1)
         layout.addLayout(choose)
-        # a bare view box with two axes: a PlotItem would leave parentless menus and
-        # widgets behind when the window closes
-        self.plot = pg.GraphicsLayoutWidget()
-        self.plot.setBackground("w")
-        self.plot.setMinimumHeight(200)
-        self.plot.setMinimumWidth(240)
-        self.view = pg.ViewBox(enableMenu=False)
-        self.axes = {"bottom": LogAxis("bottom"), "left": LogAxis("left")}
-        for side, axis in self.axes.items():
-            axis.linkToView(self.view)
-            axis.setLogMode(True)
-            axis.enableAutoSIPrefix(False)
-            axis.setGrid(60)
-            axis.setPen((90, 90, 90))
-            axis.setTextPen((60, 60, 60))
-            axis.setLabel("SSAO ms (pass + blur)" if side == "bottom" else "RMSE",
-                          color=(60, 60, 60))
-        self.plot.ci.addItem(self.axes["left"], row=0, col=0)
-        self.plot.ci.addItem(self.view, row=0, col=1)
-        self.plot.ci.addItem(self.axes["bottom"], row=1, col=1)
-        # the legend is a line of text under the plot: inside, it would cover the curves
-        self.legend = QLabel()
-        self.legend.setTextFormat(Qt.TextFormat.RichText)
-        self.legend.setWordWrap(True)
-        self.curve_items: list = []
-        self.current_item = pg.PlotDataItem(
-            [], [], pen=None, symbol="star", symbolSize=20, symbolBrush=CURRENT_COLOR,
-            symbolPen=pg.mkPen((0, 0, 0), width=1.2), name="current setting")
-        self.current_item.setLogMode(True, True)
-        self.current_item.setZValue(10)
-        self.current_label = pg.TextItem("", color=(0, 0, 0), anchor=(1.08, 1.05),
-                                         fill=pg.mkBrush(255, 255, 255, 190))
-        self.current_label.setZValue(10)
-        self.view.addItem(self.current_item)
-        self.view.addItem(self.current_label, ignoreBounds=True)
+        self.plot = AccuracyPlot()
+        self.enlarge = QPushButton("Enlarge…")
+        self.enlarge.setToolTip("the plot in a window of its own, with room for every label")
+        self.enlarged: PlotWindow | None = None
         self.source = QLabel()
         self.source.setWordWrap(True)
         self.source.setStyleSheet("color: #555;")
@@ -219,13 +181,11 @@ class AccuracyDock(QDockWidget):
         self.numbers.setTextFormat(Qt.TextFormat.RichText)
         self.numbers.setWordWrap(True)
         self.numbers.setTextInteractionFlags(Qt.TextInteractionFlag.TextSelectableByMouse)
+        choose.addWidget(self.enlarge)
         layout.addWidget(self.plot, 1)
-        layout.addWidget(self.legend)
         layout.addWidget(self.source)
         layout.addWidget(self.numbers)
         self.setWidget(scrolling(body))
-        self._tag_font = QFont()
-        self._tag_font.setPointSize(7)
         self.pictured_curves = None  # the curves object last drawn
         self.current_point: tuple[float, float] | None = None  # (ms, RMSE) marked
 
@@ -233,6 +193,7 @@ class AccuracyDock(QDockWidget):
         self.cancel.clicked.connect(model.cancel)
         self.run_sweep.clicked.connect(self._on_sweep_clicked)
         self.load.clicked.connect(self._on_load_clicked)
+        self.enlarge.clicked.connect(self.show_enlarged)
         self.reference.currentIndexChanged.connect(lambda _: self._draw(force=True))
         self.error_limit.currentIndexChanged.connect(
             lambda i: model.set_error_limit(float(self.error_limit.itemData(i))))
@@ -330,47 +291,27 @@ class AccuracyDock(QDockWidget):
             self._draw_curves()
         self._draw_current()
 
+    @property
+    def plots(self) -> list[AccuracyPlot]:
+        """The dock's plot, and the enlarged one while it is open."""
+        shown = self.enlarged is not None and self.enlarged.isVisible()
+        return [self.plot, self.enlarged.plot] if shown else [self.plot]
+
+    def show_enlarged(self) -> None:
+        if self.enlarged is None:
+            self.enlarged = PlotWindow(self)
+        self.enlarged.show()
+        self.enlarged.raise_()
+        self._draw(force=True)
+
     def _draw_curves(self) -> None:
-        for item in self.curve_items:
-            self.view.removeItem(item)
-        self.curve_items = []
         curves, key = self.model.curves, self.reference_key
         self.pictured_curves = curves
+        for plot in self.plots:
+            plot.draw([] if curves is None else curves.records, key)
         if curves is None:
             self.source.setText("No curves yet: run a sweep, or load a bench JSON.")
-            self.legend.setText(_legend_html(()))
             return
-        records = [r for r in curves.records if _positive(r.ssao_ms) and _positive(r.rmse(key))]
-        front = sorted((r.ssao_ms, r.rmse(key)) for r in records if r.pareto.get(key))
-        if len(front) > 1:  # the staircase: the least error reachable within a time
-            xs, ys = [front[0][0]], [front[0][1]]
-            for x, y in front[1:]:
-                xs += [x, x]
-                ys += [ys[-1], y]
-            self._add(pg.PlotDataItem(xs, ys, pen=pg.mkPen(FRONT_COLOR, width=5)))
-        lines = dict.fromkeys((r.distribution, r.interleave) for r in records)
-        for d, interleaved in lines:
-            rows = sorted((r for r in records
-                           if (r.distribution, r.interleave) == (d, interleaved)),
-                          key=lambda r: r.rays)
-            color = COLORS.get(d, OTHER_COLOR)
-            style = Qt.PenStyle.DashLine if interleaved else Qt.PenStyle.SolidLine
-            item = pg.PlotDataItem(
-                [r.ssao_ms for r in rows], [r.rmse(key) for r in rows],
-                pen=pg.mkPen(color, width=2, style=style), symbol="s" if interleaved else "o",
-                symbolSize=6, symbolBrush=color, symbolPen=None)
-            self._add(item)
-            for r in rows:
-                tag = pg.TextItem(str(r.rays), color=color, anchor=(-0.1, 1.0))
-                tag.setFont(self._tag_font)
-                tag.setPos(math.log10(r.ssao_ms), math.log10(r.rmse(key)))
-                self._add(tag)
-        if front:
-            rings = pg.PlotDataItem([x for x, _ in front], [y for _, y in front], pen=None,
-                                    symbol="o", symbolSize=13, symbolBrush=None,
-                                    symbolPen=pg.mkPen((0, 0, 0), width=1))
-            self._add(rings)
-        self.legend.setText(_legend_html(lines))
         size = curves.size
         frame = self.model.frame
         where = f"{curves.scene}, {size[0]}×{size[1]}" if size else curves.scene
@@ -381,29 +322,19 @@ class AccuracyDock(QDockWidget):
                      f"{frame.size[1]}): times and errors do not compare with the marker.</b>")
         self.source.setText(text)
 
-    def _add(self, item) -> None:
-        """Add to the plot; data items get log axes (their data stays linear)."""
-        if isinstance(item, pg.PlotDataItem):
-            item.setLogMode(True, True)
-        self.view.addItem(item, ignoreBounds=isinstance(item, pg.TextItem))
-        self.curve_items.append(item)
-
     def _draw_current(self) -> None:
         current, key = self.model.current, self.reference_key
         point = None
         if current is not None and current.ssao_ms is not None \
-                and _positive(current.rmse(key)):
+                and positive(current.rmse(key)):
             point = (current.ssao_ms, current.rmse(key))
         self.current_point = point
-        if point is None:
-            self.current_item.setData([], [])
-            self.current_label.setText("")
-        else:
-            self.current_item.setData([point[0]], [point[1]])
+        label = ""
+        if point is not None:
             s = current.settings
-            self.current_label.setText(
-                f"{s.ray_count} {s.distribution}{' interleaved' if s.interleave else ''}")
-            self.current_label.setPos(math.log10(point[0]), math.log10(point[1]))
+            label = f"{s.ray_count} {s.distribution}{' interleaved' if s.interleave else ''}"
+        for plot in self.plots:
+            plot.mark(point, label)
         self.numbers.setText(self._numbers_html())
 
     def _numbers_html(self) -> str:
@@ -424,57 +355,13 @@ class AccuracyDock(QDockWidget):
                 f"<th>&nbsp;bias</th><th>&nbsp;p99 |err|</th></tr>{rows}</table>")
 
 
-class LogAxis(pg.AxisItem):
-    """A log axis labelled with plain numbers (0.005, 0.01, 0.02, 20, 50): at 1, 2 and 5
-    times a power of ten where the range shows two of those, else at every tick
-    (pyqtgraph's own labels every minor tick as 7·10¹)."""
+class PlotWindow(QDialog):
+    """The accuracy plot, larger, in a window of its own (the dock draws into it)."""
 
-    def logTickValues(self, minVal, maxVal, size, stdTicks):  # noqa: N802
-        ticks = super().logTickValues(minVal, maxVal, size, stdTicks)
-        if sum(len(values) for _, values in ticks) >= 2:
-            return ticks
-        # a range within one decade between two whole mantissas: finer steps
-        for mantissas in ((1, 1.2, 1.5, 2, 2.5, 3, 4, 5, 6, 7, 8, 9), np.arange(1, 10, 0.1),
-                          np.arange(1, 10, 0.01)):
-            fine = [math.log10(m) + e for e in range(math.floor(minVal), math.ceil(maxVal))
-                    for m in mantissas]
-            fine = [v for v in fine if minVal < v < maxVal]
-            if len(fine) >= 2:
-                return [(None, fine)]
-        return ticks
-
-    def logTickStrings(self, values, scale, spacing):  # noqa: N802 (pyqtgraph's name)
-        numbers = [10.0 ** (v * scale) for v in values]
-
-        def at(mantissas) -> list[str]:
-            out = []
-            for x in numbers:
-                m = x / 10.0 ** math.floor(math.log10(x) + 1e-9)
-                out.append(f"{x:.3g}" if any(abs(m - k) < 1e-6 * k for k in mantissas)
-                           else "")
-            return out
-
-        for mantissas in ((1, 2, 5), range(1, 10)):
-            labels = at(mantissas)
-            if sum(1 for t in labels if t) >= 2:
-                return labels
-        return [f"{x:.3g}" for x in numbers]
-
-
-def _legend_html(lines) -> str:
-    """The legend: a colour per distribution, the line's style for interleaving."""
-    def swatch(color, text):
-        return f"<span style='color: rgb{tuple(color)}'>■</span>&nbsp;{text}"
-
-    names = list(dict.fromkeys(d for d, _ in lines))
-    parts = [swatch(COLORS.get(d, OTHER_COLOR), d) for d in names]
-    if any(interleaved for _, interleaved in lines):
-        parts.append("dashed: interleaved")
-    parts += [swatch(FRONT_COLOR, "Pareto front (ringed)"),
-              f"<span style='color: rgb{CURRENT_COLOR}'>★</span>&nbsp;current setting"]
-    return " &nbsp; ".join(parts)
-
-
-def _positive(value) -> bool:
-    return value is not None and np.isfinite(value) and value > 0
-
+    def __init__(self, dock: AccuracyDock):
+        super().__init__(dock)
+        self.setWindowTitle("Accuracy vs cost")
+        self.plot = AccuracyPlot()
+        layout = QVBoxLayout(self)
+        layout.addWidget(self.plot)
+        self.resize(960, 640)
