@@ -75,6 +75,7 @@ class FrameReport:
     reused: list[str] = field(default_factory=list)
     skipped: dict[str, str] = field(default_factory=dict)
     ambient_passes: tuple[str, ...] = ()
+    notes: dict[str, str] = field(default_factory=dict)  # how a pass that ran was drawn
 
     @property
     def total_ms(self) -> float:
@@ -95,6 +96,8 @@ class FrameReport:
         parts = [f"{t.name} {t.ms:.2f} ms" for t in self.ran]
         parts += [f"{name} (reused)" for name in self.reused]
         text = "ran: " + (", ".join(parts) or "nothing")
+        if self.notes:
+            text += "; " + ", ".join(f"{k}: {v}" for k, v in self.notes.items())
         if self.skipped:
             text += "; not run: " + ", ".join(f"{k} ({v})" for k, v in self.skipped.items())
         return text

@@ -64,6 +64,7 @@ class Pipeline:
         self.passes: dict[str, Pass] = {}
         self.textures: dict[str, moderngl.Texture] = {}
         self._instruments: dict[type[Pass], Pass] = {}  # passes outside the graph (bench)
+        self._scratch_targets: dict[tuple, tuple] = {}  # (texture, framebuffer) by format
         self._presenter: Presenter | None = None  # made on the first present()
         ao_types = tuple(t.pass_type for t in TECHNIQUES.values())
         try:
@@ -249,6 +250,7 @@ class Pipeline:
         start = time.perf_counter()
         p.run(frame, self.textures)
         self.ctx.finish()
+        self.programs.mark_drawn(p.shader, p.variant_defines)
         return (time.perf_counter() - start) * 1e3
 
     def render(self, outputs=("final",), force: bool = False) -> FrameReport:
@@ -271,6 +273,8 @@ class Pipeline:
                 report.reused.append(p.name)
                 continue
             report.ran.append(PassTime(p.name, self.run_pass(p, frame, active)))
+            if p.note:
+                report.notes[p.name] = p.note
             p.last_key = self._key(p, frame)
             ran.add(p.name)
             for q in self.passes.values():  # another writer of the same texture: now stale
@@ -288,6 +292,32 @@ class Pipeline:
         if ambient_buffer(self.settings) == "blurred_visibility":
             names += (self.passes[BlurPass.name].name,)
         return names
+
+    def build_ahead(self) -> bool:
+        """Build one program variant that the next frames may need, and draw it once (into
+        a texel of its own), so that it draws at full speed when a frame needs it: for the
+        idle moments of a window. False when there is none left to build."""
+        frame = self.frame_state()
+        for p in self._graph():
+            if p.inactive_reason(frame) is not None or not hasattr(p, "draw_once") \
+                    or not all(name in self.textures for name in p.inputs):
+                continue
+            for defines in p.variants_ahead(frame):
+                if self.programs.drawn(p.shader, defines):
+                    p.variant(defines)  # kept among the most recent
+                    continue
+                spec = next(iter(p.outputs.values()))
+                p.draw_once(frame, defines, self.textures, self._scratch(spec))
+                return True
+        return False
+
+    def _scratch(self, spec: BufferSpec) -> moderngl.Framebuffer:
+        """A one-texel target of ``spec``'s format (for ``build_ahead``)."""
+        key = (spec.components, spec.dtype)
+        if key not in self._scratch_targets:
+            texture = self.ctx.texture((1, 1), spec.components, dtype=spec.dtype)
+            self._scratch_targets[key] = (texture, self.ctx.framebuffer([texture]))
+        return self._scratch_targets[key][1]
 
     def instrument(self, pass_type: type[Pass]) -> Pass:
         """A pass outside the frame graph (the bench's fetch floor), made on first use from
@@ -409,6 +439,10 @@ class Pipeline:
         if self._presenter is not None:
             self._presenter.release()
             self._presenter = None
+        for texture, framebuffer in self._scratch_targets.values():
+            framebuffer.release()
+            texture.release()
+        self._scratch_targets.clear()
         self.programs.release()
         self.geometry.release()
 

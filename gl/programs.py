@@ -170,7 +170,11 @@ class UniformDeclaration:
             uniform = program[name]
             if isinstance(value, np.ndarray):
                 if value.ndim == 2 and value.shape[1] == uniform.dimension:
-                    value = value[: uniform.array_length]
+                    # as many elements as the program has: a loop with a defined bound may
+                    # have shortened the array; one sized for every count is padded
+                    rows = uniform.array_length
+                    value = np.concatenate([value[:rows], np.zeros(
+                        (max(0, rows - len(value)), value.shape[1]), value.dtype)])
                 uniform.write(np.ascontiguousarray(value).tobytes())
             else:
                 uniform.value = value
@@ -198,6 +202,9 @@ class ProgramCache:
         self._programs: dict[str, OrderedDict[tuple, moderngl.Program]] = {}
         self._declarations: dict[tuple, UniformDeclaration | None] = {}
         self._screen_arrays: dict[int, moderngl.VertexArray] = {}
+        # Variants that have drawn: llvmpipe compiles a program's machine code at its first
+        # draw, not when it is linked, so only these draw at full speed from the start.
+        self._drawn: set[tuple] = set()
         self.on_release: list[Callable[[moderngl.Program], None]] = []
 
     def get(self, shader: str, defines: Mapping[str, object] | None = None,
@@ -214,8 +221,26 @@ class ProgramCache:
         while len(variants) > self.capacity:
             old_key, old = variants.popitem(last=False)
             self._declarations.pop(old_key, None)
+            self._drawn.discard(old_key)
             self._release(old)
         return program
+
+    def cached(self, shader: str, defines: Mapping[str, object] | None = None) -> bool:
+        """Whether that variant is built (``get`` would not compile it)."""
+        return self._full_key(shader, defines) in self._programs.get(shader, {})
+
+    def drawn(self, shader: str, defines: Mapping[str, object] | None = None) -> bool:
+        """Whether that variant is built and has drawn (its first draw, which compiles its
+        machine code on llvmpipe, is behind it)."""
+        return self._full_key(shader, defines) in self._drawn
+
+    def mark_drawn(self, shader: str, defines: Mapping[str, object] | None = None) -> None:
+        key = self._full_key(shader, defines)
+        if key in self._programs.get(shader, {}):
+            self._drawn.add(key)
+
+    def _full_key(self, shader: str, defines: Mapping[str, object] | None) -> tuple:
+        return _key(shader, {**self.base_defines, **(defines or {})})
 
     def screen_vertex_array(self, program: moderngl.Program) -> moderngl.VertexArray:
         """The program's vertex array with no buffers (a screen pass draws 3 vertices)."""
@@ -251,7 +276,8 @@ class ProgramCache:
                     raise
                 failed[shader] = exc.log
                 continue
-            for old in variants.values():
+            for key, old in variants.items():
+                self._drawn.discard(key)
                 self._release(old)
             self._programs[shader] = built
         return failed
@@ -270,3 +296,4 @@ class ProgramCache:
                 self._release(program)
         self._programs.clear()
         self._declarations.clear()
+        self._drawn.clear()

@@ -54,6 +54,9 @@ log = logging.getLogger(__name__)
 ORBIT_DEGREES_PER_VIEW = 200.0
 ZOOM_PER_WHEEL_STEP = 0.88
 CLICK_SLOP_PIXELS = 3  # a press and release closer than this select a pixel, not a drag
+# After this long with no frame, the pipeline builds (and draws once, off screen) a program
+# the next frames may need: the neighbouring ray counts, so that e / E do not wait for one.
+IDLE_BUILD_MS = 250
 
 # Marker colours by sample kind (see probe.sample_kinds).
 MARKER_COLORS = {
@@ -182,6 +185,10 @@ class Viewport(QOpenGLWidget):
         self._dragged = False
         self._announce_pending = False
         self.overlay = MarkerOverlay(self, state, probe)
+        self._idle = QTimer(self)
+        self._idle.setSingleShot(True)
+        self._idle.setInterval(IDLE_BUILD_MS)
+        self._idle.timeout.connect(self._build_ahead)
         self.setFocusPolicy(Qt.FocusPolicy.StrongFocus)
         self.setMouseTracking(True)
         self.setMinimumSize(160, 120)
@@ -372,6 +379,23 @@ class Viewport(QOpenGLWidget):
         if not self._announce_pending:
             self._announce_pending = True
             QTimer.singleShot(0, self._announce)
+        self._idle.start()  # (again): build ahead once the frames stop
+
+    def _build_ahead(self) -> None:
+        """One program the next frames may need, built while nothing else happens; again
+        after a pause while there are more."""
+        if self.pipeline is None or self.ctx is None or self.failure:
+            return
+        self.makeCurrent()
+        try:
+            built = self.pipeline.build_ahead()
+        except (ShaderError, moderngl.Error, OSError) as exc:  # the frame that needs it says
+            log.warning("viewport: could not build ahead: %s", exc)
+            built = False
+        finally:
+            self.doneCurrent()
+        if built:
+            self._idle.start()
 
     def _render(self, outputs: Iterable[str]):
         """Bring the pipeline to the state and render (the context is current)."""

@@ -13,10 +13,19 @@
 uniform sampler2D position_buffer;  // eye-space xyz; background z = 0 (own pixel only)
 uniform sampler2D normal_buffer;    // eye-space unit normal
 uniform sampler2D view_z_buffer;    // eye-space z alone, 4 bytes a texel: the samples' reads
+#if defined DYNAMIC_RAYS
+// One program for every ray count, the count a uniform: drawn while the program of a new
+// count (RAY_COUNT, unrolled by llvmpipe) is compiled, so that e / E answer at once. The
+// loop does the same arithmetic in the same order: the same visibility.
+#define RAY_SLOTS MAX_RAYS
+uniform int ray_count;
+#else
 #if RAY_COUNT < 1 || RAY_COUNT > MAX_RAYS  // both defines come from gl/rays.py
 #error RAY_COUNT must be between 1 and MAX_RAYS
 #endif
-uniform vec3 rays[RAY_COUNT];       // local frame: +z is the normal
+#define RAY_SLOTS RAY_COUNT
+#endif
+uniform vec3 rays[RAY_SLOTS];       // local frame: +z is the normal
 uniform float radius;
 // A perspective projection's only entries for clip x, y: P00, P02, P11, P12; clip w = -z.
 // The products and sums are those of the full matrix product minus exact zeros, so the
@@ -100,7 +109,10 @@ void main() {
     vec2 half_size = 0.5 * screen_size;
     // RAY_COUNT is a define (one program per ray count): a loop of known length, which
     // llvmpipe unrolls, and no dynamic indexing into the ray array
-    for (int i = 0; i < RAY_COUNT; ++i) {
+    for (int i = 0; i < RAY_SLOTS; ++i) {
+#if defined DYNAMIC_RAYS
+        if (i >= ray_count) break;
+#endif
         vec3 r = rays[i];
         float w = cosine_weighted ? nw.x * r.x + nw.y * r.y + nw.z * r.z : 1.0;
         weight_sum += w;

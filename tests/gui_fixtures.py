@@ -91,6 +91,8 @@ def wait_for_frame(qtbot, window, timeout=30000):
     viewport.update()
     qtbot.waitUntil(painted, timeout=timeout)
     qtbot.wait(10)  # the frame's announcement is queued after the paint
+    # the ray hemisphere draws the rays of quick frames once they stop
+    qtbot.waitUntil(lambda: window.hemisphere.shows(viewport.frame), timeout=timeout)
     return viewport.frame
 
 

@@ -422,3 +422,25 @@ def test_the_accuracy_plots_tags_never_collide_and_it_can_be_enlarged(qtbot, mak
     qtbot.wait(100)
     enlarged = check(big)
     assert enlarged > in_dock and enlarged >= 30
+
+
+def test_a_ray_count_step_after_a_pause_needs_no_new_program(qtbot, make_window):
+    """While the window is idle the programs of the neighbouring ray counts are built and
+    drawn once; an e or E then draws with a ready program (no uniform-loop note, no
+    first-draw compile), and the status bar says when the uniform loop draws instead."""
+    from inspector.viewport import IDLE_BUILD_MS
+
+    window = make_window()
+    window.state.update_settings(enabled=True)
+    wait_for_frame(qtbot, window)
+    pipeline = window.viewport.pipeline
+    for key in (Qt.Key.Key_E, Qt.Key.Key_E):
+        qtbot.wait(IDLE_BUILD_MS * 6)  # idle: the neighbours are built
+        count = window.state.settings.ray_count
+        ahead = pipeline.ambient_pass.unrolled(pipeline.frame_state(), count + 1)
+        assert pipeline.programs.drawn("hemisphere.glsl", ahead)  # before the key
+        qtbot.keyClick(window.viewport, key, Qt.KeyboardModifier.ShiftModifier)
+        frame = wait_for_frame(qtbot, window)
+        assert window.state.settings.ray_count == count + 1
+        assert "hemisphere" in [t.name for t in frame.report.ran]
+        assert frame.report.notes == {}, frame.report.notes

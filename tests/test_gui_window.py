@@ -239,7 +239,17 @@ def test_benchmark_fps_times_the_three_cases_and_the_passes_each_runs(gui, tmp_p
     lines = result.stdout.strip().splitlines()
     assert "window 1200x800" in lines[0] and "640x480, 32 rays" in lines[0]
     cases = {}
+    steps = [line for line in lines if line.startswith("rays step")]
+    for line in steps:  # a ray-count step: from the key to its frame, and its SSAO time
+        match = re.fullmatch(r"rays steps? (?:after a pause|at once)\s+(\d+\.\d) ms from the key "
+                             r"to the frame, SSAO (\d+\.\d) ms \(medians of 2; (\d) of 3 drawn "
+                             r"by the uniform loop\)", line)
+        assert match, line
+        assert float(match.group(1)) >= float(match.group(2)) > 0
+    assert len(steps) == 2 and steps[0].endswith("0 of 3 drawn by the uniform loop)")
     for line in lines[1:]:
+        if line in steps:
+            continue
         match = re.fullmatch(r"(.+?)\s+(\d+\.\d+) fps  \(median frame (\d+\.\d) ms; in paintGL "
                              r"(\d+\.\d) ms = \d+\.\d fps; passes: (.+)\)", line)
         assert match, line

@@ -136,3 +136,36 @@ def test_every_pass_of_the_pipeline_builds_with_its_declared_uniforms(make_pipel
         for outputs in (("final",), ("final", "normal"), ("visibility",)):
             pipeline.render(outputs, force=True)
     assert np.isfinite(pipeline.read("visibility")).all()
+
+
+def test_a_new_ray_count_draws_with_the_uniform_loop_until_its_own_program_is_ready(
+        make_pipeline, default_scene):
+    """A ray count whose program has not drawn yet (llvmpipe compiles a program's machine
+    code at its first draw) is drawn by the one program with the count as a uniform: the
+    same visibility, bit for bit; built ahead while idle, the neighbouring counts are
+    drawn by their own programs."""
+    from gl.twin.hemisphere import hemisphere_visibility
+
+    pipeline = make_pipeline(default_scene, SSAOSettings(ray_count=20), size=(96, 72))
+    pipeline.render(("visibility",))
+    built = 0
+    while pipeline.build_ahead():
+        built += 1
+    assert built == 3  # the uniform-loop program and the counts 21 and 19
+    assert not pipeline.build_ahead()
+    for count, note in ((21, None), (19, None), (23, "uniform loop")):
+        pipeline.settings = SSAOSettings(ray_count=count)
+        report = pipeline.render(("visibility",))
+        assert (report.notes.get("hemisphere") or "").startswith(note or "")
+        assert ("hemisphere" in report.notes) is (note is not None)
+        looped = pipeline.read("visibility")
+        frame = pipeline.last_frame
+        cpu = hemisphere_visibility(pipeline.read("position"), pipeline.read("normal"),
+                                    frame.projection, frame.rays, 0.1)
+        assert np.mean(np.abs(looped - cpu) <= 1e-3) >= 0.999
+    # 23 rays again, now with the program of its own once it has been built ahead
+    while pipeline.build_ahead():
+        pass
+    report = pipeline.render(("visibility",), force=True)
+    assert "hemisphere" not in report.notes
+    np.testing.assert_array_equal(pipeline.read("visibility"), looped)

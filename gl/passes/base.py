@@ -69,6 +69,8 @@ class Pass:
         self.geometry = resources.geometry
         self.framebuffer: moderngl.Framebuffer | None = None
         self.last_key: tuple | None = None
+        self.note: str | None = None  # how the last prepared frame is drawn, if unusually
+        self.variant_defines: dict[str, object] = {}  # of the variant the last frame used
         self._attachments: list = []  # what bind_framebuffer made beside the textures
         samplers = [f"{name}_buffer" for name in self.inputs + self.optional_inputs]
         self.declaration = UniformDeclaration(self.name,
@@ -87,7 +89,12 @@ class Pass:
 
     def prepare(self, frame: FrameState) -> None:
         """Called before the inputs are bound: pick the variant this frame needs."""
-        self.program = self.variant(self.defines(frame))
+        self.variant_defines = self.defines(frame)
+        self.program = self.variant(self.variant_defines)
+
+    def variants_ahead(self, frame: FrameState) -> list[dict[str, object]]:
+        """Defines of the variants the next frames may need, to build while idle."""
+        return []
 
     def inactive_reason(self, frame: FrameState) -> str | None:
         """Why this pass does not run in this frame, or None when it may run."""
@@ -154,10 +161,27 @@ class Pass:
 class ScreenPass(Pass):
     """A pass that draws one triangle over the viewport."""
 
-    def draw(self) -> None:
-        self.framebuffer.use()
+    def draw(self, framebuffer: moderngl.Framebuffer | None = None) -> None:
+        (framebuffer or self.framebuffer).use()
         self.ctx.disable(moderngl.DEPTH_TEST | moderngl.BLEND)
         self.programs.screen_vertex_array(self.program).render(moderngl.TRIANGLES, vertices=3)
+
+    def draw_once(self, frame: FrameState, defines: dict[str, object],
+                  textures: dict[str, moderngl.Texture], target: moderngl.Framebuffer) -> None:
+        """Draw the variant ``defines`` once into ``target`` (one texel of this pass's
+        output format), with this frame's inputs and uniforms: what makes llvmpipe compile
+        its machine code, ahead of the frame that needs it. This pass's own framebuffer and
+        program are left as they were."""
+        previous = self.program
+        self.program = self.variant(defines)
+        try:
+            self.bind_inputs(textures, set(textures))
+            self.set_uniforms(self.uniforms(frame))
+            self.draw(target)  # its own one-texel viewport (moderngl keeps one per framebuffer)
+            self.ctx.finish()
+            self.programs.mark_drawn(self.shader, defines)
+        finally:
+            self.program = previous
 
     def run(self, frame: FrameState, textures: dict[str, moderngl.Texture]) -> None:
         self.set_uniforms(self.uniforms(frame))

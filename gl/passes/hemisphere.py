@@ -10,7 +10,7 @@ import numpy as np
 
 from ..camera import perspective_terms
 from ..frame import FrameState
-from ..rays import DEFAULT_RAY_COUNT, interleave_rotations
+from ..rays import DEFAULT_RAY_COUNT, MAX_RAYS, interleave_rotations
 from .base import BufferSpec, ScreenPass
 
 
@@ -28,7 +28,11 @@ class _RayVariants(ScreenPass):
 
 class HemispherePass(_RayVariants):
     """Rays on the normal-oriented hemisphere, projected; blocked where the stored surface
-    is in front of the sample. Writes the visibility the final image is multiplied by."""
+    is in front of the sample. Writes the visibility the final image is multiplied by.
+
+    Each ray count has a program of its own (unrolled); while the one a frame needs is not
+    built yet, a program with the count as a uniform draws the frame instead (the same
+    visibility), and ``variants_ahead`` names what to build when the window is idle."""
 
     name = "hemisphere"
     shader = "hemisphere.glsl"
@@ -37,22 +41,45 @@ class HemispherePass(_RayVariants):
     effect = "ssao"
     toggles = (("enabled", "SSAO is off"),)
     uniforms_set = ("rays", "rotations", "radius", "projection_xy", "screen_size",
-                    "cosine_weighted")
+                    "cosine_weighted", "ray_count")
 
     def state_key(self, frame: FrameState) -> tuple:
         s = frame.settings
         return (frame.size, s.radius, s.ray_count, s.distribution, s.seed, s.cosine,
                 s.interpolate, s.interleave)
 
-    def defines(self, frame: FrameState) -> dict[str, object]:
+    def unrolled(self, frame: FrameState, count: int | None = None) -> dict[str, object]:
         defines = super().defines(frame)
+        if count is not None:
+            defines["RAY_COUNT"] = count
         if frame.settings.interleave:
             defines["INTERLEAVE"] = 1
         return defines
 
+    def dynamic(self, frame: FrameState) -> dict[str, object]:
+        defines = {k: v for k, v in self.unrolled(frame).items() if k != "RAY_COUNT"}
+        return {**defines, "DYNAMIC_RAYS": 1}
+
+    def defines(self, frame: FrameState) -> dict[str, object]:
+        unrolled = self.unrolled(frame)
+        if self.programs.drawn(self.shader, unrolled) \
+                or not self.programs.drawn(self.shader, self.dynamic(frame)):
+            self.note = None
+            return unrolled
+        self.note = f"uniform loop while the {len(frame.rays)}-ray program is built"
+        return self.dynamic(frame)
+
+    def variants_ahead(self, frame: FrameState) -> list[dict[str, object]]:
+        """What the next frames may need, most wanted first: this count's own program, the
+        uniform-loop one, and the neighbouring counts' (what e and E step to)."""
+        n = len(frame.rays)
+        return [self.unrolled(frame), self.dynamic(frame),
+                *(self.unrolled(frame, m) for m in (n + 1, n - 1) if 1 <= m <= MAX_RAYS)]
+
     def uniforms(self, frame: FrameState) -> dict[str, object]:
         s = frame.settings
         return {
+            "ray_count": len(frame.rays),
             "rays": np.ascontiguousarray(frame.rays, dtype=np.float32),
             "rotations": interleave_rotations(),
             "radius": s.radius,

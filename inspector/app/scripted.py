@@ -12,9 +12,11 @@ from pathlib import Path
 from PySide6.QtCore import QEventLoop
 
 from gl.context import GLUnavailableError
+from gl.rays import MAX_RAYS
 
 from ..docks.accuracy import parse_ray_list
 from ..results.files import write_atomic
+from ..viewport import IDLE_BUILD_MS
 from .window import MainWindow, process_events_until
 
 BURST = 5  # consecutive timed frames of one case in --benchmark-fps
@@ -144,5 +146,33 @@ def benchmark(window: MainWindow, frames: int, size: tuple[int, int], rays: int)
         print(f"{label:24s} {1000.0 / wall:6.2f} fps  (median frame {wall:.1f} ms; "
               f"in paintGL {paint:.1f} ms = {1000.0 / paint:.1f} fps; "
               f"passes: {', '.join(passes[label])})")
+    _time_ray_steps(window, min(frames, 10))
     state.reset_camera()
     return 0
+
+
+def _time_ray_steps(window: MainWindow, steps: int) -> None:
+    """What an e or E costs until its picture is on screen: after a pause (the idle window
+    has built the neighbouring counts' programs), and pressed again at once (a count with
+    no program yet: the uniform loop draws it)."""
+    state = window.state
+    state.update_settings(enabled=True)
+    direction = [1]
+
+    def step() -> None:
+        if not 1 < state.settings.ray_count + direction[0] < MAX_RAYS:
+            direction[0] = -direction[0]
+        state.step_ray_count(direction[0])
+
+    for label, pause in (("rays step after a pause", 4 * IDLE_BUILD_MS), ("rays steps at once", 0)):
+        walls, ssao, notes = [], [], 0
+        for _ in range(steps + 1):
+            process_events_until(lambda: False, pause)
+            _, wall, _ = _time_frame(window, step)
+            report = window.viewport.frame.report
+            walls.append(wall)
+            ssao.append(report.ambient_ms or 0.0)
+            notes += bool(report.notes)
+        print(f"{label:24s} {statistics.median(walls[1:]):6.1f} ms from the key to the frame, "
+              f"SSAO {statistics.median(ssao[1:]):.1f} ms (medians of {steps}; {notes} of "
+              f"{steps + 1} drawn by the uniform loop)")

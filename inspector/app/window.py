@@ -290,6 +290,8 @@ class MainWindow(QMainWindow):
             return
         report = frames[-1][1].report
         text = "ran " + ", ".join(f"{t.name} {t.ms:.1f}" for t in report.ran) + " ms"
+        if report.notes:  # how a pass was drawn, when unusually (a ray count's first frame)
+            text += " (" + "; ".join(report.notes.values()) + ")"
         if report.reused:
             text += " · reused " + ", ".join(report.reused)
         self.passes_label.setText(text)

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 import pyqtgraph.opengl as pgl
+from PySide6.QtCore import QTimer
 from PySide6.QtWidgets import QCheckBox, QDockWidget, QLabel, QVBoxLayout, QWidget
 
 from gl.uniformity import RANDOM_DISTRIBUTIONS, uniformity
@@ -22,6 +23,7 @@ from ..results.probe import Probe
 from .text import fixed_lines, set_text
 
 POINT_SIZE = 9
+REDRAW_DELAY_MS = 60
 LOCAL_COLOR = (0.35, 0.7, 1.0, 1.0)
 KIND_COLORS = {
     "unblocked": (0.16, 0.78, 0.27, 1.0),
@@ -102,12 +104,32 @@ class HemisphereDock(QDockWidget):
         self.probe: Probe | None = None
         self.mode = "local"
         self._set_camera("local")
+        # the rays of frames that come quickly (e / E held, a sweep) are drawn once they
+        # stop: redrawing this GL view costs about as much as the frame's SSAO pass
+        self._pending: Frame | None = None
+        self._timer = QTimer(self)
+        self._timer.setSingleShot(True)
+        self._timer.setInterval(REDRAW_DELAY_MS)
+        self._timer.timeout.connect(self._show_pending)
         self.subscriptions = Subscriptions()
         self.subscriptions.connect(feed.frame_changed, self._on_frame)
         self.subscriptions.connect(probe.probed, self.set_probe)
 
     def _on_frame(self, frame: Frame) -> None:
-        self.set_rays(frame.rays, frame.settings.distribution)
+        if frame.settings.distribution == self.distribution and \
+                np.array_equal(frame.rays, self.rays):
+            return  # the same rays: nothing to draw again
+        self._pending = frame
+        self._timer.start()
+
+    def shows(self, frame: Frame) -> bool:
+        """Whether the rays drawn are ``frame``'s (they follow quick frames late)."""
+        return self._pending is None and np.array_equal(frame.rays, self.rays)
+
+    def _show_pending(self) -> None:
+        frame, self._pending = self._pending, None
+        if frame is not None:
+            self.set_rays(frame.rays, frame.settings.distribution)
 
     def set_rays(self, rays: np.ndarray, distribution: str) -> None:
         rays = np.asarray(rays, dtype=np.float32)
