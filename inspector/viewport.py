@@ -548,8 +548,9 @@ class Viewport(QOpenGLWidget):
 
     def mouseMoveEvent(self, event) -> None:  # noqa: N802 (Qt's name)
         pos = event.position()
-        self.hovered.emit(self.pixel_at(pos))
         if self._press is None or self._last is None:
+            # the value under the cursor reads the buffer back: not for every step of a drag
+            self.hovered.emit(self.pixel_at(pos))
             return
         start, button, modifiers = self._press
         if (pos - start).manhattanLength() >= CLICK_SLOP_PIXELS:

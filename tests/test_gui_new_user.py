@@ -444,3 +444,24 @@ def test_a_ray_count_step_after_a_pause_needs_no_new_program(qtbot, make_window)
         assert window.state.settings.ray_count == count + 1
         assert "hemisphere" in [t.name for t in frame.report.ran]
         assert frame.report.notes == {}, frame.report.notes
+
+
+def test_keys_and_drags_faster_than_frames_drop_frames_not_input(qtbot, make_window):
+    """Input that comes faster than frames (a loaded machine, a held key) is all taken:
+    the state follows every key and every drag step at once, and frames are skipped."""
+    window = make_window(render_size=None)
+    state, viewport = window.state, window.viewport
+    state.update_settings(enabled=True)
+    wait_for_frame(qtbot, window)
+    paints, radius = viewport.paint_count, state.settings.radius
+    for _ in range(20):  # typed faster than the SSAO frames they ask for
+        qtbot.keyClick(viewport, Qt.Key.Key_R, Qt.KeyboardModifier.ShiftModifier)
+    assert state.settings.radius == pytest.approx(radius + 20 * 0.01)
+    wait_for_frame(qtbot, window)
+    assert viewport.paint_count - paints < 20
+    paints, yaw = viewport.paint_count, state.camera
+    start = QPoint(viewport.width() // 2, viewport.height() // 2)
+    drag(qtbot, viewport, start, QPoint(120, 0), steps=40)
+    assert state.camera != yaw
+    wait_for_frame(qtbot, window)
+    assert viewport.paint_count - paints < 40
