@@ -315,7 +315,7 @@ class MainWindow(QMainWindow):
                 f"{'linear' if s.interpolate else 'nearest'} z · "
                 f"{'interleaved · ' if s.interleave else ''}showing {self.state.buffer}")
         if self.state.buffer == "depth" and self.depth_range:
-            text += f" ({self.depth_range})"
+            text += f" (distance as {self.depth_range})"
         if size is not None:
             text += f" · {size[0]}×{size[1]}"
         self.params_label.setText(text)

@@ -14,7 +14,8 @@ import math
 import numpy as np
 import pyqtgraph as pg
 from PySide6.QtCore import Qt, QTimer
-from PySide6.QtWidgets import QDockWidget, QLabel, QVBoxLayout, QWidget
+from PySide6.QtGui import QTextOption
+from PySide6.QtWidgets import QDockWidget, QLabel, QSizePolicy, QVBoxLayout, QWidget
 
 from ..models.accuracy import AccuracyModel
 from ..models.feed import FrameFeed
@@ -34,6 +35,9 @@ from .text import fixed_lines
 
 COLUMNS = 5
 VIEWS = (*BUFFERS, *ERROR_BUFFERS)
+# the error maps' titles on lines short enough for a column
+TITLES = {"error_converged": "SSAO − converged", "error_raytraced": "SSAO − ray-traced"}
+TITLE_SIZE = "8pt"  # two lines of it at most, so that the views keep their height
 REFRESH_DELAY_MS = 60  # frames arriving faster than this (a drag) are pictured once
 
 
@@ -55,6 +59,28 @@ def describe_value(name: str, frame: Frame, col: int, row: int) -> str:
     if np.ndim(value) == 0:
         return f"{float(value):.6f}"
     return _vector(value)
+
+
+class Title(pg.LabelItem):
+    """A view's title that never sets its column's width and wraps to it: pyqtgraph makes
+    a label as wide as its text, and a wide title would widen its column and shrink every
+    linked view. Its row takes no more height than its lines."""
+
+    def __init__(self, text: str, **options):
+        super().__init__(text, **options)
+        self.setSizePolicy(QSizePolicy.Policy.Preferred, QSizePolicy.Policy.Fixed)
+        self.item.document().setDefaultTextOption(QTextOption(Qt.AlignmentFlag.AlignHCenter))
+
+    def resizeEvent(self, event):
+        self.item.setTextWidth(max(self.rect().width(), 1.0))
+        super().resizeEvent(event)
+
+    def updateMin(self):
+        super().updateMin()
+        height = self.itemRect().height()
+        self.setMinimumWidth(0)
+        for hint in (Qt.SizeHint.MinimumSize, Qt.SizeHint.PreferredSize):
+            self._sizeHint[hint] = (0, height)
 
 
 class GBufferDock(QDockWidget):
@@ -80,8 +106,9 @@ class GBufferDock(QDockWidget):
         first = None
         for i, name in enumerate(VIEWS):
             row, col = divmod(i, COLUMNS)
-            self.titles[name] = self.graphics.addLabel(name, row=2 * row, col=col,
-                                                       color=(200, 200, 205))
+            self.titles[name] = Title(TITLES.get(name, name), color=(200, 200, 205),
+                                      size=TITLE_SIZE)
+            self.graphics.addItem(self.titles[name], row=2 * row, col=col)
             view = self.graphics.addViewBox(row=2 * row + 1, col=col, enableMenu=False,
                                             invertY=True, lockAspect=True)
             image = pg.ImageItem(axisOrder="row-major")
@@ -95,6 +122,8 @@ class GBufferDock(QDockWidget):
                 view.setXLink(first)
                 view.setYLink(first)
             self.views[name], self.images[name], self.markers[name] = view, image, marker
+        for col in range(COLUMNS):
+            self.graphics.ci.layout.setColumnStretchFactor(col, 1)
         self.value_label = fixed_lines(
             QLabel("Hover over a buffer for its values; click to inspect a pixel."), 2)
         self.value_label.setTextInteractionFlags(Qt.TextInteractionFlag.TextSelectableByMouse)
@@ -163,13 +192,12 @@ class GBufferDock(QDockWidget):
         for name in ERROR_BUFFERS:
             if maps is None:
                 self.images[name].clear()
-                # the note on a line of its own: a wide title widens its column, and
-                # every linked view then shows the buffers smaller
-                self.titles[name].setText(f"{name}<br>({self._error_note})")
+                # the note on a line of its own, so that each line fits a column
+                self.titles[name].setText(f"{TITLES[name]}<br>({self._error_note})")
             else:
                 rgb = error_rgb8(maps[name], self.error_mask, self.error_limit)
                 self.images[name].setImage(rgb, autoLevels=False, levels=(0, 255))
-                self.titles[name].setText(f"{name}<br>(±{self.error_limit:g})")
+                self.titles[name].setText(f"{TITLES[name]}<br>(±{self.error_limit:g})")
         self.pictured_errors = maps
 
     def refresh(self) -> None:
@@ -190,9 +218,9 @@ class GBufferDock(QDockWidget):
         for name in BUFFERS:
             rgb = to_rgb8(name, data[name], foreground, near, far)
             self.images[name].setImage(rgb, autoLevels=False, levels=(0, 255))
-        # what the depth colours span, on a line of its own (a wide title widens the column)
-        self.titles["depth"].setText(
-            f"depth<br>({depth_range_text(data['depth'], foreground, near, far)})")
+        # what the depth colours span, on a line of its own (each line fits a column)
+        span = depth_range_text(data["depth"], foreground, near, far)
+        self.titles["depth"].setText(f"depth<br>{span}")
         first = self.views[BUFFERS[0]]
         if self.pictured_version is None or (self.frame and self.frame.size != frame.size):
             first.setRange(xRange=(0, frame.size[0]), yRange=(0, frame.size[1]), padding=0.02)

@@ -95,11 +95,11 @@ def value_range(name: str, data: np.ndarray, foreground: np.ndarray):
 
 def depth_range_text(depth: np.ndarray, foreground: np.ndarray, near: float,
                      far: float) -> str:
-    """What the depth picture spans, in eye distance: "distance 2.11 to 11.5 (1/d)"."""
+    """What the depth picture spans, in eye distance, short: "1/d, 2.11–11.5"."""
     if not foreground.any():
         return "no surface"
     distance = linear_depth(depth[foreground], near, far)
-    return f"distance {np.nanmin(distance):.3g} to {np.nanmax(distance):.3g} (1/d)"
+    return f"1/d, {np.nanmin(distance):.3g}–{np.nanmax(distance):.3g}"
 
 
 # --- error maps: an estimate minus a reference, through a diverging colour map ----------
