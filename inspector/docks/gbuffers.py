@@ -71,11 +71,11 @@ class Title(pg.LabelItem):
         self.setSizePolicy(QSizePolicy.Policy.Preferred, QSizePolicy.Policy.Fixed)
         self.item.document().setDefaultTextOption(QTextOption(Qt.AlignmentFlag.AlignHCenter))
 
-    def resizeEvent(self, event):
+    def resizeEvent(self, event) -> None:  # noqa: N802 (Qt's name)
         self.item.setTextWidth(max(self.rect().width(), 1.0))
         super().resizeEvent(event)
 
-    def updateMin(self):
+    def updateMin(self) -> None:  # noqa: N802 (pyqtgraph's name)
         super().updateMin()
         height = self.itemRect().height()
         self.setMinimumWidth(0)
