@@ -120,6 +120,8 @@ def test_status_text_asks_for_room_only_when_it_needs_more(qtbot, gui):
     assert text.sizeHint().width() > room
     assert text.text() == "a much longer line of status text than the first one"
     assert text.minimumSizeHint().width() <= 48  # a narrow window may squeeze it
+    text.setText("")  # nothing to say (the cursor left the view): the room goes
+    assert text.sizeHint().width() == 0
 
 
 @pytest.mark.parametrize(("screen", "expected"), [

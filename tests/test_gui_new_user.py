@@ -172,6 +172,11 @@ def test_the_status_bar_says_what_ran_in_full(qtbot, make_window, size):
     window.state.set_buffer("depth")
     wait_for_frame(qtbot, window)
     assert ": depth " in window.hover_label.text()  # not the old buffer's name
+    # the cursor leaves: the readout gives its room back to the parameters beside it
+    assert window.hover_label.width() > 100
+    window.viewport.hovered.emit(None)
+    qtbot.waitUntil(lambda: window.hover_label.width() == 0)
+    assert not window.params_label.elided, window.params_label.text()
 
 
 def test_saving_asks_where_and_remembers_the_folder(qtbot, make_window, tmp_path, monkeypatch,

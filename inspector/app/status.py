@@ -13,8 +13,10 @@ class StatusText(QWidget):
     layout with every text, and the status bar answers a layout request by repainting all
     of itself after the frame, one more window composite per frame (on llvmpipe as costly
     as the g-buffer pass). Its size hint grows only when a text needs more room than it has
-    had; a text wider than the widget is elided, unless it is to be kept ``whole``: then
-    the widget never gets less room than the widest text it has shown."""
+    had, and an empty text gives the room back (the cursor left the view: its neighbours
+    are no longer cut for it); a text wider than the widget is elided, unless it is to be
+    kept ``whole``: then the widget never gets less room than the widest text it has
+    shown."""
 
     SLACK = 32  # pixels to spare when it grows
     PADDING = 3
@@ -34,7 +36,10 @@ class StatusText(QWidget):
             return
         self._text = text
         need = self.fontMetrics().horizontalAdvance(text) + 2 * self.PADDING
-        if need > self._room:
+        if not text and not self.whole and self._room:
+            self._room = 0
+            self.updateGeometry()
+        elif need > self._room:
             self._room = need + self.SLACK
             self.updateGeometry()
         self.update()
