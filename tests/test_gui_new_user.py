@@ -297,9 +297,12 @@ def test_the_depth_view_spreads_the_objects_over_the_colour_map(qtbot, make_wind
     qtbot.waitUntil(lambda: "showing depth (distance as 1/d, " in window.params_label.text())
 
 
-def test_an_error_map_is_shown_large_on_a_double_click(qtbot, make_window):
-    """A double click on an error map shows it in the viewport, as the dock pictures it;
-    with no references the viewport says why instead."""
+def test_an_error_map_is_shown_large_on_a_double_click(qtbot, make_window, tmp_path):
+    """A double click on an error map shows it in the viewport, as the dock pictures it,
+    and saves as it shows; with no references the viewport says why instead, and saving
+    it says so."""
+    from PIL import Image
+
     from inspector.results.pictures import error_rgb8
 
     from .gui_fixtures import grab_rgb
@@ -312,6 +315,8 @@ def test_an_error_map_is_shown_large_on_a_double_click(qtbot, make_window):
     window.state.set_buffer("error_converged")  # before any reference
     wait_for_frame(qtbot, window)
     assert "no references" in window.viewport.overlay.note
+    assert window.save_image("error_converged", tmp_path / "none.png") is None
+    assert "no references" in window.last_error and not (tmp_path / "none.png").exists()
     window.state.set_buffer("final")
     frame = wait_for_frame(qtbot, window)
     model = window.accuracy_model
@@ -332,6 +337,11 @@ def test_an_error_map_is_shown_large_on_a_double_click(qtbot, make_window):
     shown = grab_rgb(window.viewport)
     assert shown.shape == expected.shape  # one texel a pixel
     np.testing.assert_array_equal(shown, expected)
+    # saving the view writes what it shows (it raised KeyError: the pipeline has no such
+    # buffer)
+    saved = window.save_image(window.state.buffer, tmp_path / "error.png")
+    with Image.open(saved) as image:
+        np.testing.assert_array_equal(np.asarray(image.convert("RGB")), expected)
 
 
 def test_text_changing_in_the_docks_never_makes_the_references_stale(qtbot, make_window):
@@ -472,3 +482,18 @@ def test_keys_and_drags_faster_than_frames_drop_frames_not_input(qtbot, make_win
     assert state.camera != yaw
     wait_for_frame(qtbot, window)
     assert viewport.paint_count - paints < 40
+
+
+def test_an_error_escaping_a_slot_is_said_in_the_window(qtbot, make_window, capsys):
+    """The window's excepthook: a bug in a slot gets a message in the window (and the
+    traceback on stderr for a report), and the window goes on rendering."""
+    window = make_window()
+    try:
+        raise KeyError("unknown buffer(s): error_raytraced")
+    except KeyError as exc:
+        window.report_unexpected(type(exc), exc, exc.__traceback__)
+    assert window.last_error.startswith("unexpected error, KeyError: ")
+    assert "error_raytraced" in window.last_error
+    assert "Traceback" in capsys.readouterr().err
+    window.state.step_radius(+1)
+    wait_for_frame(qtbot, window)

@@ -133,4 +133,9 @@ def run(args: argparse.Namespace) -> int:
             return scripted.screenshot(window, args.screenshot, READY_TIMEOUT_MS)
         finally:
             window.close()
-    return app.exec()
+    # an error in a slot is a bug: the window says so (the details go to stderr)
+    sys.excepthook = window.report_unexpected
+    try:
+        return app.exec()
+    finally:
+        sys.excepthook = sys.__excepthook__

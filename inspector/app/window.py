@@ -14,6 +14,7 @@ import contextlib
 import logging
 import os
 import statistics
+import traceback
 from collections.abc import Callable
 from dataclasses import fields
 from pathlib import Path
@@ -384,6 +385,14 @@ class MainWindow(QMainWindow):
             event.acceptProposedAction()
             self.load_scene(paths[0])
 
+    def report_unexpected(self, kind, error, trace) -> None:
+        """``sys.excepthook`` while the window runs: an exception that escaped a slot is a
+        bug; the window says what it was, the traceback goes to stderr for a report, and
+        the window goes on."""
+        traceback.print_exception(kind, error, trace)
+        self.show_error(f"unexpected error, {kind.__name__}: {error} (a bug: the details "
+                        "are on stderr)")
+
     def show_error(self, message: str) -> None:
         """A one-line message in the status bar and a (non-blocking) message box."""
         self.last_error = message
@@ -435,6 +444,12 @@ class MainWindow(QMainWindow):
         frame = self.feed.frame
         if frame is None:
             raise RuntimeError("nothing has been rendered yet")
+        if name in ERROR_BUFFERS:  # the error map as the viewport shows it
+            picture = self.accuracy_model.error_picture(name)
+            if picture is None:
+                note = self.accuracy_model.error_map_note()
+                raise RuntimeError(f"there is no {name} map ({note})")
+            return picture
         data = self.viewport.read_now([name, "position"])
         foreground = data["position"][..., 2] != 0
         return to_rgb8(name, data[name], foreground, frame.camera.near, frame.camera.far)
