@@ -2,8 +2,8 @@
 // Forward pass: the final image drawn straight from the objects, with the final pass's
 // lighting (lighting.glsl), when nothing else needs the g-buffers (SSAO and silhouettes
 // off, no g-buffer asked for): one colour target instead of five, and no screen pass.
-// The diffuse colour arrives rounded as the g-buffer's 8-bit target would store it, and
-// the material's parameters as the final pass looks them up by id, so that both paths
+// The diffuse colour is rounded as the g-buffer's 8-bit target stores it, and the
+// material's parameters arrive as the final pass looks them up by id, so that both paths
 // give the same picture (tested: within one 8-bit step).
 
 #if defined VERTEX_SHADER
@@ -14,8 +14,8 @@
 
 #include "unit_normal.glsl"
 #include "lighting.glsl"
+#include "surface.glsl"
 
-uniform vec3 diffuse;
 uniform vec3 params;  // the material's: x 0 Lambert, 1 Blinn-Phong; y specular; z shininess
 
 in vec3 v_position;
@@ -24,7 +24,8 @@ in vec3 v_normal;
 out vec4 color;
 
 void main() {
-    color = vec4(clamp(shade(v_position, unit_normal(v_normal), diffuse, params), 0.0, 1.0),
+    vec3 albedo = surface_diffuse();  // as the g-buffer's 8-bit target stores it
+    color = vec4(clamp(shade(v_position, unit_normal(v_normal), albedo, params), 0.0, 1.0),
                  1.0);
 }
 

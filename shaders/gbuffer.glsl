@@ -1,9 +1,9 @@
 #version 330 core
 // G-buffer (material properties) pass: one multiple-render-target write per fragment.
-// The material's id and diffuse colour are uniforms (constant over an object: no
-// per-vertex copies to fetch and interpolate). Face culling is set per object by the
-// pass: a single-sided plane seen from below keeps its +y normal, and SSAO then finds it
-// fully occluded.
+// The material's id is a uniform (constant over an object); the diffuse colour is the
+// material's times the vertex colour times its texture (surface.glsl). Face culling is set
+// per object by the pass: a single-sided plane seen from below keeps its +y normal, and
+// SSAO then finds it fully occluded.
 
 #if defined VERTEX_SHADER
 
@@ -12,8 +12,8 @@
 #elif defined FRAGMENT_SHADER
 
 #include "unit_normal.glsl"
+#include "surface.glsl"
 
-uniform vec3 diffuse;
 uniform int material;
 
 in vec3 v_position;
@@ -26,7 +26,7 @@ layout(location = 3) out int out_material;
 layout(location = 4) out float out_view_z;  // eye-space z alone: what SSAO samples read
 
 void main() {
-    out_diffuse = vec4(diffuse, 1.0);
+    out_diffuse = vec4(surface_diffuse(), 1.0);  // stored in 8 bits
     out_position = vec4(v_position, 1.0);
     // w: the eye z again, so that one fetch gives the blur both of what it compares
     out_normal = vec4(unit_normal(v_normal), v_position.z);

@@ -1,20 +1,28 @@
 // Included by the passes that draw the scene's objects (gbuffer, forward): the vertex
-// stage. Vertices are float32 relative to their object's centre and stay on the GPU; per
+// stage. Vertices are float32 relative to their geometry's centre and stay on the GPU; per
 // object, `object_to_eye` (composed in float64 on the CPU, so far-away scenes keep their
-// precision) takes them to eye space.
+// precision) takes them to eye space and `normal_matrix` (the inverse transpose of its
+// linear part) takes its normals there.
 uniform mat4 projection;
 uniform mat4 object_to_eye;
-uniform mat3 normal_matrix;  // the view's rotation: world normals to eye space
+uniform mat3 normal_matrix;
+uniform vec2 uv_scale;  // 0.5 along an axis whose texture is mirrored (see geometry.py)
 
 in vec3 in_position;
 in vec3 in_normal;
+in vec2 in_uv;  // OpenGL's convention: v = 0 at the image's bottom row
+in vec3 in_color;  // linear; white where the file has none
 
 out vec3 v_position;
 out vec3 v_normal;
+out vec2 v_uv;
+out vec3 v_color;
 
 void main() {
     vec4 eye = object_to_eye * vec4(in_position, 1.0);
     v_position = eye.xyz;
     v_normal = normal_matrix * in_normal;
+    v_uv = in_uv * uv_scale;
+    v_color = in_color;
     gl_Position = projection * eye;
 }

@@ -163,9 +163,19 @@ def test_huge_radius_throws_samples_behind_the_camera_and_off_screen(make_pipeli
     assert not info.blocked[info.clip[:, 3] <= 0].any()
 
 
+def _scaled_object(obj, scale, offset):
+    """The object with its world-space vertices scaled and moved, in its own coordinates
+    (a mesh whose file puts it far from the origin), the identity transform."""
+    geometry = obj.geometry
+    normals = geometry.normals @ obj.normal_matrix.T
+    normals /= np.linalg.norm(normals, axis=1, keepdims=True)
+    moved = replace(geometry, positions=obj.world_vertices * scale + offset, normals=normals)
+    return replace(obj, geometry=moved, transform=np.eye(4))
+
+
 def _scaled_scene(scene, scale, offset=(0.0, 0.0, 0.0)):
     offset = np.asarray(offset)
-    objects = [replace(o, positions=o.positions * scale + offset) for o in scene.objects]
+    objects = [_scaled_object(o, scale, offset) for o in scene.objects]
     cam = scene.camera
     camera = replace(cam, eye=tuple(np.asarray(cam.eye) * scale + offset),
                      target=tuple(np.asarray(cam.target) * scale + offset),

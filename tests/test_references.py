@@ -21,7 +21,7 @@ from gl.references import (
 )
 from gl.scene.loading import euler_matrix
 from gl.scene.model import Material, Scene, SceneObject
-from gl.scene.primitives import plane, triangle_corners
+from gl.scene.primitives import plane, trimesh_geometry
 from gl.settings import SSAOSettings
 from gl.twin.hemisphere import converged_visibility
 
@@ -30,7 +30,7 @@ UP = (0.0, 1.0, 0.0)
 
 
 def _scene(*parts, camera=CAMERA):
-    objects = [SceneObject(f"part{i}", "mesh", p, n, Material(id=i + 1))
+    objects = [SceneObject.from_corners(f"part{i}", "mesh", p, n, Material(id=i + 1))
                for i, (p, n) in enumerate(parts)]
     return Scene(camera=camera, objects=objects)
 
@@ -47,8 +47,8 @@ def _wall(x, size=3.0):
 
 
 def _box(extents, centre):
-    p, n = triangle_corners(trimesh.creation.box(extents=extents), 0)
-    return p + centre, n
+    box = trimesh_geometry(trimesh.creation.box(extents=extents), 0)
+    return box.positions[box.indices] + centre, box.normals[box.indices]
 
 
 def _buffers(camera, points, normals):

@@ -155,7 +155,7 @@ def test_far_from_origin_gives_the_same_eye_space_vertices(tmp_path):
     assert np.abs(eye(near, ma) - eye(far, mb)).max() < 1e-6
     # the eye-space vertices are the world-space ones seen by the camera
     view = far.camera.view()
-    world = far.objects[0].indexed[0]
+    world = far.objects[0].world_vertices
     expected = world @ view[:3, :3].T + view[:3, 3]
     assert np.abs(eye(far, mb) - expected).max() < 1e-6
 
@@ -168,12 +168,12 @@ def test_bundled_scenes_load():
 
 def test_indexed_corners_rebuild_every_triangle(default_scene):
     for obj in default_scene.objects:
-        positions, normals, indices = obj.indexed
+        geometry = obj.geometry
+        indices = geometry.indices
         assert len(indices) == len(obj.positions) and indices.dtype == np.uint32
-        np.testing.assert_array_equal(positions[indices], obj.positions)
-        np.testing.assert_array_equal(normals[indices], obj.normals)
-        assert len(positions) <= len(obj.positions)
-    total = sum(len(o.indexed[0]) for o in default_scene.objects)
+        np.testing.assert_array_equal(obj.world_vertices[indices], obj.positions)
+        assert len(geometry.positions) <= len(obj.positions)
+    total = sum(o.geometry.vertex_count for o in default_scene.objects)
     assert total < 0.4 * sum(len(o.positions) for o in default_scene.objects)  # shared
     indices = default_scene.triangle_indices()
     assert indices.max() == total - 1

@@ -12,7 +12,6 @@ from dataclasses import dataclass
 from typing import ClassVar
 
 import moderngl
-import numpy as np
 
 from ..frame import FrameState
 from ..programs import ProgramCache, UniformDeclaration
@@ -40,11 +39,6 @@ class PassResources:
     ctx: moderngl.Context
     programs: ProgramCache
     geometry: SceneGeometry
-
-
-def gl_matrix(m: np.ndarray) -> np.ndarray:
-    """A row-major float64 matrix as the column-major float32 GLSL expects."""
-    return np.ascontiguousarray(m.T, dtype=np.float32)
 
 
 class Pass:

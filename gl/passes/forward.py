@@ -9,9 +9,9 @@ import moderngl
 import numpy as np
 
 from ..frame import FrameState
-from .base import BufferSpec, Pass, gl_matrix
-from .gbuffer import OBJECT_VERTEX_UNIFORMS, camera_uniforms
-from .lighting import LIGHTING_UNIFORMS, lighting_uniforms, material_table, unorm8
+from .base import BufferSpec, Pass
+from .gbuffer import OBJECT_PASS_UNIFORMS, camera_uniforms
+from .lighting import LIGHTING_UNIFORMS, lighting_uniforms, material_table
 
 
 class ForwardPass(Pass):
@@ -26,7 +26,7 @@ class ForwardPass(Pass):
     shader = "forward.glsl"
     outputs: ClassVar = {"final": BufferSpec(4, "f1")}
     replaces: ClassVar = ("gbuffer", "final")
-    uniforms_set = (*OBJECT_VERTEX_UNIFORMS, *LIGHTING_UNIFORMS, "diffuse", "params")
+    uniforms_set = (*OBJECT_PASS_UNIFORMS, *LIGHTING_UNIFORMS, "diffuse", "params")
     default_defines: ClassVar = {"LIGHT_COUNT": 1}
     cull_closed = True
 
@@ -54,10 +54,10 @@ class ForwardPass(Pass):
         self.set_uniforms({**camera_uniforms(frame), **lighting_uniforms(frame)})
         table = material_table(scene)
 
-        def per_object(obj, to_eye) -> None:
+        def per_object(obj, uniforms) -> None:
             self.set_uniforms({
-                "object_to_eye": gl_matrix(to_eye),
-                "diffuse": unorm8(obj.material.diffuse),
+                **uniforms,
+                "diffuse": tuple(float(c) for c in obj.material.diffuse),
                 "params": tuple(float(v) for v in table[obj.material.id]),
             })
 

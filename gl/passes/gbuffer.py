@@ -8,16 +8,16 @@ from typing import ClassVar
 import moderngl
 
 from ..frame import FrameState
-from .base import BufferSpec, Pass, gl_matrix
+from .base import BufferSpec, Pass
+from .geometry import OBJECT_UNIFORMS, gl_matrix
 
-# The vertex stage both object passes include (shaders/object_vertex.glsl).
-OBJECT_VERTEX_UNIFORMS = ("projection", "object_to_eye", "normal_matrix")
+# What both object passes set: the projection, and per object (SceneGeometry.draw) its
+# matrices and base-colour texture (shaders/object_vertex.glsl, surface.glsl).
+OBJECT_PASS_UNIFORMS = ("projection", *OBJECT_UNIFORMS)
 
 
 def camera_uniforms(frame: FrameState) -> dict[str, object]:
-    view = frame.camera.view()
-    # the view is a rigid motion: its rotation turns world normals into eye space
-    return {"projection": gl_matrix(frame.projection), "normal_matrix": gl_matrix(view[:3, :3])}
+    return {"projection": gl_matrix(frame.projection)}
 
 
 class GBufferPass(Pass):
@@ -31,7 +31,7 @@ class GBufferPass(Pass):
         "view_z": BufferSpec(1, "f4"),
         "depth": BufferSpec(1, "f4", depth=True),
     }
-    uniforms_set = (*OBJECT_VERTEX_UNIFORMS, "diffuse", "material")
+    uniforms_set = (*OBJECT_PASS_UNIFORMS, "diffuse", "material")
     cull_closed = True  # cull the back faces of closed objects seen from outside
 
     def state_key(self, frame: FrameState) -> tuple:
@@ -46,9 +46,9 @@ class GBufferPass(Pass):
         self.framebuffer.clear(0.0, 0.0, 0.0, 0.0, depth=1.0)
         self.set_uniforms(camera_uniforms(frame))
 
-        def per_object(obj, to_eye) -> None:
+        def per_object(obj, uniforms) -> None:
             self.set_uniforms({
-                "object_to_eye": gl_matrix(to_eye),
+                **uniforms,
                 "diffuse": tuple(float(c) for c in obj.material.diffuse),
                 "material": int(obj.material.id),
             })

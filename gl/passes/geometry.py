@@ -1,50 +1,110 @@
-"""The scene's vertices and indices on the GPU: uploaded once per scene and shared by every
-pass that draws the objects (the g-buffer and forward passes), with the per-object draw
-loop they share."""
+"""The scene's vertices, indices and textures on the GPU: uploaded once per scene and
+shared by every pass that draws the objects (the g-buffer and forward passes), with the
+per-object draw loop they share."""
 
 from __future__ import annotations
 
+import time
 from collections.abc import Callable
 
 import moderngl
 import numpy as np
 
 from ..frame import FrameState
-from ..scene.model import VERTEX_ATTRIBUTES, VERTEX_FORMAT
+from ..scene.model import VERTEX_ATTRIBUTES, VERTEX_FORMAT, Texture
+
+GL_SRGB8_ALPHA8 = 0x8C43  # sampled as linear colour: glTF's base colour is sRGB-encoded
+BASE_COLOR_UNIT = 0  # the texture unit of the object passes' `base_color` sampler
+# the uniforms draw() fills per object, which both object passes declare
+OBJECT_UNIFORMS = ("object_to_eye", "normal_matrix", "uv_scale", "base_color")
+_FILTERS = {"nearest": moderngl.NEAREST, "linear": moderngl.LINEAR}
+_MIPMAP_FILTERS = {"nearest": moderngl.NEAREST_MIPMAP_LINEAR,
+                   "linear": moderngl.LINEAR_MIPMAP_LINEAR}
+
+
+def gl_matrix(m: np.ndarray) -> np.ndarray:
+    """A row-major float64 matrix as the column-major float32 GLSL expects."""
+    return np.ascontiguousarray(m.T, dtype=np.float32)
+
+
+def texture_image(texture: Texture) -> tuple[np.ndarray, tuple[float, float]]:
+    """The image to upload (bottom row first, as OpenGL's t runs up) and the scale of the
+    texture coordinates: a mirrored axis (GL_MIRRORED_REPEAT, which moderngl does not
+    expose) is the image and its mirror side by side, repeated, at half the scale."""
+    image = texture.pixels[::-1]
+    scale = [1.0, 1.0]
+    if texture.wrap[0] == "mirror":
+        image = np.concatenate([image, image[:, ::-1]], axis=1)
+        scale[0] = 0.5
+    if texture.wrap[1] == "mirror":
+        image = np.concatenate([image, image[::-1]], axis=0)
+        scale[1] = 0.5
+    return np.ascontiguousarray(image), (scale[0], scale[1])
 
 
 class SceneGeometry:
     """Owned by the pipeline. A camera move changes only the per-object matrices, not the
-    buffers; a new scene (``frame.scene_version``) uploads new ones."""
+    buffers; a new scene (``frame.scene_version``) uploads new ones. ``upload_ms`` is how
+    long the last upload took (vertices, indices, textures and their mipmaps)."""
 
     def __init__(self, ctx: moderngl.Context):
         self.ctx = ctx
         self.vbo: moderngl.Buffer | None = None
         self.ibo: moderngl.Buffer | None = None
+        self.textures: dict[int, tuple[moderngl.Texture, tuple[float, float]]] = {}
+        self.white: moderngl.Texture | None = None
+        self.upload_ms: float | None = None
         self._scene_version: int | None = None
         self._arrays: dict[int, tuple[moderngl.Program, moderngl.VertexArray]] = {}
+
+    def _upload(self, frame: FrameState) -> None:
+        self.release()
+        start = time.perf_counter()
+        scene = frame.scene
+        self.vbo = self.ctx.buffer(scene.vertex_data().tobytes())
+        self.ibo = self.ctx.buffer(scene.triangle_indices().tobytes())
+        self.white = self.ctx.texture((1, 1), 4, bytes([255, 255, 255, 255]),
+                                      internal_format=GL_SRGB8_ALPHA8)
+        for texture in scene.textures():
+            image, scale = texture_image(texture)
+            gpu = self.ctx.texture((image.shape[1], image.shape[0]), 4, image.tobytes(),
+                                   internal_format=GL_SRGB8_ALPHA8)
+            minify = _MIPMAP_FILTERS if texture.mipmaps else _FILTERS
+            if texture.mipmaps:
+                gpu.build_mipmaps()
+            gpu.filter = (minify[texture.min_filter], _FILTERS[texture.mag_filter])
+            gpu.repeat_x = texture.wrap[0] != "clamp"
+            gpu.repeat_y = texture.wrap[1] != "clamp"
+            self.textures[id(texture)] = (gpu, scale)
+        self.ctx.finish()
+        self.upload_ms = (time.perf_counter() - start) * 1e3
+        self._scene_version = frame.scene_version
 
     def vertex_array(self, program: moderngl.Program, frame: FrameState) -> moderngl.VertexArray:
         """``program``'s vertex array over the frame's scene."""
         if frame.scene_version != self._scene_version or self.vbo is None:
-            self.release()
-            scene = frame.scene
-            self.vbo = self.ctx.buffer(scene.vertex_data().tobytes())
-            self.ibo = self.ctx.buffer(scene.triangle_indices().tobytes())
-            self._scene_version = frame.scene_version
+            self._upload(frame)
         entry = self._arrays.get(id(program))
         if entry is None or entry[0] is not program:
+            # attributes a program does not read (compiled away) are skipped
+            present = [name for name in VERTEX_ATTRIBUTES if name in program]
+            layout = " ".join(
+                fmt if name in present else f"{int(fmt[:-1]) * 4}x"
+                for fmt, name in zip(VERTEX_FORMAT.split(), VERTEX_ATTRIBUTES, strict=True))
             vao = self.ctx.vertex_array(
-                program, [(self.vbo, VERTEX_FORMAT, *VERTEX_ATTRIBUTES)],
+                program, [(self.vbo, layout, *present)],
                 index_buffer=self.ibo, index_element_size=4,
             )
             entry = self._arrays[id(program)] = (program, vao)
         return entry[1]
 
     def draw(self, program: moderngl.Program, frame: FrameState,
-             per_object: Callable[[object, np.ndarray], None], cull_closed: bool = True) -> None:
+             per_object: Callable[[object, dict[str, object]], None],
+             cull_closed: bool = True) -> None:
         """Draw every object with ``program`` into the bound framebuffer (depth test on);
-        ``per_object(obj, object_to_eye)`` sets that object's uniforms."""
+        ``per_object(obj, uniforms)`` sets that object's uniforms: its own, and those of
+        OBJECT_UNIFORMS given in ``uniforms``. The object's base-colour texture (white
+        without one) is bound to BASE_COLOR_UNIT."""
         vao = self.vertex_array(program, frame)
         self.ctx.enable(moderngl.DEPTH_TEST)
         self.ctx.disable(moderngl.BLEND)
@@ -54,14 +114,20 @@ class SceneGeometry:
         # always hidden: culling them halves llvmpipe's setup work for those objects.
         cull = scene.cullable(frame.camera, frame.size[0] / frame.size[1]) \
             if cull_closed else [False] * len(scene.objects)
-        parts = zip(scene.objects, scene.object_to_eye(view), scene.index_ranges(), cull,
-                    strict=True)
-        for obj, to_eye, (first, count), on in parts:
+        parts = zip(scene.objects, scene.object_to_eye(view), scene.normal_to_eye(view),
+                    scene.index_ranges(), cull, strict=True)
+        for obj, to_eye, normals, (first, count), on in parts:
             if on:
                 self.ctx.enable(moderngl.CULL_FACE)
             else:
                 self.ctx.disable(moderngl.CULL_FACE)
-            per_object(obj, to_eye)
+            texture = obj.material.texture
+            gpu, scale = self.textures.get(id(texture), (self.white, (1.0, 1.0))) \
+                if texture is not None else (self.white, (1.0, 1.0))
+            gpu.use(location=BASE_COLOR_UNIT)
+            per_object(obj, {"object_to_eye": gl_matrix(to_eye),
+                             "normal_matrix": gl_matrix(normals), "uv_scale": scale,
+                             "base_color": BASE_COLOR_UNIT})
             vao.render(moderngl.TRIANGLES, vertices=count, first=first)
         self.ctx.disable(moderngl.DEPTH_TEST | moderngl.CULL_FACE)
 
@@ -75,8 +141,11 @@ class SceneGeometry:
         for _, vao in self._arrays.values():
             vao.release()
         self._arrays.clear()
-        for buffer in (self.vbo, self.ibo):
-            if buffer is not None:
-                buffer.release()
-        self.vbo = self.ibo = None
+        for gpu, _ in self.textures.values():
+            gpu.release()
+        self.textures.clear()
+        for resource in (self.vbo, self.ibo, self.white):
+            if resource is not None:
+                resource.release()
+        self.vbo = self.ibo = self.white = None
         self._scene_version = None

@@ -35,8 +35,3 @@ def material_table(scene: Scene) -> np.ndarray:
         table[mid] = (SHADING_MODELS.index(material.shading), material.specular,
                       material.shininess)
     return table
-
-
-def unorm8(color) -> tuple[float, float, float]:
-    """A colour as an 8-bit normalised target stores it (the g-buffer's diffuse)."""
-    return tuple(float(v) for v in np.round(np.clip(np.asarray(color, float), 0, 1) * 255) / 255)

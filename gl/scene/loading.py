@@ -22,12 +22,13 @@ from .model import (
     MAX_LIGHTS,
     MAX_MATERIALS,
     SHADING_MODELS,
+    Geometry,
     Light,
     Material,
     Scene,
     SceneObject,
 )
-from .primitives import menger_sponge, plane, triangle_corners
+from .primitives import menger_sponge, plane, trimesh_geometry
 
 MESH_SUFFIXES = (".obj", ".ply", ".stl", ".glb", ".gltf", ".off")
 MAX_MENGER_LEVEL = 4
@@ -219,8 +220,11 @@ def load_mesh(path: Path) -> trimesh.Trimesh:
             f"{path}: unsupported mesh format '{path.suffix}' (use {', '.join(MESH_SUFFIXES)})"
         )
     try:
-        # unprocessed first: processing would silently drop non-finite vertices
-        mesh = trimesh.load(path, force="mesh", process=False)
+        # unprocessed: processing would silently drop non-finite vertices, and the
+        # vertices a file repeats are merged by the smoothing (``normals.row_ids``)
+        mesh = trimesh.load(path, process=False)
+        if isinstance(mesh, trimesh.Scene):
+            mesh = mesh.to_mesh()
     except ImportError:  # a loader's optional helper, tried only on files it cannot parse
         raise SceneError(f"{path}: cannot read mesh (not a valid {path.suffix} file)") from None
     except Exception as exc:  # trimesh raises many kinds for a corrupt file
@@ -230,7 +234,6 @@ def load_mesh(path: Path) -> trimesh.Trimesh:
     bad = int(np.count_nonzero(~np.isfinite(mesh.vertices).all(axis=1)))
     if bad:
         raise SceneError(f"{path}: {bad} vertices have NaN or infinite coordinates")
-    mesh.merge_vertices()
     return mesh
 
 
@@ -246,33 +249,41 @@ def _fit_unit_cube(positions: np.ndarray) -> np.ndarray:
     return out
 
 
-def _object_geometry(spec: dict, where: str, base: Path) -> tuple[np.ndarray, np.ndarray]:
+def _object_geometry(spec: dict, where: str, base: Path) -> Geometry:
     kind = spec["type"]
     if kind == "plane":
-        return plane(spec["size"] or 10.0)
+        return Geometry.from_corners(*plane(spec["size"] or 10.0))
     if kind == "box":
-        return triangle_corners(trimesh.creation.box(extents=spec["extents"] or (1, 1, 1)), 0)
+        return trimesh_geometry(trimesh.creation.box(extents=spec["extents"] or (1, 1, 1)), 0)
     if kind == "sphere":
         subdivisions = 4 if spec["subdivisions"] is None else spec["subdivisions"]
         if not 0 <= subdivisions <= 6:
             raise SceneError(f"{where}.subdivisions: expected 0 to 6, got {subdivisions}")
         sphere = trimesh.creation.icosphere(subdivisions, radius=spec["radius"] or 0.5)
-        return triangle_corners(sphere, 180.0)
+        return trimesh_geometry(sphere, 180.0)
     if kind == "menger":
         level = 3 if spec["level"] is None else spec["level"]
         if not 0 <= level <= MAX_MENGER_LEVEL:
             raise SceneError(f"{where}.level: expected 0 to {MAX_MENGER_LEVEL}, got {level}")
-        return menger_sponge(level, spec["size"] or 1.0)
+        return Geometry.from_corners(*menger_sponge(level, spec["size"] or 1.0))
     if spec["file"] is None:
         raise SceneError(f"{where}: a mesh needs 'file'")
     try:
         mesh = load_mesh(base / spec["file"])
     except SceneError as exc:
         raise SceneError(f"{where}.file: {exc}") from None
-    positions, normals = triangle_corners(mesh, spec["smooth_angle"])
+    geometry = trimesh_geometry(mesh, spec["smooth_angle"])
     if spec["normalize"]:
-        positions = _fit_unit_cube(positions)
-    return positions, normals
+        geometry.positions = _fit_unit_cube(geometry.positions)
+    return geometry
+
+
+def object_transform(translate, rotate, scale) -> np.ndarray:
+    """(4, 4) float64: scale, then rotate (degrees about x, y, z), then translate."""
+    m = np.eye(4)
+    m[:3, :3] = euler_matrix(rotate) @ np.diag(scale)
+    m[:3, 3] = translate
+    return m
 
 
 def _build_object(table: Any, index: int, base: Path, prefix: str) -> SceneObject:
@@ -286,19 +297,12 @@ def _build_object(table: Any, index: int, base: Path, prefix: str) -> SceneObjec
             f"{where}.material.id: expected 1 to {MAX_MATERIALS - 1} (0 is the background), "
             f"got {material.id}"
         )
-    positions, normals = _object_geometry(spec, where, base)
-    linear = euler_matrix(spec["rotate"]) @ np.diag(spec["scale"])
-    positions = positions @ linear.T + np.asarray(spec["translate"])
-    # normals transform by the inverse transpose; renormalise after a non-uniform scale
-    normals = normals @ np.linalg.inv(linear)
-    lengths = np.linalg.norm(normals, axis=1, keepdims=True)
-    normals = np.divide(normals, lengths, out=np.zeros_like(normals), where=lengths > 0)
     return SceneObject(
         name=spec["name"] or f"{spec['type']}{index}",
         kind=spec["type"],
-        positions=positions,
-        normals=normals,
+        geometry=_object_geometry(spec, where, base),
         material=material,
+        transform=object_transform(spec["translate"], spec["rotate"], spec["scale"]),
     )
 
 
@@ -348,9 +352,9 @@ def scene_for_mesh(path: Path) -> Scene:
     """A bare mesh, scaled to fit a unit cube, on a ground plane, framed by the camera."""
     path = Path(path)
     mesh = load_mesh(path)
-    positions, normals = triangle_corners(mesh, DEFAULT_SMOOTH_ANGLE)
-    positions = _fit_unit_cube(positions)
-    ground_p, ground_n = plane(8.0)
+    geometry = trimesh_geometry(mesh, DEFAULT_SMOOTH_ANGLE)
+    geometry.positions = _fit_unit_cube(geometry.positions)
+    positions = geometry.positions
     height = float(positions[:, 1].max())
     target = np.array([0.0, height / 2.0, 0.0])
     radius = float(np.linalg.norm(positions - target, axis=1).max())
@@ -362,8 +366,9 @@ def scene_for_mesh(path: Path) -> Scene:
     return Scene(
         camera=camera,
         objects=[
-            SceneObject("ground", "plane", ground_p, ground_n, Material((0.75, 0.75, 0.72), 1)),
-            SceneObject(path.stem, "mesh", positions, normals, Material((0.85, 0.62, 0.45), 2)),
+            SceneObject.from_corners("ground", "plane", *plane(8.0),
+                                     Material((0.75, 0.75, 0.72), 1)),
+            SceneObject(path.stem, "mesh", geometry, Material((0.85, 0.62, 0.45), 2)),
         ],
         lights=[Light(direction=(-0.4, -1.0, -0.3))],
         name=path.stem,

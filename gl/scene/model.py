@@ -1,11 +1,12 @@
 """What a scene is: a camera, lights and objects whose triangles are in world space.
 
-World-space geometry is kept in float64. The GPU gets each object's vertices once, in
-float32 relative to the object's own centre (``Scene.vertex_data``), and per frame one
-object-to-eye matrix per object, composed in float64 (``Scene.object_to_eye``): a mesh 1e4
-units from the origin then renders like the same mesh at the origin, because the large
-offset cancels in float64 before anything is rounded to float32, and a camera move uploads
-a few matrices instead of every vertex.
+An object is a geometry (indexed triangles, float64, object space) placed by a transform;
+several objects may show one geometry (a glTF mesh instanced in several nodes). The GPU
+gets each geometry's vertices once, in float32 relative to the geometry's own centre
+(``Scene.vertex_data``), and per frame one object-to-eye matrix per object, composed in
+float64 (``Scene.object_to_eye``): a mesh 1e4 units from the origin then renders like the
+same mesh at the origin, because the large offset cancels in float64 before anything is
+rounded to float32, and a camera move uploads a few matrices instead of every vertex.
 """
 
 from __future__ import annotations
@@ -15,27 +16,56 @@ from functools import cached_property
 from pathlib import Path
 
 import numpy as np
-import trimesh
 
 from ..camera import Camera
+from .normals import encloses_volume, face_adjacency, row_ids
 
 EFFECTS = ("ssao", "silhouette")
 SHADING_MODELS = ("lambert", "blinn-phong")
 MAX_LIGHTS = 4
 MAX_MATERIALS = 32
 
-VERTEX_DTYPE = np.dtype([("position", "<f4", 3), ("normal", "<f4", 3)])
-VERTEX_FORMAT = "3f 3f"
-VERTEX_ATTRIBUTES = ("in_position", "in_normal")
+# Per vertex: position relative to its geometry's centre, normal in object space, texture
+# coordinate (OpenGL's: v up from the image's bottom row) and a linear colour.
+VERTEX_DTYPE = np.dtype([("position", "<f4", 3), ("normal", "<f4", 3), ("uv", "<f4", 2),
+                         ("color", "<f4", 3)])
+VERTEX_FORMAT = "3f 3f 2f 3f"
+VERTEX_ATTRIBUTES = ("in_position", "in_normal", "in_uv", "in_color")
+WRAPS = ("repeat", "clamp", "mirror")
+FILTERS = ("nearest", "linear")
+
+
+@dataclass(eq=False)
+class Texture:
+    """A base-colour image and the sampler its file names. ``pixels`` (H, W, 4) uint8, top
+    row first, sRGB-encoded (decoded to linear when sampled, as glTF specifies); a wrap
+    per axis (s, t) and a filter for magnification and for minification (mipmapped)."""
+
+    pixels: np.ndarray
+    wrap: tuple[str, str] = ("repeat", "repeat")
+    mag_filter: str = "linear"
+    min_filter: str = "linear"
+    mipmaps: bool = True
+    name: str = ""
+
+    @property
+    def size(self) -> tuple[int, int]:
+        return int(self.pixels.shape[1]), int(self.pixels.shape[0])
 
 
 @dataclass(frozen=True)
 class Material:
+    """What an object's surface is. The diffuse colour is linear; with a texture, the
+    diffuse buffer gets ``diffuse`` times the texture's decoded colour times the vertex
+    colour. Objects that share an ``id`` share its shading parameters in the final pass."""
+
     diffuse: tuple[float, float, float] = (0.8, 0.8, 0.8)
     id: int = 1
     shading: str = "blinn-phong"
     specular: float = 0.2
     shininess: float = 32.0
+    texture: Texture | None = None
+    name: str = ""
 
 
 @dataclass(frozen=True)
@@ -50,50 +80,117 @@ class Light:
     intensity: float = 1.0
 
 
-@dataclass
-class SceneObject:
-    name: str
-    kind: str
-    positions: np.ndarray  # (V, 3) float64, world space, three corners per triangle
-    normals: np.ndarray  # (V, 3) float64, world space
-    material: Material
+def _unit_rows(vectors: np.ndarray) -> np.ndarray:
+    length = np.linalg.norm(vectors, axis=1, keepdims=True)
+    return np.divide(vectors, length, out=np.zeros_like(vectors), where=length > 0)
+
+
+@dataclass(eq=False)
+class Geometry:
+    """Indexed triangles in object space: what the GPU gets once, however many objects
+    show it (a glTF mesh in several nodes is one geometry). ``positions`` and ``normals``
+    (V, 3) float64, ``indices`` (3 T,) uint32, three per triangle; ``uvs`` (V, 2) and
+    ``colors`` (V, 3, linear) float32 or None."""
+
+    positions: np.ndarray
+    normals: np.ndarray
+    indices: np.ndarray
+    uvs: np.ndarray | None = None
+    colors: np.ndarray | None = None
+
+    @classmethod
+    def from_corners(cls, positions: np.ndarray, normals: np.ndarray) -> Geometry:
+        """From per-corner positions and normals (three corners per triangle): corners
+        equal in both are one vertex, in order of first use."""
+        rows = np.ascontiguousarray(np.concatenate([positions, normals], axis=1),
+                                    dtype=np.float64)
+        keys = rows.view(np.dtype((np.void, rows.itemsize * 6))).ravel()
+        _, first, inverse = np.unique(keys, return_index=True, return_inverse=True)
+        order = np.argsort(first)
+        rank = np.empty_like(order)
+        rank[order] = np.arange(len(order))
+        unique = rows[first[order]]
+        return cls(unique[:, :3].copy(), unique[:, 3:].copy(),
+                   rank[inverse.ravel()].astype(np.uint32))
 
     @property
     def triangle_count(self) -> int:
-        return len(self.positions) // 3
+        return len(self.indices) // 3
+
+    @property
+    def vertex_count(self) -> int:
+        return len(self.positions)
+
+    @cached_property
+    def centre(self) -> np.ndarray:
+        """(3,) float64: the centre of the object-space box, what its float32 vertices are
+        relative to (so they keep their precision wherever the geometry is)."""
+        return (self.positions.min(axis=0) + self.positions.max(axis=0)) / 2.0
 
     @cached_property
     def closed(self) -> bool:
         """A watertight, consistently wound, outward-facing surface: from outside it, its
         back faces are always hidden behind its front faces, so they need no drawing."""
-        mesh = trimesh.Trimesh(self.positions, np.arange(len(self.positions)).reshape(-1, 3))
-        return bool(mesh.is_volume)
+        faces = self.indices.reshape(-1, 3).astype(np.int64)
+        topology = row_ids(self.positions)[faces]
+        return encloses_volume(self.positions, topology,
+                               face_adjacency(topology, self.vertex_count))
+
+
+@dataclass
+class SceneObject:
+    """One geometry placed in the world by ``transform`` ((4, 4) float64, object to world)
+    with a material."""
+
+    name: str
+    kind: str
+    geometry: Geometry
+    material: Material
+    transform: np.ndarray = field(default_factory=lambda: np.eye(4))
+
+    @classmethod
+    def from_corners(cls, name: str, kind: str, positions: np.ndarray, normals: np.ndarray,
+                     material: Material) -> SceneObject:
+        """World-space per-corner positions and normals, the identity transform."""
+        return cls(name, kind, Geometry.from_corners(positions, normals), material)
+
+    @property
+    def triangle_count(self) -> int:
+        return self.geometry.triangle_count
+
+    @cached_property
+    def world_vertices(self) -> np.ndarray:
+        """(V, 3) float64 the geometry's vertices in world space."""
+        m = np.asarray(self.transform, dtype=np.float64)
+        return self.geometry.positions @ m[:3, :3].T + m[:3, 3]
+
+    @cached_property
+    def normal_matrix(self) -> np.ndarray:
+        """(3, 3) object normals to world normals: the inverse transpose of the linear
+        part (a non-uniform scale bends normals the other way)."""
+        return np.linalg.inv(np.asarray(self.transform, dtype=np.float64)[:3, :3]).T
+
+    @property
+    def positions(self) -> np.ndarray:
+        """(3 T, 3) float64, world space, three corners per triangle."""
+        return self.world_vertices[self.geometry.indices]
+
+    @property
+    def normals(self) -> np.ndarray:
+        """(3 T, 3) float64, world space, unit (zero where the geometry's is)."""
+        return _unit_rows(self.geometry.normals @ self.normal_matrix.T)[self.geometry.indices]
+
+    @cached_property
+    def closed(self) -> bool:
+        """Closed, and not mirrored by its transform (a mirror turns its winding inside
+        out: its front faces would be the ones culled)."""
+        return np.linalg.det(self.transform[:3, :3]) > 0 and self.geometry.closed
 
     @cached_property
     def bounds(self) -> np.ndarray:
         """(2, 3) world-space box: min and max corner."""
-        return np.stack([self.positions.min(axis=0), self.positions.max(axis=0)])
-
-    @cached_property
-    def origin(self) -> np.ndarray:
-        """(3,) float64: the centre of the object's box, what its float32 vertices are
-        relative to (so they keep their precision wherever the object is)."""
-        return self.bounds.mean(axis=0)
-
-    @cached_property
-    def indexed(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Unique (position, normal) corners, float64, and each triangle corner's index
-        into them (uint32): shared corners are transformed and shaded once."""
-        rows = np.ascontiguousarray(np.concatenate([self.positions, self.normals], axis=1))
-        keys = rows.view(np.dtype((np.void, rows.itemsize * 6))).ravel()
-        _, first, inverse = np.unique(keys, return_index=True, return_inverse=True)
-        # in order of first use (not of np.unique's byte order), so that the same mesh
-        # anywhere in the world gives its vertices in the same order
-        order = np.argsort(first)
-        rank = np.empty_like(order)
-        rank[order] = np.arange(len(order))
-        unique = rows[first[order]]
-        return unique[:, :3], unique[:, 3:], rank[inverse.ravel()].astype(np.uint32)
+        vertices = self.world_vertices
+        return np.stack([vertices.min(axis=0), vertices.max(axis=0)])
 
 
 @dataclass
@@ -113,37 +210,69 @@ class Scene:
 
     def world_triangles(self) -> np.ndarray:
         """All triangles, (T, 3, 3) float64, world space (for ray casting)."""
-        return np.concatenate([o.positions for o in self.objects]).reshape(-1, 3, 3)
+        return np.concatenate([o.world_vertices[o.geometry.indices]
+                               for o in self.objects]).reshape(-1, 3, 3)
 
     def materials(self) -> dict[int, Material]:
         return {obj.material.id: obj.material for obj in self.objects}
 
+    def geometries(self) -> list[Geometry]:
+        """Each distinct geometry once, in order of first use."""
+        return list({id(o.geometry): o.geometry for o in self.objects}.values())
+
+    def textures(self) -> list[Texture]:
+        """Each distinct texture once, in order of first use."""
+        found = {id(o.material.texture): o.material.texture for o in self.objects}
+        return [t for t in found.values() if t is not None]
+
     def vertex_data(self) -> np.ndarray:
-        """Interleaved vertices (VERTEX_DTYPE) for the g-buffer pass: the unique corners of
-        every object in order (``triangle_indices`` says which make a triangle), positions
-        relative to the object's ``origin`` and world-space normals, rounded to float32
-        once. They do not depend on the camera: uploaded once per scene."""
-        count = sum(len(o.indexed[0]) for o in self.objects)
-        data = np.empty(count, dtype=VERTEX_DTYPE)
+        """Interleaved vertices (VERTEX_DTYPE) for the object passes: each geometry's once,
+        in order (``triangle_indices`` says which make a triangle), positions relative to
+        the geometry's ``centre``, rounded to float32 once. They do not depend on the
+        camera: uploaded once per scene."""
+        geometries = self.geometries()
+        data = np.empty(sum(g.vertex_count for g in geometries), dtype=VERTEX_DTYPE)
         start = 0
-        for obj in self.objects:
-            positions, normals, _ = obj.indexed
-            stop = start + len(positions)
-            data["position"][start:stop] = positions - obj.origin
-            data["normal"][start:stop] = normals
+        for g in geometries:
+            stop = start + g.vertex_count
+            data["position"][start:stop] = g.positions - g.centre
+            data["normal"][start:stop] = g.normals
+            data["uv"][start:stop] = 0.0 if g.uvs is None else g.uvs
+            data["color"][start:stop] = 1.0 if g.colors is None else g.colors
             start = stop
         return data
 
+    def triangle_indices(self) -> np.ndarray:
+        """(3 T,) uint32 indices into ``vertex_data``, three per triangle, per geometry."""
+        out, start = [], 0
+        for g in self.geometries():
+            out.append(g.indices + np.uint32(start))
+            start += g.vertex_count
+        return np.concatenate(out)
+
+    def index_ranges(self) -> list[tuple[int, int]]:
+        """Per object, (first index, index count) of its geometry in ``triangle_indices``."""
+        first, where = 0, {}
+        for g in self.geometries():
+            where[id(g)] = (first, len(g.indices))
+            first += len(g.indices)
+        return [where[id(o.geometry)] for o in self.objects]
+
     def object_to_eye(self, view: np.ndarray) -> list[np.ndarray]:
         """Per object, the (4, 4) float64 matrix from its ``vertex_data`` positions to eye
-        space: the view composed with the move to the object's origin, in float64 (the
-        large terms of a far-away scene cancel here, before the GPU's float32)."""
+        space: the view, the object's transform and the move to the geometry's centre,
+        composed in float64 (the large terms of a far-away scene cancel here, before the
+        GPU's float32)."""
         out = []
         for obj in self.objects:
-            m = view.copy()
-            m[:3, 3] = view[:3, :3] @ obj.origin + view[:3, 3]
-            out.append(m)
+            to_world = np.asarray(obj.transform, dtype=np.float64).copy()
+            to_world[:3, 3] = to_world[:3, :3] @ obj.geometry.centre + to_world[:3, 3]
+            out.append(view @ to_world)
         return out
+
+    def normal_to_eye(self, view: np.ndarray) -> list[np.ndarray]:
+        """Per object, (3, 3) float64 from its object-space normals to eye space."""
+        return [view[:3, :3] @ obj.normal_matrix for obj in self.objects]
 
     def cullable(self, camera: Camera, aspect: float) -> list[bool]:
         """Per object: may its back faces be culled for this camera? Only a closed object
@@ -158,20 +287,3 @@ class Scene:
             inside = bool(np.all(eye > lo - reach) and np.all(eye < hi + reach))
             out.append(obj.closed and not inside)
         return out
-
-    def index_ranges(self) -> list[tuple[int, int]]:
-        """Per object, (first index, index count) in ``triangle_indices``."""
-        out, first = [], 0
-        for obj in self.objects:
-            out.append((first, len(obj.positions)))
-            first += len(obj.positions)
-        return out
-
-    def triangle_indices(self) -> np.ndarray:
-        """(3 T,) uint32 indices into ``vertex_data``, three per triangle."""
-        out, start = [], 0
-        for obj in self.objects:
-            positions, _, indices = obj.indexed
-            out.append(indices + np.uint32(start))
-            start += len(positions)
-        return np.concatenate(out)

@@ -1,10 +1,13 @@
-"""Primitive geometry as per-corner positions and normals (three corners per triangle),
-float64, in object space."""
+"""Primitive geometry, float64, in object space: per-corner positions and normals (three
+corners per triangle) for the plane and the sponge, indexed ``Geometry`` for meshes."""
 
 from __future__ import annotations
 
 import numpy as np
 import trimesh
+
+from .model import Geometry
+from .normals import smooth_vertices
 
 # One quad per cube face, counter-clockwise seen from outside, in unit-cube corners.
 _FACE_QUADS = {
@@ -26,19 +29,33 @@ def plane(size: float) -> tuple[np.ndarray, np.ndarray]:
     return positions, np.tile([0.0, 1.0, 0.0], (6, 1))
 
 
-def triangle_corners(mesh: trimesh.Trimesh, smooth_angle: float) -> tuple[np.ndarray, np.ndarray]:
-    """Per-corner positions and normals of a mesh.
+def mesh_geometry(vertices: np.ndarray, faces: np.ndarray, smooth_angle: float,
+                  uvs: np.ndarray | None = None, colors: np.ndarray | None = None,
+                  split: np.ndarray | None = None) -> Geometry:
+    """Indexed geometry with crease-angle normals: smoothed across edges whose dihedral
+    angle is below ``smooth_angle`` degrees and split along sharper ones (``normals``), so
+    a CAD part keeps its creases while a scanned mesh looks smooth; 0 gives flat facets.
+    ``uvs`` and ``colors`` are per input vertex; faces with different ``split`` values
+    (per face) share no vertex (a colour per face)."""
+    extra = [np.asarray(a, dtype=np.float64) for a in (uvs, colors) if a is not None]
+    smooth = smooth_vertices(vertices, faces, np.radians(smooth_angle),
+                             attributes=np.concatenate(extra, axis=1) if extra else None,
+                             split=split)
+    source = smooth.source
+    geometry = Geometry(
+        positions=np.asarray(vertices, dtype=np.float64)[source],
+        normals=smooth.normals,
+        indices=smooth.faces.astype(np.uint32).ravel(),
+        uvs=None if uvs is None else np.asarray(uvs, dtype=np.float32)[source],
+        colors=None if colors is None else np.asarray(colors, dtype=np.float32)[source],
+    )
+    geometry.closed = smooth.closed  # known from its topology: not worked out again
+    return geometry
 
-    Normals are smoothed across edges whose dihedral angle is below ``smooth_angle``
-    degrees (trimesh splits the vertices along sharper ones), so a CAD part keeps its
-    creases while a scanned mesh looks smooth; 0 gives flat facets.
-    """
-    if smooth_angle > 0:
-        mesh = trimesh.graph.smooth_shade(mesh, angle=np.radians(smooth_angle))
-        normals = mesh.vertex_normals[mesh.faces]
-    else:
-        normals = np.repeat(mesh.face_normals[:, None, :], 3, axis=1)
-    return mesh.vertices[mesh.faces].reshape(-1, 3), normals.reshape(-1, 3)
+
+def trimesh_geometry(mesh: trimesh.Trimesh, smooth_angle: float) -> Geometry:
+    """A trimesh mesh's triangles as indexed geometry (its visual is not read)."""
+    return mesh_geometry(mesh.vertices, mesh.faces, smooth_angle)
 
 
 def menger_solid(level: int) -> np.ndarray:
