@@ -61,8 +61,9 @@ class SceneGeometry:
         self.release()
         start = time.perf_counter()
         scene = frame.scene
-        self.vbo = self.ctx.buffer(scene.vertex_data().tobytes())
-        self.ibo = self.ctx.buffer(scene.triangle_indices().tobytes())
+        # from the arrays themselves (a bytes copy would double a big mesh's memory)
+        self.vbo = self.ctx.buffer(scene.vertex_data())
+        self.ibo = self.ctx.buffer(scene.triangle_indices())
         self.white = self.ctx.texture((1, 1), 4, bytes([255, 255, 255, 255]),
                                       internal_format=GL_SRGB8_ALPHA8)
         for texture in scene.textures():
