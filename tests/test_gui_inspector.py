@@ -203,6 +203,11 @@ def test_a_click_on_a_gbuffer_view_selects_that_pixel(qtbot, make_window):
     # zoomed in, as one would to hit a single texel (the views are linked: all zoom)
     view.setRange(xRange=(pixel[0] - 8, pixel[0] + 8), yRange=(pixel[1] - 8, pixel[1] + 8),
                      padding=0)
+    # the titles' text can still change the rows' heights (they wrap to their columns):
+    # aim once the views stay put
+    place = []
+    qtbot.waitUntil(lambda: place.append(view.sceneBoundingRect()) or
+                    (len(place) > 3 and place[-1] == place[-2] == place[-3]), timeout=5000)
     scene_pos = view.mapViewToScene(QPointF(pixel[0] + 0.5, pixel[1] + 0.5))
     pos = dock.graphics.mapFromScene(scene_pos)
 

@@ -7,7 +7,7 @@ Every key is checked and a bad one is named (``default.toml: objects[2].material
 
 from __future__ import annotations
 
-from dataclasses import MISSING, fields
+from dataclasses import MISSING, fields, replace
 from pathlib import Path
 from typing import Any
 
@@ -17,6 +17,13 @@ import trimesh
 
 from ..camera import Camera
 from ..resources import default_scene_path
+from .assets import (
+    DEFAULT_SMOOTH_ANGLE,
+    UP_AXES,
+    Asset,
+    SceneError,
+    read_asset,
+)
 from .model import (
     EFFECTS,
     MAX_LIGHTS,
@@ -30,15 +37,9 @@ from .model import (
 )
 from .primitives import menger_sponge, plane, trimesh_geometry
 
-MESH_SUFFIXES = (".obj", ".ply", ".stl", ".glb", ".gltf", ".off")
 MAX_MENGER_LEVEL = 4
-# Edges whose faces meet at less than this (degrees) are smoothed over: a scanned mesh looks
-# smooth and a CAD part keeps its creases (``smooth_angle`` of a scene's mesh object).
-DEFAULT_SMOOTH_ANGLE = 30.0
-
-
-class SceneError(ValueError):
-    """A scene or mesh file that cannot be used; the message names the file and the key."""
+MESH_MATERIAL = Material((0.85, 0.62, 0.45), 2)  # a part whose file names no material
+GROUND_MATERIAL = Material((0.75, 0.75, 0.72), 1)
 
 
 _REQUIRED = object()
@@ -172,7 +173,7 @@ _OBJECT_SPEC = {
     "translate": (_vec3, (0.0, 0.0, 0.0)),
     "rotate": (_vec3, (0.0, 0.0, 0.0)),
     "scale": (_scale, (1.0, 1.0, 1.0)),
-    "material": (_table, _REQUIRED),
+    "material": (_table, None),  # a mesh file's own materials when absent
     # type-specific
     "size": (_positive, None),
     "extents": (_vec3, None),
@@ -188,7 +189,8 @@ _SCENE_SPEC = {
     "camera": (_table, _REQUIRED),
     "lights": (lambda v, w: v, []),  # none: the model's default light
     "objects": (lambda v, w: v, _REQUIRED),
-    **_spec_of(Scene, {"background": _color, "ambient": _float, "effects": _effects}),
+    **_spec_of(Scene, {"background": _color, "ambient": _float, "effects": _effects,
+                       "up": _choice(UP_AXES)}),
 }
 _TYPE_KEYS = {
     "plane": {"size"},
@@ -210,46 +212,20 @@ def euler_matrix(degrees_xyz: tuple[float, float, float]) -> np.ndarray:
     return rz @ ry @ rx
 
 
-def load_mesh(path: Path) -> trimesh.Trimesh:
-    """A mesh file as one Trimesh; SceneError (naming the file) if it is unusable."""
-    path = Path(path)
-    if not path.is_file():
-        raise SceneError(f"{path}: no such mesh file")
-    if path.suffix.lower() not in MESH_SUFFIXES:
-        raise SceneError(
-            f"{path}: unsupported mesh format '{path.suffix}' (use {', '.join(MESH_SUFFIXES)})"
-        )
-    try:
-        # unprocessed: processing would silently drop non-finite vertices, and the
-        # vertices a file repeats are merged by the smoothing (``normals.row_ids``)
-        mesh = trimesh.load(path, process=False)
-        if isinstance(mesh, trimesh.Scene):
-            mesh = mesh.to_mesh()
-    except ImportError:  # a loader's optional helper, tried only on files it cannot parse
-        raise SceneError(f"{path}: cannot read mesh (not a valid {path.suffix} file)") from None
-    except Exception as exc:  # trimesh raises many kinds for a corrupt file
-        raise SceneError(f"{path}: cannot read mesh ({type(exc).__name__}: {exc})") from None
-    if not isinstance(mesh, trimesh.Trimesh) or len(mesh.faces) == 0:
-        raise SceneError(f"{path}: the file holds no triangles")
-    bad = int(np.count_nonzero(~np.isfinite(mesh.vertices).all(axis=1)))
-    if bad:
-        raise SceneError(f"{path}: {bad} vertices have NaN or infinite coordinates")
-    return mesh
-
-
-def _fit_unit_cube(positions: np.ndarray) -> np.ndarray:
-    """Scale to fit a unit cube, centred in x and z, resting on y = 0."""
-    lo, hi = positions.min(axis=0), positions.max(axis=0)
+def fit_unit_cube(asset: Asset) -> np.ndarray:
+    """(4, 4) the move that fits the file's parts into a unit cube, centred in x and z,
+    resting on y = 0."""
+    lo, hi = asset.bounds()
     extent = float(np.max(hi - lo))
     if not extent > 0:
-        raise SceneError("the mesh has no extent (all vertices coincide)")
-    centre = (lo + hi) / 2.0
-    out = (positions - centre) / extent
-    out[:, 1] -= out[:, 1].min()
-    return out
+        raise SceneError(f"{asset.path}: the mesh has no extent (all vertices coincide)")
+    fit = np.eye(4)
+    fit[:3, :3] /= extent
+    fit[:3, 3] = -np.array([(lo[0] + hi[0]) / 2, lo[1], (lo[2] + hi[2]) / 2]) / extent
+    return fit
 
 
-def _object_geometry(spec: dict, where: str, base: Path) -> Geometry:
+def _object_geometry(spec: dict, where: str) -> Geometry:
     kind = spec["type"]
     if kind == "plane":
         return Geometry.from_corners(*plane(spec["size"] or 10.0))
@@ -261,21 +237,10 @@ def _object_geometry(spec: dict, where: str, base: Path) -> Geometry:
             raise SceneError(f"{where}.subdivisions: expected 0 to 6, got {subdivisions}")
         sphere = trimesh.creation.icosphere(subdivisions, radius=spec["radius"] or 0.5)
         return trimesh_geometry(sphere, 180.0)
-    if kind == "menger":
-        level = 3 if spec["level"] is None else spec["level"]
-        if not 0 <= level <= MAX_MENGER_LEVEL:
-            raise SceneError(f"{where}.level: expected 0 to {MAX_MENGER_LEVEL}, got {level}")
-        return Geometry.from_corners(*menger_sponge(level, spec["size"] or 1.0))
-    if spec["file"] is None:
-        raise SceneError(f"{where}: a mesh needs 'file'")
-    try:
-        mesh = load_mesh(base / spec["file"])
-    except SceneError as exc:
-        raise SceneError(f"{where}.file: {exc}") from None
-    geometry = trimesh_geometry(mesh, spec["smooth_angle"])
-    if spec["normalize"]:
-        geometry.positions = _fit_unit_cube(geometry.positions)
-    return geometry
+    level = 3 if spec["level"] is None else spec["level"]
+    if not 0 <= level <= MAX_MENGER_LEVEL:
+        raise SceneError(f"{where}.level: expected 0 to {MAX_MENGER_LEVEL}, got {level}")
+    return Geometry.from_corners(*menger_sponge(level, spec["size"] or 1.0))
 
 
 def object_transform(translate, rotate, scale) -> np.ndarray:
@@ -286,29 +251,91 @@ def object_transform(translate, rotate, scale) -> np.ndarray:
     return m
 
 
-def _build_object(table: Any, index: int, base: Path, prefix: str) -> SceneObject:
+def _material(table: Any, where: str) -> Material:
+    material = Material(**_fields(table, _MATERIAL_SPEC, where))
+    if not 1 <= material.id < MAX_MATERIALS:
+        raise SceneError(
+            f"{where}.id: expected 1 to {MAX_MATERIALS - 1} (0 is the background), "
+            f"got {material.id}"
+        )
+    return material
+
+
+def number_materials(objects: list[SceneObject], notes: list[str]) -> list[SceneObject]:
+    """Give the file materials (id 0) the ids no other object uses, one per distinct
+    material in order; beyond MAX_MATERIALS those left share the last id (they keep their
+    own colours and textures: an id picks the final pass's shading parameters)."""
+    taken = {o.material.id for o in objects if o.material.id}
+    free = [i for i in range(1, MAX_MATERIALS) if i not in taken]
+    ids: dict[int, int] = {}
+    for obj in objects:
+        if obj.material.id == 0 and id(obj.material) not in ids:
+            ids[id(obj.material)] = free[min(len(ids), len(free) - 1)] if free else \
+                MAX_MATERIALS - 1
+    if len(ids) > len(free):
+        last = free[-1] if free else MAX_MATERIALS - 1
+        notes.append(f"{len(ids) - len(free) + 1} materials share id {last} (ids go up to "
+                     f"{MAX_MATERIALS - 1}); each keeps its colour and texture")
+    numbered: dict[int, Material] = {}
+    out = []
+    for obj in objects:
+        material = obj.material
+        if material.id == 0:
+            key = id(material)
+            if key not in numbered:
+                numbered[key] = replace(material, id=ids[key])
+            material = numbered[key]
+        out.append(replace(obj, material=material) if material is not obj.material else obj)
+    return out
+
+
+def asset_objects(asset: Asset, transform: np.ndarray, material: Material | None,
+                  default: Material, name: str) -> list[SceneObject]:
+    """The file's parts as objects placed by ``transform``, with ``material`` for all of
+    them when given, else each with its file's material (id 0 until numbered) or
+    ``default``."""
+    single = len(asset.parts) == 1
+    return [SceneObject(
+        name=name if single else f"{name}/{part.name}",
+        kind="mesh",
+        geometry=part.geometry,
+        material=material or part.material or default,
+        transform=transform @ part.transform,
+    ) for part in asset.parts]
+
+
+def _build_objects(table: Any, index: int, base: Path, prefix: str, up: str,
+                   progress=None, cancel=None) -> list[SceneObject]:
     where = f"{prefix}objects[{index}]"
     spec = _fields(table, _OBJECT_SPEC, where)
     for key in sorted((set(table) & _SHARED_TYPE_KEYS) - _TYPE_KEYS[spec["type"]]):
         raise SceneError(f"{where}: key '{key}' does not apply to a {spec['type']}")
-    material = Material(**_fields(spec["material"], _MATERIAL_SPEC, f"{where}.material"))
-    if not 1 <= material.id < MAX_MATERIALS:
-        raise SceneError(
-            f"{where}.material.id: expected 1 to {MAX_MATERIALS - 1} (0 is the background), "
-            f"got {material.id}"
-        )
-    return SceneObject(
-        name=spec["name"] or f"{spec['type']}{index}",
-        kind=spec["type"],
-        geometry=_object_geometry(spec, where, base),
-        material=material,
-        transform=object_transform(spec["translate"], spec["rotate"], spec["scale"]),
-    )
+    kind = spec["type"]
+    if spec["material"] is None and kind != "mesh":
+        raise SceneError(f"{where}: missing key 'material'")
+    material = None if spec["material"] is None else \
+        _material(spec["material"], f"{where}.material")
+    transform = object_transform(spec["translate"], spec["rotate"], spec["scale"])
+    name = spec["name"] or f"{kind}{index}"
+    if kind != "mesh":
+        return [SceneObject(name, kind, _object_geometry(spec, where), material, transform)]
+    if spec["file"] is None:
+        raise SceneError(f"{where}: a mesh needs 'file'")
+    try:
+        asset = read_asset(base / spec["file"], spec["smooth_angle"], up, progress, cancel)
+        if spec["normalize"]:
+            transform = transform @ fit_unit_cube(asset)
+    except SceneError as exc:
+        raise SceneError(f"{where}.file: {exc}") from None
+    return asset_objects(asset, transform, material, replace(MESH_MATERIAL, id=0), name)
 
 
-def parse_scene(data: dict, base: Path, prefix: str = "", path: Path | None = None) -> Scene:
-    """A Scene from already-parsed TOML data; paths inside are relative to ``base``."""
+def parse_scene(data: dict, base: Path, prefix: str = "", path: Path | None = None,
+                up: str | None = None, progress=None, cancel=None) -> Scene:
+    """A Scene from already-parsed TOML data; paths inside are relative to ``base``.
+    ``up`` overrides the scene's own (for its mesh files)."""
     spec = _fields(data, _SCENE_SPEC, prefix.rstrip(": ") or "scene")
+    up = up or spec["up"]
     camera_spec = _fields(spec["camera"], _CAMERA_SPEC, f"{prefix}camera")
     try:
         camera = Camera(**camera_spec)
@@ -322,10 +349,15 @@ def parse_scene(data: dict, base: Path, prefix: str = "", path: Path | None = No
         lights.append(Light(kind=fields.pop("type"), **fields))
     if not isinstance(spec["objects"], list) or not spec["objects"]:
         raise SceneError(f"{prefix}objects: expected at least one [[objects]] table")
-    objects = [_build_object(t, i, base, prefix) for i, t in enumerate(spec["objects"])]
+    objects = [obj for i, t in enumerate(spec["objects"])
+               for obj in _build_objects(t, i, base, prefix, up, progress, cancel)]
+    notes: list[str] = []
+    objects = number_materials(objects, notes)
     return Scene(
         camera=camera,
         objects=objects,
+        up=up,
+        notes=notes,
         **({"lights": lights} if lights else {}),
         background=spec["background"],
         ambient=spec["ambient"],
@@ -335,7 +367,7 @@ def parse_scene(data: dict, base: Path, prefix: str = "", path: Path | None = No
     )
 
 
-def load_scene_file(path: Path) -> Scene:
+def load_scene_file(path: Path, up: str | None = None, progress=None, cancel=None) -> Scene:
     path = Path(path)
     if not path.is_file():
         raise SceneError(f"{path}: no such scene file")
@@ -345,19 +377,24 @@ def load_scene_file(path: Path) -> Scene:
         raise SceneError(f"{path}: not a text file") from None
     except tomllib.TOMLDecodeError as exc:
         raise SceneError(f"{path}: not valid TOML ({exc})") from None
-    return parse_scene(data, path.parent, prefix=f"{path.name}: ", path=path)
+    return parse_scene(data, path.parent, prefix=f"{path.name}: ", path=path, up=up,
+                       progress=progress, cancel=cancel)
 
 
-def scene_for_mesh(path: Path) -> Scene:
-    """A bare mesh, scaled to fit a unit cube, on a ground plane, framed by the camera."""
+def scene_for_mesh(path: Path, up: str = "y", progress=None, cancel=None) -> Scene:
+    """A mesh file's parts, fitted as a whole into a unit cube, on a ground plane, framed
+    by the camera."""
     path = Path(path)
-    mesh = load_mesh(path)
-    geometry = trimesh_geometry(mesh, DEFAULT_SMOOTH_ANGLE)
-    geometry.positions = _fit_unit_cube(geometry.positions)
-    positions = geometry.positions
-    height = float(positions[:, 1].max())
+    asset = read_asset(path, DEFAULT_SMOOTH_ANGLE, up, progress, cancel)
+    fit = fit_unit_cube(asset)
+    objects = [SceneObject.from_corners("ground", "plane", *plane(8.0), GROUND_MATERIAL),
+               *asset_objects(asset, fit, None, MESH_MATERIAL, path.stem)]
+    notes = list(asset.notes)
+    objects = number_materials(objects, notes)
+    vertices = np.concatenate([o.world_vertices for o in objects[1:]])
+    height = float(vertices[:, 1].max())
     target = np.array([0.0, height / 2.0, 0.0])
-    radius = float(np.linalg.norm(positions - target, axis=1).max())
+    radius = float(np.linalg.norm(vertices - target, axis=1).max())
     fov = 40.0
     distance = 1.15 * radius / np.sin(np.radians(fov) / 2.0)
     direction = np.array([0.55, 0.45, 0.70])
@@ -365,20 +402,22 @@ def scene_for_mesh(path: Path) -> Scene:
     camera = Camera(eye=tuple(eye), target=tuple(target), fov=fov, near=0.02, far=50.0)
     return Scene(
         camera=camera,
-        objects=[
-            SceneObject.from_corners("ground", "plane", *plane(8.0),
-                                     Material((0.75, 0.75, 0.72), 1)),
-            SceneObject(path.stem, "mesh", geometry, Material((0.85, 0.62, 0.45), 2)),
-        ],
+        objects=objects,
         lights=[Light(direction=(-0.4, -1.0, -0.3))],
         name=path.stem,
         path=path,
+        up=up,
+        notes=notes,
     )
 
 
-def load_scene(path: Path | str | None = None) -> Scene:
-    """A scene file (.toml) or a mesh file; the default scene when ``path`` is None."""
+def load_scene(path: Path | str | None = None, up: str | None = None, progress=None,
+               cancel=None) -> Scene:
+    """A scene file (.toml) or a mesh file; the default scene when ``path`` is None.
+    ``up`` ("y" or "z") is the up axis of the mesh files, the scene's own by default
+    (its ``up`` key; "y" for a bare mesh file). ``progress`` and ``cancel`` as in
+    ``gl.progress``, over the mesh files' parts."""
     path = default_scene_path() if path is None else Path(path)
     if path.suffix.lower() == ".toml":
-        return load_scene_file(path)
-    return scene_for_mesh(path)
+        return load_scene_file(path, up, progress, cancel)
+    return scene_for_mesh(path, up or "y", progress, cancel)

@@ -203,6 +203,8 @@ class Scene:
     effects: tuple[str, ...] = ("ssao",)
     name: str = "scene"
     path: Path | None = None
+    up: str = "y"  # the up axis its mesh files were read with
+    notes: list[str] = field(default_factory=list)  # what loading changed (one line each)
 
     @property
     def triangle_count(self) -> int:

@@ -34,7 +34,7 @@ from PySide6.QtWidgets import (
 
 from gl import programs
 from gl.resources import default_scene_path, scene_dir
-from gl.scene.loading import MESH_SUFFIXES
+from gl.scene.assets import MESH_SUFFIXES
 from gl.scene.model import Scene
 from gl.settings import SSAOSettings
 

@@ -134,6 +134,7 @@ class GBufferDock(QDockWidget):
         self.pictured_version: int | None = None
         self._pending: Frame | None = None
         self._selection: tuple[int, int] | None = None
+        self.hovered: tuple[str, int, int] | None = None  # (view, col, row) under the cursor
         # error maps: {name: (H, W) visibility - reference}, the covered pixels, and what
         # to say when there are none (no references, stale, SSAO off)
         self.state, self.feed, self.accuracy = state, feed, accuracy
@@ -167,6 +168,7 @@ class GBufferDock(QDockWidget):
     def on_frame(self, frame: Frame) -> None:
         if frame.version == self.pictured_version and self.frame is not None:
             self.frame = frame  # same buffers; newer settings for the value text
+            self._describe_hovered()
             return
         self._pending = frame
         if self.isVisible():
@@ -228,6 +230,7 @@ class GBufferDock(QDockWidget):
         self.pictured_version = frame.version
         self._pending = None
         self._draw_selection()
+        self._describe_hovered()
         self._ask(False)
 
     def _ask(self, on: bool) -> None:
@@ -272,10 +275,14 @@ class GBufferDock(QDockWidget):
         return None
 
     def _on_mouse_moved(self, scene_pos) -> None:
-        hit = self._pixel_at(scene_pos)
-        if hit is None or self.frame is None:
-            return
-        self.value_label.setText(self.describe(*hit))
+        self.hovered = self._pixel_at(scene_pos)
+        self._describe_hovered()
+
+    def _describe_hovered(self) -> None:
+        """The values under the cursor, again with each frame pictured: a value that could
+        not be read (the frame went stale under the cursor) is read from the next one."""
+        if self.hovered is not None and self.frame is not None:
+            self.value_label.setText(self.describe(*self.hovered))
 
     def describe(self, name: str, col: int, row: int) -> str:
         """The values of every buffer (and error map) at (col, row), the hovered one first."""
