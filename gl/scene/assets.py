@@ -114,7 +114,7 @@ def memory_limit() -> float:
 
 
 def _gb(value: float) -> str:
-    return f"{value / 1e9:.1f} GB"
+    return f"{value / 1e9:.2g} GB"
 
 
 # --- glTF's own JSON: what trimesh drops ------------------------------------------------

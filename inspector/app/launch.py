@@ -88,7 +88,8 @@ def open_window(args: argparse.Namespace):
 
     if args.buffer is not None and args.buffer not in SHOWABLE:
         raise ValueError(f"--buffer must be one of {', '.join(SHOWABLE)}, got {args.buffer!r}")
-    scene = load_scene(args.scene)  # a bad SCENE is one line and exit 2, before any window
+    # a bad SCENE is one line and exit 2, before any window
+    scene = load_scene(args.scene, args.up)
     application(sys.argv[:1])
     one_shot = args.screenshot is not None or args.benchmark_fps is not None
     persist = not (one_shot or args.no_settings)

@@ -19,7 +19,15 @@ from collections.abc import Callable
 from dataclasses import fields
 from pathlib import Path
 
-from PySide6.QtCore import QByteArray, QElapsedTimer, QEventLoop, QSettings, Qt, QTimer
+from PySide6.QtCore import (
+    QByteArray,
+    QElapsedTimer,
+    QEventLoop,
+    QSettings,
+    QSignalBlocker,
+    Qt,
+    QTimer,
+)
 from PySide6.QtGui import QAction, QKeySequence
 from PySide6.QtWidgets import (
     QApplication,
@@ -29,12 +37,13 @@ from PySide6.QtWidgets import (
     QMainWindow,
     QMessageBox,
     QProgressBar,
+    QPushButton,
     QWidget,
 )
 
 from gl import programs
 from gl.resources import default_scene_path, scene_dir
-from gl.scene.assets import MESH_SUFFIXES
+from gl.scene.assets import MESH_SUFFIXES, UP_AXES
 from gl.scene.model import Scene
 from gl.settings import SSAOSettings
 
@@ -108,6 +117,7 @@ class MainWindow(QMainWindow):
         self.probe = PixelProbe(self.state, self.feed, self.accuracy_model, self)
         self.shader_status = ShaderStatus(self)
         self.loader = SceneLoader(self)
+        self.up_axis = scene.up  # mesh files are read with it (File > Z is up)
         # the views, each subscribed to the models it shows
         self.viewport = Viewport(self.state, self.feed, self.probe, self.shader_status,
                                  self.accuracy_model)
@@ -180,17 +190,21 @@ class MainWindow(QMainWindow):
         self.shader_label = QLabel()  # a shader that failed to build, until one builds
         self.shader_label.setStyleSheet("QLabel { color: #c00000; font-weight: bold; }")
         self.shader_label.hide()
-        self.progress = QProgressBar()
-        self.progress.setRange(0, 0)  # loading has no measurable progress: busy
+        self.progress = QProgressBar()  # a scene loading: the file read, then its parts
+        self.progress.setRange(0, 0)
         self.progress.setMaximumWidth(160)
-        self.progress.setFormat("loading…")
+        self.progress.setFormat("loading %v/%m")
         self.progress.hide()
+        self.cancel_load = QPushButton("Cancel")
+        self.cancel_load.setToolTip("stop loading; the current scene stays")
+        self.cancel_load.hide()
         bar.addWidget(self.passes_label, 1)
         bar.addPermanentWidget(self.shader_label)  # permanent: a message does not hide it
         bar.addWidget(self.hover_label)
         bar.addPermanentWidget(self.params_label)
         bar.addPermanentWidget(self.fps_label)
         bar.addPermanentWidget(self.progress)
+        bar.addPermanentWidget(self.cancel_load)
 
     def _build_menus(self) -> None:
         file_menu = self.menuBar().addMenu("&File")
@@ -202,6 +216,12 @@ class MainWindow(QMainWindow):
         self.reload_shaders_action.setShortcut(QKeySequence(Qt.Key.Key_F5))
         self.reload_shaders_action.triggered.connect(lambda _=False: self.reload_shaders())
         file_menu.addAction(self.reload_shaders_action)
+        self.z_up_action = QAction("&Z is up (mesh files)", self)
+        self.z_up_action.setCheckable(True)
+        self.z_up_action.setToolTip("read mesh files as Z-up (CAD, STL exports) and open the "
+                                    "current one again")
+        self.z_up_action.toggled.connect(lambda on: self.set_up_axis("z" if on else "y"))
+        file_menu.addAction(self.z_up_action)
         for text, slot in (("Save &viewport image…", self.save_viewport_image),
                            ("Save &SSAO buffer…", self.save_visibility_image)):
             action = QAction(text, self)
@@ -254,7 +274,10 @@ class MainWindow(QMainWindow):
         state.selection_changed.connect(self._on_selection_changed)
         self.loader.loaded.connect(self._on_scene_loaded)
         self.loader.failed.connect(self._on_scene_failed)
-        self.loader.busy_changed.connect(self.progress.setVisible)
+        self.loader.busy_changed.connect(self._on_loading)
+        self.loader.progress.connect(self._on_load_progress)
+        self.loader.cancelled.connect(self._on_load_cancelled)
+        self.cancel_load.clicked.connect(self.loader.cancel)
         self.inspector.export_requested.connect(self.export_dialog)
         self.controls.save_viewport_requested.connect(self.save_viewport_image)
         self.controls.save_visibility_requested.connect(self.save_visibility_image)
@@ -324,6 +347,9 @@ class MainWindow(QMainWindow):
     def _on_scene_changed(self) -> None:
         scene = self.state.scene
         self.setWindowTitle(f"SSAO Inspector — {scene.name}")
+        self.up_axis = scene.up
+        with QSignalBlocker(self.z_up_action):
+            self.z_up_action.setChecked(scene.up == "z")
 
     def _on_hovered(self, pixel) -> None:
         """The shown buffer's exact value under the cursor, in the status bar (again when
@@ -362,15 +388,44 @@ class MainWindow(QMainWindow):
         self.raise_()
         self.viewport.setFocus(Qt.FocusReason.ActiveWindowFocusReason)
 
-    def load_scene(self, path: Path | str) -> None:
-        """Load in the worker thread; the current scene stays until the new one is ready."""
+    def load_scene(self, path: Path | str, up: str | None = None) -> None:
+        """Load in the worker thread; the current scene stays until the new one is ready.
+        ``up``: the mesh files' up axis (the scene's own, else the Z-up menu item's)."""
         self.statusBar().showMessage(f"loading {path} …")
-        self.loader.load(path)
+        self.loader.load(path, up or self.up_axis)
+
+    def _on_loading(self, busy: bool) -> None:
+        if busy:
+            self.progress.setRange(0, 0)  # until the first step is counted
+        self.progress.setVisible(busy)
+        self.cancel_load.setVisible(busy)
+
+    def _on_load_progress(self, done: int, total: int) -> None:
+        self.progress.setRange(0, total)
+        self.progress.setValue(done)
+
+    def _on_load_cancelled(self, path: str) -> None:
+        self.statusBar().showMessage(f"loading {path} cancelled; the current scene stays",
+                                     8000)
 
     def _on_scene_loaded(self, scene: Scene, path: str) -> None:
         self.state.set_scene(scene)
-        self.statusBar().showMessage(
-            f"loaded {path}: {scene.triangle_count} triangles", 5000)
+        parts = len(scene.objects)
+        text = f"loaded {path}: {scene.triangle_count:,} triangles, {parts} objects"
+        if scene.notes:
+            text += " · " + " · ".join(scene.notes)
+        self.statusBar().showMessage(text, 12000)
+
+    def set_up_axis(self, up: str) -> None:
+        """The up axis of mesh files ("y" or "z"); the scene is read again with it."""
+        if up == self.up_axis:
+            return
+        self.up_axis = up
+        with QSignalBlocker(self.z_up_action):
+            self.z_up_action.setChecked(up == "z")
+        path = self.state.scene_path
+        if path is not None:
+            self.load_scene(path, up)
 
     def _on_scene_failed(self, message: str, path: str) -> None:
         self.show_error(f"{message} (the current scene stays)")
@@ -552,6 +607,7 @@ class MainWindow(QMainWindow):
         q.setValue("window/state", self.saveState(LAYOUT_VERSION))
         path = self.state.scene_path
         q.setValue("scene/path", str(path) if path else "")
+        q.setValue("scene/up", self.state.scene.up)
         for key, value in self._saved_values().items():
             saved, given = self._run_only.get(key, (None, None))
             q.setValue(key, saved if key in self._run_only and value == given else value)
@@ -604,7 +660,8 @@ class MainWindow(QMainWindow):
         if scene and isinstance(path, str) and path and self.state.scene_path is not None \
                 and Path(path) != self.state.scene_path \
                 and self.state.scene_path == default_scene_path():
-            self.load_scene(path)
+            up = q.value("scene/up")
+            self.load_scene(path, up if up in UP_AXES else None)
 
     # --- settled ------------------------------------------------------------------------------
     def settled(self) -> bool:

@@ -8,6 +8,7 @@ import math
 
 from gl.frame import MAX_SIZE
 from gl.rays import DEFAULT_RAY_COUNT, DISTRIBUTIONS, MAX_RAYS
+from gl.scene.assets import UP_AXES
 from gl.settings import SSAOSettings
 
 EXIT_BAD_INPUT = 2
@@ -87,6 +88,9 @@ def add_scene_argument(parser: argparse.ArgumentParser, default: str = "the buil
                        "default scene") -> None:
     parser.add_argument("scene", nargs="?", help=f"a scene file (.toml) or a mesh file; "
                         f"default: {default}")
+    parser.add_argument("--up", choices=UP_AXES, default=None,
+                        help="the up axis of the mesh files (z: Z-up CAD and STL exports; "
+                        "default: the scene's own, y for a mesh file, as glTF specifies)")
 
 
 def add_ssao_arguments(parser: argparse.ArgumentParser) -> None:

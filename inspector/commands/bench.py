@@ -388,7 +388,7 @@ def run(args: argparse.Namespace) -> int:
     _check_output(args.json, "--json")
     _check_output(csv_path, "--csv")
     _check_output(args.plot, "--plot", ".png")
-    scene = load_scene(args.scene)
+    scene = load_scene(args.scene, args.up)
     ctx = create_headless_context()
     bars = _TqdmStages()
     try:
