@@ -43,6 +43,7 @@ class FrameState:
     size: tuple[int, int]
     active_outputs: frozenset[str] = frozenset()
     capture: Capture | None = None
+    proxies: bool = False  # big meshes drawn by their decimated proxies (the camera moves)
 
     @cached_property
     def projection(self) -> np.ndarray:

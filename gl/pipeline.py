@@ -84,6 +84,9 @@ class Pipeline:
         self._size = check_size(size)
         self.last_frame: FrameState | None = None
         self._capture: Capture | None = None
+        # draw big meshes by their proxies (the window while the camera moves); the
+        # frames say so (FrameState.proxies) and only where the scene has proxies
+        self.proxies = False
 
     # --- state ---------------------------------------------------------------------
     @property
@@ -123,6 +126,7 @@ class Pipeline:
         return FrameState(
             self._scene, self._scene_version, self.camera, self.settings, self._size,
             active_outputs, self._capture,
+            proxies=self.proxies and self._capture is None and self._scene.has_proxies,
         )
 
     # --- the graph -----------------------------------------------------------------

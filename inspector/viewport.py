@@ -57,6 +57,7 @@ CLICK_SLOP_PIXELS = 3  # a press and release closer than this select a pixel, no
 # After this long with no frame, the pipeline builds (and draws once, off screen) a program
 # the next frames may need: the neighbouring ray counts, so that e / E do not wait for one.
 IDLE_BUILD_MS = 250
+SETTLE_MS = 300  # after the last wheel step, the camera counts as still
 
 # Marker colours by sample kind (see probe.sample_kinds).
 MARKER_COLORS = {
@@ -183,6 +184,11 @@ class Viewport(QOpenGLWidget):
         self._press: tuple[QPointF, Qt.MouseButton, Qt.KeyboardModifier] | None = None
         self._last: QPointF | None = None
         self._dragged = False
+        self.moving = False  # the camera moves (a drag, the wheel): big meshes by proxies
+        self._settle = QTimer(self)  # the wheel has no release: moving ends after a pause
+        self._settle.setSingleShot(True)
+        self._settle.setInterval(SETTLE_MS)
+        self._settle.timeout.connect(lambda: self.set_moving(False))
         self._announce_pending = False
         self.overlay = MarkerOverlay(self, state, probe)
         self._idle = QTimer(self)
@@ -373,6 +379,7 @@ class Viewport(QOpenGLWidget):
             settings=state.settings, projection=last.projection, rays=last.rays,
             report=report, frame_ms=(time.perf_counter() - start) * 1e3,
             available=available, ssao_active=pipeline.is_active("visibility"),
+            proxy=last.proxies,
             reader=self._read_buffer, still_current=lambda: self._version == version,
             read_buffers=self._cache,
         )
@@ -404,6 +411,7 @@ class Viewport(QOpenGLWidget):
             pipeline.scene = state.scene
         pipeline.camera = state.camera
         pipeline.settings = state.settings
+        pipeline.proxies = self.moving
         size = pipeline.size
         pipeline.resize(self._target_size(self.framebuffer_size))
         report = pipeline.render(tuple(outputs))
@@ -559,6 +567,7 @@ class Viewport(QOpenGLWidget):
             return
         dx, dy = pos.x() - self._last.x(), pos.y() - self._last.y()
         self._last = pos
+        self.set_moving(True)
         camera = self.state.camera
         pan = button in (Qt.MouseButton.RightButton, Qt.MouseButton.MiddleButton) or (
             button == Qt.MouseButton.LeftButton
@@ -581,11 +590,23 @@ class Viewport(QOpenGLWidget):
         self._press = None
         self._last = None
         self._dragged = False
+        self.set_moving(False)
 
     def wheelEvent(self, event) -> None:  # noqa: N802 (Qt's name)
         steps = event.angleDelta().y() / 120.0
         if steps:
+            self.set_moving(True)
+            self._settle.start()
             self.state.set_camera(self.state.camera.dolly(ZOOM_PER_WHEEL_STEP ** steps))
+
+    def set_moving(self, moving: bool) -> None:
+        """While the camera moves, big meshes are drawn by their proxies; when it stops,
+        the meshes are drawn again (a frame the models use)."""
+        if moving == self.moving:
+            return
+        self.moving = moving
+        if not moving and self.frame is not None and self.frame.proxy:
+            self.update()
 
     def leaveEvent(self, event) -> None:  # noqa: N802 (Qt's name)
         self.hovered.emit(None)

@@ -349,17 +349,68 @@ def test_many_textured_components_load_in_bounded_memory(tmp_path):
 
 
 @pytest.mark.gl
-def test_a_file_that_needs_more_than_the_limit_is_refused_before_the_work(tmp_path):
+def test_a_file_that_needs_more_than_the_limit_is_refused_before_the_work(tmp_path,
+                                                                           monkeypatch):
+    from gl.scene import assets as asset_module
+
     path = assets.noisy_icosphere(tmp_path, subdivisions=7)  # 327,680 triangles
-    rc, peak, err = _peak_rss_mb(["render", str(path), "--out", str(tmp_path / "out")],
-                                 env={"SSAO_INSPECTOR_MEMORY_GB": "0.4"})
+    rc, _, err = _peak_rss_mb(["render", str(path), "--out", str(tmp_path / "out")],
+                              env={"SSAO_INSPECTOR_MEMORY_GB": "0.4"})
     assert rc == 2
     line = err.strip()
     assert len(line.splitlines()) == 1 and "Traceback" not in line
     assert str(path) in line and "327,680 triangles" in line
     assert re.search(r"needs about 0\.\d+ GB of memory .* the limit is 0\.4 GB", line)
     assert not (tmp_path / "out").exists()
-    assert peak < 400  # refused before the smoothing and the upload
+    # refused before any of the work: nothing is smoothed
+    monkeypatch.setenv("SSAO_INSPECTOR_MEMORY_GB", "0.4")
+    monkeypatch.setattr(asset_module, "mesh_geometry", lambda *a, **k: pytest.fail("smoothed"))
+    with pytest.raises(SceneError, match="needs about"):
+        load_scene(path)
+    # and a file too big to parse is refused before it is read
+    monkeypatch.setattr(asset_module, "_read", lambda p: pytest.fail("read"))
+    monkeypatch.setenv("SSAO_INSPECTOR_MEMORY_GB", "0.27")
+    with pytest.raises(SceneError, match=r"reading it needs about .* \(7 MB of PLY\)"):
+        load_scene(path)
+    monkeypatch.undo()
     rc, _, err = _peak_rss_mb(["render", str(path), "--size", "32x24", "--out",
                                str(tmp_path / "out")], env={"SSAO_INSPECTOR_MEMORY_GB": "2"})
     assert rc == 0, err
+
+
+# --- proxies for a moving camera ------------------------------------------------------
+@pytest.mark.gl
+def test_a_big_mesh_gets_a_proxy_that_only_a_moving_camera_draws(tmp_path, make_pipeline,
+                                                                   monkeypatch):
+    """Above PROXY_ABOVE triangles the window's loads give a geometry a decimated proxy;
+    the pipeline draws it only with ``proxies`` on (the frames say so), and a frame with
+    them off is the mesh's own, pixel for pixel."""
+    from gl.scene import assets as asset_module
+
+    monkeypatch.setattr(asset_module, "PROXY_ABOVE", 10_000)
+    monkeypatch.setattr(asset_module, "PROXY_TRIANGLES", 2_000)
+    path = assets.noisy_icosphere(tmp_path, subdivisions=5)  # 20,480 triangles
+    plain = scene_for_mesh(path)
+    scene = load_scene(path, proxies=True)
+    mesh = scene.objects[1].geometry
+    assert plain.objects[1].geometry.proxy is None and mesh.proxy is not None
+    assert 1_800 <= mesh.proxy.triangle_count <= 2_200 and mesh.proxy.closed
+    np.testing.assert_array_equal(mesh.proxy.centre, mesh.centre)
+    pipeline = make_pipeline(scene, SSAOSettings(enabled=False), (160, 120))
+    reference = make_pipeline(plain, SSAOSettings(enabled=False), (160, 120))
+    reference.render(("final",))
+    pipeline.render(("final",))
+    full = pipeline.read("final")
+    np.testing.assert_array_equal(full, reference.read("final"))
+    pipeline.proxies = True
+    report = pipeline.render(("final",))
+    assert pipeline.last_frame.proxies and [t.name for t in report.ran] == ["forward"]
+    drawn, whole = mesh.proxy.triangle_count + 2, mesh.triangle_count + 2  # and the ground
+    assert report.notes["forward"] == f"proxy while moving: {drawn:,} of {whole:,} triangles"
+    moving = pipeline.read("final").astype(float)
+    difference = np.abs(moving - full).mean() / 255
+    assert 0 < difference < 0.02  # the same object, other facets
+    pipeline.proxies = False
+    report = pipeline.render(("final",))
+    assert [t.name for t in report.ran] == ["forward"] and "forward" not in report.notes
+    np.testing.assert_array_equal(pipeline.read("final"), full)

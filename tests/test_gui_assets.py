@@ -111,3 +111,37 @@ def test_a_dropped_bad_asset_is_one_message_and_the_scene_stays(qtbot, make_wind
     assert error.endswith("(the current scene stays)")
     window._error_box.close()
     assert window.state.scene is scene
+
+
+def test_a_drag_draws_a_big_mesh_by_its_proxy_and_the_mesh_when_it_stops(
+        qtbot, make_window, tmp_path, monkeypatch):
+    """While the camera is dragged, a big mesh is drawn by its proxy and the status bar
+    says so; those frames are not the models' (the pixel inspector, the accuracy, the
+    G-buffers dock wait); on release the mesh is drawn and published."""
+    from PySide6.QtCore import QPoint, Qt
+
+    from gl.scene import assets as asset_module
+
+    monkeypatch.setattr(asset_module, "PROXY_ABOVE", 10_000)
+    monkeypatch.setattr(asset_module, "PROXY_TRIANGLES", 2_000)
+    path = assets.noisy_icosphere(tmp_path, subdivisions=5)
+    window = make_window(render_size=(192, 144))
+    window.load_scene(path)
+    qtbot.waitUntil(lambda: window.state.scene_path == path, timeout=20000)
+    assert window.state.scene.objects[1].geometry.proxy is not None
+    wait_for_frame(qtbot, window)
+    viewport, feed = window.viewport, window.feed
+    published = []
+    feed.frame_changed.connect(published.append)
+    centre = QPoint(viewport.width() // 2, viewport.height() // 2)
+    qtbot.mousePress(viewport, Qt.MouseButton.LeftButton, pos=centre)
+    for i in range(1, 6):
+        qtbot.mouseMove(viewport, centre + QPoint(8 * i, 0))
+        qtbot.waitUntil(lambda: viewport.frame.camera == window.state.camera, timeout=10000)
+    assert viewport.moving and viewport.frame.proxy
+    assert published == []  # none of the drag's frames went to the models
+    qtbot.waitUntil(lambda: "proxy while moving" in window.passes_label.text(), timeout=5000)
+    qtbot.mouseRelease(viewport, Qt.MouseButton.LeftButton, pos=centre + QPoint(40, 0))
+    qtbot.waitUntil(lambda: bool(published) and not published[-1].proxy, timeout=10000)
+    assert not viewport.moving and published[-1].camera == window.state.camera
+    assert feed.frame is published[-1]

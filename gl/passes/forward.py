@@ -11,6 +11,7 @@ import numpy as np
 from ..frame import FrameState
 from .base import BufferSpec, Pass
 from .gbuffer import OBJECT_PASS_UNIFORMS, camera_uniforms
+from .geometry import proxy_note
 from .lighting import LIGHTING_UNIFORMS, lighting_uniforms, material_table
 
 
@@ -36,7 +37,11 @@ class ForwardPass(Pass):
         return None
 
     def state_key(self, frame: FrameState) -> tuple:
-        return (frame.size, frame.scene_version, frame.camera)
+        return (frame.size, frame.scene_version, frame.camera, frame.proxies)
+
+    def prepare(self, frame: FrameState) -> None:
+        super().prepare(frame)
+        self.note = proxy_note(frame)
 
     def defines(self, frame: FrameState) -> dict[str, object]:
         return {"LIGHT_COUNT": len(frame.scene.lights)}

@@ -9,7 +9,7 @@ import moderngl
 
 from ..frame import FrameState
 from .base import BufferSpec, Pass
-from .geometry import OBJECT_UNIFORMS, gl_matrix
+from .geometry import OBJECT_UNIFORMS, gl_matrix, proxy_note
 
 # What both object passes set: the projection, and per object (SceneGeometry.draw) its
 # matrices and base-colour texture (shaders/object_vertex.glsl, surface.glsl).
@@ -35,7 +35,11 @@ class GBufferPass(Pass):
     cull_closed = True  # cull the back faces of closed objects seen from outside
 
     def state_key(self, frame: FrameState) -> tuple:
-        return (frame.size, frame.scene_version, frame.camera)
+        return (frame.size, frame.scene_version, frame.camera, frame.proxies)
+
+    def prepare(self, frame: FrameState) -> None:
+        super().prepare(frame)
+        self.note = proxy_note(frame)
 
     def run(self, frame: FrameState, textures: dict[str, moderngl.Texture]) -> None:
         if frame.capture is not None:

@@ -22,6 +22,17 @@ _MIPMAP_FILTERS = {"nearest": moderngl.NEAREST_MIPMAP_LINEAR,
                    "linear": moderngl.LINEAR_MIPMAP_LINEAR}
 
 
+def proxy_note(frame: FrameState) -> str | None:
+    """What an object pass says of a frame drawn by proxies (None when it is not)."""
+    if not frame.proxies:
+        return None
+    scene = frame.scene
+    drawn = sum(g.proxy.triangle_count if g.proxy is not None else g.triangle_count
+                for g in scene.geometries())
+    full = sum(g.triangle_count for g in scene.geometries())
+    return f"proxy while moving: {drawn:,} of {full:,} triangles"
+
+
 def gl_matrix(m: np.ndarray) -> np.ndarray:
     """A row-major float64 matrix as the column-major float32 GLSL expects."""
     return np.ascontiguousarray(m.T, dtype=np.float32)
@@ -113,10 +124,10 @@ class SceneGeometry:
         # Faces are drawn from both sides (the ground plane seen from below keeps its +y
         # normal), except the back faces of closed objects seen from outside, which are
         # always hidden: culling them halves llvmpipe's setup work for those objects.
-        cull = scene.cullable(frame.camera, frame.size[0] / frame.size[1]) \
+        cull = scene.cullable(frame.camera, frame.size[0] / frame.size[1], frame.proxies) \
             if cull_closed else [False] * len(scene.objects)
         parts = zip(scene.objects, scene.object_to_eye(view), scene.normal_to_eye(view),
-                    scene.index_ranges(), cull, strict=True)
+                    scene.index_ranges(frame.proxies), cull, strict=True)
         for obj, to_eye, normals, (first, count), on in parts:
             if on:
                 self.ctx.enable(moderngl.CULL_FACE)

@@ -38,6 +38,7 @@ from PIL import Image
 
 from ..progress import Cancel, CancelledError, Progress, is_cancelled
 from .model import Geometry, Material, Texture
+from .normals import row_ids
 from .primitives import mesh_geometry
 
 MESH_SUFFIXES = (".obj", ".ply", ".stl", ".glb", ".gltf", ".off")
@@ -57,6 +58,11 @@ BYTES_PER_TEXEL = 4 * (1 + 1 + 4 / 3)
 PARSE_BYTES_PER_BYTE = {".obj": 12.0, ".off": 12.0, ".gltf": 4.0, ".glb": 4.0, ".ply": 6.0,
                         ".stl": 4.0}
 MAX_TEXTURE_SIZE = 4096
+# The window draws a geometry above PROXY_ABOVE triangles by a decimated proxy of about
+# PROXY_TRIANGLES while the camera moves (quadric decimation through trimesh, with the
+# fast-simplification package); references, the pixel inspector and render use the mesh.
+PROXY_ABOVE = 400_000
+PROXY_TRIANGLES = 150_000
 _Z_UP = np.array([[1.0, 0, 0, 0], [0, 0, 1, 0], [0, -1, 0, 0], [0, 0, 0, 1]])  # z -> y
 _GL_WRAP = {33071: "clamp", 33648: "mirror", 10497: "repeat"}
 _GL_FILTER = {9728: "nearest", 9729: "linear"}
@@ -367,11 +373,28 @@ def _estimate(path: Path, instances) -> tuple[float, str]:
     return need, what
 
 
+def proxy_geometry(vertices: np.ndarray, faces: np.ndarray, smooth_angle: float,
+                   notes: list[str]) -> Geometry | None:
+    """A decimated stand-in of about PROXY_TRIANGLES triangles (None, with a note, when
+    the decimation is not installed or fails)."""
+    position = row_ids(vertices)
+    used, faces = np.unique(position[faces], return_inverse=True)
+    mesh = trimesh.Trimesh(vertices[used], faces.reshape(-1, 3), process=False)
+    try:
+        small = mesh.simplify_quadric_decimation(face_count=PROXY_TRIANGLES)
+    except Exception as exc:  # ImportError without fast-simplification, or its own failure
+        notes.append(f"no proxy for moving the camera ({type(exc).__name__}: {exc})")
+        return None
+    return mesh_geometry(small.vertices, small.faces, smooth_angle)
+
+
 def read_asset(path: Path | str, smooth_angle: float = DEFAULT_SMOOTH_ANGLE, up: str = "y",
-               progress: Progress | None = None, cancel: Cancel | None = None) -> Asset:
+               progress: Progress | None = None, cancel: Cancel | None = None,
+               proxies: bool = False) -> Asset:
     """The parts of a mesh file (see the module's docstring); SceneError if unusable.
     ``progress(done, total)`` counts the distinct geometries made (the file read is the
-    first step); ``cancel`` is looked at between them (``gl.progress``)."""
+    first step); ``cancel`` is looked at between them (``gl.progress``). ``proxies``:
+    give each untextured geometry above PROXY_ABOVE triangles a decimated proxy."""
     path = Path(path)
     steps = [0, 1]
 
@@ -420,7 +443,8 @@ def read_asset(path: Path | str, smooth_angle: float = DEFAULT_SMOOTH_ANGLE, up:
     made: dict[str, tuple[Geometry, Material | None]] = {}
     parts = []
     turn = _Z_UP if up == "z" else np.eye(4)
-    steps[1] = 2 + len({name for _, name, _, _ in meshes})
+    big = {name for _, name, _, g in meshes if len(g.faces) > PROXY_ABOVE} if proxies else ()
+    steps[1] = 2 + len({name for _, name, _, _ in meshes}) + len(big)
     step()
     for node, name, transform, mesh in meshes:
         if name not in made:
@@ -438,6 +462,16 @@ def read_asset(path: Path | str, smooth_angle: float = DEFAULT_SMOOTH_ANGLE, up:
                 colors = np.repeat(colors, 3, axis=0)
                 uvs = None if uvs is None else uvs[mesh.faces].reshape(-1, 2)
             geometry = mesh_geometry(vertices, faces, smooth_angle, uvs=uvs, colors=colors)
+            if proxies and geometry.triangle_count > PROXY_ABOVE:
+                if uvs is None and colors is None:
+                    step()
+                    geometry.proxy = proxy_geometry(np.asarray(vertices, dtype=np.float64),
+                                                    np.asarray(faces), smooth_angle, notes)
+                    if geometry.proxy is not None:  # drawn relative to the same centre
+                        geometry.proxy.centre = geometry.centre
+                else:
+                    notes.append(f"no proxy for '{name}' (textured or coloured): the camera "
+                                 "moves it whole")
             made[name] = (geometry, material)
             step()
         geometry, material = made[name]

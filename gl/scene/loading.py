@@ -305,7 +305,7 @@ def asset_objects(asset: Asset, transform: np.ndarray, material: Material | None
 
 
 def _build_objects(table: Any, index: int, base: Path, prefix: str, up: str,
-                   progress=None, cancel=None) -> list[SceneObject]:
+                   progress=None, cancel=None, proxies=False) -> list[SceneObject]:
     where = f"{prefix}objects[{index}]"
     spec = _fields(table, _OBJECT_SPEC, where)
     for key in sorted((set(table) & _SHARED_TYPE_KEYS) - _TYPE_KEYS[spec["type"]]):
@@ -322,7 +322,8 @@ def _build_objects(table: Any, index: int, base: Path, prefix: str, up: str,
     if spec["file"] is None:
         raise SceneError(f"{where}: a mesh needs 'file'")
     try:
-        asset = read_asset(base / spec["file"], spec["smooth_angle"], up, progress, cancel)
+        asset = read_asset(base / spec["file"], spec["smooth_angle"], up, progress, cancel,
+                           proxies)
         if spec["normalize"]:
             transform = transform @ fit_unit_cube(asset)
     except SceneError as exc:
@@ -331,7 +332,8 @@ def _build_objects(table: Any, index: int, base: Path, prefix: str, up: str,
 
 
 def parse_scene(data: dict, base: Path, prefix: str = "", path: Path | None = None,
-                up: str | None = None, progress=None, cancel=None) -> Scene:
+                up: str | None = None, progress=None, cancel=None,
+                proxies: bool = False) -> Scene:
     """A Scene from already-parsed TOML data; paths inside are relative to ``base``.
     ``up`` overrides the scene's own (for its mesh files)."""
     spec = _fields(data, _SCENE_SPEC, prefix.rstrip(": ") or "scene")
@@ -350,7 +352,7 @@ def parse_scene(data: dict, base: Path, prefix: str = "", path: Path | None = No
     if not isinstance(spec["objects"], list) or not spec["objects"]:
         raise SceneError(f"{prefix}objects: expected at least one [[objects]] table")
     objects = [obj for i, t in enumerate(spec["objects"])
-               for obj in _build_objects(t, i, base, prefix, up, progress, cancel)]
+               for obj in _build_objects(t, i, base, prefix, up, progress, cancel, proxies)]
     notes: list[str] = []
     objects = number_materials(objects, notes)
     return Scene(
@@ -367,7 +369,8 @@ def parse_scene(data: dict, base: Path, prefix: str = "", path: Path | None = No
     )
 
 
-def load_scene_file(path: Path, up: str | None = None, progress=None, cancel=None) -> Scene:
+def load_scene_file(path: Path, up: str | None = None, progress=None, cancel=None,
+                    proxies: bool = False) -> Scene:
     path = Path(path)
     if not path.is_file():
         raise SceneError(f"{path}: no such scene file")
@@ -378,14 +381,15 @@ def load_scene_file(path: Path, up: str | None = None, progress=None, cancel=Non
     except tomllib.TOMLDecodeError as exc:
         raise SceneError(f"{path}: not valid TOML ({exc})") from None
     return parse_scene(data, path.parent, prefix=f"{path.name}: ", path=path, up=up,
-                       progress=progress, cancel=cancel)
+                       progress=progress, cancel=cancel, proxies=proxies)
 
 
-def scene_for_mesh(path: Path, up: str = "y", progress=None, cancel=None) -> Scene:
+def scene_for_mesh(path: Path, up: str = "y", progress=None, cancel=None,
+                   proxies: bool = False) -> Scene:
     """A mesh file's parts, fitted as a whole into a unit cube, on a ground plane, framed
     by the camera."""
     path = Path(path)
-    asset = read_asset(path, DEFAULT_SMOOTH_ANGLE, up, progress, cancel)
+    asset = read_asset(path, DEFAULT_SMOOTH_ANGLE, up, progress, cancel, proxies)
     fit = fit_unit_cube(asset)
     objects = [SceneObject.from_corners("ground", "plane", *plane(8.0), GROUND_MATERIAL),
                *asset_objects(asset, fit, None, MESH_MATERIAL, path.stem)]
@@ -412,12 +416,13 @@ def scene_for_mesh(path: Path, up: str = "y", progress=None, cancel=None) -> Sce
 
 
 def load_scene(path: Path | str | None = None, up: str | None = None, progress=None,
-               cancel=None) -> Scene:
+               cancel=None, proxies: bool = False) -> Scene:
     """A scene file (.toml) or a mesh file; the default scene when ``path`` is None.
     ``up`` ("y" or "z") is the up axis of the mesh files, the scene's own by default
     (its ``up`` key; "y" for a bare mesh file). ``progress`` and ``cancel`` as in
-    ``gl.progress``, over the mesh files' parts."""
+    ``gl.progress``, over the mesh files' parts. ``proxies``: give big meshes a
+    decimated proxy for a moving camera (the window)."""
     path = default_scene_path() if path is None else Path(path)
     if path.suffix.lower() == ".toml":
-        return load_scene_file(path, up, progress, cancel)
-    return scene_for_mesh(path, up or "y", progress, cancel)
+        return load_scene_file(path, up, progress, cancel, proxies)
+    return scene_for_mesh(path, up or "y", progress, cancel, proxies)

@@ -80,6 +80,11 @@ class Light:
     intensity: float = 1.0
 
 
+def drawn(geometry: Geometry, proxies: bool) -> Geometry:
+    """The geometry drawn: its proxy, when proxies are asked for and it has one."""
+    return geometry.proxy if proxies and geometry.proxy is not None else geometry
+
+
 def _unit_rows(vectors: np.ndarray) -> np.ndarray:
     length = np.linalg.norm(vectors, axis=1, keepdims=True)
     return np.divide(vectors, length, out=np.zeros_like(vectors), where=length > 0)
@@ -97,6 +102,9 @@ class Geometry:
     indices: np.ndarray
     uvs: np.ndarray | None = None
     colors: np.ndarray | None = None
+    # a decimated stand-in the window draws while the camera moves (a big mesh), its
+    # vertices relative to this geometry's centre
+    proxy: Geometry | None = field(default=None, repr=False)
 
     @classmethod
     def from_corners(cls, positions: np.ndarray, normals: np.ndarray) -> Geometry:
@@ -222,6 +230,15 @@ class Scene:
         """Each distinct geometry once, in order of first use."""
         return list({id(o.geometry): o.geometry for o in self.objects}.values())
 
+    @property
+    def has_proxies(self) -> bool:
+        return any(g.proxy is not None for g in self.geometries())
+
+    def uploaded(self) -> list[Geometry]:
+        """What the GPU holds: each geometry, then each proxy."""
+        geometries = self.geometries()
+        return geometries + [g.proxy for g in geometries if g.proxy is not None]
+
     def textures(self) -> list[Texture]:
         """Each distinct texture once, in order of first use."""
         found = {id(o.material.texture): o.material.texture for o in self.objects}
@@ -232,7 +249,7 @@ class Scene:
         in order (``triangle_indices`` says which make a triangle), positions relative to
         the geometry's ``centre``, rounded to float32 once. They do not depend on the
         camera: uploaded once per scene."""
-        geometries = self.geometries()
+        geometries = self.uploaded()
         data = np.empty(sum(g.vertex_count for g in geometries), dtype=VERTEX_DTYPE)
         start = 0
         for g in geometries:
@@ -247,18 +264,19 @@ class Scene:
     def triangle_indices(self) -> np.ndarray:
         """(3 T,) uint32 indices into ``vertex_data``, three per triangle, per geometry."""
         out, start = [], 0
-        for g in self.geometries():
+        for g in self.uploaded():
             out.append(g.indices + np.uint32(start))
             start += g.vertex_count
         return np.concatenate(out)
 
-    def index_ranges(self) -> list[tuple[int, int]]:
-        """Per object, (first index, index count) of its geometry in ``triangle_indices``."""
+    def index_ranges(self, proxies: bool = False) -> list[tuple[int, int]]:
+        """Per object, (first index, index count) of its geometry in ``triangle_indices``
+        (of its proxy, with ``proxies``, where it has one)."""
         first, where = 0, {}
-        for g in self.geometries():
+        for g in self.uploaded():
             where[id(g)] = (first, len(g.indices))
             first += len(g.indices)
-        return [where[id(o.geometry)] for o in self.objects]
+        return [where[id(drawn(o.geometry, proxies))] for o in self.objects]
 
     def object_to_eye(self, view: np.ndarray) -> list[np.ndarray]:
         """Per object, the (4, 4) float64 matrix from its ``vertex_data`` positions to eye
@@ -276,10 +294,11 @@ class Scene:
         """Per object, (3, 3) float64 from its object-space normals to eye space."""
         return [view[:3, :3] @ obj.normal_matrix for obj in self.objects]
 
-    def cullable(self, camera: Camera, aspect: float) -> list[bool]:
+    def cullable(self, camera: Camera, aspect: float, proxies: bool = False) -> list[bool]:
         """Per object: may its back faces be culled for this camera? Only a closed object
-        whose box the camera is outside of, by more than the reach of the near plane
-        (which would otherwise cut its front faces open and show the back ones)."""
+        (its proxy closed too, with ``proxies``) whose box the camera is outside of, by
+        more than the reach of the near plane (which would otherwise cut its front faces
+        open and show the back ones)."""
         t = np.tan(np.radians(camera.fov) / 2.0)
         reach = camera.near * np.sqrt(1.0 + t * t * (1.0 + aspect * aspect)) * 1.01
         eye = np.asarray(camera.eye, dtype=np.float64)
@@ -287,5 +306,6 @@ class Scene:
         for obj in self.objects:
             lo, hi = obj.bounds
             inside = bool(np.all(eye > lo - reach) and np.all(eye < hi + reach))
-            out.append(obj.closed and not inside)
+            closed = obj.closed and drawn(obj.geometry, proxies).closed
+            out.append(closed and not inside)
         return out

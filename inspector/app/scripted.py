@@ -84,12 +84,12 @@ def _time_frame(window: MainWindow, change) -> tuple[float, float, list[str]]:
     """One frame after ``change()``: (paintGL ms, wall ms from the change until the frame
     is painted and published, the passes that ran)."""
     viewport, feed = window.viewport, window.feed
-    count, published = viewport.paint_count, feed.published
+    count, shown = viewport.paint_count, feed.shown
     start = time.perf_counter()
     change()
     if not process_events_until(lambda: viewport.paint_count > count, 60_000):
         raise GLUnavailableError("the viewport stopped painting")
-    process_events_until(lambda: feed.published > published, 1_000)
+    process_events_until(lambda: feed.shown > shown, 1_000)
     wall = (time.perf_counter() - start) * 1e3
     frame = viewport.frame
     return frame.frame_ms, wall, [t.name for t in frame.report.ran]
@@ -114,6 +114,7 @@ def benchmark(window: MainWindow, frames: int, size: tuple[int, int], rays: int)
 
     def orbit(enabled: bool):
         def change() -> None:
+            viewport.set_moving(True)  # as a drag does: big meshes by their proxies
             state.update_settings(enabled=enabled)
             state.set_camera(state.camera.orbit(1.0, 0.0))
         return change
@@ -121,6 +122,7 @@ def benchmark(window: MainWindow, frames: int, size: tuple[int, int], rays: int)
     flip = [1]
 
     def radius() -> None:
+        viewport.set_moving(False)
         flip[0] = -flip[0]
         state.step_radius(flip[0])
 
@@ -146,6 +148,12 @@ def benchmark(window: MainWindow, frames: int, size: tuple[int, int], rays: int)
         print(f"{label:24s} {1000.0 / wall:6.2f} fps  (median frame {wall:.1f} ms; "
               f"in paintGL {paint:.1f} ms = {1000.0 / paint:.1f} fps; "
               f"passes: {', '.join(passes[label])})")
+    viewport.set_moving(False)
+    if state.scene.has_proxies:
+        geometries = state.scene.geometries()
+        drawn = sum((g.proxy or g).triangle_count for g in geometries)
+        print(f"while orbiting, big meshes drawn by their proxies: {drawn:,} of "
+              f"{state.scene.triangle_count:,} triangles")
     _time_ray_steps(window, min(frames, 10))
     state.reset_camera()
     return 0

@@ -262,7 +262,7 @@ class MainWindow(QMainWindow):
 
     def _connect(self) -> None:
         state, viewport = self.state, self.viewport
-        self.feed.frame_changed.connect(self._on_frame)
+        self.feed.frame_drawn.connect(self._on_frame)
         viewport.gl_failed.connect(self.show_error)
         viewport.hovered.connect(self._on_hovered)
         self.shader_status.changed.connect(self._on_shaders_reloaded)

@@ -32,21 +32,31 @@ class Measurement:
 
 
 class FrameFeed(QObject):
-    """``frame_changed(frame)`` after each paint (the latest of a quick burst);
-    ``wants_changed(repaint)`` when the buffers frames must bring change;
+    """``frame_changed(frame)`` after each paint (the latest of a quick burst) of the
+    scene's meshes; ``frame_drawn(frame)`` after each paint, one drawn by proxies of big
+    meshes while the camera moves too (what the status bar shows; the models wait for the
+    meshes); ``wants_changed(repaint)`` when the buffers frames must bring change;
     ``measure_requested(measurement)`` for the renderer to fill in, synchronously."""
 
     frame_changed = Signal(object)
+    frame_drawn = Signal(object)
     wants_changed = Signal(bool)
     measure_requested = Signal(object)
 
     def __init__(self, parent: QObject | None = None):
         super().__init__(parent)
-        self.frame: Frame | None = None
-        self.published = 0  # frames published so far
+        self.frame: Frame | None = None  # the latest of the meshes
+        self.drawn: Frame | None = None  # the latest shown, by proxies or not
+        self.published = 0  # frames of the meshes published so far
+        self.shown = 0  # frames published so far, by proxies or not
         self._wants: dict[str, frozenset[str]] = {}
 
     def publish(self, frame: Frame) -> None:
+        self.drawn = frame
+        self.shown += 1
+        self.frame_drawn.emit(frame)
+        if frame.proxy:
+            return
         self.frame = frame
         self.published += 1
         self.frame_changed.emit(frame)

@@ -29,7 +29,7 @@ class _Worker(QObject):
             scene = load_scene(Path(path), up or None,
                                progress=lambda done, total: self.progressed.emit(
                                    done, total, number),
-                               cancel=self.cancel)
+                               cancel=self.cancel, proxies=True)
         except CancelledError:
             self.cancelled.emit(number)
         except SceneError as exc:

@@ -37,6 +37,7 @@ class Frame:
     frame_ms: float  # wall time of the whole paint (render, present, finish)
     available: frozenset[str]  # buffers up to date in this frame
     ssao_active: bool  # the SSAO pass is on for this frame (else visibility reads 1)
+    proxy: bool = False  # drawn by big meshes' proxies (the camera moving): not for models
     # how its buffers are read (through the viewport's context), whether it is still the
     # latest frame, and the buffers read so far (shared by frames of one version)
     reader: Callable[[str], np.ndarray] | None = field(repr=False, default=None)
