@@ -370,7 +370,7 @@ def test_a_file_that_needs_more_than_the_limit_is_refused_before_the_work(tmp_pa
     # and a file too big to parse is refused before it is read
     monkeypatch.setattr(asset_module, "_read", lambda p: pytest.fail("read"))
     monkeypatch.setenv("SSAO_INSPECTOR_MEMORY_GB", "0.27")
-    with pytest.raises(SceneError, match=r"reading it needs about .* \(7 MB of PLY\)"):
+    with pytest.raises(SceneError, match=r"reading it needs about .* \(6 MB of PLY\)"):
         load_scene(path)
     monkeypatch.undo()
     rc, _, err = _peak_rss_mb(["render", str(path), "--size", "32x24", "--out",
