@@ -19,6 +19,7 @@ seam is smooth where the surface is; each keeps its own attributes.
 
 from __future__ import annotations
 
+from concurrent.futures import ThreadPoolExecutor
 from typing import NamedTuple
 
 import numpy as np
@@ -235,26 +236,33 @@ def smooth_vertices(vertices: np.ndarray, faces: np.ndarray, angle: float,
     topology = position[faces]
     identity = topology if attributes is None else \
         row_ids(np.concatenate([vertices, attributes], axis=1))[faces]
-    face_normals, areas, corner_angles = face_geometry(vertices, faces)
-    adjacency = face_adjacency(topology, len(vertices))
-    pairs = adjacency.pairs
-    angles = np.empty(len(pairs))
-    for part in _chunks(len(pairs)):
-        dots = np.einsum("pi,pi->p", face_normals[pairs[part, 0]], face_normals[pairs[part, 1]])
-        angles[part] = np.arccos(np.clip(dots, -1.0, 1.0))
-    smooth = angles < angle
-    labels = None
-    if facet_minarea is not None and len(pairs):
-        facet = _facets(vertices, topology, adjacency, angles, areas, facet_minarea)
-        in_facet = facet >= 0
-        if in_facet.any():
-            smooth &= ~(in_facet[pairs[:, 0]] | in_facet[pairs[:, 1]])
-            labels = _components(count, pairs[smooth])
-            # a facet is one component of its own, after every smooth one
-            _, facet_index = np.unique(facet[in_facet], return_inverse=True)
-            labels[in_facet] = labels.max() + 1 + facet_index
-    if labels is None:
-        labels = _components(count, pairs[smooth])
+    # independent steps side by side, two at a time: numpy lets go of the GIL in them
+    with ThreadPoolExecutor(max_workers=1) as pool:
+        geometry = pool.submit(face_geometry, vertices, faces)
+        adjacency = face_adjacency(topology, len(vertices))
+        face_normals, areas, corner_angles = geometry.result()
+        closed = pool.submit(encloses_volume, vertices, topology, adjacency)
+        pairs = adjacency.pairs
+        angles = np.empty(len(pairs))
+        for part in _chunks(len(pairs)):
+            dots = np.einsum("pi,pi->p", face_normals[pairs[part, 0]],
+                             face_normals[pairs[part, 1]])
+            angles[part] = np.arccos(np.clip(dots, -1.0, 1.0))
+        smooth = angles < angle
+        plain = pool.submit(_components, count, pairs[smooth])  # if there is no facet
+        labels = None
+        if facet_minarea is not None and len(pairs):
+            facet = _facets(vertices, topology, adjacency, angles, areas, facet_minarea)
+            in_facet = facet >= 0
+            if in_facet.any():
+                smooth &= ~(in_facet[pairs[:, 0]] | in_facet[pairs[:, 1]])
+                labels = _components(count, pairs[smooth])
+                # a facet is one component of its own, after every smooth one
+                _, facet_index = np.unique(facet[in_facet], return_inverse=True)
+                labels[in_facet] = labels.max() + 1 + facet_index
+        if labels is None:
+            labels = plain.result()
+        closed = closed.result()
     labels = labels.astype(np.int64)
     # one output vertex per (component, split value, vertex), one normal per (component,
     # position): the same groups when no two vertices share a position and nothing splits
@@ -288,4 +296,4 @@ def smooth_vertices(vertices: np.ndarray, faces: np.ndarray, angle: float,
     new_faces = rank[vertex_of].reshape(-1, 3)
     return SmoothMesh(source=identity.ravel()[first[order]],
                       normals=group_normals[group_of[first[order]]], faces=new_faces,
-                      closed=encloses_volume(vertices, topology, adjacency))
+                      closed=closed)
