@@ -130,10 +130,15 @@ class Geometry:
         return len(self.positions)
 
     @cached_property
+    def bounds(self) -> np.ndarray:
+        """(2, 3) the object-space box: min and max corner."""
+        return np.stack([self.positions.min(axis=0), self.positions.max(axis=0)])
+
+    @cached_property
     def centre(self) -> np.ndarray:
         """(3,) float64: the centre of the object-space box, what its float32 vertices are
         relative to (so they keep their precision wherever the geometry is)."""
-        return (self.positions.min(axis=0) + self.positions.max(axis=0)) / 2.0
+        return self.bounds.mean(axis=0)
 
     @cached_property
     def closed(self) -> bool:
@@ -199,6 +204,17 @@ class SceneObject:
         """(2, 3) world-space box: min and max corner."""
         vertices = self.world_vertices
         return np.stack([vertices.min(axis=0), vertices.max(axis=0)])
+
+    @cached_property
+    def box(self) -> np.ndarray:
+        """(2, 3) a world-space box around the object: its geometry's box transformed
+        (as large as ``bounds`` or larger; no vertex is visited)."""
+        lo, hi = self.geometry.bounds
+        corners = np.array([[x, y, z] for x in (lo[0], hi[0]) for y in (lo[1], hi[1])
+                            for z in (lo[2], hi[2])])
+        m = np.asarray(self.transform, dtype=np.float64)
+        world = corners @ m[:3, :3].T + m[:3, 3]
+        return np.stack([world.min(axis=0), world.max(axis=0)])
 
 
 @dataclass
@@ -304,7 +320,7 @@ class Scene:
         eye = np.asarray(camera.eye, dtype=np.float64)
         out = []
         for obj in self.objects:
-            lo, hi = obj.bounds
+            lo, hi = obj.box
             inside = bool(np.all(eye > lo - reach) and np.all(eye < hi + reach))
             closed = obj.closed and drawn(obj.geometry, proxies).closed
             out.append(closed and not inside)

@@ -50,6 +50,7 @@ def mesh_geometry(vertices: np.ndarray, faces: np.ndarray, smooth_angle: float,
         colors=None if colors is None else np.asarray(colors, dtype=np.float32)[source],
     )
     geometry.closed = smooth.closed  # known from its topology: not worked out again
+    geometry.centre  # noqa: B018 (worked out now, where the mesh is made: a worker thread)
     return geometry
 
 
