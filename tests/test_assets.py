@@ -414,3 +414,17 @@ def test_a_big_mesh_gets_a_proxy_that_only_a_moving_camera_draws(tmp_path, make_
     report = pipeline.render(("final",))
     assert [t.name for t in report.ran] == ["forward"] and "forward" not in report.notes
     np.testing.assert_array_equal(pipeline.read("final"), full)
+
+
+def test_an_embedded_texture_that_does_not_decode_is_named(tmp_path):
+    """A GLB's image inside its buffer, damaged: trimesh drops the texture silently; the
+    loader says which material's texture does not decode."""
+    path, _ = assets.textured_scene(tmp_path, "glb")
+    data = bytearray(path.read_bytes())
+    start = data.find(b"\x89PNG")
+    assert start > 0
+    data[start + 16:start + 48] = b"\x00" * 32  # the header chunk's fields and CRC
+    path.write_bytes(bytes(data))
+    with pytest.raises(SceneError, match=r"textured\.glb: the texture of material '\w+' "
+                                         r"does not decode"):
+        load_scene(path)

@@ -260,6 +260,8 @@ def _texture(image: Image.Image, sampler: dict, name: str, notes: list[str]) -> 
     if max(image.size) > MAX_TEXTURE_SIZE:
         notes.append(f"texture '{name}' scaled from {image.size[0]}x{image.size[1]} to at "
                      f"most {MAX_TEXTURE_SIZE}")
+        with contextlib.suppress(Exception):  # a JPEG decodes at a fraction of its size
+            image.draft("RGB", (MAX_TEXTURE_SIZE, MAX_TEXTURE_SIZE))
         image = image.copy()
         image.thumbnail((MAX_TEXTURE_SIZE, MAX_TEXTURE_SIZE), Image.Resampling.LANCZOS)
     min_filter, mipmaps = _GL_MIN_FILTER.get(sampler.get("minFilter"), ("linear", True))
@@ -300,8 +302,9 @@ class _Materials:
             per_face = kind == "face"
         attributes = getattr(visual, "vertex_attributes", {}) or {}
         if "color" in attributes and len(attributes["color"]) == len(geometry.vertices):
-            rgba = np.asarray(attributes["color"], dtype=np.float64)
-            colors = (rgba / 255.0 if rgba.max() > 1.0 else rgba)[:, :3]
+            raw = np.asarray(attributes["color"])  # glTF's COLOR_0: float, or normalised
+            scale = np.iinfo(raw.dtype).max if raw.dtype.kind in "ui" else 1.0
+            colors = raw[:, :3].astype(np.float64) / scale
         material = getattr(visual, "material", None)
         if material is None or _placeholder(material):
             if colors is None:
@@ -361,11 +364,12 @@ def _estimate(path: Path, instances) -> tuple[float, str]:
         material = getattr(g.visual, "material", None)
         for image in (getattr(material, "baseColorTexture", None),
                       getattr(material, "image", None)):
-            if isinstance(image, Image.Image):
-                images[id(image)] = min(image.size[0], MAX_TEXTURE_SIZE) * \
-                    min(image.size[1], MAX_TEXTURE_SIZE)
-    texels = sum(images.values())
-    need = BASE_BYTES + triangles * BYTES_PER_TRIANGLE + texels * BYTES_PER_TEXEL
+            if isinstance(image, Image.Image):  # decoded whole once, then kept capped
+                kept = min(image.size[0], MAX_TEXTURE_SIZE) * min(image.size[1], MAX_TEXTURE_SIZE)
+                images[id(image)] = (kept, image.size[0] * image.size[1])
+    texels = sum(kept for kept, _ in images.values())
+    decoded = max((whole for _, whole in images.values()), default=0) * 4
+    need = BASE_BYTES + triangles * BYTES_PER_TRIANGLE + texels * BYTES_PER_TEXEL + decoded
     what = f"{triangles:,} triangles"
     if images:
         what += f", {len(images)} texture{'s' if len(images) > 1 else ''} of " \
