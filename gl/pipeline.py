@@ -418,10 +418,13 @@ class Pipeline:
     # --- releasing -------------------------------------------------------------------
     def _release_pass_targets(self, p: Pass, keep_shared: bool = True) -> None:
         """Free ``p``'s framebuffer and the textures it writes, except (``keep_shared``)
-        those another pass writes too (the final image, which the forward pass shares)."""
+        those another pass of this frame's graph writes too (the final image, which the
+        forward pass shares; the visibility, which the other technique's pass wrote)."""
         p.release_framebuffer()
-        others = [q for q in [*self.passes.values(), *self._instruments.values()] if q is not p]
-        shared = {n for q in others for n in q.outputs} if keep_shared else set()
+        shared = set()
+        if keep_shared:
+            live = [*self._graph(), *self.shortcuts, *self._instruments.values()]
+            shared = {n for q in live if q is not p for n in q.outputs}
         for name in p.outputs:
             if name in shared:
                 continue

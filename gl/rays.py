@@ -78,11 +78,11 @@ def hemisphere_rays(n: int, distribution: str = "uniform", seed: int = 0) -> np.
 # own angle; a depth-aware blur over the tile then averages 16 rotated sets. The angles
 # follow a 4x4 Bayer matrix, so that neighbouring pixels get far-apart angles.
 INTERLEAVE_TILE = 4
-_BAYER_4X4 = np.array([[0, 8, 2, 10], [12, 4, 14, 6], [3, 11, 1, 9], [15, 7, 13, 5]])
+BAYER_4X4 = np.array([[0, 8, 2, 10], [12, 4, 14, 6], [3, 11, 1, 9], [15, 7, 13, 5]])
 
 
 def interleave_rotations() -> np.ndarray:
     """(16, 2) float32 (cos, sin) per position in the tile, index (y % 4) * 4 + (x % 4)
     with (x, y) the pixel's window coordinates."""
-    angle = 2.0 * np.pi * _BAYER_4X4.ravel() / _BAYER_4X4.size
+    angle = 2.0 * np.pi * BAYER_4X4.ravel() / BAYER_4X4.size
     return np.stack([np.cos(angle), np.sin(angle)], axis=1).astype(np.float32)

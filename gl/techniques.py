@@ -17,9 +17,11 @@ from dataclasses import dataclass
 import numpy as np
 
 from .passes.base import Pass
+from .passes.gtao import GtaoFloorPass, GtaoPass
 from .passes.hemisphere import HemisphereFloorPass, HemispherePass
 from .rays import sample_rays
 from .settings import SSAOSettings
+from .twin import gtao as gtao_twin
 from .twin import hemisphere as hemisphere_twin
 
 
@@ -42,6 +44,7 @@ class Technique:
     converged: Callable[..., np.ndarray]  # (..., settings, quality) -> (H, W) float32
     converged_quality: int  # the converged reference's default sample count
     samples_per_pixel: Callable[[SSAOSettings], int]  # depth samples a pixel reads
+    converged_text: str  # what the converged reference is, for tables and titles
 
 
 def _hemisphere_rays(settings: SSAOSettings, rays) -> np.ndarray:
@@ -85,9 +88,36 @@ HEMISPHERE = Technique(
     converged=_hemisphere_converged,
     converged_quality=hemisphere_twin.CONVERGED_RAYS,
     samples_per_pixel=lambda settings: settings.ray_count,
+    converged_text=f"{hemisphere_twin.CONVERGED_RAYS} {hemisphere_twin.CONVERGED_DISTRIBUTION} "
+                   "rays",
 )
 
-TECHNIQUES: dict[str, Technique] = {t.name: t for t in (HEMISPHERE,)}
+
+def _gtao_visibility(position, normal, projection, settings: SSAOSettings, samples=None,
+                     *, progress=None, cancel=None) -> np.ndarray:
+    return gtao_twin.gtao_visibility(position, normal, projection, settings,
+                                     progress=progress, cancel=cancel)
+
+
+def _gtao_inspect(position, normal, projection, settings: SSAOSettings, samples,
+                  pixel: tuple[int, int]):
+    return gtao_twin.inspect_pixel(position, normal, projection, settings, pixel)
+
+
+GTAO = Technique(
+    name="gtao",
+    title="GTAO (horizon-based, Jimenez et al. 2016)",
+    pass_type=GtaoPass,
+    floor_type=GtaoFloorPass,
+    visibility=_gtao_visibility,
+    inspect=_gtao_inspect,
+    converged=gtao_twin.converged_visibility,  # quality: slices = steps
+    converged_quality=gtao_twin.CONVERGED_SLICES,
+    samples_per_pixel=lambda settings: 2 * settings.slices * settings.steps,
+    converged_text=f"{gtao_twin.CONVERGED_SLICES}x{gtao_twin.CONVERGED_STEPS} GTAO",
+)
+
+TECHNIQUES: dict[str, Technique] = {t.name: t for t in (HEMISPHERE, GTAO)}
 DEFAULT_TECHNIQUE = SSAOSettings().technique
 
 

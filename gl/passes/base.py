@@ -17,10 +17,12 @@ from ..frame import FrameState
 from ..programs import ProgramCache, UniformDeclaration
 from ..rays import MAX_RAYS
 from ..scene.model import MAX_LIGHTS, MAX_MATERIALS
+from ..slices import MAX_SLICES, MAX_STEPS
 from .geometry import SceneGeometry
 
 # Defines every program gets: constants defined once, in Python.
-SHADER_DEFINES = {"MAX_RAYS": MAX_RAYS, "MAX_LIGHTS": MAX_LIGHTS, "MAX_MATERIALS": MAX_MATERIALS}
+SHADER_DEFINES = {"MAX_RAYS": MAX_RAYS, "MAX_LIGHTS": MAX_LIGHTS, "MAX_MATERIALS": MAX_MATERIALS,
+                  "MAX_SLICES": MAX_SLICES, "MAX_STEPS": MAX_STEPS}
 
 
 @dataclass(frozen=True)
@@ -180,3 +182,50 @@ class ScreenPass(Pass):
     def run(self, frame: FrameState, textures: dict[str, moderngl.Texture]) -> None:
         self.set_uniforms(self.uniforms(frame))
         self.draw()
+
+
+class UnrolledPass(ScreenPass):
+    """A screen pass whose sample counts are defines (loops of known length, which llvmpipe
+    unrolls: one program per count), with a stand-in: one program whose counts are
+    uniforms (``dynamic_define``), which draws a frame while the program of its counts is
+    not built yet (the same arithmetic in the same order: the same result), so that a
+    changed count answers at once. ``variants_ahead`` names what to build when idle."""
+
+    dynamic_define: ClassVar[str]
+
+    def counts(self, frame: FrameState) -> dict[str, int]:
+        """The count defines of this frame (e.g. {"RAY_COUNT": 64})."""
+        raise NotImplementedError
+
+    def neighbours(self, frame: FrameState) -> list[dict[str, int]]:
+        """The counts the next frames may step to (what e and E change)."""
+        return []
+
+    def counted_text(self, frame: FrameState) -> str:
+        """The counts as the status says them: "64-ray"."""
+        raise NotImplementedError
+
+    def other_defines(self, frame: FrameState) -> dict[str, object]:
+        """Every define besides the counts."""
+        return {}
+
+    def unrolled(self, frame: FrameState, counts: dict[str, int] | None = None
+                 ) -> dict[str, object]:
+        return {**(counts or self.counts(frame)), **self.other_defines(frame)}
+
+    def dynamic(self, frame: FrameState) -> dict[str, object]:
+        return {**self.other_defines(frame), self.dynamic_define: 1}
+
+    def defines(self, frame: FrameState) -> dict[str, object]:
+        unrolled = self.unrolled(frame)
+        if self.programs.drawn(self.shader, unrolled) \
+                or not self.programs.drawn(self.shader, self.dynamic(frame)):
+            self.note = None
+            return unrolled
+        self.note = f"uniform loop while the {self.counted_text(frame)} program is built"
+        return self.dynamic(frame)
+
+    def variants_ahead(self, frame: FrameState) -> list[dict[str, object]]:
+        """This frame's own program, the uniform-loop one, then the neighbours'."""
+        return [self.unrolled(frame), self.dynamic(frame),
+                *(self.unrolled(frame, c) for c in self.neighbours(frame))]

@@ -11,28 +11,15 @@ import numpy as np
 from ..camera import perspective_terms
 from ..frame import FrameState
 from ..rays import DEFAULT_RAY_COUNT, MAX_RAYS, interleave_rotations
-from .base import BufferSpec, ScreenPass
+from .base import BufferSpec, ScreenPass, UnrolledPass
 
 
-class _RayVariants(ScreenPass):
-    """Variants by ray count (RAY_COUNT) and filtering (INTERPOLATE)."""
-
-    default_defines: ClassVar = {"RAY_COUNT": DEFAULT_RAY_COUNT}
-
-    def defines(self, frame: FrameState) -> dict[str, object]:
-        defines: dict[str, object] = {"RAY_COUNT": len(frame.rays)}
-        if frame.settings.interpolate:
-            defines["INTERPOLATE"] = 1
-        return defines
-
-
-class HemispherePass(_RayVariants):
+class HemispherePass(UnrolledPass):
     """Rays on the normal-oriented hemisphere, projected; blocked where the stored surface
     is in front of the sample. Writes the visibility the final image is multiplied by.
 
-    Each ray count has a program of its own (unrolled); while the one a frame needs is not
-    built yet, a program with the count as a uniform draws the frame instead (the same
-    visibility), and ``variants_ahead`` names what to build when the window is idle."""
+    Each ray count has a program of its own (unrolled), drawn by the uniform-loop program
+    while it is built (base.py: UnrolledPass)."""
 
     name = "hemisphere"
     shader = "hemisphere.glsl"
@@ -42,39 +29,28 @@ class HemispherePass(_RayVariants):
     toggles = (("enabled", "SSAO is off"),)
     uniforms_set = ("rays", "rotations", "radius", "projection_xy", "screen_size",
                     "cosine_weighted", "ray_count")
+    default_defines: ClassVar = {"RAY_COUNT": DEFAULT_RAY_COUNT}
+    dynamic_define = "DYNAMIC_RAYS"
 
     def state_key(self, frame: FrameState) -> tuple:
         s = frame.settings
         return (frame.size, s.radius, s.ray_count, s.distribution, s.seed, s.cosine,
                 s.interpolate, s.interleave)
 
-    def unrolled(self, frame: FrameState, count: int | None = None) -> dict[str, object]:
-        defines = super().defines(frame)
-        if count is not None:
-            defines["RAY_COUNT"] = count
-        if frame.settings.interleave:
-            defines["INTERLEAVE"] = 1
-        return defines
+    def counts(self, frame: FrameState) -> dict[str, int]:
+        return {"RAY_COUNT": len(frame.rays)}
 
-    def dynamic(self, frame: FrameState) -> dict[str, object]:
-        defines = {k: v for k, v in self.unrolled(frame).items() if k != "RAY_COUNT"}
-        return {**defines, "DYNAMIC_RAYS": 1}
-
-    def defines(self, frame: FrameState) -> dict[str, object]:
-        unrolled = self.unrolled(frame)
-        if self.programs.drawn(self.shader, unrolled) \
-                or not self.programs.drawn(self.shader, self.dynamic(frame)):
-            self.note = None
-            return unrolled
-        self.note = f"uniform loop while the {len(frame.rays)}-ray program is built"
-        return self.dynamic(frame)
-
-    def variants_ahead(self, frame: FrameState) -> list[dict[str, object]]:
-        """What the next frames may need, most wanted first: this count's own program, the
-        uniform-loop one, and the neighbouring counts' (what e and E step to)."""
+    def neighbours(self, frame: FrameState) -> list[dict[str, int]]:
         n = len(frame.rays)
-        return [self.unrolled(frame), self.dynamic(frame),
-                *(self.unrolled(frame, m) for m in (n + 1, n - 1) if 1 <= m <= MAX_RAYS)]
+        return [{"RAY_COUNT": m} for m in (n + 1, n - 1) if 1 <= m <= MAX_RAYS]
+
+    def counted_text(self, frame: FrameState) -> str:
+        return f"{len(frame.rays)}-ray"
+
+    def other_defines(self, frame: FrameState) -> dict[str, object]:
+        s = frame.settings
+        return {**({"INTERPOLATE": 1} if s.interpolate else {}),
+                **({"INTERLEAVE": 1} if s.interleave else {})}
 
     def uniforms(self, frame: FrameState) -> dict[str, object]:
         s = frame.settings
@@ -89,7 +65,7 @@ class HemispherePass(_RayVariants):
         }
 
 
-class HemisphereFloorPass(_RayVariants):
+class HemisphereFloorPass(ScreenPass):
     """Not part of a frame: the same texel fetches as the hemisphere pass and no other work,
     which the bench times beside it (gl/floor.py)."""
 
@@ -99,6 +75,11 @@ class HemisphereFloorPass(_RayVariants):
     outputs: ClassVar = {"fetch_floor": BufferSpec(1, "f4")}
     uniforms_set = ("offsets",)
     typical_depth = 1.0  # eye-space distance; gl/floor.py sets the frame's median
+    default_defines: ClassVar = {"RAY_COUNT": DEFAULT_RAY_COUNT}
+
+    def defines(self, frame: FrameState) -> dict[str, object]:
+        return {"RAY_COUNT": len(frame.rays),
+                **({"INTERPOLATE": 1} if frame.settings.interpolate else {})}
 
     def uniforms(self, frame: FrameState) -> dict[str, object]:
         # The rays' typical pixel offsets: their xy at the projected radius of the median

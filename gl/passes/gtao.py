@@ -1,0 +1,111 @@
+"""The GTAO technique's passes: horizon-based AO (shaders/gtao.glsl, CPU twin
+gl/twin/gtao.py) and the fetch floor the bench times it against (shaders/gtao_floor.glsl).
+The sampling pattern and every constant the two share are in gl/slices.py."""
+
+from __future__ import annotations
+
+from typing import ClassVar
+
+import numpy as np
+
+from ..frame import FrameState
+from ..slices import (
+    DEFAULT_SLICES,
+    DEFAULT_STEPS,
+    MAX_STEPS,
+    MIN_STEP_PIXELS,
+    falloff_terms,
+    pixel_radius_scale,
+    slice_directions,
+    slice_rotations,
+    step_fractions,
+    unproject_terms,
+)
+from .base import BufferSpec, ScreenPass, UnrolledPass
+
+
+class GtaoPass(UnrolledPass):
+    """Per pixel, ``slices`` screen directions with ``steps`` depth samples each way; the
+    cosine-weighted visible arc between the two horizons, in closed form. Writes the
+    visibility the final image is multiplied by. One program per (slices, steps), drawn by
+    the uniform-loop program while it is built (base.py: UnrolledPass)."""
+
+    name = "gtao"
+    shader = "gtao.glsl"
+    inputs = ("normal", "view_z")
+    outputs: ClassVar = {"visibility": BufferSpec(1, "f4")}
+    effect = "ssao"
+    toggles = (("enabled", "SSAO is off"),)
+    uniforms_set = ("directions", "fractions", "min_step", "unproject", "radius_scale",
+                    "radius", "falloff_terms", "rotations", "screen_size", "cosine_weighted",
+                    "slice_count", "step_count")
+    default_defines: ClassVar = {"SLICES": DEFAULT_SLICES, "STEPS": DEFAULT_STEPS}
+    dynamic_define = "DYNAMIC_COUNTS"
+
+    def state_key(self, frame: FrameState) -> tuple:
+        s = frame.settings
+        return (frame.size, s.radius, s.slices, s.steps, s.falloff, s.cosine, s.interpolate,
+                s.interleave)
+
+    def counts(self, frame: FrameState) -> dict[str, int]:
+        return {"SLICES": frame.settings.slices, "STEPS": frame.settings.steps}
+
+    def neighbours(self, frame: FrameState) -> list[dict[str, int]]:
+        s = frame.settings
+        return [{"SLICES": s.slices, "STEPS": k} for k in (s.steps + 1, s.steps - 1)
+                if 1 <= k <= MAX_STEPS]
+
+    def counted_text(self, frame: FrameState) -> str:
+        return f"{frame.settings.slices}x{frame.settings.steps}"
+
+    def other_defines(self, frame: FrameState) -> dict[str, object]:
+        s = frame.settings
+        return {**({"INTERPOLATE": 1} if s.interpolate else {}),
+                **({"INTERLEAVE": 1} if s.interleave else {}),
+                **({"FALLOFF": 1} if s.falloff > 0 else {})}
+
+    def uniforms(self, frame: FrameState) -> dict[str, object]:
+        s = frame.settings
+        return {
+            "slice_count": s.slices,
+            "step_count": s.steps,
+            "directions": slice_directions(s.slices),
+            "fractions": step_fractions(s.steps)[:, None],
+            "min_step": MIN_STEP_PIXELS,
+            "unproject": tuple(unproject_terms(frame.projection, frame.size).tolist()),
+            "radius_scale": pixel_radius_scale(frame.projection, frame.size, s.radius),
+            "radius": s.radius,
+            "falloff_terms": tuple(falloff_terms(s.radius, s.falloff).tolist()),
+            "rotations": slice_rotations(s.slices),
+            "screen_size": frame.size,
+            "cosine_weighted": s.cosine,
+        }
+
+
+class GtaoFloorPass(ScreenPass):
+    """Not part of a frame: the GTAO pass's texel fetches (its own z and normal, then one z
+    per step and side, four with INTERPOLATE) at offsets like its steps', each with one
+    compare and one accumulate, and no other work; the bench times it beside the pass."""
+
+    name = "gtao_floor"
+    shader = "gtao_floor.glsl"
+    inputs = ("normal", "view_z")
+    outputs: ClassVar = {"fetch_floor": BufferSpec(1, "f4")}
+    uniforms_set = ("offsets",)
+    default_defines: ClassVar = {"SLICES": DEFAULT_SLICES, "STEPS": DEFAULT_STEPS}
+    typical_depth = 1.0  # eye-space distance; gl/floor.py sets the frame's median
+
+    def defines(self, frame: FrameState) -> dict[str, object]:
+        s = frame.settings
+        return {"SLICES": s.slices, "STEPS": s.steps,
+                **({"INTERPOLATE": 1} if s.interpolate else {})}
+
+    def uniforms(self, frame: FrameState) -> dict[str, object]:
+        # the steps' offsets on the +d side at the median covered depth (the -d side reads
+        # the negated ones), slice-major as the pass marches
+        s = frame.settings
+        pixels = pixel_radius_scale(frame.projection, frame.size, s.radius) / self.typical_depth
+        reach = step_fractions(s.steps).astype(np.float64) * pixels + MIN_STEP_PIXELS
+        d = slice_directions(s.slices).astype(np.float64)
+        offsets = np.floor(d[:, None, :] * reach[None, :, None] + 0.5).reshape(-1, 2)
+        return {"offsets": offsets.astype(np.int32)}

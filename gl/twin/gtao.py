@@ -1,0 +1,466 @@
+"""The GTAO pass's CPU twin: shaders/gtao.glsl in numpy, with its conventions.
+
+Inputs are the g-buffers as ``Pipeline.read`` gives them (position, normal: (H, W, 3)
+float32, eye space, top row first) and the projection (clip = P @ (x, y, z, 1)); window
+coordinates are OpenGL's (origin bottom-left), as in gl/twin/hemisphere.py. Every
+expression is the shader's, in float32 and in the same order; acos is one polynomial
+written out in both (gl/slices.py), cos is the platform's, which differs from the GPU's in
+the last bits, so the two agree to about 1e-6 rather than to the bit.
+
+The technique (Jimenez et al. 2016, "Practical Real-Time Strategies for Accurate Indirect
+Occlusion"; Intel's XeGTAO for the choices the paper leaves open, gl/slices.py):
+
+- Per pixel, ``slices`` screen directions d. A slice is the plane through the eye that holds
+  the view vector v = -p/|p| and d; in it an angle theta is measured from v, positive
+  towards +d.
+- Per side (+d, -d), ``steps`` depth samples out to the projected radius. A sample is the
+  eye-space point its texel's stored z gives (reconstructed at the texel centre with nearest
+  filtering, at the exact sample position with linear filtering); it counts when its
+  distance from p is at most ``radius`` (the hard cutoff; with a falloff its horizon is
+  blended towards the side's lowest horizon over the last ``falloff`` of the radius),
+  and when the texel holds a surface and lies on screen: background and off-screen samples
+  occlude nothing. Each side keeps the largest cosine of a sample's angle to v: the horizon.
+- The normal n, projected into the slice plane, has length L and angle gamma to v. Of the
+  slice's directions, those in n's hemisphere form the arc [gamma - pi/2, gamma + pi/2]
+  (clipped to [-pi, pi]); the visible ones are those between the two horizons.
+- Cosine-weighted, the slice's visible integral is L * int cos(theta - gamma) |sin theta|
+  over the visible arc, in closed form (the paper's eq. 10, written for an arc on either
+  side of v); unweighted, int |sin theta| over it. The visibility is the sum over slices of
+  the visible integrals divided by the sum of the integrals over the whole arcs.
+
+Where this departs from XeGTAO, and why:
+- XeGTAO averages the slices' integrals (1/S each), which is 1 for an open plane only on
+  average over random slice directions; dividing by the open slices' own sum makes an open
+  plane exactly 1 for every slice count, as the hemisphere pass's sum of weights does.
+- XeGTAO clamps the normal's angle to [-pi/2, pi/2]; here it is not clamped, so a surface
+  that faces away from the camera has its hemisphere behind itself and comes out occluded
+  (0 on a plane), as in the hemisphere pass.
+- No thickness heuristic, no final power, no minimum visibility: the estimate is of the
+  same quantity as the ray-traced truth.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import ClassVar
+
+import numpy as np
+
+from ..estimate import check_radius, covered_pixels, valid_normal
+from ..progress import Cancel, Progress, check_cancel
+from ..settings import SSAOSettings
+from ..slices import (
+    MIN_STEP_PIXELS,
+    falloff_terms,
+    pixel_radius_scale,
+    polynomial_acos,
+    slice_directions,
+    slice_rotations,
+    step_fractions,
+    unproject_terms,
+)
+from .depth import pad_edges, stored_z_linear, window_z
+
+_F = np.float32
+_PI = _F(np.pi)
+_HALF_PI = _F(np.pi / 2)
+_CHUNK_SAMPLES = 1 << 18
+# The converged reference: the technique with this many slices and steps (2 x 32 x 32 =
+# 2048 depth samples a pixel). Its distance to 48 x 48 is in the README.
+CONVERGED_SLICES = 32
+CONVERGED_STEPS = 32
+
+
+@dataclass(frozen=True)
+class GtaoParameters:
+    """What the march reads besides the buffers, from the settings and the frame."""
+
+    directions: np.ndarray  # (S, 2) float32
+    fractions: np.ndarray  # (K,) float32
+    unproject: np.ndarray  # (4,) float32: gl/slices.py
+    radius_scale: float  # float32 value: radius in pixels is this over -z
+    radius: float
+    falloff: float
+    cosine: bool
+    interpolate: bool
+    interleave: bool
+
+    @classmethod
+    def of(cls, settings: SSAOSettings, projection: np.ndarray, size: tuple[int, int],
+           slices: int | None = None, steps: int | None = None) -> GtaoParameters:
+        s = settings
+        radius = check_radius(s.radius)
+        return cls(slice_directions(slices or s.slices), step_fractions(steps or s.steps),
+                   unproject_terms(projection, size), pixel_radius_scale(projection, size,
+                                                                         radius),
+                   radius, float(s.falloff), s.cosine, s.interpolate, s.interleave)
+
+
+def _arc_integral(theta, gamma, cos_g, sin_g, cosine):
+    """sign(theta) times the integral from 0 to theta of the slice's weight: cosine,
+    (cos gamma - cos(2 theta - gamma) + 2 theta sin gamma) / 4 (times L by the caller);
+    unweighted, 1 - cos theta."""
+    sign = np.where(theta >= 0, _F(1), _F(-1))
+    if cosine:
+        g = (cos_g - np.cos(_F(2) * theta - gamma) + _F(2) * theta * sin_g) * _F(0.25)
+    else:
+        g = _F(1) - np.cos(theta)
+    return sign * g
+
+
+def _march(*args, **kwargs):
+    # background steps, a zero projected normal and a pixel whose z is 0 (inspected on
+    # request) make NaNs that the masks below then drop
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+        return _march_masked(*args, **kwargs)
+
+
+def _march_masked(z, n, own, params: GtaoParameters, z_window, z_padded, details=False):
+    """GTAO of M pixels. z: (M,) eye z; n: (M, 3); own: (M, 2) int window texels (x, y).
+    Returns (visible, total) sums (M,), and with ``details`` the per-slice and per-step
+    arrays the pixel inspector shows."""
+    h, w = z_window.shape
+    m = len(z)
+    kx, cx, ky, cy = (_F(v) for v in params.unproject)
+    centre_x = own[:, 0].astype(_F) + _F(0.5)
+    centre_y = own[:, 1].astype(_F) + _F(0.5)
+    px = -z * (centre_x * kx + cx)
+    py = -z * (centre_y * ky + cy)
+    pz = z
+    inv_len = _F(1) / np.sqrt((px * px + py * py) + pz * pz)
+    vx, vy, vz = -px * inv_len, -py * inv_len, -pz * inv_len
+    pixel_radius = _F(params.radius_scale) / -z
+    radius2 = _F(params.radius) * _F(params.radius)
+    falloff = params.falloff > 0
+    fall_mul, fall_add = falloff_terms(params.radius, params.falloff)
+    fractions = params.fractions[None, :]
+    directions = params.directions
+    if params.interleave:
+        rot = slice_rotations(len(directions))[(own[:, 1] & 3) * 4 + (own[:, 0] & 3)]
+        rc, rs = rot[:, 0], rot[:, 1]
+    nx, ny, nz = n[:, 0], n[:, 1], n[:, 2]
+    visible = np.zeros(m, dtype=_F)
+    total = np.zeros(m, dtype=_F)
+    info = {"slices": []} if details else None
+    for k in range(len(directions)):
+        dx0, dy0 = _F(directions[k, 0]), _F(directions[k, 1])
+        if params.interleave:
+            dx, dy = rc * dx0 - rs * dy0, rs * dx0 + rc * dy0
+        else:
+            dx, dy = np.full(m, dx0), np.full(m, dy0)
+        # the slice plane: v and the part of (d, 0) orthogonal to v
+        dv = dx * vx + dy * vy
+        ox, oy, oz = dx - dv * vx, dy - dv * vy, -dv * vz
+        inv_o = _F(1) / np.sqrt((ox * ox + oy * oy) + oz * oz)
+        ox, oy, oz = ox * inv_o, oy * inv_o, oz * inv_o
+        n_v = (nx * vx + ny * vy) + nz * vz
+        n_o = (nx * ox + ny * oy) + nz * oz
+        length = np.sqrt(n_v * n_v + n_o * n_o)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            cos_g = n_v / length
+            sin_g = n_o / length
+        gamma = np.where(n_o >= 0, _F(1), _F(-1)) * polynomial_acos(np.clip(cos_g, -1, 1))
+        back = n_v < 0
+        low = (np.where(back & (n_o < 0), _F(-1), sin_g),  # side -d
+               np.where(back & (n_o > 0), _F(-1), -sin_g))  # side +d
+        side_info = []
+        horizon = []
+        for side, sign in ((0, _F(-1)), (1, _F(1))):
+            reach = fractions * pixel_radius[:, None] + _F(MIN_STEP_PIXELS)  # (M, K)
+            off_x = reach * (sign * dx)[:, None]
+            off_y = reach * (sign * dy)[:, None]
+            if not params.interpolate:
+                off_x, off_y = np.floor(off_x + _F(0.5)), np.floor(off_y + _F(0.5))
+            sx = centre_x[:, None] + off_x
+            sy = centre_y[:, None] + off_y
+            on_screen = (sx >= 0) & (sy >= 0) & (sx < _F(w)) & (sy < _F(h))
+            safe_x = np.where(on_screen, sx, _F(0.5))
+            safe_y = np.where(on_screen, sy, _F(0.5))
+            if params.interpolate:
+                zs = stored_z_linear(z_padded, safe_x, safe_y)
+            else:
+                zs = z_window.ravel()[np.floor(safe_y).astype(np.int32) * w
+                                      + np.floor(safe_x).astype(np.int32)]
+            qx = -zs * (safe_x * kx + cx)
+            qy = -zs * (safe_y * ky + cy)
+            ex, ey, ez = qx - px[:, None], qy - py[:, None], zs - pz[:, None]
+            dist2 = (ex * ex + ey * ey) + ez * ez
+            with np.errstate(divide="ignore", invalid="ignore"):
+                cos_h = ((ex * vx[:, None] + ey * vy[:, None]) + ez * vz[:, None]) \
+                    / np.sqrt(dist2)
+            lo = low[side][:, None]
+            if falloff:
+                weight = np.clip(np.sqrt(dist2) * fall_mul + fall_add, _F(0), _F(1))
+                cos_h = lo + (cos_h - lo) * weight
+                counts = on_screen & (zs < 0) & (dist2 > 0)
+            else:
+                counts = on_screen & (zs < 0) & (dist2 > 0) & (dist2 <= radius2)
+            horizon.append(np.max(np.where(counts, cos_h, lo), axis=1))
+            if details:
+                side_info.append({
+                    "window": np.stack([sx, sy], -1), "on_screen": on_screen,
+                    "stored_z": np.where(on_screen, zs, np.nan),
+                    "point": np.stack([qx, qy, zs], -1), "distance": np.sqrt(dist2),
+                    "horizon_cos": np.where(on_screen & (zs < 0), cos_h, np.nan), "counts": counts})
+        c1, c2 = horizon
+        a0 = np.maximum(gamma - _HALF_PI, -_PI)
+        b0 = np.minimum(gamma + _HALF_PI, _PI)
+        with np.errstate(invalid="ignore"):
+            h1 = np.where(c1 > low[0], np.maximum(-polynomial_acos(np.clip(c1, -1, 1)), a0), a0)
+            h2 = np.where(c2 > low[1], np.minimum(polynomial_acos(np.clip(c2, -1, 1)), b0), b0)
+        h2 = np.maximum(h2, h1)
+        part = _arc_integral(h2, gamma, cos_g, sin_g, params.cosine) \
+            - _arc_integral(h1, gamma, cos_g, sin_g, params.cosine)
+        whole = _arc_integral(b0, gamma, cos_g, sin_g, params.cosine) \
+            - _arc_integral(a0, gamma, cos_g, sin_g, params.cosine)
+        if params.cosine:
+            part, whole = length * part, length * whole
+        usable = length > 0
+        visible += np.where(usable, part, _F(0))
+        total += np.where(usable, whole, _F(0))
+        if details:
+            info["slices"].append({
+                "direction": np.stack([dx, dy], -1), "gamma": gamma, "length": length,
+                "low": np.stack(low, -1), "horizon_cos": np.stack([c1, c2], -1),
+                "horizon": np.stack([h1, h2], -1), "arc": np.stack([a0, b0], -1),
+                "visible": np.where(usable, part, _F(0)), "total": np.where(usable, whole, _F(0)),
+                "sides": side_info})
+    if details:
+        info.update(point=np.stack([px, py, pz], -1), view=np.stack([vx, vy, vz], -1),
+                    pixel_radius=pixel_radius)
+    return visible, total, info
+
+
+def _ratio(visible, total):
+    with np.errstate(divide="ignore", invalid="ignore"):
+        vis = np.clip(visible / total, 0, 1)
+    return np.where(total > 0, vis, _F(1)).astype(_F)
+
+
+def gtao_visibility(position: np.ndarray, normal: np.ndarray, projection: np.ndarray,
+                    settings: SSAOSettings, *, slices: int | None = None,
+                    steps: int | None = None, progress: Progress | None = None,
+                    cancel: Cancel | None = None) -> np.ndarray:
+    """Visibility (H, W), float32, top row first: the GTAO pass computed on the CPU (with
+    ``interleave``, before the blur). ``slices``/``steps`` override the settings' (the
+    converged reference takes more than the shader allows)."""
+    position = np.asarray(position, dtype=_F)
+    normal = np.asarray(normal, dtype=_F)
+    h, w, _ = position.shape
+    params = GtaoParameters.of(settings, projection, (w, h), slices, steps)
+    visibility = np.ones((h, w), dtype=_F)
+    rows, cols = np.nonzero(covered_pixels(position, normal))
+    z_window = window_z(position)
+    z_padded = pad_edges(z_window) if params.interpolate else None
+    step = max(256, _CHUNK_SAMPLES // len(params.fractions))
+    for start in range(0, len(rows), step):
+        check_cancel(cancel)
+        r, c = rows[start:start + step], cols[start:start + step]
+        own = np.stack([c, h - 1 - r], axis=1).astype(np.int64)
+        visible, total, _ = _march(position[r, c, 2], normal[r, c], own, params, z_window,
+                                   z_padded)
+        visibility[r, c] = _ratio(visible, total)
+        if progress is not None:
+            progress(start + len(r), len(rows))
+    return visibility
+
+
+def converged_visibility(position, normal, projection, settings: SSAOSettings,
+                         quality: int | None = None, *, progress: Progress | None = None,
+                         cancel: Cancel | None = None) -> np.ndarray:
+    """GTAO's converged result: the same march with ``quality`` slices and as many steps
+    (default CONVERGED_SLICES x CONVERGED_STEPS), not interleaved."""
+    from dataclasses import replace
+
+    n = quality or CONVERGED_SLICES
+    steps = CONVERGED_STEPS if quality is None else quality
+    return gtao_visibility(position, normal, projection, replace(settings, interleave=False),
+                           slices=n, steps=steps, progress=progress, cancel=cancel)
+
+
+# --- one pixel, for the pixel inspector -----------------------------------------------
+
+@dataclass(frozen=True)
+class StepField:
+    """One column of the pixel inspector's table (see gl/twin/hemisphere.py SampleField)."""
+
+    title: str
+    value: Callable[[object, int], object]
+    kind: str
+    tip: str
+
+
+def _opt(v) -> float | None:
+    v = float(v)
+    return None if not np.isfinite(v) else v
+
+
+@dataclass
+class GtaoInspection:
+    """Every depth sample of one pixel, one row per (slice, side, step), and per slice its
+    direction, projected normal, horizons and visibility.
+
+    ``pixel`` is (column, row) from the top-left corner; ``image_xy`` a sample's position
+    in pixels from the top-left corner; ``texel`` (column, row) the texel read ((-1, -1) off
+    screen). Angles are in radians from the view vector, positive towards +d."""
+
+    pixel: tuple[int, int]
+    status: str  # "ok", "background" or "invalid normal"
+    position: np.ndarray  # the eye-space point, reconstructed from its z as the samples are
+    normal: np.ndarray
+    view: np.ndarray
+    pixel_radius: float
+    slices: int
+    steps: int
+    direction: np.ndarray  # (S, 2): screen direction (x right, y up)
+    gamma: np.ndarray  # (S,): the projected normal's angle
+    normal_length: np.ndarray  # (S,): its length L
+    horizon: np.ndarray  # (S, 2): the horizon angles (side -d, side +d), clipped to the arc
+    horizon_cos: np.ndarray  # (S, 2): the largest cosines found (or the arc's ends)
+    arc: np.ndarray  # (S, 2): the ends of n's hemisphere in the slice
+    slice_visible: np.ndarray  # (S,): visible integral
+    slice_total: np.ndarray  # (S,): integral over the whole arc
+    # per sample (S * 2 * K rows, slice-major, then side -d / +d, then step)
+    sample_slice: np.ndarray
+    sample_side: np.ndarray  # -1 or +1
+    sample_step: np.ndarray
+    window: np.ndarray  # (N, 2) GL window position
+    texel: np.ndarray  # (N, 2) (column, row) from the top-left corner
+    on_screen: np.ndarray
+    stored_z: np.ndarray
+    point: np.ndarray  # (N, 3) the eye-space point the stored z gives
+    distance: np.ndarray
+    sample_cos: np.ndarray  # cosine of its angle to v (blended by the falloff), NaN if none
+    counts: np.ndarray  # within the radius, on screen, on a surface
+    sets_horizon: np.ndarray  # the sample whose cosine is its side's horizon
+    visibility: float
+    interpolate: bool
+    cosine: bool
+    image_size: tuple[int, int] = (0, 0)
+
+    fields: ClassVar[tuple[StepField, ...]] = (
+        StepField("slice", lambda s, i: int(s.sample_slice[i]), "index",
+                  "the slice (screen direction) this step belongs to"),
+        StepField("side", lambda s, i: "+d" if s.sample_side[i] > 0 else "-d", "text",
+                  "the side of the slice: along its direction d or against it"),
+        StepField("step", lambda s, i: int(s.sample_step[i]), "index",
+                  "the step along that side, nearest first"),
+        StepField("horizon", lambda s, i: bool(s.sets_horizon[i]), "mark",
+                  "this sample's cosine is its side's horizon"),
+        StepField("counts", lambda s, i: bool(s.counts[i]), "yes/no",
+                  "on screen, on a surface, and within the radius of the pixel's point"),
+        StepField("horizon cos", lambda s, i: _opt(s.sample_cos[i]), "number",
+                  "cosine of the angle between the view vector and the way to the sample"),
+        StepField("stored z", lambda s, i: _opt(s.stored_z[i]), "number",
+                  "eye-space z stored at the texel (nearest or linear)"),
+        StepField("distance", lambda s, i: _opt(s.distance[i]), "number",
+                  "eye-space distance from the pixel's point; counts up to the radius"),
+        StepField("texel (x, y)", lambda s, i: tuple(int(v) for v in s.texel[i]), "texel",
+                  "the (column, row) read, from the top-left corner"),
+        StepField("projected (x, y)", lambda s, i: tuple(s.image_xy[i].tolist()), "window",
+                  "where the step lands, in pixels from the top-left corner"),
+        StepField("sample point", lambda s, i: tuple(s.point[i].tolist()), "vector",
+                  "the eye-space point the stored z gives there"),
+    )
+
+    @property
+    def sample_count(self) -> int:
+        return len(self.sample_slice)
+
+    @property
+    def image_xy(self) -> np.ndarray:
+        return np.stack([self.window[:, 0], np.float32(self.image_size[1]) - self.window[:, 1]],
+                        axis=1)
+
+    @property
+    def blocked(self) -> np.ndarray:
+        """The samples that set a horizon: what occludes, as far as GTAO can tell."""
+        return self.sets_horizon
+
+    @property
+    def slice_visibility(self) -> np.ndarray:
+        with np.errstate(divide="ignore", invalid="ignore"):
+            return np.where(self.slice_total > 0, self.slice_visible / self.slice_total, 1.0)
+
+    def records(self) -> list[dict]:
+        out = []
+        for i in range(self.sample_count):
+            k = int(self.sample_slice[i])
+            out.append({
+                "index": i, "slice": k, "side": int(self.sample_side[i]),
+                "step": int(self.sample_step[i]),
+                "direction": self.direction[k].tolist(),
+                "gamma": float(self.gamma[k]), "normal_length": float(self.normal_length[k]),
+                "horizon_minus": float(self.horizon[k, 0]),
+                "horizon_plus": float(self.horizon[k, 1]),
+                "slice_visibility": float(self.slice_visibility[k]),
+                "image_xy": self.image_xy[i].tolist(), "texel": self.texel[i].tolist(),
+                "on_screen": bool(self.on_screen[i]), "stored_z": _opt(self.stored_z[i]),
+                "sample": self.point[i].tolist(), "distance": _opt(self.distance[i]),
+                "horizon_cos": _opt(self.sample_cos[i]), "counts": bool(self.counts[i]),
+                "sets_horizon": bool(self.sets_horizon[i]),
+            })
+        return out
+
+
+def inspect_pixel(position, normal, projection, settings: SSAOSettings,
+                  pixel: tuple[int, int]) -> GtaoInspection:
+    """Every step of every slice of the pixel at (column, row), top row first."""
+    position = np.asarray(position, dtype=_F)
+    normal = np.asarray(normal, dtype=_F)
+    h, w, _ = position.shape
+    col, row = int(pixel[0]), int(pixel[1])
+    if not (0 <= col < w and 0 <= row < h):
+        raise IndexError(f"pixel ({col}, {row}) is outside the {w}x{h} image")
+    params = GtaoParameters.of(settings, projection, (w, h))
+    z_window = window_z(position)
+    own = np.array([[col, h - 1 - row]], dtype=np.int64)
+    z = position[row, col, 2][None]
+    n = normal[row, col][None]
+    status = "ok"
+    if z[0] == 0:
+        status = "background"
+    elif not valid_normal(n)[0]:
+        status = "invalid normal"
+    visible, total, info = _march(z, n, own, params, z_window, pad_edges(z_window), True)
+    sl = info["slices"]
+    k_count, s_count = len(params.fractions), len(sl)
+
+    def per_sample(key):
+        return np.concatenate([side[key][0] for s in sl for side in s["sides"]])
+
+    window = per_sample("window")
+    on = per_sample("on_screen")
+    counts = per_sample("counts") & (status == "ok")
+    cos_h = per_sample("horizon_cos")
+    sets = np.zeros(len(on), dtype=bool)
+    for k, s in enumerate(sl):
+        for side in range(2):
+            base = (k * 2 + side) * k_count
+            c = np.where(counts[base:base + k_count], cos_h[base:base + k_count], -np.inf)
+            if np.isfinite(c).any() and c.max() > s["low"][0, side]:
+                sets[base + int(np.argmax(c))] = True
+    texel = np.full((len(on), 2), -1, dtype=np.int64)
+    texel[on, 0] = np.floor(window[on, 0]).astype(np.int64)
+    texel[on, 1] = h - 1 - np.floor(window[on, 1]).astype(np.int64)
+    ok = status == "ok"
+    visibility = float(_ratio(visible, total)[0]) if ok else 1.0
+
+    def per_slice(key):
+        return np.stack([s[key][0] for s in sl])
+
+    return GtaoInspection(
+        pixel=(col, row), status=status, position=info["point"][0], normal=n[0],
+        view=info["view"][0], pixel_radius=float(info["pixel_radius"][0]), slices=s_count,
+        steps=k_count, direction=per_slice("direction"), gamma=per_slice("gamma"),
+        normal_length=per_slice("length"), horizon=per_slice("horizon"),
+        horizon_cos=per_slice("horizon_cos"), arc=per_slice("arc"),
+        slice_visible=per_slice("visible"), slice_total=per_slice("total"),
+        sample_slice=np.repeat(np.arange(s_count), 2 * k_count),
+        sample_side=np.tile(np.repeat([-1, 1], k_count), s_count),
+        sample_step=np.tile(np.arange(k_count), 2 * s_count),
+        window=window, texel=texel, on_screen=on, stored_z=per_sample("stored_z"),
+        point=per_sample("point"), distance=per_sample("distance"), sample_cos=cos_h,
+        counts=counts, sets_horizon=sets & ok, visibility=visibility,
+        interpolate=params.interpolate, cosine=params.cosine, image_size=(w, h))

@@ -1,0 +1,191 @@
+#version 330 core
+// GTAO pass: horizon-based ambient occlusion (Jimenez et al. 2016; Intel's XeGTAO for the
+// choices the paper leaves open). Per pixel, SLICES screen directions; along each, both
+// ways, STEPS depth samples out to the projected radius; each side keeps its highest
+// horizon; the normal is projected into the slice plane and the cosine-weighted visible
+// arc between the two horizons is integrated in closed form. Its CPU twin,
+// gl/twin/gtao.py, is the same computation in numpy, expression for expression; its
+// docstring states the conventions and where they depart from XeGTAO.
+
+#if defined VERTEX_SHADER
+
+#include "fullscreen.glsl"
+
+#elif defined FRAGMENT_SHADER
+
+uniform sampler2D normal_buffer;  // eye-space unit normal
+uniform sampler2D view_z_buffer;  // eye-space z; background 0. Every point is rebuilt from it
+#if defined DYNAMIC_COUNTS
+// One program for every slice and step count, the counts uniforms: drawn while the
+// program of new counts (SLICES, STEPS: unrolled by llvmpipe) is compiled. The same
+// arithmetic in the same order: the same visibility.
+#define SLICE_SLOTS MAX_SLICES
+#define STEP_SLOTS MAX_STEPS
+uniform int slice_count;
+uniform int step_count;
+#else
+#if SLICES < 1 || SLICES > MAX_SLICES || STEPS < 1 || STEPS > MAX_STEPS  // gl/slices.py
+#error SLICES and STEPS out of range
+#endif
+#define SLICE_SLOTS SLICES
+#define STEP_SLOTS STEPS
+#endif
+uniform vec2 directions[SLICE_SLOTS];  // unit screen directions (x right, y up)
+uniform float fractions[STEP_SLOTS];   // step j at fractions[j] of the projected radius
+uniform float min_step;                // ... plus this many pixels: never the own texel
+// the eye point at window position s with eye z: (-z (s.x kx + cx), -z (s.y ky + cy), z)
+uniform vec4 unproject;                // (kx, cx, ky, cy)
+uniform float radius_scale;            // the radius in pixels is radius_scale / -z
+uniform float radius;                  // eye-space cutoff: farther samples count for nothing
+// FALLOFF (a define): a sample's horizon is blended towards the side's lowest over the
+// last part of the radius, weight clamp(distance mul + add, 0, 1)
+uniform vec2 falloff_terms;            // (mul, add)
+// INTERLEAVE (a define): every slice turned by this pixel's angle in its 4x4 tile
+uniform vec2 rotations[16];
+uniform vec2 screen_size;
+uniform bool cosine_weighted;          // else every direction of the hemisphere weighs 1
+// INTERPOLATE (a define): bilinear reads of the eye z (stored_z.glsl); steps then land at
+// their exact positions, and with nearest reads at texel centres (offsets rounded)
+
+out float visibility;
+
+const float PI = 3.14159265358979;
+const float HALF_PI = 1.57079632679490;
+
+#include "stored_z.glsl"
+
+// Abramowitz & Stegun 4.4.46 (gl/slices.py: polynomial_acos), Horner's rule from a7.
+float polynomial_acos(float x) {
+    float ax = abs(x);
+    float poly = -0.0012624911;
+    poly = poly * ax + 0.0066700901;
+    poly = poly * ax + -0.0170881256;
+    poly = poly * ax + 0.0308918810;
+    poly = poly * ax + -0.0501743046;
+    poly = poly * ax + 0.0889789874;
+    poly = poly * ax + -0.2145988016;
+    poly = poly * ax + 1.5707963050;
+    float r = sqrt(1.0 - ax) * poly;
+    return x >= 0.0 ? r : PI - r;
+}
+
+// sign(theta) times the integral of the slice's weight from 0 to theta: cosine-weighted
+// (cos g - cos(2 theta - g) + 2 theta sin g) / 4 (the paper's eq. 10, one side; times the
+// projected normal's length by the caller), unweighted 1 - cos theta.
+float arc_integral(float theta, float gamma, float cos_g, float sin_g) {
+    float sign_t = theta >= 0.0 ? 1.0 : -1.0;
+    float g = cosine_weighted ? (cos_g - cos(2.0 * theta - gamma) + 2.0 * theta * sin_g) * 0.25
+                              : 1.0 - cos(theta);
+    return sign_t * g;
+}
+
+// The horizon cosine one step offers: of the angle between the view vector and the way
+// from p to the point its texel stores; `low` (no occlusion) off screen, on the background,
+// at p itself and beyond the radius.
+float step_cos(vec2 centre, vec2 offset, vec3 p, vec3 v, float low) {
+#if !defined INTERPOLATE
+    offset = floor(offset + 0.5);  // to a texel centre
+#endif
+    vec2 s = centre + offset;
+    if (!(s.x >= 0.0 && s.y >= 0.0 && s.x < screen_size.x && s.y < screen_size.y)) return low;
+    float zs = stored_z(s);
+    if (!(zs < 0.0)) return low;
+    vec3 e = vec3(-zs * (s.x * unproject.x + unproject.y),
+                  -zs * (s.y * unproject.z + unproject.w), zs) - p;
+    float dist2 = (e.x * e.x + e.y * e.y) + e.z * e.z;
+    if (!(dist2 > 0.0)) return low;
+#if defined FALLOFF
+    float c = ((e.x * v.x + e.y * v.y) + e.z * v.z) / sqrt(dist2);
+    float weight = clamp(sqrt(dist2) * falloff_terms.x + falloff_terms.y, 0.0, 1.0);
+    return low + (c - low) * weight;
+#else
+    if (!(dist2 <= radius * radius)) return low;
+    return ((e.x * v.x + e.y * v.y) + e.z * v.z) / sqrt(dist2);
+#endif
+}
+
+void main() {
+    ivec2 texel = ivec2(gl_FragCoord.xy);
+    float z = texelFetch(view_z_buffer, texel, 0).r;
+    if (z == 0.0) {  // background: nothing to occlude
+        visibility = 1.0;
+        return;
+    }
+    vec3 n = texelFetch(normal_buffer, texel, 0).xyz;
+    float len2 = dot(n, n);
+    if (!(len2 > 1e-12 && len2 < 1e12)) {  // zero or non-finite normal: no hemisphere
+        visibility = 1.0;
+        return;
+    }
+    vec2 centre = vec2(texel) + 0.5;
+    vec3 p = vec3(-z * (centre.x * unproject.x + unproject.y),
+                  -z * (centre.y * unproject.z + unproject.w), z);
+    float inv_len = 1.0 / sqrt((p.x * p.x + p.y * p.y) + p.z * p.z);
+    vec3 v = vec3(-p.x * inv_len, -p.y * inv_len, -p.z * inv_len);  // towards the eye
+    float pixel_radius = radius_scale / -z;
+#if defined INTERLEAVE
+    vec2 cs = rotations[(texel.y & 3) * 4 + (texel.x & 3)];
+#endif
+    float visible_sum = 0.0;
+    float total_sum = 0.0;
+    for (int k = 0; k < SLICE_SLOTS; ++k) {
+#if defined DYNAMIC_COUNTS
+        if (k >= slice_count) break;
+#endif
+        vec2 d = directions[k];
+#if defined INTERLEAVE
+        d = vec2(cs.x * d.x - cs.y * d.y, cs.y * d.x + cs.x * d.y);
+#endif
+        // the slice plane holds v and o, the unit part of (d, 0) orthogonal to v
+        float dv = d.x * v.x + d.y * v.y;
+        vec3 o = vec3(d.x - dv * v.x, d.y - dv * v.y, -dv * v.z);
+        float inv_o = 1.0 / sqrt((o.x * o.x + o.y * o.y) + o.z * o.z);
+        o = vec3(o.x * inv_o, o.y * inv_o, o.z * inv_o);
+        // the normal in the slice plane: length L, angle gamma from v (positive towards +d)
+        float n_v = (n.x * v.x + n.y * v.y) + n.z * v.z;
+        float n_o = (n.x * o.x + n.y * o.y) + n.z * o.z;
+        float len = sqrt(n_v * n_v + n_o * n_o);
+        if (!(len > 0.0)) continue;  // the normal is orthogonal to the slice: no arc
+        float cos_g = n_v / len;
+        float sin_g = n_o / len;
+        float gamma = (n_o >= 0.0 ? 1.0 : -1.0) * polynomial_acos(clamp(cos_g, -1.0, 1.0));
+        // each side's lowest horizon: the hemisphere's end (cos(gamma -+ pi/2) = +-sin
+        // gamma), or the side's far end (-1) when the hemisphere does not reach it
+        bool back = n_v < 0.0;
+        float low_minus = back && n_o < 0.0 ? -1.0 : sin_g;
+        float low_plus = back && n_o > 0.0 ? -1.0 : -sin_g;
+        float c_minus = low_minus;
+        float c_plus = low_plus;
+        // STEPS is a define: a loop of known length, which llvmpipe unrolls
+        for (int j = 0; j < STEP_SLOTS; ++j) {
+#if defined DYNAMIC_COUNTS
+            if (j >= step_count) break;
+#endif
+            float reach = fractions[j] * pixel_radius + min_step;
+            c_minus = max(c_minus, step_cos(centre, reach * -d, p, v, low_minus));
+            c_plus = max(c_plus, step_cos(centre, reach * d, p, v, low_plus));
+        }
+        // the visible arc [h_minus, h_plus] within the hemisphere's [a0, b0]
+        float a0 = max(gamma - HALF_PI, -PI);
+        float b0 = min(gamma + HALF_PI, PI);
+        float h_minus = c_minus > low_minus
+            ? max(-polynomial_acos(clamp(c_minus, -1.0, 1.0)), a0) : a0;
+        float h_plus = c_plus > low_plus
+            ? min(polynomial_acos(clamp(c_plus, -1.0, 1.0)), b0) : b0;
+        h_plus = max(h_plus, h_minus);
+        float part = arc_integral(h_plus, gamma, cos_g, sin_g)
+                   - arc_integral(h_minus, gamma, cos_g, sin_g);
+        float whole = arc_integral(b0, gamma, cos_g, sin_g)
+                    - arc_integral(a0, gamma, cos_g, sin_g);
+        if (cosine_weighted) {
+            part = len * part;
+            whole = len * whole;
+        }
+        visible_sum += part;
+        total_sum += whole;
+    }
+    // the visible integrals over the open ones: an open plane is 1 for any slice count
+    visibility = total_sum > 0.0 ? clamp(visible_sum / total_sum, 0.0, 1.0) : 1.0;
+}
+
+#endif
