@@ -69,13 +69,16 @@ float polynomial_acos(float x) {
     return x >= 0.0 ? r : PI - r;
 }
 
-// sign(theta) times the integral of the slice's weight from 0 to theta: cosine-weighted
-// (cos g - cos(2 theta - g) + 2 theta sin g) / 4 (the paper's eq. 10, one side; times the
-// projected normal's length by the caller), unweighted 1 - cos theta.
-float arc_integral(float theta, float gamma, float cos_g, float sin_g) {
+// sign(theta) times the integral of the slice's weight from 0 to theta, for an angle given
+// with its cosine c and sine sn: cosine-weighted (cos g - cos(2 theta - g) + 2 theta sin g)
+// / 4 (the paper's eq. 10, one side; times the projected normal's length by the caller),
+// with cos(2 theta - g) = (2 c^2 - 1) cos g + 2 c sn sin g; unweighted 1 - c.
+float arc_integral(float theta, float c, float sn, float cos_g, float sin_g) {
     float sign_t = theta >= 0.0 ? 1.0 : -1.0;
-    float g = cosine_weighted ? (cos_g - cos(2.0 * theta - gamma) + 2.0 * theta * sin_g) * 0.25
-                              : 1.0 - cos(theta);
+    float g = cosine_weighted
+        ? (cos_g - ((2.0 * c * c - 1.0) * cos_g + 2.0 * c * sn * sin_g) + 2.0 * theta * sin_g)
+          * 0.25
+        : 1.0 - c;
     return sign_t * g;
 }
 
@@ -165,18 +168,30 @@ void main() {
             c_minus = max(c_minus, step_cos(centre, reach * -d, p, v, low_minus));
             c_plus = max(c_plus, step_cos(centre, reach * d, p, v, low_plus));
         }
-        // the visible arc [h_minus, h_plus] within the hemisphere's [a0, b0]
-        float a0 = max(gamma - HALF_PI, -PI);
-        float b0 = min(gamma + HALF_PI, PI);
-        float h_minus = c_minus > low_minus
-            ? max(-polynomial_acos(clamp(c_minus, -1.0, 1.0)), a0) : a0;
-        float h_plus = c_plus > low_plus
-            ? min(polynomial_acos(clamp(c_plus, -1.0, 1.0)), b0) : b0;
-        h_plus = max(h_plus, h_minus);
-        float part = arc_integral(h_plus, gamma, cos_g, sin_g)
-                   - arc_integral(h_minus, gamma, cos_g, sin_g);
-        float whole = arc_integral(b0, gamma, cos_g, sin_g)
-                    - arc_integral(a0, gamma, cos_g, sin_g);
+        // the ends of n's hemisphere in the slice, [a0, b0], with their cosines and sines:
+        // gamma -+ pi/2, or the side's far end (-+pi) where the hemisphere passes it
+        bool clip_minus = back && n_o < 0.0;
+        bool clip_plus = back && n_o > 0.0;
+        float a0 = clip_minus ? -PI : gamma - HALF_PI;
+        float a0_sin = clip_minus ? 0.0 : -cos_g;
+        float b0 = clip_plus ? PI : gamma + HALF_PI;
+        float b0_sin = clip_plus ? 0.0 : cos_g;
+        // the visible arc [h_minus, h_plus]: a side's horizon where a step raised it (and
+        // the hemisphere reaches that side), else the hemisphere's end
+        bool raised_minus = c_minus > low_minus && !clip_plus;
+        bool raised_plus = c_plus > low_plus && !clip_minus;
+        float hc_minus = raised_minus ? clamp(c_minus, -1.0, 1.0) : low_minus;
+        float hc_plus = raised_plus ? clamp(c_plus, -1.0, 1.0) : low_plus;
+        float h_minus = raised_minus ? -polynomial_acos(hc_minus) : a0;
+        float h_plus = raised_plus ? polynomial_acos(hc_plus) : b0;
+        float hs_minus = raised_minus ? -sqrt(1.0 - hc_minus * hc_minus) : a0_sin;
+        float hs_plus = raised_plus ? sqrt(1.0 - hc_plus * hc_plus) : b0_sin;
+        float part = h_plus > h_minus
+            ? arc_integral(h_plus, hc_plus, hs_plus, cos_g, sin_g)
+              - arc_integral(h_minus, hc_minus, hs_minus, cos_g, sin_g)
+            : 0.0;
+        float whole = arc_integral(b0, low_plus, b0_sin, cos_g, sin_g)
+                    - arc_integral(a0, low_minus, a0_sin, cos_g, sin_g);
         if (cosine_weighted) {
             part = len * part;
             whole = len * whole;

@@ -4,8 +4,8 @@ Inputs are the g-buffers as ``Pipeline.read`` gives them (position, normal: (H, 
 float32, eye space, top row first) and the projection (clip = P @ (x, y, z, 1)); window
 coordinates are OpenGL's (origin bottom-left), as in gl/twin/hemisphere.py. Every
 expression is the shader's, in float32 and in the same order; acos is one polynomial
-written out in both (gl/slices.py), cos is the platform's, which differs from the GPU's in
-the last bits, so the two agree to about 1e-6 rather than to the bit.
+written out in both (gl/slices.py) and no other function is transcendental, so the two
+agree to float32 rounding (where the GPU fuses a multiply and an add).
 
 The technique (Jimenez et al. 2016, "Practical Real-Time Strategies for Accurate Indirect
 Occlusion"; Intel's XeGTAO for the choices the paper leaves open, gl/slices.py):
@@ -97,15 +97,17 @@ class GtaoParameters:
                    radius, float(s.falloff), s.cosine, s.interpolate, s.interleave)
 
 
-def _arc_integral(theta, gamma, cos_g, sin_g, cosine):
-    """sign(theta) times the integral from 0 to theta of the slice's weight: cosine,
-    (cos gamma - cos(2 theta - gamma) + 2 theta sin gamma) / 4 (times L by the caller);
-    unweighted, 1 - cos theta."""
+def _arc_integral(theta, c, sn, cos_g, sin_g, cosine):
+    """sign(theta) times the integral of the slice's weight from 0 to theta, for an angle
+    given with its cosine ``c`` and sine ``sn``: cosine-weighted (cos g - cos(2 theta - g)
+    + 2 theta sin g) / 4 (times L by the caller), cos(2 theta - g) written out as
+    (2 c^2 - 1) cos g + 2 c sn sin g; unweighted 1 - c."""
     sign = np.where(theta >= 0, _F(1), _F(-1))
     if cosine:
-        g = (cos_g - np.cos(_F(2) * theta - gamma) + _F(2) * theta * sin_g) * _F(0.25)
+        g = (cos_g - ((_F(2) * c * c - _F(1)) * cos_g + _F(2) * c * sn * sin_g)
+             + _F(2) * theta * sin_g) * _F(0.25)
     else:
-        g = _F(1) - np.cos(theta)
+        g = _F(1) - c
     return sign * g
 
 
@@ -204,16 +206,25 @@ def _march_masked(z, n, own, params: GtaoParameters, z_window, z_padded, details
                     "point": np.stack([qx, qy, zs], -1), "distance": np.sqrt(dist2),
                     "horizon_cos": np.where(on_screen & (zs < 0), cos_h, np.nan), "counts": counts})
         c1, c2 = horizon
-        a0 = np.maximum(gamma - _HALF_PI, -_PI)
-        b0 = np.minimum(gamma + _HALF_PI, _PI)
-        with np.errstate(invalid="ignore"):
-            h1 = np.where(c1 > low[0], np.maximum(-polynomial_acos(np.clip(c1, -1, 1)), a0), a0)
-            h2 = np.where(c2 > low[1], np.minimum(polynomial_acos(np.clip(c2, -1, 1)), b0), b0)
-        h2 = np.maximum(h2, h1)
-        part = _arc_integral(h2, gamma, cos_g, sin_g, params.cosine) \
-            - _arc_integral(h1, gamma, cos_g, sin_g, params.cosine)
-        whole = _arc_integral(b0, gamma, cos_g, sin_g, params.cosine) \
-            - _arc_integral(a0, gamma, cos_g, sin_g, params.cosine)
+        # the ends of n's hemisphere, [a0, b0], with their sines (their cosines are the
+        # sides' lowest horizons): gamma -+ pi/2, or -+pi where it passes that side's end
+        clip1, clip2 = back & (n_o < 0), back & (n_o > 0)
+        a0 = np.where(clip1, -_PI, gamma - _HALF_PI)
+        a0_sin = np.where(clip1, _F(0), -cos_g)
+        b0 = np.where(clip2, _PI, gamma + _HALF_PI)
+        b0_sin = np.where(clip2, _F(0), cos_g)
+        raised1 = (c1 > low[0]) & ~clip2
+        raised2 = (c2 > low[1]) & ~clip1
+        hc1 = np.where(raised1, np.clip(c1, -1, 1), low[0])
+        hc2 = np.where(raised2, np.clip(c2, -1, 1), low[1])
+        h1 = np.where(raised1, -polynomial_acos(hc1), a0)
+        h2 = np.where(raised2, polynomial_acos(hc2), b0)
+        hs1 = np.where(raised1, -np.sqrt(_F(1) - hc1 * hc1), a0_sin)
+        hs2 = np.where(raised2, np.sqrt(_F(1) - hc2 * hc2), b0_sin)
+        arc = (cos_g, sin_g, params.cosine)
+        part = np.where(h2 > h1, _arc_integral(h2, hc2, hs2, *arc)
+                        - _arc_integral(h1, hc1, hs1, *arc), _F(0))
+        whole = _arc_integral(b0, low[1], b0_sin, *arc) - _arc_integral(a0, low[0], a0_sin, *arc)
         if params.cosine:
             part, whole = length * part, length * whole
         usable = length > 0

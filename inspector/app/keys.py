@@ -9,7 +9,7 @@ from dataclasses import dataclass
 from PySide6.QtCore import Qt
 from PySide6.QtWidgets import QDialog, QDialogButtonBox, QLabel, QVBoxLayout, QWidget
 
-from ..models.state import BUFFER_KEYS, RADIUS_STEP, RAY_STEP, InspectorState
+from ..models.state import BUFFER_KEYS, RADIUS_STEP, RAY_STEP, STEP_STEP, InspectorState
 
 
 @dataclass(frozen=True)
@@ -32,10 +32,10 @@ KEY_BINDINGS = (
                lambda state: state.step_radius(-1)),
     KeyBinding("Shift+R", "R", f"increase the radius by {RADIUS_STEP}",
                lambda state: state.step_radius(+1)),
-    KeyBinding("E", "e", f"{RAY_STEP} ray fewer, and a new ray set",
-               lambda state: state.step_ray_count(-1)),
-    KeyBinding("Shift+E", "E", f"{RAY_STEP} ray more, and a new ray set",
-               lambda state: state.step_ray_count(+1)),
+    KeyBinding("E", "e", f"{RAY_STEP} ray fewer, and a new ray set (GTAO: {STEP_STEP} step "
+               "fewer per side)", lambda state: state.step_samples(-1)),
+    KeyBinding("Shift+E", "E", f"{RAY_STEP} ray more, and a new ray set (GTAO: {STEP_STEP} "
+               "step more per side)", lambda state: state.step_samples(+1)),
     *(_buffer_binding(k, BUFFER_KEYS[k]) for k in "123456"),
     _buffer_binding("0", "final"),
     KeyBinding("Home", "Home", "reset the camera", lambda state: state.reset_camera()),

@@ -15,8 +15,17 @@ from pathlib import Path
 from gl.context import GLUnavailableError
 from gl.rays import DISTRIBUTIONS
 from gl.scene.loading import load_scene
+from gl.slices import MAX_SLICES, MAX_STEPS
+from gl.techniques import TECHNIQUES
 
-from ..commands.args import add_scene_argument, parse_radius, parse_rays, parse_size
+from ..commands.args import (
+    add_scene_argument,
+    integer_argument,
+    parse_radius,
+    parse_rays,
+    parse_size,
+    parse_technique,
+)
 
 READY_TIMEOUT_MS = 120_000
 BENCHMARK_SIZE = (640, 480)
@@ -39,6 +48,13 @@ def add_parser(sub) -> argparse.ArgumentParser:
     parser.add_argument("--radius", type=parse_radius, metavar="R")
     parser.add_argument("--distribution", choices=DISTRIBUTIONS)
     parser.add_argument("--seed", type=int)
+    parser.add_argument("--technique", type=parse_technique, default=None,
+                        help=f"AO technique: {', '.join(TECHNIQUES)} (default: the saved "
+                        "one, else hemisphere)")
+    parser.add_argument("--slices", type=integer_argument("--slices", 1, MAX_SLICES),
+                        metavar="S", help="GTAO's slices (screen directions) per pixel")
+    parser.add_argument("--steps", type=integer_argument("--steps", 1, MAX_STEPS),
+                        metavar="K", help="GTAO's depth samples per side of a slice")
     parser.add_argument("--buffer", help="the buffer shown (final, diffuse, position, normal, "
                         "depth, material, visibility, silhouette)")
     parser.add_argument("--select", metavar="COL,ROW",
@@ -98,7 +114,9 @@ def open_window(args: argparse.Namespace):
     if args.window_size:
         window.resize(*args.window_size)
     changes = {k: v for k, v in (("ray_count", args.rays), ("radius", args.radius),
-                                 ("distribution", args.distribution), ("seed", args.seed))
+                                 ("distribution", args.distribution), ("seed", args.seed),
+                                 ("technique", args.technique), ("slices", args.slices),
+                                 ("steps", args.steps))
                if v is not None}
     if args.ssao:
         changes["enabled"] = True

@@ -85,8 +85,8 @@ WINDOW_SIZE = (1600, 1000)
 SCENE_FILTER = "Scenes and meshes (*.toml {});;All files (*)".format(
     " ".join(f"*{s}" for s in MESH_SUFFIXES))
 # The settings that persist (SSAO itself always starts off: the `s` key's contract).
-PERSISTED_SETTINGS = ("radius", "ray_count", "distribution", "seed", "cosine", "interpolate",
-                      "interleave")
+PERSISTED_SETTINGS = ("technique", "radius", "ray_count", "distribution", "seed", "slices",
+                      "steps", "falloff", "cosine", "interpolate", "interleave")
 
 
 def open_settings() -> QSettings:
@@ -332,9 +332,14 @@ class MainWindow(QMainWindow):
         s = self.state.settings
         if size is None and self.feed.frame is not None:
             size = self.feed.frame.size
-        seed = f", seed {s.seed}" if s.distribution == "uniform" else ""  # the others have none
-        text = (f"SSAO {'on' if s.enabled else 'off'} · radius {s.radius:g} · "
-                f"{s.ray_count} {s.distribution} rays{seed} · "
+        if s.technique == "gtao":
+            falloff = f", falloff {s.falloff:g}" if s.falloff > 0 else ""
+            samples = f"{s.samples} (slices x steps){falloff}"
+        else:
+            # the others have no seed
+            seed = f", seed {s.seed}" if s.distribution == "uniform" else ""
+            samples = f"{s.ray_count} {s.distribution} rays{seed}"
+        text = (f"SSAO {'on' if s.enabled else 'off'} · radius {s.radius:g} · {samples} · "
                 f"{'cosine' if s.cosine else 'unweighted'} · "
                 f"{'linear' if s.interpolate else 'nearest'} z · "
                 f"{'interleaved · ' if s.interleave else ''}showing {self.state.buffer}")

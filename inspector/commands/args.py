@@ -10,6 +10,8 @@ from gl.frame import MAX_SIZE
 from gl.rays import DEFAULT_RAY_COUNT, DISTRIBUTIONS, MAX_RAYS
 from gl.scene.assets import UP_AXES
 from gl.settings import SSAOSettings
+from gl.slices import DEFAULT_SLICES, DEFAULT_STEPS, MAX_SLICES, MAX_STEPS
+from gl.techniques import TECHNIQUES
 
 EXIT_BAD_INPUT = 2
 
@@ -72,6 +74,36 @@ def parse_distribution(text: str) -> str:
     return text
 
 
+def parse_technique(text: str) -> str:
+    if text not in TECHNIQUES:
+        raise argparse.ArgumentTypeError(
+            f"unknown AO technique {text!r} (expected one of {', '.join(TECHNIQUES)})")
+    return text
+
+
+def parse_gtao_setting(text: str) -> tuple[int, int]:
+    """SxK: GTAO's slices and steps per side."""
+    parts = text.lower().split("x")
+    if len(parts) != 2 or not all(p.strip().isdigit() for p in parts):
+        raise argparse.ArgumentTypeError(f"GTAO settings look like 4x8 (slices x steps), "
+                                         f"got {text!r}")
+    slices, steps = int(parts[0]), int(parts[1])
+    if not (1 <= slices <= MAX_SLICES and 1 <= steps <= MAX_STEPS):
+        raise argparse.ArgumentTypeError(f"GTAO slices must be 1 to {MAX_SLICES} and steps 1 "
+                                         f"to {MAX_STEPS}, got {text}")
+    return slices, steps
+
+
+def parse_falloff(text: str) -> float:
+    try:
+        f = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"falloff must be a number, got {text!r}") from None
+    if not 0 <= f <= 1:
+        raise argparse.ArgumentTypeError(f"falloff must be a fraction from 0 to 1, got {text}")
+    return f
+
+
 def parse_list(item):
     """An argparse type: a comma-separated list of ``item``s, duplicates dropped."""
 
@@ -107,13 +139,26 @@ def add_ssao_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--interpolate", action="store_true",
                         help="read the position buffer with linear filtering in the SSAO pass")
     parser.add_argument("--no-ssao", action="store_true", help="render with SSAO off")
+    parser.add_argument("--technique", type=parse_technique, default=defaults.technique,
+                        help=f"AO technique: {', '.join(TECHNIQUES)} (default "
+                        f"{defaults.technique}, the assignment's)")
+    parser.add_argument("--slices", type=integer_argument("--slices", 1, MAX_SLICES),
+                        default=DEFAULT_SLICES, metavar="S",
+                        help=f"GTAO: screen directions per pixel (default {DEFAULT_SLICES})")
+    parser.add_argument("--steps", type=integer_argument("--steps", 1, MAX_STEPS),
+                        default=DEFAULT_STEPS, metavar="K",
+                        help=f"GTAO: depth samples per side of a slice (default {DEFAULT_STEPS})")
+    parser.add_argument("--falloff", type=parse_falloff, default=defaults.falloff, metavar="F",
+                        help="GTAO: fade samples out over the last F of the radius (default 0: "
+                        "a hard cutoff, as the ray-traced truth)")
 
 
 def settings_from(args: argparse.Namespace) -> SSAOSettings:
     return SSAOSettings(
-        enabled=not args.no_ssao, radius=args.radius, ray_count=args.rays,
-        distribution=args.distribution, seed=args.seed, cosine=not args.no_cosine,
-        interpolate=args.interpolate,
+        enabled=not args.no_ssao, technique=args.technique, radius=args.radius,
+        ray_count=args.rays, distribution=args.distribution, seed=args.seed,
+        cosine=not args.no_cosine, interpolate=args.interpolate, slices=args.slices,
+        steps=args.steps, falloff=args.falloff,
     )
 
 

@@ -43,7 +43,8 @@ from gl.references import (
 )
 from gl.scene.loading import load_scene
 from gl.settings import SSAOSettings
-from gl.techniques import technique
+from gl.slices import MAX_SLICES, MAX_STEPS
+from gl.techniques import TECHNIQUES, technique
 
 from ..results.bench_files import format_table, write_csv, write_json, write_plot
 from ..results.records import BenchRecord, BenchResult, mark_pareto
@@ -52,19 +53,25 @@ from .args import (
     add_scene_argument,
     integer_argument,
     parse_distribution,
+    parse_gtao_setting,
     parse_list,
     parse_radius,
     parse_rays,
     parse_size,
+    parse_technique,
 )
 
 DEFAULT_RAYS = (4, 8, 16, 32, 64, 128)
+DEFAULT_TECHNIQUES = ("hemisphere", "gtao")
+# slices x steps: 4 to 256 depth samples a pixel, as the default ray counts span
+DEFAULT_GTAO_SETTINGS = ((1, 2), (2, 4), (4, 8), (8, 16))
 DEFAULT_SIZE = (320, 240)
 DEFAULT_REPEAT = 5
 MAX_REFERENCE_RAYS = 1 << 16
 CONVERGED_RAYS = technique(SSAOSettings().technique).converged_quality
 
-# (stage, done, total): stage is "converged reference", "ray-traced truth" or "settings"
+# (stage, done, total): stage is "converged reference (<technique>)", "ray-traced truth"
+# or "settings"
 StageProgress = Callable[[str, int, int], None]
 
 
@@ -82,8 +89,21 @@ class BenchConfig:
     references: bool = True
     truth_rays: int = TRUTH_RAYS
     converged_rays: int = CONVERGED_RAYS
+    techniques: tuple[str, ...] = DEFAULT_TECHNIQUES
+    gtao_settings: tuple[tuple[int, int], ...] = DEFAULT_GTAO_SETTINGS  # (slices, steps)
+    gtao_converged: int = technique("gtao").converged_quality  # slices = steps
 
     def __post_init__(self) -> None:
+        if not self.techniques:
+            raise ValueError("the bench needs at least one technique")
+        for name in self.techniques:
+            technique(name)  # ValueError naming the known ones
+        for slices, steps in self.gtao_settings:
+            if not (1 <= slices <= MAX_SLICES and 1 <= steps <= MAX_STEPS):
+                raise ValueError(f"GTAO settings must be slices x steps within "
+                                 f"{MAX_SLICES}x{MAX_STEPS}, got {slices}x{steps}")
+        if "gtao" in self.techniques and not self.gtao_settings:
+            raise ValueError("GTAO needs at least one slices x steps setting")
         for n in self.rays:
             if isinstance(n, bool) or not isinstance(n, int) or not 1 <= n <= MAX_RAYS:
                 raise ValueError(f"ray counts must be integers from 1 to {MAX_RAYS}, got {n!r}")
@@ -107,7 +127,12 @@ class BenchConfig:
     def settings(self) -> list[SSAOSettings]:
         return bench_settings(SSAOSettings(radius=self.radius, seed=self.seed,
                                            cosine=self.cosine, interpolate=self.interpolate),
-                              self.rays, self.distributions, self.interleave)
+                              self.rays, self.distributions, self.interleave,
+                              self.techniques, self.gtao_settings)
+
+    def converged_quality(self, name: str) -> int:
+        """The sample count of technique ``name``'s converged reference."""
+        return self.converged_rays if name == "hemisphere" else self.gtao_converged
 
 
 def _cpu_name() -> str:
@@ -168,12 +193,21 @@ def machine_info(ctx) -> dict:
     }
 
 
-def bench_settings(base: SSAOSettings, rays, distributions, interleave) -> list[SSAOSettings]:
+def bench_settings(base: SSAOSettings, rays, distributions, interleave,
+                   techniques=("hemisphere",), gtao_settings=()) -> list[SSAOSettings]:
     """The bench's grid of settings around ``base`` (its radius, weighting, depth lookup
-    and seed): every ray count of every distribution, plain and/or interleaved, in the
-    order the bench measures and lists them."""
-    return [replace(base, enabled=True, ray_count=n, distribution=d, interleave=i)
-            for i in interleave for d in distributions for n in rays]
+    and seed), in the order the bench measures and lists them: for the hemisphere
+    technique every ray count of every distribution, for GTAO every slices x steps, each
+    plain and/or interleaved (GTAO's interleaving turns its slices per pixel)."""
+    out = []
+    for i in interleave:
+        if "hemisphere" in techniques:
+            out += [replace(base, enabled=True, technique="hemisphere", ray_count=n,
+                            distribution=d, interleave=i) for d in distributions for n in rays]
+        if "gtao" in techniques:
+            out += [replace(base, enabled=True, technique="gtao", slices=sl, steps=st,
+                            interleave=i) for sl, st in gtao_settings]
+    return out
 
 
 def run_bench(ctx, scene, config: BenchConfig, *, progress: StageProgress | None = None,
@@ -193,13 +227,18 @@ def run_bench(ctx, scene, config: BenchConfig, *, progress: StageProgress | None
         projection = pipeline.last_frame.projection
         mask = covered_pixels(position, normal)
         references = None
-        converged = raytraced = None
+        converged, raytraced = {}, None
         if config.references:
-            start = time.perf_counter()
-            converged = converged_reference(
-                position, normal, projection, settings[0], config.converged_rays,
-                progress=stage("converged reference"), cancel=cancel)
-            converged_s = time.perf_counter() - start
+            by_technique = {}
+            for name in dict.fromkeys(s.technique for s in settings):
+                first = next(s for s in settings if s.technique == name)
+                start = time.perf_counter()
+                converged[name] = converged_reference(
+                    position, normal, projection, first, config.converged_quality(name),
+                    progress=stage(f"converged reference ({name})"), cancel=cancel)
+                by_technique[name] = {"quality": config.converged_quality(name),
+                                      "what": converged_text(name, config),
+                                      "seconds": time.perf_counter() - start}
             start = time.perf_counter()
             tracer = OcclusionTracer(scene.world_triangles())
             raytraced = raytraced_visibility(
@@ -207,10 +246,14 @@ def run_bench(ctx, scene, config: BenchConfig, *, progress: StageProgress | None
                 config.cosine, tracer=tracer, progress=stage("ray-traced truth"), cancel=cancel,
             )
             raytraced_s = time.perf_counter() - start
+            first = next(iter(by_technique))
             references = {
-                "converged": {"rays": config.converged_rays,
+                # the first technique's, as files before GTAO had it
+                "converged": {"rays": config.converged_quality(first),
                               "distribution": TRUTH_DISTRIBUTION,
-                              "interpolate": config.interpolate, "seconds": converged_s},
+                              "interpolate": config.interpolate,
+                              "seconds": by_technique[first]["seconds"]},
+                "converged_by_technique": by_technique,
                 "raytraced": {"rays": config.truth_rays, "distribution": TRUTH_DISTRIBUTION,
                               "backend": tracer.backend, "seconds": raytraced_s,
                               "rays_cast": tracer.rays_cast,
@@ -226,7 +269,8 @@ def run_bench(ctx, scene, config: BenchConfig, *, progress: StageProgress | None
             pipeline.render(("final",), force=True)
             visibility = pipeline.read(pipeline.ambient_buffer())
             record = BenchRecord.of(s)
-            for name, ref in (("converged", converged), ("raytraced", raytraced)):
+            for name, ref in (("converged", converged.get(s.technique)),
+                              ("raytraced", raytraced)):
                 if ref is not None:
                     record.errors[name] = error_stats(visibility, ref, mask)
             records.append(record)
@@ -272,6 +316,12 @@ def run_bench(ctx, scene, config: BenchConfig, *, progress: StageProgress | None
         records=records,
         without_ssao=without_ssao,
     )
+
+
+def converged_text(name: str, config: BenchConfig) -> str:
+    """What technique ``name``'s converged reference is: "4096 fibonacci rays", "32x32 GTAO"."""
+    q = config.converged_quality(name)
+    return f"{q} {TRUTH_DISTRIBUTION} rays" if name == "hemisphere" else f"{q}x{q} GTAO"
 
 
 def _time_without_ssao(pipeline, settings: SSAOSettings, repeat: int) -> dict:
@@ -322,6 +372,13 @@ def add_parser(sub) -> argparse.ArgumentParser:
     bench.add_argument("--interleave", choices=("off", "on", "both"), default="both",
                        help="interleaved SSAO (4x4 ray rotation and a depth-aware blur): "
                             "off, on, or both as separate records (default)")
+    bench.add_argument("--techniques", type=parse_list(parse_technique),
+                       default=defaults.techniques, metavar="T,T,...",
+                       help=f"AO techniques (default {','.join(defaults.techniques)})")
+    bench.add_argument("--gtao-settings", type=parse_list(parse_gtao_setting),
+                       default=defaults.gtao_settings, metavar="SxK,...",
+                       help="GTAO slices x steps (default "
+                       f"{','.join(f'{a}x{b}' for a, b in defaults.gtao_settings)})")
     bench.add_argument("--json", type=Path, metavar="FILE",
                        help="write the results as JSON, and as CSV next to it")
     bench.add_argument("--csv", type=Path, metavar="FILE",
@@ -380,7 +437,8 @@ def run(args: argparse.Namespace) -> int:
         repeat=args.repeat, cosine=not args.no_cosine, interpolate=args.interpolate,
         interleave={"off": (False,), "on": (True,), "both": (False, True)}[args.interleave],
         seed=args.seed, references=not args.no_reference, truth_rays=args.truth_rays,
-        converged_rays=args.converged_rays,
+        converged_rays=args.converged_rays, techniques=args.techniques,
+        gtao_settings=args.gtao_settings,
     )
     if args.plot is not None and args.no_reference:
         raise UsageError("--plot draws the error, which --no-reference does not measure")
@@ -402,8 +460,9 @@ def run(args: argparse.Namespace) -> int:
     refs = result.references
     if refs:
         rt = refs["raytraced"]
-        print(f"references: converged {refs['converged']['rays']} rays "
-              f"{refs['converged']['seconds']:.1f} s; ray-traced {rt['rays']} rays "
+        converged = "; ".join(f"{name} converged: {c['what']} {c['seconds']:.1f} s"
+                              for name, c in refs["converged_by_technique"].items())
+        print(f"references: {converged}; ray-traced {rt['rays']} rays "
               f"{rt['seconds']:.1f} s ({rt['backend']}, {rt['rays_per_second'] / 1e6:.1f} M "
               f"rays/s tracing, {rt['rays_per_second_overall'] / 1e6:.1f} M rays/s overall)")
     print(format_table(result))

@@ -65,6 +65,9 @@ def run(args: argparse.Namespace) -> int:
             "projection": projection.astype(np.float32),
             "rays": rays,
             "radius": np.float32(settings.radius),
+            "technique": np.str_(settings.technique),
+            "slices": np.int32(settings.slices),
+            "steps": np.int32(settings.steps),
             "cosine": np.bool_(settings.cosine),
             "interpolate": np.bool_(settings.interpolate),
         }
@@ -75,8 +78,11 @@ def run(args: argparse.Namespace) -> int:
 
         written.append(write_atomic(args.out / f"buffers_{settings.tag}.npz", save))
     w, h = args.size
-    print(f"{scene.name}: {scene.triangle_count} triangles, {w}x{h}, "
-          f"{settings.ray_count} rays ({settings.distribution}), radius {settings.radius:g}")
+    what = f"{settings.ray_count} rays ({settings.distribution})" \
+        if settings.technique == "hemisphere" else \
+        f"GTAO {settings.slices} slices x {settings.steps} steps"
+    print(f"{scene.name}: {scene.triangle_count} triangles, {w}x{h}, {what}, "
+          f"radius {settings.radius:g}")
     print(f"{renderer}: {report.summary()}")
     unusable = int((foreground & ~covered_pixels(buffers["position"], buffers["normal"])).sum())
     if unusable:

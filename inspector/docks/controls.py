@@ -21,6 +21,8 @@ from PySide6.QtWidgets import (
 )
 
 from gl.rays import DISTRIBUTIONS, MAX_RAYS
+from gl.slices import MAX_SLICES, MAX_STEPS
+from gl.techniques import TECHNIQUES
 
 from ..models.state import BUFFER_KEYS, RADIUS_STEP, SHOWABLE, InspectorState
 from ..models.subscriptions import Subscriptions
@@ -46,7 +48,13 @@ class ControlsDock(QDockWidget):
         outer = QVBoxLayout(body)
         outer.setContentsMargins(4, 4, 4, 4)
         form = QFormLayout()
+        self.form = form
         self.ssao = QCheckBox("SSAO  (s)")
+        self.technique = QComboBox()
+        for name, t in TECHNIQUES.items():
+            self.technique.addItem(t.title, name)
+        self.technique.setToolTip("the AO technique: its pass writes the SSAO buffer, its CPU "
+                                  "twin answers the pixel inspector")
         self.radius = QDoubleSpinBox()
         self.radius.setDecimals(4)
         self.radius.setRange(0.0001, 1000.0)
@@ -60,6 +68,21 @@ class ControlsDock(QDockWidget):
         self.seed = QSpinBox()
         self.seed.setRange(0, 2**31 - 1)
         self.seed.setKeyboardTracking(False)
+        self.slices = QSpinBox()
+        self.slices.setRange(1, MAX_SLICES)
+        self.slices.setKeyboardTracking(False)
+        self.slices.setToolTip("GTAO's screen directions per pixel (each has two sides)")
+        self.steps = QSpinBox()
+        self.steps.setRange(1, MAX_STEPS)
+        self.steps.setKeyboardTracking(False)
+        self.steps.setToolTip("GTAO's depth samples per side of a slice")
+        self.falloff = QDoubleSpinBox()
+        self.falloff.setDecimals(3)
+        self.falloff.setRange(0.0, 1.0)
+        self.falloff.setSingleStep(0.05)
+        self.falloff.setKeyboardTracking(False)
+        self.falloff.setToolTip("the fraction of the radius over which a sample's weight "
+                                "fades before the cutoff (0: a hard cutoff, as the truth's)")
         self.cosine = QCheckBox("cosine weighting (dot(N, d))")
         self.interpolate = QCheckBox("linear depth lookup (else nearest)")
         self.interleave = QCheckBox("interleaved rays (4×4 rotations) and blur")
@@ -71,10 +94,17 @@ class ControlsDock(QDockWidget):
         self.render_size = QComboBox()
         self.render_size.addItems(list(self._sizes))
         form.addRow(self.ssao)
+        form.addRow("technique", self.technique)
         form.addRow("radius  (r / R)", self.radius)
         form.addRow("rays  (e / E)", self.rays)
         form.addRow("distribution", self.distribution)
         form.addRow("seed", self.seed)
+        form.addRow("slices", self.slices)
+        form.addRow("steps  (e / E)", self.steps)
+        form.addRow("falloff", self.falloff)
+        # the rows each technique reads: the other's are hidden
+        self.technique_rows = {"hemisphere": (self.rays, self.distribution, self.seed),
+                               "gtao": (self.slices, self.steps, self.falloff)}
         form.addRow(self.cosine)
         form.addRow(self.interpolate)
         form.addRow(self.interleave)
@@ -93,6 +123,11 @@ class ControlsDock(QDockWidget):
         self.setWidget(body)
 
         self.ssao.toggled.connect(lambda on: self._update(enabled=on))
+        self.technique.currentIndexChanged.connect(
+            lambda i: self._update(technique=self.technique.itemData(i)))
+        self.slices.valueChanged.connect(lambda v: self._update(slices=int(v)))
+        self.steps.valueChanged.connect(lambda v: self._update(steps=int(v)))
+        self.falloff.valueChanged.connect(lambda v: self._update(falloff=float(v)))
         self.radius.valueChanged.connect(lambda v: self._update(radius=float(v)))
         self.rays.valueChanged.connect(lambda v: self._update(ray_count=int(v)))
         self.distribution.currentTextChanged.connect(lambda t: self._update(distribution=t))
@@ -130,7 +165,8 @@ class ControlsDock(QDockWidget):
         values = ((self.ssao, s.enabled), (self.radius, s.radius), (self.rays, s.ray_count),
                   (self.distribution, s.distribution), (self.seed, s.seed),
                   (self.cosine, s.cosine), (self.interpolate, s.interpolate),
-                  (self.interleave, s.interleave))
+                  (self.interleave, s.interleave), (self.slices, s.slices),
+                  (self.steps, s.steps), (self.falloff, s.falloff))
         for widget, value in values:
             with QSignalBlocker(widget):
                 if isinstance(widget, QCheckBox):
@@ -141,6 +177,17 @@ class ControlsDock(QDockWidget):
                         widget.setCurrentText(value)
                 elif widget.value() != value:
                     widget.setValue(value)
+        with QSignalBlocker(self.technique):
+            index = self.technique.findData(s.technique)
+            if self.technique.currentIndex() != index:
+                self.technique.setCurrentIndex(index)
+        for name, widgets in self.technique_rows.items():
+            for widget in widgets:
+                if self.form.isRowVisible(widget) != (name == s.technique):
+                    self.form.setRowVisible(widget, name == s.technique)
+        gtao = s.technique == "gtao"
+        self.interleave.setText("interleaved slices (4×4 rotations) and blur" if gtao
+                                else "interleaved rays (4×4 rotations) and blur")
         self.seed.setEnabled(random_set)
         self.seed.setToolTip("" if random_set else f"{s.distribution} rays do not depend on "
                              "the seed")

@@ -15,6 +15,7 @@ from PySide6.QtWidgets import (
     QHBoxLayout,
     QHeaderView,
     QLabel,
+    QPlainTextEdit,
     QPushButton,
     QTableView,
     QVBoxLayout,
@@ -26,6 +27,9 @@ from ..models.state import InspectorState
 from ..models.subscriptions import Subscriptions
 from ..results.probe import AGREEMENT_TOLERANCE, Probe, pixel_text
 from .text import fixed_lines, set_text
+
+
+SLICE_LINES_SHOWN = 4  # GTAO's per-slice lines in view at once
 
 
 def _vector(v) -> str:
@@ -43,15 +47,22 @@ TEXT_OF_KIND: dict[str, Callable[[object], str]] = {
     "vector": _vector,
     "window": lambda v: f"({v[0]:.2f}, {v[1]:.2f})",
     "texel": lambda v: "off screen" if v[0] < 0 else f"({v[0]}, {v[1]})",
-    "number": _number,
+    "number": lambda v: "—" if v is None else _number(v),
+    "text": str,
     "yes/no": lambda v: "yes" if v else "no",
     "mark": lambda v: "yes" if v else "",
 }
 
 
 ROW_COLORS = {
+    # hemisphere rays
     "unblocked": QColor(205, 240, 210),
     "blocked": QColor(250, 205, 205),
+    # GTAO steps: the horizon-setting one red (it bounds the visible arc), the others that
+    # count pale orange, those beyond the radius green (they occlude nothing)
+    "horizon": QColor(250, 205, 205),
+    "counts": QColor(252, 232, 200),
+    "beyond radius": QColor(205, 240, 210),
     "background": QColor(225, 225, 225),
     "off screen": QColor(225, 225, 225),
 }
@@ -106,16 +117,42 @@ class SampleTableModel(QAbstractTableModel):
         return None
 
 
+def _degrees(angle) -> str:
+    return f"{np.degrees(float(angle)):+.1f}°"
+
+
+def slice_lines(inspection) -> list[str]:
+    """One line per GTAO slice: its screen direction's angle, the projected normal's angle
+    gamma, both horizons (side -d, side +d) in degrees from the view vector, and the
+    slice's visibility."""
+    i = inspection
+    lines = []
+    for k in range(len(i.direction)):
+        dx, dy = (float(v) for v in i.direction[k])
+        lines.append(f"slice {k}: direction {np.degrees(np.arctan2(dy, dx)):.1f}° · "
+                     f"γ {_degrees(i.gamma[k])} · horizons {_degrees(i.horizon[k, 0])} "
+                     f"(−d), {_degrees(i.horizon[k, 1])} (+d) · visibility "
+                     f"{float(i.slice_visibility[k]):.4f}")
+    return lines
+
+
 def describe_probe(probe: Probe) -> tuple[str, str]:
     """(summary text, verdict text) for the dock's header."""
     i = probe.inspection
-    summary = (f"{pixel_text(i.pixel)} · {i.status} · position {_vector(i.position)}"
-               f" · normal {_vector(i.normal)} · {int(np.count_nonzero(i.blocked))} of "
-               f"{len(i.rays)} blocked · stored z {'linear' if i.interpolate else 'nearest'}")
+    head = (f"{pixel_text(i.pixel)} · {i.status} · position {_vector(i.position)}"
+            f" · normal {_vector(i.normal)} · ")
+    lookup = f"stored z {'linear' if i.interpolate else 'nearest'}"
+    if probe.technique == "gtao":
+        summary = (head + f"{probe.settings.samples}: {i.sample_count} steps, "
+                   f"{int(np.count_nonzero(i.sets_horizon))} set a horizon · "
+                   f"radius {i.pixel_radius:.1f} px · {lookup}")
+    else:
+        summary = (head + f"{int(np.count_nonzero(i.blocked))} of {i.sample_count} blocked"
+                   f" · {lookup}")
     cpu = f"CPU visibility {i.visibility:.6f}"
     refs = probe.references
     references = "" if refs is None else (
-        f" · references: converged {refs.converged:.6f} ({refs.converged_rays} rays), "
+        f" · references: converged {refs.converged:.6f} ({refs.converged_text}), "
         f"ray-traced {refs.raytraced:.6f} ({refs.truth_rays} rays)")
     if probe.gpu_visibility is None:
         return summary, f"{cpu} · GPU: SSAO is off (press s), nothing to compare{references}"
@@ -143,6 +180,13 @@ class PixelInspectorDock(QDockWidget):
         self.summary.setTextInteractionFlags(Qt.TextInteractionFlag.TextSelectableByMouse)
         self.verdict = fixed_lines(QLabel(""), 2)  # the references' values make it long
         self.verdict.setTextInteractionFlags(Qt.TextInteractionFlag.TextSelectableByMouse)
+        # GTAO: one line per slice (direction, gamma, horizons, visibility)
+        self.slices = QPlainTextEdit()
+        self.slices.setReadOnly(True)
+        self.slices.setLineWrapMode(QPlainTextEdit.LineWrapMode.NoWrap)
+        line = self.slices.fontMetrics().lineSpacing()
+        self.slices.setFixedHeight(SLICE_LINES_SHOWN * line + 12)  # more: it scrolls
+        self.slices.hide()
         self.model = SampleTableModel(self)
         self.table = QTableView()
         self.table.setModel(self.model)
@@ -165,10 +209,12 @@ class PixelInspectorDock(QDockWidget):
         buttons.addWidget(self.clear)
         layout.addWidget(self.summary)
         layout.addWidget(self.verdict)
+        layout.addWidget(self.slices)
         layout.addWidget(self.table, 1)
         layout.addLayout(buttons)
         self.setWidget(body)
         self.probe: Probe | None = None
+        self.slice_lines: list[str] = []
         self.subscriptions = Subscriptions()
         self.subscriptions.connect(probe.probed, self.set_probe)
 
@@ -182,9 +228,18 @@ class PixelInspectorDock(QDockWidget):
                                  "(arrow keys move it by one pixel).")
             set_text(self.verdict, "")
             self.verdict.setStyleSheet("")
+            self._show_slices([])
             return
         summary, verdict = describe_probe(probe)
         set_text(self.summary, summary)
         set_text(self.verdict, verdict)
         color = {True: "#1f7a33", False: "#b3261e", None: "#555555"}[probe.agree]
         self.verdict.setStyleSheet(f"color: {color}; font-weight: bold;")
+        self._show_slices(slice_lines(probe.inspection) if probe.technique == "gtao" else [])
+
+    def _show_slices(self, lines: list[str]) -> None:
+        self.slice_lines = lines
+        text = "\n".join(lines)
+        if self.slices.toPlainText() != text:
+            self.slices.setPlainText(text)
+        self.slices.setVisible(bool(lines))

@@ -18,6 +18,7 @@ from gl.camera import Camera
 from gl.rays import DEFAULT_RAY_COUNT, MAX_RAYS
 from gl.scene.model import Scene
 from gl.settings import SSAOSettings
+from gl.slices import MAX_STEPS
 from gl.techniques import technique
 
 from ..results.pictures import BUFFERS, ERROR_BUFFERS
@@ -31,7 +32,8 @@ BUFFER_KEYS = {
     "6": "visibility", "0": "final",
 }
 RADIUS_STEP = 0.01  # r / R; radii are kept on this grid, so tags stay short (radius0_05)
-RAY_STEP = 1  # e / E
+RAY_STEP = 1  # e / E (the hemisphere technique's rays)
+STEP_STEP = 1  # e / E (GTAO's steps per side)
 
 
 def initial_settings() -> SSAOSettings:
@@ -131,6 +133,18 @@ class InspectorState(QObject):
     def step_ray_count(self, steps: int) -> None:
         count = min(MAX_RAYS, max(1, self._settings.ray_count + steps * RAY_STEP))
         self.update_settings(ray_count=count)
+
+    def step_gtao_steps(self, steps: int) -> None:
+        count = min(MAX_STEPS, max(1, self._settings.steps + steps * STEP_STEP))
+        self.update_settings(steps=count)
+
+    def step_samples(self, steps: int) -> None:
+        """The `e` / `E` keys: the technique's sample count, rays for the hemisphere
+        technique, steps per side for GTAO (its slices stay)."""
+        if self._settings.technique == "gtao":
+            self.step_gtao_steps(steps)
+        else:
+            self.step_ray_count(steps)
 
     # --- what is shown and selected ---------------------------------------------------------
     @property

@@ -11,7 +11,7 @@ from .files import write_atomic, write_text
 from .plot import Series, loglog_panels, save_png
 from .records import CSV_FIELDS, REFERENCE_NAMES, BenchResult
 
-PANEL_TITLES = {"converged": "sampling error: RMSE vs the converged SSAO",
+PANEL_TITLES = {"converged": "sampling error: RMSE vs its technique's converged result",
                 "raytraced": "total error: RMSE vs the ray-traced truth"}
 
 
@@ -53,7 +53,7 @@ def plot_panels(records) -> list[tuple[str, list[Series]]]:
             rows = sorted((r for r in records if r.label == label), key=lambda r: r.rays)
             series.append(Series(label=label, x=[r.ssao_ms for r in rows],
                                  y=[r.rmse(name) for r in rows],
-                                 tags=[str(r.rays) for r in rows],
+                                 tags=[r.tag for r in rows],
                                  front=[r.pareto.get(name, False) for r in rows]))
         panels.append((PANEL_TITLES[name], series))
     return panels
@@ -63,7 +63,8 @@ def write_plot(result: BenchResult, path: Path) -> None:
     w, h = result.size
     caption = (f"{result.scene['name']}, {w}x{h}, radius {result.records[0].radius:g}; "
                f"SSAO pass ms (median of {result.config['repeat']}) on "
-               f"{result.machine['gl_renderer']}; labels: ray count; ringed: Pareto front")
+               f"{result.machine['gl_renderer']}; labels: rays (GTAO: slices x steps); ringed: "
+               "Pareto front")
     figure = loglog_panels(plot_panels(result.records),
                            "SSAO [ms]: the pass, plus its blur when interleaved",
                            "RMSE of visibility", caption)
@@ -75,7 +76,8 @@ def _fmt(value, spec: str) -> str:
 
 
 def format_table(result: BenchResult) -> str:
-    head = (f"{'distribution':<12} {'il':>2} {'rays':>4} {'ssao ms':>8} {'frame ms':>9} "
+    head = (f"{'distribution':<12} {'il':>2} {'setting':>7} {'samples':>7} {'ssao ms':>8} "
+            f"{'frame ms':>9} "
             f"{'/floor':>6} {'rmse conv':>9} {'rmse rt':>8} {'bias rt':>8} {'p99 rt':>7}  front")
     lines = [head]
     for record in result.records:
@@ -83,7 +85,8 @@ def format_table(result: BenchResult) -> str:
         front = "".join(flag for flag, key in (("c", "pareto_converged"),
                                                ("r", "pareto_raytraced")) if r[key])
         lines.append(
-            f"{r['distribution']:<12} {'y' if r['interleave'] else 'n':>2} {r['rays']:>4} "
+            f"{r['distribution']:<12} {'y' if r['interleave'] else 'n':>2} {record.tag:>7} "
+            f"{r['rays']:>7} "
             f"{r['ssao_ms']:>8.2f} {r['frame_ms']:>9.2f} {r['floor_ratio']:>6.2f} "
             f"{_fmt(r['rmse_converged'], '9.4f')} {_fmt(r['rmse_raytraced'], '8.4f')} "
             f"{_fmt(r['bias_raytraced'], '+8.4f')} {_fmt(r['p99_raytraced'], '7.4f')}  {front}"

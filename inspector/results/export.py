@@ -12,9 +12,23 @@ from .files import write_atomic, write_text
 from .probe import Probe
 
 # Pixel coordinates are (x, y) = (column, row) from the image's top-left corner, as
-# everywhere in the window.
-VECTOR_FIELDS = {"ray": "xyz", "direction": "xyz", "sample": "xyz", "image_xy": "xy",
-                 "texel": "xy"}
+# everywhere in the window. A record's list values (vectors, positions) are split into one
+# column per component, named by these suffixes; the columns are the records' own keys,
+# whatever the technique (gl/twin/*: ``records()``).
+COMPONENT_SUFFIXES = "xyzw"
+
+
+def flat_record(record: dict) -> dict:
+    """``record`` with each list or tuple value split into columns key_x, key_y, ..."""
+    row = {}
+    for key, value in record.items():
+        if isinstance(value, (list, tuple)):
+            names = COMPONENT_SUFFIXES if len(value) <= len(COMPONENT_SUFFIXES) else None
+            for k, component in enumerate(value):
+                row[f"{key}_{names[k] if names else k}"] = component
+        else:
+            row[key] = value
+    return row
 
 
 def reference_fields(probe: Probe) -> dict:
@@ -32,8 +46,10 @@ def reference_fields(probe: Probe) -> dict:
 def probe_summary(probe: Probe, scene_name: str = "") -> dict:
     i = probe.inspection
     refs = probe.references
-    return {
+    summary = {
         "scene": scene_name,
+        "technique": probe.settings.technique,
+        "sample_setting": probe.settings.samples,  # "64 rays", "GTAO 4x8"
         "pixel": list(probe.pixel),
         "status": i.status,
         "position": i.position.tolist(),
@@ -47,20 +63,24 @@ def probe_summary(probe: Probe, scene_name: str = "") -> dict:
         "reference_rays": None if refs is None else {"converged": refs.converged_rays,
                                                      "raytraced": refs.truth_rays},
     }
+    slices = getattr(i, "direction", None)
+    if probe.settings.technique == "gtao" and slices is not None:
+        summary["slices"] = [
+            {"slice": k, "direction": i.direction[k].tolist(), "gamma": float(i.gamma[k]),
+             "normal_length": float(i.normal_length[k]),
+             "horizon": i.horizon[k].tolist(), "arc": i.arc[k].tolist(),
+             "visibility": float(i.slice_visibility[k])}
+            for k in range(len(i.direction))]
+    return summary
 
 
 def table_rows(probe: Probe) -> list[dict]:
-    """One flat dict per sample: vectors split into columns, plus the sample's kind."""
+    """One flat dict per sample: its record's keys (vectors split into columns), plus the
+    sample's kind and the pixel's visibilities."""
     rows = []
     pixel = reference_fields(probe)  # the same on every row: the pixel's, not the sample's
     for record, kind in zip(probe.inspection.records(), probe.kinds, strict=True):
-        row = {}
-        for key, value in record.items():
-            if key in VECTOR_FIELDS:
-                for suffix, component in zip(VECTOR_FIELDS[key], value, strict=True):
-                    row[f"{key}_{suffix}"] = component
-            else:
-                row[key] = value
+        row = flat_record(record)
         row["kind"] = str(kind)
         row.update(pixel)
         rows.append(row)

@@ -11,6 +11,7 @@ import numpy as np
 
 from gl.settings import SSAOSettings
 from gl.techniques import technique
+from gl.twin.gtao import GtaoInspection
 from gl.twin.hemisphere import HemisphereInspection
 
 from .frame import Frame
@@ -31,13 +32,29 @@ def pixel_text(pixel: tuple[int, int]) -> str:
     return f"pixel ({pixel[0]}, {pixel[1]}) from top-left"
 
 
-def sample_kinds(inspection: HemisphereInspection) -> np.ndarray:
-    """Per sample: "off screen" (or behind the camera), "background" (no surface stored at
-    its texel), "blocked" or "unblocked"."""
+# The kinds a sample can be, per technique (sample_kinds), in the order a legend lists them.
+HEMISPHERE_KINDS = ("unblocked", "blocked", "background", "off screen")
+GTAO_KINDS = ("horizon", "counts", "beyond radius", "background", "off screen")
+
+
+def sample_kinds(inspection: HemisphereInspection | GtaoInspection) -> np.ndarray:
+    """Per sample, what it found.
+
+    Hemisphere rays: "off screen" (or behind the camera), "background" (no surface stored
+    at its texel), "blocked" or "unblocked".
+
+    GTAO steps: "off screen", "background", "horizon" (the step that sets its side's
+    horizon), "counts" (within the radius, on a surface, but lower than the horizon) or
+    "beyond radius" (on a surface, farther from the pixel's point than the radius: it does
+    not occlude)."""
     stored = inspection.stored_z
     with np.errstate(invalid="ignore"):
         background = inspection.on_screen & ~(stored < 0)
-    kinds = np.where(inspection.blocked, "blocked", "unblocked").astype(object)
+    if isinstance(inspection, GtaoInspection):
+        kinds = np.where(inspection.counts, "counts", "beyond radius").astype(object)
+        kinds[inspection.sets_horizon] = "horizon"
+    else:
+        kinds = np.where(inspection.blocked, "blocked", "unblocked").astype(object)
     kinds[background] = "background"
     kinds[~inspection.on_screen] = "off screen"
     return kinds
@@ -51,11 +68,16 @@ class PixelReferences:
     raytraced: float
     converged_rays: int
     truth_rays: int
+    converged_text: str = ""  # what the converged reference is: "1024 fibonacci rays"
+
+    def __post_init__(self) -> None:
+        if not self.converged_text:
+            object.__setattr__(self, "converged_text", f"{self.converged_rays} rays")
 
 
 @dataclass(frozen=True)
 class Probe:
-    inspection: HemisphereInspection
+    inspection: HemisphereInspection | GtaoInspection
     gpu_visibility: float | None  # None when the SSAO pass did not run (SSAO off)
     settings: SSAOSettings
     frame_version: int
@@ -82,10 +104,29 @@ class Probe:
         difference = self.difference
         return None if difference is None else difference <= AGREEMENT_TOLERANCE
 
+    @property
+    def technique(self) -> str:
+        return self.settings.technique
+
     def near_ties(self) -> np.ndarray:
-        """Indices of samples whose depth test is decided within float32 rounding."""
+        """Indices of samples whose outcome is decided within float32 rounding: for the
+        hemisphere rays, a depth test (sample z against stored z); for GTAO steps, the
+        radius cutoff (distance against radius) or the horizon itself (a cosine within
+        rounding of its side's largest)."""
         i = self.inspection
         stored = i.stored_z
+        if isinstance(i, GtaoInspection):
+            radius = float(self.settings.radius)
+            with np.errstate(invalid="ignore"):
+                surface = i.on_screen & (stored < 0)
+                cutoff = np.abs(i.distance - radius) <= TIE_TOLERANCE * max(1.0, radius)
+                # per (slice, side): the largest cosine among the counted steps
+                k = i.steps
+                cos = np.where(i.counts, i.sample_cos, -np.inf).reshape(-1, k)
+                best = np.max(cos, axis=1, keepdims=True)
+                close = (np.abs(cos - best) <= TIE_TOLERANCE) & np.isfinite(cos) \
+                    & ~i.sets_horizon.reshape(-1, k)
+            return np.nonzero(surface & (cutoff | close.ravel()))[0]
         with np.errstate(invalid="ignore"):
             scale = np.maximum(1.0, np.abs(stored))
             close = np.abs(i.sample[:, 2] - stored) <= TIE_TOLERANCE * scale

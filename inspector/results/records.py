@@ -17,6 +17,7 @@ from pathlib import Path
 
 from gl.references import ErrorStats
 from gl.settings import SSAOSettings
+from gl.techniques import technique
 
 REFERENCE_NAMES = ("converged", "raytraced")
 # JSON and CSV: the fields the bench's records have always led with, in this order
@@ -25,7 +26,7 @@ RECORD_FIELDS = (
     "rmse_converged", "rmse_raytraced", "bias_raytraced", "p99_raytraced",
 )
 EXTRA_FIELDS = (
-    "interleave", "blur_ms", "pass_ms", "floor_ms", "floor_ratio", "seed", "bias_converged",
+    "technique", "slices", "steps", "interleave", "blur_ms", "pass_ms", "floor_ms", "floor_ratio", "seed", "bias_converged",
     "p99_converged", "max_converged", "max_raytraced",
     "pareto_converged", "pareto_raytraced",
 )
@@ -40,11 +41,18 @@ def _finite(value: float | None) -> float | None:
 
 @dataclass
 class BenchRecord:
-    """One setting's cost and error. Times in ms; errors None where not measured."""
+    """One setting's cost and error. Times in ms; errors None where not measured.
+
+    ``rays`` is the depth samples a pixel reads (rays, or 2 x slices x steps for GTAO),
+    so that every technique shares one axis; ``slices``/``steps`` are None for the
+    hemisphere technique."""
 
     rays: int
     distribution: str
     radius: float
+    technique: str = "hemisphere"
+    slices: int | None = None
+    steps: int | None = None
     cosine: bool = True
     interpolate: bool = False
     interleave: bool = False
@@ -62,14 +70,23 @@ class BenchRecord:
     @classmethod
     def of(cls, settings: SSAOSettings) -> BenchRecord:
         s = settings
-        return cls(rays=s.ray_count, distribution=s.distribution, radius=s.radius,
-                   cosine=s.cosine, interpolate=s.interpolate, interleave=s.interleave,
-                   seed=s.seed)
+        gtao = s.technique == "gtao"
+        return cls(rays=technique(s.technique).samples_per_pixel(s),
+                   distribution="gtao" if gtao else s.distribution, radius=s.radius,
+                   technique=s.technique, slices=s.slices if gtao else None,
+                   steps=s.steps if gtao else None, cosine=s.cosine,
+                   interpolate=s.interpolate, interleave=s.interleave, seed=s.seed)
 
     @property
     def label(self) -> str:
-        """The record's line on a plot: its distribution, interleaved or not."""
+        """The record's line on a plot: its distribution (GTAO: "gtao"), interleaved or
+        not."""
         return f"{self.distribution} interleaved" if self.interleave else self.distribution
+
+    @property
+    def tag(self) -> str:
+        """The record's point on a plot: its ray count, or GTAO's slices x steps."""
+        return f"{self.slices}x{self.steps}" if self.technique == "gtao" else str(self.rays)
 
     @property
     def floor_ratio(self) -> float | None:
@@ -92,7 +109,8 @@ class BenchRecord:
     # --- files -------------------------------------------------------------------------
     def to_json(self) -> dict:
         """The record as the bench's JSON holds it (NaN as null)."""
-        flat = {k: getattr(self, k) for k in ("rays", "distribution", "radius", "cosine",
+        flat = {k: getattr(self, k) for k in ("rays", "distribution", "radius", "technique",
+                                              "slices", "steps", "cosine",
                                               "interpolate", "interleave", "seed", "ssao_ms",
                                               "frame_ms", "blur_ms", "pass_ms", "floor_ms",
                                               "floor_ratio")}
@@ -114,6 +132,7 @@ class BenchRecord:
         known = {f.name for f in fields(cls)} - {"errors", "pareto"}
         record = cls(**{"radius": math.nan, **{k: data[k] for k in known if k in data}})
         record.interleave = bool(record.interleave)
+        record.technique = record.technique or "hemisphere"  # files before GTAO have none
         for name in REFERENCE_NAMES:
             if data.get(f"rmse_{name}") is not None:
                 values = {k: data.get(f"{k}_{name}") for k in _STATS}
