@@ -22,6 +22,11 @@ DEFAULT_SLICES = 4
 DEFAULT_STEPS = 8  # 4 x 8 x 2 sides: 64 depth samples a pixel, as the default 64 rays
 MIN_STEP_PIXELS = 1.3  # XeGTAO's pixelTooCloseThreshold
 STEP_POWER = 2.0  # XeGTAO's SampleDistributionPower
+# A step raises its side's horizon only by more than this (in cosine): float32 rounding of a
+# point on the pixel's own tangent plane, relative to its eye distance, becomes up to a few
+# 1e-6 in the cosine of a step 1.3 pixels away, so that an open plane read at the steps'
+# exact positions is exactly 1. On a real occluder it changes the visibility by < 2e-5.
+HORIZON_EPSILON = 2.0 ** -16
 
 
 def slice_directions(slices: int) -> np.ndarray:

@@ -33,6 +33,7 @@ uniform int step_count;
 uniform vec2 directions[SLICE_SLOTS];  // unit screen directions (x right, y up)
 uniform float fractions[STEP_SLOTS];   // step j at fractions[j] of the projected radius
 uniform float min_step;                // ... plus this many pixels: never the own texel
+uniform float horizon_epsilon;         // a step raises a horizon by more than this only
 // the eye point at window position s with eye z: (-z (s.x kx + cx), -z (s.y ky + cy), z)
 uniform vec4 unproject;                // (kx, cx, ky, cy)
 uniform float radius_scale;            // the radius in pixels is radius_scale / -z
@@ -178,8 +179,8 @@ void main() {
         float b0_sin = clip_plus ? 0.0 : cos_g;
         // the visible arc [h_minus, h_plus]: a side's horizon where a step raised it (and
         // the hemisphere reaches that side), else the hemisphere's end
-        bool raised_minus = c_minus > low_minus && !clip_plus;
-        bool raised_plus = c_plus > low_plus && !clip_minus;
+        bool raised_minus = c_minus > low_minus + horizon_epsilon && !clip_plus;
+        bool raised_plus = c_plus > low_plus + horizon_epsilon && !clip_minus;
         float hc_minus = raised_minus ? clamp(c_minus, -1.0, 1.0) : low_minus;
         float hc_plus = raised_plus ? clamp(c_plus, -1.0, 1.0) : low_plus;
         float h_minus = raised_minus ? -polynomial_acos(hc_minus) : a0;

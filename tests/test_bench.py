@@ -20,7 +20,8 @@ from inspector.results.records import CSV_FIELDS, RECORD_FIELDS, pareto_front
 from .conftest import ROOT
 
 TINY = {"size": (64, 48), "rays": (4, 16), "distributions": ("uniform", "fibonacci"),
-        "repeat": 2, "truth_rays": 64, "converged_rays": 256, "interleave": (False,)}
+        "repeat": 2, "truth_rays": 64, "converged_rays": 256, "interleave": (False,),
+        "techniques": ("hemisphere",)}
 
 
 @pytest.mark.gl
@@ -73,7 +74,7 @@ def test_bench_json_csv_and_plot_hold_every_field(ctx, default_scene, tmp_path):
     assert np.asarray(image.convert("L")).std() > 5  # something is drawn
 
     names = list(dict.fromkeys(s for s, _, _ in stages))
-    assert names == ["converged reference", "ray-traced truth", "settings"]
+    assert names == ["converged reference (hemisphere)", "ray-traced truth", "settings"]
     assert stages[-1] == ("settings", 12, 12)  # 4 settings, a warm-up and 2 timed runs each
 
 
@@ -119,9 +120,12 @@ def test_bench_command_line(tmp_path):
     assert re.search(r"SSAO off, the final image alone: forward pass \d+\.\d ms, g-buffer and "
                      r"final passes \d+\.\d ms \(\d+\.\d\dx; medians of 1\)", result.stdout)
     assert "ray-traced truth" in result.stderr  # the tqdm bars
-    records = json.loads(out.read_text())["records"]  # 2 counts, plain and interleaved
-    assert [(r["interleave"], r["rays"]) for r in records] == [
-        (False, 4), (False, 8), (True, 4), (True, 8)]
+    # by default both techniques, plain and interleaved: 2 ray counts and GTAO's 4 settings
+    records = json.loads(out.read_text())["records"]
+    gtao = [("gtao", n) for n in (4, 16, 64, 256)]
+    assert [(r["interleave"], r["technique"], r["rays"]) for r in records] == [
+        (il, t, n) for il in (False, True)
+        for t, n in [("hemisphere", 4), ("hemisphere", 8), *gtao]]
     assert (tmp_path / "bench.csv").is_file()
     assert (tmp_path / "p.png").is_file()
 

@@ -1,5 +1,5 @@
 """Numerical hard cases: every one gives finite visibility in [0, 1], and the GPU equals
-the CPU twin wherever both compute it."""
+the CPU twin wherever both compute it, for each AO technique (``technique_name``)."""
 
 from dataclasses import replace
 
@@ -15,6 +15,8 @@ from gl.estimate import covered_pixels
 from gl.rays import MAX_RAYS, sample_rays
 from gl.scene.loading import parse_scene, scene_for_mesh
 from gl.settings import SSAOSettings
+from gl.techniques import TECHNIQUES, technique
+from gl.twin.gtao import gtao_visibility
 from gl.twin.hemisphere import hemisphere_visibility
 
 from .conftest import MESHES, agreement
@@ -26,12 +28,17 @@ def sane(v):
     return bool(np.all(np.isfinite(v)) and v.min() >= 0 and v.max() <= 1)
 
 
+@pytest.fixture(params=list(TECHNIQUES))
+def technique_name(request):
+    return request.param
+
+
 def gpu_and_cpu(pipeline):
     pipeline.render(("visibility",))
     frame, s = pipeline.last_frame, pipeline.settings
     gpu = pipeline.read("visibility")
-    cpu = hemisphere_visibility(pipeline.read("position"), pipeline.read("normal"),
-                                frame.projection, frame.rays, s.radius, s.cosine, s.interpolate)
+    cpu = technique(s.technique).visibility(pipeline.read("position"), pipeline.read("normal"),
+                                            frame.projection, s, frame.rays)
     return gpu, cpu
 
 
@@ -57,7 +64,7 @@ TROUBLE_NORMALS = [
 ]
 
 
-def test_normals_at_the_basis_trouble_spots(make_pipeline, default_scene):
+def test_normals_at_the_basis_trouble_spots(make_pipeline, default_scene, technique_name):
     capture = wall_capture()
     normal = capture.normal.copy()
     w = normal.shape[1]
@@ -67,7 +74,8 @@ def test_normals_at_the_basis_trouble_spots(make_pipeline, default_scene):
             n / np.linalg.norm(n))
     capture = replace(capture, normal=normal)
     for cosine in (True, False):
-        pipeline = make_pipeline(default_scene, SSAOSettings(radius=0.3, cosine=cosine))
+        pipeline = make_pipeline(default_scene, SSAOSettings(radius=0.3, cosine=cosine,
+                                                            technique=technique_name))
         pipeline.replay(capture)
         gpu, cpu = gpu_and_cpu(pipeline)
         assert sane(gpu) and sane(cpu)
@@ -76,7 +84,7 @@ def test_normals_at_the_basis_trouble_spots(make_pipeline, default_scene):
 
 
 def test_zero_and_non_finite_normals_get_one_and_do_not_poison_neighbours(
-        make_pipeline, default_scene):
+        make_pipeline, default_scene, technique_name):
     good = wall_capture()
     normal = good.normal.copy()
     normal[10:14, 20:24] = 0.0
@@ -86,7 +94,7 @@ def test_zero_and_non_finite_normals_get_one_and_do_not_poison_neighbours(
     bad = replace(good, normal=normal)
     unusable = ~covered_pixels(bad.position, bad.normal)
     assert unusable.sum() == 16 + 1 + 1 + 4
-    pipeline = make_pipeline(default_scene, SSAOSettings(radius=0.3))
+    pipeline = make_pipeline(default_scene, SSAOSettings(radius=0.3, technique=technique_name))
     pipeline.replay(good)
     reference, _ = gpu_and_cpu(pipeline)
     pipeline.replay(bad)
@@ -127,9 +135,10 @@ def flat_ground(tmp_path, eye=(0.4, 1.0, 2.5)):
 
 @pytest.mark.parametrize("interpolate", [False, True])
 def test_tiny_radius_on_a_flat_plane_stays_at_one(make_pipeline, tmp_path, default_scene,
-                                                  interpolate):
+                                                  interpolate, technique_name):
     pipeline = make_pipeline(flat_ground(tmp_path),
-                             SSAOSettings(radius=1e-6, interpolate=interpolate), (200, 150))
+                             SSAOSettings(radius=1e-6, interpolate=interpolate,
+                                          technique=technique_name), (200, 150))
     gpu, cpu = gpu_and_cpu(pipeline)
     covered = pipeline.read("position")[..., 2] != 0
     assert covered.mean() > 0.5
@@ -137,8 +146,8 @@ def test_tiny_radius_on_a_flat_plane_stays_at_one(make_pipeline, tmp_path, defau
     # The default scene: its flat ground stays at 1 as well; the only pixels below 1 are
     # silhouette pixels of curved objects whose interpolated normal faces away from the
     # camera (measured: 7 of 76,800 pixels at 320x240).
-    pipeline = make_pipeline(default_scene, SSAOSettings(radius=1e-6, interpolate=interpolate),
-                             (320, 240))
+    pipeline = make_pipeline(default_scene, SSAOSettings(radius=1e-6, interpolate=interpolate,
+                                                         technique=technique_name), (320, 240))
     gpu, cpu = gpu_and_cpu(pipeline)
     material, n, p = (pipeline.read(b) for b in ("material", "normal", "position"))
     assert np.all(gpu[material == 1] == 1)
@@ -149,6 +158,9 @@ def test_tiny_radius_on_a_flat_plane_stays_at_one(make_pipeline, tmp_path, defau
 
 def test_huge_radius_throws_samples_behind_the_camera_and_off_screen(make_pipeline,
                                                                      default_scene):
+    gtao = make_pipeline(default_scene, SSAOSettings(radius=100.0, technique="gtao"), (160, 120))
+    gpu, cpu = gpu_and_cpu(gtao)
+    assert sane(gpu) and agreement(gpu, cpu) >= 0.999
     pipeline = make_pipeline(default_scene, SSAOSettings(radius=100.0), (160, 120))
     gpu, cpu = gpu_and_cpu(pipeline)
     assert sane(gpu) and agreement(gpu, cpu) >= 0.999
@@ -183,47 +195,55 @@ def _scaled_scene(scene, scale, offset=(0.0, 0.0, 0.0)):
     return replace(scene, objects=objects, camera=camera)
 
 
-def test_far_from_the_origin_renders_like_at_the_origin(make_pipeline, default_scene):
-    base = make_pipeline(default_scene, SSAOSettings(), (200, 150))
+def test_far_from_the_origin_renders_like_at_the_origin(make_pipeline, default_scene,
+                                                       technique_name):
+    base = make_pipeline(default_scene, SSAOSettings(technique=technique_name), (200, 150))
     near_gpu, _ = gpu_and_cpu(base)
-    far = make_pipeline(_scaled_scene(default_scene, 1.0, (1e4, -1e4, 1e4)), SSAOSettings(),
-                        (200, 150))
+    far = make_pipeline(_scaled_scene(default_scene, 1.0, (1e4, -1e4, 1e4)),
+                        SSAOSettings(technique=technique_name), (200, 150))
     far_gpu, far_cpu = gpu_and_cpu(far)
     assert agreement(far_gpu, far_cpu) >= 0.999
     assert agreement(far_gpu, near_gpu) >= 0.995  # float64 composition keeps eye space exact
     assert np.abs(far.read("position") - base.read("position")).max() < 1e-4
 
 
-def test_tiny_scale_renders_like_unit_scale(make_pipeline, default_scene):
-    unit = make_pipeline(default_scene, SSAOSettings(radius=0.1), (200, 150))
-    unit_gpu, _ = gpu_and_cpu(unit)
-    tiny = make_pipeline(_scaled_scene(default_scene, 1e-4), SSAOSettings(radius=1e-5),
+def test_tiny_scale_renders_like_unit_scale(make_pipeline, default_scene, technique_name):
+    unit = make_pipeline(default_scene, SSAOSettings(radius=0.1, technique=technique_name),
                          (200, 150))
+    unit_gpu, _ = gpu_and_cpu(unit)
+    tiny = make_pipeline(_scaled_scene(default_scene, 1e-4),
+                         SSAOSettings(radius=1e-5, technique=technique_name), (200, 150))
     tiny_gpu, tiny_cpu = gpu_and_cpu(tiny)
     assert sane(tiny_gpu) and agreement(tiny_gpu, tiny_cpu) >= 0.999
     assert agreement(tiny_gpu, unit_gpu) >= 0.99
 
 
-def test_extreme_near_and_far_planes(make_pipeline, default_scene):
+def test_extreme_near_and_far_planes(make_pipeline, default_scene, technique_name):
     extreme = replace(default_scene, camera=replace(default_scene.camera, near=1e-4, far=1e5))
-    base_gpu, _ = gpu_and_cpu(make_pipeline(default_scene, size=(200, 150)))
-    gpu, cpu = gpu_and_cpu(make_pipeline(extreme, size=(200, 150)))
+    ao = SSAOSettings(technique=technique_name)
+    base_gpu, _ = gpu_and_cpu(make_pipeline(default_scene, ao, size=(200, 150)))
+    gpu, cpu = gpu_and_cpu(make_pipeline(extreme, ao, size=(200, 150)))
     assert sane(gpu) and agreement(gpu, cpu) >= 0.999
     # SSAO reads eye-space positions, not depth, so only depth-test ties can differ
     assert agreement(gpu, base_gpu) >= 0.99
 
 
-def test_camera_inside_geometry(make_pipeline, default_scene):
+def test_camera_inside_geometry(make_pipeline, default_scene, technique_name):
     crate = next(o for o in default_scene.objects if o.name == "crate")
     centre = crate.positions.mean(axis=0)
     inside = replace(default_scene, camera=replace(
         default_scene.camera, eye=tuple(centre), target=tuple(centre + [1.0, 0.1, 0.3]),
         near=0.01))
-    pipeline = make_pipeline(inside, size=(160, 120))
+    pipeline = make_pipeline(inside, SSAOSettings(technique=technique_name), size=(160, 120))
     gpu, cpu = gpu_and_cpu(pipeline)
     assert (pipeline.read("position")[..., 2] != 0).all()  # we see only the box's inside
     assert sane(gpu) and agreement(gpu, cpu) >= 0.999
     assert gpu.mean() < 0.5  # its inner faces are back-facing: their hemispheres are walled in
+    if technique_name == "gtao":
+        # a face seen from behind has its hemisphere behind itself: every horizon its own
+        # plane's, an empty visible arc (gl/twin/gtao.py), except where a step reaches the
+        # next face at the box's edges
+        assert np.mean(gpu == 0) > 0.9
 
 
 def _mesh_variants(tmp_path):
@@ -242,11 +262,12 @@ def _mesh_variants(tmp_path):
             "degenerate": tmp_path / "degen.ply", "no normals": MESHES / "teapot.stl"}
 
 
-def test_soups_flipped_degenerate_and_normal_less_meshes(make_pipeline, tmp_path):
+def test_soups_flipped_degenerate_and_normal_less_meshes(make_pipeline, tmp_path,
+                                                        technique_name):
     for name, path in _mesh_variants(tmp_path).items():
         for interpolate in (False, True):
-            pipeline = make_pipeline(scene_for_mesh(path), SSAOSettings(interpolate=interpolate),
-                                     (160, 120))
+            pipeline = make_pipeline(scene_for_mesh(path), SSAOSettings(
+                interpolate=interpolate, technique=technique_name), (160, 120))
             gpu, cpu = gpu_and_cpu(pipeline)
             assert sane(gpu), name
             assert agreement(gpu, cpu) >= 0.999, name
@@ -295,5 +316,38 @@ def test_reference_is_exactly_scale_invariant_by_powers_of_two(seed, k, interpol
     vis = hemisphere_visibility(capture.position, capture.normal, *args, 0.3, True, interpolate)
     scaled = hemisphere_visibility(capture.position * np.float32(2.0**k), capture.normal, *args,
                             0.3 * 2.0**k, True, interpolate)
+    np.testing.assert_array_equal(vis, scaled)
+    assert vis.min() < 1
+
+
+@given(seed=st.integers(0, 2**31), slices=st.integers(1, 16), steps=st.integers(1, 32),
+       radius=st.floats(1e-6, 1e3), cosine=st.booleans(), interpolate=st.booleans(),
+       falloff=st.sampled_from([0.0, 0.615, 1.0]))
+@settings(max_examples=60, deadline=None)
+def test_gtao_on_garbage_buffers_stays_in_range(seed, slices, steps, radius, cosine,
+                                                interpolate, falloff):
+    rng = np.random.default_rng(seed)
+    position = rng.normal(size=(12, 10, 3)).astype(np.float32) * 3
+    position[..., 2] = -np.abs(position[..., 2])
+    position[rng.random((12, 10)) < 0.2] = 0
+    normal = rng.normal(size=(12, 10, 3)).astype(np.float32)
+    normal[rng.random((12, 10)) < 0.1] = np.nan
+    ao = SSAOSettings(technique="gtao", slices=slices, steps=steps, radius=radius,
+                      cosine=cosine, interpolate=interpolate, falloff=falloff)
+    vis = gtao_visibility(position, normal, perspective(50, 10 / 12, 0.1, 100), ao)
+    assert sane(vis)
+    assert np.all(vis[position[..., 2] == 0] == 1)
+
+
+@given(k=st.integers(-20, 20), interpolate=st.booleans(), slices=st.integers(1, 6))
+@settings(max_examples=40, deadline=None)
+def test_gtao_is_exactly_scale_invariant_by_powers_of_two(k, interpolate, slices):
+    """Positions and radius scaled by 2^k: the pixel radius, every difference, distance
+    and cosine scale exactly in float32, so the visibility is identical."""
+    capture = wall_capture(48, 32)
+    ao = SSAOSettings(technique="gtao", slices=slices, radius=0.3, interpolate=interpolate)
+    vis = gtao_visibility(capture.position, capture.normal, capture.projection, ao)
+    scaled = gtao_visibility(capture.position * np.float32(2.0**k), capture.normal,
+                             capture.projection, replace(ao, radius=0.3 * 2.0**k))
     np.testing.assert_array_equal(vis, scaled)
     assert vis.min() < 1

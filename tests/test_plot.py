@@ -20,7 +20,7 @@ from PIL import Image
 from inspector.results.plot import FRONT_LABEL, Series, loglog_panels, save_png
 
 ROOT = Path(__file__).resolve().parents[1]
-TITLES = ("sampling error: RMSE vs the converged SSAO",
+TITLES = ("sampling error: RMSE vs its technique's converged result",
           "total error: RMSE vs the ray-traced truth")
 XLABEL, YLABEL = "SSAO [ms]: the pass, plus its blur when interleaved", "RMSE of visibility"
 RAYS = ["4", "8", "16", "32", "64", "128"]

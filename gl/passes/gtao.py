@@ -12,6 +12,7 @@ from ..frame import FrameState
 from ..slices import (
     DEFAULT_SLICES,
     DEFAULT_STEPS,
+    HORIZON_EPSILON,
     MAX_STEPS,
     MIN_STEP_PIXELS,
     falloff_terms,
@@ -36,7 +37,7 @@ class GtaoPass(UnrolledPass):
     outputs: ClassVar = {"visibility": BufferSpec(1, "f4")}
     effect = "ssao"
     toggles = (("enabled", "SSAO is off"),)
-    uniforms_set = ("directions", "fractions", "min_step", "unproject", "radius_scale",
+    uniforms_set = ("directions", "fractions", "min_step", "horizon_epsilon", "unproject", "radius_scale",
                     "radius", "falloff_terms", "rotations", "screen_size", "cosine_weighted",
                     "slice_count", "step_count")
     default_defines: ClassVar = {"SLICES": DEFAULT_SLICES, "STEPS": DEFAULT_STEPS}
@@ -72,6 +73,7 @@ class GtaoPass(UnrolledPass):
             "directions": slice_directions(s.slices),
             "fractions": step_fractions(s.steps)[:, None],
             "min_step": MIN_STEP_PIXELS,
+            "horizon_epsilon": HORIZON_EPSILON,
             "unproject": tuple(unproject_terms(frame.projection, frame.size).tolist()),
             "radius_scale": pixel_radius_scale(frame.projection, frame.size, s.radius),
             "radius": s.radius,

@@ -51,6 +51,7 @@ from ..estimate import check_radius, covered_pixels, valid_normal
 from ..progress import Cancel, Progress, check_cancel
 from ..settings import SSAOSettings
 from ..slices import (
+    HORIZON_EPSILON,
     MIN_STEP_PIXELS,
     falloff_terms,
     pixel_radius_scale,
@@ -213,8 +214,8 @@ def _march_masked(z, n, own, params: GtaoParameters, z_window, z_padded, details
         a0_sin = np.where(clip1, _F(0), -cos_g)
         b0 = np.where(clip2, _PI, gamma + _HALF_PI)
         b0_sin = np.where(clip2, _F(0), cos_g)
-        raised1 = (c1 > low[0]) & ~clip2
-        raised2 = (c2 > low[1]) & ~clip1
+        raised1 = (c1 > low[0] + _F(HORIZON_EPSILON)) & ~clip2
+        raised2 = (c2 > low[1] + _F(HORIZON_EPSILON)) & ~clip1
         hc1 = np.where(raised1, np.clip(c1, -1, 1), low[0])
         hc2 = np.where(raised2, np.clip(c2, -1, 1), low[1])
         h1 = np.where(raised1, -polynomial_acos(hc1), a0)
@@ -450,7 +451,7 @@ def inspect_pixel(position, normal, projection, settings: SSAOSettings,
         for side in range(2):
             base = (k * 2 + side) * k_count
             c = np.where(counts[base:base + k_count], cos_h[base:base + k_count], -np.inf)
-            if np.isfinite(c).any() and c.max() > s["low"][0, side]:
+            if np.isfinite(c).any() and c.max() > s["low"][0, side] + _F(HORIZON_EPSILON):
                 sets[base + int(np.argmax(c))] = True
     texel = np.full((len(on), 2), -1, dtype=np.int64)
     texel[on, 0] = np.floor(window[on, 0]).astype(np.int64)

@@ -1,0 +1,282 @@
+"""GTAO (shaders/gtao.glsl, gl/twin/gtao.py): the GPU against its CPU twin, the cases the
+paper's integral gives in closed form, the inspection of one pixel, and the technique in the
+pipeline, the bench and the command line."""
+
+import json
+import math
+from dataclasses import replace
+
+import numpy as np
+import pytest
+
+from gl.camera import perspective
+from gl.capture import Capture
+from gl.estimate import covered_pixels
+from gl.floor import time_against_floor
+from gl.scene.loading import scene_for_mesh
+from gl.settings import SSAOSettings
+from gl.techniques import technique
+from gl.twin.gtao import converged_visibility, gtao_visibility, inspect_pixel
+from inspector.main import main
+
+from .conftest import MESHES, agreement
+from .test_hard_cases import flat_ground, wall_capture
+
+GTAO = SSAOSettings(technique="gtao")
+
+
+def gpu_and_cpu(pipeline):
+    pipeline.render(("visibility",))
+    frame, s = pipeline.last_frame, pipeline.settings
+    cpu = gtao_visibility(pipeline.read("position"), pipeline.read("normal"), frame.projection, s)
+    return pipeline.read("visibility"), cpu
+
+
+@pytest.mark.gl
+@pytest.mark.parametrize("scene_name", ["default", "bunny"])
+@pytest.mark.parametrize("interpolate", [False, True])
+@pytest.mark.parametrize("cosine", [True, False])
+def test_gpu_equals_cpu(make_pipeline, default_scene, scene_name, interpolate, cosine):
+    scene = default_scene if scene_name == "default" else scene_for_mesh(MESHES / "bunny.ply")
+    pipeline = make_pipeline(scene, replace(GTAO, interpolate=interpolate, cosine=cosine),
+                             (240, 180))
+    gpu, cpu = gpu_and_cpu(pipeline)
+    # measured: every pixel within 2.4e-7 (float32 rounding, fused multiply-adds)
+    assert agreement(gpu, cpu) >= 0.999
+    assert np.abs(gpu - cpu).max() < 1e-3
+    covered = covered_pixels(pipeline.read("position"), pipeline.read("normal"))
+    assert gpu[covered].min() < 0.5 and gpu[covered].mean() < 0.995  # it does occlude
+
+
+@pytest.mark.gl
+@pytest.mark.parametrize("variant", [{"slices": 1, "steps": 1}, {"slices": 16, "steps": 32},
+                                     {"interleave": True}, {"falloff": 0.615},
+                                     {"slices": 3, "steps": 5, "interpolate": True}])
+def test_gpu_equals_cpu_across_settings(make_pipeline, default_scene, variant):
+    pipeline = make_pipeline(default_scene, replace(GTAO, **variant), (160, 120))
+    gpu, cpu = gpu_and_cpu(pipeline)
+    assert agreement(gpu, cpu) >= 0.999
+
+
+@pytest.mark.gl
+def test_the_uniform_loop_program_gives_the_unrolled_programs_visibility(make_pipeline,
+                                                                        default_scene):
+    pipeline = make_pipeline(default_scene, replace(GTAO, slices=3, steps=6), (120, 90))
+    pipeline.render(("visibility",))
+    unrolled = pipeline.read("visibility")
+    ao = pipeline.ambient_pass
+    dynamic = ao.dynamic(pipeline.last_frame)
+    assert "DYNAMIC_COUNTS" in dynamic and "SLICES" not in dynamic
+    ao.variant(dynamic)  # as if built and drawn while idle
+    ao.programs.mark_drawn(ao.shader, dynamic)
+    pipeline.settings = replace(pipeline.settings, steps=7)  # not built: the loop draws it
+    report = pipeline.render(("visibility",))
+    assert "uniform loop while the 3x7 program is built" in report.notes.get("gtao", "")
+    looped = pipeline.read("visibility")
+    pipeline.settings = replace(pipeline.settings, steps=6)
+    pipeline.render(("visibility",))
+    np.testing.assert_array_equal(pipeline.read("visibility"), unrolled)
+    cpu = gtao_visibility(pipeline.read("position"), pipeline.read("normal"),
+                          pipeline.last_frame.projection, replace(pipeline.settings, steps=7))
+    assert agreement(looped, cpu) >= 0.999
+
+
+# --- closed forms --------------------------------------------------------------------------
+
+@pytest.mark.parametrize("interpolate", [False, True])
+@pytest.mark.parametrize("slices, steps", [(1, 1), (2, 4), (4, 8), (16, 32)])
+def test_an_open_plane_facing_the_camera_is_exactly_one(interpolate, slices, steps):
+    capture = wall_capture(96, 64, bumps=False)
+    if not interpolate:
+        # nearest reads rebuild each step at its texel centre (XeGTAO's choice), off the
+        # slice's line: on a plane the pixel sees at an angle that leaves a false horizon.
+        # Only the pixels whose slices run along the pixel grid keep exact horizons.
+        capture = wall_capture(65, 65, bumps=False)
+    ao = replace(GTAO, slices=slices, steps=steps, radius=0.5, interpolate=interpolate)
+    vis = gtao_visibility(capture.position, capture.normal, capture.projection, ao)
+    if interpolate:
+        assert np.all(vis == 1)
+    else:
+        assert vis[32, 32] == 1  # on the optical axis: the plane is the tangent in every slice
+
+
+@pytest.mark.gl
+def test_an_open_floor_on_the_gpu(make_pipeline, tmp_path):
+    """The ground seen at an angle, nothing on it: exactly 1 with linear reads; with
+    nearest reads the texel-centre steps leave the slice (measured: mean 0.984)."""
+    pipeline = make_pipeline(flat_ground(tmp_path), replace(GTAO, interpolate=True), (200, 150))
+    gpu, cpu = gpu_and_cpu(pipeline)
+    covered = pipeline.read("position")[..., 2] != 0
+    assert covered.mean() > 0.5 and np.all(gpu[covered] == 1) and np.all(cpu == 1)
+    pipeline.settings = replace(pipeline.settings, interpolate=False)
+    gpu, _ = gpu_and_cpu(pipeline)
+    assert 0.95 < gpu[covered].mean() < 0.999
+
+
+def crease_capture(alpha: float, size: int = 65, depth: float = 2.0) -> Capture:
+    """A floor facing the camera (eye z = -depth, normal +z) below the optical axis and a
+    wall rising from the axis towards the camera at angle ``alpha`` from the view vector
+    (its tangent (0, sin a, cos a)), above it: the centre pixel sits on the crease."""
+    proj = perspective(60.0, 1.0, 0.1, 100.0)
+    cols, rows = np.meshgrid(np.arange(size), np.arange(size))
+    ndc_x = (cols + 0.5) / size * 2 - 1
+    ndc_y = (size - rows - 0.5) / size * 2 - 1
+    ray = np.stack([ndc_x / proj[0, 0], ndc_y / proj[1, 1], -np.ones_like(ndc_x)], -1)
+    floor = depth * ray
+    m = np.array([0.0, -math.cos(alpha), math.sin(alpha)])  # the wall's normal
+    lam = depth * math.sin(alpha) / (math.cos(alpha) * ray[..., 1] + math.sin(alpha))
+    wall = lam[..., None] * ray
+    on_wall = floor[..., 1] > 0
+    position = np.where(on_wall[..., None], wall, floor).astype(np.float32)
+    normal = np.where(on_wall[..., None], m, [0.0, 0.0, 1.0]).astype(np.float32)
+    return Capture(position, normal, proj)
+
+
+@pytest.mark.parametrize("alpha_deg", [30.0, 60.0, 80.0])
+@pytest.mark.parametrize("cosine", [True, False])
+def test_a_wall_at_a_known_horizon_angle(alpha_deg, cosine):
+    """The centre pixel of ``crease_capture``: n = v = +z, so in every slice gamma = 0 and
+    L = 1. On the floor's side (-d, downwards) every step lies on the tangent plane: the
+    horizon stays at -pi/2. On the wall's side every step lies on the wall's plane through
+    p, so the horizon is where that plane cuts the slice plane: for the slice direction
+    d = (cos phi, sin phi, 0) the wall's points p + a (1, 0, 0) + b (0, sin A, cos A) in the
+    plane spanned by v and d have a = e cos phi, b sin A = e sin phi, so the horizon's angle
+    from v is h = atan2(sin A, sin phi cos A) (h = A for the vertical slice).
+
+    Cosine-weighted (the paper's eq. 10 with gamma = 0):
+        int_{-pi/2}^{h} cos t |sin t| dt = 1/2 + sin^2(h) / 2, over an open slice's 1,
+    unweighted: int |sin t| dt = 1 + (1 - cos h), over 2. One slice (phi = pi/2) and two
+    (phi = pi/4, 3 pi/4, which meet the same h) run along the pixel grid, so nearest reads
+    land exactly on those lines.
+    """
+    alpha = math.radians(alpha_deg)
+    capture = crease_capture(alpha)
+    for slices, sin_phi in ((1, 1.0), (2, math.sqrt(0.5))):
+        h = math.atan2(math.sin(alpha), sin_phi * math.cos(alpha))
+        expected = 0.5 + math.sin(h) ** 2 / 2 if cosine else (2 - math.cos(h)) / 2
+        ao = replace(GTAO, slices=slices, steps=8, radius=0.6, cosine=cosine)
+        vis = gtao_visibility(capture.position, capture.normal, capture.projection, ao)
+        assert vis[32, 32] == pytest.approx(expected, abs=2e-5)
+        info = inspect_pixel(capture.position, capture.normal, capture.projection, ao, (32, 32))
+        np.testing.assert_allclose(info.horizon[:, 1], h, atol=2e-5)
+        np.testing.assert_allclose(info.horizon[:, 0], -math.pi / 2, atol=1e-6)
+        assert info.visibility == pytest.approx(float(vis[32, 32]), abs=1e-7)
+
+
+@pytest.mark.gl
+def test_the_wall_on_the_gpu(make_pipeline, default_scene):
+    capture = crease_capture(math.radians(60.0))
+    pipeline = make_pipeline(default_scene, replace(GTAO, slices=1, steps=8, radius=0.6))
+    pipeline.replay(capture)
+    gpu, cpu = gpu_and_cpu(pipeline)
+    assert gpu[32, 32] == pytest.approx(0.5 + math.sin(math.radians(60.0)) ** 2 / 2, abs=2e-5)
+    assert agreement(gpu, cpu) == 1.0
+
+
+def test_a_face_seen_from_behind_is_closed():
+    """A plane whose normal faces away from the camera (the inside of a closed box): every
+    step lies on its own plane, which is also where its hemisphere begins, so the visible
+    arc is empty: 0 wherever the steps land on the plane (to float32 rounding of the
+    horizon: measured at most 2e-8)."""
+    capture = wall_capture(96, 64, normal=(0.0, 0.0, -1.0), bumps=False)
+    vis = gtao_visibility(capture.position, capture.normal, capture.projection,
+                          replace(GTAO, radius=0.5, interpolate=True))
+    assert np.all(vis[4:-4, 4:-4] < 1e-6)
+
+
+# --- one pixel -----------------------------------------------------------------------------
+
+@pytest.mark.gl
+def test_the_inspection_is_the_frames_value_and_accounts_for_it(make_pipeline, default_scene):
+    pipeline = make_pipeline(default_scene, replace(GTAO, slices=3, steps=5), (160, 120))
+    gpu, _ = gpu_and_cpu(pipeline)
+    p, n, frame = pipeline.read("position"), pipeline.read("normal"), pipeline.last_frame
+    occluded = np.argwhere((gpu < 0.8) & (p[..., 2] != 0))
+    assert len(occluded) > 20
+    for row, col in occluded[:: len(occluded) // 8]:
+        info = technique("gtao").inspect(p, n, frame.projection, pipeline.settings, None,
+                                         (col, row))
+        assert info.status == "ok" and info.sample_count == 2 * 3 * 5
+        assert info.visibility == pytest.approx(float(gpu[row, col]), abs=1e-5)
+        assert info.visibility == pytest.approx(
+            info.slice_visible.sum() / info.slice_total.sum(), abs=1e-6)
+        assert info.sets_horizon.any() and len(info.records()) == 30
+        for i in np.nonzero(info.sets_horizon)[0]:  # a horizon is set by a counted step ...
+            assert info.counts[i] and info.distance[i] <= 0.1 + 1e-6
+            c, r = info.texel[i]
+            assert p[r, c, 2] < 0 and info.stored_z[i] == p[r, c, 2]  # ... read at its texel
+            k, side = info.sample_slice[i], info.sample_side[i]
+            angle = math.acos(info.sample_cos[i]) * side
+            assert info.horizon[k, (side + 1) // 2] == pytest.approx(angle, abs=1e-5)
+
+
+# --- the technique in the pipeline, the bench and the command line ---------------------------
+
+@pytest.mark.gl
+def test_the_pipeline_runs_only_the_chosen_techniques_pass(make_pipeline, default_scene):
+    pipeline = make_pipeline(default_scene, GTAO, (96, 72))
+    report = pipeline.render(("final",))
+    assert [t.name for t in report.ran] == ["gbuffer", "gtao", "final"]
+    assert "hemisphere" not in [t.name for t in report.ran] + list(report.skipped)
+    pipeline.settings = replace(GTAO, technique="hemisphere")
+    report = pipeline.render(("final",))
+    assert [t.name for t in report.ran] == ["hemisphere", "final"]  # the g-buffer reused
+    times = time_against_floor(pipeline, 1)
+    pipeline.settings = GTAO
+    times = time_against_floor(pipeline, 1)
+    assert pipeline.instrument(technique("gtao").floor_type).name == "gtao_floor"
+    assert len(times["pass"]) == len(times["floor"]) == 1
+
+
+def test_the_converged_reference_is_near_its_own_limit():
+    capture = wall_capture(64, 48)
+    ao = replace(GTAO, radius=0.3)
+    converged = converged_visibility(capture.position, capture.normal, capture.projection, ao)
+    finer = converged_visibility(capture.position, capture.normal, capture.projection, ao, 48)
+    coarse = gtao_visibility(capture.position, capture.normal, capture.projection, ao)
+    assert np.sqrt(np.mean((converged - finer) ** 2)) < 0.25 * np.sqrt(
+        np.mean((coarse - finer) ** 2))
+
+
+@pytest.mark.gl
+def test_render_writes_the_technique(tmp_path, capsys):
+    assert main(["render", "--technique", "gtao", "--slices", "2", "--steps", "3",
+                 "--size", "64x48", "--out", str(tmp_path), "--npz"]) == 0
+    data = np.load(tmp_path / "buffers_radius0_1_gtao2x3.npz")
+    assert str(data["technique"]) == "gtao" and int(data["slices"]) == 2 \
+        and int(data["steps"]) == 3
+    assert (tmp_path / "visibility_radius0_1_gtao2x3.png").is_file()
+    assert "GTAO 2 slices x 3 steps" in capsys.readouterr().out
+
+
+@pytest.mark.parametrize("argv, message", [
+    (["render", "--technique", "hbao"], "unknown AO technique 'hbao'"),
+    (["render", "--technique", "gtao", "--slices", "17"], "--slices must be between 1 and 16"),
+    (["bench", "--gtao-settings", "4by8"], "GTAO settings look like 4x8"),
+    (["bench", "--gtao-settings", "4x33"], "steps 1 to 32"),
+    (["render", "--falloff", "2"], "falloff must be a fraction"),
+])
+def test_bad_technique_arguments_are_one_line(argv, message, capsys):
+    assert main(argv) == 2
+    err = capsys.readouterr().err.strip()
+    assert message in err and "\n" not in err
+
+
+@pytest.mark.gl
+def test_bench_measures_both_techniques_on_one_plot(tmp_path, capsys):
+    out = tmp_path / "b.json"
+    assert main(["bench", "--size", "48x36", "--rays", "4,16", "--distributions", "fibonacci",
+                 "--interleave", "off", "--techniques", "hemisphere,gtao", "--gtao-settings",
+                 "1x2,2x4", "--repeat", "1", "--truth-rays", "32", "--converged-rays", "64",
+                 "--json", str(out), "--plot", str(tmp_path / "b.png")]) == 0
+    data = json.loads(out.read_text())
+    records = data["records"]
+    assert [(r["technique"], r["rays"], r["slices"], r["steps"]) for r in records] == [
+        ("hemisphere", 4, None, None), ("hemisphere", 16, None, None),
+        ("gtao", 4, 1, 2), ("gtao", 16, 2, 4)]
+    assert set(data["references"]["converged_by_technique"]) == {"hemisphere", "gtao"}
+    assert all(r["rmse_converged"] is not None and r["rmse_raytraced"] is not None
+               for r in records)
+    assert any(r["pareto_raytraced"] for r in records)
+    table = capsys.readouterr().out
+    assert "gtao" in table and "2x4" in table and "32x32 GTAO" in table
