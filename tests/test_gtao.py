@@ -84,7 +84,7 @@ def test_the_uniform_loop_program_gives_the_unrolled_programs_visibility(make_pi
 # --- closed forms --------------------------------------------------------------------------
 
 @pytest.mark.parametrize("interpolate", [False, True])
-@pytest.mark.parametrize("slices, steps", [(1, 1), (2, 4), (4, 8), (16, 32)])
+@pytest.mark.parametrize(("slices", "steps"), [(1, 1), (2, 4), (4, 8), (16, 32)])
 def test_an_open_plane_facing_the_camera_is_exactly_one(interpolate, slices, steps):
     capture = wall_capture(96, 64, bumps=False)
     if not interpolate:
@@ -249,7 +249,7 @@ def test_render_writes_the_technique(tmp_path, capsys):
     assert "GTAO 2 slices x 3 steps" in capsys.readouterr().out
 
 
-@pytest.mark.parametrize("argv, message", [
+@pytest.mark.parametrize(("argv", "message"), [
     (["render", "--technique", "hbao"], "unknown AO technique 'hbao'"),
     (["render", "--technique", "gtao", "--slices", "17"], "--slices must be between 1 and 16"),
     (["bench", "--gtao-settings", "4by8"], "GTAO settings look like 4x8"),

@@ -44,7 +44,7 @@ from gl.references import (
 from gl.scene.loading import load_scene
 from gl.settings import SSAOSettings
 from gl.slices import MAX_SLICES, MAX_STEPS
-from gl.techniques import TECHNIQUES, technique
+from gl.techniques import technique
 
 from ..results.bench_files import format_table, write_csv, write_json, write_plot
 from ..results.records import BenchRecord, BenchResult, mark_pareto

@@ -26,7 +26,8 @@ RECORD_FIELDS = (
     "rmse_converged", "rmse_raytraced", "bias_raytraced", "p99_raytraced",
 )
 EXTRA_FIELDS = (
-    "technique", "slices", "steps", "interleave", "blur_ms", "pass_ms", "floor_ms", "floor_ratio", "seed", "bias_converged",
+    "technique", "slices", "steps", "interleave", "blur_ms", "pass_ms", "floor_ms",
+    "floor_ratio", "seed", "bias_converged",
     "p99_converged", "max_converged", "max_raytraced",
     "pareto_converged", "pareto_raytraced",
 )
