@@ -38,8 +38,8 @@ class GtaoPass(UnrolledPass):
     effect = "ssao"
     toggles = (("enabled", "SSAO is off"),)
     uniforms_set = ("directions", "fractions", "min_step", "horizon_epsilon", "unproject",
-                    "radius_scale", "radius", "falloff_terms", "rotations", "screen_size", "cosine_weighted",
-                    "slice_count", "step_count")
+                    "radius_scale", "radius", "falloff_terms", "rotations", "screen_size",
+                    "cosine_weighted", "slice_count", "step_count")
     default_defines: ClassVar = {"SLICES": DEFAULT_SLICES, "STEPS": DEFAULT_STEPS}
     dynamic_define = "DYNAMIC_COUNTS"
 
