@@ -63,9 +63,14 @@ SETTLE_MS = 300  # after the last wheel step, the camera counts as still
 MARKER_COLORS = {
     "unblocked": QColor(40, 200, 70),
     "blocked": QColor(230, 40, 40),
+    # GTAO's steps
+    "horizon": QColor(230, 40, 40),
+    "counts": QColor(255, 160, 40),
+    "beyond radius": QColor(40, 200, 70),
     "background": QColor(150, 150, 150),
     "off screen": QColor(150, 150, 150),
 }
+SLICE_COLOR = QColor(80, 170, 255, 200)  # GTAO's slices through the selected pixel
 SELECTION_COLOR = QColor(255, 215, 0)
 
 
@@ -92,7 +97,11 @@ class MarkerOverlay(QWidget):
         self.state = state
         self.setAttribute(Qt.WidgetAttribute.WA_TransparentForMouseEvents)
         self.setAttribute(Qt.WidgetAttribute.WA_NoSystemBackground)
-        self.markers: list[tuple[int, int, str]] = []  # (col, row, kind)
+        # (col, row, kind): a sample's texel; GTAO's steps at their own (fractional) place
+        self.markers: list[tuple[float, float, str]] = []
+        # GTAO: each slice as a segment between its two farthest steps, in image pixels
+        # ((x, y) from the top-left corner)
+        self.slices: list[tuple[tuple[float, float], tuple[float, float]]] = []
         self.selection: tuple[int, int] | None = None
         self.note = ""  # a line over the picture (why an error map is not shown)
         self.subscriptions = Subscriptions()
@@ -104,16 +113,29 @@ class MarkerOverlay(QWidget):
             self.set_markers([], self.state.selected_pixel)
             return
         i = probe.inspection
+        if probe.technique == "gtao":
+            xy = i.image_xy - np.float32(0.5)  # texel_center adds the half texel back
+            markers = [(float(x), float(y), str(k)) for (x, y), k, on
+                       in zip(xy, probe.kinds, i.on_screen, strict=True) if on]
+            last = np.arange(i.slices) * 2 * i.steps + i.steps - 1  # side -d's farthest
+            slices = [(tuple(map(float, xy[a])), tuple(map(float, xy[a + i.steps])))
+                      for a in last]
+            self.set_markers(markers, probe.pixel, slices)
+            return
         self.set_markers([(int(c), int(r), str(k)) for (c, r), k
                           in zip(i.texel, probe.kinds, strict=True) if c >= 0], probe.pixel)
 
     def _on_selection_changed(self) -> None:
         selected = self.state.selected_pixel
-        self.set_markers(self.markers if selected is not None else [], selected)
+        keep = selected is not None
+        self.set_markers(self.markers if keep else [], selected, self.slices if keep else [])
 
-    def set_markers(self, markers: Iterable[tuple[int, int, str]],
-                    selection: tuple[int, int] | None) -> None:
+    def set_markers(self, markers: Iterable[tuple[float, float, str]],
+                    selection: tuple[int, int] | None,
+                    slices: Iterable[tuple[tuple[float, float], tuple[float, float]]] = ()
+                    ) -> None:
         self.markers = list(markers)
+        self.slices = list(slices)
         self.selection = selection
         self.update()
 
@@ -130,6 +152,11 @@ class MarkerOverlay(QWidget):
             painter.drawText(box, int(Qt.AlignmentFlag.AlignLeft), self.note)
         scale = self.viewport.texel_scale()
         radius = max(2.5, 0.5 * scale)
+        if self.slices:
+            painter.setPen(QPen(SLICE_COLOR, 1.5))
+            for a, b in self.slices:
+                painter.drawLine(self.viewport.texel_center(*a),
+                                 self.viewport.texel_center(*b))
         for col, row, kind in self.markers:
             center = self.viewport.texel_center(col, row)
             color = MARKER_COLORS.get(kind, MARKER_COLORS["off screen"])

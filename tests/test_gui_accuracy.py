@@ -229,6 +229,7 @@ def test_a_short_sweep_measures_each_setting_and_restores_the_users(qtbot, make_
     dock.sweep_rays.setText("4,16")
     for name, box in dock.distributions.items():
         box.setChecked(name == "fibonacci")
+    dock.techniques["gtao"].setChecked(False)  # the hemisphere technique's grid alone
     dock.interleave.setCurrentText("plain")
     dock.sweep_repeat.setValue(1)
     dock.run_sweep.click()
@@ -311,7 +312,7 @@ def test_the_pixel_inspector_shows_the_pixels_reference_values(qtbot, make_windo
     raytraced = float(refs.raytraced[pixel[1], pixel[0]])
     assert (probe.references.converged, probe.references.raytraced) == (converged, raytraced)
     text = window.inspector.verdict.text()
-    assert f"converged {converged:.6f} ({CONVERGED_RAYS} rays)" in text
+    assert f"converged {converged:.6f} ({CONVERGED_RAYS} fibonacci rays)" in text
     assert f"ray-traced {raytraced:.6f} ({TRUTH_RAYS} rays)" in text
     assert f"GPU {probe.gpu_visibility:.6f}" in text
 

@@ -454,7 +454,7 @@ def test_a_ray_count_step_after_a_pause_needs_no_new_program(qtbot, make_window)
     for key in (Qt.Key.Key_E, Qt.Key.Key_E):
         qtbot.wait(IDLE_BUILD_MS * 6)  # idle: the neighbours are built
         count = window.state.settings.ray_count
-        ahead = pipeline.ambient_pass.unrolled(pipeline.frame_state(), count + 1)
+        ahead = pipeline.ambient_pass.unrolled(pipeline.frame_state(), {"RAY_COUNT": count + 1})
         assert pipeline.programs.drawn("hemisphere.glsl", ahead)  # before the key
         qtbot.keyClick(window.viewport, key, Qt.KeyboardModifier.ShiftModifier)
         frame = wait_for_frame(qtbot, window)

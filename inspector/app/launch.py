@@ -67,7 +67,8 @@ def add_parser(sub) -> argparse.ArgumentParser:
                         "dock, brought to the front) before the screenshot or the window")
     parser.add_argument("--sweep", metavar="N,N,...", nargs="?", const="4,8,16,32,64,128",
                         help="then run the dock's sweep over these ray counts (default the "
-                        "bench's; implies --references)")
+                        "bench's) and GTAO's bench settings, both techniques (implies "
+                        "--references)")
     parser.add_argument("--no-settings", action="store_true",
                         help="neither read nor write the saved layout and parameters "
                         "(always so with --screenshot and --benchmark-fps)")

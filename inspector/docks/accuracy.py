@@ -28,9 +28,18 @@ from PySide6.QtWidgets import (
 
 from gl.rays import DISTRIBUTIONS, MAX_RAYS
 from gl.references import ErrorStats
+from gl.slices import MAX_SLICES, MAX_STEPS
+from gl.techniques import TECHNIQUES
 
 from ..commands.bench import MAX_REFERENCE_RAYS
-from ..models.accuracy import SWEEP_RAYS, SWEEP_REPEAT, AccuracyModel
+from ..models.accuracy import (
+    SWEEP_GTAO,
+    SWEEP_RAYS,
+    SWEEP_REPEAT,
+    SWEEP_TECHNIQUES,
+    AccuracyModel,
+    setting_text,
+)
 from ..models.subscriptions import Subscriptions
 from ..results.references import STAGE_TITLES, STAGES
 from .accuracy_plot import AccuracyPlot, positive
@@ -51,6 +60,26 @@ def parse_ray_list(text: str) -> tuple[int, ...]:
     if not counts or any(not 1 <= n <= MAX_RAYS for n in counts):
         raise ValueError(f"ray counts must be between 1 and {MAX_RAYS}, got {text!r}")
     return counts
+
+
+def parse_gtao_list(text: str) -> tuple[tuple[int, int], ...]:
+    """'1x2, 4x8' -> ((1, 2), (4, 8)); ValueError on anything else or out of range."""
+    out = []
+    for part in text.replace(" ", "").replace("×", "x").split(","):
+        if not part:
+            continue
+        try:
+            slices, steps = (int(v) for v in part.lower().split("x"))
+        except ValueError:
+            raise ValueError(f"GTAO settings must look like 1x2,4x8 (slices x steps), got "
+                             f"{text!r}") from None
+        if not (1 <= slices <= MAX_SLICES and 1 <= steps <= MAX_STEPS):
+            raise ValueError(f"GTAO slices must be 1 to {MAX_SLICES} and steps 1 to "
+                             f"{MAX_STEPS}, got {part!r}")
+        out.append((slices, steps))
+    if not out:
+        raise ValueError("give at least one GTAO setting, such as 4x8")
+    return tuple(out)
 
 
 def _stats_cells(stats: ErrorStats) -> str:
@@ -79,11 +108,24 @@ class AccuracyDock(QDockWidget):
         self.truth_rays.setRange(1, MAX_REFERENCE_RAYS)
         self.truth_rays.setValue(model.truth_rays)
         self.truth_rays.setToolTip("rays per pixel of the ray-traced truth; the bench uses 1024")
-        rays_row = QHBoxLayout()
-        rays_row.addWidget(QLabel("rays: converged"))
-        rays_row.addWidget(self.converged_rays, 1)
-        rays_row.addWidget(QLabel("ray-traced"))
-        rays_row.addWidget(self.truth_rays, 1)
+        self.gtao_converged = QSpinBox()
+        self.gtao_converged.setRange(2, 128)
+        self.gtao_converged.setValue(model.gtao_converged)
+        self.gtao_converged.setPrefix("GTAO ")
+        self.gtao_converged.setSuffix("²")
+        self.gtao_converged.setToolTip("GTAO's converged reference: this many slices and as "
+                                       "many steps per side (the bench uses 32)")
+        self.converged_rays.setSuffix(" rays")
+        self.truth_rays.setSuffix(" rays")
+        rays_row = QGridLayout()
+        rays_row.setContentsMargins(0, 0, 0, 0)
+        rays_row.addWidget(QLabel("converged"), 0, 0)
+        rays_row.addWidget(self.converged_rays, 0, 1)
+        rays_row.addWidget(self.gtao_converged, 0, 2)
+        rays_row.addWidget(QLabel("ray-traced"), 1, 0)
+        rays_row.addWidget(self.truth_rays, 1, 1)
+        rays_row.setColumnStretch(1, 1)
+        rays_row.setColumnStretch(2, 1)
         buttons = QHBoxLayout()
         self.compute = QPushButton("Compute references")
         self.compute.setToolTip("both references of the frame on screen, at the render size, "
@@ -127,10 +169,25 @@ class AccuracyDock(QDockWidget):
         self.interleave.setCurrentText("both")
         self.interleave.setToolTip("interleaved SSAO (4×4 rotations and the blur): without, "
                                    "with, or both as separate lines")
+        self.techniques = {name: QCheckBox(name) for name in TECHNIQUES}
+        for name, box in self.techniques.items():
+            box.setChecked(name in SWEEP_TECHNIQUES)
+            box.setToolTip(TECHNIQUES[name].title)
+        self.sweep_gtao = QLineEdit(",".join(f"{a}x{b}" for a, b in SWEEP_GTAO))
+        self.sweep_gtao.setToolTip("GTAO's slices x steps of the sweep, as the bench's "
+                                   "--gtao-settings")
         sweep.addWidget(QLabel("sweep rays"), 0, 0)
         sweep.addWidget(self.sweep_rays, 0, 1)
         sweep.addWidget(QLabel("runs"), 0, 2)
         sweep.addWidget(self.sweep_repeat, 0, 3)
+        sweep.addWidget(QLabel("sweep GTAO"), 2, 0)
+        sweep.addWidget(self.sweep_gtao, 2, 1, 1, 3)
+        techniques_row = QHBoxLayout()
+        techniques_row.addWidget(QLabel("techniques"))
+        for box in self.techniques.values():
+            techniques_row.addWidget(box)
+        techniques_row.addStretch(1)
+        sweep.addLayout(techniques_row, 3, 0, 1, 4)
         sweep.setColumnStretch(1, 1)
         row = QHBoxLayout()
         for box in self.distributions.values():
@@ -211,15 +268,24 @@ class AccuracyDock(QDockWidget):
 
     # --- actions ------------------------------------------------------------------------
     def _on_compute_clicked(self) -> None:
-        self.model.compute_references(self.converged_rays.value(), self.truth_rays.value())
+        self.model.compute_references(self.converged_rays.value(), self.truth_rays.value(),
+                                      self.gtao_converged.value())
 
     def sweep_settings(self):
         """The settings the sweep controls describe (ValueError if they describe none)."""
-        rays = parse_ray_list(self.sweep_rays.text())
-        distributions = [d for d, box in self.distributions.items() if box.isChecked()]
-        if not distributions:
-            raise ValueError("tick at least one distribution")
-        return self.model.sweep_settings(rays, distributions, self.interleave.currentData())
+        techniques = [name for name, box in self.techniques.items() if box.isChecked()]
+        if not techniques:
+            raise ValueError("tick at least one technique")
+        rays, distributions, gtao = SWEEP_RAYS, list(DISTRIBUTIONS), SWEEP_GTAO
+        if "hemisphere" in techniques:
+            rays = parse_ray_list(self.sweep_rays.text())
+            distributions = [d for d, box in self.distributions.items() if box.isChecked()]
+            if not distributions:
+                raise ValueError("tick at least one distribution")
+        if "gtao" in techniques:
+            gtao = parse_gtao_list(self.sweep_gtao.text())
+        return self.model.sweep_settings(rays, distributions, self.interleave.currentData(),
+                                         techniques, gtao)
 
     def _on_sweep_clicked(self) -> None:
         try:
@@ -331,8 +397,7 @@ class AccuracyDock(QDockWidget):
         self.current_point = point
         label = ""
         if point is not None:
-            s = current.settings
-            label = f"{s.ray_count} {s.distribution}{' interleaved' if s.interleave else ''}"
+            label = setting_text(current.settings)
         for plot in self.plots:
             plot.mark(point, label)
         self.numbers.setText(self._numbers_html())
@@ -345,8 +410,7 @@ class AccuracyDock(QDockWidget):
             return "SSAO is off (press s): nothing to measure."
         s = current.settings
         ms = "—" if current.ssao_ms is None else f"{current.ssao_ms:.2f} ms"
-        head = (f"<b>current</b>: {s.ray_count} {s.distribution}"
-                f"{' interleaved' if s.interleave else ''}, radius {s.radius:g} · SSAO {ms} · "
+        head = (f"<b>current</b>: {setting_text(s)}, radius {s.radius:g} · SSAO {ms} · "
                 f"{current.converged.pixels} covered pixels")
         rows = "".join(f"<tr><td>vs {name}</td>{_stats_cells(getattr(current, key))}</tr>"
                        for key, name in (("converged", "converged"),

@@ -18,7 +18,8 @@ from PySide6.QtWidgets import QLabel, QSizePolicy, QVBoxLayout, QWidget
 from ..results.records import BenchRecord
 
 # the bench plot's colours, so the two pictures read alike
-COLORS = {"uniform": (214, 39, 40), "hammersley": (31, 119, 180), "fibonacci": (44, 160, 44)}
+COLORS = {"uniform": (214, 39, 40), "hammersley": (31, 119, 180), "fibonacci": (44, 160, 44),
+          "gtao": (255, 127, 14)}
 OTHER_COLOR = (148, 103, 189)
 FRONT_COLOR = (150, 150, 150)
 CURRENT_COLOR = (255, 200, 0)
@@ -118,7 +119,7 @@ class AccuracyPlot(QWidget):
                 pen=pg.mkPen(color, width=2, style=style), symbol="s" if interleaved else "o",
                 symbolSize=6, symbolBrush=color, symbolPen=None))
             for r in rows:
-                tag = pg.TextItem(str(r.rays), color=color, anchor=(0, 0))
+                tag = pg.TextItem(r.tag, color=color, anchor=(0, 0))
                 tag.setFont(self._tag_font)
                 point = (math.log10(r.ssao_ms), math.log10(r.rmse(key)))
                 tag.setPos(*point)
@@ -224,7 +225,8 @@ def _legend_html(lines) -> str:
         return f"<span style='color: rgb{tuple(color)}'>■</span>&nbsp;{text}"
 
     names = list(dict.fromkeys(d for d, _ in lines))
-    parts = [swatch(COLORS.get(d, OTHER_COLOR), d) for d in names]
+    parts = [swatch(COLORS.get(d, OTHER_COLOR), "GTAO (slices×steps)" if d == "gtao" else d)
+             for d in names]
     if any(interleaved for _, interleaved in lines):
         parts.append("dashed: interleaved")
     parts += [swatch(FRONT_COLOR, "Pareto front (ringed)"),

@@ -28,7 +28,6 @@ from ..models.subscriptions import Subscriptions
 from ..results.probe import AGREEMENT_TOLERANCE, Probe, pixel_text
 from .text import fixed_lines, set_text
 
-
 SLICE_LINES_SHOWN = 4  # GTAO's per-slice lines in view at once
 
 

@@ -11,17 +11,18 @@ subscribe to what this model holds.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
 from PySide6.QtCore import QObject, QTimer, Signal
 
 from gl.rays import DISTRIBUTIONS
-from gl.references import ErrorStats, error_stats
+from gl.references import TRUTH_DISTRIBUTION, ErrorStats, error_stats
 from gl.settings import SSAOSettings
+from gl.techniques import TECHNIQUES, technique
 
-from ..commands.bench import DEFAULT_RAYS, bench_settings
+from ..commands.bench import DEFAULT_GTAO_SETTINGS, DEFAULT_RAYS, bench_settings
 from ..results.frame import Frame, StaleFrameError
 from ..results.pictures import ERROR_BUFFERS, ERROR_LIMIT, error_rgb8
 from ..results.probe import PixelReferences
@@ -33,12 +34,15 @@ from ..results.references import (
     References,
 )
 from .feed import FrameFeed
-from .reference_worker import ReferenceComputer
+from .reference_worker import ConvergedRequest, ReferenceComputer
 from .state import InspectorState
 
 REFERENCE_OF_MAP = dict(zip(ERROR_BUFFERS, ("converged", "raytraced"), strict=True))
 ACCURACY_BUFFERS = ("position", "normal", "visibility", "blurred_visibility")
 SWEEP_RAYS = DEFAULT_RAYS  # the bench's
+SWEEP_TECHNIQUES = tuple(TECHNIQUES)  # both, as the bench
+SWEEP_GTAO = DEFAULT_GTAO_SETTINGS  # (slices, steps): the bench's
+GTAO_CONVERGED = technique("gtao").converged_quality  # slices = steps of its reference
 SWEEP_REPEAT = 3  # timed runs per setting (the median is kept), after one untimed run
 # The next step waits for the viewport to paint the user's setting again (its frame), or
 # this long when no frame comes (a hidden viewport does not paint).
@@ -48,8 +52,20 @@ STEP_FALLBACK_MS = 250
 def _measured_key(frame: Frame) -> tuple:
     """What the SSAO pass's time depends on: equal keys, comparable times."""
     s = frame.settings
-    return (frame.size, s.ray_count, s.distribution, s.seed, s.cosine, s.interpolate,
-            s.interleave, s.radius)
+    return (frame.size, s.technique, s.ray_count, s.distribution, s.seed, s.slices, s.steps,
+            s.falloff, s.cosine, s.interpolate, s.interleave, s.radius)
+
+
+def converged_text(name: str, quality: int) -> str:
+    """What technique ``name``'s converged reference of ``quality`` is, in words."""
+    return f"{quality}x{quality} GTAO" if name == "gtao" else \
+        f"{quality} {TRUTH_DISTRIBUTION} rays"
+
+
+def setting_text(s: SSAOSettings) -> str:
+    """A setting as the plot's marker and the numbers name it: "64 fibonacci", "GTAO 4x8"."""
+    what = s.samples if s.technique == "gtao" else f"{s.ray_count} {s.distribution}"
+    return what + (" interleaved" if s.interleave else "")
 
 
 @dataclass(frozen=True)
@@ -100,6 +116,7 @@ class SweepRunner(QObject):
         self._references: References | None = None
         self._running = False
         self._cancel = False
+        self._waiting: str | None = None
         self._timer = QTimer(self)
         self._timer.setSingleShot(True)
         self._timer.timeout.connect(self._step)
@@ -117,6 +134,7 @@ class SweepRunner(QObject):
             raise RuntimeError("the scene does not call for SSAO (its effects)")
         self.settings, self.records, self.repeat = list(settings), [], int(repeat)
         self._references, self._cancel, self.stopped = references, False, None
+        self._waiting: str | None = None  # a technique whose converged reference comes
         self._running = True
         self.progress.emit(0, len(self.settings))
         self._timer.start(0)
@@ -124,18 +142,31 @@ class SweepRunner(QObject):
     def cancel(self) -> None:
         if self._running:
             self._cancel = True
+            if self._waiting is not None:
+                self._end(None, "cancelled")
 
     def _on_frame(self, frame) -> None:
         if self._running and self._timer.isActive():
             self._timer.start(0)  # the user's setting is back on screen: next step
 
+    def references_arrived(self) -> None:
+        """The model has another technique's converged reference (or failed to)."""
+        if self._running and self._waiting is not None:
+            name, self._waiting = self._waiting, None
+            if self.model.references_for(name) is None:
+                self._end(None, f"stopped: no converged reference of {name} "
+                          f"({self.model.message})")
+                return
+            self._timer.start(0)
+
     def _end(self, records: list[BenchRecord] | None, why: str | None = None) -> None:
         self._running = False
+        self._waiting = None
         self.stopped = why
         self.finished.emit(records)
 
     def _step(self) -> None:
-        if not self._running:
+        if not self._running or self._waiting is not None:
             return
         if self._cancel:
             self._end(None, "cancelled")
@@ -144,6 +175,12 @@ class SweepRunner(QObject):
         if self.model.current_references() is not self._references:
             self._end(None, "stopped: " + (self.model.stale_reason or "the references changed"))
             return
+        # every technique's converged reference first (the truth is shared), in the worker
+        for name in dict.fromkeys(s.technique for s in self.settings):
+            if self.model.references_for(name) is None:
+                self._waiting = name
+                self.model.compute_converged(name)
+                return
         s = self.settings[len(self.records)]
         try:
             measured = self.model.feed.measure(s, self.repeat)
@@ -154,7 +191,8 @@ class SweepRunner(QObject):
         if frame is not None and tuple(visibility.shape[::-1]) != tuple(frame.size):
             self._end(None, "stopped: the render size changed")
             return
-        self.records.append(sweep_record(s, measured.reports, visibility, self._references))
+        self.records.append(sweep_record(s, measured.reports, visibility,
+                                         self.model.references_for(s.technique)))
         self.progress.emit(len(self.records), len(self.settings))
         if len(self.records) == len(self.settings):
             records = self.records
@@ -186,7 +224,11 @@ class AccuracyModel(QObject):
         self._picture_key: tuple | None = None
         self.computer = ReferenceComputer(self)
         self.sweep = SweepRunner(self)
-        self.references: References | None = None
+        self.references: References | None = None  # the current technique's
+        # every technique's references of the g-buffer self.references belongs to (one
+        # ray-traced truth, a converged reference each)
+        self.by_technique: dict[str, References] = {}
+        self._auto: tuple | None = None  # (truth, technique) computed on a technique change
         self.stale_reason: str | None = None
         self.message = "No references yet."
         self.frame: Frame | None = None
@@ -194,7 +236,8 @@ class AccuracyModel(QObject):
         self.error_maps: dict[str, np.ndarray] | None = None
         self.error_frame_version: int | None = None
         self.curves: Curves | None = None  # of a sweep or a bench file
-        self.converged_rays = DEFAULT_CONVERGED_RAYS
+        self.converged_rays = DEFAULT_CONVERGED_RAYS  # the hemisphere technique's
+        self.gtao_converged = GTAO_CONVERGED  # GTAO's: this many slices and steps
         self.truth_rays = DEFAULT_TRUTH_RAYS
         self._pending_request = False
         # (_measured_key, SSAO ms, "frame" or "measured")
@@ -214,12 +257,21 @@ class AccuracyModel(QObject):
     def busy(self) -> bool:
         return self.computer.busy or self._pending_request
 
+    def quality_of(self, name: str) -> int:
+        """The sample count of technique ``name``'s converged reference."""
+        return self.gtao_converged if name == "gtao" else self.converged_rays
+
     def compute_references(self, converged_rays: int | None = None,
-                           truth_rays: int | None = None) -> None:
+                           truth_rays: int | None = None,
+                           gtao_converged: int | None = None) -> None:
         """Start computing both references of the frame on screen (or of the next one,
-        if that frame cannot give its g-buffers any more)."""
+        if that frame cannot give its g-buffers any more): the converged reference of the
+        frame's technique (``converged_rays`` for the hemisphere technique,
+        ``gtao_converged`` slices and steps for GTAO) and the ray-traced truth."""
         if converged_rays is not None:
             self.converged_rays = int(converged_rays)
+        if gtao_converged is not None:
+            self.gtao_converged = int(gtao_converged)
         if truth_rays is not None:
             self.truth_rays = int(truth_rays)
         self.feed.want("accuracy", ACCURACY_BUFFERS)  # every frame brings them from now on
@@ -229,13 +281,15 @@ class AccuracyModel(QObject):
         self._pending_request = True  # taken from the next frame
 
     def _request_from(self, frame: Frame) -> bool:
+        name = frame.settings.technique
         try:
-            request = ReferenceRequest.from_frame(frame, self.converged_rays, self.truth_rays)
+            request = ReferenceRequest.from_frame(frame, self.quality_of(name), self.truth_rays)
         except (StaleFrameError, KeyError):
             return False
         self._pending_request = False
-        self.message = (f"computing: converged {request.converged_rays} rays, ray-traced "
-                        f"{request.truth_rays} rays at {request.size[0]}×{request.size[1]} …")
+        self.message = (f"computing: converged {converged_text(name, request.converged_rays)}"
+                        f", ray-traced {request.truth_rays} rays at {request.size[0]}×"
+                        f"{request.size[1]} …")
         self.computer.start(request)
         self.changed.emit()
         return True
@@ -246,7 +300,28 @@ class AccuracyModel(QObject):
         self.computer.cancel()
         self.sweep.cancel()
 
+    def references_for(self, name: str) -> References | None:
+        """Technique ``name``'s references of the g-buffer on screen (those of the current
+        technique are ``current_references()``), None if not computed (or stale)."""
+        if self.current_references() is None:
+            return None
+        return self.by_technique.get(name)
+
+    def compute_converged(self, name: str) -> bool:
+        """Start computing technique ``name``'s converged reference of the current
+        references' g-buffer, keeping their ray-traced truth; False if there is none."""
+        base = self.references
+        if base is None:
+            return False
+        quality = self.quality_of(name)
+        self.message = (f"computing: converged {converged_text(name, quality)} (the "
+                        "ray-traced truth is kept) …")
+        self.computer.start(ConvergedRequest(base, name, quality))
+        self.changed.emit()
+        return True
+
     def clear(self) -> None:
+        self.by_technique = {}
         self.references = None
         self.stale_reason = None
         self.current = None
@@ -262,27 +337,61 @@ class AccuracyModel(QObject):
             else None
 
     def _on_references(self, references: References) -> None:
-        self.references = references
+        r = references.request
+        truth_of = references.extra.get("truth_of")
+        if truth_of is not None:  # another technique's converged reference
+            if not any(v.raytraced is references.raytraced
+                       for v in self.by_technique.values()):
+                self.sweep.references_arrived()  # of references since replaced
+                return
+            self.by_technique[r.technique] = references
+        else:
+            self.by_technique = {r.technique: references}
+        frame_technique = None if self.frame is None else self.frame.settings.technique
+        self.references = self.by_technique.get(frame_technique, references)
         self.stale_reason = None
         self._evaluated = None
-        r = references.request
+        converged = "; ".join(
+            f"{name} {converged_text(name, v.request.converged_rays)} "
+            f"({v.converged_seconds:.1f} s)" for name, v in self.by_technique.items())
         self.message = (f"{r.size[0]}×{r.size[1]}, radius {r.radius:g}: converged "
-                        f"{r.converged_rays} rays ({references.converged_seconds:.1f} s), "
-                        f"ray-traced {r.truth_rays} rays ({references.raytraced_seconds:.1f} s,"
-                        f" {references.backend})")
+                        f"{converged}; ray-traced {r.truth_rays} rays "
+                        f"({references.raytraced_seconds:.1f} s, {references.backend})")
         if self.frame is not None:
             self._evaluate(self.frame)
         self.references_changed.emit()
         self.changed.emit()
+        self.sweep.references_arrived()
 
     def _on_cancelled(self) -> None:
         self.message = "Cancelled: " + ("the references are kept" if self.references
                                         else "no references")
         self.changed.emit()
+        self.sweep.references_arrived()
 
     def _on_failed(self, message: str) -> None:
         self.message = f"The references failed: {message}"
         self.changed.emit()
+        self.sweep.references_arrived()
+
+    def _follow_technique(self, frame: Frame) -> None:
+        """The frame's technique is not the references': take its own references of the
+        same g-buffer if there are, else compute its converged reference (once), keeping
+        the truth. Until then the references are stale ("the technique changed")."""
+        references, name = self.references, frame.settings.technique
+        if references is None or references.request.technique == name:
+            return
+        own = self.by_technique.get(name)
+        if own is not None:
+            self.references = own
+            self._evaluated = None
+            return
+        same = replace(references, request=replace(references.request, technique=name))
+        key = (id(references.raytraced), name)
+        if same.stale_reason(frame) is None and self._auto != key and not self.busy \
+                and not self.sweep.busy:
+            self._auto = key
+            self.compute_converged(name)
 
     # --- frames -------------------------------------------------------------------------
     def on_frame(self, frame: Frame) -> None:
@@ -296,6 +405,7 @@ class AccuracyModel(QObject):
             self._evaluate(frame)
 
     def _evaluate(self, frame: Frame) -> None:
+        self._follow_technique(frame)
         references = self.references
         was_stale = self.stale_reason
         self.stale_reason = references.stale_reason(frame)
@@ -369,15 +479,19 @@ class AccuracyModel(QObject):
             return None
         converged, raytraced = references.at(pixel)
         r = references.request
-        return PixelReferences(converged, raytraced, r.converged_rays, r.truth_rays)
+        return PixelReferences(converged, raytraced, r.converged_rays, r.truth_rays,
+                               converged_text(r.technique, r.converged_rays))
 
     # --- curves ------------------------------------------------------------------------
     def sweep_settings(self, rays=SWEEP_RAYS, distributions=None,
-                       interleave=(False, True)) -> list[SSAOSettings]:
+                       interleave=(False, True), techniques=SWEEP_TECHNIQUES,
+                       gtao_settings=SWEEP_GTAO) -> list[SSAOSettings]:
         """The bench's grid of settings (commands.bench.bench_settings) around the user's
-        radius, weighting, depth lookup and seed."""
+        radius, weighting, depth lookup and seed: the hemisphere technique's ray counts
+        and distributions, and GTAO's (slices, steps)."""
         return bench_settings(self.state.settings, tuple(rays),
-                              tuple(distributions or DISTRIBUTIONS), tuple(interleave))
+                              tuple(distributions or DISTRIBUTIONS), tuple(interleave),
+                              tuple(techniques), tuple(gtao_settings))
 
     def run_sweep(self, settings: list[SSAOSettings], repeat: int = SWEEP_REPEAT) -> None:
         self.sweep.start(settings, repeat)

@@ -8,11 +8,12 @@ from __future__ import annotations
 import math
 import threading
 import time
+from dataclasses import dataclass, replace
 
 from PySide6.QtCore import QObject, QThread, Signal, Slot
 
 from gl.progress import CancelledError
-from gl.references import OcclusionTracer
+from gl.references import OcclusionTracer, converged_reference
 from gl.scene.model import Scene
 
 from ..results.references import ReferenceRequest, References, compute_references
@@ -22,6 +23,31 @@ from ..results.references import ReferenceRequest, References, compute_reference
 # milliseconds of both cores, so a bar moved at every batch (50 a second) would take the
 # CPU from the computation it reports on.
 PROGRESS_INTERVAL_S = 0.5
+
+
+@dataclass(frozen=True, eq=False)
+class ConvergedRequest:
+    """Another technique's converged reference of the g-buffer ``base`` was computed from:
+    the ray-traced truth is the same for every technique, so it is kept, not traced again."""
+
+    base: References
+    technique: str
+    quality: int  # its sample count (gl/references.py converged_reference)
+
+
+def converged_for(request: ConvergedRequest, *, progress=None, cancel=None) -> References:
+    """``request.base`` with the converged reference of ``request.technique`` instead."""
+    base = request.base
+    r = replace(base.request, technique=request.technique, converged_rays=request.quality)
+    start = time.perf_counter()
+    converged = converged_reference(
+        r.position, r.normal, r.projection, r.settings, request.quality, cancel=cancel,
+        progress=None if progress is None else (
+            lambda done, total: progress("converged", done, total)))
+    return References(request=r, converged=converged, raytraced=base.raytraced,
+                      mask=base.mask, converged_seconds=time.perf_counter() - start,
+                      raytraced_seconds=base.raytraced_seconds, backend=base.backend,
+                      extra={**base.extra, "truth_of": base})
 
 
 class _Worker(QObject):
@@ -41,6 +67,11 @@ class _Worker(QObject):
             self.cancelled.emit(job)
             return
         try:
+            if isinstance(request, ConvergedRequest):
+                result = converged_for(request, cancel=cancel, progress=lambda stage, done,
+                                       total: self.progress.emit(job, stage, done, total))
+                self.finished.emit(job, result)
+                return
             if self._tracer_scene is not request.scene:
                 self._tracer = OcclusionTracer(request.scene.world_triangles())
                 self._tracer_scene = request.scene
@@ -90,7 +121,7 @@ class ReferenceComputer(QObject):
     def busy(self) -> bool:
         return self._job in self._running
 
-    def start(self, request: ReferenceRequest) -> None:
+    def start(self, request: ReferenceRequest | ConvergedRequest) -> None:
         for flag in self._running.values():
             flag.set()
         self._job += 1
