@@ -38,3 +38,13 @@ def visibility_from_samples(blocked: np.ndarray, weight: np.ndarray, cosine: boo
     with np.errstate(divide="ignore", invalid="ignore"):
         vis = np.clip(_F(1) - hit / total, 0, 1)
     return np.where(total > 0, vis, _F(1)).astype(_F)
+
+
+def checked_pixel(position: np.ndarray, pixel: tuple[int, int]) -> tuple[int, int]:
+    """(column, row) of a pixel of the (H, W, ...) buffer, top row first; IndexError
+    naming the image's size when it is outside."""
+    h, w = np.shape(position)[:2]
+    col, row = int(pixel[0]), int(pixel[1])
+    if not (0 <= col < w and 0 <= row < h):
+        raise IndexError(f"pixel ({col}, {row}) is outside the {w}x{h} image")
+    return col, row

@@ -18,6 +18,8 @@ uniform ivec2 offsets[RAY_COUNT];  // each ray's typical pixel offset
 
 out float floor_value;
 
+#include "floor_fetches.glsl"
+
 void main() {
     ivec2 texel = ivec2(gl_FragCoord.xy);
     ivec2 last = textureSize(view_z_buffer, 0) - 1;
@@ -27,16 +29,7 @@ void main() {
         return;
     }
     float acc = texelFetch(normal_buffer, texel, 0).x;
-    for (int i = 0; i < RAY_COUNT; ++i) {
-        ivec2 q = clamp(texel + offsets[i], ivec2(0), last);
-        if (texelFetch(view_z_buffer, q, 0).r < pz) acc += 1.0;
-#if defined INTERPOLATE
-        ivec2 q1 = min(q + 1, last);
-        if (texelFetch(view_z_buffer, ivec2(q1.x, q.y), 0).r < pz) acc += 1.0;
-        if (texelFetch(view_z_buffer, ivec2(q.x, q1.y), 0).r < pz) acc += 1.0;
-        if (texelFetch(view_z_buffer, q1, 0).r < pz) acc += 1.0;
-#endif
-    }
+    for (int i = 0; i < RAY_COUNT; ++i) acc += fetches(texel + offsets[i], last, pz);
     floor_value = acc;
 }
 

@@ -93,7 +93,8 @@ def test_a_reload_that_fails_keeps_every_old_variant_of_that_file(ctx, shaders, 
     old = [cache.get("hemisphere_floor.glsl", {"RAY_COUNT": n}) for n in (4, 8)]
     blur = cache.get("blur.glsl")
     source = (shaders / "hemisphere_floor.glsl").read_text()
-    (shaders / "hemisphere_floor.glsl").write_text(source.replace("acc += 1.0;", "acc += ;", 1))
+    (shaders / "hemisphere_floor.glsl").write_text(source.replace("floor_value = acc;",
+                                                                 "floor_value = acc +;", 1))
     (shaders / "blur.glsl").write_text((shaders / "blur.glsl").read_text() + "\n// edited\n")
     failed = cache.reload()
     assert list(failed) == ["hemisphere_floor.glsl"] and "hemisphere_floor.glsl:" in \

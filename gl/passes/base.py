@@ -184,6 +184,14 @@ class ScreenPass(Pass):
         self.draw()
 
 
+def sampling_defines(frame: FrameState) -> dict[str, object]:
+    """The defines both AO passes (and their floors) take from the settings: bilinear
+    depth reads (INTERPOLATE), the 4x4 per-pixel rotation (INTERLEAVE)."""
+    s = frame.settings
+    return {**({"INTERPOLATE": 1} if s.interpolate else {}),
+            **({"INTERLEAVE": 1} if s.interleave else {})}
+
+
 class UnrolledPass(ScreenPass):
     """A screen pass whose sample counts are defines (loops of known length, which llvmpipe
     unrolls: one program per count), with a stand-in: one program whose counts are

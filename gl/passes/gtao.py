@@ -22,7 +22,7 @@ from ..slices import (
     step_fractions,
     unproject_terms,
 )
-from .base import BufferSpec, ScreenPass, UnrolledPass
+from .base import BufferSpec, ScreenPass, UnrolledPass, sampling_defines
 
 
 class GtaoPass(UnrolledPass):
@@ -60,10 +60,8 @@ class GtaoPass(UnrolledPass):
         return f"{frame.settings.slices}x{frame.settings.steps}"
 
     def other_defines(self, frame: FrameState) -> dict[str, object]:
-        s = frame.settings
-        return {**({"INTERPOLATE": 1} if s.interpolate else {}),
-                **({"INTERLEAVE": 1} if s.interleave else {}),
-                **({"FALLOFF": 1} if s.falloff > 0 else {})}
+        return {**sampling_defines(frame),
+                **({"FALLOFF": 1} if frame.settings.falloff > 0 else {})}
 
     def uniforms(self, frame: FrameState) -> dict[str, object]:
         s = frame.settings

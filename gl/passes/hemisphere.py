@@ -11,7 +11,7 @@ import numpy as np
 from ..camera import perspective_terms
 from ..frame import FrameState
 from ..rays import DEFAULT_RAY_COUNT, MAX_RAYS, interleave_rotations
-from .base import BufferSpec, ScreenPass, UnrolledPass
+from .base import BufferSpec, ScreenPass, UnrolledPass, sampling_defines
 
 
 class HemispherePass(UnrolledPass):
@@ -48,9 +48,7 @@ class HemispherePass(UnrolledPass):
         return f"{len(frame.rays)}-ray"
 
     def other_defines(self, frame: FrameState) -> dict[str, object]:
-        s = frame.settings
-        return {**({"INTERPOLATE": 1} if s.interpolate else {}),
-                **({"INTERLEAVE": 1} if s.interleave else {})}
+        return sampling_defines(frame)
 
     def uniforms(self, frame: FrameState) -> dict[str, object]:
         s = frame.settings

@@ -47,7 +47,7 @@ from typing import ClassVar
 
 import numpy as np
 
-from ..estimate import check_radius, covered_pixels, valid_normal
+from ..estimate import check_radius, checked_pixel, covered_pixels, valid_normal
 from ..progress import Cancel, Progress, check_cancel
 from ..settings import SSAOSettings
 from ..slices import (
@@ -422,9 +422,7 @@ def inspect_pixel(position, normal, projection, settings: SSAOSettings,
     position = np.asarray(position, dtype=_F)
     normal = np.asarray(normal, dtype=_F)
     h, w, _ = position.shape
-    col, row = int(pixel[0]), int(pixel[1])
-    if not (0 <= col < w and 0 <= row < h):
-        raise IndexError(f"pixel ({col}, {row}) is outside the {w}x{h} image")
+    col, row = checked_pixel(position, pixel)
     params = GtaoParameters.of(settings, projection, (w, h))
     z_window = window_z(position)
     own = np.array([[col, h - 1 - row]], dtype=np.int64)

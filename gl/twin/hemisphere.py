@@ -20,7 +20,13 @@ import numpy as np
 
 from ..basis import duff_basis
 from ..camera import perspective_terms
-from ..estimate import check_radius, covered_pixels, valid_normal, visibility_from_samples
+from ..estimate import (
+    check_radius,
+    checked_pixel,
+    covered_pixels,
+    valid_normal,
+    visibility_from_samples,
+)
 from ..progress import Cancel, Progress, check_cancel
 from ..rays import hemisphere_rays, interleave_rotations
 from .depth import pad_edges, stored_z_linear, window_z
@@ -291,9 +297,7 @@ def inspect_pixel(
     position = np.asarray(position, dtype=_F)
     normal = np.asarray(normal, dtype=_F)
     h, w, _ = position.shape
-    col, row = int(pixel[0]), int(pixel[1])
-    if not (0 <= col < w and 0 <= row < h):
-        raise IndexError(f"pixel ({col}, {row}) is outside the {w}x{h} image")
+    col, row = checked_pixel(position, pixel)
     p, n = position[row, col][None], normal[row, col][None]
     own = np.array([[col, h - 1 - row]], dtype=_F)
     s = _trace(p, n, own, rays, radius, projection, window_z(position), interpolate,
