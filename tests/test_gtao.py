@@ -280,3 +280,24 @@ def test_bench_measures_both_techniques_on_one_plot(tmp_path, capsys):
     assert any(r["pareto_raytraced"] for r in records)
     table = capsys.readouterr().out
     assert "gtao" in table and "2x4" in table and "32x32 GTAO" in table
+
+
+def test_the_converged_front_is_each_techniques_own_and_the_truths_is_shared():
+    from gl.references import ErrorStats
+    from inspector.results.records import BenchRecord, mark_pareto
+
+    def record(technique, ms, converged, raytraced):
+        r = BenchRecord(rays=4, distribution="gtao" if technique == "gtao" else "fibonacci",
+                        radius=0.1, technique=technique, ssao_ms=ms)
+        r.errors = {"converged": ErrorStats(converged, 0, 0, 0, 1),
+                    "raytraced": ErrorStats(raytraced, 0, 0, 0, 1)}
+        return r
+
+    hemi = [record("hemisphere", 5, 0.05, 0.12), record("hemisphere", 10, 0.02, 0.118)]
+    gtao = [record("gtao", 8, 0.08, 0.09), record("gtao", 16, 0.045, 0.07)]
+    mark_pareto(hemi + gtao)
+    # against its own converged result every GTAO setting is on GTAO's front, although
+    # the hemisphere's 10 ms beats both on that axis
+    assert [r.pareto["converged"] for r in hemi + gtao] == [True, True, True, True]
+    # against the shared truth the 10 ms hemisphere setting is beaten by GTAO at 8 ms
+    assert [r.pareto["raytraced"] for r in hemi + gtao] == [True, False, True, True]

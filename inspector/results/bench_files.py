@@ -44,17 +44,19 @@ def write_csv(result: BenchResult, path: Path) -> None:
 
 
 def plot_panels(records) -> list[tuple[str, list[Series]]]:
-    """One panel per reference: a series per line (distribution, interleaved or not), its
-    points in order of ray count, tagged with it."""
+    """One panel per reference: a series per line (distribution or GTAO, interleaved or
+    not), its points in order of samples, tagged with their setting."""
     panels = []
     for name in REFERENCE_NAMES:
         series = []
         for label in dict.fromkeys(r.label for r in records):
             rows = sorted((r for r in records if r.label == label), key=lambda r: r.rays)
+            # against the converged result each technique has its own front
+            group = rows[0].technique if name == "converged" else ""
             series.append(Series(label=label, x=[r.ssao_ms for r in rows],
                                  y=[r.rmse(name) for r in rows],
                                  tags=[r.tag for r in rows],
-                                 front=[r.pareto.get(name, False) for r in rows]))
+                                 front=[r.pareto.get(name, False) for r in rows], group=group))
         panels.append((PANEL_TITLES[name], series))
     return panels
 

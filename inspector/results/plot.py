@@ -17,7 +17,7 @@ from matplotlib.ticker import FixedLocator, FuncFormatter, NullLocator
 
 DPI = 100
 SIZE = (1120, 520)  # pixels at DPI: two panels of 560
-FRONT_LABEL = "Pareto front (over all settings)"
+FRONT_LABEL = "Pareto front (converged: per technique)"
 _PALETTE = {"uniform": (214, 39, 40), "hammersley": (31, 119, 180), "fibonacci": (44, 160, 44)}
 _OTHER_COLOURS = [(148, 103, 189), (255, 127, 14), (140, 86, 75), (227, 119, 194)]
 _FRONT = (150 / 255,) * 3
@@ -30,13 +30,15 @@ _MANTISSAS = [(1,), (1, 2, 5), (1, 1.5, 2, 3, 5, 7), (1, 1.2, 1.5, 2, 2.5, 3, 4,
 @dataclass
 class Series:
     """One line: x in milliseconds, y an RMSE; points whose x or y is None, NaN or <= 0 are
-    skipped. ``tags`` label the points (ray counts), ``front`` marks those on the front."""
+    skipped. ``tags`` label the points (ray counts), ``front`` marks those on the front;
+    series of one ``group`` share one front (one staircase)."""
 
     label: str
     x: list[float]
     y: list[float | None]
     tags: list[str] = field(default_factory=list)
     front: list[bool] = field(default_factory=list)
+    group: str = ""
 
 
 def _points(s: Series) -> list[tuple[float, float, str, bool]]:
@@ -92,11 +94,14 @@ def _panel(ax, title, series, colours, xlabel, ylabel):
     ax.grid(True, color="0.9", linewidth=0.7)
     ax.set_axisbelow(True)
     front = sorted((x, y) for x, y, _, on in every if on)
-    if len(front) > 1:  # each front point holds its error until the next one's time
-        stairs = [front[0]] + [c for (_, ya), (xb, yb) in itertools.pairwise(front)
-                               for c in ((xb, ya), (xb, yb))]
-        ax.plot(*zip(*stairs, strict=True), color=_FRONT, linewidth=4, zorder=1.5,
-                solid_joinstyle="miter", gid="pareto-staircase")
+    for group in dict.fromkeys(s.group for s in series):
+        steps = sorted((x, y) for s in series if s.group == group
+                       for x, y, _, on in _points(s) if on)
+        if len(steps) > 1:  # each front point holds its error until the next one's time
+            stairs = [steps[0]] + [c for (_, ya), (xb, yb) in itertools.pairwise(steps)
+                                   for c in ((xb, ya), (xb, yb))]
+            ax.plot(*zip(*stairs, strict=True), color=_FRONT, linewidth=4, zorder=1.5,
+                    solid_joinstyle="miter", gid="pareto-staircase")
     for s in series:
         if points := _points(s):
             ax.plot([p[0] for p in points], [p[1] for p in points],

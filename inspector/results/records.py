@@ -164,12 +164,18 @@ def pareto_front(points: list[tuple[float, float]]) -> list[bool]:
 
 def mark_pareto(records: list[BenchRecord]) -> None:
     """Set every record's ``pareto`` flags: on the front of SSAO ms against its RMSE for
-    each reference, over all the records together."""
+    each reference. Against the ray-traced truth, which every technique shares, over all
+    the records together; against the converged result, within each technique, since each
+    is measured against its own."""
     for name in REFERENCE_NAMES:
-        points = [(r.ssao_ms if r.ssao_ms is not None else math.nan,
-                   r.rmse(name) if r.rmse(name) is not None else math.nan) for r in records]
-        for r, on in zip(records, pareto_front(points), strict=True):
-            r.pareto[name] = on
+        groups = [records] if name == "raytraced" else \
+            [[r for r in records if r.technique == t]
+             for t in dict.fromkeys(r.technique for r in records)]
+        for group in groups:
+            points = [(r.ssao_ms if r.ssao_ms is not None else math.nan,
+                       r.rmse(name) if r.rmse(name) is not None else math.nan) for r in group]
+            for r, on in zip(group, pareto_front(points), strict=True):
+                r.pareto[name] = on
 
 
 @dataclass
