@@ -101,9 +101,16 @@ class AccuracyPlot(QWidget):
         self.items, self.tags, self.points = [], [], []
         records = [r for r in records if positive(r.ssao_ms) and positive(r.rmse(key))]
         front = sorted((r.ssao_ms, r.rmse(key)) for r in records if r.pareto.get(key))
-        if len(front) > 1:  # the staircase: the least error reachable within a time
-            xs, ys = [front[0][0]], [front[0][1]]
-            for x, y in front[1:]:
+        # one staircase per front: against the converged result each technique has its own
+        # (records.mark_pareto), against the truth one front of all
+        groups = dict.fromkeys(r.technique if key == "converged" else "" for r in records)
+        for group in groups:
+            steps = sorted((r.ssao_ms, r.rmse(key)) for r in records if r.pareto.get(key)
+                           and (key != "converged" or r.technique == group))
+            if len(steps) < 2:
+                continue
+            xs, ys = [steps[0][0]], [steps[0][1]]  # the least error reachable within a time
+            for x, y in steps[1:]:
                 xs += [x, x]
                 ys += [ys[-1], y]
             self._add(pg.PlotDataItem(xs, ys, pen=pg.mkPen(FRONT_COLOR, width=5)))
