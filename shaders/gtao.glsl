@@ -83,29 +83,39 @@ float arc_integral(float theta, float c, float sn, float cos_g, float sin_g) {
     return sign_t * g;
 }
 
+// How far (in pixels along the unit screen direction `dir`) a step stays on screen: until
+// its exact position passes the outermost texel centres, 0.5 to size - 0.5 (so a step
+// rounded to a texel centre, or read bilinearly, never leaves the image). One division
+// per slice side, where each step would otherwise compare its position four times.
+float reach_limit(vec2 dir, vec2 hi, vec2 lo) {
+    float tx = dir.x > 0.0 ? hi.x / dir.x : (dir.x < 0.0 ? lo.x / dir.x : 1e30);
+    float ty = dir.y > 0.0 ? hi.y / dir.y : (dir.y < 0.0 ? lo.y / dir.y : 1e30);
+    return min(tx, ty);
+}
+
 // The horizon cosine one step offers: of the angle between the view vector and the way
-// from p to the point its texel stores; `low` (no occlusion) off screen, on the background,
-// at p itself and beyond the radius.
-float step_cos(vec2 centre, vec2 offset, vec3 p, vec3 v, float low) {
+// from p to the point its texel stores; `low` (no occlusion) off screen (`inside` false),
+// on the background, at p itself and beyond the radius. Written without branches: every
+// lane of llvmpipe's vectors runs every instruction anyway.
+float step_cos(vec2 centre, vec2 offset, vec3 p, vec3 v, float low, bool inside) {
 #if !defined INTERPOLATE
     offset = floor(offset + 0.5);  // to a texel centre
 #endif
     vec2 s = centre + offset;
-    if (!(s.x >= 0.0 && s.y >= 0.0 && s.x < screen_size.x && s.y < screen_size.y)) return low;
-    float zs = stored_z(s);
-    if (!(zs < 0.0)) return low;
+    float zs = stored_z(inside ? s : centre);  // off screen: a harmless read of its own
     vec3 e = vec3(-zs * (s.x * unproject.x + unproject.y),
                   -zs * (s.y * unproject.z + unproject.w), zs) - p;
     float dist2 = (e.x * e.x + e.y * e.y) + e.z * e.z;
-    if (!(dist2 > 0.0)) return low;
 #if defined FALLOFF
     float c = ((e.x * v.x + e.y * v.y) + e.z * v.z) / sqrt(dist2);
     float weight = clamp(sqrt(dist2) * falloff_terms.x + falloff_terms.y, 0.0, 1.0);
-    return low + (c - low) * weight;
+    c = low + (c - low) * weight;
+    bool counts = inside && zs < 0.0 && dist2 > 0.0;
 #else
-    if (!(dist2 <= radius * radius)) return low;
-    return ((e.x * v.x + e.y * v.y) + e.z * v.z) / sqrt(dist2);
+    float c = ((e.x * v.x + e.y * v.y) + e.z * v.z) / sqrt(dist2);
+    bool counts = inside && zs < 0.0 && dist2 > 0.0 && dist2 <= radius * radius;
 #endif
+    return counts ? c : low;
 }
 
 void main() {
@@ -127,6 +137,8 @@ void main() {
     float inv_len = 1.0 / sqrt((p.x * p.x + p.y * p.y) + p.z * p.z);
     vec3 v = vec3(-p.x * inv_len, -p.y * inv_len, -p.z * inv_len);  // towards the eye
     float pixel_radius = radius_scale / -z;
+    vec2 hi = screen_size - 0.5 - centre;  // to the outermost texel centres
+    vec2 lo = 0.5 - centre;
 #if defined INTERLEAVE
     vec2 cs = rotations[(texel.y & 3) * 4 + (texel.x & 3)];
 #endif
@@ -160,14 +172,18 @@ void main() {
         float low_plus = back && n_o > 0.0 ? -1.0 : -sin_g;
         float c_minus = low_minus;
         float c_plus = low_plus;
+        float limit_minus = reach_limit(-d, hi, lo);
+        float limit_plus = reach_limit(d, hi, lo);
         // STEPS is a define: a loop of known length, which llvmpipe unrolls
         for (int j = 0; j < STEP_SLOTS; ++j) {
 #if defined DYNAMIC_COUNTS
             if (j >= step_count) break;
 #endif
             float reach = fractions[j] * pixel_radius + min_step;
-            c_minus = max(c_minus, step_cos(centre, reach * -d, p, v, low_minus));
-            c_plus = max(c_plus, step_cos(centre, reach * d, p, v, low_plus));
+            c_minus = max(c_minus, step_cos(centre, reach * -d, p, v, low_minus,
+                                            reach <= limit_minus));
+            c_plus = max(c_plus, step_cos(centre, reach * d, p, v, low_plus,
+                                          reach <= limit_plus));
         }
         // the ends of n's hemisphere in the slice, [a0, b0], with their cosines and sines:
         // gamma -+ pi/2, or the side's far end (-+pi) where the hemisphere passes it

@@ -112,6 +112,14 @@ def _arc_integral(theta, c, sn, cos_g, sin_g, cosine):
     return sign * g
 
 
+def _reach_limit(dx, dy, hi, lo):
+    """How far a step along (dx, dy) stays on screen (shaders/gtao.glsl: reach_limit)."""
+    big = _F(1e30)
+    tx = np.where(dx > 0, hi[0] / dx, np.where(dx < 0, lo[0] / dx, big))
+    ty = np.where(dy > 0, hi[1] / dy, np.where(dy < 0, lo[1] / dy, big))
+    return np.minimum(tx, ty)
+
+
 def _march(*args, **kwargs):
     # background steps, a zero projected normal and a pixel whose z is 0 (inspected on
     # request) make NaNs that the masks below then drop
@@ -134,6 +142,8 @@ def _march_masked(z, n, own, params: GtaoParameters, z_window, z_padded, details
     inv_len = _F(1) / np.sqrt((px * px + py * py) + pz * pz)
     vx, vy, vz = -px * inv_len, -py * inv_len, -pz * inv_len
     pixel_radius = _F(params.radius_scale) / -z
+    edge_hi = (_F(w) - _F(0.5) - centre_x, _F(h) - _F(0.5) - centre_y)  # outermost centres
+    edge_lo = (_F(0.5) - centre_x, _F(0.5) - centre_y)
     radius2 = _F(params.radius) * _F(params.radius)
     falloff = params.falloff > 0
     fall_mul, fall_add = falloff_terms(params.radius, params.falloff)
@@ -171,13 +181,15 @@ def _march_masked(z, n, own, params: GtaoParameters, z_window, z_padded, details
         horizon = []
         for side, sign in ((0, _F(-1)), (1, _F(1))):
             reach = fractions * pixel_radius[:, None] + _F(MIN_STEP_PIXELS)  # (M, K)
+            limit = _reach_limit(sign * dx, sign * dy, edge_hi, edge_lo)
             off_x = reach * (sign * dx)[:, None]
             off_y = reach * (sign * dy)[:, None]
             if not params.interpolate:
                 off_x, off_y = np.floor(off_x + _F(0.5)), np.floor(off_y + _F(0.5))
             sx = centre_x[:, None] + off_x
             sy = centre_y[:, None] + off_y
-            on_screen = (sx >= 0) & (sy >= 0) & (sx < _F(w)) & (sy < _F(h))
+            # on screen: the step's exact position within the outermost texel centres
+            on_screen = reach <= limit[:, None]
             safe_x = np.where(on_screen, sx, _F(0.5))
             safe_y = np.where(on_screen, sy, _F(0.5))
             if params.interpolate:
