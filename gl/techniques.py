@@ -44,7 +44,7 @@ class Technique:
     converged: Callable[..., np.ndarray]  # (..., settings, quality) -> (H, W) float32
     converged_quality: int  # the converged reference's default sample count
     samples_per_pixel: Callable[[SSAOSettings], int]  # depth samples a pixel reads
-    converged_text: str  # what the converged reference is, for tables and titles
+    quality_text: Callable[[int], str]  # its converged reference at a quality, in words
 
 
 def _hemisphere_rays(settings: SSAOSettings, rays) -> np.ndarray:
@@ -88,8 +88,7 @@ HEMISPHERE = Technique(
     converged=_hemisphere_converged,
     converged_quality=hemisphere_twin.CONVERGED_RAYS,
     samples_per_pixel=lambda settings: settings.ray_count,
-    converged_text=f"{hemisphere_twin.CONVERGED_RAYS} {hemisphere_twin.CONVERGED_DISTRIBUTION} "
-                   "rays",
+    quality_text=lambda q: f"{q} {hemisphere_twin.CONVERGED_DISTRIBUTION} rays",
 )
 
 
@@ -114,7 +113,7 @@ GTAO = Technique(
     converged=gtao_twin.converged_visibility,  # quality: slices = steps
     converged_quality=gtao_twin.CONVERGED_SLICES,
     samples_per_pixel=lambda settings: 2 * settings.slices * settings.steps,
-    converged_text=f"{gtao_twin.CONVERGED_SLICES}x{gtao_twin.CONVERGED_STEPS} GTAO",
+    quality_text=lambda q: f"{q}x{q} GTAO",
 )
 
 TECHNIQUES: dict[str, Technique] = {t.name: t for t in (HEMISPHERE, GTAO)}

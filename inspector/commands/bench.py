@@ -237,7 +237,8 @@ def run_bench(ctx, scene, config: BenchConfig, *, progress: StageProgress | None
                     position, normal, projection, first, config.converged_quality(name),
                     progress=stage(f"converged reference ({name})"), cancel=cancel)
                 by_technique[name] = {"quality": config.converged_quality(name),
-                                      "what": converged_text(name, config),
+                                      "what": technique(name).quality_text(
+                                          config.converged_quality(name)),
                                       "seconds": time.perf_counter() - start}
             start = time.perf_counter()
             tracer = OcclusionTracer(scene.world_triangles())
@@ -316,12 +317,6 @@ def run_bench(ctx, scene, config: BenchConfig, *, progress: StageProgress | None
         records=records,
         without_ssao=without_ssao,
     )
-
-
-def converged_text(name: str, config: BenchConfig) -> str:
-    """What technique ``name``'s converged reference is: "4096 fibonacci rays", "32x32 GTAO"."""
-    q = config.converged_quality(name)
-    return f"{q} {TRUTH_DISTRIBUTION} rays" if name == "hemisphere" else f"{q}x{q} GTAO"
 
 
 def _time_without_ssao(pipeline, settings: SSAOSettings, repeat: int) -> dict:

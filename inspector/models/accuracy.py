@@ -18,7 +18,7 @@ import numpy as np
 from PySide6.QtCore import QObject, QTimer, Signal
 
 from gl.rays import DISTRIBUTIONS
-from gl.references import TRUTH_DISTRIBUTION, ErrorStats, error_stats
+from gl.references import ErrorStats, error_stats
 from gl.settings import SSAOSettings
 from gl.techniques import TECHNIQUES, technique
 
@@ -58,8 +58,7 @@ def _measured_key(frame: Frame) -> tuple:
 
 def converged_text(name: str, quality: int) -> str:
     """What technique ``name``'s converged reference of ``quality`` is, in words."""
-    return f"{quality}x{quality} GTAO" if name == "gtao" else \
-        f"{quality} {TRUTH_DISTRIBUTION} rays"
+    return technique(name).quality_text(quality)
 
 
 def setting_text(s: SSAOSettings) -> str:
