@@ -166,10 +166,12 @@ void main() {
         float sin_g = n_o / len;
         float gamma = (n_o >= 0.0 ? 1.0 : -1.0) * polynomial_acos(clamp(cos_g, -1.0, 1.0));
         // each side's lowest horizon: the hemisphere's end (cos(gamma -+ pi/2) = +-sin
-        // gamma), or the side's far end (-1) when the hemisphere does not reach it
-        bool back = n_v < 0.0;
-        float low_minus = back && n_o < 0.0 ? -1.0 : sin_g;
-        float low_plus = back && n_o > 0.0 ? -1.0 : -sin_g;
+        // gamma), or the side's far end (-1) where a normal seen from behind takes the
+        // hemisphere past it (clipped)
+        bool clip_minus = n_v < 0.0 && n_o < 0.0;
+        bool clip_plus = n_v < 0.0 && n_o > 0.0;
+        float low_minus = clip_minus ? -1.0 : sin_g;
+        float low_plus = clip_plus ? -1.0 : -sin_g;
         float c_minus = low_minus;
         float c_plus = low_plus;
         float limit_minus = reach_limit(-d, hi, lo);
@@ -185,10 +187,8 @@ void main() {
             c_plus = max(c_plus, step_cos(centre, reach * d, p, v, low_plus,
                                           reach <= limit_plus));
         }
-        // the ends of n's hemisphere in the slice, [a0, b0], with their cosines and sines:
-        // gamma -+ pi/2, or the side's far end (-+pi) where the hemisphere passes it
-        bool clip_minus = back && n_o < 0.0;
-        bool clip_plus = back && n_o > 0.0;
+        // the ends of n's hemisphere in the slice, [a0, b0], with their cosines (the lowest
+        // horizons) and sines: gamma -+ pi/2, or the side's far end (-+pi) where clipped
         float a0 = clip_minus ? -PI : gamma - HALF_PI;
         float a0_sin = clip_minus ? 0.0 : -cos_g;
         float b0 = clip_plus ? PI : gamma + HALF_PI;

@@ -18,8 +18,9 @@ Occlusion"; Intel's XeGTAO for the choices the paper leaves open, gl/slices.py):
   filtering, at the exact sample position with linear filtering); it counts when its
   distance from p is at most ``radius`` (the hard cutoff; with a falloff its horizon is
   blended towards the side's lowest horizon over the last ``falloff`` of the radius),
-  and when the texel holds a surface and lies on screen: background and off-screen samples
-  occlude nothing. Each side keeps the largest cosine of a sample's angle to v: the horizon.
+  and when the texel holds a surface and the step is on screen (its exact position within
+  the outermost texel centres): background and off-screen samples occlude nothing. Steps
+  are at least 1.3 pixels out, so none reads the pixel's own texel. Each side keeps the largest cosine of a sample's angle to v: the horizon.
 - The normal n, projected into the slice plane, has length L and angle gamma to v. Of the
   slice's directions, those in n's hemisphere form the arc [gamma - pi/2, gamma + pi/2]
   (clipped to [-pi, pi]); the visible ones are those between the two horizons.
@@ -174,9 +175,9 @@ def _march_masked(z, n, own, params: GtaoParameters, z_window, z_padded, details
             cos_g = n_v / length
             sin_g = n_o / length
         gamma = np.where(n_o >= 0, _F(1), _F(-1)) * polynomial_acos(np.clip(cos_g, -1, 1))
-        back = n_v < 0
-        low = (np.where(back & (n_o < 0), _F(-1), sin_g),  # side -d
-               np.where(back & (n_o > 0), _F(-1), -sin_g))  # side +d
+        clip1, clip2 = (n_v < 0) & (n_o < 0), (n_v < 0) & (n_o > 0)  # seen from behind
+        low = (np.where(clip1, _F(-1), sin_g),  # side -d
+               np.where(clip2, _F(-1), -sin_g))  # side +d
         side_info = []
         horizon = []
         for side, sign in ((0, _F(-1)), (1, _F(1))):
@@ -221,7 +222,6 @@ def _march_masked(z, n, own, params: GtaoParameters, z_window, z_padded, details
         c1, c2 = horizon
         # the ends of n's hemisphere, [a0, b0], with their sines (their cosines are the
         # sides' lowest horizons): gamma -+ pi/2, or -+pi where it passes that side's end
-        clip1, clip2 = back & (n_o < 0), back & (n_o > 0)
         a0 = np.where(clip1, -_PI, gamma - _HALF_PI)
         a0_sin = np.where(clip1, _F(0), -cos_g)
         b0 = np.where(clip2, _PI, gamma + _HALF_PI)
