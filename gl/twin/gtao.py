@@ -20,7 +20,8 @@ Occlusion"; Intel's XeGTAO for the choices the paper leaves open, gl/slices.py):
   blended towards the side's lowest horizon over the last ``falloff`` of the radius),
   and when the texel holds a surface and the step is on screen (its exact position within
   the outermost texel centres): background and off-screen samples occlude nothing. Steps
-  are at least 1.3 pixels out, so none reads the pixel's own texel. Each side keeps the largest cosine of a sample's angle to v: the horizon.
+  are at least 1.3 pixels out, so none reads the pixel's own texel. Each side keeps the
+  largest cosine of a sample's angle to v: the horizon.
 - The normal n, projected into the slice plane, has length L and angle gamma to v. Of the
   slice's directions, those in n's hemisphere form the arc [gamma - pi/2, gamma + pi/2]
   (clipped to [-pi, pi]); the visible ones are those between the two horizons.
