@@ -102,7 +102,13 @@ float step_cos(vec2 centre, vec2 offset, vec3 p, vec3 v, float low, bool inside)
     offset = floor(offset + 0.5);  // to a texel centre
 #endif
     vec2 s = centre + offset;
-    float zs = stored_z(inside ? s : centre);  // off screen: a harmless read of its own
+    // off screen: a harmless read of its own texel. Nearest: s is a texel centre, so the
+    // conversion's truncation is stored_z's floor
+#if defined INTERPOLATE
+    float zs = stored_z(inside ? s : centre);
+#else
+    float zs = texelFetch(view_z_buffer, ivec2(inside ? s : centre), 0).r;
+#endif
     vec3 e = vec3(-zs * (s.x * unproject.x + unproject.y),
                   -zs * (s.y * unproject.z + unproject.w), zs) - p;
     float dist2 = (e.x * e.x + e.y * e.y) + e.z * e.z;
