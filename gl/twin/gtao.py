@@ -43,8 +43,7 @@ Where this departs from XeGTAO, and why:
 
 from __future__ import annotations
 
-from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import ClassVar
 
 import numpy as np
@@ -64,6 +63,7 @@ from ..slices import (
     unproject_terms,
 )
 from .depth import pad_edges, stored_z_linear, window_z
+from .hemisphere import SampleField  # a column of the pixel inspector's table
 
 _F = np.float32
 _PI = _F(np.pi)
@@ -296,8 +296,6 @@ def converged_visibility(position, normal, projection, settings: SSAOSettings,
                          cancel: Cancel | None = None) -> np.ndarray:
     """GTAO's converged result: the same march with ``quality`` slices and as many steps
     (default CONVERGED_SLICES x CONVERGED_STEPS), not interleaved."""
-    from dataclasses import replace
-
     n = quality or CONVERGED_SLICES
     steps = CONVERGED_STEPS if quality is None else quality
     return gtao_visibility(position, normal, projection, replace(settings, interleave=False),
@@ -305,16 +303,6 @@ def converged_visibility(position, normal, projection, settings: SSAOSettings,
 
 
 # --- one pixel, for the pixel inspector -----------------------------------------------
-
-@dataclass(frozen=True)
-class StepField:
-    """One column of the pixel inspector's table (see gl/twin/hemisphere.py SampleField)."""
-
-    title: str
-    value: Callable[[object, int], object]
-    kind: str
-    tip: str
-
 
 def _opt(v) -> float | None:
     v = float(v)
@@ -364,28 +352,28 @@ class GtaoInspection:
     cosine: bool
     image_size: tuple[int, int] = (0, 0)
 
-    fields: ClassVar[tuple[StepField, ...]] = (
-        StepField("slice", lambda s, i: int(s.sample_slice[i]), "index",
+    fields: ClassVar[tuple[SampleField, ...]] = (
+        SampleField("slice", lambda s, i: int(s.sample_slice[i]), "index",
                   "the slice (screen direction) this step belongs to"),
-        StepField("side", lambda s, i: "+d" if s.sample_side[i] > 0 else "-d", "text",
+        SampleField("side", lambda s, i: "+d" if s.sample_side[i] > 0 else "-d", "text",
                   "the side of the slice: along its direction d or against it"),
-        StepField("step", lambda s, i: int(s.sample_step[i]), "index",
+        SampleField("step", lambda s, i: int(s.sample_step[i]), "index",
                   "the step along that side, nearest first"),
-        StepField("horizon", lambda s, i: bool(s.sets_horizon[i]), "mark",
+        SampleField("horizon", lambda s, i: bool(s.sets_horizon[i]), "mark",
                   "this sample's cosine is its side's horizon"),
-        StepField("counts", lambda s, i: bool(s.counts[i]), "yes/no",
+        SampleField("counts", lambda s, i: bool(s.counts[i]), "yes/no",
                   "on screen, on a surface, and within the radius of the pixel's point"),
-        StepField("horizon cos", lambda s, i: _opt(s.sample_cos[i]), "number",
+        SampleField("horizon cos", lambda s, i: _opt(s.sample_cos[i]), "number",
                   "cosine of the angle between the view vector and the way to the sample"),
-        StepField("stored z", lambda s, i: _opt(s.stored_z[i]), "number",
+        SampleField("stored z", lambda s, i: _opt(s.stored_z[i]), "number",
                   "eye-space z stored at the texel (nearest or linear)"),
-        StepField("distance", lambda s, i: _opt(s.distance[i]), "number",
+        SampleField("distance", lambda s, i: _opt(s.distance[i]), "number",
                   "eye-space distance from the pixel's point; counts up to the radius"),
-        StepField("texel (x, y)", lambda s, i: tuple(int(v) for v in s.texel[i]), "texel",
+        SampleField("texel (x, y)", lambda s, i: tuple(int(v) for v in s.texel[i]), "texel",
                   "the (column, row) read, from the top-left corner"),
-        StepField("projected (x, y)", lambda s, i: tuple(s.image_xy[i].tolist()), "window",
+        SampleField("projected (x, y)", lambda s, i: tuple(s.image_xy[i].tolist()), "window",
                   "where the step lands, in pixels from the top-left corner"),
-        StepField("sample point", lambda s, i: tuple(s.point[i].tolist()), "vector",
+        SampleField("sample point", lambda s, i: tuple(s.point[i].tolist()), "vector",
                   "the eye-space point the stored z gives there"),
     )
 
