@@ -56,11 +56,6 @@ def _measured_key(frame: Frame) -> tuple:
             s.falloff, s.cosine, s.interpolate, s.interleave, s.radius)
 
 
-def converged_text(name: str, quality: int) -> str:
-    """What technique ``name``'s converged reference of ``quality`` is, in words."""
-    return technique(name).quality_text(quality)
-
-
 def setting_text(s: SSAOSettings) -> str:
     """A setting as the plot's marker and the numbers name it: "64 fibonacci", "GTAO 4x8"."""
     what = s.samples if s.technique == "gtao" else f"{s.ray_count} {s.distribution}"
@@ -286,9 +281,9 @@ class AccuracyModel(QObject):
         except (StaleFrameError, KeyError):
             return False
         self._pending_request = False
-        self.message = (f"computing: converged {converged_text(name, request.converged_rays)}"
-                        f", ray-traced {request.truth_rays} rays at {request.size[0]}×"
-                        f"{request.size[1]} …")
+        converged = technique(name).quality_text(request.converged_rays)
+        self.message = (f"computing: converged {converged}, ray-traced {request.truth_rays} "
+                        f"rays at {request.size[0]}×{request.size[1]} …")
         self.computer.start(request)
         self.changed.emit()
         return True
@@ -313,7 +308,7 @@ class AccuracyModel(QObject):
         if base is None:
             return False
         quality = self.quality_of(name)
-        self.message = (f"computing: converged {converged_text(name, quality)} (the "
+        self.message = (f"computing: converged {technique(name).quality_text(quality)} (the "
                         "ray-traced truth is kept) …")
         self.computer.start(ConvergedRequest(base, name, quality))
         self.changed.emit()
@@ -351,7 +346,7 @@ class AccuracyModel(QObject):
         self.stale_reason = None
         self._evaluated = None
         converged = "; ".join(
-            f"{name} {converged_text(name, v.request.converged_rays)} "
+            f"{name} {technique(name).quality_text(v.request.converged_rays)} "
             f"({v.converged_seconds:.1f} s)" for name, v in self.by_technique.items())
         self.message = (f"{r.size[0]}×{r.size[1]}, radius {r.radius:g}: converged "
                         f"{converged}; ray-traced {r.truth_rays} rays "
@@ -479,7 +474,7 @@ class AccuracyModel(QObject):
         converged, raytraced = references.at(pixel)
         r = references.request
         return PixelReferences(converged, raytraced, r.converged_rays, r.truth_rays,
-                               converged_text(r.technique, r.converged_rays))
+                               technique(r.technique).quality_text(r.converged_rays))
 
     # --- curves ------------------------------------------------------------------------
     def sweep_settings(self, rays=SWEEP_RAYS, distributions=None,

@@ -68,11 +68,7 @@ class PixelReferences:
     raytraced: float
     converged_rays: int
     truth_rays: int
-    converged_text: str = ""  # what the converged reference is: "1024 fibonacci rays"
-
-    def __post_init__(self) -> None:
-        if not self.converged_text:
-            object.__setattr__(self, "converged_text", f"{self.converged_rays} rays")
+    converged_text: str  # what the converged reference is: "1024 fibonacci rays"
 
 
 @dataclass(frozen=True)
