@@ -7,12 +7,14 @@ normals, ray sets whose weights sum to zero) that no mesh produces on purpose.
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
-from .rays import MAX_RAYS
+# ``render --npz`` names the arrays of the technique's sample pattern in this array
+PATTERN_KEYS = "pattern_keys"
 
 
 @dataclass(frozen=True, eq=False)
@@ -22,7 +24,9 @@ class Capture:
     position: np.ndarray  # (H, W, 3); background z = 0
     normal: np.ndarray  # (H, W, 3)
     projection: np.ndarray  # (4, 4), clip = projection @ (x, y, z, 1)
-    rays: np.ndarray | None = None  # (N, 3) local-frame rays; None: from the settings
+    # arrays of the AO technique's sample pattern that replace its own (the hemisphere's
+    # "rays": (N, 3) in the local frame); each technique checks the arrays it reads
+    pattern: Mapping[str, np.ndarray] | None = None
     diffuse: np.ndarray | None = None  # (H, W, 3) in [0, 1]
     material: np.ndarray | None = None  # (H, W) int32
 
@@ -36,9 +40,6 @@ class Capture:
             raise ValueError(f"capture material must have shape ({h}, {w})")
         if np.shape(self.projection) != (4, 4):
             raise ValueError("capture projection must be 4x4")
-        if self.rays is not None and not (np.ndim(self.rays) == 2 and np.shape(self.rays)[1] == 3
-                                          and 1 <= len(self.rays) <= MAX_RAYS):
-            raise ValueError(f"capture rays must have shape (N, 3) with 1 <= N <= {MAX_RAYS}")
 
     @property
     def size(self) -> tuple[int, int]:
@@ -52,10 +53,13 @@ class Capture:
             missing = {"position", "normal", "projection"} - set(data.files)
             if missing:
                 raise ValueError(f"{path}: missing arrays {', '.join(sorted(missing))}")
+            # the pattern's arrays, as named; files before the names were written: the rays
+            names = [str(n) for n in data[PATTERN_KEYS]] if PATTERN_KEYS in data.files \
+                else [n for n in ("rays",) if n in data.files]
             return cls(
                 position=data["position"], normal=data["normal"],
                 projection=data["projection"].astype(np.float64),
-                rays=data["rays"] if "rays" in data.files else None,
+                pattern={n: np.array(data[n]) for n in names} or None,
                 diffuse=data["diffuse"] if "diffuse" in data.files else None,
                 material=data["material"] if "material" in data.files else None,
             )

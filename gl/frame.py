@@ -3,6 +3,7 @@
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from functools import cached_property
 
@@ -10,7 +11,6 @@ import numpy as np
 
 from .camera import Camera
 from .capture import Capture
-from .rays import sample_rays
 from .scene.model import Scene
 from .settings import SSAOSettings
 
@@ -26,15 +26,21 @@ def check_size(size: tuple[int, int]) -> tuple[int, int]:
     return w, h
 
 
-def ambient_buffer(settings: SSAOSettings) -> str:
+BLURS = ("depth-aware", "box")  # shaders/blur.glsl's two kinds
+
+
+def ambient_buffer(blur: str | None) -> str:
     """The buffer the final image is multiplied by when SSAO runs: the blurred visibility
-    when interleaved, else the SSAO pass's own."""
-    return "blurred_visibility" if settings.interleave else "visibility"
+    when the frame's AO is blurred (interleaved), else the AO pass's own."""
+    return "blurred_visibility" if blur else "visibility"
 
 
 @dataclass(frozen=True)
 class FrameState:
-    """Everything a pass may read besides its input textures."""
+    """Everything a pass may read besides its input textures. ``pattern`` is the AO
+    technique's sample pattern (its arrays by name: the hemisphere's rays, ...); ``blur``
+    how its interleaved result is smoothed ("depth-aware" or "box"), None when it is not
+    interleaved (both from gl/techniques, through the pipeline)."""
 
     scene: Scene
     scene_version: int
@@ -44,19 +50,14 @@ class FrameState:
     active_outputs: frozenset[str] = frozenset()
     capture: Capture | None = None
     proxies: bool = False  # big meshes drawn by their decimated proxies (the camera moves)
+    pattern: Mapping[str, np.ndarray] = field(default_factory=dict)
+    blur: str | None = None
 
     @cached_property
     def projection(self) -> np.ndarray:
         if self.capture is not None:
             return self.capture.projection
         return self.camera.projection(self.size[0] / self.size[1])
-
-    @cached_property
-    def rays(self) -> np.ndarray:
-        if self.capture is not None and self.capture.rays is not None:
-            return np.asarray(self.capture.rays, dtype=np.float32)
-        s = self.settings
-        return sample_rays(s.ray_count, s.distribution, s.seed)
 
 
 @dataclass

@@ -84,6 +84,8 @@ class Pipeline:
         self._size = check_size(size)
         self.last_frame: FrameState | None = None
         self._capture: Capture | None = None
+        self._pattern: dict = {}
+        self._pattern_key: tuple | None = None
         # draw big meshes by their proxies (the window while the camera moves); the
         # frames say so (FrameState.proxies) and only where the scene has proxies
         self.proxies = False
@@ -108,6 +110,7 @@ class Pipeline:
         """Run the next frames on a captured g-buffer (its size, projection and, if it has
         them, rays) instead of rasterising the scene; None goes back to the scene."""
         self._capture = capture
+        self._pattern_key = None
         self._scene_version += 1
         if capture is not None:
             self.resize(capture.size)
@@ -123,10 +126,18 @@ class Pipeline:
             self._size = size
 
     def frame_state(self, active_outputs: frozenset[str] = frozenset()) -> FrameState:
+        spec = technique(self.settings.technique)
+        key = (self.settings, id(self._capture))
+        if self._pattern_key != key:  # the technique's sample pattern, made once per setting
+            override = None if self._capture is None else self._capture.pattern
+            self._pattern = spec.pattern(self.settings, override)
+            self._pattern_key = key
+        interleaved = self.settings.interleave and "interleave" in spec.reads
         return FrameState(
             self._scene, self._scene_version, self.camera, self.settings, self._size,
             active_outputs, self._capture,
             proxies=self.proxies and self._capture is None and self._scene.has_proxies,
+            pattern=self._pattern, blur=spec.blur if interleaved else None,
         )
 
     # --- the graph -----------------------------------------------------------------
@@ -293,7 +304,7 @@ class Pipeline:
         """The passes whose time is the ambient term's cost: the AO pass, and its blur
         when interleaved."""
         names = (self.ambient_pass.name,)
-        if ambient_buffer(self.settings) == "blurred_visibility":
+        if ambient_buffer(self.frame_state().blur) == "blurred_visibility":
             names += (self.passes[BlurPass.name].name,)
         return names
 
@@ -333,7 +344,9 @@ class Pipeline:
     # --- reading back ----------------------------------------------------------------
     def ambient_buffer(self) -> str:
         """The buffer the final image is multiplied by: the blurred one when interleaved."""
-        return ambient_buffer(self.settings) if self.is_active("visibility") else "visibility"
+        if not self.is_active("visibility"):
+            return "visibility"
+        return ambient_buffer(self.frame_state().blur)
 
     def is_active(self, buffer: str) -> bool:
         return self.producer(buffer).inactive_reason(self.frame_state()) is None

@@ -191,7 +191,8 @@ class ProgramCache:
     is among the ``capacity`` most recently used variants of its file; each program's empty
     vertex array (for the screen passes' one triangle) is made with it. Callbacks in
     ``on_release`` hear of every program about to be released (a scene's vertex arrays are
-    bound to programs). ``base_defines`` reach every program.
+    bound to programs). ``base_defines`` reach every program, ``constants(shader, ...)``
+    every program of one file (a technique's maximum counts).
     """
 
     capacity = 8
@@ -199,6 +200,7 @@ class ProgramCache:
     def __init__(self, ctx: moderngl.Context, base_defines: Mapping[str, object]):
         self.ctx = ctx
         self.base_defines = dict(base_defines)
+        self._constants: dict[str, dict[str, object]] = {}
         self._programs: dict[str, OrderedDict[tuple, moderngl.Program]] = {}
         self._declarations: dict[tuple, UniformDeclaration | None] = {}
         self._screen_arrays: dict[int, moderngl.VertexArray] = {}
@@ -207,9 +209,14 @@ class ProgramCache:
         self._drawn: set[tuple] = set()
         self.on_release: list[Callable[[moderngl.Program], None]] = []
 
+    def constants(self, shader: str, constants: Mapping[str, object]) -> None:
+        """Defines every variant of ``shader`` gets (a pass's constants, defined once in
+        Python)."""
+        self._constants.setdefault(shader, {}).update(constants)
+
     def get(self, shader: str, defines: Mapping[str, object] | None = None,
             uniforms: UniformDeclaration | None = None) -> moderngl.Program:
-        defines = {**self.base_defines, **(defines or {})}
+        defines = self._full_defines(shader, defines)
         key = _key(shader, defines)
         variants = self._programs.setdefault(shader, OrderedDict())
         if key in variants:
@@ -239,8 +246,11 @@ class ProgramCache:
         if key in self._programs.get(shader, {}):
             self._drawn.add(key)
 
+    def _full_defines(self, shader: str, defines: Mapping[str, object] | None) -> dict:
+        return {**self.base_defines, **self._constants.get(shader, {}), **(defines or {})}
+
     def _full_key(self, shader: str, defines: Mapping[str, object] | None) -> tuple:
-        return _key(shader, {**self.base_defines, **(defines or {})})
+        return _key(shader, self._full_defines(shader, defines))
 
     def screen_vertex_array(self, program: moderngl.Program) -> moderngl.VertexArray:
         """The program's vertex array with no buffers (a screen pass draws 3 vertices)."""

@@ -1,72 +1,87 @@
-"""The SSAO parameters a user changes (keys, controls, command-line flags)."""
+"""The SSAO settings a user changes (keys, controls, command-line flags): the toggles, the
+parameters every AO technique shares (``SHARED_PARAMETERS``), the technique, and each
+technique's own parameters (declared in gl/params/<name>.py, one ``ParameterSet`` each)."""
 
 from __future__ import annotations
 
-import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
+from typing import Any
 
-from .rays import DEFAULT_RAY_COUNT, DISTRIBUTIONS, MAX_RAYS
-from .slices import DEFAULT_SLICES, DEFAULT_STEPS, MAX_SLICES, MAX_STEPS
+from .params import Parameter, ParameterSet
+from .params.hemisphere import PARAMETERS as DEFAULT_TECHNIQUE_PARAMETERS
+
+# What every technique may read besides its own parameters; a technique says which of
+# these it reads (gl/techniques: ``Technique.reads``).
+SHARED_PARAMETERS = (
+    Parameter("radius", float, 0.1, "radius", "radius of the occlusion, in scene units",
+              low=0.0, above=True, step=0.01, decimals=4, status="radius {value}"),
+    Parameter("cosine", bool, True, "cosine weighting",
+              "weight each sample by dot(N, d), as the ray-traced truth does; off: every "
+              "direction of the hemisphere weighs 1", status=None),
+    Parameter("interpolate", bool, False, "linear depth lookup",
+              "read the stored depth with bilinear filtering (else nearest)", status=None),
+    Parameter("interleave", bool, False, "interleaved",
+              "turn the samples per pixel of a 4x4 tile and blur the tile", status=None),
+)
+SHARED = {p.name: p for p in SHARED_PARAMETERS}
 
 
 @dataclass(frozen=True)
 class SSAOSettings:
     """``radius`` is in eye-space (scene) units; ``enabled`` is the `s` key's toggle.
-    ``technique`` names the AO technique (gl/techniques.py, which checks the name); the
-    ray fields are the hemisphere technique's, ``slices``, ``steps`` and ``falloff`` GTAO's
-    (``falloff``: the fraction of the radius over which a sample's weight fades to 0 before
-    the cutoff; 0, the default, is a hard cutoff at the radius, the truth's). ``cosine``,
-    ``interpolate`` and ``interleave`` apply to both."""
+    ``technique`` names the AO technique (gl/techniques checks the name). ``params`` holds
+    each technique's own parameter values that differ from its defaults, as (technique,
+    values) pairs sorted by name; read them with ``of`` and change them with
+    ``with_values``, which keep that form (so equal settings compare equal)."""
 
     enabled: bool = True
-    technique: str = "hemisphere"
-    radius: float = 0.1
-    ray_count: int = DEFAULT_RAY_COUNT
-    # on the accuracy-per-millisecond Pareto front at the default 64 rays (README, bench)
-    distribution: str = "fibonacci"
-    seed: int = 0
-    cosine: bool = True
-    interpolate: bool = False
+    technique: str = DEFAULT_TECHNIQUE_PARAMETERS.key
+    radius: float = SHARED["radius"].default
+    cosine: bool = SHARED["cosine"].default
+    interpolate: bool = SHARED["interpolate"].default
     silhouette: bool = True
-    interleave: bool = False  # 4x4 per-pixel ray (slice) rotation plus a depth-aware blur
-    slices: int = DEFAULT_SLICES
-    steps: int = DEFAULT_STEPS
-    falloff: float = 0.0
+    interleave: bool = SHARED["interleave"].default  # 4x4 per-pixel rotation plus a blur
+    params: tuple[tuple[str, Any], ...] = ()
 
     def __post_init__(self) -> None:
-        if isinstance(self.ray_count, bool) or not isinstance(self.ray_count, int):
-            raise ValueError(f"ray count must be an integer, got {self.ray_count!r}")
-        if not 1 <= self.ray_count <= MAX_RAYS:
-            raise ValueError(f"ray count must be between 1 and {MAX_RAYS}, got {self.ray_count}")
-        if not (isinstance(self.radius, (int, float)) and math.isfinite(self.radius)):
-            raise ValueError(f"radius must be a finite number, got {self.radius!r}")
-        if self.radius <= 0:
-            raise ValueError(f"radius must be positive, got {self.radius!r}")
-        for name, top in (("slices", MAX_SLICES), ("steps", MAX_STEPS)):
-            n = getattr(self, name)
-            if isinstance(n, bool) or not isinstance(n, int) or not 1 <= n <= top:
-                raise ValueError(f"GTAO {name} must be an integer from 1 to {top}, got {n!r}")
-        if not (isinstance(self.falloff, (int, float)) and 0 <= self.falloff <= 1):
-            raise ValueError(f"GTAO falloff must be a fraction from 0 to 1, got {self.falloff!r}")
         if not isinstance(self.technique, str):
             raise ValueError(f"technique must be a name, got {self.technique!r}")
-        if self.distribution not in DISTRIBUTIONS:
-            raise ValueError(
-                f"unknown ray distribution {self.distribution!r} "
-                f"(expected one of {', '.join(DISTRIBUTIONS)})"
-            )
+        for p in SHARED_PARAMETERS:
+            object.__setattr__(self, p.name, p.check(getattr(self, p.name)))
+        for name in ("enabled", "silhouette"):
+            if not isinstance(getattr(self, name), bool):
+                raise ValueError(f"{name} must be True or False, got {getattr(self, name)!r}")
+        keys = [key for key, _ in self.params]
+        if keys != sorted(set(keys)):
+            raise ValueError("settings params must be (technique, values) pairs sorted by "
+                             "technique, each once")
 
-    @property
-    def samples(self) -> str:
-        """The technique's sample count as a user reads it: "64 rays", "GTAO 4x8"."""
-        if self.technique == "gtao":
-            return f"GTAO {self.slices}x{self.steps}"
-        return f"{self.ray_count} rays"
+    def of(self, parameters: ParameterSet):
+        """The values of ``parameters`` (a technique's), its defaults where none were set."""
+        for key, values in self.params:
+            if key == parameters.key:
+                return values
+        return parameters.defaults
 
-    @property
-    def tag(self) -> str:
-        """File-name tag as the assignment names its screenshots: radius0_05_rays50 (GTAO:
-        radius0_05_gtao4x8)."""
-        count = f"gtao{self.slices}x{self.steps}" if self.technique == "gtao" \
-            else f"rays{self.ray_count}"
-        return f"radius{self.radius:g}_{count}".replace(".", "_").replace("-", "m")
+    def with_values(self, parameters: ParameterSet, values=None, **changes) -> SSAOSettings:
+        """These settings with ``parameters``' values replaced (by ``values``, then
+        ``changes``); ValueError (naming the flag) on a value that is not allowed."""
+        values = parameters.replace(values if values is not None else self.of(parameters),
+                                    **changes)
+        kept = [(k, v) for k, v in self.params if k != parameters.key]
+        if values != parameters.defaults:
+            kept.append((parameters.key, values))
+        return replace(self, params=tuple(sorted(kept, key=lambda kv: kv[0])))
+
+    def shared(self) -> dict[str, Any]:
+        """The shared parameters' values, by name."""
+        return {p.name: getattr(self, p.name) for p in SHARED_PARAMETERS}
+
+    def to_dict(self) -> dict[str, Any]:
+        """Plain values (for JSON): the toggles, the shared parameters and the technique's
+        own values (those of every technique that differs from its defaults)."""
+        out = {"enabled": self.enabled, "technique": self.technique, **self.shared(),
+               "silhouette": self.silhouette}
+        out["params"] = {key: {f: getattr(values, f) for f in values.__dataclass_fields__}
+                         for key, values in self.params}
+        return out

@@ -30,6 +30,16 @@ void main() {
     }
     float sum = 0.0;
     float count = 0.0;
+#if defined BOX
+    for (int dy = -2; dy < 2; ++dy) {
+        for (int dx = -2; dx < 2; ++dx) {
+            sum += texelFetch(visibility_buffer, clamp(texel + ivec2(dx, dy), ivec2(0), last),
+                              0).r;
+        }
+    }
+    blurred_visibility = sum * (1.0 / 16.0);
+    return;
+#endif
     for (int dy = -2; dy < 2; ++dy) {
         for (int dx = -2; dx < 2; ++dx) {
             ivec2 q = texel + ivec2(dx, dy);

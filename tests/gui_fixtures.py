@@ -25,7 +25,7 @@ def pytest_configure(config):
 
 @pytest.fixture
 def settings_file(tmp_path, monkeypatch):
-    from inspector.app.window import SETTINGS_ENV
+    from inspector.app.persistence import SETTINGS_ENV
 
     path = tmp_path / "settings" / "inspector.ini"
     monkeypatch.setenv(SETTINGS_ENV, str(path))

@@ -213,7 +213,7 @@ def test_gpu_equals_the_cpu_twin_on_a_textured_multi_material_scene(tmp_path, ma
         frame, s = pipeline.last_frame, pipeline.settings
         gpu = pipeline.read("visibility")
         cpu = hemisphere_visibility(pipeline.read("position"), pipeline.read("normal"),
-                                    frame.projection, frame.rays, s.radius, s.cosine,
+                                    frame.projection, frame.pattern["rays"], s.radius, s.cosine,
                                     s.interpolate)
         assert agreement(gpu, cpu) >= 0.999
         ids = np.unique(pipeline.read("material"))

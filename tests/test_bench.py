@@ -19,8 +19,8 @@ from inspector.results.records import CSV_FIELDS, RECORD_FIELDS, pareto_front
 
 from .conftest import ROOT
 
-TINY = {"size": (64, 48), "rays": (4, 16), "distributions": ("uniform", "fibonacci"),
-        "repeat": 2, "truth_rays": 64, "converged_rays": 256, "interleave": (False,),
+TINY = {"size": (64, 48), "grids": {"rays": (4, 16), "distributions": ("uniform", "fibonacci")},
+        "repeat": 2, "truth_rays": 64, "converged": {"hemisphere": 256}, "interleave": (False,),
         "techniques": ("hemisphere",)}
 
 
@@ -80,7 +80,8 @@ def test_bench_json_csv_and_plot_hold_every_field(ctx, default_scene, tmp_path):
 
 @pytest.mark.gl
 def test_no_reference_only_times(ctx, default_scene, tmp_path):
-    config = BenchConfig(**{**TINY, "distributions": ("hammersley",), "references": False})
+    config = BenchConfig(**{**TINY, "grids": {"rays": (4, 16), "distributions": ("hammersley",)},
+                            "references": False})
     result = run_bench(ctx, default_scene, config)
     assert result.references is None
     write_json(result, tmp_path / "t.json")
@@ -131,11 +132,16 @@ def test_bench_command_line(tmp_path):
 
 
 @pytest.mark.parametrize(("argv", "message"), [
-    (["--rays", "4,abc"], "ray count must be an integer"),
-    (["--rays", "4,200"], "between 1 and 128"),
+    (["--rays", "4,abc"], "--rays: rays must be an integer from 1 to 128, got 'abc'"),
+    (["--rays", "4,200"], "--rays: rays must be an integer from 1 to 128, got '200'"),
     (["--rays", "4,,8"], "comma-separated"),
-    (["--distributions", "uniform,sobol"], "unknown ray distribution"),
-    (["--radius", "-1"], "radius must be a positive"),
+    (["--distributions", "uniform,sobol"],
+     "--distributions: distribution must be one of uniform, hammersley, fibonacci"),
+    (["--radius", "-1"], "--radius: must be a number above 0"),
+    (["--techniques", "gtao", "--rays", "4"], "--rays is hemisphere's, which --techniques "
+                                             "leaves out"),
+    (["--techniques", "gtao", "--seed", "4"], "--seed is hemisphere's, not gtao's"),
+    (["--techniques", "hbao"], "unknown AO technique 'hbao'"),
     (["--repeat", "0"], "--repeat must be at least 1, got 0"),
     (["--size", "0x10"], "size must be between"),
     (["--truth-rays", "0"], "--truth-rays must be between 1 and"),
@@ -158,8 +164,9 @@ def test_bad_input_is_one_line_and_exit_2(argv, message, tmp_path, capsys):
 
 @pytest.mark.gl
 def test_bench_sets_interleaved_records_beside_plain_ones(ctx, default_scene):
-    config = BenchConfig(**{**TINY, "size": (96, 64), "rays": (8,),
-                            "distributions": ("hammersley",), "interleave": (False, True)})
+    config = BenchConfig(**{**TINY, "size": (96, 64),
+                            "grids": {"rays": (8,), "distributions": ("hammersley",)},
+                            "interleave": (False, True)})
     plain, interleaved = run_bench(ctx, default_scene, config).records
     assert (plain.interleave, interleaved.interleave) == (False, True)
     assert plain.blur_ms == 0 and interleaved.blur_ms > 0

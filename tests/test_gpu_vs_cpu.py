@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from gl.scene.loading import parse_scene, scene_for_mesh
-from gl.settings import SSAOSettings
+from gl.techniques import make_settings
 from gl.twin.hemisphere import hemisphere_visibility, inspect_pixel
 
 from .conftest import MESHES, agreement
@@ -17,7 +17,8 @@ pytestmark = pytest.mark.gl
 def cpu_visibility(pipeline):
     s, frame = pipeline.settings, pipeline.last_frame
     return hemisphere_visibility(pipeline.read("position"), pipeline.read("normal"),
-                                 frame.projection, frame.rays, s.radius, s.cosine, s.interpolate)
+                                 frame.projection, frame.pattern["rays"], s.radius, s.cosine,
+                                 s.interpolate)
 
 
 @pytest.mark.parametrize("scene_name", ["default", "bunny"])
@@ -25,7 +26,7 @@ def cpu_visibility(pipeline):
 @pytest.mark.parametrize("interpolate", [False, True])
 def test_gpu_equals_cpu(make_pipeline, default_scene, scene_name, cosine, interpolate):
     scene = default_scene if scene_name == "default" else scene_for_mesh(MESHES / "bunny.ply")
-    settings = SSAOSettings(cosine=cosine, interpolate=interpolate, ray_count=32)
+    settings = make_settings(cosine=cosine, interpolate=interpolate, ray_count=32)
     pipeline = make_pipeline(scene, settings, size=(240, 180))
     pipeline.render(("visibility",))
     gpu = pipeline.read("visibility")
@@ -38,13 +39,13 @@ def test_gpu_equals_cpu(make_pipeline, default_scene, scene_name, cosine, interp
 
 
 def test_inspect_pixel_matches_the_frame_reference(make_pipeline, default_scene):
-    pipeline = make_pipeline(default_scene, SSAOSettings(ray_count=48), size=(160, 120))
+    pipeline = make_pipeline(default_scene, make_settings(ray_count=48), size=(160, 120))
     pipeline.render(("visibility",))
     gpu = pipeline.read("visibility")
     pos, nor, frame = pipeline.read("position"), pipeline.read("normal"), pipeline.last_frame
     occluded = np.argwhere((gpu < 0.8) & (pos[..., 2] != 0))
     for row, col in occluded[:: max(1, len(occluded) // 10)]:
-        info = inspect_pixel(pos, nor, frame.projection, frame.rays, 0.1, (col, row))
+        info = inspect_pixel(pos, nor, frame.projection, frame.pattern["rays"], 0.1, (col, row))
         assert info.status == "ok"
         assert info.visibility == pytest.approx(float(gpu[row, col]), abs=1e-5)
         assert info.visibility == pytest.approx(1 - info.contribution.sum(), abs=1e-5)
@@ -63,7 +64,7 @@ def test_background_is_visible_and_treated_as_unblocked(make_pipeline, default_s
     assert background.any() and np.all(vis[background] == 1)
     frame = pipeline.last_frame
     row, col = np.argwhere(background)[0]
-    info = inspect_pixel(pos, pipeline.read("normal"), frame.projection, frame.rays, 0.1,
+    info = inspect_pixel(pos, pipeline.read("normal"), frame.projection, frame.pattern["rays"], 0.1,
                          (col, row))
     assert info.status == "background" and info.visibility == 1 and not info.blocked.any()
 
@@ -82,7 +83,7 @@ def underside_scene(tmp_path):
 
 
 def test_single_sided_plane_seen_from_below_has_visibility_zero(make_pipeline, tmp_path):
-    settings = SSAOSettings(radius=0.05, distribution="uniform")
+    settings = make_settings(radius=0.05, distribution="uniform")
     pipeline = make_pipeline(underside_scene(tmp_path), settings, (160, 120))
     pipeline.render(("visibility",))
     vis, pos, nor = pipeline.read("visibility"), pipeline.read("position"), pipeline.read("normal")
@@ -108,7 +109,7 @@ def test_single_sided_plane_seen_from_below_has_visibility_zero(make_pipeline, t
 def test_open_plane_seen_from_above_is_fully_visible(make_pipeline, tmp_path):
     scene = underside_scene(tmp_path)
     scene = replace(scene, camera=replace(scene.camera, eye=(0.3, 1.0, 0.4)))
-    pipeline = make_pipeline(scene, SSAOSettings(radius=0.05, distribution="uniform"), (160, 120))
+    pipeline = make_pipeline(scene, make_settings(radius=0.05, distribution="uniform"), (160, 120))
     pipeline.render(("visibility",))
     covered = pipeline.read("position")[..., 2] != 0
     assert np.all(pipeline.read("visibility")[covered] == 1)
@@ -120,7 +121,7 @@ def test_interpolation_changes_visibility_only_near_silhouettes(make_pipeline, d
     radius, (w, h) = 0.1, (320, 240)
     # the seeded uniform set: the deterministic sets hold rays down to z = 1/(2N), almost in
     # the tangent plane, whose outcome on a sloped surface depends on the filtering anyway
-    settings = SSAOSettings(ray_count=64, radius=radius, distribution="uniform")
+    settings = make_settings(ray_count=64, radius=radius, distribution="uniform")
     pipeline = make_pipeline(default_scene, settings, (w, h))
     pipeline.render(("visibility",))
     nearest = pipeline.read("visibility")

@@ -14,15 +14,14 @@ from gl.capture import Capture
 from gl.estimate import covered_pixels
 from gl.floor import time_against_floor
 from gl.scene.loading import scene_for_mesh
-from gl.settings import SSAOSettings
-from gl.techniques import technique
+from gl.techniques import changed, make_settings, technique
 from gl.twin.gtao import converged_visibility, gtao_visibility, inspect_pixel
 from inspector.main import main
 
 from .conftest import MESHES, agreement
 from .test_hard_cases import flat_ground, wall_capture
 
-GTAO = SSAOSettings(technique="gtao")
+GTAO = make_settings("gtao")
 
 
 def gpu_and_cpu(pipeline):
@@ -53,7 +52,7 @@ def test_gpu_equals_cpu(make_pipeline, default_scene, scene_name, interpolate, c
                                      {"interleave": True}, {"falloff": 0.615},
                                      {"slices": 3, "steps": 5, "interpolate": True}])
 def test_gpu_equals_cpu_across_settings(make_pipeline, default_scene, variant):
-    pipeline = make_pipeline(default_scene, replace(GTAO, **variant), (160, 120))
+    pipeline = make_pipeline(default_scene, changed(GTAO, **variant), (160, 120))
     gpu, cpu = gpu_and_cpu(pipeline)
     assert agreement(gpu, cpu) >= 0.999
 
@@ -61,7 +60,7 @@ def test_gpu_equals_cpu_across_settings(make_pipeline, default_scene, variant):
 @pytest.mark.gl
 def test_the_uniform_loop_program_gives_the_unrolled_programs_visibility(make_pipeline,
                                                                         default_scene):
-    pipeline = make_pipeline(default_scene, replace(GTAO, slices=3, steps=6), (120, 90))
+    pipeline = make_pipeline(default_scene, changed(GTAO, slices=3, steps=6), (120, 90))
     pipeline.render(("visibility",))
     unrolled = pipeline.read("visibility")
     ao = pipeline.ambient_pass
@@ -69,15 +68,15 @@ def test_the_uniform_loop_program_gives_the_unrolled_programs_visibility(make_pi
     assert "DYNAMIC_COUNTS" in dynamic and "SLICES" not in dynamic
     ao.variant(dynamic)  # as if built and drawn while idle
     ao.programs.mark_drawn(ao.shader, dynamic)
-    pipeline.settings = replace(pipeline.settings, steps=7)  # not built: the loop draws it
+    pipeline.settings = changed(pipeline.settings, steps=7)  # not built: the loop draws it
     report = pipeline.render(("visibility",))
     assert "uniform loop while the 3x7 program is built" in report.notes.get("gtao", "")
     looped = pipeline.read("visibility")
-    pipeline.settings = replace(pipeline.settings, steps=6)
+    pipeline.settings = changed(pipeline.settings, steps=6)
     pipeline.render(("visibility",))
     np.testing.assert_array_equal(pipeline.read("visibility"), unrolled)
     cpu = gtao_visibility(pipeline.read("position"), pipeline.read("normal"),
-                          pipeline.last_frame.projection, replace(pipeline.settings, steps=7))
+                          pipeline.last_frame.projection, changed(pipeline.settings, steps=7))
     assert agreement(looped, cpu) >= 0.999
 
 
@@ -92,7 +91,7 @@ def test_an_open_plane_facing_the_camera_is_exactly_one(interpolate, slices, ste
         # slice's line: on a plane the pixel sees at an angle that leaves a false horizon.
         # Only the pixels whose slices run along the pixel grid keep exact horizons.
         capture = wall_capture(65, 65, bumps=False)
-    ao = replace(GTAO, slices=slices, steps=steps, radius=0.5, interpolate=interpolate)
+    ao = changed(GTAO, slices=slices, steps=steps, radius=0.5, interpolate=interpolate)
     vis = gtao_visibility(capture.position, capture.normal, capture.projection, ao)
     if interpolate:
         assert np.all(vis == 1)
@@ -154,7 +153,7 @@ def test_a_wall_at_a_known_horizon_angle(alpha_deg, cosine):
     for slices, sin_phi in ((1, 1.0), (2, math.sqrt(0.5))):
         h = math.atan2(math.sin(alpha), sin_phi * math.cos(alpha))
         expected = 0.5 + math.sin(h) ** 2 / 2 if cosine else (2 - math.cos(h)) / 2
-        ao = replace(GTAO, slices=slices, steps=8, radius=0.6, cosine=cosine)
+        ao = changed(GTAO, slices=slices, steps=8, radius=0.6, cosine=cosine)
         vis = gtao_visibility(capture.position, capture.normal, capture.projection, ao)
         assert vis[32, 32] == pytest.approx(expected, abs=2e-5)
         info = inspect_pixel(capture.position, capture.normal, capture.projection, ao, (32, 32))
@@ -166,7 +165,7 @@ def test_a_wall_at_a_known_horizon_angle(alpha_deg, cosine):
 @pytest.mark.gl
 def test_the_wall_on_the_gpu(make_pipeline, default_scene):
     capture = crease_capture(math.radians(60.0))
-    pipeline = make_pipeline(default_scene, replace(GTAO, slices=1, steps=8, radius=0.6))
+    pipeline = make_pipeline(default_scene, changed(GTAO, slices=1, steps=8, radius=0.6))
     pipeline.replay(capture)
     gpu, cpu = gpu_and_cpu(pipeline)
     assert gpu[32, 32] == pytest.approx(0.5 + math.sin(math.radians(60.0)) ** 2 / 2, abs=2e-5)
@@ -188,7 +187,7 @@ def test_a_face_seen_from_behind_is_closed():
 
 @pytest.mark.gl
 def test_the_inspection_is_the_frames_value_and_accounts_for_it(make_pipeline, default_scene):
-    pipeline = make_pipeline(default_scene, replace(GTAO, slices=3, steps=5), (160, 120))
+    pipeline = make_pipeline(default_scene, changed(GTAO, slices=3, steps=5), (160, 120))
     gpu, _ = gpu_and_cpu(pipeline)
     p, n, frame = pipeline.read("position"), pipeline.read("normal"), pipeline.last_frame
     occluded = np.argwhere((gpu < 0.8) & (p[..., 2] != 0))
@@ -218,7 +217,7 @@ def test_the_pipeline_runs_only_the_chosen_techniques_pass(make_pipeline, defaul
     report = pipeline.render(("final",))
     assert [t.name for t in report.ran] == ["gbuffer", "gtao", "final"]
     assert "hemisphere" not in [t.name for t in report.ran] + list(report.skipped)
-    pipeline.settings = replace(GTAO, technique="hemisphere")
+    pipeline.settings = changed(GTAO, technique="hemisphere")
     report = pipeline.render(("final",))
     assert [t.name for t in report.ran] == ["hemisphere", "final"]  # the g-buffer reused
     times = time_against_floor(pipeline, 1)
@@ -246,15 +245,18 @@ def test_render_writes_the_technique(tmp_path, capsys):
     assert str(data["technique"]) == "gtao" and int(data["slices"]) == 2 \
         and int(data["steps"]) == 3
     assert (tmp_path / "visibility_radius0_1_gtao2x3.png").is_file()
-    assert "GTAO 2 slices x 3 steps" in capsys.readouterr().out
+    assert "GTAO 2x3, radius 0.1" in capsys.readouterr().out
 
 
 @pytest.mark.parametrize(("argv", "message"), [
     (["render", "--technique", "hbao"], "unknown AO technique 'hbao'"),
-    (["render", "--technique", "gtao", "--slices", "17"], "--slices must be between 1 and 16"),
-    (["bench", "--gtao-settings", "4by8"], "GTAO settings look like 4x8"),
-    (["bench", "--gtao-settings", "4x33"], "steps 1 to 32"),
-    (["render", "--falloff", "2"], "falloff must be a fraction"),
+    (["render", "--technique", "gtao", "--slices", "17"],
+     "--slices must be an integer from 1 to 16, got '17'"),
+    (["bench", "--gtao-settings", "4by8"], "--gtao-settings items look like 1x2 (slices x "
+                                           "steps), got '4by8'"),
+    (["bench", "--gtao-settings", "4x33"], "steps must be an integer from 1 to 32, got '33'"),
+    (["render", "--technique", "gtao", "--falloff", "2"],
+     "--falloff must be a number from 0 to 1, got '2'"),
 ])
 def test_bad_technique_arguments_are_one_line(argv, message, capsys):
     assert main(argv) == 2
@@ -301,3 +303,61 @@ def test_the_converged_front_is_each_techniques_own_and_the_truths_is_shared():
     assert [r.pareto["converged"] for r in hemi + gtao] == [True, True, True, True]
     # against the shared truth the 10 ms hemisphere setting is beaten by GTAO at 8 ms
     assert [r.pareto["raytraced"] for r in hemi + gtao] == [True, False, True, True]
+
+
+# --- what the views draw of a GTAO pixel ---------------------------------------------------
+
+def test_the_views_of_a_pixel_show_its_slices_horizons_and_steps():
+    """The pixel inspector's lines, the hemisphere dock's circles and the viewport's
+    markers of one pixel of the crease (gl/techniques/gtao.py), from its inspection."""
+    from gl.techniques.gtao import slice_lines, slice_planes
+
+    spec = technique("gtao")
+    capture = crease_capture(math.radians(60.0))
+    ao = changed(GTAO, slices=3, steps=6, radius=0.6)
+    i = spec.inspect(capture.position, capture.normal, capture.projection, ao, None, (32, 32))
+    lines = slice_lines(i)
+    assert len(lines) == 3
+    for k, line in enumerate(lines):
+        angle = np.degrees(np.arctan2(i.direction[k, 1], i.direction[k, 0]))
+        assert line.startswith(f"slice {k}: direction {angle:.1f}°")
+        assert f"{np.degrees(i.horizon[k, 0]):+.1f}°" in line
+        assert f"{np.degrees(i.horizon[k, 1]):+.1f}°" in line
+        assert f"visibility {i.slice_visibility[k]:.4f}" in line
+    # one circle per slice, in the plane of v and d, its visible arc between the horizons,
+    # the occluded parts of the normal's half-circle outside them
+    v = i.view.astype(np.float64)
+    planes = slice_planes(i)
+    for k, plane in enumerate(planes):
+        a0, h1, h2, b0 = plane["angles"]
+        assert (h1, h2) == tuple(float(x) for x in i.horizon[k])
+        assert (a0, b0) == tuple(float(x) for x in i.arc[k])
+        o = plane["along"]
+        assert abs(np.dot(o, v)) < 1e-9
+        assert np.dot(o, np.array([*i.direction[k], 0.0])) > 0  # towards +d
+        for arc in [plane["visible"], *plane["occluded"], *plane["behind"]]:
+            if len(arc):
+                np.testing.assert_allclose(np.linalg.norm(arc, axis=1), 1.0, atol=1e-9)
+                np.testing.assert_allclose(arc @ np.cross(v, o), 0.0, atol=1e-9)
+        if h2 > h1:
+            np.testing.assert_allclose(plane["visible"][0], np.cos(h1) * v + np.sin(h1) * o,
+                                       atol=1e-9)
+            np.testing.assert_allclose(plane["visible"][-1], np.cos(h2) * v + np.sin(h2) * o,
+                                       atol=1e-9)
+        assert sum(len(a) > 0 for a in plane["occluded"]) == \
+            (h1 > a0 + 1e-6) + (b0 > h2 + 1e-6)
+        np.testing.assert_allclose(np.linalg.norm(plane["normal"]), i.normal_length[k],
+                                   rtol=1e-5)
+    # the wall occludes the +d side of the vertical slice: some arc is red
+    assert any(len(a) for plane in planes for a in plane["occluded"])
+    # markers: every on-screen step at its own position, a line per slice
+    kinds = spec.sample_kinds(i)
+    overlay = spec.overlay(i, kinds)
+    assert len(overlay.markers) == int(np.count_nonzero(i.on_screen))
+    assert len(overlay.lines) == 3
+    assert np.count_nonzero(kinds == "horizon") == np.count_nonzero(i.sets_horizon) > 0
+    # without a pixel: the slices across the hemisphere's base, the steps along them
+    figure = spec.pattern_figure(ao, spec.pattern(ao))
+    assert len(figure.points) == 2 * 3 * 6
+    np.testing.assert_allclose(figure.rays.reshape(-1, 2, 3)[:, :, 2], 0.0)
+    assert "GTAO 3 slices x 6 steps" in figure.caption

@@ -10,6 +10,7 @@ import math
 import numpy as np
 import pytest
 
+from gl.params.hemisphere import PARAMETERS
 from gl.references import error_stats, raytraced_visibility
 from gl.twin.hemisphere import converged_visibility
 from inspector.results.pictures import ERROR_BUFFERS, error_rgb8
@@ -34,7 +35,7 @@ def accuracy_window(qtbot, make_window, **kwargs):
 def compute(qtbot, window, converged_rays=CONVERGED_RAYS, truth_rays=TRUTH_RAYS):
     """Compute the references through the dock's controls and wait for them."""
     model, dock = window.accuracy_model, window.accuracy
-    dock.converged_rays.setValue(converged_rays)
+    dock.qualities["hemisphere"].setValue(converged_rays)
     dock.truth_rays.setValue(truth_rays)
     dock.compute.click()
     qtbot.waitUntil(lambda: not model.busy and model.references is not None, timeout=60000)
@@ -140,7 +141,7 @@ def test_the_current_setting_marker_follows_the_ray_count_and_the_radius(qtbot, 
     window.state.update_settings(ray_count=8)
     wait_for_frame(qtbot, window)
     qtbot.waitUntil(lambda: model.current is not None
-                    and model.current.settings.ray_count == 8)
+                    and model.current.settings.of(PARAMETERS).ray_count == 8)
     ms, rmse, current = expected_point(refs.converged)
     assert dock.current_point == (ms, rmse)
     assert rmse > first[1]  # 8 rays miss more of the converged result than 64
@@ -197,7 +198,7 @@ def test_a_camera_change_marks_the_references_stale(qtbot, make_window):
 def test_cancel_stops_a_running_computation(qtbot, make_window):
     window = accuracy_window(qtbot, make_window)
     model, dock = window.accuracy_model, window.accuracy
-    dock.converged_rays.setValue(16384)  # long enough to be caught running
+    dock.qualities["hemisphere"].setValue(16384)  # long enough to be caught running
     dock.truth_rays.setValue(4096)
     with qtbot.waitSignal(model.progress, timeout=30000):
         dock.compute.click()
@@ -226,10 +227,10 @@ def test_a_short_sweep_measures_each_setting_and_restores_the_users(qtbot, make_
     before = window.state.settings
     visibility_before = read_buffers(window, ("visibility",))["visibility"]
 
-    dock.sweep_rays.setText("4,16")
-    for name, box in dock.distributions.items():
-        box.setChecked(name == "fibonacci")
-    dock.techniques["gtao"].setChecked(False)  # the hemisphere technique's grid alone
+    dock.axes["rays"].setText("4,16")
+    dock.axes["distributions"].setText("fibonacci")
+    for name, box in dock.techniques.items():  # the hemisphere technique's grid alone
+        box.setChecked(name == "hemisphere")
     dock.interleave.setCurrentText("plain")
     dock.sweep_repeat.setValue(1)
     dock.run_sweep.click()
@@ -242,7 +243,7 @@ def test_a_short_sweep_measures_each_setting_and_restores_the_users(qtbot, make_
         [(4, "fibonacci", False), (16, "fibonacci", False)]
     for r in records:
         assert r.ssao_ms > 0 and len(r.ssao_ms_runs) == 1
-        assert (r.radius, r.cosine, r.seed) == (before.radius, before.cosine, 3)
+        assert (r.radius, r.cosine, r.params["seed"]) == (before.radius, before.cosine, 3)
         assert isinstance(r.pareto["converged"], bool)
     assert records[1].rmse("converged") < records[0].rmse("converged")
     assert dock.pictured_curves is model.curves
@@ -316,12 +317,12 @@ def test_the_pixel_inspector_shows_the_pixels_reference_values(qtbot, make_windo
     assert f"ray-traced {raytraced:.6f} ({TRUTH_RAYS} rays)" in text
     assert f"GPU {probe.gpu_visibility:.6f}" in text
 
-    window.export_samples(tmp_path / "pixel.json")
+    window.saving.export_samples(tmp_path / "pixel.json")
     saved = json.loads((tmp_path / "pixel.json").read_text())
     assert (saved["visibility_converged"], saved["visibility_raytraced"]) == \
         (converged, raytraced)
     assert saved["reference_rays"] == {"converged": CONVERGED_RAYS, "raytraced": TRUTH_RAYS}
-    window.export_samples(tmp_path / "pixel.csv")
+    window.saving.export_samples(tmp_path / "pixel.csv")
     with open(tmp_path / "pixel.csv", newline="") as f:
         rows = list(csv.DictReader(f))
     assert {(float(r["visibility_converged"]), float(r["visibility_raytraced"]))
@@ -359,7 +360,7 @@ def test_cancel_stops_a_sweep_and_keeps_the_users_setting(qtbot, make_window):
     model, dock = window.accuracy_model, window.accuracy
     compute(qtbot, window)
     before = window.state.settings
-    dock.sweep_rays.setText("4,8,16,32,64,128")
+    dock.axes["rays"].setText("4,8,16,32,64,128")
     dock.sweep_repeat.setValue(1)
     with qtbot.waitSignal(model.sweep.progress, timeout=30000,
                           check_params_cb=lambda done, total: done >= 1):
@@ -379,7 +380,7 @@ def test_cancel_stops_a_sweep_and_keeps_the_users_setting(qtbot, make_window):
 def test_closing_the_window_while_computing_stops_the_worker(qtbot, make_window):
     window = accuracy_window(qtbot, make_window)
     model, dock = window.accuracy_model, window.accuracy
-    dock.converged_rays.setValue(16384)
+    dock.qualities["hemisphere"].setValue(16384)
     dock.truth_rays.setValue(4096)
     with qtbot.waitSignal(model.progress, timeout=30000):
         dock.compute.click()

@@ -5,8 +5,9 @@ import numpy as np
 import pytest
 
 from gl.rays import MAX_RAYS, sample_rays
+from gl.techniques import technique
 from gl.uniformity import uniformity
-from inspector.docks.hemisphere import EYE_TO_VIEW, KIND_COLORS
+from inspector.docks.hemisphere import EYE_TO_VIEW
 
 from .gui_fixtures import wait_for_frame
 from .test_gui_inspector import click_pixel, partly_occluded_pixel, wait_probe
@@ -46,7 +47,8 @@ def test_a_selected_pixel_shows_its_samples_in_its_normals_basis(qtbot, make_win
     np.testing.assert_allclose(dock.points.pos, (EYE_TO_VIEW @ i.direction.T).T, atol=1e-6)
     # each direction lies on the normal's side: d . n = r.z >= 0
     np.testing.assert_allclose(i.direction @ i.normal, i.rays[:, 2], atol=1e-5)
-    red = np.all(dock.points.color == np.array(KIND_COLORS["blocked"], np.float32), axis=1)
+    blocked = technique("hemisphere").kind("blocked").rgba()
+    red = np.all(dock.points.color == np.array(blocked, np.float32), axis=1)
     assert np.count_nonzero(red) == np.count_nonzero(i.blocked) > 0
     assert f"{np.count_nonzero(i.blocked)} of 40 samples blocked" in dock.pixel_figures.text()
 

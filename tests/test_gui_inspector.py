@@ -44,10 +44,11 @@ def click_pixel(qtbot, window, pixel):
 def reference_for(window, pixel):
     frame = window.viewport.frame
     s = window.state.settings
+    v = window.state.values
     data = read_buffers(window, ("position", "normal", "visibility"))
     w, h = frame.size
     projection = window.state.camera.projection(w / h)
-    rays = sample_rays(s.ray_count, s.distribution, s.seed)
+    rays = sample_rays(v.ray_count, v.distribution, v.seed)
     ref = inspect_pixel(data["position"], data["normal"], projection, rays, s.radius, pixel,
                         cosine=s.cosine, interpolate=s.interpolate)
     return ref, float(data["visibility"][pixel[1], pixel[0]])
@@ -59,7 +60,7 @@ def wait_probe(qtbot, window, pixel):
         assert probe is not None
         assert probe.pixel == pixel
         assert probe.frame_version == window.viewport.frame.version
-        assert window.inspector.model.rowCount() == window.state.settings.ray_count
+        assert window.inspector.model.rowCount() == window.state.values.ray_count
     qtbot.waitUntil(probed, timeout=20000)
     return window.probe.probe
 
@@ -114,7 +115,9 @@ def test_a_click_fills_the_table_with_the_cpu_reference(qtbot, make_window):
     # one marker per on-screen sample, at its texel, coloured by what it found
     overlay = window.viewport.overlay
     on = ref.texel[:, 0] >= 0
-    assert sorted((c, r) for c, r, _ in overlay.markers) == sorted(map(tuple, ref.texel[on]))
+    # at the texels' centres (image positions: a texel's corner + 0.5)
+    assert sorted((x - 0.5, y - 0.5) for x, y, _ in overlay.markers) == \
+        sorted(map(tuple, ref.texel[on]))
     kinds = [k for _, _, k in overlay.markers]
     assert kinds.count("blocked") == np.count_nonzero(ref.blocked)
     assert overlay.selection == pixel
@@ -171,10 +174,10 @@ def test_export_csv_and_json_hold_the_table(qtbot, make_window, tmp_path):
     probe = wait_probe(qtbot, window, pixel)
     records = probe.inspection.records()
 
-    assert window.export_samples(tmp_path / "samples.csv") == tmp_path / "samples.csv"
+    assert window.saving.export_samples(tmp_path / "samples.csv") == tmp_path / "samples.csv"
     with open(tmp_path / "samples.csv", newline="") as f:
         rows = list(csv.DictReader(f))
-    assert len(rows) == len(records) == window.state.settings.ray_count
+    assert len(rows) == len(records) == window.state.values.ray_count
     for row, record in zip(rows, records, strict=True):
         assert int(row["index"]) == record["index"]
         assert [float(row[f"direction_{c}"]) for c in "xyz"] == record["direction"]
@@ -182,13 +185,13 @@ def test_export_csv_and_json_hold_the_table(qtbot, make_window, tmp_path):
         assert float(row["weight"]) == record["weight"]
         assert (row["blocked"] == "True") == record["blocked"]
 
-    window.export_samples(tmp_path / "samples.json")
+    window.saving.export_samples(tmp_path / "samples.json")
     data = json.loads((tmp_path / "samples.json").read_text())
     assert data["pixel"] == list(pixel)
     assert data["visibility_cpu"] == probe.cpu_visibility
     assert data["visibility_gpu"] == probe.gpu_visibility
     assert data["agree"] is True
-    assert data["settings"]["ray_count"] == len(data["samples"])
+    assert data["settings"]["params"]["ray_count"] == len(data["samples"])
     for sample, record in zip(data["samples"], records, strict=True):
         subset = {k: sample[k] for k in record}
         assert json.dumps(subset, sort_keys=True) == json.dumps(record, sort_keys=True)

@@ -26,7 +26,7 @@ def ran(frame):
 def test_s_toggles_ssao_which_starts_off(qtbot, make_window):
     window = make_window()
     assert window.state.settings.enabled is False
-    assert window.state.settings.ray_count == DEFAULT_RAY_COUNT == MAX_RAYS // 2
+    assert window.state.values.ray_count == DEFAULT_RAY_COUNT == MAX_RAYS // 2
     off = read_buffers(window)
     np.testing.assert_array_equal(off["visibility"], 1.0)
 
@@ -71,19 +71,19 @@ def test_e_and_shift_e_change_the_ray_count_and_the_rays(qtbot, make_window):
     window = make_window()
     press(qtbot, window, Qt.Key.Key_S)
     before = read_buffers(window)["visibility"]
-    rays_before = window.viewport.frame.rays.copy()
+    rays_before = window.viewport.frame.pattern["rays"].copy()
 
     frame = press(qtbot, window, Qt.Key.Key_E)
-    assert window.state.settings.ray_count == DEFAULT_RAY_COUNT - 1
+    assert window.state.values.ray_count == DEFAULT_RAY_COUNT - 1
     assert ran(frame) == ["hemisphere", "final"]
-    assert frame.rays.shape == (DEFAULT_RAY_COUNT - 1, 3)
-    assert not np.allclose(frame.rays, rays_before[: DEFAULT_RAY_COUNT - 1])  # a new set
+    assert frame.pattern["rays"].shape == (DEFAULT_RAY_COUNT - 1, 3)
+    assert not np.allclose(frame.pattern["rays"], rays_before[: DEFAULT_RAY_COUNT - 1])  # a new set
     assert window.hemisphere.point_count == DEFAULT_RAY_COUNT - 1
     assert np.abs(read_buffers(window)["visibility"] - before).max() > 0.05
 
     press(qtbot, window, Qt.Key.Key_E, shift=True)
     frame = press(qtbot, window, Qt.Key.Key_E, shift=True)
-    assert window.state.settings.ray_count == DEFAULT_RAY_COUNT + 1
+    assert window.state.values.ray_count == DEFAULT_RAY_COUNT + 1
     assert window.hemisphere.point_count == DEFAULT_RAY_COUNT + 1
 
 

@@ -26,7 +26,7 @@ def test_a_scene_on_the_command_line_keeps_the_saved_parameters_and_layout(
     """`gui scenes/default.toml` applies the saved radius, ray count and layout; a flag
     overrides one for this run and is not written back on quit."""
     from inspector.app.launch import open_window
-    from inspector.app.window import open_settings
+    from inspector.app.persistence import open_settings
 
     first = open_window(gui_args())
     qtbot.addWidget(first)
@@ -39,15 +39,15 @@ def test_a_scene_on_the_command_line_keeps_the_saved_parameters_and_layout(
     qtbot.addWidget(window)
     window.show()
     qtbot.waitExposed(window)
-    s = window.state.settings
-    assert (s.radius, s.ray_count, s.seed) == (0.12, 32, 5)  # saved, but --rays for this run
+    s, v = window.state.settings, window.state.values
+    assert (s.radius, v.ray_count, v.seed) == (0.12, 32, 5)  # saved, but --rays for this run
     assert window.hemisphere.isHidden()  # the saved layout
     window.state.update_settings(radius=0.13)  # the user's own change is saved
     window.close()
     q = open_settings()
     assert float(q.value("ssao/radius")) == 0.13
-    assert int(q.value("ssao/ray_count")) == 66  # not the flag's 32
-    assert int(q.value("ssao/seed")) == 5
+    assert int(q.value("ssao/hemisphere/ray_count")) == 66  # not the flag's 32
+    assert int(q.value("ssao/hemisphere/seed")) == 5
 
 
 def drag(qtbot, widget, start: QPoint, delta: QPoint, steps: int = 20) -> None:
@@ -118,7 +118,7 @@ def test_every_pixel_coordinate_counts_from_the_top_left(qtbot, make_window, tmp
     titles = [model.headerData(c, Qt.Orientation.Horizontal) for c in range(model.columnCount())]
     assert "projected (x, y)" in titles and "texel (x, y)" in titles
     assert f"pixel ({pixel[0]}, {pixel[1]}) from top-left" in window.inspector.summary.text()
-    path = window.export_samples(tmp_path / "samples.csv")
+    path = window.saving.export_samples(tmp_path / "samples.csv")
     with open(path, newline="") as f:
         rows = list(csv.DictReader(f))
     for row, xy, texel in zip(rows, i.image_xy, i.texel, strict=True):
@@ -185,7 +185,7 @@ def test_saving_asks_where_and_remembers_the_folder(qtbot, make_window, tmp_path
     write where the user says, remember that folder, and write nothing on Cancel."""
     from PySide6.QtWidgets import QFileDialog
 
-    from inspector.app.window import open_settings
+    from inspector.app.persistence import open_settings
 
     asked = []
     answers = [str(tmp_path / "first" / "mine.png"), "", str(tmp_path / "second" / "again")]
@@ -234,7 +234,7 @@ def test_the_keys_work_wherever_the_focus_is_but_in_a_text_field(qtbot, make_win
     assert state.settings.cosine is cosine  # the keys did not toggle the box
 
     state.select_pixel((50, 40))
-    field = window.accuracy.sweep_rays
+    field = window.accuracy.axes["rays"]
     window.accuracy.show()
     window.accuracy.raise_()
     field.setFocus()
@@ -315,7 +315,7 @@ def test_an_error_map_is_shown_large_on_a_double_click(qtbot, make_window, tmp_p
     window.state.set_buffer("error_converged")  # before any reference
     wait_for_frame(qtbot, window)
     assert "no references" in window.viewport.overlay.note
-    assert window.save_image("error_converged", tmp_path / "none.png") is None
+    assert window.saving.save_image("error_converged", tmp_path / "none.png") is None
     assert "no references" in window.last_error and not (tmp_path / "none.png").exists()
     window.state.set_buffer("final")
     frame = wait_for_frame(qtbot, window)
@@ -339,7 +339,7 @@ def test_an_error_map_is_shown_large_on_a_double_click(qtbot, make_window, tmp_p
     np.testing.assert_array_equal(shown, expected)
     # saving the view writes what it shows (it raised KeyError: the pipeline has no such
     # buffer)
-    saved = window.save_image(window.state.buffer, tmp_path / "error.png")
+    saved = window.saving.save_image(window.state.buffer, tmp_path / "error.png")
     with Image.open(saved) as image:
         np.testing.assert_array_equal(np.asarray(image.convert("RGB")), expected)
 
@@ -377,9 +377,8 @@ def test_text_changing_in_the_docks_never_makes_the_references_stale(qtbot, make
     assert model.references is not None and "kept for" in dock.status.text()
     window.resize(1000, 700)
     qtbot.waitUntil(lambda: model.current_references() is model.references)
-    dock.sweep_rays.setText("4")
-    for name, box in dock.distributions.items():
-        box.setChecked(name == "fibonacci")
+    dock.axes["rays"].setText("4")
+    dock.axes["distributions"].setText("fibonacci")
     dock.interleave.setCurrentText("plain")
     dock.run_sweep.click()
     qtbot.waitUntil(lambda: not model.sweep.busy, timeout=60000)
@@ -453,12 +452,12 @@ def test_a_ray_count_step_after_a_pause_needs_no_new_program(qtbot, make_window)
     pipeline = window.viewport.pipeline
     for key in (Qt.Key.Key_E, Qt.Key.Key_E):
         qtbot.wait(IDLE_BUILD_MS * 6)  # idle: the neighbours are built
-        count = window.state.settings.ray_count
+        count = window.state.values.ray_count
         ahead = pipeline.ambient_pass.unrolled(pipeline.frame_state(), {"RAY_COUNT": count + 1})
         assert pipeline.programs.drawn("hemisphere.glsl", ahead)  # before the key
         qtbot.keyClick(window.viewport, key, Qt.KeyboardModifier.ShiftModifier)
         frame = wait_for_frame(qtbot, window)
-        assert window.state.settings.ray_count == count + 1
+        assert window.state.values.ray_count == count + 1
         assert "hemisphere" in [t.name for t in frame.report.ran]
         assert frame.report.notes == {}, frame.report.notes
 

@@ -159,9 +159,10 @@ class Soak:
             (controls.ssao, controls.cosine, controls.interpolate, controls.interleave)[
                 choice].click()
         elif choice == 4:
-            controls.distribution.setCurrentIndex(int(rng.integers(controls.distribution.count())))
+            box = controls.widget("hemisphere", "distribution")
+            box.setCurrentIndex(int(rng.integers(box.count())))
         elif choice == 5:
-            controls.seed.setValue(int(rng.integers(0, 1000)))
+            controls.widget("hemisphere", "seed").setValue(int(rng.integers(0, 1000)))
         elif choice == 6:
             controls.buffer.setCurrentIndex(int(rng.integers(controls.buffer.count())))
         else:

@@ -24,11 +24,11 @@ def toggle(qtbot, window, widget):
 
 
 def reference(window, buffers):
-    s = window.state.settings
+    s, v = window.state.settings, window.state.values
     w, h = window.viewport.frame.size
     return hemisphere_visibility(buffers["position"], buffers["normal"],
                           window.state.camera.projection(w / h),
-                          sample_rays(s.ray_count, s.distribution, s.seed), s.radius,
+                          sample_rays(v.ray_count, v.distribution, v.seed), s.radius,
                           cosine=s.cosine, interpolate=s.interpolate)
 
 
@@ -104,14 +104,14 @@ def test_interpolation_changes_visibility_a_lot_only_near_silhouettes(qtbot, win
 @pytest.mark.parametrize("control", ["distribution", "seed"])
 def test_a_new_ray_set_changes_visibility_and_the_hemisphere(qtbot, window, control):
     if control == "seed":  # the seed draws the uniform set; the others ignore it
-        window.controls.distribution.setCurrentText("uniform")
+        window.controls.widget("hemisphere", "distribution").setCurrentText("uniform")
         wait_for_frame(qtbot, window)
     before = read_buffers(window)
     points = window.hemisphere.points.pos.copy()
     if control == "distribution":
-        window.controls.distribution.setCurrentText("hammersley")
+        window.controls.widget("hemisphere", "distribution").setCurrentText("hammersley")
     else:
-        window.controls.seed.setValue(11)
+        window.controls.widget("hemisphere", "seed").setValue(11)
     wait_for_frame(qtbot, window)
     assert ran(window) == ["hemisphere", "final"]
     after = read_buffers(window)
@@ -130,8 +130,9 @@ def test_the_radius_box_and_the_buffer_box_follow_the_keys(qtbot, window):
     assert window.controls.buffer.currentData() == "depth"
     window.controls.buffer.setCurrentIndex(window.controls.buffer.findData("normal"))
     assert window.state.buffer == "normal"
-    window.controls.rays.setValue(0)  # below the minimum: the spin box clamps it
-    assert window.state.settings.ray_count == 1
+    rays = window.controls.widget("hemisphere", "ray_count")
+    rays.setValue(0)  # below the minimum: the spin box clamps it
+    assert window.state.values.ray_count == 1
 
 
 def test_interleaving_adds_the_blur_and_the_inspector_still_agrees(qtbot, window):
@@ -142,11 +143,11 @@ def test_interleaving_adds_the_blur_and_the_inspector_still_agrees(qtbot, window
     assert window.state.settings.interleave is True
     assert ran(window) == ["hemisphere", "blur", "final"]
     rotated = read_buffers(window)
-    s = window.state.settings
+    s, v = window.state.settings, window.state.values
     w, h = window.viewport.frame.size
     expected = hemisphere_visibility(rotated["position"], rotated["normal"],
                               window.state.camera.projection(w / h),
-                              sample_rays(s.ray_count, s.distribution, s.seed), s.radius,
+                              sample_rays(v.ray_count, v.distribution, v.seed), s.radius,
                               cosine=s.cosine, interleave=True)
     assert agreement(rotated["visibility"], expected) > 0.999
     assert np.abs(rotated["visibility"] - plain["visibility"]).max() > 0.05
@@ -158,7 +159,7 @@ def test_interleaving_adds_the_blur_and_the_inspector_still_agrees(qtbot, window
 
 
 def test_the_seed_box_is_live_only_for_the_random_set(qtbot, window):
-    window.controls.distribution.setCurrentText("fibonacci")
-    assert not window.controls.seed.isEnabled()
-    window.controls.distribution.setCurrentText("uniform")
-    assert window.controls.seed.isEnabled()
+    window.controls.widget("hemisphere", "distribution").setCurrentText("fibonacci")
+    assert not window.controls.widget("hemisphere", "seed").isEnabled()
+    window.controls.widget("hemisphere", "distribution").setCurrentText("uniform")
+    assert window.controls.widget("hemisphere", "seed").isEnabled()

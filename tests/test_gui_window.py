@@ -96,8 +96,8 @@ def test_settings_persist_layout_parameters_and_scene(qtbot, make_window, settin
     assert settings_file.exists()
 
     again = make_window(persist=True, restore=True, render_size=None)
-    s = again.state.settings
-    assert (s.radius, s.ray_count, s.seed, s.distribution, s.cosine, s.interpolate) == \
+    s, v = again.state.settings, again.state.values
+    assert (s.radius, v.ray_count, v.seed, v.distribution, s.cosine, s.interpolate) == \
         (0.07, 33, 4, "hammersley", False, True)
     assert s.enabled is False  # SSAO always starts off
     assert again.state.buffer == "depth"
@@ -233,11 +233,11 @@ def test_a_window_opens_after_render_ran_in_the_same_process(qtbot, make_window,
 
 
 def test_benchmark_fps_times_the_three_cases_and_the_passes_each_runs(gui, tmp_path):
-    result = run_gui("--benchmark-fps", "2", "--window-size", "1200x800",
+    result = run_gui("--benchmark-fps", "2", "--window-size", "1200x800", "--rays", "32",
                      env={"SSAO_INSPECTOR_SETTINGS": str(tmp_path / "s.ini")})
     assert result.returncode == 0, result.stderr
     lines = result.stdout.strip().splitlines()
-    assert "window 1200x800" in lines[0] and "640x480, 32 rays" in lines[0]
+    assert "window 1200x800" in lines[0] and "640x480, 32 fibonacci rays" in lines[0]
     cases = {}
     steps = [line for line in lines if line.startswith("rays step")]
     for line in steps:  # a ray-count step: from the key to its frame, and its SSAO time

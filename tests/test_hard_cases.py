@@ -15,7 +15,7 @@ from gl.estimate import covered_pixels
 from gl.rays import MAX_RAYS, sample_rays
 from gl.scene.loading import parse_scene, scene_for_mesh
 from gl.settings import SSAOSettings
-from gl.techniques import TECHNIQUES, technique
+from gl.techniques import TECHNIQUES, make_settings, technique
 from gl.twin.gtao import gtao_visibility
 from gl.twin.hemisphere import hemisphere_visibility
 
@@ -38,7 +38,7 @@ def gpu_and_cpu(pipeline):
     frame, s = pipeline.last_frame, pipeline.settings
     gpu = pipeline.read("visibility")
     cpu = technique(s.technique).visibility(pipeline.read("position"), pipeline.read("normal"),
-                                            frame.projection, s, frame.rays)
+                                            frame.projection, s, frame.pattern)
     return gpu, cpu
 
 
@@ -54,7 +54,8 @@ def wall_capture(w=96, h=64, z=-2.0, normal=(0.0, 0.0, 1.0), rays=None, bumps=Tr
         depth[(rows // 16 + cols // 16) % 2 == 0] += 0.15
     position = np.stack([ndc_x * -depth / proj[0, 0], ndc_y * -depth / proj[1, 1], depth], -1)
     normals = np.broadcast_to(np.asarray(normal, dtype=np.float32), (h, w, 3)).copy()
-    return Capture(position.astype(np.float32), normals, proj, rays=rays)
+    return Capture(position.astype(np.float32), normals, proj,
+                   pattern=None if rays is None else {"rays": rays})
 
 
 TROUBLE_NORMALS = [
@@ -119,7 +120,7 @@ def test_weights_that_sum_to_zero(make_pipeline, default_scene):
 @pytest.mark.parametrize("count", [1, MAX_RAYS])
 @pytest.mark.parametrize("distribution", ["uniform", "fibonacci"])
 def test_one_ray_and_the_maximum(make_pipeline, default_scene, count, distribution):
-    pipeline = make_pipeline(default_scene, SSAOSettings(ray_count=count,
+    pipeline = make_pipeline(default_scene, make_settings(ray_count=count,
                                                          distribution=distribution))
     gpu, cpu = gpu_and_cpu(pipeline)
     assert sane(gpu) and agreement(gpu, cpu) >= 0.999
@@ -169,7 +170,7 @@ def test_huge_radius_throws_samples_behind_the_camera_and_off_screen(make_pipeli
     row, col = np.argwhere(p[..., 2] != 0)[len(np.argwhere(p[..., 2] != 0)) // 2]
     from gl.twin.hemisphere import inspect_pixel
 
-    info = inspect_pixel(p, n, frame.projection, frame.rays, 100.0, (col, row))
+    info = inspect_pixel(p, n, frame.projection, frame.pattern["rays"], 100.0, (col, row))
     assert (~info.on_screen).sum() > len(info.rays) // 2  # most samples leave the screen
     assert (info.clip[:, 3] <= 0).any()  # some go behind the camera
     assert not info.blocked[info.clip[:, 3] <= 0].any()
@@ -332,7 +333,7 @@ def test_gtao_on_garbage_buffers_stays_in_range(seed, slices, steps, radius, cos
     position[rng.random((12, 10)) < 0.2] = 0
     normal = rng.normal(size=(12, 10, 3)).astype(np.float32)
     normal[rng.random((12, 10)) < 0.1] = np.nan
-    ao = SSAOSettings(technique="gtao", slices=slices, steps=steps, radius=radius,
+    ao = make_settings("gtao", slices=slices, steps=steps, radius=radius,
                       cosine=cosine, interpolate=interpolate, falloff=falloff)
     vis = gtao_visibility(position, normal, perspective(50, 10 / 12, 0.1, 100), ao)
     assert sane(vis)
@@ -345,7 +346,7 @@ def test_gtao_is_exactly_scale_invariant_by_powers_of_two(k, interpolate, slices
     """Positions and radius scaled by 2^k: the pixel radius, every difference, distance
     and cosine scale exactly in float32, so the visibility is identical."""
     capture = wall_capture(48, 32)
-    ao = SSAOSettings(technique="gtao", slices=slices, radius=0.3, interpolate=interpolate)
+    ao = make_settings("gtao", slices=slices, radius=0.3, interpolate=interpolate)
     vis = gtao_visibility(capture.position, capture.normal, capture.projection, ao)
     scaled = gtao_visibility(capture.position * np.float32(2.0**k), capture.normal,
                              capture.projection, replace(ao, radius=0.3 * 2.0**k))

@@ -5,6 +5,7 @@ import pytest
 
 from gl.rays import DEFAULT_RAY_COUNT, MAX_RAYS
 from gl.scene.loading import load_scene
+from gl.techniques import technique
 from inspector.models.state import (
     BUFFER_KEYS,
     SHOWABLE,
@@ -35,7 +36,7 @@ def record(state):
 def test_the_window_starts_with_ssao_off_and_half_the_rays():
     s = initial_settings()
     assert s.enabled is False
-    assert s.ray_count == DEFAULT_RAY_COUNT == MAX_RAYS // 2
+    assert technique(s.technique).values(s).ray_count == DEFAULT_RAY_COUNT == MAX_RAYS // 2
 
 
 @pytest.mark.parametrize(("radius", "steps", "expected"), [
@@ -56,17 +57,17 @@ def test_a_radius_change_sends_only_settings_signals(state):
 
 def test_the_ray_count_stays_between_one_and_the_maximum(state):
     state.update_settings(ray_count=1)
-    state.step_ray_count(-1)
-    assert state.settings.ray_count == 1
+    state.step_samples(-1)
+    assert state.values.ray_count == 1
     state.update_settings(ray_count=MAX_RAYS)
-    state.step_ray_count(+1)
-    assert state.settings.ray_count == MAX_RAYS
+    state.step_samples(+1)
+    assert state.values.ray_count == MAX_RAYS
 
 
 def test_a_bad_value_raises_and_changes_nothing(state):
     sent = record(state)
     before = state.settings
-    with pytest.raises(ValueError, match="radius must be positive"):
+    with pytest.raises(ValueError, match="--radius must be a number above 0"):
         state.update_settings(radius=-1.0)
     assert state.settings is before
     assert sent == []

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from gl.rays import hemisphere_rays, interleave_rotations
-from gl.settings import SSAOSettings
+from gl.techniques import make_settings
 from gl.twin.blur import depth_aware_blur
 from gl.twin.hemisphere import hemisphere_visibility
 
@@ -27,18 +27,19 @@ def test_rotations_cover_the_circle_once():
 
 
 def test_gpu_equals_cpu_before_and_after_the_blur(make_pipeline, default_scene):
-    settings = SSAOSettings(ray_count=8, distribution="hammersley", interleave=True)
+    settings = make_settings(ray_count=8, distribution="hammersley", interleave=True)
     pipeline = make_pipeline(default_scene, settings, (200, 150))
     report = pipeline.render(("final",))
     assert [t.name for t in report.ran] == ["gbuffer", "hemisphere", "blur", "final"]
     assert pipeline.ambient_buffer() == "blurred_visibility"
     raw, blurred = pipeline.read("visibility"), pipeline.read("blurred_visibility")
     pos, nor, frame = pipeline.read("position"), pipeline.read("normal"), pipeline.last_frame
-    cpu = hemisphere_visibility(pos, nor, frame.projection, frame.rays, 0.1, interleave=True)
+    cpu = hemisphere_visibility(pos, nor, frame.projection, frame.pattern["rays"], 0.1,
+                                interleave=True)
     assert agreement(raw, cpu) >= 0.999
     assert agreement(blurred, depth_aware_blur(raw, pos, nor, 0.1)) >= 0.999
     # the rotation really changes the samples: not the plain pass's result
-    plain = hemisphere_visibility(pos, nor, frame.projection, frame.rays, 0.1)
+    plain = hemisphere_visibility(pos, nor, frame.projection, frame.pattern["rays"], 0.1)
     assert agreement(raw, plain) < 0.9
 
 
@@ -46,7 +47,7 @@ def test_interleaving_cuts_sampling_error_at_the_same_ray_count(make_pipeline, d
     # measured on the default scene, 8 Hammersley rays: RMSE against the converged result
     # 0.036 -> 0.028 at 320x240, 0.036 -> 0.016 at 640x480 (the blur's 4x4 window covers
     # less of the scene as the image grows)
-    pipeline = make_pipeline(default_scene, SSAOSettings(ray_count=8, distribution="hammersley"),
+    pipeline = make_pipeline(default_scene, make_settings(ray_count=8, distribution="hammersley"),
                              (320, 240))
     pipeline.render(("final",))
     pos, nor, frame = pipeline.read("position"), pipeline.read("normal"), pipeline.last_frame

@@ -195,13 +195,15 @@ def test_a_shader_that_fails_at_creation_frees_what_was_made(ctx, default_scene,
 
 def test_the_shader_refuses_more_rays_than_max_rays(ctx):
     from gl.passes.base import SHADER_DEFINES
+    from gl.passes.hemisphere import HemispherePass
     from gl.rays import MAX_RAYS
 
-    program = build_program(ctx, "hemisphere.glsl", {**SHADER_DEFINES, "RAY_COUNT": MAX_RAYS})
+    defines = {**SHADER_DEFINES, **HemispherePass.constants}  # MAX_RAYS: the pass's constant
+    program = build_program(ctx, "hemisphere.glsl", {**defines, "RAY_COUNT": MAX_RAYS})
     assert program["rays"].array_length == MAX_RAYS
     program.release()
     with pytest.raises(ShaderError, match="RAY_COUNT must be between 1 and MAX_RAYS"):
-        build_program(ctx, "hemisphere.glsl", {**SHADER_DEFINES, "RAY_COUNT": MAX_RAYS + 1})
+        build_program(ctx, "hemisphere.glsl", {**defines, "RAY_COUNT": MAX_RAYS + 1})
 
 
 def test_culling_closed_objects_changes_no_pixel(make_pipeline, default_scene, monkeypatch):

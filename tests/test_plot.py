@@ -204,10 +204,12 @@ def test_colours_follow_the_label():
               "d", "e interleaved"]
     series = [Series(label, [1.0 + i, 2.0 + i], [0.1, 0.05]) for i, label in enumerate(labels)]
     figure, _ = _draw([("first", series[:5]), ("second", series[5:] + series[:1])])
+    # a technique's line in its own colour, interleaved or not (dashed); other labels the
+    # other colours in order
     expected = {"uniform": (214, 39, 40), "hammersley": (31, 119, 180),
-                "fibonacci": (44, 160, 44), "fibonacci interleaved": (148, 103, 189),
-                "a": (255, 127, 14), "b": (140, 86, 75), "c": (227, 119, 194),
-                "d": (148, 103, 189), "e interleaved": (255, 127, 14)}
+                "fibonacci": (44, 160, 44), "fibonacci interleaved": (44, 160, 44),
+                "a": (227, 119, 194), "b": (127, 127, 127), "c": (188, 189, 34),
+                "d": (23, 190, 207), "e interleaved": (227, 119, 194)}
     lines = [line for ax in figure.axes for line in ax.get_lines() if line.get_gid() is None]
     for line, s in zip(lines, series[:5] + series[5:] + series[:1], strict=True):
         assert to_rgb(line.get_color()) == pytest.approx([c / 255 for c in expected[s.label]])

@@ -13,6 +13,7 @@ import gl.programs
 from gl.passes.base import SHADER_DEFINES
 from gl.programs import ProgramCache, ShaderError, UniformDeclaration, UniformError
 from gl.settings import SSAOSettings
+from gl.techniques import make_settings
 
 from .conftest import ROOT, live
 
@@ -132,7 +133,7 @@ def test_every_pass_of_the_pipeline_builds_with_its_declared_uniforms(make_pipel
     """The declarations and the shader files agree for every variant a frame can take."""
     pipeline = make_pipeline(default_scene, size=(32, 24))
     for settings in (SSAOSettings(), SSAOSettings(interleave=True, interpolate=True),
-                     SSAOSettings(enabled=False), SSAOSettings(ray_count=1, cosine=False)):
+                     SSAOSettings(enabled=False), make_settings(ray_count=1, cosine=False)):
         pipeline.settings = settings
         for outputs in (("final",), ("final", "normal"), ("visibility",)):
             pipeline.render(outputs, force=True)
@@ -147,7 +148,7 @@ def test_a_new_ray_count_draws_with_the_uniform_loop_until_its_own_program_is_re
     drawn by their own programs."""
     from gl.twin.hemisphere import hemisphere_visibility
 
-    pipeline = make_pipeline(default_scene, SSAOSettings(ray_count=20), size=(96, 72))
+    pipeline = make_pipeline(default_scene, make_settings(ray_count=20), size=(96, 72))
     pipeline.render(("visibility",))
     built = 0
     while pipeline.build_ahead():
@@ -155,14 +156,14 @@ def test_a_new_ray_count_draws_with_the_uniform_loop_until_its_own_program_is_re
     assert built == 3  # the uniform-loop program and the counts 21 and 19
     assert not pipeline.build_ahead()
     for count, note in ((21, None), (19, None), (23, "uniform loop")):
-        pipeline.settings = SSAOSettings(ray_count=count)
+        pipeline.settings = make_settings(ray_count=count)
         report = pipeline.render(("visibility",))
         assert (report.notes.get("hemisphere") or "").startswith(note or "")
         assert ("hemisphere" in report.notes) is (note is not None)
         looped = pipeline.read("visibility")
         frame = pipeline.last_frame
         cpu = hemisphere_visibility(pipeline.read("position"), pipeline.read("normal"),
-                                    frame.projection, frame.rays, 0.1)
+                                    frame.projection, frame.pattern["rays"], 0.1)
         assert np.mean(np.abs(looped - cpu) <= 1e-3) >= 0.999
     # 23 rays again, now with the program of its own once it has been built ahead
     while pipeline.build_ahead():

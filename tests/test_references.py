@@ -23,6 +23,7 @@ from gl.scene.loading import euler_matrix
 from gl.scene.model import Material, Scene, SceneObject
 from gl.scene.primitives import plane, trimesh_geometry
 from gl.settings import SSAOSettings
+from gl.techniques import make_settings
 from gl.twin.hemisphere import converged_visibility
 
 CAMERA = Camera(eye=(-1.2, 1.0, 0.3), target=(0.3, 0.1, 0.0), near=0.05, far=20.0)
@@ -306,7 +307,7 @@ def test_error_falls_as_rays_grow_and_low_discrepancy_beats_random(make_pipeline
     counts = (8, 32, 128)
 
     def rmse(distribution, n, seed=0):
-        pipeline.settings = SSAOSettings(ray_count=n, distribution=distribution, seed=seed)
+        pipeline.settings = make_settings(ray_count=n, distribution=distribution, seed=seed)
         pipeline.render(("visibility",))
         return error_stats(pipeline.read("visibility"), converged, mask).rmse
 

@@ -66,15 +66,19 @@ def test_render_a_mesh_file(tmp_path):
 @pytest.mark.parametrize(
     ("args", "message"),
     [
-        (["--rays", "0"], "between 1 and 128"),
-        (["--rays", "129"], "between 1 and 128"),
-        (["--radius", "-1"], "positive finite"),
-        (["--radius", "nan"], "positive finite"),
-        (["--radius", "inf"], "positive finite"),
+        (["--rays", "0"], "--rays must be an integer from 1 to 128, got '0'"),
+        (["--rays", "129"], "--rays must be an integer from 1 to 128, got '129'"),
+        (["--radius", "-1"], "--radius: must be a number above 0, got '-1'"),
+        (["--radius", "nan"], "--radius: must be a number above 0, got 'nan'"),
+        (["--radius", "inf"], "--radius: must be a number above 0, got 'inf'"),
         (["--size", "0x10"], "between 1x1"),
         (["--size", "100000x10"], "between 1x1"),
         (["--size", "big"], "look like 640x480"),
-        (["--distribution", "sobol"], "invalid choice"),
+        (["--distribution", "sobol"],
+         "--distribution must be one of uniform, hammersley, fibonacci, got 'sobol'"),
+        (["--slices", "4"], "--slices is gtao's, not hemisphere's (hemisphere takes --rays, "
+                            "--distribution, --seed)"),
+        (["--technique", "hbao"], "unknown AO technique 'hbao'"),
         (["nothing-here.obj"], "no such mesh file"),
         (["nothing-here.toml"], "no such scene file"),
     ],
@@ -97,7 +101,7 @@ def test_console_entry_points_agree(tmp_path):
     result = subprocess.run([sys.executable, "-m", "inspector", "render", "--rays", "0"],
                             capture_output=True, text=True, cwd=tmp_path)
     assert result.returncode == 2
-    assert result.stderr.strip().count("\n") == 0 and "between 1 and" in result.stderr
+    assert result.stderr.strip().count("\n") == 0 and "from 1 to 128" in result.stderr
 
 
 def test_no_opengl_context_is_one_line_naming_what_to_install(monkeypatch, tmp_path, capsys):
@@ -158,7 +162,7 @@ def test_a_render_npz_replays_to_the_same_visibility(tmp_path, ctx, default_scen
     pipeline's SSAO pass gives back the visibility the GPU wrote into the file."""
     from gl.capture import Capture
     from gl.pipeline import Pipeline
-    from gl.settings import SSAOSettings
+    from gl.techniques import make_settings
 
     # in its own process: render makes its own context (one per process, FACTS.md)
     result = subprocess.run([sys.executable, "-m", "inspector", "render", "--size", "96x64",
@@ -167,8 +171,8 @@ def test_a_render_npz_replays_to_the_same_visibility(tmp_path, ctx, default_scen
     assert result.returncode == 0, result.stderr
     path = tmp_path / "buffers_radius0_1_rays16.npz"
     capture = Capture.from_npz(path)
-    assert capture.size == (96, 64) and capture.rays.shape == (16, 3)
-    pipeline = Pipeline(ctx, default_scene, SSAOSettings(ray_count=16), (8, 8))
+    assert capture.size == (96, 64) and capture.pattern["rays"].shape == (16, 3)
+    pipeline = Pipeline(ctx, default_scene, make_settings(ray_count=16), (8, 8))
     try:
         pipeline.replay(capture)
         pipeline.render(("visibility",))

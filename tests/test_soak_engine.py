@@ -1,14 +1,13 @@
 """A thousand renders in one process: no GL object outlives its pipeline, the number of
 live objects stays flat, and memory does not grow."""
 
-from dataclasses import replace
 
 import numpy as np
 import pytest
 
 from gl.pipeline import Pipeline
 from gl.scene.loading import load_scene
-from gl.settings import SSAOSettings
+from gl.techniques import changed, make_settings
 
 from .conftest import live, rss_mb
 
@@ -21,10 +20,10 @@ def test_a_thousand_renders_leak_nothing(ctx, created):
     live_counts, memory = [], []
     renders = 0
     for cycle in range(5):
-        pipeline = Pipeline(ctx, scenes[cycle % 2], SSAOSettings(ray_count=8), (160, 120))
+        pipeline = Pipeline(ctx, scenes[cycle % 2], make_settings(ray_count=8), (160, 120))
         for i in range(200):
             s = pipeline.settings
-            pipeline.settings = replace(
+            pipeline.settings = changed(
                 s, radius=float(rng.uniform(0.02, 0.3)), enabled=bool(rng.random() > 0.2),
                 interpolate=bool(rng.random() > 0.5), silhouette=bool(rng.random() > 0.5),
                 ray_count=int(rng.integers(1, 33)))

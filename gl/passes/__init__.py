@@ -4,5 +4,5 @@ the parameters its output depends on (``state_key``) and the uniforms it sets
 (``uniforms()``, declared in ``uniforms_set``). The pipeline decides which run.
 
 Adding an effect means adding a pass and its shader, not editing the others; adding an AO
-technique means adding its pass, shader, CPU twin and an entry in gl/techniques.py.
+technique means adding its pass, shader, CPU twin and entry (gl/techniques/).
 """

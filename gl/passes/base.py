@@ -15,14 +15,12 @@ import moderngl
 
 from ..frame import FrameState
 from ..programs import ProgramCache, UniformDeclaration
-from ..rays import MAX_RAYS
 from ..scene.model import MAX_LIGHTS, MAX_MATERIALS
-from ..slices import MAX_SLICES, MAX_STEPS
 from .geometry import SceneGeometry
 
-# Defines every program gets: constants defined once, in Python.
-SHADER_DEFINES = {"MAX_RAYS": MAX_RAYS, "MAX_LIGHTS": MAX_LIGHTS, "MAX_MATERIALS": MAX_MATERIALS,
-                  "MAX_SLICES": MAX_SLICES, "MAX_STEPS": MAX_STEPS}
+# Defines every program gets: constants defined once, in Python (a pass adds its own:
+# ``Pass.constants``).
+SHADER_DEFINES = {"MAX_LIGHTS": MAX_LIGHTS, "MAX_MATERIALS": MAX_MATERIALS}
 
 
 @dataclass(frozen=True)
@@ -58,6 +56,8 @@ class Pass:
     uniforms_set: ClassVar[tuple[str, ...]] = ()
     # defines of the variant built when the pass is made (so a broken shader shows at once)
     default_defines: ClassVar[dict[str, object]] = {}
+    # defines every variant of its shader gets: its constants (MAX_RAYS), defined in Python
+    constants: ClassVar[dict[str, object]] = {}
 
     def __init__(self, resources: PassResources):
         self.ctx = resources.ctx
@@ -71,6 +71,8 @@ class Pass:
         samplers = [f"{name}_buffer" for name in self.inputs + self.optional_inputs]
         self.declaration = UniformDeclaration(self.name,
                                               frozenset(self.uniforms_set) | frozenset(samplers))
+        if self.constants:
+            self.programs.constants(self.shader, self.constants)
         self.program = self.variant(self.default_defines)
 
     # --- what runs -----------------------------------------------------------------------
@@ -185,8 +187,8 @@ class ScreenPass(Pass):
 
 
 def sampling_defines(frame: FrameState) -> dict[str, object]:
-    """The defines both AO passes (and their floors) take from the settings: bilinear
-    depth reads (INTERPOLATE), the 4x4 per-pixel rotation (INTERLEAVE)."""
+    """The defines every AO pass (and its fetch baseline) takes from the shared settings:
+    bilinear depth reads (INTERPOLATE), the 4x4 per-pixel rotation (INTERLEAVE)."""
     s = frame.settings
     return {**({"INTERPOLATE": 1} if s.interpolate else {}),
             **({"INTERLEAVE": 1} if s.interleave else {})}

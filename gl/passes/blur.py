@@ -1,5 +1,7 @@
-"""Interleaved SSAO's depth-aware 4x4 blur (shaders/blur.glsl; its CPU twin is
-gl/twin/blur.py)."""
+"""The blur of interleaved AO (shaders/blur.glsl; its CPU twin is gl/twin/blur.py): the
+4x4 tile that holds one pixel of each rotation, averaged. Depth-aware (the neighbours on
+the same surface) for the techniques that ask for it, a plain box (every texel of the
+tile) for the kernel SSAO, as its implementations ship it (FrameState.blur)."""
 
 from __future__ import annotations
 
@@ -15,11 +17,19 @@ class BlurPass(ScreenPass):
     inputs = ("visibility", "normal")
     outputs: ClassVar = {"blurred_visibility": BufferSpec(1, "f4")}
     effect = "ssao"
-    toggles = (("enabled", "SSAO is off"), ("interleave", "interleaving is off"))
+    toggles = (("enabled", "SSAO is off"),)
     uniforms_set = ("depth_tolerance",)
 
+    def inactive_reason(self, frame: FrameState) -> str | None:
+        if frame.blur is None:
+            return "interleaving is off"
+        return super().inactive_reason(frame)
+
+    def defines(self, frame: FrameState) -> dict[str, object]:
+        return {"BOX": 1} if frame.blur == "box" else {}
+
     def state_key(self, frame: FrameState) -> tuple:
-        return (frame.size, frame.settings.radius)
+        return (frame.size, frame.settings.radius, frame.blur)
 
     def uniforms(self, frame: FrameState) -> dict[str, object]:
         # Neighbours further apart in eye z than the AO radius are taken for another

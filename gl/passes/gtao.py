@@ -9,16 +9,17 @@ from typing import ClassVar
 import numpy as np
 
 from ..frame import FrameState
+from ..params.gtao import PARAMETERS
 from ..slices import (
     DEFAULT_SLICES,
     DEFAULT_STEPS,
     HORIZON_EPSILON,
+    MAX_SLICES,
     MAX_STEPS,
     MIN_STEP_PIXELS,
     falloff_terms,
     pixel_radius_scale,
     slice_directions,
-    slice_rotations,
     step_fractions,
     unproject_terms,
 )
@@ -41,42 +42,45 @@ class GtaoPass(UnrolledPass):
                     "radius_scale", "radius", "falloff_terms", "rotations", "screen_size",
                     "cosine_weighted", "slice_count", "step_count")
     default_defines: ClassVar = {"SLICES": DEFAULT_SLICES, "STEPS": DEFAULT_STEPS}
+    constants: ClassVar = {"MAX_SLICES": MAX_SLICES, "MAX_STEPS": MAX_STEPS}
     dynamic_define = "DYNAMIC_COUNTS"
 
     def state_key(self, frame: FrameState) -> tuple:
         s = frame.settings
-        return (frame.size, s.radius, s.slices, s.steps, s.falloff, s.cosine, s.interpolate,
-                s.interleave)
+        return (frame.size, s.radius, s.of(PARAMETERS), s.cosine, s.interpolate, s.interleave)
 
     def counts(self, frame: FrameState) -> dict[str, int]:
-        return {"SLICES": frame.settings.slices, "STEPS": frame.settings.steps}
+        v = frame.settings.of(PARAMETERS)
+        return {"SLICES": v.slices, "STEPS": v.steps}
 
     def neighbours(self, frame: FrameState) -> list[dict[str, int]]:
-        s = frame.settings
-        return [{"SLICES": s.slices, "STEPS": k} for k in (s.steps + 1, s.steps - 1)
+        v = frame.settings.of(PARAMETERS)
+        return [{"SLICES": v.slices, "STEPS": k} for k in (v.steps + 1, v.steps - 1)
                 if 1 <= k <= MAX_STEPS]
 
     def counted_text(self, frame: FrameState) -> str:
-        return f"{frame.settings.slices}x{frame.settings.steps}"
+        v = frame.settings.of(PARAMETERS)
+        return f"{v.slices}x{v.steps}"
 
     def other_defines(self, frame: FrameState) -> dict[str, object]:
-        return {**sampling_defines(frame),
-                **({"FALLOFF": 1} if frame.settings.falloff > 0 else {})}
+        v = frame.settings.of(PARAMETERS)
+        return {**sampling_defines(frame), **({"FALLOFF": 1} if v.falloff > 0 else {})}
 
     def uniforms(self, frame: FrameState) -> dict[str, object]:
         s = frame.settings
+        v = s.of(PARAMETERS)
         return {
-            "slice_count": s.slices,
-            "step_count": s.steps,
-            "directions": slice_directions(s.slices),
-            "fractions": step_fractions(s.steps)[:, None],
+            "slice_count": v.slices,
+            "step_count": v.steps,
+            "directions": frame.pattern["directions"],
+            "fractions": frame.pattern["fractions"][:, None],
             "min_step": MIN_STEP_PIXELS,
             "horizon_epsilon": HORIZON_EPSILON,
             "unproject": tuple(unproject_terms(frame.projection, frame.size).tolist()),
             "radius_scale": pixel_radius_scale(frame.projection, frame.size, s.radius),
             "radius": s.radius,
-            "falloff_terms": tuple(falloff_terms(s.radius, s.falloff).tolist()),
-            "rotations": slice_rotations(s.slices),
+            "falloff_terms": tuple(falloff_terms(s.radius, v.falloff).tolist()),
+            "rotations": frame.pattern["rotations"],
             "screen_size": frame.size,
             "cosine_weighted": s.cosine,
         }
@@ -96,16 +100,17 @@ class GtaoFloorPass(ScreenPass):
     typical_depth = 1.0  # eye-space distance; gl/floor.py sets the frame's median
 
     def defines(self, frame: FrameState) -> dict[str, object]:
-        s = frame.settings
-        return {"SLICES": s.slices, "STEPS": s.steps,
-                **({"INTERPOLATE": 1} if s.interpolate else {})}
+        v = frame.settings.of(PARAMETERS)
+        return {"SLICES": v.slices, "STEPS": v.steps,
+                **({"INTERPOLATE": 1} if frame.settings.interpolate else {})}
 
     def uniforms(self, frame: FrameState) -> dict[str, object]:
         # the steps' offsets on the +d side at the median covered depth (the -d side reads
         # the negated ones), slice-major as the pass marches
         s = frame.settings
+        v = s.of(PARAMETERS)
         pixels = pixel_radius_scale(frame.projection, frame.size, s.radius) / self.typical_depth
-        reach = step_fractions(s.steps).astype(np.float64) * pixels + MIN_STEP_PIXELS
-        d = slice_directions(s.slices).astype(np.float64)
+        reach = step_fractions(v.steps).astype(np.float64) * pixels + MIN_STEP_PIXELS
+        d = slice_directions(v.slices).astype(np.float64)
         offsets = np.floor(d[:, None, :] * reach[None, :, None] + 0.5).reshape(-1, 2)
         return {"offsets": offsets.astype(np.int32)}

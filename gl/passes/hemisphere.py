@@ -10,8 +10,14 @@ import numpy as np
 
 from ..camera import perspective_terms
 from ..frame import FrameState
-from ..rays import DEFAULT_RAY_COUNT, MAX_RAYS, interleave_rotations
+from ..params.hemisphere import PARAMETERS
+from ..rays import DEFAULT_RAY_COUNT, MAX_RAYS
 from .base import BufferSpec, ScreenPass, UnrolledPass, sampling_defines
+
+
+def frame_rays(frame: FrameState) -> np.ndarray:
+    """The rays of this frame's pattern (the technique's, or a captured frame's)."""
+    return frame.pattern["rays"]
 
 
 class HemispherePass(UnrolledPass):
@@ -30,32 +36,34 @@ class HemispherePass(UnrolledPass):
     uniforms_set = ("rays", "rotations", "radius", "projection_xy", "screen_size",
                     "cosine_weighted", "ray_count")
     default_defines: ClassVar = {"RAY_COUNT": DEFAULT_RAY_COUNT}
+    constants: ClassVar = {"MAX_RAYS": MAX_RAYS}
     dynamic_define = "DYNAMIC_RAYS"
 
     def state_key(self, frame: FrameState) -> tuple:
         s = frame.settings
-        return (frame.size, s.radius, s.ray_count, s.distribution, s.seed, s.cosine,
+        return (frame.size, s.radius, s.of(PARAMETERS), frame_rays(frame).tobytes(), s.cosine,
                 s.interpolate, s.interleave)
 
     def counts(self, frame: FrameState) -> dict[str, int]:
-        return {"RAY_COUNT": len(frame.rays)}
+        return {"RAY_COUNT": len(frame_rays(frame))}
 
     def neighbours(self, frame: FrameState) -> list[dict[str, int]]:
-        n = len(frame.rays)
+        n = len(frame_rays(frame))
         return [{"RAY_COUNT": m} for m in (n + 1, n - 1) if 1 <= m <= MAX_RAYS]
 
     def counted_text(self, frame: FrameState) -> str:
-        return f"{len(frame.rays)}-ray"
+        return f"{len(frame_rays(frame))}-ray"
 
     def other_defines(self, frame: FrameState) -> dict[str, object]:
         return sampling_defines(frame)
 
     def uniforms(self, frame: FrameState) -> dict[str, object]:
         s = frame.settings
+        rays = frame_rays(frame)
         return {
-            "ray_count": len(frame.rays),
-            "rays": np.ascontiguousarray(frame.rays, dtype=np.float32),
-            "rotations": interleave_rotations(),
+            "ray_count": len(rays),
+            "rays": np.ascontiguousarray(rays, dtype=np.float32),
+            "rotations": frame.pattern["rotations"],
             "radius": s.radius,
             "projection_xy": perspective_terms(frame.projection),
             "screen_size": frame.size,
@@ -76,7 +84,7 @@ class HemisphereFloorPass(ScreenPass):
     default_defines: ClassVar = {"RAY_COUNT": DEFAULT_RAY_COUNT}
 
     def defines(self, frame: FrameState) -> dict[str, object]:
-        return {"RAY_COUNT": len(frame.rays),
+        return {"RAY_COUNT": len(frame_rays(frame)),
                 **({"INTERPOLATE": 1} if frame.settings.interpolate else {})}
 
     def uniforms(self, frame: FrameState) -> dict[str, object]:
@@ -85,4 +93,4 @@ class HemisphereFloorPass(ScreenPass):
         # samples do.
         scale = frame.settings.radius * frame.projection[1, 1] / self.typical_depth \
             * frame.size[1] / 2.0
-        return {"offsets": np.round(frame.rays[:, :2] * scale).astype(np.int32)}
+        return {"offsets": np.round(frame_rays(frame)[:, :2] * scale).astype(np.int32)}

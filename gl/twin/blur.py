@@ -1,4 +1,4 @@
-"""The blur pass's CPU twin: shaders/blur.glsl in numpy."""
+"""The blur pass's CPU twin: shaders/blur.glsl in numpy, its depth-aware and box kinds."""
 
 from __future__ import annotations
 
@@ -31,4 +31,20 @@ def depth_aware_blur(visibility: np.ndarray, position: np.ndarray, normal: np.nd
             count[ys, xs] += same
     with np.errstate(invalid="ignore", divide="ignore"):
         out = np.where((z != 0) & (count > 0), total / count, vis)
+    return np.ascontiguousarray(out[::-1], dtype=_F)
+
+
+def box_blur(visibility: np.ndarray, position: np.ndarray) -> np.ndarray:
+    """The kernel SSAO's blur, as shaders/blur.glsl with BOX: the mean of all 16 texels of
+    the 4x4 window (offsets -2..1), clamped at the edges. Top row first; background pixels
+    keep their value."""
+    vis = np.asarray(visibility, dtype=_F)[::-1]
+    z = np.asarray(position, dtype=_F)[::-1, :, 2]
+    h, w = z.shape
+    padded = np.pad(vis, ((2, 1), (2, 1)), mode="edge")
+    total = np.zeros((h, w), dtype=_F)
+    for dy in range(-2, 2):
+        for dx in range(-2, 2):
+            total += padded[2 + dy:2 + dy + h, 2 + dx:2 + dx + w]
+    out = np.where(z != 0, total * _F(1.0 / 16.0), vis)
     return np.ascontiguousarray(out[::-1], dtype=_F)

@@ -49,6 +49,7 @@ from typing import ClassVar
 import numpy as np
 
 from ..estimate import check_radius, checked_pixel, covered_pixels, valid_normal
+from ..params.gtao import PARAMETERS
 from ..progress import Cancel, Progress, check_cancel
 from ..settings import SSAOSettings
 from ..slices import (
@@ -92,12 +93,12 @@ class GtaoParameters:
     @classmethod
     def of(cls, settings: SSAOSettings, projection: np.ndarray, size: tuple[int, int],
            slices: int | None = None, steps: int | None = None) -> GtaoParameters:
-        s = settings
+        s, v = settings, settings.of(PARAMETERS)
         radius = check_radius(s.radius)
-        return cls(slice_directions(slices or s.slices), step_fractions(steps or s.steps),
+        return cls(slice_directions(slices or v.slices), step_fractions(steps or v.steps),
                    unproject_terms(projection, size), pixel_radius_scale(projection, size,
                                                                          radius),
-                   radius, float(s.falloff), s.cosine, s.interpolate, s.interleave)
+                   radius, float(v.falloff), s.cosine, s.interpolate, s.interleave)
 
 
 def _arc_integral(theta, c, sn, cos_g, sin_g, cosine):
@@ -143,7 +144,8 @@ def _march_masked(z, n, own, params: GtaoParameters, z_window, z_padded, details
     pz = z
     inv_len = _F(1) / np.sqrt((px * px + py * py) + pz * pz)
     vx, vy, vz = -px * inv_len, -py * inv_len, -pz * inv_len
-    pixel_radius = _F(params.radius_scale) / -z
+    # (a background pixel, inspected on request, has no radius: its steps stay at home)
+    pixel_radius = _F(params.radius_scale) / np.where(z < 0, -z, _F(np.inf))
     edge_hi = (_F(w) - _F(0.5) - centre_x, _F(h) - _F(0.5) - centre_y)  # outermost centres
     edge_lo = (_F(0.5) - centre_x, _F(0.5) - centre_y)
     radius2 = _F(params.radius) * _F(params.radius)

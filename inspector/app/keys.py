@@ -9,7 +9,9 @@ from dataclasses import dataclass
 from PySide6.QtCore import Qt
 from PySide6.QtWidgets import QDialog, QDialogButtonBox, QLabel, QVBoxLayout, QWidget
 
-from ..models.state import BUFFER_KEYS, RADIUS_STEP, RAY_STEP, STEP_STEP, InspectorState
+from gl.techniques import TECHNIQUES
+
+from ..models.state import BUFFER_KEYS, RADIUS_STEP, SAMPLE_STEP, InspectorState
 
 
 @dataclass(frozen=True)
@@ -26,16 +28,19 @@ def _buffer_binding(key: str, name: str) -> KeyBinding:
                       lambda state, name=name: state.set_buffer(name))
 
 
+# what e and E step, per technique: "hemisphere rays: rays; GTAO: steps"
+_STEPPED = "; ".join(f"{t.short}: {t.parameters[t.stepped].label}" for t in TECHNIQUES.values())
+
 KEY_BINDINGS = (
     KeyBinding("S", "s", "SSAO on / off (off at start)", lambda state: state.toggle_ssao()),
     KeyBinding("R", "r", f"decrease the radius by {RADIUS_STEP}",
                lambda state: state.step_radius(-1)),
     KeyBinding("Shift+R", "R", f"increase the radius by {RADIUS_STEP}",
                lambda state: state.step_radius(+1)),
-    KeyBinding("E", "e", f"{RAY_STEP} ray fewer, and a new ray set (GTAO: {STEP_STEP} step "
-               "fewer per side)", lambda state: state.step_samples(-1)),
-    KeyBinding("Shift+E", "E", f"{RAY_STEP} ray more, and a new ray set (GTAO: {STEP_STEP} "
-               "step more per side)", lambda state: state.step_samples(+1)),
+    KeyBinding("E", "e", f"{SAMPLE_STEP} sample step fewer, and a new sample set ({_STEPPED})",
+               lambda state: state.step_samples(-1)),
+    KeyBinding("Shift+E", "E", f"{SAMPLE_STEP} sample step more, and a new sample set "
+               f"({_STEPPED})", lambda state: state.step_samples(+1)),
     *(_buffer_binding(k, BUFFER_KEYS[k]) for k in "123456"),
     _buffer_binding("0", "final"),
     KeyBinding("Home", "Home", "reset the camera", lambda state: state.reset_camera()),

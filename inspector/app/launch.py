@@ -13,23 +13,22 @@ import sys
 from pathlib import Path
 
 from gl.context import GLUnavailableError
-from gl.rays import DISTRIBUTIONS
 from gl.scene.loading import load_scene
-from gl.slices import MAX_SLICES, MAX_STEPS
+from gl.settings import SHARED
 from gl.techniques import TECHNIQUES
 
 from ..commands.args import (
     add_scene_argument,
-    integer_argument,
-    parse_radius,
-    parse_rays,
+    add_shared_arguments,
+    add_technique_arguments,
+    parse_list,
     parse_size,
     parse_technique,
+    technique_changes,
 )
 
 READY_TIMEOUT_MS = 120_000
 BENCHMARK_SIZE = (640, 480)
-BENCHMARK_RAYS = 32
 
 
 def add_parser(sub) -> argparse.ArgumentParser:
@@ -39,22 +38,15 @@ def add_parser(sub) -> argparse.ArgumentParser:
                         help="render, save a PNG of the whole window with its docks, exit")
     parser.add_argument("--benchmark-fps", type=int, metavar="FRAMES", nargs="?", const=20,
                         help=f"time FRAMES orbiting frames at {BENCHMARK_SIZE[0]}x"
-                        f"{BENCHMARK_SIZE[1]} with {BENCHMARK_RAYS} rays, SSAO off and on; "
+                        f"{BENCHMARK_SIZE[1]} with the settings given (e.g. --rays 32), SSAO "
+                        "off and on; "
                         "print the frame rates and exit")
     parser.add_argument("--size", type=parse_size, metavar="WxH",
                         help="render at a fixed size (default: the viewport's own size)")
     parser.add_argument("--ssao", action="store_true", help="start with SSAO on (s toggles)")
-    parser.add_argument("--rays", type=parse_rays, metavar="N")
-    parser.add_argument("--radius", type=parse_radius, metavar="R")
-    parser.add_argument("--distribution", choices=DISTRIBUTIONS)
-    parser.add_argument("--seed", type=int)
-    parser.add_argument("--technique", type=parse_technique, default=None,
-                        help=f"AO technique: {', '.join(TECHNIQUES)} (default: the saved "
-                        "one, else hemisphere)")
-    parser.add_argument("--slices", type=integer_argument("--slices", 1, MAX_SLICES),
-                        metavar="S", help="GTAO's slices (screen directions) per pixel")
-    parser.add_argument("--steps", type=integer_argument("--steps", 1, MAX_STEPS),
-                        metavar="K", help="GTAO's depth samples per side of a slice")
+    # the SSAO settings' flags, from the declarations; given ones apply for this run only
+    add_shared_arguments(parser, defaults=False)
+    add_technique_arguments(parser, defaults=False)
     parser.add_argument("--buffer", help="the buffer shown (final, diffuse, position, normal, "
                         "depth, material, visibility, silhouette)")
     parser.add_argument("--select", metavar="COL,ROW",
@@ -65,10 +57,10 @@ def add_parser(sub) -> argparse.ArgumentParser:
     parser.add_argument("--references", action="store_true",
                         help="compute the references of the first frame (Accuracy vs cost "
                         "dock, brought to the front) before the screenshot or the window")
-    parser.add_argument("--sweep", metavar="N,N,...", nargs="?", const="4,8,16,32,64,128",
-                        help="then run the dock's sweep over these ray counts (default the "
-                        "bench's) and GTAO's bench settings, both techniques (implies "
-                        "--references)")
+    parser.add_argument("--sweep", metavar="T,T,...", nargs="?", type=parse_list(
+                        parse_technique), const=tuple(TECHNIQUES),
+                        help="then run the dock's sweep over these techniques' bench grids "
+                        f"(default every one: {','.join(TECHNIQUES)}; implies --references)")
     parser.add_argument("--no-settings", action="store_true",
                         help="neither read nor write the saved layout and parameters "
                         "(always so with --screenshot and --benchmark-fps)")
@@ -114,14 +106,14 @@ def open_window(args: argparse.Namespace):
                         restore_scene=args.scene is None)
     if args.window_size:
         window.resize(*args.window_size)
-    changes = {k: v for k, v in (("ray_count", args.rays), ("radius", args.radius),
-                                 ("distribution", args.distribution), ("seed", args.seed),
-                                 ("technique", args.technique), ("slices", args.slices),
-                                 ("steps", args.steps))
-               if v is not None}
+    changes = {name: getattr(args, p.dest) for name, p in SHARED.items()
+               if getattr(args, p.dest) is not None}
+    if args.technique is not None:
+        changes["technique"] = args.technique
     if args.ssao:
         changes["enabled"] = True
-    window.for_this_run(buffer=args.buffer, render_size=args.size, **changes)
+    window.for_this_run(buffer=args.buffer, render_size=args.size,
+                        values=technique_changes(args), **changes)
     return window
 
 
@@ -137,7 +129,7 @@ def run(args: argparse.Namespace) -> int:
     window.show()
     if args.benchmark_fps is not None:
         try:
-            return scripted.benchmark(window, args.benchmark_fps, BENCHMARK_SIZE, BENCHMARK_RAYS)
+            return scripted.benchmark(window, args.benchmark_fps, BENCHMARK_SIZE)
         finally:
             window.close()
     accuracy = args.references or args.sweep is not None

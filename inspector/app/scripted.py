@@ -12,9 +12,8 @@ from pathlib import Path
 from PySide6.QtCore import QEventLoop
 
 from gl.context import GLUnavailableError
-from gl.rays import MAX_RAYS
+from gl.techniques import technique
 
-from ..docks.accuracy import parse_ray_list
 from ..results.files import write_atomic
 from ..viewport import IDLE_BUILD_MS
 from .window import MainWindow, process_events_until
@@ -33,23 +32,22 @@ def _wait(*signals) -> None:
         signal.disconnect(loop.quit)
 
 
-def prepare_accuracy(window: MainWindow, sweep: str | None = None) -> None:
-    """Compute the references of the frame on screen (and run a sweep over the ray counts
-    ``sweep``, the bench's grid), waiting for them; the accuracy dock comes to the front."""
+def prepare_accuracy(window: MainWindow, sweep: tuple[str, ...] | None = None) -> None:
+    """Compute the references of the frame on screen (and run a sweep over the techniques
+    ``sweep``, their bench grids), waiting for them; the accuracy dock comes to the front."""
     model = window.accuracy_model
     window.accuracy.show()
     window.accuracy.raise_()
     start = time.perf_counter()
-    rays = parse_ray_list(sweep) if sweep is not None else None  # bad input: before the wait
     model.compute_references()
     computer = model.computer
     _wait(computer.finished, computer.cancelled, computer.failed)
     if model.references is None:
         raise RuntimeError(f"the references were not computed: {model.message}")
     print(f"references: {model.message} ({time.perf_counter() - start:.1f} s in all)")
-    if rays is not None:
+    if sweep is not None:
         start = time.perf_counter()
-        model.run_sweep(model.sweep_settings(rays))
+        model.run_sweep(model.sweep_settings(tuple(sweep)))
         _wait(model.sweep.finished)
         if model.curves is None or model.curves.source != "sweep":
             raise RuntimeError(f"the sweep did not finish: {model.sweep.stopped}")
@@ -95,20 +93,22 @@ def _time_frame(window: MainWindow, change) -> tuple[float, float, list[str]]:
     return frame.frame_ms, wall, [t.name for t in frame.report.ran]
 
 
-def benchmark(window: MainWindow, frames: int, size: tuple[int, int], rays: int) -> int:
-    """Frames per second of the window's viewport on the default scene (or SCENE)."""
+def benchmark(window: MainWindow, frames: int, size: tuple[int, int]) -> int:
+    """Frames per second of the window's viewport on the default scene (or SCENE), with
+    the technique and parameters the window was given."""
     if frames < 2:
         raise ValueError("--benchmark-fps needs at least 2 frames")
     state, viewport = window.state, window.viewport
     window.gbuffers.close()  # the docks' read-backs are not part of a frame
     window.set_render_size(size)
-    state.update_settings(ray_count=rays, enabled=False)
+    state.update_settings(enabled=False)
     if not process_events_until(lambda: window.feed.frame is not None or viewport.failure,
                                 120_000) or viewport.failure:
         raise GLUnavailableError(viewport.failure or "the viewport never rendered")
     renderer = viewport.ctx.info.get("GL_RENDERER", "?")
+    what = technique(state.settings.technique).status_text(state.settings)
     print(f"{state.scene.name}: {state.scene.triangle_count} triangles, "
-          f"{size[0]}x{size[1]}, {rays} rays, {renderer}, "
+          f"{size[0]}x{size[1]}, {what}, {renderer}, "
           f"{os.cpu_count()} cores; window {window.width()}x{window.height()}, viewport "
           f"{viewport.width()}x{viewport.height()}")
 
@@ -166,13 +166,18 @@ def _time_ray_steps(window: MainWindow, steps: int) -> None:
     state = window.state
     state.update_settings(enabled=True)
     direction = [1]
+    spec = technique(state.settings.technique)  # e and E step its stepped count
+    stepped = spec.parameters[spec.stepped]
 
     def step() -> None:
-        if not 1 < state.settings.ray_count + direction[0] < MAX_RAYS:
+        value = getattr(state.values, spec.stepped)
+        if not stepped.low < value + direction[0] < stepped.high:
             direction[0] = -direction[0]
-        state.step_ray_count(direction[0])
+        state.step_samples(direction[0])
 
-    for label, pause in (("rays step after a pause", 4 * IDLE_BUILD_MS), ("rays steps at once", 0)):
+    name = stepped.label
+    for label, pause in ((f"{name} step after a pause", 4 * IDLE_BUILD_MS),
+                         (f"{name} steps at once", 0)):
         walls, ssao, notes = [], [], 0
         for _ in range(steps + 1):
             process_events_until(lambda: False, pause)

@@ -1,29 +1,26 @@
 """The main window: the viewport in the middle, the docks around it, the keys, the status
-bar, opening scenes (file dialog, drag and drop, a worker thread), reloading the shaders
-when a file in shaders/ changes, and QSettings.
+bar, opening scenes (file dialog, drag and drop, a worker thread) and reloading the shaders
+when a file in shaders/ changes.
 
 The window makes the models (models/) and the views, and wires what is not a view's own
 subscription (menus, file dialogs, messages); it owns no GL object (the viewport's pipeline
-does) and no SSAO state (InspectorState does). Every view subscribes to the models it
-shows and is detached when the window closes.
+does) and no SSAO state (InspectorState does). What it saves between runs is
+persistence.py's, what it writes for the user saving.py's. Every view subscribes to the
+models it shows and is detached when the window closes.
 """
 
 from __future__ import annotations
 
 import contextlib
 import logging
-import os
 import statistics
 import traceback
 from collections.abc import Callable
-from dataclasses import fields
 from pathlib import Path
 
 from PySide6.QtCore import (
-    QByteArray,
     QElapsedTimer,
     QEventLoop,
-    QSettings,
     QSignalBlocker,
     Qt,
     QTimer,
@@ -42,13 +39,14 @@ from PySide6.QtWidgets import (
 )
 
 from gl import programs
-from gl.resources import default_scene_path, scene_dir
-from gl.scene.assets import MESH_SUFFIXES, UP_AXES
+from gl.resources import scene_dir
+from gl.scene.assets import MESH_SUFFIXES
 from gl.scene.model import Scene
 from gl.settings import SSAOSettings
+from gl.techniques import technique
 
 from ..docks.accuracy import AccuracyDock
-from ..docks.controls import ControlsDock, size_label
+from ..docks.controls import ControlsDock
 from ..docks.gbuffers import GBufferDock, describe_value
 from ..docks.hemisphere import HemisphereDock
 from ..docks.pixel_inspector import PixelInspectorDock
@@ -59,21 +57,16 @@ from ..models.loader import SceneLoader
 from ..models.probe import PixelProbe
 from ..models.shader_watch import ShaderStatus, ShaderWatcher
 from ..models.state import InspectorState, initial_settings
-from ..results.export import write_csv, write_json
-from ..results.files import write_png
 from ..results.frame import Frame, StaleFrameError
-from ..results.pictures import ERROR_BUFFERS, depth_range_text, to_rgb8
+from ..results.pictures import ERROR_BUFFERS, depth_range_text
 from ..results.probe import pixel_text
 from ..viewport import Viewport
 from .keys import KEY_BINDINGS, PIXEL_KEYS, HelpDialog
+from .persistence import APPLICATION, ORGANIZATION, WindowSettings
+from .saving import Saving
 from .status import StatusText
 
 log = logging.getLogger(__name__)
-
-ORGANIZATION = "ssao-inspector"
-APPLICATION = "SSAO Inspector"
-SETTINGS_ENV = "SSAO_INSPECTOR_SETTINGS"  # an .ini file to use instead of the user's
-LAYOUT_VERSION = 1
 # The frame counters in the status bar are repainted at most this often: set after a
 # frame, a new text is painted in a composite of the whole window of its own, which on
 # llvmpipe costs about as much as the g-buffer pass (and a number that changes 30 times a
@@ -84,19 +77,6 @@ STATUS_INTERVAL_MS = 250
 WINDOW_SIZE = (1600, 1000)
 SCENE_FILTER = "Scenes and meshes (*.toml {});;All files (*)".format(
     " ".join(f"*{s}" for s in MESH_SUFFIXES))
-# The settings that persist (SSAO itself always starts off: the `s` key's contract).
-PERSISTED_SETTINGS = ("technique", "radius", "ray_count", "distribution", "seed", "slices",
-                      "steps", "falloff", "cosine", "interpolate", "interleave")
-
-
-def open_settings() -> QSettings:
-    """The inspector's QSettings: the file named by $SSAO_INSPECTOR_SETTINGS (tests point
-    it at a temporary folder) or the user's, as an .ini file."""
-    path = os.environ.get(SETTINGS_ENV)
-    if path:
-        return QSettings(path, QSettings.Format.IniFormat)
-    return QSettings(QSettings.Format.IniFormat, QSettings.Scope.UserScope, ORGANIZATION,
-                     APPLICATION)
 
 
 class MainWindow(QMainWindow):
@@ -107,9 +87,8 @@ class MainWindow(QMainWindow):
         last scene in place of the default one); ``persist``: save them on close."""
         super().__init__(parent)
         self.persist = persist
-        # settings given for this run only (command-line flags): saved key -> (the value
-        # that was saved, the value given); one still at the given value is not saved
-        self._run_only: dict[str, tuple[object, object]] = {}
+        self.settings_store = WindowSettings(self)
+        self.saving = Saving(self)
         # the models
         self.state = InspectorState(scene, settings or initial_settings(), self)
         self.feed = FrameFeed(self)
@@ -124,7 +103,6 @@ class MainWindow(QMainWindow):
         self.setCentralWidget(self.viewport)
         self.output_folder = Path.cwd() / "out"
         self.last_error: str | None = None
-        self.last_saved: list[Path] = []
         self._error_box: QMessageBox | None = None
         self._help: HelpDialog | None = None
         self._closed = False
@@ -160,7 +138,7 @@ class MainWindow(QMainWindow):
         self._on_scene_changed()
         self._on_settings_changed()
         if restore and persist:
-            self.restore_settings(restore_scene)
+            self.settings_store.restore(restore_scene)
         self.shader_log.hide()  # until a reload fails (a saved layout may have it open)
         # through gl.programs, whose shader_dir is where the pipeline reads (tests move it)
         self.shader_watcher = ShaderWatcher(programs.shader_dir(), parent=self)
@@ -222,8 +200,8 @@ class MainWindow(QMainWindow):
                                     "current one again")
         self.z_up_action.toggled.connect(lambda on: self.set_up_axis("z" if on else "y"))
         file_menu.addAction(self.z_up_action)
-        for text, slot in (("Save &viewport image…", self.save_viewport_image),
-                           ("Save &SSAO buffer…", self.save_visibility_image)):
+        for text, slot in (("Save &viewport image…", self.saving.save_viewport_image),
+                           ("Save &SSAO buffer…", self.saving.save_visibility_image)):
             action = QAction(text, self)
             action.triggered.connect(lambda _=False, slot=slot: slot())
             file_menu.addAction(action)
@@ -278,9 +256,9 @@ class MainWindow(QMainWindow):
         self.loader.progress.connect(self._on_load_progress)
         self.loader.cancelled.connect(self._on_load_cancelled)
         self.cancel_load.clicked.connect(self.loader.cancel)
-        self.inspector.export_requested.connect(self.export_dialog)
-        self.controls.save_viewport_requested.connect(self.save_viewport_image)
-        self.controls.save_visibility_requested.connect(self.save_visibility_image)
+        self.inspector.export_requested.connect(self.saving.export_dialog)
+        self.controls.save_viewport_requested.connect(self.saving.save_viewport_image)
+        self.controls.save_visibility_requested.connect(self.saving.save_visibility_image)
 
     # --- reacting ----------------------------------------------------------------------------
     def _move_selection(self, move: tuple[int, int] | None) -> None:
@@ -332,17 +310,17 @@ class MainWindow(QMainWindow):
         s = self.state.settings
         if size is None and self.feed.frame is not None:
             size = self.feed.frame.size
-        if s.technique == "gtao":
-            falloff = f", falloff {s.falloff:g}" if s.falloff > 0 else ""
-            samples = f"{s.samples} (slices x steps){falloff}"
-        else:
-            # the others have no seed
-            seed = f", seed {s.seed}" if s.distribution == "uniform" else ""
-            samples = f"{s.ray_count} {s.distribution} rays{seed}"
-        text = (f"SSAO {'on' if s.enabled else 'off'} · radius {s.radius:g} · {samples} · "
-                f"{'cosine' if s.cosine else 'unweighted'} · "
-                f"{'linear' if s.interpolate else 'nearest'} z · "
-                f"{'interleaved · ' if s.interleave else ''}showing {self.state.buffer}")
+        spec = technique(s.technique)
+        shared = []  # the shared parameters the technique reads
+        if "cosine" in spec.reads:
+            shared.append("cosine" if s.cosine else "unweighted")
+        if "interpolate" in spec.reads:
+            shared.append(f"{'linear' if s.interpolate else 'nearest'} z")
+        if "interleave" in spec.reads and s.interleave:
+            shared.append("interleaved")
+        text = (f"SSAO {'on' if s.enabled else 'off'} · radius {s.radius:g} · "
+                f"{spec.status_text(s)} · " + "".join(f"{t} · " for t in shared)
+                + f"showing {self.state.buffer}")
         if self.state.buffer == "depth" and self.depth_range:
             text += f" (distance as {self.depth_range})"
         if size is not None:
@@ -499,174 +477,11 @@ class MainWindow(QMainWindow):
         self._help.show()
         self._help.raise_()
 
-    # --- saving ------------------------------------------------------------------------------
-    def _picture(self, name: str):
-        frame = self.feed.frame
-        if frame is None:
-            raise RuntimeError("nothing has been rendered yet")
-        if name in ERROR_BUFFERS:  # the error map as the viewport shows it
-            picture = self.accuracy_model.error_picture(name)
-            if picture is None:
-                note = self.accuracy_model.error_map_note()
-                raise RuntimeError(f"there is no {name} map ({note})")
-            return picture
-        data = self.viewport.read_now([name, "position"])
-        foreground = data["position"][..., 2] != 0
-        return to_rgb8(name, data[name], foreground, frame.camera.near, frame.camera.far)
-
-    def image_name(self, name: str) -> str:
-        """``render``'s name for a picture of buffer ``name``: final_radius0_1_rays64.png."""
-        return f"{name}_{self.state.settings.tag}.png"
-
-    def save_image(self, name: str, path: Path | str) -> Path | None:
-        """Write the picture of buffer ``name`` to ``path``; a message (and None) if not."""
-        path = Path(path)
-        try:
-            write_png(path, self._picture(name))
-        except (OSError, RuntimeError, StaleFrameError) as exc:
-            self.show_error(f"cannot save {path}: {exc}")
-            return None
-        self.last_saved = [path]
-        self.statusBar().showMessage(f"wrote {path}", 8000)
-        return path
-
-    def _ask_where(self, title: str, name: str, kind: str) -> Path | None:
-        """A save dialog in the folder last saved to, ``name`` suggested; that folder is
-        remembered (and saved with the settings). None when cancelled."""
-        path, _ = QFileDialog.getSaveFileName(self, title, str(self.output_folder / name),
-                                              f"{kind.upper()} (*.{kind})")
-        self.take_focus_back()
-        if not path:
-            return None
-        path = Path(path)
-        if path.suffix.lower() != f".{kind}":
-            path = path.with_name(path.name + f".{kind}")
-        self.output_folder = path.parent
-        return path
-
-    def save_viewport_image(self) -> Path | None:
-        """Ask where, then save the buffer shown under ``render``'s name by default."""
-        buffer = self.state.buffer
-        path = self._ask_where(f"Save the {buffer} image", self.image_name(buffer), "png")
-        return None if path is None else self.save_image(buffer, path)
-
-    def save_visibility_image(self) -> Path | None:
-        """Ask where, then save the SSAO buffer (visibility_radius0_05_rays50.png)."""
-        path = self._ask_where("Save the SSAO buffer", self.image_name("visibility"), "png")
-        return None if path is None else self.save_image("visibility", path)
-
-    def export_dialog(self, kind: str) -> None:
-        probe = self.probe.probe
-        if probe is None:
-            return
-        c, r = probe.pixel
-        path = self._ask_where(f"Export the samples as {kind.upper()}",
-                               f"pixel_{c}_{r}_{probe.settings.tag}.{kind}", kind)
-        if path is not None:
-            self.export_samples(path, kind)
-
-    def export_samples(self, path: Path | str, kind: str | None = None) -> Path | None:
-        probe = self.probe.probe
-        if probe is None:
-            return None
-        path = Path(path)
-        kind = kind or path.suffix.lstrip(".").lower()
-        try:
-            if kind == "csv":
-                write_csv(path, probe)
-            elif kind == "json":
-                write_json(path, probe, self.state.scene.name)
-            else:
-                raise ValueError(f"unknown export format {kind!r} (csv or json)")
-        except (OSError, ValueError) as exc:
-            self.show_error(f"cannot export {path}: {exc}")
-            return None
-        self.statusBar().showMessage(f"wrote {path}", 8000)
-        return path
-
-    # --- persistence ---------------------------------------------------------------------------
-    def _saved_values(self) -> dict[str, object]:
-        s = self.state.settings
-        values = {f"ssao/{name}": getattr(s, name) for name in PERSISTED_SETTINGS}
-        values["view/buffer"] = self.state.buffer
-        values["view/render_size"] = size_label(self.state.render_size)
-        return values
-
-    def for_this_run(self, *, buffer: str | None = None,
-                     render_size: tuple[int, int] | None = None, **settings) -> None:
-        """Apply settings given for this run (the command line's flags) over the saved
-        ones: a setting still at the given value on close keeps its saved value."""
-        before = self._saved_values()
-        self.state.update_settings(**settings)
-        if buffer is not None:
-            self.state.set_buffer(buffer)
-        if render_size is not None:
-            self.set_render_size(render_size)
-        for key, value in self._saved_values().items():
-            if value != before[key]:
-                self._run_only[key] = (before[key], value)
-
-    def save_settings(self) -> None:
-        q = open_settings()
-        q.setValue("window/geometry", self.saveGeometry())
-        q.setValue("window/state", self.saveState(LAYOUT_VERSION))
-        path = self.state.scene_path
-        q.setValue("scene/path", str(path) if path else "")
-        q.setValue("scene/up", self.state.scene.up)
-        for key, value in self._saved_values().items():
-            saved, given = self._run_only.get(key, (None, None))
-            q.setValue(key, saved if key in self._run_only and value == given else value)
-        q.setValue("output/folder", str(self.output_folder))
-        q.sync()
-
-    def restore_settings(self, scene: bool = True) -> None:
-        """Layout, parameters and (``scene``) the last scene, loaded in the worker, from
-        QSettings; anything unreadable falls back to its default."""
-        q = open_settings()
-        geometry, layout = q.value("window/geometry"), q.value("window/state")
-        if isinstance(geometry, QByteArray):
-            self.restoreGeometry(geometry)
-        if isinstance(layout, QByteArray):
-            self.restoreState(layout, LAYOUT_VERSION)
-        types = {f.name: f.type for f in fields(SSAOSettings)}
-        changes = {}
-        for name in PERSISTED_SETTINGS:
-            value = q.value(f"ssao/{name}")
-            if value is None:
-                continue
-            kind = {"float": float, "int": int, "bool": bool, "str": str}[types[name]]
-            try:
-                if kind is bool:
-                    value = value if isinstance(value, bool) else str(value).lower() == "true"
-                else:
-                    value = kind(value)
-            except (TypeError, ValueError):
-                continue
-            changes[name] = value
-        try:
-            self.state.update_settings(**changes)
-        except ValueError as exc:
-            log.warning("ignoring saved SSAO settings: %s", exc)
-        buffer = q.value("view/buffer")
-        if isinstance(buffer, str):
-            with contextlib.suppress(ValueError):  # a buffer of another version
-                self.state.set_buffer(buffer)
-        size = q.value("view/render_size")
-        if isinstance(size, str) and "×" in size:
-            try:
-                w, h = (int(v) for v in size.split("×"))
-                self.set_render_size((w, h))
-            except ValueError:
-                pass
-        folder = q.value("output/folder")
-        if isinstance(folder, str) and folder:
-            self.output_folder = Path(folder)
-        path = q.value("scene/path")
-        if scene and isinstance(path, str) and path and self.state.scene_path is not None \
-                and Path(path) != self.state.scene_path \
-                and self.state.scene_path == default_scene_path():
-            up = q.value("scene/up")
-            self.load_scene(path, up if up in UP_AXES else None)
+    # --- saving between runs ---------------------------------------------------------------
+    def for_this_run(self, **settings) -> None:
+        """Settings given for this run (the command line's flags) over the saved ones
+        (persistence.py: ``WindowSettings.for_this_run``)."""
+        self.settings_store.for_this_run(**settings)
 
     # --- settled ------------------------------------------------------------------------------
     def settled(self) -> bool:
@@ -689,7 +504,7 @@ class MainWindow(QMainWindow):
         if not self._closed:
             self._closed = True
             if self.persist:
-                self.save_settings()
+                self.settings_store.save()
             self.loader.shutdown()
             self.accuracy_model.shutdown()
             self.shader_watcher.stop()

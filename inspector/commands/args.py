@@ -1,17 +1,20 @@
-"""What every command's arguments share: one-line usage errors, and parsers of sizes, ray
-counts, radii and lists that name the bad value."""
+"""What every command's arguments share: one-line usage errors, parsers of sizes and lists,
+and the SSAO flags, derived from the declarations (gl/settings.py's shared parameters, each
+technique's own in gl/params/<name>.py, gathered by the registry gl/techniques).
+
+A technique's parameter is one flag (``--slices``); techniques that declare a parameter
+with the same flag share it, and the value is checked by the technique it is applied to.
+"""
 
 from __future__ import annotations
 
 import argparse
-import math
 
 from gl.frame import MAX_SIZE
-from gl.rays import DEFAULT_RAY_COUNT, DISTRIBUTIONS, MAX_RAYS
+from gl.params import Parameter
 from gl.scene.assets import UP_AXES
-from gl.settings import SSAOSettings
-from gl.slices import DEFAULT_SLICES, DEFAULT_STEPS, MAX_SLICES, MAX_STEPS
-from gl.techniques import TECHNIQUES
+from gl.settings import SHARED, SHARED_PARAMETERS, SSAOSettings
+from gl.techniques import DEFAULT_TECHNIQUE, TECHNIQUES, Technique, technique
 
 EXIT_BAD_INPUT = 2
 
@@ -53,55 +56,11 @@ def integer_argument(what: str, low: int = 1, high: int | None = None):
     return parse
 
 
-parse_rays = integer_argument("ray count", 1, MAX_RAYS)
-
-
-def parse_radius(text: str) -> float:
-    try:
-        r = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"radius must be a number, got {text!r}") from None
-    if not math.isfinite(r) or r <= 0:
-        raise argparse.ArgumentTypeError(f"radius must be a positive finite number, got {text}")
-    return r
-
-
-def parse_distribution(text: str) -> str:
-    if text not in DISTRIBUTIONS:
-        raise argparse.ArgumentTypeError(
-            f"unknown ray distribution {text!r} (expected one of {', '.join(DISTRIBUTIONS)})"
-        )
-    return text
-
-
 def parse_technique(text: str) -> str:
-    if text not in TECHNIQUES:
-        raise argparse.ArgumentTypeError(
-            f"unknown AO technique {text!r} (expected one of {', '.join(TECHNIQUES)})")
-    return text
-
-
-def parse_gtao_setting(text: str) -> tuple[int, int]:
-    """SxK: GTAO's slices and steps per side."""
-    parts = text.lower().split("x")
-    if len(parts) != 2 or not all(p.strip().isdigit() for p in parts):
-        raise argparse.ArgumentTypeError(f"GTAO settings look like 4x8 (slices x steps), "
-                                         f"got {text!r}")
-    slices, steps = int(parts[0]), int(parts[1])
-    if not (1 <= slices <= MAX_SLICES and 1 <= steps <= MAX_STEPS):
-        raise argparse.ArgumentTypeError(f"GTAO slices must be 1 to {MAX_SLICES} and steps 1 "
-                                         f"to {MAX_STEPS}, got {text}")
-    return slices, steps
-
-
-def parse_falloff(text: str) -> float:
     try:
-        f = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"falloff must be a number, got {text!r}") from None
-    if not 0 <= f <= 1:
-        raise argparse.ArgumentTypeError(f"falloff must be a fraction from 0 to 1, got {text}")
-    return f
+        return technique(text).name
+    except ValueError as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None
 
 
 def parse_list(item):
@@ -125,41 +84,118 @@ def add_scene_argument(parser: argparse.ArgumentParser, default: str = "the buil
                         "default: the scene's own, y for a mesh file, as glTF specifies)")
 
 
+# --- the SSAO flags, from the declarations ----------------------------------------------
+
+def _add_flag(parser: argparse.ArgumentParser, p: Parameter, help_text: str,
+              default, typed: bool) -> None:
+    """One parameter's flag: a bool as --name / --no-name, others taking a value (parsed
+    here when ``typed``, else kept as text for the technique it applies to)."""
+    if p.kind is bool:
+        parser.add_argument(p.flag, dest=p.dest, action=argparse.BooleanOptionalAction,
+                            default=default, help=help_text)
+        return
+    parser.add_argument(p.flag, dest=p.dest, default=default,
+                        type=p.argument_type() if typed else str,
+                        metavar="|".join(p.choices) if p.choices else p.name.upper()[:1],
+                        help=help_text)
+
+
+def technique_flags(skip: set[str] = frozenset()) -> dict[str, list[tuple[Technique, Parameter]]]:
+    """Every technique parameter's flag and the (technique, parameter) pairs that take it,
+    in the registry's order; ``skip`` leaves out parameters by name per technique
+    ("name" or "technique.name")."""
+    flags: dict[str, list[tuple[Technique, Parameter]]] = {}
+    for spec in TECHNIQUES.values():
+        for p in spec.parameters:
+            if f"{spec.name}.{p.name}" in skip:
+                continue
+            flags.setdefault(p.flag, []).append((spec, p))
+    return flags
+
+
+def add_technique_arguments(parser: argparse.ArgumentParser, *, defaults: bool,
+                            skip: set[str] = frozenset(), choose: bool = True) -> None:
+    """--technique (with ``choose``) and every technique's parameters (not those in
+    ``skip``); their values stay None unless given. ``defaults``: --technique defaults to
+    the registry's default (else None: the saved one)."""
+    names = ", ".join(TECHNIQUES)
+    if choose:
+        parser.add_argument("--technique", type=parse_technique,
+                            default=DEFAULT_TECHNIQUE if defaults else None,
+                            help=f"AO technique: {names} (default "
+                            f"{DEFAULT_TECHNIQUE if defaults else 'the saved one'})")
+    for owners in technique_flags(skip).values():
+        parts = [f"{spec.name}: {p.help} ({p.allowed()}; default {p.text(p.default)})"
+                 for spec, p in owners]
+        _add_flag(parser, owners[0][1], "; ".join(parts), None, typed=False)
+
+
+def technique_changes(args: argparse.Namespace, skip: set[str] = frozenset()
+                      ) -> dict[str, dict[str, object]]:
+    """The technique parameters given on the command line, per technique that takes them:
+    {technique: {parameter: value}}; UsageError (one line, naming the flag and what is
+    allowed) on a bad value."""
+    out: dict[str, dict[str, object]] = {}
+    for owners in technique_flags(skip).values():
+        raw = getattr(args, owners[0][1].dest, None)
+        if raw is None:
+            continue
+        for spec, p in owners:
+            try:
+                value = raw if p.kind is bool else p.parse(raw)
+            except ValueError as exc:
+                raise UsageError(str(exc) + (f" (for {spec.name})" if len(owners) > 1
+                                             else "")) from None
+            out.setdefault(spec.name, {})[p.name] = value
+    return out
+
+
+def check_applies(chosen: list[str], changes: dict[str, dict[str, object]]) -> None:
+    """UsageError if a technique parameter was given that none of ``chosen`` takes."""
+    taken = {p.flag for c in chosen for p in technique(c).parameters}
+    for name, values in changes.items():
+        if name in chosen:
+            continue
+        flags = [f for f in (technique(name).parameters[p].flag for p in values)
+                 if f not in taken]
+        if flags:
+            takes = "; ".join(f"{c} takes " + (", ".join(p.flag for p in technique(c).parameters)
+                                              or "no flags of its own") for c in chosen)
+            raise UsageError(f"{', '.join(flags)} {'is' if len(flags) == 1 else 'are'} "
+                             f"{name}'s, not {' or '.join(chosen)}'s ({takes})")
+
+
+def add_shared_arguments(parser: argparse.ArgumentParser, *, defaults: bool,
+                         names: tuple[str, ...] = tuple(SHARED)) -> None:
+    """The shared parameters' flags (--radius, --cosine/--no-cosine, ...)."""
+    for name in names:
+        p = SHARED[name]
+        default = p.default if defaults else None
+        help_text = f"{p.help} ({p.allowed()}; default {p.text(p.default)})"
+        _add_flag(parser, p, help_text, default, typed=True)
+
+
 def add_ssao_arguments(parser: argparse.ArgumentParser) -> None:
-    defaults = SSAOSettings()
+    """render's arguments: the scene, the size, SSAO on or off, the technique and every
+    parameter."""
     add_scene_argument(parser)
     parser.add_argument("--size", type=parse_size, default=(640, 480), metavar="WxH")
-    parser.add_argument("--rays", type=parse_rays, default=DEFAULT_RAY_COUNT, metavar="N",
-                        help=f"rays per pixel, 1 to {MAX_RAYS} (default {DEFAULT_RAY_COUNT})")
-    parser.add_argument("--radius", type=parse_radius, default=defaults.radius, metavar="R",
-                        help=f"hemisphere radius in scene units (default {defaults.radius})")
-    parser.add_argument("--distribution", choices=DISTRIBUTIONS, default=defaults.distribution)
-    parser.add_argument("--seed", type=int, default=defaults.seed)
-    parser.add_argument("--no-cosine", action="store_true", help="unweighted: 1 - blocked/N")
-    parser.add_argument("--interpolate", action="store_true",
-                        help="read the position buffer with linear filtering in the SSAO pass")
     parser.add_argument("--no-ssao", action="store_true", help="render with SSAO off")
-    parser.add_argument("--technique", type=parse_technique, default=defaults.technique,
-                        help=f"AO technique: {', '.join(TECHNIQUES)} (default "
-                        f"{defaults.technique}, the assignment's)")
-    parser.add_argument("--slices", type=integer_argument("--slices", 1, MAX_SLICES),
-                        default=DEFAULT_SLICES, metavar="S",
-                        help=f"GTAO: screen directions per pixel (default {DEFAULT_SLICES})")
-    parser.add_argument("--steps", type=integer_argument("--steps", 1, MAX_STEPS),
-                        default=DEFAULT_STEPS, metavar="K",
-                        help=f"GTAO: depth samples per side of a slice (default {DEFAULT_STEPS})")
-    parser.add_argument("--falloff", type=parse_falloff, default=defaults.falloff, metavar="F",
-                        help="GTAO: fade samples out over the last F of the radius (default 0: "
-                        "a hard cutoff, as the ray-traced truth)")
+    add_shared_arguments(parser, defaults=True)
+    add_technique_arguments(parser, defaults=True)
 
 
 def settings_from(args: argparse.Namespace) -> SSAOSettings:
-    return SSAOSettings(
-        enabled=not args.no_ssao, technique=args.technique, radius=args.radius,
-        ray_count=args.rays, distribution=args.distribution, seed=args.seed,
-        cosine=not args.no_cosine, interpolate=args.interpolate, slices=args.slices,
-        steps=args.steps, falloff=args.falloff,
-    )
+    """The settings render's arguments describe; UsageError on a parameter the chosen
+    technique does not take."""
+    changes = technique_changes(args)
+    check_applies([args.technique], changes)
+    shared = {p.name: getattr(args, p.dest) for p in SHARED_PARAMETERS}
+    base = SSAOSettings(enabled=not args.no_ssao, **shared)
+    try:
+        return technique(args.technique).configure(base, **changes.get(args.technique, {}))
+    except ValueError as exc:
+        raise UsageError(str(exc)) from None
 
 
 def one_line(exc: BaseException) -> str:

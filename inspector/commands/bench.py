@@ -1,11 +1,13 @@
 """``ssao-inspector bench``: what accuracy costs in time.
 
-For every (distribution, ray count) setting: the SSAO pass's wall time and the whole
-frame's (medians of K runs, each pass timed between two ``ctx.finish()``: GL timer
-queries are wrong on llvmpipe), the AO pass against its fetch floor, and the error
-against two references computed once (gl/references.py): the converged screen-space
-result (sampling error alone) and a ray-traced truth (the screen-space method's bias
-added). Written as JSON, CSV and a log-log plot (inspector/results/bench_files.py).
+For every setting of every technique's grid (gl/techniques: ``bench_axes``; the hemisphere
+technique's ray counts and distributions, GTAO's slices x steps, ...): the AO pass's wall
+time and the whole frame's (medians of K runs, each pass timed between two
+``ctx.finish()``: GL timer queries are wrong on llvmpipe), the AO pass against its fetch
+floor, and the error against two references computed once (gl/references.py): each
+technique's converged result (sampling error alone) and a ray-traced truth (the
+screen-space method's bias added). Written as JSON, CSV and a log-log plot
+(inspector/results/bench_files.py).
 
 ``run_bench`` takes the GL context from its caller (one context per process) and a
 ``progress(stage, done, total)`` callback and ``cancel`` flag (gl.progress), so that it can
@@ -15,13 +17,14 @@ run in a worker thread; the command line shows tqdm bars on stderr.
 from __future__ import annotations
 
 import argparse
+import itertools
 import os
 import platform
 import statistics
 import sys
 import time
-from collections.abc import Callable
-from dataclasses import asdict, dataclass, replace
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
@@ -32,7 +35,6 @@ from gl.estimate import covered_pixels
 from gl.floor import time_against_floor
 from gl.pipeline import Pipeline
 from gl.progress import Cancel, check_cancel
-from gl.rays import DISTRIBUTIONS, MAX_RAYS
 from gl.references import (
     TRUTH_DISTRIBUTION,
     TRUTH_RAYS,
@@ -42,97 +44,125 @@ from gl.references import (
     raytraced_visibility,
 )
 from gl.scene.loading import load_scene
-from gl.settings import SSAOSettings
-from gl.slices import MAX_SLICES, MAX_STEPS
-from gl.techniques import technique
+from gl.settings import SHARED, SSAOSettings
+from gl.techniques import TECHNIQUES, Technique, technique
 
 from ..results.bench_files import format_table, write_csv, write_json, write_plot
 from ..results.records import BenchRecord, BenchResult, mark_pareto
 from .args import (
     UsageError,
     add_scene_argument,
+    add_technique_arguments,
+    check_applies,
     integer_argument,
-    parse_distribution,
-    parse_gtao_setting,
     parse_list,
-    parse_radius,
-    parse_rays,
     parse_size,
     parse_technique,
+    technique_changes,
 )
 
-DEFAULT_RAYS = (4, 8, 16, 32, 64, 128)
-DEFAULT_TECHNIQUES = ("hemisphere", "gtao")
-# slices x steps: 4 to 256 depth samples a pixel, as the default ray counts span
-DEFAULT_GTAO_SETTINGS = ((1, 2), (2, 4), (4, 8), (8, 16))
 DEFAULT_SIZE = (320, 240)
 DEFAULT_REPEAT = 5
 MAX_REFERENCE_RAYS = 1 << 16
-CONVERGED_RAYS = technique(SSAOSettings().technique).converged_quality
 
 # (stage, done, total): stage is "converged reference (<technique>)", "ray-traced truth"
 # or "settings"
 StageProgress = Callable[[str, int, int], None]
 
 
+def _axes() -> dict[str, tuple[Technique, object]]:
+    """Every technique's bench axes by their flag's name: (technique, axis)."""
+    return {axis.dest: (spec, axis) for spec in TECHNIQUES.values() for axis in spec.bench_axes}
+
+
+def _points(axis, points) -> tuple[tuple, ...]:
+    """An axis's points as tuples (a single-parameter axis may be given plain values)."""
+    return tuple(p if isinstance(p, tuple) else (p,) for p in points)
+
+
 @dataclass(frozen=True)
 class BenchConfig:
+    """What the bench measures. ``grids``: an axis's points by its flag's name ("rays",
+    "gtao_settings": gl/techniques, ``bench_axes``), the technique's own default where not
+    given; ``values``: fixed parameter values per technique ({"gtao": {"falloff": 0.5}});
+    ``converged``: each technique's converged reference quality (its bench default where
+    not given)."""
+
     size: tuple[int, int] = DEFAULT_SIZE
-    rays: tuple[int, ...] = DEFAULT_RAYS
-    distributions: tuple[str, ...] = DISTRIBUTIONS
-    radius: float = SSAOSettings().radius
+    radius: float = SHARED["radius"].default
     repeat: int = DEFAULT_REPEAT
     cosine: bool = True
     interpolate: bool = False
     interleave: tuple[bool, ...] = (False, True)
-    seed: int = 0
     references: bool = True
     truth_rays: int = TRUTH_RAYS
-    converged_rays: int = CONVERGED_RAYS
-    techniques: tuple[str, ...] = DEFAULT_TECHNIQUES
-    gtao_settings: tuple[tuple[int, int], ...] = DEFAULT_GTAO_SETTINGS  # (slices, steps)
-    gtao_converged: int = technique("gtao").converged_quality  # slices = steps
+    techniques: tuple[str, ...] = tuple(TECHNIQUES)
+    grids: Mapping[str, tuple] = field(default_factory=dict)
+    values: Mapping[str, Mapping[str, object]] = field(default_factory=dict)
+    converged: Mapping[str, int] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
         if not self.techniques:
             raise ValueError("the bench needs at least one technique")
-        for name in self.techniques:
+        for name in (*self.techniques, *self.values, *self.converged):
             technique(name)  # ValueError naming the known ones
-        for slices, steps in self.gtao_settings:
-            if not (1 <= slices <= MAX_SLICES and 1 <= steps <= MAX_STEPS):
-                raise ValueError(f"GTAO settings must be slices x steps within "
-                                 f"{MAX_SLICES}x{MAX_STEPS}, got {slices}x{steps}")
-        if "gtao" in self.techniques and not self.gtao_settings:
-            raise ValueError("GTAO needs at least one slices x steps setting")
-        for n in self.rays:
-            if isinstance(n, bool) or not isinstance(n, int) or not 1 <= n <= MAX_RAYS:
-                raise ValueError(f"ray counts must be integers from 1 to {MAX_RAYS}, got {n!r}")
-        if not self.rays or not self.distributions:
-            raise ValueError("the bench needs at least one ray count and one distribution")
+        axes = _axes()
+        for dest, points in self.grids.items():
+            if dest not in axes:
+                raise ValueError(f"unknown bench axis {dest!r} (expected one of "
+                                 f"{', '.join(axes)})")
+            spec, axis = axes[dest]
+            points = _points(axis, points)
+            if not points:
+                raise ValueError(f"{axis.flag} needs at least one value")
+            for point in points:
+                spec.parameters.values(**dict(zip(axis.parameters, point, strict=True)))
+        for name, values in self.values.items():
+            technique(name).parameters.values(**values)
+        for name, quality in self.converged.items():
+            technique(name).converged_reference.check(quality)
         if not self.interleave:
             raise ValueError("the bench needs interleaving off, on or both")
-        for d in self.distributions:
-            if d not in DISTRIBUTIONS:
-                raise ValueError(
-                    f"unknown ray distribution {d!r} (expected one of {', '.join(DISTRIBUTIONS)})"
-                )
         if not (isinstance(self.repeat, int) and self.repeat >= 1):
             raise ValueError(f"--repeat must be a positive integer, got {self.repeat!r}")
-        for name in ("truth_rays", "converged_rays"):
-            n = getattr(self, name)
-            if not (isinstance(n, int) and 1 <= n <= MAX_REFERENCE_RAYS):
-                raise ValueError(f"{name} must be between 1 and {MAX_REFERENCE_RAYS}, got {n!r}")
+        if not (isinstance(self.truth_rays, int) and 1 <= self.truth_rays <= MAX_REFERENCE_RAYS):
+            raise ValueError(f"--truth-rays must be between 1 and {MAX_REFERENCE_RAYS}, got "
+                             f"{self.truth_rays!r}")
         SSAOSettings(radius=self.radius)  # the same radius checks as everywhere else
 
+    def grid(self, spec: Technique) -> list[dict[str, object]]:
+        """Technique ``spec``'s grid points, each its parameters' values, in the order of
+        its axes (the first outermost)."""
+        per_axis = [_points(axis, self.grids.get(axis.dest, axis.default))
+                    for axis in spec.bench_axes]
+        out = []
+        for combination in itertools.product(*per_axis):
+            point = {}
+            for axis, values in zip(spec.bench_axes, combination, strict=True):
+                point.update(zip(axis.parameters, values, strict=True))
+            out.append(point)
+        return out
+
     def settings(self) -> list[SSAOSettings]:
-        return bench_settings(SSAOSettings(radius=self.radius, seed=self.seed,
-                                           cosine=self.cosine, interpolate=self.interpolate),
-                              self.rays, self.distributions, self.interleave,
-                              self.techniques, self.gtao_settings)
+        return bench_settings(SSAOSettings(radius=self.radius, cosine=self.cosine,
+                                           interpolate=self.interpolate), self)
 
     def converged_quality(self, name: str) -> int:
         """The sample count of technique ``name``'s converged reference."""
-        return self.converged_rays if name == "hemisphere" else self.gtao_converged
+        return self.converged.get(name, technique(name).converged_reference.bench)
+
+    def to_json(self) -> dict:
+        return {
+            "size": list(self.size), "radius": self.radius, "repeat": self.repeat,
+            "cosine": self.cosine, "interpolate": self.interpolate,
+            "interleave": list(self.interleave), "references": self.references,
+            "truth_rays": self.truth_rays, "techniques": list(self.techniques),
+            "grids": {axis.dest: axis.text(_points(axis, self.grids.get(axis.dest,
+                                                                        axis.default)))
+                      for name in self.techniques for axis in technique(name).bench_axes},
+            "values": {k: dict(v) for k, v in self.values.items()},
+            "converged": {name: self.converged_quality(name) for name in self.techniques},
+        }
 
 
 def _cpu_name() -> str:
@@ -164,7 +194,7 @@ def anchor_lines(result: BenchResult) -> list[str]:
     for anchor in (a for a in ANCHORS if a["size"] == tuple(result.size)):
         for r in result.records:
             lines.append(
-                f"{r.label} {r.rays} rays: {r.ssao_ms:.2f} ms on "
+                f"{r.label} {r.tag} ({r.rays} samples a pixel): {r.ssao_ms:.2f} ms on "
                 f"{result.machine['gl_renderer']}; "
                 f"{anchor['name']}: {anchor['ms']} ms on {anchor['device']}")
     return lines
@@ -193,20 +223,17 @@ def machine_info(ctx) -> dict:
     }
 
 
-def bench_settings(base: SSAOSettings, rays, distributions, interleave,
-                   techniques=("hemisphere",), gtao_settings=()) -> list[SSAOSettings]:
-    """The bench's grid of settings around ``base`` (its radius, weighting, depth lookup
-    and seed), in the order the bench measures and lists them: for the hemisphere
-    technique every ray count of every distribution, for GTAO every slices x steps, each
-    plain and/or interleaved (GTAO's interleaving turns its slices per pixel)."""
+def bench_settings(base: SSAOSettings, config: BenchConfig) -> list[SSAOSettings]:
+    """The bench's grid of settings around ``base`` (its radius, weighting and depth
+    lookup), in the order the bench measures and lists them: for each interleaving, each
+    technique's grid (``BenchConfig.grid``) with its fixed values."""
     out = []
-    for i in interleave:
-        if "hemisphere" in techniques:
-            out += [replace(base, enabled=True, technique="hemisphere", ray_count=n,
-                            distribution=d, interleave=i) for d in distributions for n in rays]
-        if "gtao" in techniques:
-            out += [replace(base, enabled=True, technique="gtao", slices=sl, steps=st,
-                            interleave=i) for sl, st in gtao_settings]
+    for interleave in config.interleave:
+        for name in config.techniques:
+            spec = technique(name)
+            fixed = dict(config.values.get(name, {}))
+            out += [replace(spec.configure(base, **fixed, **point), enabled=True,
+                            interleave=interleave) for point in config.grid(spec)]
     return out
 
 
@@ -233,12 +260,12 @@ def run_bench(ctx, scene, config: BenchConfig, *, progress: StageProgress | None
             for name in dict.fromkeys(s.technique for s in settings):
                 first = next(s for s in settings if s.technique == name)
                 start = time.perf_counter()
+                quality = config.converged_quality(name)
                 converged[name] = converged_reference(
-                    position, normal, projection, first, config.converged_quality(name),
+                    position, normal, projection, first, quality,
                     progress=stage(f"converged reference ({name})"), cancel=cancel)
-                by_technique[name] = {"quality": config.converged_quality(name),
-                                      "what": technique(name).quality_text(
-                                          config.converged_quality(name)),
+                by_technique[name] = {"quality": quality,
+                                      "what": technique(name).converged_text(quality),
                                       "seconds": time.perf_counter() - start}
             start = time.perf_counter()
             tracer = OcclusionTracer(scene.world_triangles())
@@ -311,7 +338,7 @@ def run_bench(ctx, scene, config: BenchConfig, *, progress: StageProgress | None
         scene={"name": scene.name, "path": str(scene.path) if scene.path else None,
                "triangles": scene.triangle_count},
         size=tuple(config.size),
-        config={k: (list(v) if isinstance(v, tuple) else v) for k, v in asdict(config).items()},
+        config=config.to_json(),
         covered_pixels=int(mask.sum()),
         references=references,
         records=records,
@@ -342,38 +369,40 @@ def _time_without_ssao(pipeline, settings: SSAOSettings, repeat: int) -> dict:
 # --- command line ------------------------------------------------------------------------
 
 def add_parser(sub) -> argparse.ArgumentParser:
-    """The ``bench`` subcommand's arguments."""
+    """The ``bench`` subcommand's arguments: the shared ones, then each technique's grid
+    axes (lists), its other parameters (one value each, for every point of its grid) and
+    its converged reference's quality, from the registry."""
     defaults = BenchConfig()
     bench = sub.add_parser("bench", help="time every setting and measure its error")
     add_scene_argument(bench)
     bench.add_argument("--size", type=parse_size, default=defaults.size, metavar="WxH",
                        help="default 320x240")
-    bench.add_argument("--rays", type=parse_list(parse_rays), default=defaults.rays,
-                       metavar="N,N,...", help="ray counts (default 4,8,16,32,64,128)")
-    bench.add_argument("--distributions", type=parse_list(parse_distribution),
-                       default=defaults.distributions, metavar="D,D,...",
-                       help=f"ray distributions (default {','.join(DISTRIBUTIONS)})")
-    bench.add_argument("--radius", type=parse_radius, default=defaults.radius, metavar="R",
-                       help=f"hemisphere radius in scene units (default {defaults.radius})")
+    radius = SHARED["radius"]
+    bench.add_argument("--radius", type=radius.argument_type(), default=defaults.radius,
+                       metavar="R", help=f"{radius.help} (default {defaults.radius})")
     bench.add_argument("--repeat", type=integer_argument("--repeat"), default=defaults.repeat,
                        metavar="K",
                        help=f"timed runs per setting; the median is kept (default "
                        f"{defaults.repeat})")
-    bench.add_argument("--seed", type=int, default=defaults.seed,
-                       help="seed of the uniform (random) rays")
     bench.add_argument("--no-cosine", action="store_true", help="unweighted: 1 - blocked/N")
     bench.add_argument("--interpolate", action="store_true",
-                       help="read the position buffer with linear filtering in the SSAO pass")
+                       help="read the stored depth with linear filtering in the AO pass")
     bench.add_argument("--interleave", choices=("off", "on", "both"), default="both",
-                       help="interleaved SSAO (4x4 ray rotation and a depth-aware blur): "
-                            "off, on, or both as separate records (default)")
+                       help="interleaved AO (4x4 per-pixel rotations and a blur; the kernel "
+                            "SSAO's noise): off, on, or both as separate records (default)")
     bench.add_argument("--techniques", type=parse_list(parse_technique),
                        default=defaults.techniques, metavar="T,T,...",
                        help=f"AO techniques (default {','.join(defaults.techniques)})")
-    bench.add_argument("--gtao-settings", type=parse_list(parse_gtao_setting),
-                       default=defaults.gtao_settings, metavar="SxK,...",
-                       help="GTAO slices x steps (default "
-                       f"{','.join(f'{a}x{b}' for a, b in defaults.gtao_settings)})")
+    for spec in TECHNIQUES.values():
+        for axis in spec.bench_axes:
+            bench.add_argument(axis.flag, dest=axis.dest, default=None, metavar="A,B,...",
+                               help=f"{axis.help} (default {axis.text(axis.default)})")
+        c = spec.converged_reference
+        bench.add_argument(c.flag, dest=c.flag.lstrip("-").replace("-", "_"),
+                           type=integer_argument(c.flag, c.low, c.high), default=None,
+                           metavar="N", help=f"{spec.name}'s converged reference: "
+                           f"{spec.converged_text(c.bench)} by default ({c.unit})")
+    add_technique_arguments(bench, defaults=True, skip=_grid_parameters(), choose=False)
     bench.add_argument("--json", type=Path, metavar="FILE",
                        help="write the results as JSON, and as CSV next to it")
     bench.add_argument("--csv", type=Path, metavar="FILE",
@@ -387,12 +416,47 @@ def add_parser(sub) -> argparse.ArgumentParser:
                        default=defaults.truth_rays,
                        metavar="K", help=f"rays per pixel of the ray-traced truth "
                        f"(default {defaults.truth_rays})")
-    bench.add_argument("--converged-rays",
-                       type=integer_argument("--converged-rays", 1, MAX_REFERENCE_RAYS),
-                       default=defaults.converged_rays, metavar="N",
-                       help=f"rays per pixel of the converged screen-space reference "
-                       f"(default {defaults.converged_rays})")
     return bench
+
+
+def _grid_parameters() -> set[str]:
+    """"technique.parameter" of every parameter a grid axis sets (its flag is the axis's)."""
+    return {f"{spec.name}.{p}" for spec in TECHNIQUES.values() for axis in spec.bench_axes
+            for p in axis.parameters}
+
+
+def config_from(args: argparse.Namespace) -> BenchConfig:
+    """The bench configuration the arguments describe; UsageError (one line, naming the
+    flag) on a bad value or on a flag of a technique that --techniques leaves out."""
+    chosen = list(args.techniques)
+    grids = {}
+    for dest, (spec, axis) in _axes().items():
+        text = getattr(args, dest)
+        if text is None:
+            continue
+        if spec.name not in chosen:
+            raise UsageError(f"{axis.flag} is {spec.name}'s, which --techniques leaves out")
+        try:
+            grids[dest] = axis.parse(spec.parameters, text)
+        except ValueError as exc:
+            raise UsageError(str(exc)) from None
+    values = technique_changes(args, skip=_grid_parameters())
+    check_applies(chosen, values)
+    converged = {}
+    for spec in TECHNIQUES.values():
+        quality = getattr(args, spec.converged_reference.flag.lstrip("-").replace("-", "_"))
+        if quality is not None:
+            if spec.name not in chosen:
+                raise UsageError(f"{spec.converged_reference.flag} is {spec.name}'s, which "
+                                 "--techniques leaves out")
+            converged[spec.name] = quality
+    return BenchConfig(
+        size=args.size, radius=args.radius, repeat=args.repeat, cosine=not args.no_cosine,
+        interpolate=args.interpolate,
+        interleave={"off": (False,), "on": (True,), "both": (False, True)}[args.interleave],
+        references=not args.no_reference, truth_rays=args.truth_rays,
+        techniques=tuple(chosen), grids=grids,
+        values={k: v for k, v in values.items() if k in chosen}, converged=converged)
 
 
 def _check_output(path: Path | None, flag: str, suffix: str | None = None) -> None:
@@ -427,14 +491,7 @@ class _TqdmStages:
 
 
 def run(args: argparse.Namespace) -> int:
-    config = BenchConfig(
-        size=args.size, rays=args.rays, distributions=args.distributions, radius=args.radius,
-        repeat=args.repeat, cosine=not args.no_cosine, interpolate=args.interpolate,
-        interleave={"off": (False,), "on": (True,), "both": (False, True)}[args.interleave],
-        seed=args.seed, references=not args.no_reference, truth_rays=args.truth_rays,
-        converged_rays=args.converged_rays, techniques=args.techniques,
-        gtao_settings=args.gtao_settings,
-    )
+    config = config_from(args)
     if args.plot is not None and args.no_reference:
         raise UsageError("--plot draws the error, which --no-reference does not measure")
     csv_path = args.csv or (args.json.with_suffix(".csv") if args.json else None)

@@ -8,10 +8,12 @@ from pathlib import Path
 
 import numpy as np
 
+from gl.capture import PATTERN_KEYS
 from gl.context import create_headless_context
 from gl.estimate import covered_pixels
 from gl.pipeline import Pipeline
 from gl.scene.loading import load_scene
+from gl.techniques import file_tag, technique
 
 from ..results.files import write_atomic, write_png
 from ..results.pictures import BUFFERS, to_rgb8
@@ -28,6 +30,8 @@ def add_parser(sub) -> argparse.ArgumentParser:
 
 def run(args: argparse.Namespace) -> int:
     settings = settings_from(args)
+    spec = technique(settings.technique)
+    tag = file_tag(settings)
     scene = load_scene(args.scene, args.up)
     if args.out.exists() and not args.out.is_dir():
         raise UsageError(f"--out {args.out}: exists and is not a folder")
@@ -43,7 +47,7 @@ def run(args: argparse.Namespace) -> int:
                 report = pipeline.render(("final", "visibility", "depth"), force=True)
                 buffers = {name: pipeline.read(name) for name in BUFFERS}
                 projection = pipeline.last_frame.projection
-                rays = pipeline.last_frame.rays
+                pattern = dict(pipeline.last_frame.pattern)
             finally:
                 pipeline.release()
     finally:
@@ -53,8 +57,7 @@ def run(args: argparse.Namespace) -> int:
     images = {name: to_rgb8(name, buffers[name], foreground, cam.near, cam.far)
               for name in BUFFERS}
     args.out.mkdir(parents=True, exist_ok=True)
-    written = [write_png(args.out / f"{name}_{settings.tag}.png", rgb)
-               for name, rgb in images.items()]
+    written = [write_png(args.out / f"{name}_{tag}.png", rgb) for name, rgb in images.items()]
     if args.npz:
         arrays = {
             "diffuse": buffers["diffuse"].astype(np.float32),
@@ -63,26 +66,27 @@ def run(args: argparse.Namespace) -> int:
             "visibility": buffers["visibility"],
             "material": buffers["material"].astype(np.int32),
             "projection": projection.astype(np.float32),
-            "rays": rays,
             "radius": np.float32(settings.radius),
             "technique": np.str_(settings.technique),
-            "slices": np.int32(settings.slices),
-            "steps": np.int32(settings.steps),
             "cosine": np.bool_(settings.cosine),
             "interpolate": np.bool_(settings.interpolate),
+            "interleave": np.bool_(settings.interleave),
         }
+        # the technique's parameters, and the arrays its pass uploaded (its sample
+        # pattern), named in PATTERN_KEYS: what an outside implementation needs
+        for name, value in spec.parameters.as_dict(spec.values(settings)).items():
+            arrays[name] = np.str_(value) if isinstance(value, str) else np.asarray(value)
+        arrays.update({name: np.asarray(a) for name, a in pattern.items()})
+        arrays[PATTERN_KEYS] = np.array(sorted(pattern), dtype=np.str_)
 
         def save(tmp: str) -> None:
             with open(tmp, "wb") as f:
                 np.savez(f, **arrays)
 
-        written.append(write_atomic(args.out / f"buffers_{settings.tag}.npz", save))
+        written.append(write_atomic(args.out / f"buffers_{tag}.npz", save))
     w, h = args.size
-    what = f"{settings.ray_count} rays ({settings.distribution})" \
-        if settings.technique == "hemisphere" else \
-        f"GTAO {settings.slices} slices x {settings.steps} steps"
-    print(f"{scene.name}: {scene.triangle_count} triangles, {w}x{h}, {what}, "
-          f"radius {settings.radius:g}")
+    print(f"{scene.name}: {scene.triangle_count} triangles, {w}x{h}, "
+          f"{spec.status_text(settings)}, radius {settings.radius:g}")
     print(f"{renderer}: {report.summary()}")
     unusable = int((foreground & ~covered_pixels(buffers["position"], buffers["normal"])).sum())
     if unusable:

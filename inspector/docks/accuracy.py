@@ -26,20 +26,11 @@ from PySide6.QtWidgets import (
     QWidget,
 )
 
-from gl.rays import DISTRIBUTIONS, MAX_RAYS
 from gl.references import ErrorStats
-from gl.slices import MAX_SLICES, MAX_STEPS
 from gl.techniques import TECHNIQUES
 
 from ..commands.bench import MAX_REFERENCE_RAYS
-from ..models.accuracy import (
-    SWEEP_GTAO,
-    SWEEP_RAYS,
-    SWEEP_REPEAT,
-    SWEEP_TECHNIQUES,
-    AccuracyModel,
-    setting_text,
-)
+from ..models.accuracy import SWEEP_REPEAT, SWEEP_TECHNIQUES, AccuracyModel, setting_text
 from ..models.subscriptions import Subscriptions
 from ..results.references import STAGE_TITLES, STAGES
 from .accuracy_plot import AccuracyPlot, positive
@@ -49,37 +40,6 @@ REFERENCES = {"converged": "converged SSAO (sampling error)",
               "raytraced": "ray-traced truth (total error)"}
 ERROR_LIMITS = (0.05, 0.1, 0.25, 0.5, 1.0)
 INTERLEAVE_CHOICES = {"plain": (False,), "interleaved": (True,), "both": (False, True)}
-
-
-def parse_ray_list(text: str) -> tuple[int, ...]:
-    """'4, 8,16' -> (4, 8, 16); ValueError on anything else or a count out of range."""
-    try:
-        counts = tuple(int(part) for part in text.replace(" ", "").split(",") if part)
-    except ValueError:
-        raise ValueError(f"ray counts must look like 4,8,16, got {text!r}") from None
-    if not counts or any(not 1 <= n <= MAX_RAYS for n in counts):
-        raise ValueError(f"ray counts must be between 1 and {MAX_RAYS}, got {text!r}")
-    return counts
-
-
-def parse_gtao_list(text: str) -> tuple[tuple[int, int], ...]:
-    """'1x2, 4x8' -> ((1, 2), (4, 8)); ValueError on anything else or out of range."""
-    out = []
-    for part in text.replace(" ", "").replace("×", "x").split(","):
-        if not part:
-            continue
-        try:
-            slices, steps = (int(v) for v in part.lower().split("x"))
-        except ValueError:
-            raise ValueError(f"GTAO settings must look like 1x2,4x8 (slices x steps), got "
-                             f"{text!r}") from None
-        if not (1 <= slices <= MAX_SLICES and 1 <= steps <= MAX_STEPS):
-            raise ValueError(f"GTAO slices must be 1 to {MAX_SLICES} and steps 1 to "
-                             f"{MAX_STEPS}, got {part!r}")
-        out.append((slices, steps))
-    if not out:
-        raise ValueError("give at least one GTAO setting, such as 4x8")
-    return tuple(out)
 
 
 def _stats_cells(stats: ErrorStats) -> str:
@@ -98,32 +58,30 @@ class AccuracyDock(QDockWidget):
         layout.setContentsMargins(4, 4, 4, 4)
         layout.setSpacing(4)
 
-        # references
-        self.converged_rays = QSpinBox()
-        self.converged_rays.setRange(16, MAX_REFERENCE_RAYS)
-        self.converged_rays.setValue(model.converged_rays)
-        self.converged_rays.setToolTip("rays per pixel of the converged screen-space result "
-                                       "(Fibonacci); the bench uses 4096")
+        # references: each technique's converged quality, the truth's rays
+        self.qualities: dict[str, QSpinBox] = {}
+        rays_row = QGridLayout()
+        rays_row.setContentsMargins(0, 0, 0, 0)
+        for k, (name, spec) in enumerate(TECHNIQUES.items()):
+            c = spec.converged_reference
+            box = QSpinBox()
+            box.setRange(c.low, c.high)
+            box.setValue(model.quality_of(name))
+            box.setPrefix(f"{spec.short}: ")
+            box.setToolTip(f"{spec.short}'s converged reference, {c.unit}: "
+                           f"{spec.converged_text(box.value())} now; the bench uses "
+                           f"{spec.converged_text(c.bench)}")
+            self.qualities[name] = box
+            rays_row.addWidget(box, k // 2, 1 + k % 2)
+        rays_row.addWidget(QLabel("converged"), 0, 0)
         self.truth_rays = QSpinBox()
         self.truth_rays.setRange(1, MAX_REFERENCE_RAYS)
         self.truth_rays.setValue(model.truth_rays)
         self.truth_rays.setToolTip("rays per pixel of the ray-traced truth; the bench uses 1024")
-        self.gtao_converged = QSpinBox()
-        self.gtao_converged.setRange(2, 128)
-        self.gtao_converged.setValue(model.gtao_converged)
-        self.gtao_converged.setPrefix("GTAO ")
-        self.gtao_converged.setSuffix("²")
-        self.gtao_converged.setToolTip("GTAO's converged reference: this many slices and as "
-                                       "many steps per side (the bench uses 32)")
-        self.converged_rays.setSuffix(" rays")
         self.truth_rays.setSuffix(" rays")
-        rays_row = QGridLayout()
-        rays_row.setContentsMargins(0, 0, 0, 0)
-        rays_row.addWidget(QLabel("converged"), 0, 0)
-        rays_row.addWidget(self.converged_rays, 0, 1)
-        rays_row.addWidget(self.gtao_converged, 0, 2)
-        rays_row.addWidget(QLabel("ray-traced"), 1, 0)
-        rays_row.addWidget(self.truth_rays, 1, 1)
+        truth_row = (len(TECHNIQUES) + 1) // 2
+        rays_row.addWidget(QLabel("ray-traced"), truth_row, 0)
+        rays_row.addWidget(self.truth_rays, truth_row, 1)
         rays_row.setColumnStretch(1, 1)
         rays_row.setColumnStretch(2, 1)
         buttons = QHBoxLayout()
@@ -151,18 +109,19 @@ class AccuracyDock(QDockWidget):
         layout.addLayout(bars)
         layout.addWidget(self.status)
 
-        # sweep or file
+        # sweep or file: each technique's bench axes, as text the bench's flags take
         sweep = QGridLayout()
         sweep.setContentsMargins(0, 0, 0, 0)
-        self.sweep_rays = QLineEdit(",".join(map(str, SWEEP_RAYS)))
-        self.sweep_rays.setToolTip("ray counts of the sweep, as the bench's --rays")
         self.sweep_repeat = QSpinBox()
         self.sweep_repeat.setRange(1, 15)
         self.sweep_repeat.setValue(SWEEP_REPEAT)
         self.sweep_repeat.setToolTip("timed runs per setting; the median is kept")
-        self.distributions = {d: QCheckBox(d) for d in DISTRIBUTIONS}
-        for box in self.distributions.values():
-            box.setChecked(True)
+        self.axes: dict[str, QLineEdit] = {}  # by the axis flag's name
+        for spec in TECHNIQUES.values():
+            for axis in spec.bench_axes:
+                edit = QLineEdit(axis.text(axis.default))
+                edit.setToolTip(f"{axis.help} of the sweep, as the bench's {axis.flag}")
+                self.axes[axis.dest] = edit
         self.interleave = QComboBox()
         for text, choice in INTERLEAVE_CHOICES.items():
             self.interleave.addItem(text, choice)
@@ -173,28 +132,22 @@ class AccuracyDock(QDockWidget):
         for name, box in self.techniques.items():
             box.setChecked(name in SWEEP_TECHNIQUES)
             box.setToolTip(TECHNIQUES[name].title)
-        self.sweep_gtao = QLineEdit(",".join(f"{a}x{b}" for a, b in SWEEP_GTAO))
-        self.sweep_gtao.setToolTip("GTAO's slices x steps of the sweep, as the bench's "
-                                   "--gtao-settings")
-        sweep.addWidget(QLabel("sweep rays"), 0, 0)
-        sweep.addWidget(self.sweep_rays, 0, 1)
-        sweep.addWidget(QLabel("runs"), 0, 2)
-        sweep.addWidget(self.sweep_repeat, 0, 3)
-        sweep.addWidget(QLabel("sweep GTAO"), 2, 0)
-        sweep.addWidget(self.sweep_gtao, 2, 1, 1, 3)
         techniques_row = QHBoxLayout()
-        techniques_row.addWidget(QLabel("techniques"))
+        techniques_row.addWidget(QLabel("sweep"))
         for box in self.techniques.values():
             techniques_row.addWidget(box)
         techniques_row.addStretch(1)
-        sweep.addLayout(techniques_row, 3, 0, 1, 4)
+        sweep.addLayout(techniques_row, 0, 0, 1, 4)
+        row = 1
+        for spec in TECHNIQUES.values():
+            for axis in spec.bench_axes:
+                sweep.addWidget(QLabel(axis.flag.lstrip("-")), row, 0)
+                sweep.addWidget(self.axes[axis.dest], row, 1, 1, 3)
+                row += 1
+        sweep.addWidget(QLabel("runs"), row, 0)
+        sweep.addWidget(self.sweep_repeat, row, 1)
+        sweep.addWidget(self.interleave, row, 2, 1, 2)
         sweep.setColumnStretch(1, 1)
-        row = QHBoxLayout()
-        for box in self.distributions.values():
-            row.addWidget(box)
-        row.addStretch(1)
-        row.addWidget(self.interleave)
-        sweep.addLayout(row, 1, 0, 1, 4)
         self.run_sweep = QPushButton("Run sweep")
         self.run_sweep.setToolTip("render every setting through the viewport, time it and "
                                   "measure it against the references; your setting is "
@@ -268,24 +221,20 @@ class AccuracyDock(QDockWidget):
 
     # --- actions ------------------------------------------------------------------------
     def _on_compute_clicked(self) -> None:
-        self.model.compute_references(self.converged_rays.value(), self.truth_rays.value(),
-                                      self.gtao_converged.value())
+        self.model.compute_references({name: box.value() for name, box in
+                                       self.qualities.items()}, self.truth_rays.value())
 
     def sweep_settings(self):
         """The settings the sweep controls describe (ValueError if they describe none)."""
         techniques = [name for name, box in self.techniques.items() if box.isChecked()]
         if not techniques:
             raise ValueError("tick at least one technique")
-        rays, distributions, gtao = SWEEP_RAYS, list(DISTRIBUTIONS), SWEEP_GTAO
-        if "hemisphere" in techniques:
-            rays = parse_ray_list(self.sweep_rays.text())
-            distributions = [d for d, box in self.distributions.items() if box.isChecked()]
-            if not distributions:
-                raise ValueError("tick at least one distribution")
-        if "gtao" in techniques:
-            gtao = parse_gtao_list(self.sweep_gtao.text())
-        return self.model.sweep_settings(rays, distributions, self.interleave.currentData(),
-                                         techniques, gtao)
+        grids = {}
+        for name in techniques:
+            spec = TECHNIQUES[name]
+            for axis in spec.bench_axes:
+                grids[axis.dest] = axis.parse(spec.parameters, self.axes[axis.dest].text())
+        return self.model.sweep_settings(techniques, grids, self.interleave.currentData())
 
     def _on_sweep_clicked(self) -> None:
         try:

@@ -15,11 +15,16 @@ from PySide6.QtCore import QPointF, QRectF, Qt, QTimer
 from PySide6.QtGui import QFont
 from PySide6.QtWidgets import QLabel, QSizePolicy, QVBoxLayout, QWidget
 
+from gl.techniques import TECHNIQUES
+
 from ..results.records import BenchRecord
 
-# the bench plot's colours, so the two pictures read alike
-COLORS = {"uniform": (214, 39, 40), "hammersley": (31, 119, 180), "fibonacci": (44, 160, 44),
-          "gtao": (255, 127, 14)}
+# each technique's lines in its colours (gl/techniques: ``plot_lines``), as the bench's plot
+# draws them, so the two pictures read alike
+COLORS = {key: color for spec in TECHNIQUES.values()
+          for key, (color, _) in spec.plot_lines.items()}
+TITLES = {key: title for spec in TECHNIQUES.values()
+          for key, (_, title) in spec.plot_lines.items()}
 OTHER_COLOR = (148, 103, 189)
 FRONT_COLOR = (150, 150, 150)
 CURRENT_COLOR = (255, 200, 0)
@@ -232,8 +237,7 @@ def _legend_html(lines) -> str:
         return f"<span style='color: rgb{tuple(color)}'>■</span>&nbsp;{text}"
 
     names = list(dict.fromkeys(d for d, _ in lines))
-    parts = [swatch(COLORS.get(d, OTHER_COLOR), "GTAO (slices×steps)" if d == "gtao" else d)
-             for d in names]
+    parts = [swatch(COLORS.get(d, OTHER_COLOR), TITLES.get(d, d)) for d in names]
     if any(interleaved for _, interleaved in lines):
         parts.append("dashed: interleaved")
     parts += [swatch(FRONT_COLOR, "Pareto front (ringed)"),

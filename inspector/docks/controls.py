@@ -1,10 +1,16 @@
-"""Controls dock: the SSAO parameters and the buffer shown, bound to the state.
+"""Controls dock: the SSAO settings and the buffer shown, bound to the state.
 
-Each control writes the state; the state's signals write the controls back (under a
-signal blocker, so a key press that changes the radius does not echo as a second change).
+Its rows are derived from the declarations: the technique (the registry, gl/techniques),
+the shared parameters the technique reads (gl/settings.py) and every technique's own
+parameters (gl/params/<name>.py), a widget each by its type and range; only the current
+technique's rows are shown. Each control writes the state; the state's signals write the
+controls back (under a signal blocker, so a key press that changes the radius does not echo
+as a second change). A value the state refuses puts the control back.
 """
 
 from __future__ import annotations
+
+from collections.abc import Callable
 
 from PySide6.QtCore import QSignalBlocker, Signal
 from PySide6.QtWidgets import (
@@ -20,20 +26,66 @@ from PySide6.QtWidgets import (
     QWidget,
 )
 
-from gl.rays import DISTRIBUTIONS, MAX_RAYS
-from gl.slices import MAX_SLICES, MAX_STEPS
-from gl.techniques import TECHNIQUES
+from gl.params import Parameter
+from gl.settings import SHARED
+from gl.techniques import TECHNIQUES, technique
 
-from ..models.state import BUFFER_KEYS, RADIUS_STEP, SHOWABLE, InspectorState
+from ..models.state import BUFFER_KEYS, SHOWABLE, InspectorState
 from ..models.subscriptions import Subscriptions
 
 RENDER_SIZES = {"window": None, "640×480": (640, 480), "320×240": (320, 240),
                 "1280×720": (1280, 720), "160×120": (160, 120)}
 _KEY_OF_BUFFER = {name: key for key, name in BUFFER_KEYS.items()}
+_KEYS = {"radius": "r / R"}  # a shared parameter's keys, shown in its label
 
 
 def size_label(size: tuple[int, int] | None) -> str:
     return "window" if size is None else f"{size[0]}×{size[1]}"
+
+
+def parameter_widget(p: Parameter, on_change: Callable[[object], None]) -> QWidget:
+    """The control of one parameter, by its type and range, calling ``on_change(value)``
+    when the user changes it: a check box (bool), a combo box (choices), a spin box."""
+    if p.kind is bool:
+        widget = QCheckBox(p.label)
+        widget.toggled.connect(on_change)
+    elif p.kind is str:
+        widget = QComboBox()
+        widget.addItems(list(p.choices))
+        widget.currentTextChanged.connect(on_change)
+    elif p.kind is int:
+        widget = QSpinBox()
+        widget.setRange(int(p.low if p.low is not None else -2**31),
+                        int(p.high if p.high is not None else 2**31 - 1))
+        widget.setKeyboardTracking(False)
+        widget.valueChanged.connect(lambda v: on_change(int(v)))
+    else:
+        widget = QDoubleSpinBox()
+        widget.setDecimals(p.decimals)
+        low = p.low if p.low is not None else -1e9
+        widget.setRange(low + (10.0 ** -p.decimals if p.above else 0.0),
+                        p.high if p.high is not None else 1e4)
+        if p.step is not None:
+            widget.setSingleStep(p.step)
+        widget.setKeyboardTracking(False)
+        widget.valueChanged.connect(lambda v: on_change(float(v)))
+    widget.setToolTip(f"{p.help} ({p.allowed()}; {p.flag} on the command line)")
+    return widget
+
+
+def show_value(widget: QWidget, value) -> None:
+    """Set ``widget`` to ``value`` without its signal, only if it differs (a spin box
+    repaints on every setValue, and every repaint in the window costs a texture upload on
+    llvmpipe)."""
+    with QSignalBlocker(widget):
+        if isinstance(widget, QCheckBox):
+            if widget.isChecked() != value:
+                widget.setChecked(value)
+        elif isinstance(widget, QComboBox):
+            if widget.currentText() != value:
+                widget.setCurrentText(value)
+        elif widget.value() != value:
+            widget.setValue(value)
 
 
 class ControlsDock(QDockWidget):
@@ -55,37 +107,33 @@ class ControlsDock(QDockWidget):
             self.technique.addItem(t.title, name)
         self.technique.setToolTip("the AO technique: its pass writes the SSAO buffer, its CPU "
                                   "twin answers the pixel inspector")
-        self.radius = QDoubleSpinBox()
-        self.radius.setDecimals(4)
-        self.radius.setRange(0.0001, 1000.0)
-        self.radius.setSingleStep(RADIUS_STEP)
-        self.radius.setKeyboardTracking(False)
-        self.rays = QSpinBox()
-        self.rays.setRange(1, MAX_RAYS)
-        self.rays.setKeyboardTracking(False)
-        self.distribution = QComboBox()
-        self.distribution.addItems(DISTRIBUTIONS)
-        self.seed = QSpinBox()
-        self.seed.setRange(0, 2**31 - 1)
-        self.seed.setKeyboardTracking(False)
-        self.slices = QSpinBox()
-        self.slices.setRange(1, MAX_SLICES)
-        self.slices.setKeyboardTracking(False)
-        self.slices.setToolTip("GTAO's screen directions per pixel (each has two sides)")
-        self.steps = QSpinBox()
-        self.steps.setRange(1, MAX_STEPS)
-        self.steps.setKeyboardTracking(False)
-        self.steps.setToolTip("GTAO's depth samples per side of a slice")
-        self.falloff = QDoubleSpinBox()
-        self.falloff.setDecimals(3)
-        self.falloff.setRange(0.0, 1.0)
-        self.falloff.setSingleStep(0.05)
-        self.falloff.setKeyboardTracking(False)
-        self.falloff.setToolTip("the fraction of the radius over which a sample's weight "
-                                "fades before the cutoff (0: a hard cutoff, as the truth's)")
-        self.cosine = QCheckBox("cosine weighting (dot(N, d))")
-        self.interpolate = QCheckBox("linear depth lookup (else nearest)")
-        self.interleave = QCheckBox("interleaved rays (4×4 rotations) and blur")
+        form.addRow(self.ssao)
+        form.addRow("technique", self.technique)
+        # the shared parameters (their own labels for each technique; bools as check boxes)
+        self.shared: dict[str, QWidget] = {}
+        for name, p in SHARED.items():
+            widget = parameter_widget(p, lambda v, name=name: self._update(**{name: v}))
+            self.shared[name] = widget
+            if p.kind is bool:
+                form.addRow(widget)
+            else:
+                keys = f"  ({_KEYS[name]})" if name in _KEYS else ""
+                form.addRow(p.label + keys, widget)
+        self.radius = self.shared["radius"]
+        self.cosine, self.interpolate, self.interleave = (
+            self.shared[n] for n in ("cosine", "interpolate", "interleave"))
+        # every technique's own parameters; the current technique's rows are shown
+        self.parameters: dict[tuple[str, str], QWidget] = {}
+        for spec in TECHNIQUES.values():
+            for p in spec.parameters:
+                widget = parameter_widget(
+                    p, lambda v, t=spec.name, n=p.name: self._update_values(t, **{n: v}))
+                self.parameters[spec.name, p.name] = widget
+                if p.kind is bool:
+                    form.addRow(widget)
+                else:
+                    keys = "  (e / E)" if p.name == spec.stepped else ""
+                    form.addRow(p.label + keys, widget)
         self.buffer = QComboBox()
         for name in SHOWABLE:
             key = _KEY_OF_BUFFER.get(name)
@@ -93,21 +141,6 @@ class ControlsDock(QDockWidget):
         self._sizes = dict(RENDER_SIZES)
         self.render_size = QComboBox()
         self.render_size.addItems(list(self._sizes))
-        form.addRow(self.ssao)
-        form.addRow("technique", self.technique)
-        form.addRow("radius  (r / R)", self.radius)
-        form.addRow("rays  (e / E)", self.rays)
-        form.addRow("distribution", self.distribution)
-        form.addRow("seed", self.seed)
-        form.addRow("slices", self.slices)
-        form.addRow("steps  (e / E)", self.steps)
-        form.addRow("falloff", self.falloff)
-        # the rows each technique reads: the other's are hidden
-        self.technique_rows = {"hemisphere": (self.rays, self.distribution, self.seed),
-                               "gtao": (self.slices, self.steps, self.falloff)}
-        form.addRow(self.cosine)
-        form.addRow(self.interpolate)
-        form.addRow(self.interleave)
         form.addRow("buffer shown", self.buffer)
         form.addRow("render size", self.render_size)
         outer.addLayout(form)
@@ -125,16 +158,6 @@ class ControlsDock(QDockWidget):
         self.ssao.toggled.connect(lambda on: self._update(enabled=on))
         self.technique.currentIndexChanged.connect(
             lambda i: self._update(technique=self.technique.itemData(i)))
-        self.slices.valueChanged.connect(lambda v: self._update(slices=int(v)))
-        self.steps.valueChanged.connect(lambda v: self._update(steps=int(v)))
-        self.falloff.valueChanged.connect(lambda v: self._update(falloff=float(v)))
-        self.radius.valueChanged.connect(lambda v: self._update(radius=float(v)))
-        self.rays.valueChanged.connect(lambda v: self._update(ray_count=int(v)))
-        self.distribution.currentTextChanged.connect(lambda t: self._update(distribution=t))
-        self.seed.valueChanged.connect(lambda v: self._update(seed=int(v)))
-        self.cosine.toggled.connect(lambda on: self._update(cosine=on))
-        self.interpolate.toggled.connect(lambda on: self._update(interpolate=on))
-        self.interleave.toggled.connect(lambda on: self._update(interleave=on))
         self.buffer.currentIndexChanged.connect(
             lambda i: state.set_buffer(self.buffer.itemData(i)))
         self.render_size.currentTextChanged.connect(
@@ -150,47 +173,54 @@ class ControlsDock(QDockWidget):
         self._on_buffer_changed()
         self._on_render_size_changed()
 
+    def widget(self, technique_name: str, parameter: str) -> QWidget:
+        """The control of technique ``technique_name``'s ``parameter``."""
+        return self.parameters[technique_name, parameter]
+
     def _update(self, **changes) -> None:
         try:
             self.state.update_settings(**changes)
         except ValueError:
             self._on_settings_changed()  # put the control back to the valid value
 
+    def _update_values(self, technique_name: str, **changes) -> None:
+        try:
+            self.state.update_values(technique_name, **changes)
+        except ValueError:
+            self._on_settings_changed()
+
     def _on_settings_changed(self) -> None:
-        """Show the state's settings. Only the controls whose value differs are set: a
-        spin box repaints on every setValue, and every repaint in the window costs a
-        texture upload on llvmpipe."""
+        """Show the state's settings, the current technique's rows only."""
         s = self.state.settings
-        random_set = s.distribution == "uniform"  # the others are the same for every seed
-        values = ((self.ssao, s.enabled), (self.radius, s.radius), (self.rays, s.ray_count),
-                  (self.distribution, s.distribution), (self.seed, s.seed),
-                  (self.cosine, s.cosine), (self.interpolate, s.interpolate),
-                  (self.interleave, s.interleave), (self.slices, s.slices),
-                  (self.steps, s.steps), (self.falloff, s.falloff))
-        for widget, value in values:
-            with QSignalBlocker(widget):
-                if isinstance(widget, QCheckBox):
-                    if widget.isChecked() != value:
-                        widget.setChecked(value)
-                elif isinstance(widget, QComboBox):
-                    if widget.currentText() != value:
-                        widget.setCurrentText(value)
-                elif widget.value() != value:
-                    widget.setValue(value)
+        spec = technique(s.technique)
+        show_value(self.ssao, s.enabled)
+        for name, widget in self.shared.items():
+            show_value(widget, getattr(s, name))
+        for p in spec.shared_parameters():  # its own labels for the shared ones
+            widget = self.shared[p.name]
+            if isinstance(widget, QCheckBox) and widget.text() != p.label:
+                widget.setText(p.label)
+        reads = {"radius", *spec.reads}
+        for name, widget in self.shared.items():
+            if self.form.isRowVisible(widget) != (name in reads):
+                self.form.setRowVisible(widget, name in reads)
+        for (name, parameter), widget in self.parameters.items():
+            own = name == s.technique
+            if own:
+                values = spec.values(s)
+                show_value(widget, getattr(values, parameter))
+                p = spec.parameters[parameter]
+                applies = p.applies(values)
+                widget.setEnabled(applies)
+                widget.setToolTip(f"{p.help} ({p.allowed()}; {p.flag} on the command line)"
+                                  if applies else f"{p.label} does not matter with these "
+                                  "values")
+            if self.form.isRowVisible(widget) != own:
+                self.form.setRowVisible(widget, own)
         with QSignalBlocker(self.technique):
             index = self.technique.findData(s.technique)
             if self.technique.currentIndex() != index:
                 self.technique.setCurrentIndex(index)
-        for name, widgets in self.technique_rows.items():
-            for widget in widgets:
-                if self.form.isRowVisible(widget) != (name == s.technique):
-                    self.form.setRowVisible(widget, name == s.technique)
-        gtao = s.technique == "gtao"
-        self.interleave.setText("interleaved slices (4×4 rotations) and blur" if gtao
-                                else "interleaved rays (4×4 rotations) and blur")
-        self.seed.setEnabled(random_set)
-        self.seed.setToolTip("" if random_set else f"{s.distribution} rays do not depend on "
-                             "the seed")
 
     def _on_buffer_changed(self) -> None:
         with QSignalBlocker(self.buffer):

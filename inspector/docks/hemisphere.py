@@ -1,15 +1,12 @@
-"""Ray hemisphere dock: the current rays as points on the unit hemisphere (pyqtgraph's GL
-view), with figures of how evenly they cover it.
+"""Ray hemisphere dock: the frame's sample pattern on the unit hemisphere (pyqtgraph's GL
+view), and with a pixel selected that pixel's samples in eye space.
 
-With a pixel selected, the rays are shown as that pixel's SSAO pass uses them: turned into
-the basis of its normal (eye space, seen roughly as the camera sees it) and coloured by
-what each sample found: green unblocked, red blocked, grey background or off screen.
-
-With GTAO, the dock shows its slices instead: without a pixel, the S screen directions on
-the hemisphere's base with the steps along them; with a pixel, each slice's circle in eye
-space (the plane of the view vector and the slice's direction), its visible arc between
-the two horizons in green, the occluded ends of the normal's half-circle in red, the
-projected normal (its length L) and the steps' directions from the pixel's point.
+What it draws is what the frame's technique declares (gl/techniques: ``pattern_figure``
+and ``pixel_figure``, as gl/views.py Figure3D): the hemisphere rays as points with figures
+of how evenly they cover it, then a pixel's rays in its normal's basis coloured by what
+each sample found; GTAO's slices and steps, then each slice's circle with its visible arc;
+and so on for every technique. This dock draws any such figure: points, faint rays,
+coloured segments, a wireframe and axes in the figure's basis.
 """
 
 from __future__ import annotations
@@ -19,9 +16,8 @@ import pyqtgraph.opengl as pgl
 from PySide6.QtCore import QTimer
 from PySide6.QtWidgets import QCheckBox, QDockWidget, QLabel, QVBoxLayout, QWidget
 
-from gl.basis import duff_basis
-from gl.slices import slice_directions, step_fractions
-from gl.uniformity import RANDOM_DISTRIBUTIONS, uniformity
+from gl.techniques import technique
+from gl.views import Figure3D
 
 from ..models.feed import FrameFeed
 from ..models.probe import PixelProbe
@@ -32,29 +28,14 @@ from .text import fixed_lines, set_text
 
 POINT_SIZE = 9
 REDRAW_DELAY_MS = 60
-LOCAL_COLOR = (0.35, 0.7, 1.0, 1.0)
-KIND_COLORS = {
-    "unblocked": (0.16, 0.78, 0.27, 1.0),
-    "blocked": (0.9, 0.16, 0.16, 1.0),
-    # GTAO's steps (inspector/results/probe.py sample_kinds)
-    "horizon": (0.9, 0.16, 0.16, 1.0),
-    "counts": (1.0, 0.63, 0.16, 1.0),
-    "beyond radius": (0.16, 0.78, 0.27, 1.0),
-    "background": (0.6, 0.6, 0.6, 1.0),
-    "off screen": (0.6, 0.6, 0.6, 1.0),
-}
-# GTAO's slice circles: the visible arc, the occluded parts of the normal's half-circle,
-# the rest of the circle (behind the surface), the projected normal
-ARC_COLORS = {"visible": (0.16, 0.85, 0.3, 1.0), "occluded": (0.95, 0.2, 0.2, 1.0),
-              "behind": (0.55, 0.55, 0.6, 0.35)}
-NORMAL_COLOR = (1.0, 0.85, 0.2, 1.0)
-AT_PIXEL_TEXT = {
-    "hemisphere": "At the selected pixel (eye space, blocked in red)",
-    "gtao": "At the selected pixel (eye space, occluded arcs red)",
-}
-ARC_POINTS = 96  # segments of a whole circle
 # Eye space (x right, y up, z towards the viewer) in the GL view's frame (z up).
 EYE_TO_VIEW = np.array([[1.0, 0.0, 0.0], [0.0, 0.0, -1.0], [0.0, 1.0, 0.0]])
+CAMERAS = {  # the GL view's camera for each kind of figure
+    "local": {"distance": 3.4, "elevation": 28, "azimuth": -55},
+    "pixel": {"distance": 3.4, "elevation": 12, "azimuth": -90},  # from +z of eye space
+    "slices": {"distance": 3.6, "elevation": 30, "azimuth": -35},  # planes holding v: aside
+}
+AXIS_COLORS = [(0.95, 0.3, 0.3, 1.0), (0.3, 0.9, 0.3, 1.0), (0.4, 0.6, 1.0, 1.0)]
 
 
 def hemisphere_wireframe(latitudes: int = 4, longitudes: int = 12, steps: int = 48) -> np.ndarray:
@@ -75,65 +56,12 @@ def hemisphere_wireframe(latitudes: int = 4, longitudes: int = 12, steps: int = 
     return np.concatenate(segments).astype(np.float32)
 
 
-def slice_arc(view: np.ndarray, along: np.ndarray, start: float, end: float,
-              points: int | None = None) -> np.ndarray:
-    """(N, 3) points of the unit circle in the plane of ``view`` and ``along``
-    (orthonormal), cos(t) view + sin(t) along for t from ``start`` to ``end``."""
-    n = points or max(2, int(np.ceil(abs(end - start) / (2 * np.pi) * ARC_POINTS)) + 1)
-    t = np.linspace(start, end, n)
-    return np.cos(t)[:, None] * view[None, :] + np.sin(t)[:, None] * along[None, :]
-
-
-def slice_planes(inspection) -> list[dict]:
-    """Per GTAO slice, in eye space: ``along`` (the unit vector of the slice plane
-    orthogonal to the view vector, towards +d), and its arcs: ``visible`` (between the two
-    horizons), ``occluded`` (the normal's half-circle outside them: a list of arcs),
-    ``behind`` (the rest of the circle) and ``normal`` (the projected normal, length L)."""
-    i = inspection
-    v = np.asarray(i.view, dtype=np.float64)
-    out = []
-    for k in range(len(i.direction)):
-        d = np.array([float(i.direction[k, 0]), float(i.direction[k, 1]), 0.0])
-        o = d - np.dot(d, v) * v
-        o /= max(np.linalg.norm(o), 1e-12)
-        a0, b0 = (float(x) for x in i.arc[k])
-        h1, h2 = (float(x) for x in i.horizon[k])
-        gamma, length = float(i.gamma[k]), float(i.normal_length[k])
-        occluded = [slice_arc(v, o, a, b) for a, b in ((a0, h1), (h2, b0)) if b - a > 1e-6]
-        behind = [slice_arc(v, o, a, b) for a, b in ((-np.pi, a0), (b0, np.pi)) if b - a > 1e-6]
-        out.append({
-            "along": o, "angles": (a0, h1, h2, b0),
-            "visible": slice_arc(v, o, h1, h2) if h2 > h1 else np.zeros((0, 3)),
-            "occluded": occluded, "behind": behind,
-            "normal": length * (np.cos(gamma) * v + np.sin(gamma) * o),
-        })
-    return out
-
-
-def _segments(polyline: np.ndarray) -> np.ndarray:
-    """A polyline (N, 3) as line segments (2 (N - 1), 3)."""
-    if len(polyline) < 2:
-        return np.zeros((0, 3))
-    return np.stack([polyline[:-1], polyline[1:]], axis=1).reshape(-1, 3)
-
-
-def describe_uniformity(rays: np.ndarray, distribution: str) -> str:
-    u = uniformity(rays)
-    text = (f"{u.count} rays, {distribution}: mean z = {u.mean_z:.4f} "
-            f"(area-uniform: {u.mean_z_expected} ± {u.mean_z_error:.4f})")
-    if u.chi_square is None:
-        text += "; too few rays for a chi-square"
-    elif distribution in RANDOM_DISTRIBUTIONS:
-        text += (f"; χ² = {u.chi_square:.1f} over {u.z_bins}×{u.phi_bins} equal-area bins "
-                 f"(a random set: {u.dof} ± {u.chi_square_spread:.1f})")
-    else:
-        text += (f"; χ² = {u.chi_square:.1f} over {u.z_bins}×{u.phi_bins} bins: a "
-                 f"low-discrepancy set is more even than random, χ² does not apply")
-    return text
+def _f32(a) -> np.ndarray:
+    return np.ascontiguousarray(np.asarray(a, dtype=np.float64), dtype=np.float32)
 
 
 class HemisphereDock(QDockWidget):
-    """Subscribes to the frames (their rays) and to the probe (the selected pixel's)."""
+    """Subscribes to the frames (their pattern) and to the probe (the selected pixel's)."""
 
     def __init__(self, feed: FrameFeed, probe: PixelProbe, parent: QWidget | None = None):
         super().__init__("Ray hemisphere", parent)
@@ -153,11 +81,11 @@ class HemisphereDock(QDockWidget):
         self.arc_lines = pgl.GLLinePlotItem(mode="lines", width=3.0, antialias=True)
         for item in (self.wireframe, self.axes, self.ray_lines, self.arc_lines, self.points):
             self.view.addItem(item)
-        self.at_pixel = QCheckBox(AT_PIXEL_TEXT["hemisphere"])
+        self.at_pixel = QCheckBox("At the selected pixel (eye space)")
         self.at_pixel.setChecked(True)
-        self.at_pixel.setToolTip("rays: blocked red, unblocked green. GTAO: each slice's "
-                                 "circle, visible arc green, occluded red, the rest grey; "
-                                 "yellow lines the projected normals, points the steps")
+        self.at_pixel.setToolTip("the selected pixel's samples as its technique shows them "
+                                 "(rays: blocked red; GTAO: each slice's circle, visible arc "
+                                 "green, occluded red)")
         self.at_pixel.setEnabled(False)
         self.at_pixel.toggled.connect(self._redraw)
         self.figures = fixed_lines(QLabel(), 3)
@@ -167,16 +95,15 @@ class HemisphereDock(QDockWidget):
         layout.addWidget(self.figures)
         layout.addWidget(self.pixel_figures)
         self.setWidget(body)
-        self.rays = np.zeros((0, 3), dtype=np.float32)
-        self.distribution = ""
-        self.pattern: tuple = ("hemisphere",)  # ("gtao", slices, steps) for GTAO's slices
-        self.slices: list[dict] = []  # with a GTAO pixel: slice_planes of its inspection
+        self.frame: Frame | None = None  # whose pattern is drawn
+        self.pattern_key: tuple | None = None
+        self.figure: Figure3D | None = None  # what is drawn now
         self.probe: Probe | None = None
         self.mode = "local"
-        self._camera = "local"  # the GL view's camera: "local", "pixel" or "slices"
+        self._camera = "local"
         self._set_camera("local")
-        # the rays of frames that come quickly (e / E held, a sweep) are drawn once they
-        # stop: redrawing this GL view costs about as much as the frame's SSAO pass
+        # the patterns of frames that come quickly (e / E held, a sweep) are drawn once
+        # they stop: redrawing this GL view costs about as much as the frame's SSAO pass
         self._pending: Frame | None = None
         self._timer = QTimer(self)
         self._timer.setSingleShot(True)
@@ -187,60 +114,28 @@ class HemisphereDock(QDockWidget):
         self.subscriptions.connect(probe.probed, self.set_probe)
 
     @staticmethod
-    def pattern_of(frame: Frame) -> tuple:
+    def key_of(frame: Frame) -> tuple:
         s = frame.settings
-        return ("gtao", s.slices, s.steps) if s.technique == "gtao" else ("hemisphere",)
-
-    def _draws(self, frame: Frame) -> bool:
-        pattern = self.pattern_of(frame)
-        return pattern == self.pattern and (
-            pattern[0] == "gtao" or (frame.settings.distribution == self.distribution
-                                     and np.array_equal(frame.rays, self.rays)))
+        return technique(s.technique).pattern_key(s, frame.pattern)
 
     def _on_frame(self, frame: Frame) -> None:
-        if self._draws(frame):
-            return  # the same rays (slices): nothing to draw again
+        if self.key_of(frame) == self.pattern_key:
+            return  # the same pattern: nothing to draw again
         self._pending = frame
         self._timer.start()
 
     def shows(self, frame: Frame) -> bool:
-        """Whether the rays (GTAO: slices) drawn are ``frame``'s (they follow quick frames
-        late)."""
-        return self._pending is None and self._draws(frame)
+        """Whether the pattern drawn is ``frame``'s (it follows quick frames late)."""
+        return self._pending is None and self.key_of(frame) == self.pattern_key
 
     def _show_pending(self) -> None:
         frame, self._pending = self._pending, None
-        if frame is None:
-            return
-        pattern = self.pattern_of(frame)
-        if pattern[0] == "gtao":
-            self.set_slices(*pattern[1:])
-        else:
-            self.pattern = pattern
-            self.set_rays(frame.rays, frame.settings.distribution, force=True)
+        if frame is not None:
+            self.show_frame(frame)
 
-    def set_slices(self, slices: int, steps: int) -> None:
-        """Show GTAO's pattern: ``slices`` directions with ``steps`` steps a side."""
-        self.pattern = ("gtao", int(slices), int(steps))
-        set_text(self.figures, self.caption)
-        self._redraw()
-
-    @property
-    def caption(self) -> str:
-        if self.pattern[0] != "gtao":
-            return describe_uniformity(self.rays, self.distribution)
-        _, slices, steps = self.pattern
-        return (f"GTAO {slices} slices x {steps} steps: {2 * slices * steps} depth samples "
-                f"a pixel, slices every {180 / slices:g}° of the screen, steps at "
-                f"((j + ½) / {steps})² of the radius on both sides")
-
-    def set_rays(self, rays: np.ndarray, distribution: str, force: bool = False) -> None:
-        rays = np.asarray(rays, dtype=np.float32)
-        if (not force and distribution == self.distribution and rays.shape == self.rays.shape
-                and np.array_equal(rays, self.rays)):
-            return
-        self.rays, self.distribution = rays, distribution
-        set_text(self.figures, describe_uniformity(rays, distribution))
+    def show_frame(self, frame: Frame) -> None:
+        """Draw ``frame``'s pattern (at once)."""
+        self.frame, self.pattern_key = frame, self.key_of(frame)
         self._redraw()
 
     def set_probe(self, probe: Probe | None) -> None:
@@ -249,127 +144,60 @@ class HemisphereDock(QDockWidget):
         self._redraw()
 
     def _set_camera(self, mode: str) -> None:
-        if mode == "pixel":  # from +z of eye space, a little above: as the camera sees it
-            self.view.setCameraPosition(distance=3.4, elevation=12, azimuth=-90)
-        elif mode == "slices":  # GTAO's slice planes all hold the view vector: from aside
-            self.view.setCameraPosition(distance=3.6, elevation=30, azimuth=-35)
-        else:
-            self.view.setCameraPosition(distance=3.4, elevation=28, azimuth=-55)
+        self.view.setCameraPosition(**CAMERAS[mode])
 
     def _redraw(self) -> None:
         probe = self.probe
-        mode = "pixel" if probe is not None and self.at_pixel.isChecked() else "local"
-        camera = "slices" if mode == "pixel" and probe.technique == "gtao" else mode
-        gtao = self.pattern[0] == "gtao" or (probe is not None and probe.technique == "gtao")
-        label = AT_PIXEL_TEXT["gtao" if gtao else "hemisphere"]
-        if self.at_pixel.text() != label:
-            self.at_pixel.setText(label)
-        if mode != self.mode or camera != self._camera:
-            self._set_camera(camera)
-            self.mode, self._camera = mode, camera
-        arcs, arc_colors = np.zeros((0, 3)), np.zeros((0, 4))
-        self.slices = []
-        if mode == "pixel" and probe.technique == "gtao":
-            points, colors, wire, axes, lines, (arcs, arc_colors) = self._gtao_pixel(probe)
-        elif mode == "pixel":
-            i = probe.inspection
-            basis = np.stack([i.tangent, i.bitangent, i.normal], axis=1).astype(np.float64)
-            to_view = EYE_TO_VIEW @ basis  # local frame -> eye space -> view
-            points = (EYE_TO_VIEW @ i.direction.astype(np.float64).T).T
-            colors = np.array([KIND_COLORS[k] for k in probe.kinds], dtype=np.float32)
-            wire = (to_view @ self._wireframe.T.astype(np.float64)).T
-            axes = [to_view[:, 0], to_view[:, 1], to_view[:, 2]]
-            lines = _rays_to(points)
-            blocked = int(np.count_nonzero(i.blocked))
-            gpu = "SSAO off" if probe.gpu_visibility is None else f"{probe.gpu_visibility:.6f}"
-            set_text(self.pixel_figures,
-                     f"pixel {probe.pixel}: {blocked} of {len(i.rays)} samples blocked; "
-                     f"visibility CPU {i.visibility:.6f}, GPU {gpu}")
-        elif self.pattern[0] == "gtao":
-            points, lines = self._gtao_local()
-            colors = np.tile(np.array(LOCAL_COLOR, dtype=np.float32), (len(points), 1))
-            wire = self._wireframe
-            axes = [np.array([1.0, 0, 0]), np.array([0, 1.0, 0]), np.array([0, 0, 1.0])]
-            set_text(self.pixel_figures, "" if probe is None else
-                                       "Tick the box to see the selected pixel's slices.")
+        pixel = probe is not None and self.at_pixel.isChecked()
+        settings = probe.settings if pixel else (self.frame.settings if self.frame else None)
+        if settings is None:
+            return
+        spec = technique(settings.technique)
+        if self.at_pixel.text() != spec.figure_label:
+            self.at_pixel.setText(spec.figure_label)
+        pattern_figure = None
+        if self.frame is not None and self.frame.settings.technique == spec.name:
+            pattern_figure = spec.pattern_figure(self.frame.settings, self.frame.pattern)
+        if pixel:
+            figure = spec.pixel_figure(probe)
+            caption = pattern_figure.caption if pattern_figure else ""
+        elif pattern_figure is not None:
+            figure = pattern_figure
+            caption = figure.caption
+            figure.pixel_text = "" if probe is None else \
+                "Tick the box to see the selected pixel's samples."
         else:
-            points = self.rays.astype(np.float64)
-            colors = np.tile(np.array(LOCAL_COLOR, dtype=np.float32), (len(points), 1))
-            wire = self._wireframe
-            axes = [np.array([1.0, 0, 0]), np.array([0, 1.0, 0]), np.array([0, 0, 1.0])]
-            lines = _rays_to(points)
-            set_text(self.pixel_figures, "" if probe is None else
-                                       "Tick the box to see the selected pixel's samples.")
-        self.points.setData(pos=np.ascontiguousarray(points, dtype=np.float32),
-                            color=np.ascontiguousarray(colors, dtype=np.float32),
-                            size=POINT_SIZE)
+            return
+        self.mode = "pixel" if pixel else "local"
+        if figure.camera != self._camera:
+            self._set_camera(figure.camera)
+            self._camera = figure.camera
+        set_text(self.figures, caption)
+        set_text(self.pixel_figures, figure.pixel_text)
+        self.draw(figure)
+
+    def draw(self, figure: Figure3D) -> None:
+        """Draw ``figure``: in eye space (a pixel's) turned into the GL view's frame."""
+        self.figure = figure
+        turn = np.eye(3) if figure.camera == "local" else EYE_TO_VIEW
+
+        def view(points) -> np.ndarray:
+            points = np.asarray(points, dtype=np.float64).reshape(-1, 3)
+            return _f32((turn @ points.T).T)
+
+        basis = turn @ np.asarray(figure.basis, dtype=np.float64)
+        self.points.setData(pos=view(figure.points), color=_f32(figure.point_colors).reshape(
+            -1, 4), size=POINT_SIZE)
+        self.ray_lines.setData(pos=view(figure.rays), mode="lines")
+        self.arc_lines.setData(pos=view(figure.segments),
+                               color=_f32(figure.segment_colors).reshape(-1, 4), mode="lines")
+        self.wireframe.setData(pos=_f32((basis @ self._wireframe.T.astype(np.float64)).T),
+                               mode="lines")
         origin = np.zeros(3)
-        self.ray_lines.setData(pos=np.asarray(lines, dtype=np.float32), mode="lines")
-        self.arc_lines.setData(pos=np.asarray(arcs, dtype=np.float32),
-                               color=np.asarray(arc_colors, dtype=np.float32), mode="lines")
-        self.wireframe.setData(pos=np.asarray(wire, dtype=np.float32), mode="lines")
-        axis_colors = [(0.95, 0.3, 0.3, 1.0), (0.3, 0.9, 0.3, 1.0), (0.4, 0.6, 1.0, 1.0)]
-        axis_pos = np.array([p for a in axes for p in (origin, 1.25 * a)], dtype=np.float32)
-        axis_col = np.array([c for c in axis_colors for _ in range(2)], dtype=np.float32)
-        self.axes.setData(pos=axis_pos, color=axis_col, mode="lines")
-
-    def _gtao_local(self):
-        """GTAO's pattern in the local frame: each slice a line across the hemisphere's
-        base (-d to +d), its steps as points along it (at their fraction of the radius)."""
-        _, slices, steps = self.pattern
-        d = slice_directions(slices).astype(np.float64)
-        f = step_fractions(steps).astype(np.float64)
-        flat = np.concatenate([d, np.zeros((slices, 1))], axis=1)
-        points = np.concatenate([sign * f[None, :, None] * flat[:, None, :]
-                                 for sign in (-1.0, 1.0)], axis=1).reshape(-1, 3)
-        lines = np.stack([-flat, flat], axis=1).reshape(-1, 3)
-        return points, lines
-
-    def _gtao_pixel(self, probe: Probe):
-        """A GTAO pixel in eye space (as the camera sees it): slice circles and arcs, the
-        projected normals, the steps' directions from the pixel's point."""
-        i = probe.inspection
-        self.slices = slice_planes(i)
-        n = np.asarray(i.normal, dtype=np.float64)
-        tangent, bitangent = (np.asarray(b, dtype=np.float64) for b in duff_basis(n))
-        to_view = EYE_TO_VIEW @ np.stack([tangent, bitangent, n], axis=1)
-        wire = (to_view @ self._wireframe.T.astype(np.float64)).T
-        axes = [to_view[:, 0], to_view[:, 1], to_view[:, 2]]
-        segments, seg_colors = [], []
-        for plane in self.slices:
-            for name, arcs in (("behind", plane["behind"]), ("occluded", plane["occluded"]),
-                               ("visible", [plane["visible"]])):
-                for arc in arcs:
-                    seg = _segments(arc)
-                    segments.append(seg)
-                    seg_colors.append(np.tile(ARC_COLORS[name], (len(seg), 1)))
-            segments.append(np.stack([np.zeros(3), plane["normal"]]))
-            seg_colors.append(np.tile(NORMAL_COLOR, (2, 1)))
-        arcs = (EYE_TO_VIEW @ np.concatenate(segments).T).T if segments else np.zeros((0, 3))
-        arc_colors = np.concatenate(seg_colors) if seg_colors else np.zeros((0, 4))
-        # each step's direction from the pixel's point, on the unit sphere
-        with np.errstate(invalid="ignore", divide="ignore"):
-            e = i.point.astype(np.float64) - np.asarray(i.position, dtype=np.float64)[None]
-            e /= np.linalg.norm(e, axis=1, keepdims=True)
-        shown = np.all(np.isfinite(e), axis=1)
-        points = (EYE_TO_VIEW @ e[shown].T).T
-        colors = np.array([KIND_COLORS[k] for k in probe.kinds[shown]],
-                          dtype=np.float32).reshape(-1, 4)
-        lines = np.zeros((0, 3))
-        horizons = int(np.count_nonzero(i.sets_horizon))
-        gpu = "SSAO off" if probe.gpu_visibility is None else f"{probe.gpu_visibility:.6f}"
-        set_text(self.pixel_figures,
-                 f"pixel {probe.pixel}, {probe.settings.samples}: horizons on {horizons}/"
-                 f"{2 * i.slices} sides; visibility CPU {i.visibility:.6f}, GPU {gpu}")
-        return points, colors, wire, axes, lines, (arcs, arc_colors)
+        axis_pos = np.array([p for k in range(3) for p in (origin, 1.25 * basis[:, k])])
+        axis_col = np.array([c for c in AXIS_COLORS for _ in range(2)], dtype=np.float32)
+        self.axes.setData(pos=_f32(axis_pos), color=axis_col, mode="lines")
 
     @property
     def point_count(self) -> int:
         return len(self.points.pos)
-
-
-def _rays_to(points: np.ndarray) -> np.ndarray:
-    """Line segments from the origin to each point."""
-    if not len(points):
-        return np.zeros((0, 3))
-    return np.stack([np.zeros_like(points), points], axis=1).reshape(-1, 3)

@@ -1,6 +1,8 @@
 """Pixel inspector dock: every sample of the selected pixel, as the CPU twin of the frame's
 technique computes it (the probe: models/probe.py), and the CPU visibility next to the
-GPU's. Its columns are the inspection's own ``fields``.
+GPU's. Its columns are the inspection's own ``fields``, its rows coloured by the kinds the
+technique declares, and the lines above the table (one per slice, say) the technique's own
+(gl/techniques: ``pixel_summary``, ``pixel_lines``).
 """
 
 from __future__ import annotations
@@ -28,7 +30,7 @@ from ..models.subscriptions import Subscriptions
 from ..results.probe import AGREEMENT_TOLERANCE, Probe, pixel_text
 from .text import fixed_lines, set_text
 
-SLICE_LINES_SHOWN = 4  # GTAO's per-slice lines in view at once
+DETAIL_LINES_SHOWN = 4  # the technique's lines (one per slice, say) in view at once
 
 
 def _vector(v) -> str:
@@ -53,18 +55,9 @@ TEXT_OF_KIND: dict[str, Callable[[object], str]] = {
 }
 
 
-ROW_COLORS = {
-    # hemisphere rays
-    "unblocked": QColor(205, 240, 210),
-    "blocked": QColor(250, 205, 205),
-    # GTAO steps: the horizon-setting one red (it bounds the visible arc), the others that
-    # count pale orange, those beyond the radius green (they occlude nothing)
-    "horizon": QColor(250, 205, 205),
-    "counts": QColor(252, 232, 200),
-    "beyond radius": QColor(205, 240, 210),
-    "background": QColor(225, 225, 225),
-    "off screen": QColor(225, 225, 225),
-}
+def row_colors(probe: Probe) -> dict[str, QColor]:
+    """A row's background by its sample's kind: the kind's colour, pale (gl/views.py)."""
+    return {k.name: QColor(*k.pale()) for k in probe.spec.kinds}
 
 
 class SampleTableModel(QAbstractTableModel):
@@ -73,10 +66,12 @@ class SampleTableModel(QAbstractTableModel):
     def __init__(self, parent=None):
         super().__init__(parent)
         self.probe: Probe | None = None
+        self.colors: dict[str, QColor] = {}
 
     def set_probe(self, probe: Probe | None) -> None:
         self.beginResetModel()
         self.probe = probe
+        self.colors = {} if probe is None else row_colors(probe)
         self.endResetModel()
 
     @property
@@ -99,7 +94,7 @@ class SampleTableModel(QAbstractTableModel):
         if role == Qt.ItemDataRole.UserRole:
             return column.value(self.probe.inspection, row)
         if role == Qt.ItemDataRole.BackgroundRole:
-            return ROW_COLORS.get(self.probe.kinds[row])
+            return self.colors.get(self.probe.kinds[row])
         if role == Qt.ItemDataRole.ForegroundRole:
             return QColor(20, 20, 20)
         if role == Qt.ItemDataRole.ToolTipRole:
@@ -116,38 +111,13 @@ class SampleTableModel(QAbstractTableModel):
         return None
 
 
-def _degrees(angle) -> str:
-    return f"{np.degrees(float(angle)):+.1f}°"
-
-
-def slice_lines(inspection) -> list[str]:
-    """One line per GTAO slice: its screen direction's angle, the projected normal's angle
-    gamma, both horizons (side -d, side +d) in degrees from the view vector, and the
-    slice's visibility."""
-    i = inspection
-    lines = []
-    for k in range(len(i.direction)):
-        dx, dy = (float(v) for v in i.direction[k])
-        lines.append(f"slice {k}: direction {np.degrees(np.arctan2(dy, dx)):.1f}° · "
-                     f"γ {_degrees(i.gamma[k])} · horizons {_degrees(i.horizon[k, 0])} "
-                     f"(−d), {_degrees(i.horizon[k, 1])} (+d) · visibility "
-                     f"{float(i.slice_visibility[k]):.4f}")
-    return lines
-
-
 def describe_probe(probe: Probe) -> tuple[str, str]:
     """(summary text, verdict text) for the dock's header."""
     i = probe.inspection
     head = (f"{pixel_text(i.pixel)} · {i.status} · position {_vector(i.position)}"
             f" · normal {_vector(i.normal)} · ")
     lookup = f"stored z {'linear' if i.interpolate else 'nearest'}"
-    if probe.technique == "gtao":
-        summary = (head + f"{probe.settings.samples}: {i.sample_count} steps, "
-                   f"{int(np.count_nonzero(i.sets_horizon))} set a horizon · "
-                   f"radius {i.pixel_radius:.1f} px · {lookup}")
-    else:
-        summary = (head + f"{int(np.count_nonzero(i.blocked))} of {i.sample_count} blocked"
-                   f" · {lookup}")
+    summary = head + f"{probe.spec.pixel_summary(i, probe.settings)} · {lookup}"
     cpu = f"CPU visibility {i.visibility:.6f}"
     refs = probe.references
     references = "" if refs is None else (
@@ -179,13 +149,14 @@ class PixelInspectorDock(QDockWidget):
         self.summary.setTextInteractionFlags(Qt.TextInteractionFlag.TextSelectableByMouse)
         self.verdict = fixed_lines(QLabel(""), 2)  # the references' values make it long
         self.verdict.setTextInteractionFlags(Qt.TextInteractionFlag.TextSelectableByMouse)
-        # GTAO: one line per slice (direction, gamma, horizons, visibility)
-        self.slices = QPlainTextEdit()
-        self.slices.setReadOnly(True)
-        self.slices.setLineWrapMode(QPlainTextEdit.LineWrapMode.NoWrap)
-        line = self.slices.fontMetrics().lineSpacing()
-        self.slices.setFixedHeight(SLICE_LINES_SHOWN * line + 12)  # more: it scrolls
-        self.slices.hide()
+        # the technique's own lines: GTAO's one per slice (direction, gamma, horizons,
+        # visibility), ...
+        self.details = QPlainTextEdit()
+        self.details.setReadOnly(True)
+        self.details.setLineWrapMode(QPlainTextEdit.LineWrapMode.NoWrap)
+        line = self.details.fontMetrics().lineSpacing()
+        self.details.setFixedHeight(DETAIL_LINES_SHOWN * line + 12)  # more: it scrolls
+        self.details.hide()
         self.model = SampleTableModel(self)
         self.table = QTableView()
         self.table.setModel(self.model)
@@ -208,12 +179,12 @@ class PixelInspectorDock(QDockWidget):
         buttons.addWidget(self.clear)
         layout.addWidget(self.summary)
         layout.addWidget(self.verdict)
-        layout.addWidget(self.slices)
+        layout.addWidget(self.details)
         layout.addWidget(self.table, 1)
         layout.addLayout(buttons)
         self.setWidget(body)
         self.probe: Probe | None = None
-        self.slice_lines: list[str] = []
+        self.detail_lines: list[str] = []
         self.subscriptions = Subscriptions()
         self.subscriptions.connect(probe.probed, self.set_probe)
 
@@ -227,18 +198,18 @@ class PixelInspectorDock(QDockWidget):
                                  "(arrow keys move it by one pixel).")
             set_text(self.verdict, "")
             self.verdict.setStyleSheet("")
-            self._show_slices([])
+            self._show_details([])
             return
         summary, verdict = describe_probe(probe)
         set_text(self.summary, summary)
         set_text(self.verdict, verdict)
         color = {True: "#1f7a33", False: "#b3261e", None: "#555555"}[probe.agree]
         self.verdict.setStyleSheet(f"color: {color}; font-weight: bold;")
-        self._show_slices(slice_lines(probe.inspection) if probe.technique == "gtao" else [])
+        self._show_details(probe.spec.pixel_lines(probe.inspection))
 
-    def _show_slices(self, lines: list[str]) -> None:
-        self.slice_lines = lines
+    def _show_details(self, lines: list[str]) -> None:
+        self.detail_lines = lines
         text = "\n".join(lines)
-        if self.slices.toPlainText() != text:
-            self.slices.setPlainText(text)
-        self.slices.setVisible(bool(lines))
+        if self.details.toPlainText() != text:
+            self.details.setPlainText(text)
+        self.details.setVisible(bool(lines))

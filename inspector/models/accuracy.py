@@ -17,32 +17,23 @@ from pathlib import Path
 import numpy as np
 from PySide6.QtCore import QObject, QTimer, Signal
 
-from gl.rays import DISTRIBUTIONS
 from gl.references import ErrorStats, error_stats
 from gl.settings import SSAOSettings
 from gl.techniques import TECHNIQUES, technique
 
-from ..commands.bench import DEFAULT_GTAO_SETTINGS, DEFAULT_RAYS, bench_settings
+from ..commands.bench import BenchConfig, bench_settings
 from ..results.frame import Frame, StaleFrameError
 from ..results.pictures import ERROR_BUFFERS, ERROR_LIMIT, error_rgb8
 from ..results.probe import PixelReferences
 from ..results.records import BenchRecord, Curves, load_bench_json, mark_pareto
-from ..results.references import (
-    DEFAULT_CONVERGED_RAYS,
-    DEFAULT_TRUTH_RAYS,
-    ReferenceRequest,
-    References,
-)
+from ..results.references import DEFAULT_TRUTH_RAYS, ReferenceRequest, References
 from .feed import FrameFeed
 from .reference_worker import ConvergedRequest, ReferenceComputer
 from .state import InspectorState
 
 REFERENCE_OF_MAP = dict(zip(ERROR_BUFFERS, ("converged", "raytraced"), strict=True))
 ACCURACY_BUFFERS = ("position", "normal", "visibility", "blurred_visibility")
-SWEEP_RAYS = DEFAULT_RAYS  # the bench's
-SWEEP_TECHNIQUES = tuple(TECHNIQUES)  # both, as the bench
-SWEEP_GTAO = DEFAULT_GTAO_SETTINGS  # (slices, steps): the bench's
-GTAO_CONVERGED = technique("gtao").converged_quality  # slices = steps of its reference
+SWEEP_TECHNIQUES = tuple(TECHNIQUES)  # every one, as the bench
 SWEEP_REPEAT = 3  # timed runs per setting (the median is kept), after one untimed run
 # The next step waits for the viewport to paint the user's setting again (its frame), or
 # this long when no frame comes (a hidden viewport does not paint).
@@ -51,15 +42,20 @@ STEP_FALLBACK_MS = 250
 
 def _measured_key(frame: Frame) -> tuple:
     """What the SSAO pass's time depends on: equal keys, comparable times."""
-    s = frame.settings
-    return (frame.size, s.technique, s.ray_count, s.distribution, s.seed, s.slices, s.steps,
-            s.falloff, s.cosine, s.interpolate, s.interleave, s.radius)
+    return (frame.size, frame.settings)
 
 
 def setting_text(s: SSAOSettings) -> str:
-    """A setting as the plot's marker and the numbers name it: "64 fibonacci", "GTAO 4x8"."""
-    what = s.samples if s.technique == "gtao" else f"{s.ray_count} {s.distribution}"
-    return what + (" interleaved" if s.interleave else "")
+    """A setting as the plot's marker and the numbers name it: "64 fibonacci rays",
+    "GTAO 4x8"."""
+    spec = technique(s.technique)
+    return spec.samples_text(spec.values(s)) + (" interleaved" if s.interleave else "")
+
+
+def converged_key(settings: SSAOSettings) -> tuple:
+    """What a converged reference depends on besides the g-buffer: the technique and its
+    model values (gl/techniques: ``model_values``)."""
+    return (settings.technique, technique(settings.technique).model_values(settings))
 
 
 @dataclass(frozen=True)
@@ -128,7 +124,7 @@ class SweepRunner(QObject):
             raise RuntimeError("the scene does not call for SSAO (its effects)")
         self.settings, self.records, self.repeat = list(settings), [], int(repeat)
         self._references, self._cancel, self.stopped = references, False, None
-        self._waiting: str | None = None  # a technique whose converged reference comes
+        self._waiting: SSAOSettings | None = None  # whose converged reference comes
         self._running = True
         self.progress.emit(0, len(self.settings))
         self._timer.start(0)
@@ -144,11 +140,11 @@ class SweepRunner(QObject):
             self._timer.start(0)  # the user's setting is back on screen: next step
 
     def references_arrived(self) -> None:
-        """The model has another technique's converged reference (or failed to)."""
+        """The model has another converged reference (or failed to)."""
         if self._running and self._waiting is not None:
-            name, self._waiting = self._waiting, None
-            if self.model.references_for(name) is None:
-                self._end(None, f"stopped: no converged reference of {name} "
+            settings, self._waiting = self._waiting, None
+            if self.model.references_for(settings) is None:
+                self._end(None, f"stopped: no converged reference of {settings.technique} "
                           f"({self.model.message})")
                 return
             self._timer.start(0)
@@ -169,11 +165,11 @@ class SweepRunner(QObject):
         if self.model.current_references() is not self._references:
             self._end(None, "stopped: " + (self.model.stale_reason or "the references changed"))
             return
-        # every technique's converged reference first (the truth is shared), in the worker
-        for name in dict.fromkeys(s.technique for s in self.settings):
-            if self.model.references_for(name) is None:
-                self._waiting = name
-                self.model.compute_converged(name)
+        # every converged reference first (the truth is shared), in the worker
+        for first in {converged_key(s): s for s in self.settings}.values():
+            if self.model.references_for(first) is None:
+                self._waiting = first
+                self.model.compute_converged(first)
                 return
         s = self.settings[len(self.records)]
         try:
@@ -186,7 +182,7 @@ class SweepRunner(QObject):
             self._end(None, "stopped: the render size changed")
             return
         self.records.append(sweep_record(s, measured.reports, visibility,
-                                         self.model.references_for(s.technique)))
+                                         self.model.references_for(s)))
         self.progress.emit(len(self.records), len(self.settings))
         if len(self.records) == len(self.settings):
             records = self.records
@@ -218,10 +214,10 @@ class AccuracyModel(QObject):
         self._picture_key: tuple | None = None
         self.computer = ReferenceComputer(self)
         self.sweep = SweepRunner(self)
-        self.references: References | None = None  # the current technique's
-        # every technique's references of the g-buffer self.references belongs to (one
-        # ray-traced truth, a converged reference each)
-        self.by_technique: dict[str, References] = {}
+        self.references: References | None = None  # the current setting's
+        # the references of the g-buffer self.references belongs to, by converged_key (one
+        # ray-traced truth, a converged reference per technique and model values)
+        self.by_technique: dict[tuple, References] = {}
         self._auto: tuple | None = None  # (truth, technique) computed on a technique change
         self.stale_reason: str | None = None
         self.message = "No references yet."
@@ -230,8 +226,9 @@ class AccuracyModel(QObject):
         self.error_maps: dict[str, np.ndarray] | None = None
         self.error_frame_version: int | None = None
         self.curves: Curves | None = None  # of a sweep or a bench file
-        self.converged_rays = DEFAULT_CONVERGED_RAYS  # the hemisphere technique's
-        self.gtao_converged = GTAO_CONVERGED  # GTAO's: this many slices and steps
+        # each technique's converged reference quality (its sample count: rays, slices)
+        self.qualities = {name: spec.converged_reference.window
+                          for name, spec in TECHNIQUES.items()}
         self.truth_rays = DEFAULT_TRUTH_RAYS
         self._pending_request = False
         # (_measured_key, SSAO ms, "frame" or "measured")
@@ -253,19 +250,16 @@ class AccuracyModel(QObject):
 
     def quality_of(self, name: str) -> int:
         """The sample count of technique ``name``'s converged reference."""
-        return self.gtao_converged if name == "gtao" else self.converged_rays
+        return self.qualities[name]
 
-    def compute_references(self, converged_rays: int | None = None,
-                           truth_rays: int | None = None,
-                           gtao_converged: int | None = None) -> None:
+    def compute_references(self, qualities: dict[str, int] | None = None,
+                           truth_rays: int | None = None) -> None:
         """Start computing both references of the frame on screen (or of the next one,
         if that frame cannot give its g-buffers any more): the converged reference of the
-        frame's technique (``converged_rays`` for the hemisphere technique,
-        ``gtao_converged`` slices and steps for GTAO) and the ray-traced truth."""
-        if converged_rays is not None:
-            self.converged_rays = int(converged_rays)
-        if gtao_converged is not None:
-            self.gtao_converged = int(gtao_converged)
+        frame's technique (at ``qualities[technique]``, its sample count) and the
+        ray-traced truth."""
+        for name, quality in (qualities or {}).items():
+            self.qualities[name] = technique(name).converged_reference.check(quality)
         if truth_rays is not None:
             self.truth_rays = int(truth_rays)
         self.feed.want("accuracy", ACCURACY_BUFFERS)  # every frame brings them from now on
@@ -281,7 +275,7 @@ class AccuracyModel(QObject):
         except (StaleFrameError, KeyError):
             return False
         self._pending_request = False
-        converged = technique(name).quality_text(request.converged_rays)
+        converged = technique(name).converged_text(request.converged_rays)
         self.message = (f"computing: converged {converged}, ray-traced {request.truth_rays} "
                         f"rays at {request.size[0]}×{request.size[1]} …")
         self.computer.start(request)
@@ -294,23 +288,26 @@ class AccuracyModel(QObject):
         self.computer.cancel()
         self.sweep.cancel()
 
-    def references_for(self, name: str) -> References | None:
-        """Technique ``name``'s references of the g-buffer on screen (those of the current
-        technique are ``current_references()``), None if not computed (or stale)."""
+    def references_for(self, settings: SSAOSettings) -> References | None:
+        """The references of ``settings`` (its technique and model values) of the g-buffer
+        on screen (those of the current setting are ``current_references()``), None if
+        not computed (or stale)."""
         if self.current_references() is None:
             return None
-        return self.by_technique.get(name)
+        return self.by_technique.get(converged_key(settings))
 
-    def compute_converged(self, name: str) -> bool:
-        """Start computing technique ``name``'s converged reference of the current
-        references' g-buffer, keeping their ray-traced truth; False if there is none."""
+    def compute_converged(self, settings: SSAOSettings) -> bool:
+        """Start computing the converged reference of ``settings``' technique (with its
+        model values) of the current references' g-buffer, keeping their ray-traced truth;
+        False if there is none."""
         base = self.references
         if base is None:
             return False
+        name = settings.technique
         quality = self.quality_of(name)
-        self.message = (f"computing: converged {technique(name).quality_text(quality)} (the "
-                        "ray-traced truth is kept) …")
-        self.computer.start(ConvergedRequest(base, name, quality))
+        self.message = (f"computing: converged {technique(name).converged_text(quality)} "
+                        "(the ray-traced truth is kept) …")
+        self.computer.start(ConvergedRequest(base, settings, quality))
         self.changed.emit()
         return True
 
@@ -333,21 +330,22 @@ class AccuracyModel(QObject):
     def _on_references(self, references: References) -> None:
         r = references.request
         truth_of = references.extra.get("truth_of")
-        if truth_of is not None:  # another technique's converged reference
+        if truth_of is not None:  # another converged reference of the same g-buffer
             if not any(v.raytraced is references.raytraced
                        for v in self.by_technique.values()):
                 self.sweep.references_arrived()  # of references since replaced
                 return
-            self.by_technique[r.technique] = references
+            self.by_technique[converged_key(r.settings)] = references
         else:
-            self.by_technique = {r.technique: references}
-        frame_technique = None if self.frame is None else self.frame.settings.technique
-        self.references = self.by_technique.get(frame_technique, references)
+            self.by_technique = {converged_key(r.settings): references}
+        frame_key = None if self.frame is None else converged_key(self.frame.settings)
+        self.references = self.by_technique.get(frame_key, references)
         self.stale_reason = None
         self._evaluated = None
         converged = "; ".join(
-            f"{name} {technique(name).quality_text(v.request.converged_rays)} "
-            f"({v.converged_seconds:.1f} s)" for name, v in self.by_technique.items())
+            f"{v.request.technique} "
+            f"{technique(v.request.technique).converged_text(v.request.converged_rays)} "
+            f"({v.converged_seconds:.1f} s)" for v in self.by_technique.values())
         self.message = (f"{r.size[0]}×{r.size[1]}, radius {r.radius:g}: converged "
                         f"{converged}; ray-traced {r.truth_rays} rays "
                         f"({references.raytraced_seconds:.1f} s, {references.backend})")
@@ -369,23 +367,25 @@ class AccuracyModel(QObject):
         self.sweep.references_arrived()
 
     def _follow_technique(self, frame: Frame) -> None:
-        """The frame's technique is not the references': take its own references of the
-        same g-buffer if there are, else compute its converged reference (once), keeping
-        the truth. Until then the references are stale ("the technique changed")."""
-        references, name = self.references, frame.settings.technique
-        if references is None or references.request.technique == name:
+        """The frame's technique (or its model values: a falloff, a bias) is not the
+        references': take its own references of the same g-buffer if there are, else
+        compute its converged reference (once), keeping the truth. Until then the
+        references are stale ("the technique changed")."""
+        references, key = self.references, converged_key(frame.settings)
+        if references is None or converged_key(references.request.settings) == key:
             return
-        own = self.by_technique.get(name)
+        own = self.by_technique.get(key)
         if own is not None:
             self.references = own
             self._evaluated = None
             return
-        same = replace(references, request=replace(references.request, technique=name))
-        key = (id(references.raytraced), name)
-        if same.stale_reason(frame) is None and self._auto != key and not self.busy \
+        same = replace(references, request=replace(references.request,
+                                                   settings=frame.settings))
+        auto = (id(references.raytraced), key)
+        if same.stale_reason(frame) is None and self._auto != auto and not self.busy \
                 and not self.sweep.busy:
-            self._auto = key
-            self.compute_converged(name)
+            self._auto = auto
+            self.compute_converged(frame.settings)
 
     # --- frames -------------------------------------------------------------------------
     def on_frame(self, frame: Frame) -> None:
@@ -474,18 +474,29 @@ class AccuracyModel(QObject):
         converged, raytraced = references.at(pixel)
         r = references.request
         return PixelReferences(converged, raytraced, r.converged_rays, r.truth_rays,
-                               technique(r.technique).quality_text(r.converged_rays))
+                               technique(r.technique).converged_text(r.converged_rays))
 
     # --- curves ------------------------------------------------------------------------
-    def sweep_settings(self, rays=SWEEP_RAYS, distributions=None,
-                       interleave=(False, True), techniques=SWEEP_TECHNIQUES,
-                       gtao_settings=SWEEP_GTAO) -> list[SSAOSettings]:
+    def sweep_settings(self, techniques=SWEEP_TECHNIQUES, grids=None,
+                       interleave=(False, True)) -> list[SSAOSettings]:
         """The bench's grid of settings (commands.bench.bench_settings) around the user's
-        radius, weighting, depth lookup and seed: the hemisphere technique's ray counts
-        and distributions, and GTAO's (slices, steps)."""
-        return bench_settings(self.state.settings, tuple(rays),
-                              tuple(distributions or DISTRIBUTIONS), tuple(interleave),
-                              tuple(techniques), tuple(gtao_settings))
+        radius, weighting and depth lookup, and each technique's other values: every
+        technique's axes (``grids``: points by the axis flag's name, as ``BenchConfig``
+        takes them; the bench's own where not given)."""
+        s = self.state.settings
+        config = BenchConfig(radius=s.radius, cosine=s.cosine, interpolate=s.interpolate,
+                             interleave=tuple(interleave), techniques=tuple(techniques),
+                             grids=dict(grids or {}))
+        base = {name: technique(name).values(s) for name in techniques}
+        out = []
+        for setting in bench_settings(s, config):
+            # the user's own values of what the grid does not set (a seed, a falloff)
+            spec = technique(setting.technique)
+            grid = {p for axis in spec.bench_axes for p in axis.parameters}
+            kept = {name: getattr(base[spec.name], name) for name in
+                    spec.parameters.by_name if name not in grid}
+            out.append(setting.with_values(spec.parameters, **kept))
+        return out
 
     def run_sweep(self, settings: list[SSAOSettings], repeat: int = SWEEP_REPEAT) -> None:
         self.sweep.start(settings, repeat)

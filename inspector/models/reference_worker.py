@@ -15,6 +15,7 @@ from PySide6.QtCore import QObject, QThread, Signal, Slot
 from gl.progress import CancelledError
 from gl.references import OcclusionTracer, converged_reference
 from gl.scene.model import Scene
+from gl.settings import SSAOSettings
 
 from ..results.references import ReferenceRequest, References, compute_references
 
@@ -27,18 +28,23 @@ PROGRESS_INTERVAL_S = 0.5
 
 @dataclass(frozen=True, eq=False)
 class ConvergedRequest:
-    """Another technique's converged reference of the g-buffer ``base`` was computed from:
-    the ray-traced truth is the same for every technique, so it is kept, not traced again."""
+    """Another converged reference (of another technique, or other model values) of the
+    g-buffer ``base`` was computed from: the ray-traced truth is the same for every
+    technique, so it is kept, not traced again."""
 
     base: References
-    technique: str
+    settings: SSAOSettings  # whose converged reference: its technique and model values
     quality: int  # its sample count (gl/references.py converged_reference)
+
+    @property
+    def technique(self) -> str:
+        return self.settings.technique
 
 
 def converged_for(request: ConvergedRequest, *, progress=None, cancel=None) -> References:
-    """``request.base`` with the converged reference of ``request.technique`` instead."""
+    """``request.base`` with the converged reference of ``request.settings`` instead."""
     base = request.base
-    r = replace(base.request, technique=request.technique, converged_rays=request.quality)
+    r = replace(base.request, settings=request.settings, converged_rays=request.quality)
     start = time.perf_counter()
     converged = converged_reference(
         r.position, r.normal, r.projection, r.settings, request.quality, cancel=cancel,

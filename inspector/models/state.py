@@ -9,17 +9,14 @@ Pixel coordinates are (column, row) of the render buffers, row 0 at the top.
 from __future__ import annotations
 
 import math
-from dataclasses import replace
 from pathlib import Path
 
 from PySide6.QtCore import QObject, Signal
 
 from gl.camera import Camera
-from gl.rays import DEFAULT_RAY_COUNT, MAX_RAYS
 from gl.scene.model import Scene
 from gl.settings import SSAOSettings
-from gl.slices import MAX_STEPS
-from gl.techniques import technique
+from gl.techniques import changed, technique
 
 from ..results.pictures import BUFFERS, ERROR_BUFFERS
 
@@ -32,14 +29,13 @@ BUFFER_KEYS = {
     "6": "visibility", "0": "final",
 }
 RADIUS_STEP = 0.01  # r / R; radii are kept on this grid, so tags stay short (radius0_05)
-RAY_STEP = 1  # e / E (the hemisphere technique's rays)
-STEP_STEP = 1  # e / E (GTAO's steps per side)
+SAMPLE_STEP = 1  # e / E: the technique's stepped count (rays, GTAO's steps per side)
 
 
 def initial_settings() -> SSAOSettings:
-    """What the window starts with: SSAO off (the `s` key turns it on), half the maximum
-    ray count."""
-    return SSAOSettings(enabled=False, ray_count=DEFAULT_RAY_COUNT)
+    """What the window starts with: SSAO off (the `s` key turns it on), every parameter at
+    its default."""
+    return SSAOSettings(enabled=False)
 
 
 def step_radius(radius: float, steps: int) -> float:
@@ -115,8 +111,18 @@ class InspectorState(QObject):
         return self._settings
 
     def update_settings(self, **changes) -> SSAOSettings:
-        """Change some settings; raises ValueError (and changes nothing) on a bad value."""
-        settings = replace(self._settings, **changes)
+        """Change the toggles, the technique, the shared parameters (radius, cosine, ...)
+        and the (new) technique's own parameters, by name; raises ValueError (and changes
+        nothing) on a bad value or a name neither has."""
+        return self._set(changed(self._settings, **changes))
+
+    def update_values(self, technique_name: str | None = None, **changes) -> SSAOSettings:
+        """Change a technique's own parameters (the current technique's by default);
+        raises ValueError naming the flag (and changes nothing) on a bad value."""
+        spec = technique(technique_name or self._settings.technique)
+        return self._set(self._settings.with_values(spec.parameters, **changes))
+
+    def _set(self, settings: SSAOSettings) -> SSAOSettings:
         technique(settings.technique)  # a registered one
         if settings != self._settings:
             self._settings = settings
@@ -124,27 +130,22 @@ class InspectorState(QObject):
             self.changed.emit()
         return settings
 
+    @property
+    def values(self):
+        """The current technique's own parameter values."""
+        return technique(self._settings.technique).values(self._settings)
+
     def toggle_ssao(self) -> None:
         self.update_settings(enabled=not self._settings.enabled)
 
     def step_radius(self, steps: int) -> None:
         self.update_settings(radius=step_radius(self._settings.radius, steps))
 
-    def step_ray_count(self, steps: int) -> None:
-        count = min(MAX_RAYS, max(1, self._settings.ray_count + steps * RAY_STEP))
-        self.update_settings(ray_count=count)
-
-    def step_gtao_steps(self, steps: int) -> None:
-        count = min(MAX_STEPS, max(1, self._settings.steps + steps * STEP_STEP))
-        self.update_settings(steps=count)
-
     def step_samples(self, steps: int) -> None:
-        """The `e` / `E` keys: the technique's sample count, rays for the hemisphere
-        technique, steps per side for GTAO (its slices stay)."""
-        if self._settings.technique == "gtao":
-            self.step_gtao_steps(steps)
-        else:
-            self.step_ray_count(steps)
+        """The `e` / `E` keys: the technique's stepped count (``Technique.stepped``: the
+        hemisphere's rays, GTAO's steps per side) by SAMPLE_STEP, kept in its range."""
+        spec = technique(self._settings.technique)
+        self._set(spec.step_samples(self._settings, steps * SAMPLE_STEP))
 
     # --- what is shown and selected ---------------------------------------------------------
     @property

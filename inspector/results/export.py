@@ -5,7 +5,6 @@ from __future__ import annotations
 
 import csv
 import json
-from dataclasses import asdict
 from pathlib import Path
 
 from .files import write_atomic, write_text
@@ -46,15 +45,19 @@ def reference_fields(probe: Probe) -> dict:
 def probe_summary(probe: Probe, scene_name: str = "") -> dict:
     i = probe.inspection
     refs = probe.references
+    spec = probe.spec
+    values = spec.values(probe.settings)
+    settings = probe.settings.to_dict()
+    settings["params"] = spec.parameters.as_dict(values)  # the technique's, every one
     summary = {
         "scene": scene_name,
         "technique": probe.settings.technique,
-        "sample_setting": probe.settings.samples,  # "64 rays", "GTAO 4x8"
+        "sample_setting": spec.samples_text(values),  # "64 fibonacci rays", "GTAO 4x8"
         "pixel": list(probe.pixel),
         "status": i.status,
         "position": i.position.tolist(),
         "normal": i.normal.tolist(),
-        "settings": asdict(probe.settings),
+        "settings": settings,
         "visibility_cpu": probe.cpu_visibility,
         "visibility_gpu": probe.gpu_visibility,
         "agree": probe.agree,
@@ -63,14 +66,7 @@ def probe_summary(probe: Probe, scene_name: str = "") -> dict:
         "reference_rays": None if refs is None else {"converged": refs.converged_rays,
                                                      "raytraced": refs.truth_rays},
     }
-    slices = getattr(i, "direction", None)
-    if probe.settings.technique == "gtao" and slices is not None:
-        summary["slices"] = [
-            {"slice": k, "direction": i.direction[k].tolist(), "gamma": float(i.gamma[k]),
-             "normal_length": float(i.normal_length[k]),
-             "horizon": i.horizon[k].tolist(), "arc": i.arc[k].tolist(),
-             "visibility": float(i.slice_visibility[k])}
-            for k in range(len(i.direction))]
+    summary.update(spec.export_fields(i))  # per-slice data, say
     return summary
 
 

@@ -9,7 +9,7 @@ textures hold the new frame).
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -32,12 +32,13 @@ class Frame:
     camera: Camera
     settings: SSAOSettings
     projection: np.ndarray  # clip = projection @ (x, y, z, 1), eye space
-    rays: np.ndarray  # (ray_count, 3) float32, the rays the SSAO pass used
+    pattern: Mapping[str, np.ndarray]  # the AO technique's sample pattern (its rays, ...)
     report: FrameReport
     frame_ms: float  # wall time of the whole paint (render, present, finish)
     available: frozenset[str]  # buffers up to date in this frame
     ssao_active: bool  # the SSAO pass is on for this frame (else visibility reads 1)
     proxy: bool = False  # drawn by big meshes' proxies (the camera moving): not for models
+    blur: str | None = None  # how its AO was blurred (interleaved), None: not (FrameState)
     # how its buffers are read (through the viewport's context), whether it is still the
     # latest frame, and the buffers read so far (shared by frames of one version)
     reader: Callable[[str], np.ndarray] | None = field(repr=False, default=None)
@@ -52,7 +53,7 @@ class Frame:
     def ambient_buffer(self) -> str:
         """The buffer the final image was multiplied by (visibility, or the blurred one
         when interleaved)."""
-        return ambient_buffer(self.settings) if self.ssao_active else "visibility"
+        return ambient_buffer(self.blur) if self.ssao_active else "visibility"
 
     def buffer(self, name: str) -> np.ndarray:
         """The named buffer of this frame, read back once and then cached."""

@@ -15,11 +15,15 @@ from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 from matplotlib.ticker import FixedLocator, FuncFormatter, NullLocator
 
+from gl.techniques import TECHNIQUES
+
 DPI = 100
 SIZE = (1120, 520)  # pixels at DPI: two panels of 560
 FRONT_LABEL = "Pareto front (converged: per technique)"
-_PALETTE = {"uniform": (214, 39, 40), "hammersley": (31, 119, 180), "fibonacci": (44, 160, 44)}
-_OTHER_COLOURS = [(148, 103, 189), (255, 127, 14), (140, 86, 75), (227, 119, 194)]
+# each technique's lines in the colours it declares (gl/techniques: ``plot_lines``)
+_PALETTE = {key: color for spec in TECHNIQUES.values()
+            for key, (color, _) in spec.plot_lines.items()}
+_OTHER_COLOURS = [(227, 119, 194), (127, 127, 127), (188, 189, 34), (23, 190, 207)]
 _FRONT = (150 / 255,) * 3
 _DOT, _RING, _TAG = 5.0, 11.0, 8.0  # points: a point's marker, a front point's ring, tag text
 # log tick mantissas, coarse to fine: the first giving three ticks in view is used, so that a
@@ -48,10 +52,14 @@ def _points(s: Series) -> list[tuple[float, float, str, bool]]:
 
 
 def _colours(labels: list[str]) -> dict[str, tuple[float, float, float]]:
-    """The distributions keep their colours; other labels take the others in order."""
-    others = [label for label in labels if label not in _PALETTE]
-    return {label: tuple(c / 255 for c in _PALETTE.get(label) or _OTHER_COLOURS[
-        others.index(label) % len(_OTHER_COLOURS)]) for label in labels}
+    """Each line in its technique's colour (an interleaved line as its plain one, dashed);
+    other labels take the others in order."""
+    def key(label: str) -> str:
+        return label.removesuffix(" interleaved")
+
+    others = list(dict.fromkeys(key(label) for label in labels if key(label) not in _PALETTE))
+    return {label: tuple(c / 255 for c in _PALETTE.get(key(label)) or _OTHER_COLOURS[
+        others.index(key(label)) % len(_OTHER_COLOURS)]) for label in labels}
 
 
 def _line(colour, label: str = "", **style) -> dict:

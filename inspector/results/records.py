@@ -17,7 +17,7 @@ from pathlib import Path
 
 from gl.references import ErrorStats
 from gl.settings import SSAOSettings
-from gl.techniques import technique
+from gl.techniques import DEFAULT_TECHNIQUE, TECHNIQUES, technique
 
 REFERENCE_NAMES = ("converged", "raytraced")
 # JSON and CSV: the fields the bench's records have always led with, in this order
@@ -26,12 +26,16 @@ RECORD_FIELDS = (
     "rmse_converged", "rmse_raytraced", "bias_raytraced", "p99_raytraced",
 )
 EXTRA_FIELDS = (
-    "technique", "slices", "steps", "interleave", "blur_ms", "pass_ms", "floor_ms",
-    "floor_ratio", "seed", "bias_converged",
-    "p99_converged", "max_converged", "max_raytraced",
+    "technique", "setting", "tag", "interleave", "blur_ms", "pass_ms", "floor_ms",
+    "floor_ratio", "bias_converged", "p99_converged", "max_converged", "max_raytraced",
     "pareto_converged", "pareto_raytraced",
 )
-CSV_FIELDS = RECORD_FIELDS + EXTRA_FIELDS
+# every technique's parameters, a column each (a record fills its own technique's); a
+# name a record field has already (the hemisphere's distribution is its line) is not again
+PARAMETER_FIELDS = tuple(dict.fromkeys(
+    p.name for spec in TECHNIQUES.values() for p in spec.parameters
+    if p.name not in RECORD_FIELDS + EXTRA_FIELDS))
+CSV_FIELDS = RECORD_FIELDS + EXTRA_FIELDS + PARAMETER_FIELDS
 RUN_FIELDS = ("ssao_ms_runs", "frame_ms_runs")
 _STATS = ("rmse", "bias", "p99", "max")
 
@@ -45,19 +49,21 @@ class BenchRecord:
     """One setting's cost and error. Times in ms; errors None where not measured.
 
     ``rays`` is the depth samples a pixel reads (rays, or 2 x slices x steps for GTAO),
-    so that every technique shares one axis; ``slices``/``steps`` are None for the
-    hemisphere technique."""
+    so that every technique shares one axis; ``distribution`` is its line on a plot (the
+    hemisphere's ray distribution, another technique's name); ``params`` its technique's
+    parameter values, ``setting`` them in words ("GTAO 4x8") and ``tag`` its point's label
+    on a plot ("4x8")."""
 
     rays: int
     distribution: str
     radius: float
-    technique: str = "hemisphere"
-    slices: int | None = None
-    steps: int | None = None
+    technique: str = DEFAULT_TECHNIQUE
+    params: dict = field(default_factory=dict)
+    setting: str = ""
+    tag: str = ""
     cosine: bool = True
     interpolate: bool = False
     interleave: bool = False
-    seed: int = 0
     ssao_ms: float | None = None
     frame_ms: float | None = None
     blur_ms: float | None = None
@@ -68,26 +74,24 @@ class BenchRecord:
     ssao_ms_runs: list[float] = field(default_factory=list)
     frame_ms_runs: list[float] = field(default_factory=list)
 
+    def __post_init__(self) -> None:
+        self.tag = self.tag or str(self.rays)
+
     @classmethod
     def of(cls, settings: SSAOSettings) -> BenchRecord:
         s = settings
-        gtao = s.technique == "gtao"
-        return cls(rays=technique(s.technique).samples_per_pixel(s),
-                   distribution="gtao" if gtao else s.distribution, radius=s.radius,
-                   technique=s.technique, slices=s.slices if gtao else None,
-                   steps=s.steps if gtao else None, cosine=s.cosine,
-                   interpolate=s.interpolate, interleave=s.interleave, seed=s.seed)
+        spec = technique(s.technique)
+        v = spec.values(s)
+        return cls(rays=spec.samples_per_pixel(v), distribution=spec.plot_line(v),
+                   radius=s.radius, technique=s.technique, params=spec.record_fields(v),
+                   setting=spec.samples_text(v), tag=spec.point_tag(v), cosine=s.cosine,
+                   interpolate=s.interpolate, interleave=s.interleave)
 
     @property
     def label(self) -> str:
-        """The record's line on a plot: its distribution (GTAO: "gtao"), interleaved or
-        not."""
+        """The record's line on a plot: its ``distribution`` (the hemisphere's ray
+        distribution, another technique's name), interleaved or not."""
         return f"{self.distribution} interleaved" if self.interleave else self.distribution
-
-    @property
-    def tag(self) -> str:
-        """The record's point on a plot: its ray count, or GTAO's slices x steps."""
-        return f"{self.slices}x{self.steps}" if self.technique == "gtao" else str(self.rays)
 
     @property
     def floor_ratio(self) -> float | None:
@@ -111,17 +115,18 @@ class BenchRecord:
     def to_json(self) -> dict:
         """The record as the bench's JSON holds it (NaN as null)."""
         flat = {k: getattr(self, k) for k in ("rays", "distribution", "radius", "technique",
-                                              "slices", "steps", "cosine",
-                                              "interpolate", "interleave", "seed", "ssao_ms",
-                                              "frame_ms", "blur_ms", "pass_ms", "floor_ms",
-                                              "floor_ratio")}
+                                              "setting", "tag", "cosine", "interpolate",
+                                              "interleave", "ssao_ms", "frame_ms", "blur_ms",
+                                              "pass_ms", "floor_ms", "floor_ratio")}
+        flat.update({k: self.params.get(k) for k in PARAMETER_FIELDS})
         for name in REFERENCE_NAMES:
             stats = self.errors.get(name)
             for key in _STATS:
                 flat[f"{key}_{name}"] = None if stats is None else _finite(getattr(stats, key))
             flat[f"pareto_{name}"] = bool(self.pareto.get(name, False))
-        flat.update(ssao_ms_runs=list(self.ssao_ms_runs), frame_ms_runs=list(self.frame_ms_runs))
-        return {k: flat[k] for k in CSV_FIELDS + RUN_FIELDS}
+        flat.update(ssao_ms_runs=list(self.ssao_ms_runs), frame_ms_runs=list(self.frame_ms_runs),
+                    params=dict(self.params))
+        return {k: flat[k] for k in (*CSV_FIELDS, *RUN_FIELDS, "params")}
 
     @classmethod
     def from_json(cls, data: dict) -> BenchRecord:
@@ -133,7 +138,12 @@ class BenchRecord:
         known = {f.name for f in fields(cls)} - {"errors", "pareto"}
         record = cls(**{"radius": math.nan, **{k: data[k] for k in known if k in data}})
         record.interleave = bool(record.interleave)
-        record.technique = record.technique or "hemisphere"  # files before GTAO have none
+        record.technique = record.technique or DEFAULT_TECHNIQUE  # files before GTAO: none
+        if not isinstance(record.params, dict):
+            record.params = {}
+        if "tag" not in data and data.get("slices") is not None:
+            # files before the records carried their tag: GTAO's slices x steps
+            record.tag = f"{data['slices']}x{data.get('steps')}"
         for name in REFERENCE_NAMES:
             if data.get(f"rmse_{name}") is not None:
                 values = {k: data.get(f"{k}_{name}") for k in _STATS}

@@ -24,7 +24,8 @@ from gl.estimate import covered_pixels
 from gl.progress import Cancel, is_cancelled
 from gl.references import OcclusionTracer, converged_reference, raytraced_visibility
 from gl.scene.model import Scene
-from gl.settings import SSAOSettings
+from gl.settings import SHARED, SSAOSettings
+from gl.techniques import technique
 
 from .frame import Frame, StaleFrameError
 
@@ -46,19 +47,26 @@ class ReferenceRequest:
     projection: np.ndarray
     position: np.ndarray  # (H, W, 3) float32 eye space, top row first
     normal: np.ndarray
-    technique: str
-    radius: float
-    cosine: bool
-    interpolate: bool
-    converged_rays: int
+    settings: SSAOSettings  # the frame's: the references depend on its model values
+    converged_rays: int  # the converged reference's quality (its technique's sample count)
     truth_rays: int
     frame_version: int
 
     @property
-    def settings(self) -> SSAOSettings:
-        """What the references depend on, as settings (the rest default)."""
-        return SSAOSettings(technique=self.technique, radius=self.radius, cosine=self.cosine,
-                            interpolate=self.interpolate)
+    def technique(self) -> str:
+        return self.settings.technique
+
+    @property
+    def radius(self) -> float:
+        return self.settings.radius
+
+    @property
+    def cosine(self) -> bool:
+        return self.settings.cosine
+
+    @property
+    def interpolate(self) -> bool:
+        return self.settings.interpolate
 
     @classmethod
     def from_frame(cls, frame: Frame, converged_rays: int = DEFAULT_CONVERGED_RAYS,
@@ -70,12 +78,23 @@ class ReferenceRequest:
             scene=frame.scene, camera=frame.camera, size=tuple(frame.size),
             projection=np.array(frame.projection, dtype=np.float64),
             position=np.array(frame.buffer("position"), dtype=np.float32),
-            normal=np.array(frame.buffer("normal"), dtype=np.float32),
-            technique=s.technique, radius=float(s.radius), cosine=bool(s.cosine),
-            interpolate=bool(s.interpolate),
+            normal=np.array(frame.buffer("normal"), dtype=np.float32), settings=s,
             converged_rays=int(converged_rays), truth_rays=int(truth_rays),
             frame_version=frame.version,
         )
+
+
+def model_change(before: SSAOSettings, after: SSAOSettings) -> str | None:
+    """How the technique's model parameters (a falloff, a bias: what its converged
+    reference keeps) differ between two settings of one technique, in words; None if not."""
+    spec = technique(after.technique)
+    old, new = dict(spec.model_values(before)), dict(spec.model_values(after))
+    for name, value in new.items():
+        if name in SHARED or old.get(name) == value:
+            continue
+        p = spec.parameters[name]
+        return f"the {p.label} changed ({p.text(old.get(name))} → {p.text(value)})"
+    return None
 
 
 @dataclass(frozen=True, eq=False)
@@ -110,8 +129,12 @@ class References:
             return f"the radius changed ({r.radius:g} → {s.radius:g})"
         if s.cosine != r.cosine:
             return "cosine weighting changed"
-        if s.interpolate != r.interpolate:
+        spec = technique(s.technique)
+        if s.interpolate != r.interpolate and "interpolate" in spec.reads:
             return "the depth lookup (nearest / linear) changed"
+        why = model_change(r.settings, s)
+        if why is not None:
+            return why
         if "position" in frame.available and frame.is_current:
             try:
                 position = frame.buffer("position")

@@ -10,10 +10,9 @@ asks the pipeline to render and to present.
 It is the one view that holds GL: it renders the state (models/state.py), publishes each
 frame to the frame feed (models/feed.py), brings the buffers the feed's subscribers ask
 for, answers the feed's measurement requests (a sweep's settings) in its context, and
-reports shader reloads to the shader status. Its marker overlay subscribes to the probe.
-
-Mouse: left drag orbits, right or middle drag (or shift + left) pans, the wheel zooms, a
-left click selects a pixel (the keys are the window's, app/keys.py).
+reports shader reloads to the shader status. Its marker overlay (overlay.py) subscribes to
+the probe; the mouse's camera navigation is navigation.py's (a click selects a pixel; the
+keys are the window's, app/keys.py).
 """
 
 from __future__ import annotations
@@ -26,8 +25,7 @@ from pathlib import Path
 
 import moderngl
 import numpy as np
-from PySide6.QtCore import QPoint, QPointF, QRectF, Qt, QTimer, Signal
-from PySide6.QtGui import QColor, QPainter, QPen
+from PySide6.QtCore import QPoint, QPointF, Qt, QTimer, Signal
 from PySide6.QtOpenGLWidgets import QOpenGLWidget
 from PySide6.QtWidgets import QWidget
 
@@ -37,41 +35,22 @@ from gl.present import fit_rect
 from gl.programs import ShaderError
 from gl.scene.model import MAX_MATERIALS
 
-from .models.accuracy import AccuracyModel
-from .models.feed import FrameFeed, Measurement
-from .models.probe import PixelProbe
-from .models.shader_watch import ShaderStatus
-from .models.state import InspectorState
-from .models.subscriptions import Subscriptions
-from .results.frame import Frame
-from .results.pictures import ERROR_BUFFERS, depth_lut, material_palette, value_range
-from .results.probe import Probe
+from ..models.accuracy import AccuracyModel
+from ..models.feed import FrameFeed, Measurement
+from ..models.probe import PixelProbe
+from ..models.shader_watch import ShaderStatus
+from ..models.state import InspectorState
+from ..models.subscriptions import Subscriptions
+from ..results.frame import Frame
+from ..results.pictures import ERROR_BUFFERS, depth_lut, material_palette, value_range
+from .navigation import CameraNavigation
+from .overlay import MarkerOverlay
 
 log = logging.getLogger(__name__)
 
-# A drag across the whole height of the viewport turns the camera this far (about 0.4 degrees
-# a pixel in a 500-pixel view): the same gesture turns as much in a small or a large window.
-ORBIT_DEGREES_PER_VIEW = 200.0
-ZOOM_PER_WHEEL_STEP = 0.88
-CLICK_SLOP_PIXELS = 3  # a press and release closer than this select a pixel, not a drag
 # After this long with no frame, the pipeline builds (and draws once, off screen) a program
 # the next frames may need: the neighbouring ray counts, so that e / E do not wait for one.
 IDLE_BUILD_MS = 250
-SETTLE_MS = 300  # after the last wheel step, the camera counts as still
-
-# Marker colours by sample kind (see probe.sample_kinds).
-MARKER_COLORS = {
-    "unblocked": QColor(40, 200, 70),
-    "blocked": QColor(230, 40, 40),
-    # GTAO's steps
-    "horizon": QColor(230, 40, 40),
-    "counts": QColor(255, 160, 40),
-    "beyond radius": QColor(40, 200, 70),
-    "background": QColor(150, 150, 150),
-    "off screen": QColor(150, 150, 150),
-}
-SLICE_COLOR = QColor(80, 170, 255, 200)  # GTAO's slices through the selected pixel
-SELECTION_COLOR = QColor(255, 215, 0)
 
 
 def collect_garbage(ctx: moderngl.Context) -> int:
@@ -84,100 +63,6 @@ def collect_garbage(ctx: moderngl.Context) -> int:
     ctx.objects.clear()
     ctx.objects.extend(queued)
     return ctx.gc()
-
-
-class MarkerOverlay(QWidget):
-    """Sample markers and the selection cross, painted over the GL picture by QPainter
-    (a child widget, so no GL state is shared with the pipeline). It subscribes to the
-    probe (the markers) and the state (the selection)."""
-
-    def __init__(self, viewport: Viewport, state: InspectorState, probe: PixelProbe):
-        super().__init__(viewport)
-        self.viewport = viewport
-        self.state = state
-        self.setAttribute(Qt.WidgetAttribute.WA_TransparentForMouseEvents)
-        self.setAttribute(Qt.WidgetAttribute.WA_NoSystemBackground)
-        # (col, row, kind): a sample's texel; GTAO's steps at their own (fractional) place
-        self.markers: list[tuple[float, float, str]] = []
-        # GTAO: each slice as a segment between its two farthest steps, in image pixels
-        # ((x, y) from the top-left corner)
-        self.slices: list[tuple[tuple[float, float], tuple[float, float]]] = []
-        self.selection: tuple[int, int] | None = None
-        self.note = ""  # a line over the picture (why an error map is not shown)
-        self.subscriptions = Subscriptions()
-        self.subscriptions.connect(probe.probed, self._on_probed)
-        self.subscriptions.connect(state.selection_changed, self._on_selection_changed)
-
-    def _on_probed(self, probe: Probe | None) -> None:
-        if probe is None:
-            self.set_markers([], self.state.selected_pixel)
-            return
-        i = probe.inspection
-        if probe.technique == "gtao":
-            xy = i.image_xy - np.float32(0.5)  # texel_center adds the half texel back
-            markers = [(float(x), float(y), str(k)) for (x, y), k, on
-                       in zip(xy, probe.kinds, i.on_screen, strict=True) if on]
-            last = np.arange(i.slices) * 2 * i.steps + i.steps - 1  # side -d's farthest
-            slices = [(tuple(map(float, xy[a])), tuple(map(float, xy[a + i.steps])))
-                      for a in last]
-            self.set_markers(markers, probe.pixel, slices)
-            return
-        self.set_markers([(int(c), int(r), str(k)) for (c, r), k
-                          in zip(i.texel, probe.kinds, strict=True) if c >= 0], probe.pixel)
-
-    def _on_selection_changed(self) -> None:
-        selected = self.state.selected_pixel
-        keep = selected is not None
-        self.set_markers(self.markers if keep else [], selected, self.slices if keep else [])
-
-    def set_markers(self, markers: Iterable[tuple[float, float, str]],
-                    selection: tuple[int, int] | None,
-                    slices: Iterable[tuple[tuple[float, float], tuple[float, float]]] = ()
-                    ) -> None:
-        self.markers = list(markers)
-        self.slices = list(slices)
-        self.selection = selection
-        self.update()
-
-    def paintEvent(self, event) -> None:  # noqa: N802 (Qt's name)
-        if self.viewport.display_rect is None:
-            return
-        painter = QPainter(self)
-        painter.setRenderHint(QPainter.RenderHint.Antialiasing)
-        if self.note:
-            box = painter.boundingRect(self.rect().adjusted(8, 8, -8, -8),
-                                       int(Qt.AlignmentFlag.AlignLeft), self.note)
-            painter.fillRect(box.adjusted(-4, -2, 4, 2), QColor(255, 255, 255, 210))
-            painter.setPen(QColor(20, 20, 20))
-            painter.drawText(box, int(Qt.AlignmentFlag.AlignLeft), self.note)
-        scale = self.viewport.texel_scale()
-        radius = max(2.5, 0.5 * scale)
-        if self.slices:
-            painter.setPen(QPen(SLICE_COLOR, 1.5))
-            for a, b in self.slices:
-                painter.drawLine(self.viewport.texel_center(*a),
-                                 self.viewport.texel_center(*b))
-        for col, row, kind in self.markers:
-            center = self.viewport.texel_center(col, row)
-            color = MARKER_COLORS.get(kind, MARKER_COLORS["off screen"])
-            painter.setPen(QPen(QColor(0, 0, 0, 160), 1.0))
-            painter.setBrush(color)
-            painter.drawEllipse(center, radius, radius)
-        if self.selection is not None:
-            center = self.viewport.texel_center(*self.selection)
-            half = max(1.0, 0.5 * scale)
-            painter.setBrush(Qt.BrushStyle.NoBrush)
-            painter.setPen(QPen(QColor(0, 0, 0, 200), 3.0))
-            painter.drawRect(QRectF(center.x() - half - 2, center.y() - half - 2,
-                                    2 * half + 4, 2 * half + 4))
-            painter.setPen(QPen(SELECTION_COLOR, 1.5))
-            painter.drawRect(QRectF(center.x() - half - 2, center.y() - half - 2,
-                                    2 * half + 4, 2 * half + 4))
-            x, y = center.x(), center.y()
-            for dx, dy in ((1, 0), (-1, 0), (0, 1), (0, -1)):
-                painter.drawLine(QPointF(x + dx * (half + 4), y + dy * (half + 4)),
-                                 QPointF(x + dx * (half + 12), y + dy * (half + 12)))
-        painter.end()
 
 
 class Viewport(QOpenGLWidget):
@@ -208,14 +93,10 @@ class Viewport(QOpenGLWidget):
         self._ranges: dict[tuple, object] = {}
         self._lut = depth_lut()
         self._palette = material_palette(MAX_MATERIALS)
-        self._press: tuple[QPointF, Qt.MouseButton, Qt.KeyboardModifier] | None = None
-        self._last: QPointF | None = None
-        self._dragged = False
-        self.moving = False  # the camera moves (a drag, the wheel): big meshes by proxies
-        self._settle = QTimer(self)  # the wheel has no release: moving ends after a pause
-        self._settle.setSingleShot(True)
-        self._settle.setInterval(SETTLE_MS)
-        self._settle.timeout.connect(lambda: self.set_moving(False))
+        # the camera moves (a drag, the wheel): big meshes by their proxies
+        self.navigation = CameraNavigation(state, self.height, self)
+        self.navigation.clicked.connect(self._on_clicked)
+        self.navigation.moving_changed.connect(self._on_moving_changed)
         self._announce_pending = False
         self.overlay = MarkerOverlay(self, state, probe)
         self._idle = QTimer(self)
@@ -403,10 +284,10 @@ class Viewport(QOpenGLWidget):
         version = self._version
         self.frame = Frame(
             version=version, size=size, scene=state.scene, camera=state.camera,
-            settings=state.settings, projection=last.projection, rays=last.rays,
+            settings=state.settings, projection=last.projection, pattern=last.pattern,
             report=report, frame_ms=(time.perf_counter() - start) * 1e3,
             available=available, ssao_active=pipeline.is_active("visibility"),
-            proxy=last.proxies,
+            proxy=last.proxies, blur=last.blur,
             reader=self._read_buffer, still_current=lambda: self._version == version,
             read_buffers=self._cache,
         )
@@ -438,7 +319,7 @@ class Viewport(QOpenGLWidget):
             pipeline.scene = state.scene
         pipeline.camera = state.camera
         pipeline.settings = state.settings
-        pipeline.proxies = self.moving
+        pipeline.proxies = self.navigation.moving
         size = pipeline.size
         pipeline.resize(self._target_size(self.framebuffer_size))
         report = pipeline.render(tuple(outputs))
@@ -569,71 +450,50 @@ class Viewport(QOpenGLWidget):
 
     def texel_center(self, col: float, row: float) -> QPointF:
         """Widget position of a texel's centre."""
+        return self.image_point(col + 0.5, row + 0.5)
+
+    def image_point(self, x: float, y: float) -> QPointF:
+        """Widget position of an image position (pixels from the image's top-left corner:
+        texel (c, r) covers [c, c + 1] x [r, r + 1])."""
         dpr = self.devicePixelRatioF()
         x0, top, w, h = self._rect_top_left()
         width, height = self.frame.size if self.frame else (w, h)
-        return QPointF((x0 + (col + 0.5) * w / width) / dpr, (top + (row + 0.5) * h / height) / dpr)
+        return QPointF((x0 + x * w / width) / dpr, (top + y * h / height) / dpr)
 
-    # --- mouse and keys ---------------------------------------------------------------------
-    def mousePressEvent(self, event) -> None:  # noqa: N802 (Qt's name)
-        self._press = (event.position(), event.button(), event.modifiers())
-        self._last = event.position()
-        self._dragged = False
-        self.setFocus()
-
-    def mouseMoveEvent(self, event) -> None:  # noqa: N802 (Qt's name)
-        pos = event.position()
-        if self._press is None or self._last is None:
-            # the value under the cursor reads the buffer back: not for every step of a drag
-            self.hovered.emit(self.pixel_at(pos))
-            return
-        start, button, modifiers = self._press
-        if (pos - start).manhattanLength() >= CLICK_SLOP_PIXELS:
-            self._dragged = True
-        if not self._dragged:
-            return
-        dx, dy = pos.x() - self._last.x(), pos.y() - self._last.y()
-        self._last = pos
-        self.set_moving(True)
-        camera = self.state.camera
-        pan = button in (Qt.MouseButton.RightButton, Qt.MouseButton.MiddleButton) or (
-            button == Qt.MouseButton.LeftButton
-            and modifiers & Qt.KeyboardModifier.ShiftModifier
-        )
-        if pan:
-            # a drag across the widget's height moves the view by about the target distance
-            scale = 2.0 * math.tan(math.radians(camera.fov) / 2.0) / max(1, self.height())
-            self.state.set_camera(camera.pan(-dx * scale, dy * scale))
-        elif button == Qt.MouseButton.LeftButton:
-            per_pixel = ORBIT_DEGREES_PER_VIEW / max(1, self.height())
-            self.state.set_camera(camera.orbit(-dx * per_pixel, dy * per_pixel))
-
-    def mouseReleaseEvent(self, event) -> None:  # noqa: N802 (Qt's name)
-        if self._press is not None and not self._dragged \
-                and self._press[1] == Qt.MouseButton.LeftButton:
-            pixel = self.pixel_at(event.position())
-            if pixel is not None:
-                self.state.select_pixel(pixel)
-        self._press = None
-        self._last = None
-        self._dragged = False
-        self.set_moving(False)
-
-    def wheelEvent(self, event) -> None:  # noqa: N802 (Qt's name)
-        steps = event.angleDelta().y() / 120.0
-        if steps:
-            self.set_moving(True)
-            self._settle.start()
-            self.state.set_camera(self.state.camera.dolly(ZOOM_PER_WHEEL_STEP ** steps))
+    # --- mouse ---------------------------------------------------------------------------
+    @property
+    def moving(self) -> bool:
+        """The camera moves (a drag, the wheel): big meshes are drawn by their proxies."""
+        return self.navigation.moving
 
     def set_moving(self, moving: bool) -> None:
         """While the camera moves, big meshes are drawn by their proxies; when it stops,
         the meshes are drawn again (a frame the models use)."""
-        if moving == self.moving:
-            return
-        self.moving = moving
+        self.navigation.set_moving(moving)
+
+    def _on_moving_changed(self, moving: bool) -> None:
         if not moving and self.frame is not None and self.frame.proxy:
             self.update()
+
+    def _on_clicked(self, position: QPointF) -> None:
+        pixel = self.pixel_at(position)
+        if pixel is not None:
+            self.state.select_pixel(pixel)
+
+    def mousePressEvent(self, event) -> None:  # noqa: N802 (Qt's name)
+        self.navigation.press(event)
+        self.setFocus()
+
+    def mouseMoveEvent(self, event) -> None:  # noqa: N802 (Qt's name)
+        if not self.navigation.move(event):
+            # the value under the cursor reads the buffer back: not for every step of a drag
+            self.hovered.emit(self.pixel_at(event.position()))
+
+    def mouseReleaseEvent(self, event) -> None:  # noqa: N802 (Qt's name)
+        self.navigation.release(event)
+
+    def wheelEvent(self, event) -> None:  # noqa: N802 (Qt's name)
+        self.navigation.wheel(event)
 
     def leaveEvent(self, event) -> None:  # noqa: N802 (Qt's name)
         self.hovered.emit(None)

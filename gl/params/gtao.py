@@ -1,0 +1,19 @@
+"""GTAO's parameters: slices (screen directions), steps per side, and the falloff
+(gl/slices.py holds the constants its shader and twin share)."""
+
+from __future__ import annotations
+
+from ..slices import DEFAULT_SLICES, DEFAULT_STEPS, MAX_SLICES, MAX_STEPS
+from . import Parameter, ParameterSet
+
+PARAMETERS = ParameterSet("gtao", (
+    Parameter("slices", int, DEFAULT_SLICES, "slices",
+              "screen directions per pixel (each has two sides)", low=1, high=MAX_SLICES,
+              role="samples", status=None),
+    Parameter("steps", int, DEFAULT_STEPS, "steps", "depth samples per side of a slice",
+              low=1, high=MAX_STEPS, role="samples", status=None),
+    Parameter("falloff", float, 0.0, "falloff",
+              "fade samples out over the last F of the radius (0: a hard cutoff, as the "
+              "ray-traced truth's)", low=0.0, high=1.0, step=0.05, status="falloff {value}",
+              quiet_default=True),
+))

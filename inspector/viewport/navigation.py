@@ -1,0 +1,101 @@
+"""Camera navigation with the mouse, for the viewport: left drag orbits, right or middle
+drag (or shift + left) pans, the wheel zooms; a left press and release closer than
+CLICK_SLOP_PIXELS is a click (it selects a pixel). While the camera moves (a drag, and the
+wheel until SETTLE_MS after its last step) ``moving`` is True: big meshes are then drawn
+by their proxies. It changes the state's camera only; no GL here."""
+
+from __future__ import annotations
+
+import math
+
+from PySide6.QtCore import QObject, QPointF, Qt, QTimer, Signal
+
+from ..models.state import InspectorState
+
+# A drag across the whole height of the viewport turns the camera this far (about 0.4 degrees
+# a pixel in a 500-pixel view): the same gesture turns as much in a small or a large window.
+ORBIT_DEGREES_PER_VIEW = 200.0
+ZOOM_PER_WHEEL_STEP = 0.88
+CLICK_SLOP_PIXELS = 3  # a press and release closer than this select a pixel, not a drag
+SETTLE_MS = 300  # after the last wheel step, the camera counts as still
+
+
+class CameraNavigation(QObject):
+    """Mouse events in, camera changes out. ``clicked(position)`` for a click,
+    ``moving_changed(moving)`` when the camera starts or stops moving."""
+
+    clicked = Signal(QPointF)
+    moving_changed = Signal(bool)
+
+    def __init__(self, state: InspectorState, height, parent: QObject | None = None):
+        """``height()``: the view's height in widget pixels (a drag's scale)."""
+        super().__init__(parent)
+        self.state = state
+        self.height = height
+        self.moving = False
+        self._press: tuple[QPointF, Qt.MouseButton, Qt.KeyboardModifier] | None = None
+        self._last: QPointF | None = None
+        self._dragged = False
+        self._settle = QTimer(self)  # the wheel has no release: moving ends after a pause
+        self._settle.setSingleShot(True)
+        self._settle.setInterval(SETTLE_MS)
+        self._settle.timeout.connect(lambda: self.set_moving(False))
+
+    @property
+    def pressed(self) -> bool:
+        return self._press is not None
+
+    def press(self, event) -> None:
+        self._press = (event.position(), event.button(), event.modifiers())
+        self._last = event.position()
+        self._dragged = False
+
+    def move(self, event) -> bool:
+        """A move with a button held: orbit or pan once past the click slop. False when no
+        button is held (the caller shows the value under the cursor)."""
+        pos = event.position()
+        if self._press is None or self._last is None:
+            return False
+        start, button, modifiers = self._press
+        if (pos - start).manhattanLength() >= CLICK_SLOP_PIXELS:
+            self._dragged = True
+        if not self._dragged:
+            return True
+        dx, dy = pos.x() - self._last.x(), pos.y() - self._last.y()
+        self._last = pos
+        self.set_moving(True)
+        camera = self.state.camera
+        pan = button in (Qt.MouseButton.RightButton, Qt.MouseButton.MiddleButton) or (
+            button == Qt.MouseButton.LeftButton
+            and modifiers & Qt.KeyboardModifier.ShiftModifier
+        )
+        height = max(1, self.height())
+        if pan:
+            # a drag across the widget's height moves the view by about the target distance
+            scale = 2.0 * math.tan(math.radians(camera.fov) / 2.0) / height
+            self.state.set_camera(camera.pan(-dx * scale, dy * scale))
+        elif button == Qt.MouseButton.LeftButton:
+            per_pixel = ORBIT_DEGREES_PER_VIEW / height
+            self.state.set_camera(camera.orbit(-dx * per_pixel, dy * per_pixel))
+        return True
+
+    def release(self, event) -> None:
+        if self._press is not None and not self._dragged \
+                and self._press[1] == Qt.MouseButton.LeftButton:
+            self.clicked.emit(event.position())
+        self._press = None
+        self._last = None
+        self._dragged = False
+        self.set_moving(False)
+
+    def wheel(self, event) -> None:
+        steps = event.angleDelta().y() / 120.0
+        if steps:
+            self.set_moving(True)
+            self._settle.start()
+            self.state.set_camera(self.state.camera.dolly(ZOOM_PER_WHEEL_STEP ** steps))
+
+    def set_moving(self, moving: bool) -> None:
+        if moving != self.moving:
+            self.moving = moving
+            self.moving_changed.emit(moving)
