@@ -31,9 +31,20 @@ HORIZON_EPSILON = 2.0 ** -16
 
 def slice_directions(slices: int) -> np.ndarray:
     """(S, 2) float32 unit screen directions (x right, y up), at angles (k + 1/2) pi / S:
-    a slice covers both senses of its direction, so S of them split a half turn evenly."""
-    phi = (np.arange(slices, dtype=np.float64) + 0.5) * np.pi / slices
-    return np.stack([np.cos(phi), np.sin(phi)], axis=1).astype(np.float32)
+    a slice covers both senses of its direction, so S of them split a half turn evenly.
+
+    The angle is taken in half turns (u = (k + 1/2) / S) and its cosine and sine from the
+    octant it lies in, so that a direction along an axis is exact: with an odd count the
+    middle slice is vertical, and cos(pi/2) computed as such is 6.1e-17, not 0, which made
+    a step of it leave the screen in the last column (its reach limit divided 0 by it)."""
+    u = (np.arange(slices, dtype=np.float64) + 0.5) / slices  # in half turns, (0, 1)
+    # cos(pi u) = sin(pi (1/2 - u)): each from the smaller of the two angles, which is exact
+    # at 0 (np.sin(0.0) is 0); sin(pi u) = sin(pi (1 - u)) for u > 1/2, exact at 1/2 via 1/2
+    cos = np.where(u <= 0.25, np.cos(np.pi * u), np.sin(np.pi * (0.5 - u)))
+    cos = np.where(u >= 0.75, -np.cos(np.pi * (1.0 - u)), cos)
+    sin = np.where(u <= 0.5, np.sin(np.pi * u), np.sin(np.pi * (1.0 - u)))
+    sin = np.where(np.abs(u - 0.5) <= 0.25, np.cos(np.pi * (u - 0.5)), sin)
+    return np.stack([cos, sin], axis=1).astype(np.float32)
 
 
 def step_fractions(steps: int) -> np.ndarray:

@@ -162,6 +162,61 @@ def test_a_wall_at_a_known_horizon_angle(alpha_deg, cosine):
         assert info.visibility == pytest.approx(float(vis[32, 32]), abs=1e-7)
 
 
+def crease_row_closed_form(capture: Capture, alpha: float, row: int) -> np.ndarray:
+    """The visibility one vertical slice gives every pixel of the crease row of
+    ``crease_capture``, from the geometry alone (float64, no GTAO code): the pixel p lies on
+    the floor (n = +z) and on the wall; the slice plane holds v = -p/|p| and the screen's
+    vertical o = (0, 1, 0) (p's y is 0, so v . o = 0), so gamma = 0; below, the floor's line
+    leaves the horizon at -pi/2; above, every step lies on the wall's line through p in the
+    slice plane, w = m x (v x o), at the angle h = acos(w . v) from v; the cosine-weighted
+    visible arc over the open one is (1/2 + sin^2(h) / 2) / 1."""
+    size = capture.size[0]
+    proj = capture.projection
+    m = np.array([0.0, -math.cos(alpha), math.sin(alpha)])
+    o = np.array([0.0, 1.0, 0.0])
+    out = np.empty(size)
+    for col in range(size):
+        ndc_x = (col + 0.5) / size * 2 - 1
+        p = 2.0 * np.array([ndc_x / proj[0, 0], 0.0, -1.0])
+        v = -p / np.linalg.norm(p)
+        w = np.cross(m, np.cross(v, o))
+        w = w / np.linalg.norm(w) * np.sign(w @ o)
+        h = math.acos(float(w @ v))
+        out[col] = 0.5 + math.sin(h) ** 2 / 2
+    return out
+
+
+@pytest.mark.parametrize("interpolate", [False, True])
+def test_the_first_and_last_columns_against_a_closed_form(interpolate):
+    """Odd slice counts have a vertical slice; in columns 0 and W - 1 one of its sides was
+    lost (cos(pi/2) is 6.1e-17 in floating point and the reach limit divided 0 by it), and
+    the twin shared the directions, so GPU = twin could not see it. Every pixel of the
+    crease row, the border ones included, against the closed form: one slice; and the
+    vertical slice of three, from the inspection."""
+    alpha = math.radians(60.0)
+    capture = crease_capture(alpha)
+    expected = crease_row_closed_form(capture, alpha, 32)
+    ao = changed(GTAO, slices=1, steps=8, radius=0.6, interpolate=interpolate)
+    vis = gtao_visibility(capture.position, capture.normal, capture.projection, ao)
+    np.testing.assert_allclose(vis[32], expected, atol=2e-5)
+    three = changed(ao, slices=3)
+    for col in (0, 1, 63, 64):
+        i = inspect_pixel(capture.position, capture.normal, capture.projection, three, (col, 32))
+        assert tuple(i.direction[1]) == (0.0, 1.0)  # exactly vertical
+        assert i.slice_visibility[1] == pytest.approx(expected[col], abs=2e-5)
+        assert i.on_screen[(1 * 2 + 1) * 8:(1 * 2 + 2) * 8].all()  # its +d steps stay on
+
+
+@pytest.mark.gl
+def test_the_first_and_last_columns_on_the_gpu(make_pipeline, default_scene):
+    alpha = math.radians(60.0)
+    capture = crease_capture(alpha)
+    pipeline = make_pipeline(default_scene, changed(GTAO, slices=1, steps=8, radius=0.6))
+    pipeline.replay(capture)
+    gpu, _ = gpu_and_cpu(pipeline)
+    np.testing.assert_allclose(gpu[32], crease_row_closed_form(capture, alpha, 32), atol=2e-5)
+
+
 @pytest.mark.gl
 def test_the_wall_on_the_gpu(make_pipeline, default_scene):
     capture = crease_capture(math.radians(60.0))
