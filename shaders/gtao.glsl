@@ -47,6 +47,8 @@ uniform vec2 screen_size;
 uniform bool cosine_weighted;          // else every direction of the hemisphere weighs 1
 // INTERPOLATE (a define): bilinear reads of the eye z (stored_z.glsl); steps then land at
 // their exact positions, and with nearest reads at texel centres (offsets rounded)
+// AZIMUTH_WEIGHTS (a define): each slice's integrals weighted by the azimuth span about v
+// its screen direction stands for, cos(beta) / |o|^2 (gl/params/gtao.py)
 
 out float visibility;
 
@@ -219,6 +221,11 @@ void main() {
             part = len * part;
             whole = len * whole;
         }
+#if defined AZIMUTH_WEIGHTS
+        float span = v.z * (inv_o * inv_o);
+        part = part * span;
+        whole = whole * span;
+#endif
         visible_sum += part;
         total_sum += whole;
     }

@@ -282,14 +282,111 @@ def test_the_pipeline_runs_only_the_chosen_techniques_pass(make_pipeline, defaul
     assert len(times["pass"]) == len(times["floor"]) == 1
 
 
-def test_the_converged_reference_is_near_its_own_limit():
-    capture = wall_capture(64, 48)
-    ao = replace(GTAO, radius=0.3)
-    converged = converged_visibility(capture.position, capture.normal, capture.projection, ao)
-    finer = converged_visibility(capture.position, capture.normal, capture.projection, ao, 48)
-    coarse = gtao_visibility(capture.position, capture.normal, capture.projection, ao)
-    assert np.sqrt(np.mean((converged - finer) ** 2)) < 0.25 * np.sqrt(
-        np.mean((coarse - finer) ** 2))
+def wall_capture_beside_floor(size=193, depth=2.0, x_wall=0.3, fov=40.0) -> tuple:
+    """A floor facing the camera (eye z = -depth, normal +z) and a tall wall, the plane
+    x = x_wall facing -x, seen from straight above: (capture, the floor pixels' distance d
+    to the wall, the floor pixels)."""
+    proj = perspective(fov, 1.0, 0.1, 100.0)
+    cols, rows = np.meshgrid(np.arange(size), np.arange(size))
+    ndc_x = (cols + 0.5) / size * 2 - 1
+    ndc_y = (size - rows - 0.5) / size * 2 - 1
+    ray = np.stack([ndc_x / proj[0, 0], ndc_y / proj[1, 1], -np.ones_like(ndc_x)], -1)
+    lam = x_wall / np.where(ray[..., 0] > 0, ray[..., 0], np.inf)
+    on_wall = (ray[..., 0] > 0) & (lam < depth)
+    position = np.where(on_wall[..., None], lam[..., None] * ray, depth * ray)
+    normal = np.where(on_wall[..., None], [-1.0, 0.0, 0.0], [0.0, 0.0, 1.0])
+    capture = Capture(position.astype(np.float32), normal.astype(np.float32), proj)
+    return capture, x_wall - position[..., 0], ~on_wall
+
+
+def wall_closed_form(t):
+    """Cosine-weighted visibility of a floor point at t = d / R from a tall wall, with
+    rays of length R: the directions that reach the wall, projected onto the base disk,
+    are the cap x >= t, of area acos t - t sqrt(1 - t^2); over pi."""
+    t = np.clip(t, 0.0, 1.0)
+    return 1.0 - (np.arccos(t) - t * np.sqrt(1.0 - t * t)) / np.pi
+
+
+def test_the_converged_reference_is_the_continuous_limit_and_meets_the_closed_form():
+    """Near the optical axis (the rows a wall's horizon is on screen for), GTAO's bias
+    against the closed form falls like 1/steps (measured at 257 px: +0.054 at 4x8, +0.029
+    at 8x16, +0.014 at 16x32 and still +0.014 at 32x32, the old converged reference); its
+    continuous limit (a step at every pixel of the slice) is within the depth buffer's
+    texel quantisation of it (measured +0.0033)."""
+    from gl.twin.gtao import continuous_visibility
+
+    radius = 0.5
+    capture, d, floor = wall_capture_beside_floor()
+    band = floor & (d > 0) & (d < radius)
+    band[:80] = band[113:] = False  # the rows whose disk of radius R stays on screen
+    expected = wall_closed_form(d / radius)
+    ao = changed(GTAO, radius=radius)
+    converged = converged_visibility(capture.position, capture.normal, capture.projection,
+                                     ao, 16)
+    bias = float(np.mean(converged[band] - expected[band]))
+    assert abs(bias) < 0.005
+    assert np.sqrt(np.mean((converged[band] - expected[band]) ** 2)) < 0.006
+    np.testing.assert_array_equal(converged, continuous_visibility(
+        capture.position, capture.normal, capture.projection, ao, 16))
+    # the pass converges to it, and was biased well beyond it
+    errors = []
+    for slices, steps in ((2, 4), (4, 8), (8, 16)):
+        v = gtao_visibility(capture.position, capture.normal, capture.projection, ao,
+                            slices=slices, steps=steps)
+        errors.append(float(np.sqrt(np.mean((v[band] - converged[band]) ** 2))))
+        assert float(np.mean(v[band] - expected[band])) > bias + 0.02
+    assert errors[0] > errors[1] > errors[2]
+
+
+def test_azimuth_weights_are_the_azimuth_span_of_each_slice():
+    """Off the optical axis, screen directions spread evenly are not spread evenly in
+    azimuth about the view vector: the weight a slice gets, cos(beta) / (1 - (d . v)^2),
+    is the span dpsi/dphi of its azimuth psi, here by numerical differentiation of the
+    geometry, and the weights of S slices sum to S (they share out the half turn)."""
+    for p in (np.array([1.1, 0.4, -2.0]), np.array([-0.3, 1.5, -1.0]), np.array([0, 0, -3.0])):
+        v = -p / np.linalg.norm(p)
+        e1 = np.cross(v, [0.0, 0.0, 1.0])
+        e1 = e1 / np.linalg.norm(e1) if np.linalg.norm(e1) > 1e-9 else np.array([1.0, 0, 0])
+        e2 = np.cross(v, e1)
+
+        def psi(phi):
+            o = np.array([np.cos(phi), np.sin(phi), 0.0])
+            o = o - (o @ v) * v
+            return np.arctan2(o @ e2, o @ e1)
+
+        spans = []
+        for phi in (np.arange(8) + 0.5) * np.pi / 8:
+            d = np.array([np.cos(phi), np.sin(phi)])
+            dv = d @ v[:2]
+            weight = v[2] / (1.0 - dv * dv)
+            numeric = (np.unwrap([psi(phi - 1e-6), psi(phi + 1e-6)])[1]
+                       - np.unwrap([psi(phi - 1e-6), psi(phi + 1e-6)])[0]) / 2e-6
+            assert abs(numeric) == pytest.approx(weight, rel=1e-5)
+            spans.append(weight)
+        assert np.mean(spans) == pytest.approx(1.0, abs=0.02)  # the midpoint rule's
+
+
+def test_azimuth_weights_bring_an_off_axis_wall_closer_to_the_closed_form():
+    """A wall 25-31 degrees off the optical axis (fov 90): the continuous limit with
+    azimuth weights is closer to the closed form (measured +0.017 against +0.028; what
+    remains is the projected radius, which stops the steps short of the wall's points
+    nearer the camera), and the weights change nothing on the axis."""
+    radius = 0.5
+    capture, d, floor = wall_capture_beside_floor(size=161, x_wall=1.2, fov=90.0)
+    band = floor & (d > 0) & (d < radius)
+    band[:72] = band[89:] = False
+    expected = wall_closed_form(d / radius)
+    plain = changed(GTAO, radius=radius)
+    weighted = changed(plain, azimuth_weights=True)
+    out = {}
+    for name, ao in (("plain", plain), ("weighted", weighted)):
+        v = converged_visibility(capture.position, capture.normal, capture.projection, ao, 16)
+        out[name] = float(np.mean(v[band] - expected[band]))
+    assert 0 < out["weighted"] < out["plain"] - 0.005
+    centre = wall_capture(65, 65, bumps=False)  # a plane on the optical axis
+    for ao in (plain, weighted):
+        v = gtao_visibility(centre.position, centre.normal, centre.projection, ao)
+        assert v[32, 32] == 1
 
 
 @pytest.mark.gl
@@ -336,7 +433,7 @@ def test_bench_measures_both_techniques_on_one_plot(tmp_path, capsys):
                for r in records)
     assert any(r["pareto_raytraced"] for r in records)
     table = capsys.readouterr().out
-    assert "gtao" in table and "2x4" in table and "32x32 GTAO" in table
+    assert "gtao" in table and "2x4" in table and "GTAO's limit, 64 slices" in table
 
 
 def test_the_converged_front_is_each_techniques_own_and_the_truths_is_shared():

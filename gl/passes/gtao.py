@@ -64,7 +64,8 @@ class GtaoPass(UnrolledPass):
 
     def other_defines(self, frame: FrameState) -> dict[str, object]:
         v = frame.settings.of(PARAMETERS)
-        return {**sampling_defines(frame), **({"FALLOFF": 1} if v.falloff > 0 else {})}
+        return {**sampling_defines(frame), **({"FALLOFF": 1} if v.falloff > 0 else {}),
+                **({"AZIMUTH_WEIGHTS": 1} if v.azimuth_weights else {})}
 
     def uniforms(self, frame: FrameState) -> dict[str, object]:
         s = frame.settings

@@ -47,7 +47,8 @@ class BenchAxis:
         return self.flag.lstrip("-").replace("-", "_")
 
     def item_text(self, point: tuple) -> str:
-        return "x".join(str(v) for v in point)
+        return "x".join(("on" if v else "off") if isinstance(v, bool) else str(v)
+                        for v in point)
 
     def text(self, points) -> str:
         """Points as the flag takes them: "1x2,2x4"."""

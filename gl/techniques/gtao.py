@@ -170,12 +170,17 @@ class Gtao(Technique):
         # slices x steps: 4 to 256 depth samples a pixel, as the default ray counts span
         BenchAxis("--gtao-settings", ("slices", "steps"), ((1, 2), (2, 4), (4, 8), (8, 16)),
                   "GTAO: slices x steps"),
+        BenchAxis("--gtao-azimuth-weights", ("azimuth_weights",), ((False,),),
+                  "GTAO: azimuth weights off, on or both (off,on)"),
     )
+    # its continuous limit: a step at every pixel of each slice (gl/twin/gtao.py)
     converged_reference = ConvergedReference(
-        bench=twin.CONVERGED_SLICES, window=twin.CONVERGED_SLICES, low=2, high=128,
-        flag="--gtao-converged", unit="slices = steps")
+        bench=twin.CONVERGED_SLICES, window=32, low=2, high=256, flag="--gtao-converged",
+        unit="slices, a step at every pixel of each")
     kinds = (HORIZON, COUNTS, BEYOND, BACKGROUND, OFF_SCREEN)
-    plot_lines: ClassVar = {PARAMETERS.key: ((255, 127, 14), "GTAO (slices×steps)")}
+    plot_lines: ClassVar = {PARAMETERS.key: ((255, 127, 14), "GTAO (slices×steps)"),
+                            f"{PARAMETERS.key} weighted": ((166, 86, 40),
+                                                           "GTAO, azimuth-weighted")}
     figure_label = "At the selected pixel (eye space, occluded arcs red)"
 
     def samples_per_pixel(self, values) -> int:
@@ -191,7 +196,7 @@ class Gtao(Technique):
         return f"{values.slices}x{values.steps}"
 
     def converged_text(self, quality: int) -> str:
-        return f"{quality}x{quality} GTAO"
+        return f"GTAO's limit, {quality} slices"
 
     def pattern(self, settings, override=None) -> dict:
         # what its pass uploads: the slices' screen directions, the steps' fractions of the
@@ -207,6 +212,9 @@ class Gtao(Technique):
 
     def inspect(self, position, normal, projection, settings, pattern, pixel):
         return twin.inspect_pixel(position, normal, projection, settings, pixel)
+
+    def plot_line(self, values) -> str:
+        return f"{self.name} weighted" if values.azimuth_weights else self.name
 
     def converged(self, position, normal, projection, settings, quality=None, *,
                   progress=None, cancel=None) -> np.ndarray:

@@ -70,10 +70,11 @@ _F = np.float32
 _PI = _F(np.pi)
 _HALF_PI = _F(np.pi / 2)
 _CHUNK_SAMPLES = 1 << 18
-# The converged reference: the technique with this many slices and steps (2 x 32 x 32 =
-# 2048 depth samples a pixel). Its distance to 48 x 48 is in the README.
-CONVERGED_SLICES = 32
-CONVERGED_STEPS = 32
+# The converged reference: GTAO's continuous limit (``continuous_visibility``), a step at
+# every pixel of length along each of this many slices out to the projected radius: the
+# horizons the steps converge to, the azimuth integral by the midpoint rule (default scene,
+# 640x480: 32 slices are 0.0029 RMSE from 64, 16 slices 0.0054; 64 take 14 s).
+CONVERGED_SLICES = 64
 
 
 @dataclass(frozen=True)
@@ -81,7 +82,10 @@ class GtaoParameters:
     """What the march reads besides the buffers, from the settings and the frame."""
 
     directions: np.ndarray  # (S, 2) float32
-    fractions: np.ndarray  # (K,) float32
+    # (K,) float32: step j at fractions[j] of the projected radius (plus MIN_STEP_PIXELS);
+    # or, with ``spacing``, at MIN_STEP_PIXELS + j spacing pixels, those within the
+    # projected radius (``continuous_visibility``: K per chunk of pixels)
+    fractions: np.ndarray
     unproject: np.ndarray  # (4,) float32: gl/slices.py
     radius_scale: float  # float32 value: radius in pixels is this over -z
     radius: float
@@ -89,6 +93,8 @@ class GtaoParameters:
     cosine: bool
     interpolate: bool
     interleave: bool
+    spacing: float | None = None
+    azimuth: bool = False  # weight each slice by its azimuth span (gl/params/gtao.py)
 
     @classmethod
     def of(cls, settings: SSAOSettings, projection: np.ndarray, size: tuple[int, int],
@@ -98,7 +104,8 @@ class GtaoParameters:
         return cls(slice_directions(slices or v.slices), step_fractions(steps or v.steps),
                    unproject_terms(projection, size), pixel_radius_scale(projection, size,
                                                                          radius),
-                   radius, float(v.falloff), s.cosine, s.interpolate, s.interleave)
+                   radius, float(v.falloff), s.cosine, s.interpolate, s.interleave,
+                   azimuth=v.azimuth_weights)
 
 
 def _arc_integral(theta, c, sn, cos_g, sin_g, cosine):
@@ -184,7 +191,10 @@ def _march_masked(z, n, own, params: GtaoParameters, z_window, z_padded, details
         side_info = []
         horizon = []
         for side, sign in ((0, _F(-1)), (1, _F(1))):
-            reach = fractions * pixel_radius[:, None] + _F(MIN_STEP_PIXELS)  # (M, K)
+            if params.spacing is None:
+                reach = fractions * pixel_radius[:, None] + _F(MIN_STEP_PIXELS)  # (M, K)
+            else:  # every pixel of length: those within the projected radius count
+                reach = np.broadcast_to(fractions, (m, fractions.shape[1]))
             limit = _reach_limit(sign * dx, sign * dy, edge_hi, edge_lo)
             off_x = reach * (sign * dx)[:, None]
             off_y = reach * (sign * dy)[:, None]
@@ -215,6 +225,8 @@ def _march_masked(z, n, own, params: GtaoParameters, z_window, z_padded, details
                 counts = on_screen & (zs < 0) & (dist2 > 0)
             else:
                 counts = on_screen & (zs < 0) & (dist2 > 0) & (dist2 <= radius2)
+            if params.spacing is not None:
+                counts = counts & (reach <= pixel_radius[:, None] + _F(MIN_STEP_PIXELS))
             horizon.append(np.max(np.where(counts, cos_h, lo), axis=1))
             if details:
                 side_info.append({
@@ -243,6 +255,9 @@ def _march_masked(z, n, own, params: GtaoParameters, z_window, z_padded, details
         whole = _arc_integral(b0, low[1], b0_sin, *arc) - _arc_integral(a0, low[0], a0_sin, *arc)
         if params.cosine:
             part, whole = length * part, length * whole
+        if params.azimuth:  # the azimuth span this slice stands for: cos(beta) / |o|^2
+            span = vz * (inv_o * inv_o)
+            part, whole = part * span, whole * span
         usable = length > 0
         visible += np.where(usable, part, _F(0))
         total += np.where(usable, whole, _F(0))
@@ -293,15 +308,62 @@ def gtao_visibility(position: np.ndarray, normal: np.ndarray, projection: np.nda
     return visibility
 
 
+def continuous_visibility(position: np.ndarray, normal: np.ndarray, projection: np.ndarray,
+                          settings: SSAOSettings, slices: int, *, spacing: float = 1.0,
+                          progress: Progress | None = None,
+                          cancel: Cancel | None = None) -> np.ndarray:
+    """GTAO's continuous limit (H, W), float32, top row first: ``slices`` slices (as the
+    pass lays them out, not interleaved), each side marched with a step every ``spacing``
+    pixels from MIN_STEP_PIXELS out to the projected radius (where the pass's steps lie as
+    their count grows: at every texel they can round to), so each side's horizon is the
+    highest the depth buffer offers within the radius. As the slices grow too, this is what
+    the pass converges to; its distance from the truth is the method's bias alone."""
+    position = np.asarray(position, dtype=_F)
+    normal = np.asarray(normal, dtype=_F)
+    h, w, _ = position.shape
+    base = GtaoParameters.of(replace(settings, interleave=False), projection, (w, h), slices,
+                             1)
+    visibility = np.ones((h, w), dtype=_F)
+    covered = covered_pixels(position, normal)
+    rows, cols = np.nonzero(covered)
+    z = position[rows, cols, 2]
+    pixel_radius = _F(base.radius_scale) / -z
+    # beyond the image's diagonal every step is off screen: no more than that many steps
+    longest = _F(np.hypot(w, h))
+    order = np.argsort(pixel_radius)  # chunks of pixels with like radii: like step counts
+    rows, cols, pixel_radius = rows[order], cols[order], pixel_radius[order]
+    z_window = window_z(position)
+    z_padded = pad_edges(z_window) if base.interpolate else None
+    start, total = 0, len(rows)
+    while start < total:
+        check_cancel(cancel)
+        reach = min(float(pixel_radius[min(start + 255, total - 1)]), float(longest))
+        k = max(1, int(np.ceil(reach / spacing)) + 1)
+        count = max(256, _CHUNK_SAMPLES // k)
+        stop = min(total, start + count)
+        k = max(1, int(np.ceil(min(float(pixel_radius[stop - 1]), float(longest))
+                               / spacing)) + 1)
+        steps = (_F(MIN_STEP_PIXELS) + _F(spacing) * np.arange(k, dtype=_F)).astype(_F)
+        params = replace(base, fractions=steps, spacing=float(spacing))
+        r, c = rows[start:stop], cols[start:stop]
+        own = np.stack([c, h - 1 - r], axis=1).astype(np.int64)
+        visible, total_sum, _ = _march(position[r, c, 2], normal[r, c], own, params, z_window,
+                                       z_padded)
+        visibility[r, c] = _ratio(visible, total_sum)
+        start = stop
+        if progress is not None:
+            progress(start, total)
+    return visibility
+
+
 def converged_visibility(position, normal, projection, settings: SSAOSettings,
                          quality: int | None = None, *, progress: Progress | None = None,
                          cancel: Cancel | None = None) -> np.ndarray:
-    """GTAO's converged result: the same march with ``quality`` slices and as many steps
-    (default CONVERGED_SLICES x CONVERGED_STEPS), not interleaved."""
-    n = quality or CONVERGED_SLICES
-    steps = CONVERGED_STEPS if quality is None else quality
-    return gtao_visibility(position, normal, projection, replace(settings, interleave=False),
-                           slices=n, steps=steps, progress=progress, cancel=cancel)
+    """GTAO's converged result: its continuous limit with ``quality`` slices (default
+    CONVERGED_SLICES; ``continuous_visibility``), not interleaved."""
+    return continuous_visibility(position, normal, projection, settings,
+                                 quality or CONVERGED_SLICES, progress=progress,
+                                 cancel=cancel)
 
 
 # --- one pixel, for the pixel inspector -----------------------------------------------
