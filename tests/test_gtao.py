@@ -349,7 +349,7 @@ def test_azimuth_weights_are_the_azimuth_span_of_each_slice():
         e1 = e1 / np.linalg.norm(e1) if np.linalg.norm(e1) > 1e-9 else np.array([1.0, 0, 0])
         e2 = np.cross(v, e1)
 
-        def psi(phi):
+        def psi(phi, v=v, e1=e1, e2=e2):
             o = np.array([np.cos(phi), np.sin(phi), 0.0])
             o = o - (o @ v) * v
             return np.arctan2(o @ e2, o @ e1)
@@ -359,8 +359,8 @@ def test_azimuth_weights_are_the_azimuth_span_of_each_slice():
             d = np.array([np.cos(phi), np.sin(phi)])
             dv = d @ v[:2]
             weight = v[2] / (1.0 - dv * dv)
-            numeric = (np.unwrap([psi(phi - 1e-6), psi(phi + 1e-6)])[1]
-                       - np.unwrap([psi(phi - 1e-6), psi(phi + 1e-6)])[0]) / 2e-6
+            a, b = np.unwrap([psi(phi - 1e-6), psi(phi + 1e-6)])
+            numeric = (b - a) / 2e-6
             assert abs(numeric) == pytest.approx(weight, rel=1e-5)
             spans.append(weight)
         assert np.mean(spans) == pytest.approx(1.0, abs=0.02)  # the midpoint rule's
