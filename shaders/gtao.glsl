@@ -52,67 +52,17 @@ uniform bool cosine_weighted;          // else every direction of the hemisphere
 
 out float visibility;
 
-const float PI = 3.14159265358979;
-const float HALF_PI = 1.57079632679490;
-
 #include "stored_z.glsl"
 
-// Abramowitz & Stegun 4.4.46 (gl/slices.py: polynomial_acos), Horner's rule from a7.
-float polynomial_acos(float x) {
-    float ax = abs(x);
-    float poly = -0.0012624911;
-    poly = poly * ax + 0.0066700901;
-    poly = poly * ax + -0.0170881256;
-    poly = poly * ax + 0.0308918810;
-    poly = poly * ax + -0.0501743046;
-    poly = poly * ax + 0.0889789874;
-    poly = poly * ax + -0.2145988016;
-    poly = poly * ax + 1.5707963050;
-    float r = sqrt(1.0 - ax) * poly;
-    return x >= 0.0 ? r : PI - r;
-}
-
-// sign(theta) times the integral of the slice's weight from 0 to theta, for an angle given
-// with its cosine c and sine sn: cosine-weighted (cos g - cos(2 theta - g) + 2 theta sin g)
-// / 4 (the paper's eq. 10, one side; times the projected normal's length by the caller),
-// with cos(2 theta - g) = (2 c^2 - 1) cos g + 2 c sn sin g; unweighted 1 - c.
-float arc_integral(float theta, float c, float sn, float cos_g, float sin_g) {
-    float sign_t = theta >= 0.0 ? 1.0 : -1.0;
-    float g = cosine_weighted
-        ? (cos_g - ((2.0 * c * c - 1.0) * cos_g + 2.0 * c * sn * sin_g) + 2.0 * theta * sin_g)
-          * 0.25
-        : 1.0 - c;
-    return sign_t * g;
-}
-
-// How far (in pixels along the unit screen direction `dir`) a step stays on screen: until
-// its exact position passes the outermost texel centres, 0.5 to size - 0.5 (so a step
-// rounded to a texel centre, or read bilinearly, never leaves the image). One division
-// per slice side, where each step would otherwise compare its position four times.
-float reach_limit(vec2 dir, vec2 hi, vec2 lo) {
-    float tx = dir.x > 0.0 ? hi.x / dir.x : (dir.x < 0.0 ? lo.x / dir.x : 1e30);
-    float ty = dir.y > 0.0 ? hi.y / dir.y : (dir.y < 0.0 ? lo.y / dir.y : 1e30);
-    return min(tx, ty);
-}
+#include "slice_march.glsl"
 
 // The horizon cosine one step offers: of the angle between the view vector and the way
 // from p to the point its texel stores; `low` (no occlusion) off screen (`inside` false),
 // on the background, at p itself and beyond the radius. Written without branches: every
 // lane of llvmpipe's vectors runs every instruction anyway.
 float step_cos(vec2 centre, vec2 offset, vec3 p, vec3 v, float low, bool inside) {
-#if !defined INTERPOLATE
-    offset = floor(offset + 0.5);  // to a texel centre
-#endif
-    vec2 s = centre + offset;
-    // off screen: a harmless read of its own texel. Nearest: s is a texel centre, so the
-    // conversion's truncation is stored_z's floor
-#if defined INTERPOLATE
-    float zs = stored_z(inside ? s : centre);
-#else
-    float zs = texelFetch(view_z_buffer, ivec2(inside ? s : centre), 0).r;
-#endif
-    vec3 e = vec3(-zs * (s.x * unproject.x + unproject.y),
-                  -zs * (s.y * unproject.z + unproject.w), zs) - p;
+    float zs;
+    vec3 e = step_way(centre, offset, p, inside, zs);
     float dist2 = (e.x * e.x + e.y * e.y) + e.z * e.z;
 #if defined FALLOFF
     float c = ((e.x * v.x + e.y * v.y) + e.z * v.z) / sqrt(dist2);

@@ -48,28 +48,26 @@ from typing import ClassVar
 
 import numpy as np
 
-from ..estimate import check_radius, checked_pixel, covered_pixels, valid_normal
+from ..estimate import checked_pixel, valid_normal
 from ..params.gtao import PARAMETERS
-from ..progress import Cancel, Progress, check_cancel
+from ..progress import Cancel, Progress
 from ..settings import SSAOSettings
-from ..slices import (
-    HORIZON_EPSILON,
-    MIN_STEP_PIXELS,
-    falloff_terms,
-    pixel_radius_scale,
-    polynomial_acos,
-    slice_directions,
-    slice_rotations,
-    step_fractions,
-    unproject_terms,
-)
-from .depth import pad_edges, stored_z_linear, window_z
+from ..slices import HORIZON_EPSILON, falloff_terms, polynomial_acos
+from .depth import pad_edges, window_z
 from .hemisphere import SampleField  # a column of the pixel inspector's table
+from .slice_march import (
+    SliceParameters,
+    arc_integral,
+    azimuth_span,
+    march_continuous,
+    march_pixels,
+    pixel_frame,
+    ratio,
+    side_steps,
+    slice_frame,
+)
 
 _F = np.float32
-_PI = _F(np.pi)
-_HALF_PI = _F(np.pi / 2)
-_CHUNK_SAMPLES = 1 << 18
 # The converged reference: GTAO's continuous limit (``continuous_visibility``), a step at
 # every pixel of length along each of this many slices out to the projected radius: the
 # horizons the steps converge to, the azimuth integral by the midpoint rule (default scene,
@@ -78,56 +76,19 @@ CONVERGED_SLICES = 64
 
 
 @dataclass(frozen=True)
-class GtaoParameters:
-    """What the march reads besides the buffers, from the settings and the frame."""
+class GtaoParameters(SliceParameters):
+    """What GTAO's march reads besides the buffers (gl/twin/slice_march.py), and its
+    falloff."""
 
-    directions: np.ndarray  # (S, 2) float32
-    # (K,) float32: step j at fractions[j] of the projected radius (plus MIN_STEP_PIXELS);
-    # or, with ``spacing``, at MIN_STEP_PIXELS + j spacing pixels, those within the
-    # projected radius (``continuous_visibility``: K per chunk of pixels)
-    fractions: np.ndarray
-    unproject: np.ndarray  # (4,) float32: gl/slices.py
-    radius_scale: float  # float32 value: radius in pixels is this over -z
-    radius: float
-    falloff: float
-    cosine: bool
-    interpolate: bool
-    interleave: bool
-    spacing: float | None = None
-    azimuth: bool = False  # weight each slice by its azimuth span (gl/params/gtao.py)
+    falloff: float = 0.0
 
     @classmethod
     def of(cls, settings: SSAOSettings, projection: np.ndarray, size: tuple[int, int],
            slices: int | None = None, steps: int | None = None) -> GtaoParameters:
-        s, v = settings, settings.of(PARAMETERS)
-        radius = check_radius(s.radius)
-        return cls(slice_directions(slices or v.slices), step_fractions(steps or v.steps),
-                   unproject_terms(projection, size), pixel_radius_scale(projection, size,
-                                                                         radius),
-                   radius, float(v.falloff), s.cosine, s.interpolate, s.interleave,
-                   azimuth=v.azimuth_weights)
-
-
-def _arc_integral(theta, c, sn, cos_g, sin_g, cosine):
-    """sign(theta) times the integral of the slice's weight from 0 to theta, for an angle
-    given with its cosine ``c`` and sine ``sn``: cosine-weighted (cos g - cos(2 theta - g)
-    + 2 theta sin g) / 4 (times L by the caller), cos(2 theta - g) written out as
-    (2 c^2 - 1) cos g + 2 c sn sin g; unweighted 1 - c."""
-    sign = np.where(theta >= 0, _F(1), _F(-1))
-    if cosine:
-        g = (cos_g - ((_F(2) * c * c - _F(1)) * cos_g + _F(2) * c * sn * sin_g)
-             + _F(2) * theta * sin_g) * _F(0.25)
-    else:
-        g = _F(1) - c
-    return sign * g
-
-
-def _reach_limit(dx, dy, hi, lo):
-    """How far a step along (dx, dy) stays on screen (shaders/gtao.glsl: reach_limit)."""
-    big = _F(1e30)
-    tx = np.where(dx > 0, hi[0] / dx, np.where(dx < 0, lo[0] / dx, big))
-    ty = np.where(dy > 0, hi[1] / dy, np.where(dy < 0, lo[1] / dy, big))
-    return np.minimum(tx, ty)
+        v = settings.of(PARAMETERS)
+        return cls(**SliceParameters.shared(settings, projection, size, slices or v.slices,
+                                            steps or v.steps),
+                   azimuth=v.azimuth_weights, falloff=float(v.falloff))
 
 
 def _march(*args, **kwargs):
@@ -141,108 +102,43 @@ def _march_masked(z, n, own, params: GtaoParameters, z_window, z_padded, details
     """GTAO of M pixels. z: (M,) eye z; n: (M, 3); own: (M, 2) int window texels (x, y).
     Returns (visible, total) sums (M,), and with ``details`` the per-slice and per-step
     arrays the pixel inspector shows."""
-    h, w = z_window.shape
     m = len(z)
-    kx, cx, ky, cy = (_F(v) for v in params.unproject)
-    centre_x = own[:, 0].astype(_F) + _F(0.5)
-    centre_y = own[:, 1].astype(_F) + _F(0.5)
-    px = -z * (centre_x * kx + cx)
-    py = -z * (centre_y * ky + cy)
-    pz = z
-    inv_len = _F(1) / np.sqrt((px * px + py * py) + pz * pz)
-    vx, vy, vz = -px * inv_len, -py * inv_len, -pz * inv_len
-    # (a background pixel, inspected on request, has no radius: its steps stay at home)
-    pixel_radius = _F(params.radius_scale) / np.where(z < 0, -z, _F(np.inf))
-    edge_hi = (_F(w) - _F(0.5) - centre_x, _F(h) - _F(0.5) - centre_y)  # outermost centres
-    edge_lo = (_F(0.5) - centre_x, _F(0.5) - centre_y)
+    frame = pixel_frame(z, own, params, z_window.shape)
     radius2 = _F(params.radius) * _F(params.radius)
     falloff = params.falloff > 0
     fall_mul, fall_add = falloff_terms(params.radius, params.falloff)
-    fractions = params.fractions[None, :]
-    directions = params.directions
-    if params.interleave:
-        rot = slice_rotations(len(directions))[(own[:, 1] & 3) * 4 + (own[:, 0] & 3)]
-        rc, rs = rot[:, 0], rot[:, 1]
-    nx, ny, nz = n[:, 0], n[:, 1], n[:, 2]
     visible = np.zeros(m, dtype=_F)
     total = np.zeros(m, dtype=_F)
     info = {"slices": []} if details else None
-    for k in range(len(directions)):
-        dx0, dy0 = _F(directions[k, 0]), _F(directions[k, 1])
-        if params.interleave:
-            dx, dy = rc * dx0 - rs * dy0, rs * dx0 + rc * dy0
-        else:
-            dx, dy = np.full(m, dx0), np.full(m, dy0)
-        # the slice plane: v and the part of (d, 0) orthogonal to v
-        dv = dx * vx + dy * vy
-        ox, oy, oz = dx - dv * vx, dy - dv * vy, -dv * vz
-        inv_o = _F(1) / np.sqrt((ox * ox + oy * oy) + oz * oz)
-        ox, oy, oz = ox * inv_o, oy * inv_o, oz * inv_o
-        n_v = (nx * vx + ny * vy) + nz * vz
-        n_o = (nx * ox + ny * oy) + nz * oz
-        length = np.sqrt(n_v * n_v + n_o * n_o)
-        with np.errstate(divide="ignore", invalid="ignore"):
-            cos_g = n_v / length
-            sin_g = n_o / length
-        gamma = np.where(n_o >= 0, _F(1), _F(-1)) * polynomial_acos(np.clip(cos_g, -1, 1))
-        clip1, clip2 = (n_v < 0) & (n_o < 0), (n_v < 0) & (n_o > 0)  # seen from behind
-        low = (np.where(clip1, _F(-1), sin_g),  # side -d
-               np.where(clip2, _F(-1), -sin_g))  # side +d
+    for direction in params.directions:
+        sl = slice_frame(frame, n, direction)
+        low = sl.low
         side_info = []
         horizon = []
-        for side, sign in ((0, _F(-1)), (1, _F(1))):
-            if params.spacing is None:
-                reach = fractions * pixel_radius[:, None] + _F(MIN_STEP_PIXELS)  # (M, K)
-            else:  # every pixel of length: those within the projected radius count
-                reach = np.broadcast_to(fractions, (m, fractions.shape[1]))
-            limit = _reach_limit(sign * dx, sign * dy, edge_hi, edge_lo)
-            off_x = reach * (sign * dx)[:, None]
-            off_y = reach * (sign * dy)[:, None]
-            if not params.interpolate:
-                off_x, off_y = np.floor(off_x + _F(0.5)), np.floor(off_y + _F(0.5))
-            sx = centre_x[:, None] + off_x
-            sy = centre_y[:, None] + off_y
-            # on screen: the step's exact position within the outermost texel centres
-            on_screen = reach <= limit[:, None]
-            safe_x = np.where(on_screen, sx, _F(0.5))
-            safe_y = np.where(on_screen, sy, _F(0.5))
-            if params.interpolate:
-                zs = stored_z_linear(z_padded, safe_x, safe_y)
-            else:
-                zs = z_window.ravel()[np.floor(safe_y).astype(np.int32) * w
-                                      + np.floor(safe_x).astype(np.int32)]
-            qx = -zs * (safe_x * kx + cx)
-            qy = -zs * (safe_y * ky + cy)
-            ex, ey, ez = qx - px[:, None], qy - py[:, None], zs - pz[:, None]
-            dist2 = (ex * ex + ey * ey) + ez * ez
-            with np.errstate(divide="ignore", invalid="ignore"):
-                cos_h = ((ex * vx[:, None] + ey * vy[:, None]) + ez * vz[:, None]) \
-                    / np.sqrt(dist2)
+        for side, sign in ((0, -1), (1, 1)):
+            st = side_steps(frame, sl, sign, params, z_window, z_padded)
             lo = low[side][:, None]
+            cos_h = st.cos
             if falloff:
-                weight = np.clip(np.sqrt(dist2) * fall_mul + fall_add, _F(0), _F(1))
+                weight = np.clip(np.sqrt(st.dist2) * fall_mul + fall_add, _F(0), _F(1))
                 cos_h = lo + (cos_h - lo) * weight
-                counts = on_screen & (zs < 0) & (dist2 > 0)
+                counts = st.taken
             else:
-                counts = on_screen & (zs < 0) & (dist2 > 0) & (dist2 <= radius2)
-            if params.spacing is not None:
-                counts = counts & (reach <= pixel_radius[:, None] + _F(MIN_STEP_PIXELS))
+                counts = st.taken & (st.dist2 <= radius2)
             horizon.append(np.max(np.where(counts, cos_h, lo), axis=1))
             if details:
                 side_info.append({
-                    "window": np.stack([sx, sy], -1), "on_screen": on_screen,
-                    "stored_z": np.where(on_screen, zs, np.nan),
-                    "point": np.stack([qx, qy, zs], -1), "distance": np.sqrt(dist2),
-                    "horizon_cos": np.where(on_screen & (zs < 0), cos_h, np.nan), "counts": counts})
+                    "window": np.stack([st.sx, st.sy], -1), "on_screen": st.on_screen,
+                    "stored_z": np.where(st.on_screen, st.zs, np.nan),
+                    "point": np.stack([st.qx, st.qy, st.zs], -1),
+                    "distance": np.sqrt(st.dist2),
+                    "horizon_cos": np.where(st.on_screen & (st.zs < 0), cos_h, np.nan),
+                    "counts": counts})
         c1, c2 = horizon
-        # the ends of n's hemisphere, [a0, b0], with their sines (their cosines are the
-        # sides' lowest horizons): gamma -+ pi/2, or -+pi where it passes that side's end
-        a0 = np.where(clip1, -_PI, gamma - _HALF_PI)
-        a0_sin = np.where(clip1, _F(0), -cos_g)
-        b0 = np.where(clip2, _PI, gamma + _HALF_PI)
-        b0_sin = np.where(clip2, _F(0), cos_g)
-        raised1 = (c1 > low[0] + _F(HORIZON_EPSILON)) & ~clip2
-        raised2 = (c2 > low[1] + _F(HORIZON_EPSILON)) & ~clip1
+        cos_g, sin_g = sl.cos_g, sl.sin_g
+        a0, a0_sin, b0, b0_sin = sl.ends()
+        raised1 = (c1 > low[0] + _F(HORIZON_EPSILON)) & ~sl.clip_plus
+        raised2 = (c2 > low[1] + _F(HORIZON_EPSILON)) & ~sl.clip_minus
         hc1 = np.where(raised1, np.clip(c1, -1, 1), low[0])
         hc2 = np.where(raised2, np.clip(c2, -1, 1), low[1])
         h1 = np.where(raised1, -polynomial_acos(hc1), a0)
@@ -250,34 +146,30 @@ def _march_masked(z, n, own, params: GtaoParameters, z_window, z_padded, details
         hs1 = np.where(raised1, -np.sqrt(_F(1) - hc1 * hc1), a0_sin)
         hs2 = np.where(raised2, np.sqrt(_F(1) - hc2 * hc2), b0_sin)
         arc = (cos_g, sin_g, params.cosine)
-        part = np.where(h2 > h1, _arc_integral(h2, hc2, hs2, *arc)
-                        - _arc_integral(h1, hc1, hs1, *arc), _F(0))
-        whole = _arc_integral(b0, low[1], b0_sin, *arc) - _arc_integral(a0, low[0], a0_sin, *arc)
+        part = np.where(h2 > h1, arc_integral(h2, hc2, hs2, *arc)
+                        - arc_integral(h1, hc1, hs1, *arc), _F(0))
+        whole = arc_integral(b0, low[1], b0_sin, *arc) - arc_integral(a0, low[0], a0_sin, *arc)
         if params.cosine:
-            part, whole = length * part, length * whole
+            part, whole = sl.length * part, sl.length * whole
         if params.azimuth:  # the azimuth span this slice stands for: cos(beta) / |o|^2
-            span = vz * (inv_o * inv_o)
+            span = azimuth_span(frame, sl)
             part, whole = part * span, whole * span
-        usable = length > 0
+        usable = sl.length > 0
         visible += np.where(usable, part, _F(0))
         total += np.where(usable, whole, _F(0))
         if details:
             info["slices"].append({
-                "direction": np.stack([dx, dy], -1), "gamma": gamma, "length": length,
-                "low": np.stack(low, -1), "horizon_cos": np.stack([c1, c2], -1),
+                "direction": np.stack([sl.dx, sl.dy], -1), "gamma": sl.gamma,
+                "length": sl.length, "low": np.stack(low, -1),
+                "horizon_cos": np.stack([c1, c2], -1),
                 "horizon": np.stack([h1, h2], -1), "arc": np.stack([a0, b0], -1),
-                "visible": np.where(usable, part, _F(0)), "total": np.where(usable, whole, _F(0)),
-                "sides": side_info})
+                "visible": np.where(usable, part, _F(0)),
+                "total": np.where(usable, whole, _F(0)), "sides": side_info})
     if details:
-        info.update(point=np.stack([px, py, pz], -1), view=np.stack([vx, vy, vz], -1),
-                    pixel_radius=pixel_radius)
+        info.update(point=np.stack([frame.px, frame.py, frame.pz], -1),
+                    view=np.stack([frame.vx, frame.vy, frame.vz], -1),
+                    pixel_radius=frame.pixel_radius)
     return visible, total, info
-
-
-def _ratio(visible, total):
-    with np.errstate(divide="ignore", invalid="ignore"):
-        vis = np.clip(visible / total, 0, 1)
-    return np.where(total > 0, vis, _F(1)).astype(_F)
 
 
 def gtao_visibility(position: np.ndarray, normal: np.ndarray, projection: np.ndarray,
@@ -285,27 +177,11 @@ def gtao_visibility(position: np.ndarray, normal: np.ndarray, projection: np.nda
                     steps: int | None = None, progress: Progress | None = None,
                     cancel: Cancel | None = None) -> np.ndarray:
     """Visibility (H, W), float32, top row first: the GTAO pass computed on the CPU (with
-    ``interleave``, before the blur). ``slices``/``steps`` override the settings' (the
-    converged reference takes more than the shader allows)."""
-    position = np.asarray(position, dtype=_F)
-    normal = np.asarray(normal, dtype=_F)
-    h, w, _ = position.shape
+    ``interleave``, before the blur). ``slices``/``steps`` override the settings' (an
+    experiment may take more than the shader allows)."""
+    h, w = np.shape(position)[:2]
     params = GtaoParameters.of(settings, projection, (w, h), slices, steps)
-    visibility = np.ones((h, w), dtype=_F)
-    rows, cols = np.nonzero(covered_pixels(position, normal))
-    z_window = window_z(position)
-    z_padded = pad_edges(z_window) if params.interpolate else None
-    step = max(256, _CHUNK_SAMPLES // len(params.fractions))
-    for start in range(0, len(rows), step):
-        check_cancel(cancel)
-        r, c = rows[start:start + step], cols[start:start + step]
-        own = np.stack([c, h - 1 - r], axis=1).astype(np.int64)
-        visible, total, _ = _march(position[r, c, 2], normal[r, c], own, params, z_window,
-                                   z_padded)
-        visibility[r, c] = _ratio(visible, total)
-        if progress is not None:
-            progress(start + len(r), len(rows))
-    return visibility
+    return march_pixels(_march, position, normal, params, progress=progress, cancel=cancel)
 
 
 def continuous_visibility(position: np.ndarray, normal: np.ndarray, projection: np.ndarray,
@@ -314,46 +190,15 @@ def continuous_visibility(position: np.ndarray, normal: np.ndarray, projection: 
                           cancel: Cancel | None = None) -> np.ndarray:
     """GTAO's continuous limit (H, W), float32, top row first: ``slices`` slices (as the
     pass lays them out, not interleaved), each side marched with a step every ``spacing``
-    pixels from MIN_STEP_PIXELS out to the projected radius (where the pass's steps lie as
-    their count grows: at every texel they can round to), so each side's horizon is the
-    highest the depth buffer offers within the radius. As the slices grow too, this is what
-    the pass converges to; its distance from the truth is the method's bias alone."""
-    position = np.asarray(position, dtype=_F)
-    normal = np.asarray(normal, dtype=_F)
-    h, w, _ = position.shape
-    base = GtaoParameters.of(replace(settings, interleave=False), projection, (w, h), slices,
-                             1)
-    visibility = np.ones((h, w), dtype=_F)
-    covered = covered_pixels(position, normal)
-    rows, cols = np.nonzero(covered)
-    z = position[rows, cols, 2]
-    pixel_radius = _F(base.radius_scale) / -z
-    # beyond the image's diagonal every step is off screen: no more than that many steps
-    longest = _F(np.hypot(w, h))
-    order = np.argsort(pixel_radius)  # chunks of pixels with like radii: like step counts
-    rows, cols, pixel_radius = rows[order], cols[order], pixel_radius[order]
-    z_window = window_z(position)
-    z_padded = pad_edges(z_window) if base.interpolate else None
-    start, total = 0, len(rows)
-    while start < total:
-        check_cancel(cancel)
-        reach = min(float(pixel_radius[min(start + 255, total - 1)]), float(longest))
-        k = max(1, int(np.ceil(reach / spacing)) + 1)
-        count = max(256, _CHUNK_SAMPLES // k)
-        stop = min(total, start + count)
-        k = max(1, int(np.ceil(min(float(pixel_radius[stop - 1]), float(longest))
-                               / spacing)) + 1)
-        steps = (_F(MIN_STEP_PIXELS) + _F(spacing) * np.arange(k, dtype=_F)).astype(_F)
-        params = replace(base, fractions=steps, spacing=float(spacing))
-        r, c = rows[start:stop], cols[start:stop]
-        own = np.stack([c, h - 1 - r], axis=1).astype(np.int64)
-        visible, total_sum, _ = _march(position[r, c, 2], normal[r, c], own, params, z_window,
-                                       z_padded)
-        visibility[r, c] = _ratio(visible, total_sum)
-        start = stop
-        if progress is not None:
-            progress(start, total)
-    return visibility
+    pixels from MIN_STEP_PIXELS out to the projected radius (gl/twin/slice_march.py:
+    ``march_continuous``), so each side's horizon is the highest the depth buffer offers
+    within the radius. As the slices grow too, this is what the pass converges to; its
+    distance from the truth is the method's bias alone."""
+    h, w = np.shape(position)[:2]
+    params = GtaoParameters.of(replace(settings, interleave=False), projection, (w, h),
+                               slices, 1)
+    return march_continuous(_march, position, normal, params, spacing, progress=progress,
+                            cancel=cancel)
 
 
 def converged_visibility(position, normal, projection, settings: SSAOSettings,
@@ -520,7 +365,7 @@ def inspect_pixel(position, normal, projection, settings: SSAOSettings,
     texel[on, 0] = np.floor(window[on, 0]).astype(np.int64)
     texel[on, 1] = h - 1 - np.floor(window[on, 1]).astype(np.int64)
     ok = status == "ok"
-    visibility = float(_ratio(visible, total)[0]) if ok else 1.0
+    visibility = float(ratio(visible, total)[0]) if ok else 1.0
 
     def per_slice(key):
         return np.stack([s[key][0] for s in sl])

@@ -1,0 +1,335 @@
+"""What the horizon techniques' twins share (GTAO, gl/twin/gtao.py, and the visibility
+bitmask, gl/twin/bitmask.py): a pixel's view frame, a slice's plane and projected normal,
+the steps of one side of a slice and the eye-space points they read, the slice's arc
+integral, and the driver that runs a march over the covered pixels in chunks. Their
+shaders share the same in shaders/slice_march.glsl; every expression is written in float32
+and in the shader's order (see gl/twin/gtao.py's docstring for the conventions).
+
+Window coordinates are OpenGL's (origin bottom-left); ``own`` is each pixel's window
+texel (x, y). An angle in a slice is measured from the view vector v = -p/|p|, positive
+towards the slice's screen direction +d.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass, replace
+
+import numpy as np
+
+from ..estimate import check_radius, covered_pixels
+from ..progress import Cancel, Progress, check_cancel
+from ..settings import SSAOSettings
+from ..slices import (
+    MIN_STEP_PIXELS,
+    pixel_radius_scale,
+    polynomial_acos,
+    slice_directions,
+    slice_rotations,
+    step_fractions,
+    unproject_terms,
+)
+from .depth import pad_edges, stored_z_linear, window_z
+
+_F = np.float32
+PI = _F(np.pi)
+HALF_PI = _F(np.pi / 2)
+CHUNK_SAMPLES = 1 << 18
+
+
+@dataclass(frozen=True)
+class SliceParameters:
+    """What a slice march reads besides the buffers, from the settings and the frame.
+    ``fractions`` (K,): step j at fractions[j] of the projected radius plus
+    MIN_STEP_PIXELS; or, with ``spacing``, at MIN_STEP_PIXELS + j spacing pixels, the
+    steps within the projected radius counting (a technique's continuous limit)."""
+
+    directions: np.ndarray  # (S, 2) float32
+    fractions: np.ndarray  # (K,) float32
+    unproject: np.ndarray  # (4,) float32: gl/slices.py
+    radius_scale: float  # float32 value: radius in pixels is this over -z
+    radius: float
+    cosine: bool
+    interpolate: bool
+    interleave: bool
+    spacing: float | None = None
+    azimuth: bool = False  # weight each slice by its azimuth span
+
+    @staticmethod
+    def shared(settings: SSAOSettings, projection: np.ndarray, size: tuple[int, int],
+               slices: int, steps: int) -> dict:
+        """The fields every horizon technique fills the same way."""
+        radius = check_radius(settings.radius)
+        return {"directions": slice_directions(slices), "fractions": step_fractions(steps),
+                "unproject": unproject_terms(projection, size),
+                "radius_scale": pixel_radius_scale(projection, size, radius),
+                "radius": radius, "cosine": settings.cosine,
+                "interpolate": settings.interpolate, "interleave": settings.interleave}
+
+
+def arc_integral(theta, c, sn, cos_g, sin_g, cosine):
+    """sign(theta) times the integral of the slice's weight from 0 to theta, for an angle
+    given with its cosine ``c`` and sine ``sn``: cosine-weighted (cos g - cos(2 theta - g)
+    + 2 theta sin g) / 4 (times L by the caller), cos(2 theta - g) written out as
+    (2 c^2 - 1) cos g + 2 c sn sin g; unweighted 1 - c."""
+    sign = np.where(theta >= 0, _F(1), _F(-1))
+    if cosine:
+        g = (cos_g - ((_F(2) * c * c - _F(1)) * cos_g + _F(2) * c * sn * sin_g)
+             + _F(2) * theta * sin_g) * _F(0.25)
+    else:
+        g = _F(1) - c
+    return sign * g
+
+
+def reach_limit(dx, dy, hi, lo):
+    """How far a step along (dx, dy) stays on screen (shaders/slice_march.glsl)."""
+    big = _F(1e30)
+    tx = np.where(dx > 0, hi[0] / dx, np.where(dx < 0, lo[0] / dx, big))
+    ty = np.where(dy > 0, hi[1] / dy, np.where(dy < 0, lo[1] / dy, big))
+    return np.minimum(tx, ty)
+
+
+@dataclass
+class PixelFrame:
+    """M pixels' points rebuilt from their z at their texel centres, their view vectors,
+    projected radii (pixels) and the distances to the outermost texel centres."""
+
+    px: np.ndarray
+    py: np.ndarray
+    pz: np.ndarray
+    vx: np.ndarray
+    vy: np.ndarray
+    vz: np.ndarray
+    pixel_radius: np.ndarray
+    centre_x: np.ndarray
+    centre_y: np.ndarray
+    edge_hi: tuple
+    edge_lo: tuple
+    unproject: tuple
+    rotation: tuple | None  # (cos, sin) per pixel when interleaved
+
+
+def pixel_frame(z, own, params: SliceParameters, shape: tuple[int, int]) -> PixelFrame:
+    h, w = shape
+    kx, cx, ky, cy = (_F(v) for v in params.unproject)
+    centre_x = own[:, 0].astype(_F) + _F(0.5)
+    centre_y = own[:, 1].astype(_F) + _F(0.5)
+    px = -z * (centre_x * kx + cx)
+    py = -z * (centre_y * ky + cy)
+    pz = z
+    inv_len = _F(1) / np.sqrt((px * px + py * py) + pz * pz)
+    vx, vy, vz = -px * inv_len, -py * inv_len, -pz * inv_len
+    # (a background pixel, inspected on request, has no radius: its steps stay at home)
+    pixel_radius = _F(params.radius_scale) / np.where(z < 0, -z, _F(np.inf))
+    edge_hi = (_F(w) - _F(0.5) - centre_x, _F(h) - _F(0.5) - centre_y)  # outermost centres
+    edge_lo = (_F(0.5) - centre_x, _F(0.5) - centre_y)
+    rotation = None
+    if params.interleave:
+        rot = slice_rotations(len(params.directions))[(own[:, 1] & 3) * 4 + (own[:, 0] & 3)]
+        rotation = (rot[:, 0], rot[:, 1])
+    return PixelFrame(px, py, pz, vx, vy, vz, pixel_radius, centre_x, centre_y, edge_hi,
+                      edge_lo, (kx, cx, ky, cy), rotation)
+
+
+@dataclass
+class SliceFrame:
+    """One slice of M pixels: its screen direction, the plane's unit o (orthogonal to v,
+    towards +d) and 1/|o| before normalising, the normal projected into the plane (its
+    components n_v, n_o, length L, angle gamma), whether the normal is seen from behind so
+    that its hemisphere passes a side's end (clip_minus: side -d, clip_plus: side +d), and
+    each side's lowest horizon cosine (the hemisphere's end, or -1 where clipped)."""
+
+    dx: np.ndarray
+    dy: np.ndarray
+    ox: np.ndarray
+    oy: np.ndarray
+    oz: np.ndarray
+    inv_o: np.ndarray
+    length: np.ndarray
+    cos_g: np.ndarray
+    sin_g: np.ndarray
+    gamma: np.ndarray
+    clip_minus: np.ndarray
+    clip_plus: np.ndarray
+    low: tuple  # (side -d, side +d)
+
+    def ends(self):
+        """The ends of n's hemisphere in the slice, (a0, a0_sin, b0, b0_sin): gamma -+
+        pi/2, or -+pi where it passes that side's end; their cosines are the sides' lowest
+        horizons."""
+        a0 = np.where(self.clip_minus, -PI, self.gamma - HALF_PI)
+        a0_sin = np.where(self.clip_minus, _F(0), -self.cos_g)
+        b0 = np.where(self.clip_plus, PI, self.gamma + HALF_PI)
+        b0_sin = np.where(self.clip_plus, _F(0), self.cos_g)
+        return a0, a0_sin, b0, b0_sin
+
+
+def slice_frame(frame: PixelFrame, n, direction) -> SliceFrame:
+    m = len(frame.px)
+    dx0, dy0 = _F(direction[0]), _F(direction[1])
+    if frame.rotation is not None:
+        rc, rs = frame.rotation
+        dx, dy = rc * dx0 - rs * dy0, rs * dx0 + rc * dy0
+    else:
+        dx, dy = np.full(m, dx0), np.full(m, dy0)
+    vx, vy, vz = frame.vx, frame.vy, frame.vz
+    # the slice plane: v and the part of (d, 0) orthogonal to v
+    dv = dx * vx + dy * vy
+    ox, oy, oz = dx - dv * vx, dy - dv * vy, -dv * vz
+    inv_o = _F(1) / np.sqrt((ox * ox + oy * oy) + oz * oz)
+    ox, oy, oz = ox * inv_o, oy * inv_o, oz * inv_o
+    nx, ny, nz = n[:, 0], n[:, 1], n[:, 2]
+    n_v = (nx * vx + ny * vy) + nz * vz
+    n_o = (nx * ox + ny * oy) + nz * oz
+    length = np.sqrt(n_v * n_v + n_o * n_o)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        cos_g = n_v / length
+        sin_g = n_o / length
+    gamma = np.where(n_o >= 0, _F(1), _F(-1)) * polynomial_acos(np.clip(cos_g, -1, 1))
+    clip_minus, clip_plus = (n_v < 0) & (n_o < 0), (n_v < 0) & (n_o > 0)  # from behind
+    low = (np.where(clip_minus, _F(-1), sin_g), np.where(clip_plus, _F(-1), -sin_g))
+    return SliceFrame(dx, dy, ox, oy, oz, inv_o, length, cos_g, sin_g, gamma, clip_minus,
+                      clip_plus, low)
+
+
+@dataclass
+class SideSteps:
+    """The K steps of one side of a slice of M pixels, (M, K) each: their window
+    positions, whether on screen (their exact position within the outermost texel
+    centres), the stored z read, the eye-space points it gives, the way e from p to them,
+    its squared length, the cosine of its angle to v, and whether the step is one the
+    march takes (on screen, on a surface, not p itself, and with ``spacing`` within the
+    projected radius)."""
+
+    reach: np.ndarray
+    sx: np.ndarray
+    sy: np.ndarray
+    on_screen: np.ndarray
+    zs: np.ndarray
+    qx: np.ndarray
+    qy: np.ndarray
+    ex: np.ndarray
+    ey: np.ndarray
+    ez: np.ndarray
+    dist2: np.ndarray
+    cos: np.ndarray
+    taken: np.ndarray
+
+
+def side_steps(frame: PixelFrame, sl: SliceFrame, sign, params: SliceParameters, z_window,
+               z_padded) -> SideSteps:
+    w = z_window.shape[1]
+    m = len(frame.px)
+    kx, cx, ky, cy = frame.unproject
+    fractions = params.fractions[None, :]
+    if params.spacing is None:
+        reach = fractions * frame.pixel_radius[:, None] + _F(MIN_STEP_PIXELS)  # (M, K)
+    else:  # every pixel of length: those within the projected radius count
+        reach = np.broadcast_to(fractions, (m, fractions.shape[1]))
+    sign = _F(sign)
+    limit = reach_limit(sign * sl.dx, sign * sl.dy, frame.edge_hi, frame.edge_lo)
+    off_x = reach * (sign * sl.dx)[:, None]
+    off_y = reach * (sign * sl.dy)[:, None]
+    if not params.interpolate:
+        off_x, off_y = np.floor(off_x + _F(0.5)), np.floor(off_y + _F(0.5))
+    sx = frame.centre_x[:, None] + off_x
+    sy = frame.centre_y[:, None] + off_y
+    on_screen = reach <= limit[:, None]
+    safe_x = np.where(on_screen, sx, _F(0.5))
+    safe_y = np.where(on_screen, sy, _F(0.5))
+    if params.interpolate:
+        zs = stored_z_linear(z_padded, safe_x, safe_y)
+    else:
+        zs = z_window.ravel()[np.floor(safe_y).astype(np.int32) * w
+                              + np.floor(safe_x).astype(np.int32)]
+    qx = -zs * (safe_x * kx + cx)
+    qy = -zs * (safe_y * ky + cy)
+    ex, ey, ez = qx - frame.px[:, None], qy - frame.py[:, None], zs - frame.pz[:, None]
+    dist2 = (ex * ex + ey * ey) + ez * ez
+    with np.errstate(divide="ignore", invalid="ignore"):
+        cos = ((ex * frame.vx[:, None] + ey * frame.vy[:, None]) + ez * frame.vz[:, None]) \
+            / np.sqrt(dist2)
+    taken = on_screen & (zs < 0) & (dist2 > 0)
+    if params.spacing is not None:
+        taken = taken & (reach <= frame.pixel_radius[:, None] + _F(MIN_STEP_PIXELS))
+    return SideSteps(reach, sx, sy, on_screen, zs, qx, qy, ex, ey, ez, dist2, cos, taken)
+
+
+def azimuth_span(frame: PixelFrame, sl: SliceFrame):
+    """The azimuth span about v a slice stands for, cos(beta) / |o|^2 (gl/params/gtao.py)."""
+    return frame.vz * (sl.inv_o * sl.inv_o)
+
+
+def ratio(visible, total):
+    """visible / total in [0, 1]; 1 where total is 0 (no open arc anywhere)."""
+    with np.errstate(divide="ignore", invalid="ignore"):
+        vis = np.clip(visible / total, 0, 1)
+    return np.where(total > 0, vis, _F(1)).astype(_F)
+
+
+# a march: (z (M,), n (M, 3), own (M, 2), params, z_window, z_padded) -> (visible, total, _)
+March = Callable[..., tuple]
+
+
+def march_pixels(march: March, position, normal, params: SliceParameters, *,
+                 progress: Progress | None = None, cancel: Cancel | None = None
+                 ) -> np.ndarray:
+    """Visibility (H, W), float32, top row first: ``march`` over the covered pixels in
+    chunks of about CHUNK_SAMPLES steps (1 elsewhere)."""
+    position = np.asarray(position, dtype=_F)
+    normal = np.asarray(normal, dtype=_F)
+    h = position.shape[0]
+    visibility = np.ones(position.shape[:2], dtype=_F)
+    rows, cols = np.nonzero(covered_pixels(position, normal))
+    z_window = window_z(position)
+    z_padded = pad_edges(z_window) if params.interpolate else None
+    step = max(256, CHUNK_SAMPLES // len(params.fractions))
+    for start in range(0, len(rows), step):
+        check_cancel(cancel)
+        r, c = rows[start:start + step], cols[start:start + step]
+        own = np.stack([c, h - 1 - r], axis=1).astype(np.int64)
+        visible, total, _ = march(position[r, c, 2], normal[r, c], own, params, z_window,
+                                  z_padded)
+        visibility[r, c] = ratio(visible, total)
+        if progress is not None:
+            progress(start + len(r), len(rows))
+    return visibility
+
+
+def march_continuous(march: March, position, normal, params: SliceParameters,
+                     spacing: float = 1.0, *, progress: Progress | None = None,
+                     cancel: Cancel | None = None) -> np.ndarray:
+    """A technique's continuous limit (H, W): ``march`` with a step every ``spacing``
+    pixels of each slice from MIN_STEP_PIXELS out to the projected radius (where its steps
+    lie as their count grows: at every texel they can round to), not interleaved. Pixels
+    go in chunks of like projected radii (like step counts)."""
+    position = np.asarray(position, dtype=_F)
+    normal = np.asarray(normal, dtype=_F)
+    h, w, _ = position.shape
+    visibility = np.ones((h, w), dtype=_F)
+    rows, cols = np.nonzero(covered_pixels(position, normal))
+    pixel_radius = _F(params.radius_scale) / -position[rows, cols, 2]
+    # beyond the image's diagonal every step is off screen: no more than that many steps
+    longest = float(np.hypot(w, h))
+    order = np.argsort(pixel_radius)
+    rows, cols, pixel_radius = rows[order], cols[order], pixel_radius[order]
+    z_window = window_z(position)
+    z_padded = pad_edges(z_window) if params.interpolate else None
+    start, total = 0, len(rows)
+    while start < total:
+        check_cancel(cancel)
+        first = min(float(pixel_radius[min(start + 255, total - 1)]), longest)
+        count = max(256, CHUNK_SAMPLES // (int(np.ceil(first / spacing)) + 1))
+        stop = min(total, start + count)
+        k = int(np.ceil(min(float(pixel_radius[stop - 1]), longest) / spacing)) + 1
+        steps = (_F(MIN_STEP_PIXELS) + _F(spacing) * np.arange(k, dtype=_F)).astype(_F)
+        chunk = replace(params, fractions=steps, spacing=float(spacing), interleave=False)
+        r, c = rows[start:stop], cols[start:stop]
+        own = np.stack([c, h - 1 - r], axis=1).astype(np.int64)
+        visible, total_sum, _ = march(position[r, c, 2], normal[r, c], own, chunk, z_window,
+                                      z_padded)
+        visibility[r, c] = ratio(visible, total_sum)
+        start = stop
+        if progress is not None:
+            progress(start, total)
+    return visibility
