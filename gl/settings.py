@@ -14,7 +14,8 @@ from .params.hemisphere import PARAMETERS as DEFAULT_TECHNIQUE_PARAMETERS
 # these it reads (gl/techniques: ``Technique.reads``).
 SHARED_PARAMETERS = (
     Parameter("radius", float, 0.1, "radius", "radius of the occlusion, in scene units",
-              low=0.0, above=True, step=0.01, decimals=4, status="radius {value}"),
+              low=0.0, above=True, step=0.01, decimals=4, status="radius {value}",
+              length=True),
     Parameter("cosine", bool, True, "cosine weighting",
               "weight each sample by dot(N, d), as the ray-traced truth does; off: every "
               "direction of the hemisphere weighs 1", status=None),

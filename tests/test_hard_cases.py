@@ -208,12 +208,20 @@ def test_far_from_the_origin_renders_like_at_the_origin(make_pipeline, default_s
     assert np.abs(far.read("position") - base.read("position")).max() < 1e-4
 
 
+def scaled_settings(name, scale):
+    """The technique's default settings with every length (the radius, a thickness) scaled
+    like the scene (gl/params: ``Parameter.length``)."""
+    spec = technique(name)
+    lengths = {p.name: p.default * scale for p in spec.parameters if p.length}
+    return make_settings(name, radius=0.1 * scale, **lengths)
+
+
 def test_tiny_scale_renders_like_unit_scale(make_pipeline, default_scene, technique_name):
     unit = make_pipeline(default_scene, SSAOSettings(radius=0.1, technique=technique_name),
                          (200, 150))
     unit_gpu, _ = gpu_and_cpu(unit)
     tiny = make_pipeline(_scaled_scene(default_scene, 1e-4),
-                         SSAOSettings(radius=1e-5, technique=technique_name), (200, 150))
+                         scaled_settings(technique_name, 1e-4), (200, 150))
     tiny_gpu, tiny_cpu = gpu_and_cpu(tiny)
     assert sane(tiny_gpu) and agreement(tiny_gpu, tiny_cpu) >= 0.999
     assert agreement(tiny_gpu, unit_gpu) >= 0.99

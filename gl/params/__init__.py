@@ -52,6 +52,7 @@ class Parameter:
     decimals: int = 3
     status: str | None = "{label} {value}"
     quiet_default: bool = False  # the status bar leaves it out at its default
+    length: bool = False  # a length in scene units: it scales with the scene (the radius)
     shown_if: tuple[str, Any] | None = None
 
     def __post_init__(self) -> None:
@@ -77,6 +78,8 @@ class Parameter:
         what = "an integer" if self.kind is int else "a number"
         if self.above and self.high is None:
             return f"{what} above {_number(self.low)}"
+        if self.above:
+            return f"{what} above {_number(self.low)} and at most {_number(self.high)}"
         if self.low is not None and self.high is not None:
             return f"{what} from {_number(self.low)} to {_number(self.high)}"
         if self.low is not None:

@@ -90,10 +90,13 @@ class GtaoPass(UnrolledPass):
 class GtaoFloorPass(ScreenPass):
     """Not part of a frame: the GTAO pass's texel fetches (its own z and normal, then one z
     per step and side, four with INTERPOLATE) at offsets like its steps', each with one
-    compare and one accumulate, and no other work; the bench times it beside the pass."""
+    compare and one accumulate, and no other work; the bench times it beside the pass.
+    A technique that marches the same slices and steps reads the same texels: its baseline
+    is this one with its own ``parameters`` (their slices and steps)."""
 
     name = "gtao_floor"
     shader = "gtao_floor.glsl"
+    parameters: ClassVar = PARAMETERS
     inputs = ("normal", "view_z")
     outputs: ClassVar = {"fetch_floor": BufferSpec(1, "f4")}
     uniforms_set = ("offsets",)
@@ -101,7 +104,7 @@ class GtaoFloorPass(ScreenPass):
     typical_depth = 1.0  # eye-space distance; gl/floor.py sets the frame's median
 
     def defines(self, frame: FrameState) -> dict[str, object]:
-        v = frame.settings.of(PARAMETERS)
+        v = frame.settings.of(self.parameters)
         return {"SLICES": v.slices, "STEPS": v.steps,
                 **({"INTERPOLATE": 1} if frame.settings.interpolate else {})}
 
@@ -109,7 +112,7 @@ class GtaoFloorPass(ScreenPass):
         # the steps' offsets on the +d side at the median covered depth (the -d side reads
         # the negated ones), slice-major as the pass marches
         s = frame.settings
-        v = s.of(PARAMETERS)
+        v = s.of(self.parameters)
         pixels = pixel_radius_scale(frame.projection, frame.size, s.radius) / self.typical_depth
         reach = step_fractions(v.steps).astype(np.float64) * pixels + MIN_STEP_PIXELS
         d = slice_directions(v.slices).astype(np.float64)

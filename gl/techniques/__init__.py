@@ -12,10 +12,11 @@ from dataclasses import fields, replace
 
 from ..settings import SSAOSettings
 from .base import BenchAxis, ConvergedReference, Technique
+from .bitmask import BITMASK
 from .gtao import GTAO
 from .hemisphere import HEMISPHERE
 
-TECHNIQUES: dict[str, Technique] = {t.name: t for t in (HEMISPHERE, GTAO)}
+TECHNIQUES: dict[str, Technique] = {t.name: t for t in (HEMISPHERE, GTAO, BITMASK)}
 DEFAULT_TECHNIQUE = SSAOSettings().technique  # gl/settings.py's, registered above
 
 __all__ = ["DEFAULT_TECHNIQUE", "TECHNIQUES", "BenchAxis", "ConvergedReference", "Technique",

@@ -91,15 +91,17 @@ def slice_lines(inspection) -> list[str]:
 def slice_figure(technique: Technique, probe, planes: list[dict], extra_segments=(),
                  extra_colors=()) -> Figure3D:
     """A horizon technique's pixel in eye space (as the camera sees it): each slice's
-    circle (``planes``, as ``slice_planes`` makes them) and arcs, the projected normals, the
-    steps' directions from the pixel's point as points coloured by their kinds."""
+    circle (``planes``, as ``slice_planes`` makes them; "visible" may be a list of arcs)
+    and arcs, the projected normals, the steps' directions from the pixel's point as points
+    coloured by their kinds."""
     i = probe.inspection
     n = np.asarray(i.normal, dtype=np.float64)
     tangent, bitangent = (np.asarray(b, dtype=np.float64) for b in duff_basis(n))
     segments, colors = list(extra_segments), list(extra_colors)
     for plane in planes:
+        visible = plane["visible"]  # one arc (GTAO's), or a list of them (a bitmask's)
         for name, arcs in (("behind", plane["behind"]), ("occluded", plane["occluded"]),
-                           ("visible", [plane["visible"]])):
+                           ("visible", visible if isinstance(visible, list) else [visible])):
             for arc in arcs:
                 seg = segments_of(arc)
                 segments.append(seg)

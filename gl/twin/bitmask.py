@@ -1,0 +1,385 @@
+"""The visibility bitmask's CPU twin: shaders/bitmask.glsl in numpy (Therrien, Levesque,
+Gilet 2023, "Screen Space Indirect Lighting with Visibility Bitmask", its AO part).
+
+GTAO's slices and steps (gl/twin/slice_march.py, the conventions of gl/twin/gtao.py), but
+each slice keeps a bitmask of SECTORS sectors of the normal's half circle instead of two
+horizons. Sector k covers the angles gamma - pi/2 + [k, k + 1] pi / SECTORS from the view
+vector (gamma: the projected normal's angle), clipped to [-pi, pi] as GTAO clips a
+normal seen from behind. A step that counts (on screen, on a surface, within the radius of
+p, as GTAO's) marks occluded the sectors between two angles: of the way to its point q,
+and of the way to the point ``thickness`` behind it, q - v thickness (v the pixel's view
+vector, as the paper's code moves the sample's back face); in the sector coordinate
+u = (theta - gamma + pi/2) / pi, clamped to [0, 1], the sectors its interval [u_lo, u_hi]
+overlaps by more than SECTOR_EPSILON of a sector: floor(32 u_lo + eps) up to
+ceil(32 u_hi - eps) (the paper rounds the width up: touching a sector occludes it).
+
+The visibility is cosine-weighted as the truth is, which the paper's 1 - popcount / 32 is
+not: a sector weighs its share of the slice's integral, L times the integral of
+cos(theta - gamma) |sin theta| over its angles (the closed form GTAO uses, at its two
+boundary angles: their cosines and sines are the normal's turned by fixed angles, no trig
+per pixel); unweighted, the integral of |sin theta|. The slice's open integral is the
+whole half circle's minus its occluded sectors' (so a mask with no bit set gives exactly
+GTAO's open arc), and the visibility is the sum over slices of the open integrals over
+the sum of the whole ones, as GTAO's. With the thickness unbounded a step occludes from
+its angle down to the hemisphere's end: GTAO's horizon, to one sector.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+from typing import ClassVar
+
+import numpy as np
+
+from ..estimate import checked_pixel, valid_normal
+from ..params.bitmask import PARAMETERS, SECTOR_EPSILON, SECTORS, sector_offsets, sector_turns
+from ..progress import Cancel, Progress
+from ..settings import SSAOSettings
+from ..slices import polynomial_acos
+from .depth import pad_edges, window_z
+from .hemisphere import SampleField
+from .slice_march import (
+    HALF_PI,
+    PI,
+    SliceParameters,
+    arc_integral,
+    march_continuous,
+    march_pixels,
+    pixel_frame,
+    ratio,
+    side_steps,
+    slice_frame,
+)
+
+_F = np.float32
+INV_PI = _F(1.0 / np.pi)
+# The converged reference: the continuous limit (a step at every pixel of each slice out
+# to the projected radius, gl/twin/slice_march.py), with this many slices.
+CONVERGED_SLICES = 32
+_ALL = np.uint64(0xFFFFFFFF)
+
+
+@dataclass(frozen=True)
+class BitmaskParameters(SliceParameters):
+    """What the bitmask's march reads besides the buffers, and its thickness."""
+
+    thickness: float = 1.0
+
+    @classmethod
+    def of(cls, settings: SSAOSettings, projection: np.ndarray, size: tuple[int, int],
+           slices: int | None = None, steps: int | None = None) -> BitmaskParameters:
+        v = settings.of(PARAMETERS)
+        return cls(**SliceParameters.shared(settings, projection, size, slices or v.slices,
+                                            steps or v.steps), thickness=float(v.thickness))
+
+
+def low_bits(n):
+    """The mask of the lowest ``n`` bits (n from 0 to SECTORS), as uint64 holding 32."""
+    n = np.asarray(n, dtype=np.int64)
+    return np.where(n >= SECTORS, _ALL,
+                    (np.uint64(1) << np.clip(n, 0, SECTORS - 1).astype(np.uint64))
+                    - np.uint64(1))
+
+
+def sector_range(u_front, u_back):
+    """(start, end): the sectors [start, end) an interval of the sector coordinate marks
+    (both ends clamped to [0, 1] first)."""
+    lo, hi = np.minimum(u_front, u_back), np.maximum(u_front, u_back)
+    start = np.floor(lo * _F(SECTORS) + _F(SECTOR_EPSILON)).astype(np.int64)
+    end = np.ceil(hi * _F(SECTORS) - _F(SECTOR_EPSILON)).astype(np.int64)
+    return start, end
+
+
+def boundary(sl, offsets, turns, k):
+    """Sector boundary k of a slice: its angle and that angle's cosine and sine, clamped to
+    the slice's far ends -+pi where a normal seen from behind passes them."""
+    theta = sl.gamma + offsets[k]
+    c = sl.cos_g * turns[k, 0] - sl.sin_g * turns[k, 1]
+    s = sl.sin_g * turns[k, 0] + sl.cos_g * turns[k, 1]
+    beyond = (theta > PI) | (theta < -PI)
+    theta = np.where(theta > PI, PI, np.where(theta < -PI, -PI, theta))
+    return theta, np.where(beyond, _F(-1), c), np.where(beyond, _F(0), s)
+
+
+def _march(*args, **kwargs):
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+        return _march_masked(*args, **kwargs)
+
+
+def _march_masked(z, n, own, params: BitmaskParameters, z_window, z_padded, details=False):
+    """The bitmask of M pixels: (visible, total) sums (M,), and with ``details`` the
+    per-slice and per-step arrays the pixel inspector shows."""
+    m = len(z)
+    frame = pixel_frame(z, own, params, z_window.shape)
+    radius2 = _F(params.radius) * _F(params.radius)
+    thickness = _F(params.thickness)
+    offsets, turns = sector_offsets(), sector_turns()
+    visible = np.zeros(m, dtype=_F)
+    total = np.zeros(m, dtype=_F)
+    info = {"slices": []} if details else None
+    vx, vy, vz = (a[:, None] for a in (frame.vx, frame.vy, frame.vz))
+    for direction in params.directions:
+        sl = slice_frame(frame, n, direction)
+        mask = np.zeros(m, dtype=np.uint64)
+        side_info = []
+        for sign in (-1, 1):
+            st = side_steps(frame, sl, sign, params, z_window, z_padded)
+            counts = st.taken & (st.dist2 <= radius2)
+            # the point thickness behind q, along the view vector
+            bx, by, bz = st.ex - vx * thickness, st.ey - vy * thickness, st.ez - vz * thickness
+            cos_back = ((bx * vx + by * vy) + bz * vz) / np.sqrt((bx * bx + by * by) + bz * bz)
+            theta_front = _F(sign) * polynomial_acos(np.clip(st.cos, -1, 1))
+            theta_back = _F(sign) * polynomial_acos(np.clip(cos_back, -1, 1))
+            gamma = sl.gamma[:, None]
+            u_front = np.clip(((theta_front - gamma) + HALF_PI) * INV_PI, _F(0), _F(1))
+            u_back = np.clip(((theta_back - gamma) + HALF_PI) * INV_PI, _F(0), _F(1))
+            start, end = sector_range(u_front, u_back)
+            bits = np.where(counts & (end > start), low_bits(end) & ~low_bits(start),
+                            np.uint64(0))
+            mask |= np.bitwise_or.reduce(bits, axis=1)
+            if details:
+                side_info.append({
+                    "window": np.stack([st.sx, st.sy], -1), "on_screen": st.on_screen,
+                    "stored_z": np.where(st.on_screen, st.zs, np.nan),
+                    "point": np.stack([st.qx, st.qy, st.zs], -1),
+                    "distance": np.sqrt(st.dist2), "counts": counts,
+                    "front": np.where(st.on_screen & (st.zs < 0), theta_front, np.nan),
+                    "back": np.where(st.on_screen & (st.zs < 0), theta_back, np.nan),
+                    "start": start, "end": end, "bits": bits})
+        a0, a0_sin, b0, b0_sin = sl.ends()
+        arc = (sl.cos_g, sl.sin_g, params.cosine)
+        whole = arc_integral(b0, sl.low[1], b0_sin, *arc) - \
+            arc_integral(a0, sl.low[0], a0_sin, *arc)
+        # the occluded sectors' integrals, boundary by boundary
+        occluded = np.zeros(m, dtype=_F)
+        f_prev = arc_integral(*boundary(sl, offsets, turns, 0), *arc)
+        for k in range(SECTORS):
+            f_next = arc_integral(*boundary(sl, offsets, turns, k + 1), *arc)
+            bit = ((mask >> np.uint64(k)) & np.uint64(1)).astype(_F)
+            occluded = occluded + bit * (f_next - f_prev)
+            f_prev = f_next
+        part = whole - occluded
+        if params.cosine:
+            part, whole = sl.length * part, sl.length * whole
+        usable = sl.length > 0
+        visible += np.where(usable, part, _F(0))
+        total += np.where(usable, whole, _F(0))
+        if details:
+            info["slices"].append({
+                "direction": np.stack([sl.dx, sl.dy], -1), "gamma": sl.gamma,
+                "length": sl.length, "arc": np.stack([a0, b0], -1), "mask": mask,
+                "visible": np.where(usable, part, _F(0)),
+                "total": np.where(usable, whole, _F(0)), "sides": side_info})
+    if details:
+        info.update(point=np.stack([frame.px, frame.py, frame.pz], -1),
+                    view=np.stack([frame.vx, frame.vy, frame.vz], -1),
+                    pixel_radius=frame.pixel_radius)
+    return visible, total, info
+
+
+def bitmask_visibility(position, normal, projection, settings: SSAOSettings, *,
+                       slices: int | None = None, steps: int | None = None,
+                       progress: Progress | None = None,
+                       cancel: Cancel | None = None) -> np.ndarray:
+    """Visibility (H, W), float32, top row first: the bitmask pass on the CPU (with
+    ``interleave``, before the blur)."""
+    h, w = np.shape(position)[:2]
+    params = BitmaskParameters.of(settings, projection, (w, h), slices, steps)
+    return march_pixels(_march, position, normal, params, progress=progress, cancel=cancel)
+
+
+def converged_visibility(position, normal, projection, settings: SSAOSettings,
+                         quality: int | None = None, *, progress: Progress | None = None,
+                         cancel: Cancel | None = None) -> np.ndarray:
+    """The bitmask's continuous limit with ``quality`` slices (default CONVERGED_SLICES):
+    a step at every pixel of each slice out to the projected radius, its thickness kept,
+    not interleaved."""
+    h, w = np.shape(position)[:2]
+    params = BitmaskParameters.of(replace(settings, interleave=False), projection, (w, h),
+                                  quality or CONVERGED_SLICES, 1)
+    return march_continuous(_march, position, normal, params, progress=progress,
+                            cancel=cancel)
+
+
+# --- one pixel, for the pixel inspector -----------------------------------------------
+
+def _opt(v) -> float | None:
+    v = float(v)
+    return None if not np.isfinite(v) else v
+
+
+def mask_text(mask: int) -> str:
+    """A slice's mask as the inspector writes it: one character per sector from the -d
+    end of the normal's half circle, occluded "█", open "·"."""
+    return "".join("█" if (int(mask) >> k) & 1 else "·" for k in range(SECTORS))
+
+
+def sectors_text(start: int, end: int) -> str:
+    return "—" if end <= start else (f"{start}" if end == start + 1 else f"{start}–{end - 1}")
+
+
+@dataclass
+class BitmaskInspection:
+    """Every depth sample of one pixel, one row per (slice, side, step), and per slice
+    its direction, projected normal, mask and visibility. ``pixel`` is (column, row) from
+    the top-left corner; angles in radians from the view vector, positive towards +d;
+    a step's sectors are [start, end) (none when end <= start)."""
+
+    pixel: tuple[int, int]
+    status: str  # "ok", "background" or "invalid normal"
+    position: np.ndarray
+    normal: np.ndarray
+    view: np.ndarray
+    pixel_radius: float
+    slices: int
+    steps: int
+    thickness: float
+    direction: np.ndarray  # (S, 2)
+    gamma: np.ndarray  # (S,)
+    normal_length: np.ndarray  # (S,)
+    arc: np.ndarray  # (S, 2): the ends of n's hemisphere in the slice
+    mask: np.ndarray  # (S,) uint64 holding SECTORS bits
+    slice_visible: np.ndarray
+    slice_total: np.ndarray
+    sample_slice: np.ndarray
+    sample_side: np.ndarray  # -1 or +1
+    sample_step: np.ndarray
+    window: np.ndarray
+    texel: np.ndarray
+    on_screen: np.ndarray
+    stored_z: np.ndarray
+    point: np.ndarray
+    distance: np.ndarray
+    front: np.ndarray  # the angle of the way to the step's point
+    back: np.ndarray  # the angle of the way to the point thickness behind it
+    start: np.ndarray
+    end: np.ndarray
+    counts: np.ndarray
+    new_bits: np.ndarray  # the sectors it is the first (in march order) to occlude
+    visibility: float
+    interpolate: bool
+    cosine: bool
+    image_size: tuple[int, int] = (0, 0)
+
+    fields: ClassVar[tuple[SampleField, ...]] = (
+        SampleField("slice", lambda s, i: int(s.sample_slice[i]), "index",
+                    "the slice (screen direction) this step belongs to"),
+        SampleField("side", lambda s, i: "+d" if s.sample_side[i] > 0 else "-d", "text",
+                    "the side of the slice: along its direction d or against it"),
+        SampleField("step", lambda s, i: int(s.sample_step[i]), "index",
+                    "the step along that side, nearest first"),
+        SampleField("counts", lambda s, i: bool(s.counts[i]), "yes/no",
+                    "on screen, on a surface, and within the radius of the pixel's point"),
+        SampleField("sectors", lambda s, i: sectors_text(int(s.start[i]), int(s.end[i]))
+                    if s.counts[i] else "—", "text",
+                    "the sectors it marks occluded, 0 at the -d end of the normal's half "
+                    "circle"),
+        SampleField("front °", lambda s, i: _opt(np.degrees(s.front[i])), "number",
+                    "angle from the view vector of the way to its point"),
+        SampleField("back °", lambda s, i: _opt(np.degrees(s.back[i])), "number",
+                    "angle of the way to the point the thickness behind it"),
+        SampleField("stored z", lambda s, i: _opt(s.stored_z[i]), "number",
+                    "eye-space z stored at the texel (nearest or linear)"),
+        SampleField("distance", lambda s, i: _opt(s.distance[i]), "number",
+                    "eye-space distance from the pixel's point; counts up to the radius"),
+        SampleField("texel (x, y)", lambda s, i: tuple(int(v) for v in s.texel[i]), "texel",
+                    "the (column, row) read, from the top-left corner"),
+        SampleField("projected (x, y)", lambda s, i: tuple(s.image_xy[i].tolist()), "window",
+                    "where the step lands, in pixels from the top-left corner"),
+        SampleField("sample point", lambda s, i: tuple(s.point[i].tolist()), "vector",
+                    "the eye-space point the stored z gives there"),
+    )
+
+    @property
+    def sample_count(self) -> int:
+        return len(self.sample_slice)
+
+    @property
+    def image_xy(self) -> np.ndarray:
+        return np.stack([self.window[:, 0], np.float32(self.image_size[1]) - self.window[:, 1]],
+                        axis=1)
+
+    @property
+    def slice_visibility(self) -> np.ndarray:
+        with np.errstate(divide="ignore", invalid="ignore"):
+            return np.where(self.slice_total > 0, self.slice_visible / self.slice_total, 1.0)
+
+    def records(self) -> list[dict]:
+        out = []
+        for i in range(self.sample_count):
+            k = int(self.sample_slice[i])
+            out.append({
+                "index": i, "slice": k, "side": int(self.sample_side[i]),
+                "step": int(self.sample_step[i]), "direction": self.direction[k].tolist(),
+                "gamma": float(self.gamma[k]), "normal_length": float(self.normal_length[k]),
+                "mask": mask_text(int(self.mask[k])),
+                "slice_visibility": float(self.slice_visibility[k]),
+                "image_xy": self.image_xy[i].tolist(), "texel": self.texel[i].tolist(),
+                "on_screen": bool(self.on_screen[i]), "stored_z": _opt(self.stored_z[i]),
+                "sample": self.point[i].tolist(), "distance": _opt(self.distance[i]),
+                "front": _opt(self.front[i]), "back": _opt(self.back[i]),
+                "sectors": [int(self.start[i]), int(self.end[i])] if self.counts[i] else [],
+                "counts": bool(self.counts[i]), "new_sectors": int(self.new_bits[i]),
+            })
+        return out
+
+
+def inspect_pixel(position, normal, projection, settings: SSAOSettings,
+                  pixel: tuple[int, int]) -> BitmaskInspection:
+    """Every step of every slice of the pixel at (column, row), top row first."""
+    position = np.asarray(position, dtype=_F)
+    normal = np.asarray(normal, dtype=_F)
+    h, w, _ = position.shape
+    col, row = checked_pixel(position, pixel)
+    params = BitmaskParameters.of(settings, projection, (w, h))
+    z_window = window_z(position)
+    own = np.array([[col, h - 1 - row]], dtype=np.int64)
+    z = position[row, col, 2][None]
+    n = normal[row, col][None]
+    status = "ok"
+    if z[0] == 0:
+        status = "background"
+    elif not valid_normal(n)[0]:
+        status = "invalid normal"
+    visible, total, info = _march(z, n, own, params, z_window, pad_edges(z_window), True)
+    sl = info["slices"]
+    k_count, s_count = len(params.fractions), len(sl)
+
+    def per_sample(key):
+        return np.concatenate([side[key][0] for s in sl for side in s["sides"]])
+
+    window = per_sample("window")
+    on = per_sample("on_screen")
+    counts = per_sample("counts") & (status == "ok")
+    bits = per_sample("bits")
+    new_bits = np.zeros(len(on), dtype=np.int64)
+    for k in range(s_count):  # in march order: side -d's steps, then side +d's
+        seen = np.uint64(0)
+        for i in range(k * 2 * k_count, (k + 1) * 2 * k_count):
+            fresh = int(bits[i]) & ~int(seen) if counts[i] else 0
+            new_bits[i] = bin(fresh).count("1")
+            seen = np.uint64(int(seen) | (int(bits[i]) if counts[i] else 0))
+    texel = np.full((len(on), 2), -1, dtype=np.int64)
+    texel[on, 0] = np.floor(window[on, 0]).astype(np.int64)
+    texel[on, 1] = h - 1 - np.floor(window[on, 1]).astype(np.int64)
+    ok = status == "ok"
+
+    def per_slice(key):
+        return np.stack([s[key][0] for s in sl])
+
+    return BitmaskInspection(
+        pixel=(col, row), status=status, position=info["point"][0], normal=n[0],
+        view=info["view"][0], pixel_radius=float(info["pixel_radius"][0]), slices=s_count,
+        steps=k_count, thickness=float(params.thickness), direction=per_slice("direction"),
+        gamma=per_slice("gamma"), normal_length=per_slice("length"), arc=per_slice("arc"),
+        mask=per_slice("mask") if ok else np.zeros(s_count, dtype=np.uint64),
+        slice_visible=per_slice("visible"), slice_total=per_slice("total"),
+        sample_slice=np.repeat(np.arange(s_count), 2 * k_count),
+        sample_side=np.tile(np.repeat([-1, 1], k_count), s_count),
+        sample_step=np.tile(np.arange(k_count), 2 * s_count),
+        window=window, texel=texel, on_screen=on, stored_z=per_sample("stored_z"),
+        point=per_sample("point"), distance=per_sample("distance"),
+        front=per_sample("front"), back=per_sample("back"), start=per_sample("start"),
+        end=per_sample("end"), counts=counts, new_bits=new_bits if ok else 0 * new_bits,
+        visibility=float(ratio(visible, total)[0]) if ok else 1.0,
+        interpolate=params.interpolate, cosine=params.cosine, image_size=(w, h))

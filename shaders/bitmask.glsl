@@ -1,0 +1,192 @@
+#version 330 core
+// Visibility bitmask pass (Therrien, Levesque, Gilet 2023, its AO part): GTAO's slices and
+// steps, with a bitmask of SECTORS sectors of the normal's half circle per slice in place
+// of two horizons. A step that counts marks occluded the sectors between the angle of the
+// way to its point and of the way to the point `thickness` behind it (along the view
+// vector); the visibility is the cosine-weighted integral of the open sectors over the
+// whole half circle's. Its CPU twin, gl/twin/bitmask.py, is the same computation in numpy,
+// expression for expression; its docstring states the sector convention.
+
+#if defined VERTEX_SHADER
+
+#include "fullscreen.glsl"
+
+#elif defined FRAGMENT_SHADER
+
+uniform sampler2D normal_buffer;  // eye-space unit normal
+uniform sampler2D view_z_buffer;  // eye-space z; background 0. Every point is rebuilt from it
+#if defined DYNAMIC_COUNTS
+// One program for every slice and step count, the counts uniforms: drawn while the
+// program of new counts (SLICES, STEPS: unrolled by llvmpipe) is compiled.
+#define SLICE_SLOTS MAX_SLICES
+#define STEP_SLOTS MAX_STEPS
+uniform int slice_count;
+uniform int step_count;
+#else
+#if SLICES < 1 || SLICES > MAX_SLICES || STEPS < 1 || STEPS > MAX_STEPS  // gl/slices.py
+#error SLICES and STEPS out of range
+#endif
+#define SLICE_SLOTS SLICES
+#define STEP_SLOTS STEPS
+#endif
+uniform vec2 directions[SLICE_SLOTS];  // unit screen directions (x right, y up)
+uniform float fractions[STEP_SLOTS];   // step j at fractions[j] of the projected radius
+uniform float min_step;                // ... plus this many pixels: never the own texel
+uniform vec4 unproject;                // (kx, cx, ky, cy): gl/slices.py
+uniform float radius_scale;            // the radius in pixels is radius_scale / -z
+uniform float radius;                  // eye-space cutoff: farther samples count for nothing
+uniform float thickness;               // how far behind its point a step's occluder reaches
+// sector boundary k at gamma + sector_offsets[k], its (cos, sin) the normal's turned by
+// sector_turns[k] (gl/params/bitmask.py)
+uniform float sector_offsets[SECTORS + 1];
+uniform vec2 sector_turns[SECTORS + 1];
+uniform float sector_epsilon;          // of a sector: a narrower overlap occludes nothing
+// INTERLEAVE (a define): every slice turned by this pixel's angle in its 4x4 tile
+uniform vec2 rotations[16];
+uniform vec2 screen_size;
+uniform bool cosine_weighted;          // else every direction of the hemisphere weighs 1
+
+out float visibility;
+
+const float INV_PI = 0.318309886183791;
+
+#include "stored_z.glsl"
+#include "slice_march.glsl"
+
+// the lowest n bits, n from 0 to SECTORS (a shift by 32 is undefined in GLSL)
+uint low_bits(int n) {
+    return n >= SECTORS ? 0xFFFFFFFFu : (1u << uint(n)) - 1u;
+}
+
+// The sectors one step marks occluded: those between the sector coordinates u of the way
+// to its point and of the way to the point thickness behind it, clamped to the normal's
+// half circle; none if it does not count (off screen, background, p itself, beyond the
+// radius). `sgn` is the side: -1 for -d, +1 for +d.
+uint step_bits(vec2 centre, vec2 offset, vec3 p, vec3 v, float gamma, float sgn, bool inside) {
+    float zs;
+    vec3 e = step_way(centre, offset, p, inside, zs);
+    float dist2 = (e.x * e.x + e.y * e.y) + e.z * e.z;
+    bool counts = inside && zs < 0.0 && dist2 > 0.0 && dist2 <= radius * radius;
+    float cos_front = ((e.x * v.x + e.y * v.y) + e.z * v.z) / sqrt(dist2);
+    vec3 b = vec3(e.x - v.x * thickness, e.y - v.y * thickness, e.z - v.z * thickness);
+    float cos_back = ((b.x * v.x + b.y * v.y) + b.z * v.z)
+        / sqrt((b.x * b.x + b.y * b.y) + b.z * b.z);
+    float theta_front = sgn * polynomial_acos(clamp(cos_front, -1.0, 1.0));
+    float theta_back = sgn * polynomial_acos(clamp(cos_back, -1.0, 1.0));
+    float u_front = clamp(((theta_front - gamma) + HALF_PI) * INV_PI, 0.0, 1.0);
+    float u_back = clamp(((theta_back - gamma) + HALF_PI) * INV_PI, 0.0, 1.0);
+    float lo = min(u_front, u_back);
+    float hi = max(u_front, u_back);
+    int start = int(floor(lo * float(SECTORS) + sector_epsilon));
+    int end = int(ceil(hi * float(SECTORS) - sector_epsilon));
+    return counts && end > start ? low_bits(end) & ~low_bits(start) : 0u;
+}
+
+// sign(theta) times the integral of the slice's weight from 0 to sector boundary k, its
+// angle clamped to the slice's far ends -+pi (a normal seen from behind passes them)
+float boundary_integral(int k, float gamma, float cos_g, float sin_g) {
+    float theta = gamma + sector_offsets[k];
+    vec2 t = sector_turns[k];
+    float c = cos_g * t.x - sin_g * t.y;
+    float s = sin_g * t.x + cos_g * t.y;
+    bool beyond = theta > PI || theta < -PI;
+    theta = theta > PI ? PI : (theta < -PI ? -PI : theta);
+    return arc_integral(theta, beyond ? -1.0 : c, beyond ? 0.0 : s, cos_g, sin_g);
+}
+
+void main() {
+    ivec2 texel = ivec2(gl_FragCoord.xy);
+    float z = texelFetch(view_z_buffer, texel, 0).r;
+    if (z == 0.0) {  // background: nothing to occlude
+        visibility = 1.0;
+        return;
+    }
+    vec3 n = texelFetch(normal_buffer, texel, 0).xyz;
+    float len2 = dot(n, n);
+    if (!(len2 > 1e-12 && len2 < 1e12)) {  // zero or non-finite normal: no hemisphere
+        visibility = 1.0;
+        return;
+    }
+    vec2 centre = vec2(texel) + 0.5;
+    vec3 p = vec3(-z * (centre.x * unproject.x + unproject.y),
+                  -z * (centre.y * unproject.z + unproject.w), z);
+    float inv_len = 1.0 / sqrt((p.x * p.x + p.y * p.y) + p.z * p.z);
+    vec3 v = vec3(-p.x * inv_len, -p.y * inv_len, -p.z * inv_len);  // towards the eye
+    float pixel_radius = radius_scale / -z;
+    vec2 hi = screen_size - 0.5 - centre;  // to the outermost texel centres
+    vec2 lo = 0.5 - centre;
+#if defined INTERLEAVE
+    vec2 cs = rotations[(texel.y & 3) * 4 + (texel.x & 3)];
+#endif
+    float visible_sum = 0.0;
+    float total_sum = 0.0;
+    for (int k = 0; k < SLICE_SLOTS; ++k) {
+#if defined DYNAMIC_COUNTS
+        if (k >= slice_count) break;
+#endif
+        vec2 d = directions[k];
+#if defined INTERLEAVE
+        d = vec2(cs.x * d.x - cs.y * d.y, cs.y * d.x + cs.x * d.y);
+#endif
+        // the slice plane holds v and o, the unit part of (d, 0) orthogonal to v
+        float dv = d.x * v.x + d.y * v.y;
+        vec3 o = vec3(d.x - dv * v.x, d.y - dv * v.y, -dv * v.z);
+        float inv_o = 1.0 / sqrt((o.x * o.x + o.y * o.y) + o.z * o.z);
+        o = vec3(o.x * inv_o, o.y * inv_o, o.z * inv_o);
+        // the normal in the slice plane: length L, angle gamma from v (positive towards +d)
+        float n_v = (n.x * v.x + n.y * v.y) + n.z * v.z;
+        float n_o = (n.x * o.x + n.y * o.y) + n.z * o.z;
+        float len = sqrt(n_v * n_v + n_o * n_o);
+        if (!(len > 0.0)) continue;  // the normal is orthogonal to the slice: no arc
+        float cos_g = n_v / len;
+        float sin_g = n_o / len;
+        float gamma = (n_o >= 0.0 ? 1.0 : -1.0) * polynomial_acos(clamp(cos_g, -1.0, 1.0));
+        bool clip_minus = n_v < 0.0 && n_o < 0.0;
+        bool clip_plus = n_v < 0.0 && n_o > 0.0;
+        float limit_minus = reach_limit(-d, hi, lo);
+        float limit_plus = reach_limit(d, hi, lo);
+        uint mask = 0u;
+        // side -d's steps, then side +d's (the twin's order; the mask is their union)
+        for (int j = 0; j < STEP_SLOTS; ++j) {
+#if defined DYNAMIC_COUNTS
+            if (j >= step_count) break;
+#endif
+            float reach = fractions[j] * pixel_radius + min_step;
+            mask |= step_bits(centre, reach * -d, p, v, gamma, -1.0, reach <= limit_minus);
+        }
+        for (int j = 0; j < STEP_SLOTS; ++j) {
+#if defined DYNAMIC_COUNTS
+            if (j >= step_count) break;
+#endif
+            float reach = fractions[j] * pixel_radius + min_step;
+            mask |= step_bits(centre, reach * d, p, v, gamma, 1.0, reach <= limit_plus);
+        }
+        // the whole half circle (clipped where a normal seen from behind passes an end), as
+        // GTAO's open arc, then its occluded sectors' integrals, boundary by boundary
+        float a0 = clip_minus ? -PI : gamma - HALF_PI;
+        float a0_sin = clip_minus ? 0.0 : -cos_g;
+        float b0 = clip_plus ? PI : gamma + HALF_PI;
+        float b0_sin = clip_plus ? 0.0 : cos_g;
+        float low_minus = clip_minus ? -1.0 : sin_g;
+        float low_plus = clip_plus ? -1.0 : -sin_g;
+        float whole = arc_integral(b0, low_plus, b0_sin, cos_g, sin_g)
+                    - arc_integral(a0, low_minus, a0_sin, cos_g, sin_g);
+        float occluded = 0.0;
+        float f_prev = boundary_integral(0, gamma, cos_g, sin_g);
+        for (int s = 0; s < SECTORS; ++s) {
+            float f_next = boundary_integral(s + 1, gamma, cos_g, sin_g);
+            occluded = occluded + float((mask >> uint(s)) & 1u) * (f_next - f_prev);
+            f_prev = f_next;
+        }
+        float part = whole - occluded;
+        if (cosine_weighted) {
+            part = len * part;
+            whole = len * whole;
+        }
+        visible_sum += part;
+        total_sum += whole;
+    }
+    visibility = total_sum > 0.0 ? clamp(visible_sum / total_sum, 0.0, 1.0) : 1.0;
+}
+
+#endif
