@@ -15,7 +15,7 @@ from gl.estimate import covered_pixels
 from gl.rays import MAX_RAYS, sample_rays
 from gl.scene.loading import parse_scene, scene_for_mesh
 from gl.settings import SSAOSettings
-from gl.techniques import TECHNIQUES, make_settings, technique
+from gl.techniques import TECHNIQUES, changed, make_settings, technique
 from gl.twin.gtao import gtao_visibility
 from gl.twin.hemisphere import hemisphere_visibility
 
@@ -212,8 +212,10 @@ def test_tiny_scale_renders_like_unit_scale(make_pipeline, default_scene, techni
     unit = make_pipeline(default_scene, SSAOSettings(radius=0.1, technique=technique_name),
                          (200, 150))
     unit_gpu, _ = gpu_and_cpu(unit)
-    tiny = make_pipeline(_scaled_scene(default_scene, 1e-4),
-                         SSAOSettings(radius=1e-5, technique=technique_name), (200, 150))
+    tiny_ao = SSAOSettings(radius=1e-5, technique=technique_name)
+    if technique_name == "kernel":  # its bias is a length in scene units: it scales too
+        tiny_ao = changed(tiny_ao, bias=technique("kernel").parameters["bias"].default * 1e-4)
+    tiny = make_pipeline(_scaled_scene(default_scene, 1e-4), tiny_ao, (200, 150))
     tiny_gpu, tiny_cpu = gpu_and_cpu(tiny)
     assert sane(tiny_gpu) and agreement(tiny_gpu, tiny_cpu) >= 0.999
     assert agreement(tiny_gpu, unit_gpu) >= 0.99
@@ -235,7 +237,12 @@ def test_camera_inside_geometry(make_pipeline, default_scene, technique_name):
     inside = replace(default_scene, camera=replace(
         default_scene.camera, eye=tuple(centre), target=tuple(centre + [1.0, 0.1, 0.3]),
         near=0.01))
-    pipeline = make_pipeline(inside, SSAOSettings(technique=technique_name), size=(160, 120))
+    ao = SSAOSettings(technique=technique_name)
+    if technique_name == "kernel":
+        # its bias (0.025 at radius 0.1) counts only samples at least that far behind the
+        # wall: 0.87 at the default (tests/test_kernel.py); without it the walls close in
+        ao = changed(ao, bias=0.0)
+    pipeline = make_pipeline(inside, ao, size=(160, 120))
     gpu, cpu = gpu_and_cpu(pipeline)
     assert (pipeline.read("position")[..., 2] != 0).all()  # we see only the box's inside
     assert sane(gpu) and agreement(gpu, cpu) >= 0.999

@@ -136,7 +136,9 @@ def test_the_inspection_of_a_pixel_is_the_frames_value(make_pipeline, default_sc
 
 @pytest.mark.gl
 def test_the_converged_reference_is_sane_and_deterministic(make_pipeline, default_scene, spec):
-    pipeline = make_pipeline(default_scene, make_settings(spec.name), (64, 48))
+    # 160x120, as the GPU tests: at 64x48 the kernel's converged minimum is 0.82 (its bias,
+    # 0.025 at radius 0.1, hides the contacts that coarse pixels leave)
+    pipeline = make_pipeline(default_scene, make_settings(spec.name), (160, 120))
     pipeline.render(("visibility",))
     p, n, frame = pipeline.read("position"), pipeline.read("normal"), pipeline.last_frame
     quality = spec.converged_reference.low

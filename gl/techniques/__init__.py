@@ -14,8 +14,9 @@ from ..settings import SSAOSettings
 from .base import BenchAxis, ConvergedReference, Technique
 from .gtao import GTAO
 from .hemisphere import HEMISPHERE
+from .kernel import KERNEL
 
-TECHNIQUES: dict[str, Technique] = {t.name: t for t in (HEMISPHERE, GTAO)}
+TECHNIQUES: dict[str, Technique] = {t.name: t for t in (HEMISPHERE, GTAO, KERNEL)}
 DEFAULT_TECHNIQUE = SSAOSettings().technique  # gl/settings.py's, registered above
 
 __all__ = ["DEFAULT_TECHNIQUE", "TECHNIQUES", "BenchAxis", "ConvergedReference", "Technique",

@@ -1,0 +1,96 @@
+"""The kernel SSAO's passes: the kernel pass (shaders/kernel.glsl, CPU twin
+gl/twin/kernel.py) and the fetch baseline the bench times it against
+(shaders/kernel_floor.glsl)."""
+
+from __future__ import annotations
+
+from typing import ClassVar
+
+import numpy as np
+
+from ..camera import perspective_terms
+from ..frame import FrameState
+from ..params.kernel import DEFAULT_KERNEL_SAMPLES, MAX_KERNEL_SAMPLES, PARAMETERS
+from .base import BufferSpec, ScreenPass, UnrolledPass, sampling_defines
+
+
+def frame_offsets(frame: FrameState) -> np.ndarray:
+    """The kernel offsets of this frame's pattern (the technique's, or a captured frame's)."""
+    return frame.pattern["offsets"]
+
+
+class KernelPass(UnrolledPass):
+    """The kernel's offsets in the normal-oriented tangent frame, projected; occluded
+    where the stored surface is at least the bias in front of the sample, weighted by the
+    range check. Writes the visibility the final image is multiplied by.
+
+    Each sample count has a program of its own (unrolled), drawn by the uniform-loop
+    program while it is built (base.py: UnrolledPass)."""
+
+    name = "kernel"
+    shader = "kernel.glsl"
+    inputs = ("position", "normal", "view_z")
+    outputs: ClassVar = {"visibility": BufferSpec(1, "f4")}
+    effect = "ssao"
+    toggles = (("enabled", "SSAO is off"),)
+    uniforms_set = ("offsets", "noise", "radius", "bias", "projection_xy", "screen_size",
+                    "sample_count")
+    default_defines: ClassVar = {"SAMPLE_COUNT": DEFAULT_KERNEL_SAMPLES}
+    constants: ClassVar = {"MAX_KERNEL_SAMPLES": MAX_KERNEL_SAMPLES}
+    dynamic_define = "DYNAMIC_SAMPLES"
+
+    def state_key(self, frame: FrameState) -> tuple:
+        s = frame.settings
+        return (frame.size, s.radius, s.of(PARAMETERS), frame_offsets(frame).tobytes(),
+                frame.pattern["noise"].tobytes(), s.interpolate, s.interleave)
+
+    def counts(self, frame: FrameState) -> dict[str, int]:
+        return {"SAMPLE_COUNT": len(frame_offsets(frame))}
+
+    def neighbours(self, frame: FrameState) -> list[dict[str, int]]:
+        n = len(frame_offsets(frame))
+        return [{"SAMPLE_COUNT": m} for m in (n + 1, n - 1) if 1 <= m <= MAX_KERNEL_SAMPLES]
+
+    def counted_text(self, frame: FrameState) -> str:
+        return f"{len(frame_offsets(frame))}-sample"
+
+    def other_defines(self, frame: FrameState) -> dict[str, object]:
+        return sampling_defines(frame)
+
+    def uniforms(self, frame: FrameState) -> dict[str, object]:
+        s = frame.settings
+        offsets = frame_offsets(frame)
+        return {
+            "sample_count": len(offsets),
+            "offsets": np.ascontiguousarray(offsets, dtype=np.float32),
+            "noise": np.ascontiguousarray(frame.pattern["noise"], dtype=np.float32),
+            "radius": s.radius,
+            "bias": s.of(PARAMETERS).bias,
+            "projection_xy": perspective_terms(frame.projection),
+            "screen_size": frame.size,
+        }
+
+
+class KernelFloorPass(ScreenPass):
+    """Not part of a frame: the same texel fetches as the kernel pass and no other work,
+    which the bench times beside it (gl/floor.py)."""
+
+    name = "kernel_floor"
+    shader = "kernel_floor.glsl"
+    inputs = ("position", "normal", "view_z")
+    outputs: ClassVar = {"fetch_floor": BufferSpec(1, "f4")}
+    uniforms_set = ("offsets",)
+    typical_depth = 1.0  # eye-space distance; gl/floor.py sets the frame's median
+    default_defines: ClassVar = {"SAMPLE_COUNT": DEFAULT_KERNEL_SAMPLES}
+
+    def defines(self, frame: FrameState) -> dict[str, object]:
+        return {"SAMPLE_COUNT": len(frame_offsets(frame)),
+                **({"INTERPOLATE": 1} if frame.settings.interpolate else {})}
+
+    def uniforms(self, frame: FrameState) -> dict[str, object]:
+        # The offsets' typical pixel offsets: their xy at the projected radius of the
+        # median covered depth (``typical_depth``), so the baseline reads texels as spread
+        # out as the samples do.
+        scale = frame.settings.radius * frame.projection[1, 1] / self.typical_depth \
+            * frame.size[1] / 2.0
+        return {"offsets": np.round(frame_offsets(frame)[:, :2] * scale).astype(np.int32)}

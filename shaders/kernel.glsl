@@ -1,0 +1,121 @@
+#version 330 core
+// Kernel SSAO pass (Crytek 2007, as LearnOpenGL's SSAO chapter writes it): per pixel, the
+// kernel's offsets in the normal-oriented tangent frame, scaled by the radius, projected;
+// a sample is occluded when the surface stored at its texel is at least `bias` in front
+// of it, and then takes off the range check smoothstep(0, 1, radius / |p.z - stored z|).
+// Its CPU twin, gl/twin/kernel.py, is the same computation in numpy, expression for
+// expression (it also says where this departs from LearnOpenGL, and why).
+
+#if defined VERTEX_SHADER
+
+#include "fullscreen.glsl"
+
+#elif defined FRAGMENT_SHADER
+
+uniform sampler2D position_buffer;  // eye-space xyz; background z = 0 (own pixel only)
+uniform sampler2D normal_buffer;    // eye-space normal
+uniform sampler2D view_z_buffer;    // eye-space z alone, 4 bytes a texel: the samples' reads
+#if defined DYNAMIC_SAMPLES
+// One program for every sample count, the count a uniform: drawn while the program of a
+// new count (SAMPLE_COUNT, unrolled by llvmpipe) is compiled, so that e / E answer at once.
+// The loop does the same arithmetic in the same order: the same visibility.
+#define SAMPLE_SLOTS MAX_KERNEL_SAMPLES
+uniform int sample_count;
+#else
+#if SAMPLE_COUNT < 1 || SAMPLE_COUNT > MAX_KERNEL_SAMPLES  // both from gl/params/kernel.py
+#error SAMPLE_COUNT must be between 1 and MAX_KERNEL_SAMPLES
+#endif
+#define SAMPLE_SLOTS SAMPLE_COUNT
+#endif
+uniform vec3 offsets[SAMPLE_SLOTS];  // the kernel, local frame: +z is the normal
+uniform float radius;
+uniform float bias;                 // eye-space units
+// A perspective projection's only entries for clip x, y: P00, P02, P11, P12; clip w = -z
+// (as shaders/hemisphere.glsl).
+uniform vec4 projection_xy;
+uniform vec2 screen_size;
+// INTERLEAVE (a define): the tangent frame from this pixel's noise vector (a 4x4 tile of
+// them, window coordinates), the blur pass's 4x4 box then averages the tile.
+uniform vec3 noise[16];
+// INTERPOLATE (a define, set per program variant): bilinear reads of the eye z
+
+out float visibility;
+
+#include "stored_z.glsl"
+
+void main() {
+    ivec2 texel = ivec2(gl_FragCoord.xy);
+    vec3 p = texelFetch(position_buffer, texel, 0).xyz;
+    if (p.z == 0.0) {  // background: nothing to occlude
+        visibility = 1.0;
+        return;
+    }
+    vec3 n = texelFetch(normal_buffer, texel, 0).xyz;
+    float len2 = n.x * n.x + n.y * n.y + n.z * n.z;
+    if (!(len2 > 1e-12 && len2 < 1e12)) {  // zero or non-finite normal: no hemisphere
+        visibility = 1.0;
+        return;
+    }
+    n = n / sqrt(len2);  // a true square root: inversesqrt may be approximate
+    // Duff et al. 2017 (gl/basis.py); n.z >= 0 rather than sign(), which is 0 at n.z = 0.
+    float s = n.z >= 0.0 ? 1.0 : -1.0;
+    float a = -1.0 / (s + n.z);
+    float b = n.x * n.y * a;
+    vec3 t = vec3(1.0 + s * n.x * n.x * a, s * b, -s * n.x);
+    vec3 bt = vec3(b, s + n.y * n.y * a, -n.y);
+#if defined INTERLEAVE
+    // Gram-Schmidt of the noise vector (eye space, as LearnOpenGL uses it); where it is
+    // parallel to n, LearnOpenGL's tangent is NaN: Duff's stays
+    vec3 r = noise[(texel.y & 3) * 4 + (texel.x & 3)];
+    float rn = r.x * n.x + r.y * n.y + r.z * n.z;
+    vec3 g = r - n * rn;
+    float g2 = g.x * g.x + g.y * g.y + g.z * g.z;
+    if (g2 >= 1e-12) {
+        t = g / sqrt(g2);
+        bt = vec3(n.y * t.z - n.z * t.y, n.z * t.x - n.x * t.z, n.x * t.y - n.y * t.x);
+    }
+#endif
+
+    // The sample s = p + (T o.x + B o.y + N o.z) radius is linear in the offset, and so
+    // are its clip x, y (clip w = -s.z). Projecting the basis once per pixel leaves three
+    // multiply-adds per quantity per sample. gl/twin/kernel.py computes the same
+    // expressions in the same order.
+    vec4 P = projection_xy;
+    vec2 cp = vec2(P.x * p.x + P.y * p.z, P.z * p.y + P.w * p.z);
+    vec2 ct = radius * vec2(P.x * t.x + P.y * t.z, P.z * t.y + P.w * t.z);
+    vec2 cb = radius * vec2(P.x * bt.x + P.y * bt.z, P.z * bt.y + P.w * bt.z);
+    vec2 cn = radius * vec2(P.x * n.x + P.y * n.z, P.z * n.y + P.w * n.z);
+    vec3 zs = radius * vec3(t.z, bt.z, n.z);
+    vec2 half_size = 0.5 * screen_size;
+    float occlusion = 0.0;
+    // SAMPLE_COUNT is a define (one program per count): a loop of known length, which
+    // llvmpipe unrolls, and no dynamic indexing into the offsets
+    for (int i = 0; i < SAMPLE_SLOTS; ++i) {
+#if defined DYNAMIC_SAMPLES
+        if (i >= sample_count) break;
+#endif
+        vec3 o = offsets[i];
+        float sz = p.z + (zs.x * o.x + zs.y * o.y + zs.z * o.z);
+        float clip_w = -sz;
+        if (!(clip_w > 0.0)) continue;  // behind the camera: not occluded
+        vec2 clip_xy = cp + (ct * o.x + cb * o.y + cn * o.z);
+        vec2 pixel = clip_xy * (half_size / clip_w) + half_size;
+        if (!(pixel.x >= 0.0 && pixel.y >= 0.0 && pixel.x < screen_size.x
+              && pixel.y < screen_size.y)) continue;  // off screen: not occluded
+        float z = stored_z(pixel);
+        // a background texel (z = 0) occludes nothing; the range check's radius / 0 is
+        // +inf, which min() takes to 1 (smoothstep(0, 1, x) written out, as the twin has it)
+        if (z < 0.0 && z >= sz + bias) {
+            float x = min(radius / abs(p.z - z), 1.0);
+            occlusion += x * x * (3.0 - 2.0 * x);
+        }
+    }
+#if defined DYNAMIC_SAMPLES
+    float count = float(sample_count);
+#else
+    float count = float(SAMPLE_COUNT);
+#endif
+    visibility = clamp(1.0 - occlusion / count, 0.0, 1.0);
+}
+
+#endif
