@@ -89,7 +89,9 @@ void main() {
     vec2 half_size = 0.5 * screen_size;
     float occlusion = 0.0;
     // SAMPLE_COUNT is a define (one program per count): a loop of known length, which
-    // llvmpipe unrolls, and no dynamic indexing into the offsets
+    // llvmpipe unrolls, and no dynamic indexing into the offsets. No branch per sample: a
+    // sample behind the camera or off screen reads the centre texel and counts nothing
+    // (measured: pass / fetch baseline 1.76 at 64 samples against 1.89 with `continue`).
     for (int i = 0; i < SAMPLE_SLOTS; ++i) {
 #if defined DYNAMIC_SAMPLES
         if (i >= sample_count) break;
@@ -97,18 +99,16 @@ void main() {
         vec3 o = offsets[i];
         float sz = p.z + (zs.x * o.x + zs.y * o.y + zs.z * o.z);
         float clip_w = -sz;
-        if (!(clip_w > 0.0)) continue;  // behind the camera: not occluded
         vec2 clip_xy = cp + (ct * o.x + cb * o.y + cn * o.z);
         vec2 pixel = clip_xy * (half_size / clip_w) + half_size;
-        if (!(pixel.x >= 0.0 && pixel.y >= 0.0 && pixel.x < screen_size.x
-              && pixel.y < screen_size.y)) continue;  // off screen: not occluded
-        float z = stored_z(pixel);
+        // behind the camera or off screen: not occluded
+        bool on = clip_w > 0.0 && pixel.x >= 0.0 && pixel.y >= 0.0 && pixel.x < screen_size.x
+              && pixel.y < screen_size.y;
+        float z = stored_z(on ? pixel : half_size);
         // a background texel (z = 0) occludes nothing; the range check's radius / 0 is
         // +inf, which min() takes to 1 (smoothstep(0, 1, x) written out, as the twin has it)
-        if (z < 0.0 && z >= sz + bias) {
-            float x = min(radius / abs(p.z - z), 1.0);
-            occlusion += x * x * (3.0 - 2.0 * x);
-        }
+        float x = min(radius / abs(p.z - z), 1.0);
+        occlusion += on && z < 0.0 && z >= sz + bias ? x * x * (3.0 - 2.0 * x) : 0.0;
     }
 #if defined DYNAMIC_SAMPLES
     float count = float(sample_count);
