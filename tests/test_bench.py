@@ -121,12 +121,14 @@ def test_bench_command_line(tmp_path):
     assert re.search(r"SSAO off, the final image alone: forward pass \d+\.\d ms, g-buffer and "
                      r"final passes \d+\.\d ms \(\d+\.\d\dx; medians of 1\)", result.stdout)
     assert "ray-traced truth" in result.stderr  # the tqdm bars
-    # by default both techniques, plain and interleaved: 2 ray counts and GTAO's 4 settings
+    # by default every technique, plain and interleaved: 2 ray counts, GTAO's 4 settings
+    # and the kernel's 6 sample counts
     records = json.loads(out.read_text())["records"]
     gtao = [("gtao", n) for n in (4, 16, 64, 256)]
+    kernel = [("kernel", n) for n in (4, 8, 16, 32, 64, 128)]
     assert [(r["interleave"], r["technique"], r["rays"]) for r in records] == [
         (il, t, n) for il in (False, True)
-        for t, n in [("hemisphere", 4), ("hemisphere", 8), *gtao]]
+        for t, n in [("hemisphere", 4), ("hemisphere", 8), *gtao, *kernel]]
     assert (tmp_path / "bench.csv").is_file()
     assert (tmp_path / "p.png").is_file()
 
