@@ -101,6 +101,8 @@ def sobol_offsets(count: int) -> np.ndarray:
     sequence (seed fixed): three coordinates for the direction's box, one for the length's
     uniform, one for the fraction i / N of the scale (uniform over the index as N grows).
     Low-discrepancy, so an average over them converges where random offsets wander."""
+    # here, not at the top: scipy.stats takes about half a second to import, which every
+    # command and the window would pay at start for a reference few of them compute
     from scipy.stats import qmc
 
     count = int(count)
