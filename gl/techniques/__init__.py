@@ -15,8 +15,9 @@ from .base import BenchAxis, ConvergedReference, Technique
 from .bitmask import BITMASK
 from .gtao import GTAO
 from .hemisphere import HEMISPHERE
+from .kernel import KERNEL
 
-TECHNIQUES: dict[str, Technique] = {t.name: t for t in (HEMISPHERE, GTAO, BITMASK)}
+TECHNIQUES: dict[str, Technique] = {t.name: t for t in (HEMISPHERE, GTAO, KERNEL, BITMASK)}
 DEFAULT_TECHNIQUE = SSAOSettings().technique  # gl/settings.py's, registered above
 
 __all__ = ["DEFAULT_TECHNIQUE", "TECHNIQUES", "BenchAxis", "ConvergedReference", "Technique",
