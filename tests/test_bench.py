@@ -152,6 +152,7 @@ def test_bench_command_line(tmp_path):
     (["--json", "{tmp}/missing/b.json"], "does not exist"),
     (["--json", "{tmp}"], "is a folder"),
     (["--no-reference", "--plot", "{tmp}/p.png"], "--no-reference"),
+    (["--no-reference", "--maps", "{tmp}/maps"], "--maps draws the error"),
     (["{tmp}/no_such_scene.toml"], "no such scene file"),
 ])
 def test_bad_input_is_one_line_and_exit_2(argv, message, tmp_path, capsys):
@@ -196,3 +197,20 @@ def test_anchor_lines_set_the_published_figure_beside_the_run():
     assert len(lines) == 2  # RTX 2060 and Iris Xe publish 1080p figures
     assert "0.25 ms on NVIDIA H100" in lines[0] and "0.56 ms on NVIDIA RTX 2060" in lines[0]
     assert anchor_lines(replace(result, size=(640, 480))) == []
+
+
+@pytest.mark.gl
+def test_bench_writes_each_settings_error_map_against_the_truth(tmp_path, capsys):
+    """--maps: the truth's visibility and one error map per setting (visibility - truth
+    through the diverging map: where the setting is darker than the truth, blue)."""
+    maps = tmp_path / "maps"
+    assert main(["bench", "--size", "48x36", "--techniques", "hemisphere", "--rays", "4,16",
+                 "--distributions", "fibonacci", "--interleave", "off", "--repeat", "1",
+                 "--truth-rays", "32", "--converged-rays", "64", "--maps", str(maps)]) == 0
+    names = sorted(p.name for p in maps.iterdir())
+    assert names == ["error_radius0_1_rays16.png", "error_radius0_1_rays4.png",
+                     "truth_visibility.png"]
+    for name in names:
+        image = np.asarray(Image.open(maps / name))
+        assert image.shape == (36, 48, 3)
+    assert "wrote 3 maps" in capsys.readouterr().out

@@ -45,9 +45,11 @@ from gl.references import (
 )
 from gl.scene.loading import load_scene
 from gl.settings import SHARED, SSAOSettings
-from gl.techniques import TECHNIQUES, Technique, technique
+from gl.techniques import TECHNIQUES, Technique, file_tag, technique
 
 from ..results.bench_files import format_table, write_csv, write_json, write_plot
+from ..results.files import write_png
+from ..results.pictures import error_rgb8, to_rgb8
 from ..results.records import BenchRecord, BenchResult, mark_pareto
 from .args import (
     UsageError,
@@ -238,10 +240,14 @@ def bench_settings(base: SSAOSettings, config: BenchConfig) -> list[SSAOSettings
 
 
 def run_bench(ctx, scene, config: BenchConfig, *, progress: StageProgress | None = None,
-              cancel: Cancel | None = None) -> BenchResult:
+              cancel: Cancel | None = None,
+              on_visibility: Callable[..., None] | None = None) -> BenchResult:
     """Time and measure every setting of ``config`` on ``scene`` with the caller's context.
 
     Errors are over the covered pixels; records have none with ``config.references`` off.
+    ``on_visibility(settings, visibility, truth, covered)`` hears each setting's AO (as the
+    final image is multiplied by it) beside the ray-traced truth (None without references)
+    and the covered pixels.
     """
     def stage(name: str):
         return None if progress is None else (lambda done, total: progress(name, done, total))
@@ -296,6 +302,8 @@ def run_bench(ctx, scene, config: BenchConfig, *, progress: StageProgress | None
             pipeline.settings = s
             pipeline.render(("final",), force=True)
             visibility = pipeline.read(pipeline.ambient_buffer())
+            if on_visibility is not None:
+                on_visibility(s, visibility, raytraced, mask)
             record = BenchRecord.of(s)
             for name, ref in (("converged", converged.get(s.technique)),
                               ("raytraced", raytraced)):
@@ -409,6 +417,10 @@ def add_parser(sub) -> argparse.ArgumentParser:
                        help="where the CSV goes (default: the JSON file with .csv)")
     bench.add_argument("--plot", type=Path, metavar="FILE.png",
                        help="error against milliseconds, log-log, one line per distribution")
+    bench.add_argument("--maps", type=Path, metavar="DIR",
+                       help="write each setting's error map against the ray-traced truth "
+                       "(error_<tag>.png: blue darker, red lighter, ±0.25 at the ends) and "
+                       "the truth itself (truth_visibility.png) into DIR")
     bench.add_argument("--no-reference", action="store_true",
                        help="skip both references: only time the settings")
     bench.add_argument("--truth-rays",
@@ -498,12 +510,29 @@ def run(args: argparse.Namespace) -> int:
     _check_output(args.json, "--json")
     _check_output(csv_path, "--csv")
     _check_output(args.plot, "--plot", ".png")
+    if args.maps is not None:
+        if args.no_reference:
+            raise UsageError("--maps draws the error, which --no-reference does not measure")
+        if args.maps.exists() and not args.maps.is_dir():
+            raise UsageError(f"--maps {args.maps}: exists and is not a folder")
     scene = load_scene(args.scene, args.up)
     ctx = create_headless_context()
     bars = _TqdmStages()
+    maps: list[Path] = []
+
+    def write_maps(settings: SSAOSettings, visibility: np.ndarray, truth, covered) -> None:
+        if args.maps is None or truth is None:
+            return
+        args.maps.mkdir(parents=True, exist_ok=True)
+        if not maps:
+            maps.append(write_png(args.maps / "truth_visibility.png",
+                                  to_rgb8("visibility", truth, covered, 0.0, 1.0)))
+        name = f"error_{file_tag(settings)}{'_interleaved' if settings.interleave else ''}.png"
+        maps.append(write_png(args.maps / name, error_rgb8(visibility - truth, covered)))
+
     try:
         with ctx:  # current for the run only (see run_render)
-            result = run_bench(ctx, scene, config, progress=bars)
+            result = run_bench(ctx, scene, config, progress=bars, on_visibility=write_maps)
     finally:
         bars.close()
         ctx.release()
@@ -537,4 +566,6 @@ def run(args: argparse.Namespace) -> int:
         written.append(args.plot)
     for path in written:
         print(f"wrote {path}")
+    if maps:
+        print(f"wrote {len(maps)} maps to {args.maps}")
     return 0
