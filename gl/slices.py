@@ -96,13 +96,24 @@ ACOS_COEFFICIENTS = (1.5707963050, -0.2145988016, 0.0889789874, -0.0501743046,
                      0.0308918810, -0.0170881256, 0.0066700901, -0.0012624911)
 
 
-def polynomial_acos(x: np.ndarray) -> np.ndarray:
-    """acos of float32 ``x`` in [-1, 1] (clamp first) as shaders/gtao.glsl computes it."""
+# A&S 4.4.45, the short one: |error| <= 6.7e-5 (0.0007 of a bitmask sector), for angles
+# that only pick sectors (shaders/slice_march.glsl: short_acos).
+SHORT_ACOS_COEFFICIENTS = (1.5707288, -0.2121144, 0.0742610, -0.0187293)
+
+
+def polynomial_acos(x: np.ndarray, coefficients=ACOS_COEFFICIENTS) -> np.ndarray:
+    """acos of float32 ``x`` in [-1, 1] (clamp first) as shaders/slice_march.glsl computes
+    it (``coefficients``: ACOS_COEFFICIENTS, or SHORT_ACOS_COEFFICIENTS: short_acos)."""
     f = np.float32
     x = np.asarray(x, dtype=f)
     ax = np.abs(x)
-    poly = np.full_like(ax, f(ACOS_COEFFICIENTS[-1]))
-    for a in ACOS_COEFFICIENTS[-2::-1]:
+    poly = np.full_like(ax, f(coefficients[-1]))
+    for a in coefficients[-2::-1]:
         poly = poly * ax + f(a)
     r = np.sqrt(f(1.0) - ax) * poly
     return np.where(x >= 0, r, f(np.pi) - r).astype(f)
+
+
+def short_acos(x: np.ndarray) -> np.ndarray:
+    """acos to 6.7e-5 (A&S 4.4.45), as shaders/slice_march.glsl's short_acos."""
+    return polynomial_acos(x, SHORT_ACOS_COEFFICIENTS)

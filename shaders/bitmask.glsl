@@ -37,9 +37,13 @@ uniform float radius_scale;            // the radius in pixels is radius_scale /
 uniform float radius;                  // eye-space cutoff: farther samples count for nothing
 uniform float thickness;               // how far behind its point a step's occluder reaches
 // sector boundary k at gamma + sector_offsets[k], its (cos, sin) the normal's turned by
-// sector_turns[k] (gl/params/bitmask.py)
+// sector_turns[k]; sector k's integral sigma (cos gamma X + sin gamma Y) with (X, Y) =
+// sector_weights[k], and the sums of those over each nibble of the mask in sector_nibbles
+// (gl/params/bitmask.py)
 uniform float sector_offsets[SECTORS + 1];
 uniform vec2 sector_turns[SECTORS + 1];
+uniform vec2 sector_weights[SECTORS];
+uniform vec2 sector_nibbles[SECTORS * 4];
 uniform float sector_epsilon;          // of a sector: a narrower overlap occludes nothing
 // INTERLEAVE (a define): every slice turned by this pixel's angle in its 4x4 tile
 uniform vec2 rotations[16];
@@ -49,6 +53,7 @@ uniform bool cosine_weighted;          // else every direction of the hemisphere
 out float visibility;
 
 const float INV_PI = 0.318309886183791;
+const float SECTOR_SCALE = float(SECTORS) * INV_PI;  // sectors per radian
 
 #include "stored_z.glsl"
 #include "slice_march.glsl"
@@ -67,12 +72,14 @@ uint step_bits(vec2 centre, vec2 offset, vec3 p, vec3 v, float gamma, float sgn,
     vec3 e = step_way(centre, offset, p, inside, zs);
     float dist2 = (e.x * e.x + e.y * e.y) + e.z * e.z;
     bool counts = inside && zs < 0.0 && dist2 > 0.0 && dist2 <= radius * radius;
-    float cos_front = ((e.x * v.x + e.y * v.y) + e.z * v.z) / sqrt(dist2);
-    vec3 b = vec3(e.x - v.x * thickness, e.y - v.y * thickness, e.z - v.z * thickness);
-    float cos_back = ((b.x * v.x + b.y * v.y) + b.z * v.z)
-        / sqrt((b.x * b.x + b.y * b.y) + b.z * b.z);
-    float theta_front = sgn * polynomial_acos(clamp(cos_front, -1.0, 1.0));
-    float theta_back = sgn * polynomial_acos(clamp(cos_back, -1.0, 1.0));
+    float ev = (e.x * v.x + e.y * v.y) + e.z * v.z;
+    float cos_front = ev / sqrt(dist2);
+    // the point thickness behind, e - v t: its dot with v is e.v - t, its squared length
+    // |e|^2 - 2 t e.v + t^2
+    float cos_back = (ev - thickness) / sqrt((dist2 - 2.0 * thickness * ev)
+                                             + thickness * thickness);
+    float theta_front = sgn * short_acos(clamp(cos_front, -1.0, 1.0));
+    float theta_back = sgn * short_acos(clamp(cos_back, -1.0, 1.0));
     float u_front = clamp(((theta_front - gamma) + HALF_PI) * INV_PI, 0.0, 1.0);
     float u_back = clamp(((theta_back - gamma) + HALF_PI) * INV_PI, 0.0, 1.0);
     float lo = min(u_front, u_back);
@@ -80,6 +87,15 @@ uint step_bits(vec2 centre, vec2 offset, vec3 p, vec3 v, float gamma, float sgn,
     int start = int(floor(lo * float(SECTORS) + sector_epsilon));
     int end = int(ceil(hi * float(SECTORS) - sector_epsilon));
     return counts && end > start ? low_bits(end) & ~low_bits(start) : 0u;
+}
+
+// the sector weights summed over the set bits of m: a look-up per nibble, in order
+vec2 sector_sum(uint m) {
+    vec2 total = sector_nibbles[int(m & 15u)];
+    for (int g = 1; g < SECTORS / 4; ++g) {
+        total = total + sector_nibbles[g * 16 + int((m >> uint(4 * g)) & 15u)];
+    }
+    return total;
 }
 
 // sign(theta) times the integral of the slice's weight from 0 to sector boundary k, its
@@ -171,12 +187,29 @@ void main() {
         float low_plus = clip_plus ? -1.0 : -sin_g;
         float whole = arc_integral(b0, low_plus, b0_sin, cos_g, sin_g)
                     - arc_integral(a0, low_minus, a0_sin, cos_g, sin_g);
-        float occluded = 0.0;
-        float f_prev = boundary_integral(0, gamma, cos_g, sin_g);
-        for (int s = 0; s < SECTORS; ++s) {
-            float f_next = boundary_integral(s + 1, gamma, cos_g, sin_g);
-            occluded = occluded + float((mask >> uint(s)) & 1u) * (f_next - f_prev);
-            f_prev = f_next;
+        // by the sector table: constants times the normal's cosine and sine, the sectors
+        // below k0 (theta < 0 at their middles) with the sign -1; the sector holding
+        // theta = 0 exactly from its boundaries
+        float x = (HALF_PI - gamma) * SECTOR_SCALE;  // in sectors from the -d end
+        int k0 = clamp(int(ceil(x - 0.5)), 0, SECTORS);
+        vec2 sums = sector_sum(mask) - 2.0 * sector_sum(mask & low_bits(k0));
+        float occluded = cos_g * sums.x + sin_g * sums.y;
+        int ks = clamp(int(floor(x)), 0, SECTORS - 1);
+        float exact = boundary_integral(ks + 1, gamma, cos_g, sin_g)
+                    - boundary_integral(ks, gamma, cos_g, sin_g);
+        float in_table = (ks >= k0 ? 1.0 : -1.0)
+            * (cos_g * sector_weights[ks].x + sin_g * sector_weights[ks].y);
+        occluded = occluded + float((mask >> uint(ks)) & 1u) * (exact - in_table);
+        if (clip_minus || clip_plus) {
+            // a normal seen from behind takes the half circle past an end: the clipped
+            // angles, boundary by boundary
+            occluded = 0.0;
+            float f_prev = boundary_integral(0, gamma, cos_g, sin_g);
+            for (int s = 0; s < SECTORS; ++s) {
+                float f_next = boundary_integral(s + 1, gamma, cos_g, sin_g);
+                occluded = occluded + float((mask >> uint(s)) & 1u) * (f_next - f_prev);
+                f_prev = f_next;
+            }
         }
         float part = whole - occluded;
         if (cosine_weighted) {

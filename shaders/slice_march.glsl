@@ -20,6 +20,18 @@ float polynomial_acos(float x) {
     return x >= 0.0 ? r : PI - r;
 }
 
+// A&S 4.4.45 (gl/slices.py: short_acos), |error| <= 6.7e-5: for angles that only pick
+// a bitmask's sectors.
+float short_acos(float x) {
+    float ax = abs(x);
+    float poly = -0.0187293;
+    poly = poly * ax + 0.0742610;
+    poly = poly * ax + -0.2121144;
+    poly = poly * ax + 1.5707288;
+    float r = sqrt(1.0 - ax) * poly;
+    return x >= 0.0 ? r : PI - r;
+}
+
 // sign(theta) times the integral of the slice's weight from 0 to theta, for an angle given
 // with its cosine c and sine sn: cosine-weighted (cos g - cos(2 theta - g) + 2 theta sin g)
 // / 4 (the paper's eq. 10, one side; times the projected normal's length by the caller),

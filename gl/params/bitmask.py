@@ -46,3 +46,40 @@ def sector_turns() -> np.ndarray:
     cos[[0, SECTORS // 2, SECTORS]] = 0.0, 1.0, 0.0
     sin[[0, SECTORS // 2, SECTORS]] = -1.0, 0.0, 1.0
     return np.stack([cos, sin], axis=1).astype(np.float32)
+
+
+def sector_weights(cosine: bool) -> np.ndarray:
+    """(SECTORS, 2) float32 (X_k, Y_k): sector k's integral is sigma (cos gamma X_k +
+    sin gamma Y_k) where it lies on one side of the view vector (sigma: that side's sign,
+    +1 where theta > 0), whatever gamma: with theta = gamma + phi and phi over the sector's
+    [a, b], cos(theta - gamma) |sin theta| = sigma cos(phi) (sin gamma cos phi + cos gamma
+    sin phi), whose integrals over [a, b] are Y = (b - a)/2 + (sin 2b - sin 2a)/4 and
+    X = (sin^2 b - sin^2 a)/2; unweighted, |sin theta| = sigma sin(gamma + phi), X = cos a -
+    cos b and Y = sin b - sin a. The sector holding theta = 0 is integrated exactly apart."""
+    k = np.arange(SECTORS, dtype=np.float64)
+    a = -np.pi / 2 + k * np.pi / SECTORS
+    b = a + np.pi / SECTORS
+    if cosine:
+        x = (np.sin(b) ** 2 - np.sin(a) ** 2) / 2
+        y = (b - a) / 2 + (np.sin(2 * b) - np.sin(2 * a)) / 4
+    else:
+        x = np.cos(a) - np.cos(b)
+        y = np.sin(b) - np.sin(a)
+    return np.stack([x, y], axis=1).astype(np.float32)
+
+
+NIBBLES = SECTORS // 4  # the mask read four bits at a time
+
+
+def sector_nibbles(cosine: bool) -> np.ndarray:
+    """(NIBBLES * 16, 2) float32: entry g * 16 + n is the sum of ``sector_weights`` over
+    the set bits of the nibble n in the mask's bits 4g .. 4g + 3, so that the weights of a
+    whole mask are NIBBLES look-ups (its occluded integral: gl/twin/bitmask.py)."""
+    weights = sector_weights(cosine).astype(np.float64)
+    table = np.zeros((NIBBLES, 16, 2))
+    for g in range(NIBBLES):
+        for n in range(16):
+            for b in range(4):
+                if (n >> b) & 1:
+                    table[g, n] += weights[4 * g + b]
+    return table.reshape(-1, 2).astype(np.float32)

@@ -11,8 +11,10 @@ from ..params.bitmask import (
     PARAMETERS,
     SECTOR_EPSILON,
     SECTORS,
+    sector_nibbles,
     sector_offsets,
     sector_turns,
+    sector_weights,
 )
 from ..slices import (
     DEFAULT_SLICES,
@@ -40,7 +42,8 @@ class BitmaskPass(UnrolledPass):
     effect = "ssao"
     toggles = (("enabled", "SSAO is off"),)
     uniforms_set = ("directions", "fractions", "min_step", "unproject", "radius_scale",
-                    "radius", "thickness", "sector_offsets", "sector_turns", "sector_epsilon",
+                    "radius", "thickness", "sector_offsets", "sector_turns", "sector_weights",
+                    "sector_nibbles", "sector_epsilon",
                     "rotations", "screen_size", "cosine_weighted", "slice_count",
                     "step_count")
     default_defines: ClassVar = {"SLICES": DEFAULT_SLICES, "STEPS": DEFAULT_STEPS}
@@ -83,6 +86,8 @@ class BitmaskPass(UnrolledPass):
             "thickness": v.thickness,
             "sector_offsets": sector_offsets()[:, None],
             "sector_turns": sector_turns(),
+            "sector_weights": sector_weights(s.cosine),
+            "sector_nibbles": sector_nibbles(s.cosine),
             "sector_epsilon": SECTOR_EPSILON,
             "rotations": frame.pattern["rotations"],
             "screen_size": frame.size,

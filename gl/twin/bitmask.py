@@ -32,10 +32,19 @@ from typing import ClassVar
 import numpy as np
 
 from ..estimate import checked_pixel, valid_normal
-from ..params.bitmask import PARAMETERS, SECTOR_EPSILON, SECTORS, sector_offsets, sector_turns
+from ..params.bitmask import (
+    NIBBLES,
+    PARAMETERS,
+    SECTOR_EPSILON,
+    SECTORS,
+    sector_nibbles,
+    sector_offsets,
+    sector_turns,
+    sector_weights,
+)
 from ..progress import Cancel, Progress
 from ..settings import SSAOSettings
-from ..slices import polynomial_acos
+from ..slices import short_acos
 from .depth import pad_edges, window_z
 from .hemisphere import SampleField
 from .slice_march import (
@@ -53,6 +62,7 @@ from .slice_march import (
 
 _F = np.float32
 INV_PI = _F(1.0 / np.pi)
+SECTOR_SCALE = _F(SECTORS / np.pi)  # sectors per radian
 # The converged reference: the continuous limit (a step at every pixel of each slice out
 # to the projected radius, gl/twin/slice_march.py), with this many slices.
 CONVERGED_SLICES = 32
@@ -101,6 +111,51 @@ def boundary(sl, offsets, turns, k):
     return theta, np.where(beyond, _F(-1), c), np.where(beyond, _F(0), s)
 
 
+def sector_sum(table, mask):
+    """(M, 2): the sum of the sector weights over the set bits of ``mask``, NIBBLES table
+    look-ups (gl/params/bitmask.py sector_nibbles), added in the shader's order."""
+    total = table[(mask & np.uint64(15)).astype(np.int64)]
+    for g in range(1, NIBBLES):
+        nibble = ((mask >> np.uint64(4 * g)) & np.uint64(15)).astype(np.int64)
+        total = total + table[g * 16 + nibble]
+    return total
+
+
+def occluded_integral(sl, mask, cosine):
+    """The integral of a slice's occluded sectors (the mask's set bits), before the factor
+    L. A sector on one side of the view vector weighs sigma (cos gamma X + sin gamma Y)
+    (gl/params/bitmask.py sector_weights), sigma -1 for the sectors below k0 (theta < 0 at
+    their middles) and +1 from it: the mask's sums by nibble table, those below k0 taken
+    off twice. The sector holding theta = 0 is integrated exactly from its boundaries.
+    Where a normal seen from behind takes the half circle past an end: boundary by
+    boundary (the clipped angles)."""
+    offsets, turns = sector_offsets(), sector_turns()
+    weights, table = sector_weights(cosine), sector_nibbles(cosine)
+    arc = (sl.cos_g, sl.sin_g, cosine)
+    x = np.nan_to_num((HALF_PI - sl.gamma) * SECTOR_SCALE)  # in sectors from the -d end
+    k0 = np.clip(np.ceil(x - _F(0.5)), 0, SECTORS).astype(np.int64)
+    sums = sector_sum(table, mask) - _F(2) * sector_sum(table, mask & low_bits(k0))
+    occluded = sl.cos_g * sums[:, 0] + sl.sin_g * sums[:, 1]
+    ks = np.clip(np.floor(x), 0, SECTORS - 1).astype(np.int64)
+    exact = arc_integral(*boundary(sl, offsets, turns, ks + 1), *arc) - \
+        arc_integral(*boundary(sl, offsets, turns, ks), *arc)
+    sign = np.where(ks >= k0, _F(1), _F(-1))
+    in_table = sign * (sl.cos_g * weights[ks, 0] + sl.sin_g * weights[ks, 1])
+    bit = ((mask >> ks.astype(np.uint64)) & np.uint64(1)).astype(_F)
+    occluded = occluded + bit * (exact - in_table)
+    clipped = sl.clip_minus | sl.clip_plus
+    if not clipped.any():
+        return occluded
+    by_boundary = np.zeros_like(sl.gamma)
+    f_prev = arc_integral(*boundary(sl, offsets, turns, 0), *arc)
+    for k in range(SECTORS):
+        f_next = arc_integral(*boundary(sl, offsets, turns, k + 1), *arc)
+        bit = ((mask >> np.uint64(k)) & np.uint64(1)).astype(_F)
+        by_boundary = by_boundary + bit * (f_next - f_prev)
+        f_prev = f_next
+    return np.where(clipped, by_boundary, occluded)
+
+
 def _march(*args, **kwargs):
     with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
         return _march_masked(*args, **kwargs)
@@ -113,7 +168,6 @@ def _march_masked(z, n, own, params: BitmaskParameters, z_window, z_padded, deta
     frame = pixel_frame(z, own, params, z_window.shape)
     radius2 = _F(params.radius) * _F(params.radius)
     thickness = _F(params.thickness)
-    offsets, turns = sector_offsets(), sector_turns()
     visible = np.zeros(m, dtype=_F)
     total = np.zeros(m, dtype=_F)
     info = {"slices": []} if details else None
@@ -125,11 +179,13 @@ def _march_masked(z, n, own, params: BitmaskParameters, z_window, z_padded, deta
         for sign in (-1, 1):
             st = side_steps(frame, sl, sign, params, z_window, z_padded)
             counts = st.taken & (st.dist2 <= radius2)
-            # the point thickness behind q, along the view vector
-            bx, by, bz = st.ex - vx * thickness, st.ey - vy * thickness, st.ez - vz * thickness
-            cos_back = ((bx * vx + by * vy) + bz * vz) / np.sqrt((bx * bx + by * by) + bz * bz)
-            theta_front = _F(sign) * polynomial_acos(np.clip(st.cos, -1, 1))
-            theta_back = _F(sign) * polynomial_acos(np.clip(cos_back, -1, 1))
+            # the point thickness behind q along the view vector: e - v t, whose dot with v
+            # is e.v - t and whose squared length is |e|^2 - 2 t e.v + t^2
+            ev = (st.ex * vx + st.ey * vy) + st.ez * vz
+            cos_back = (ev - thickness) / np.sqrt((st.dist2 - _F(2) * thickness * ev)
+                                                  + thickness * thickness)
+            theta_front = _F(sign) * short_acos(np.clip(st.cos, -1, 1))
+            theta_back = _F(sign) * short_acos(np.clip(cos_back, -1, 1))
             gamma = sl.gamma[:, None]
             u_front = np.clip(((theta_front - gamma) + HALF_PI) * INV_PI, _F(0), _F(1))
             u_back = np.clip(((theta_back - gamma) + HALF_PI) * INV_PI, _F(0), _F(1))
@@ -150,15 +206,7 @@ def _march_masked(z, n, own, params: BitmaskParameters, z_window, z_padded, deta
         arc = (sl.cos_g, sl.sin_g, params.cosine)
         whole = arc_integral(b0, sl.low[1], b0_sin, *arc) - \
             arc_integral(a0, sl.low[0], a0_sin, *arc)
-        # the occluded sectors' integrals, boundary by boundary
-        occluded = np.zeros(m, dtype=_F)
-        f_prev = arc_integral(*boundary(sl, offsets, turns, 0), *arc)
-        for k in range(SECTORS):
-            f_next = arc_integral(*boundary(sl, offsets, turns, k + 1), *arc)
-            bit = ((mask >> np.uint64(k)) & np.uint64(1)).astype(_F)
-            occluded = occluded + bit * (f_next - f_prev)
-            f_prev = f_next
-        part = whole - occluded
+        part = whole - occluded_integral(sl, mask, params.cosine)
         if params.cosine:
             part, whole = sl.length * part, sl.length * whole
         usable = sl.length > 0
