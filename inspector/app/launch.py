@@ -118,6 +118,7 @@ def open_window(args: argparse.Namespace):
 
 
 def run(args: argparse.Namespace) -> int:
+    technique_changes(args)  # a parameter out of range: one line, before any window
     _check_display()
     pixel = _parse_pixel(args.select) if args.select else None
     # the window (and Qt) from here on: imported when it opens, see the module's docstring

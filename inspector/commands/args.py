@@ -140,12 +140,12 @@ def technique_changes(args: argparse.Namespace, skip: set[str] = frozenset()
         raw = getattr(args, owners[0][1].dest, None)
         if raw is None:
             continue
+        alike = len({p.allowed() for _, p in owners}) == 1  # one range for every owner
         for spec, p in owners:
             try:
                 value = raw if p.kind is bool else p.parse(raw)
             except ValueError as exc:
-                raise UsageError(str(exc) + (f" (for {spec.name})" if len(owners) > 1
-                                             else "")) from None
+                raise UsageError(str(exc) + ("" if alike else f" (for {spec.name})")) from None
             out.setdefault(spec.name, {})[p.name] = value
     return out
 
