@@ -99,6 +99,12 @@ class Bitmask(Technique):
     def converged_text(self, quality: int) -> str:
         return f"the bitmask's limit, {quality} slices"
 
+    def plot_line(self, values) -> str:
+        # a line per thickness (the default's under the technique's own name)
+        default = PARAMETERS["thickness"].default
+        return self.name if values.thickness == default else \
+            f"{self.name} t{values.thickness:g}"
+
     def pattern(self, settings, override=None) -> dict:
         # what its pass uploads (as GTAO's): the slices' screen directions, the steps'
         # fractions of the projected radius, the interleaved slice rotations

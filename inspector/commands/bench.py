@@ -225,6 +225,23 @@ def machine_info(ctx) -> dict:
     }
 
 
+def converged_key(settings: SSAOSettings) -> tuple:
+    """What a converged reference depends on besides the g-buffer: the technique and its
+    model values (gl/techniques: ``model_values``)."""
+    spec = technique(settings.technique)
+    return (settings.technique, spec.model_values(settings))
+
+
+def model_text(settings: SSAOSettings) -> str:
+    """A converged reference's name: its technique, and its own model values that are
+    not their defaults ("bitmask, thickness 0.02")."""
+    spec = technique(settings.technique)
+    v = spec.values(settings)
+    parts = [f"{p.label} {p.text(getattr(v, p.name))}" for p in spec.parameters.of_role("model")
+             if getattr(v, p.name) != p.default]
+    return ", ".join([spec.name, *parts])
+
+
 def bench_settings(base: SSAOSettings, config: BenchConfig) -> list[SSAOSettings]:
     """The bench's grid of settings around ``base`` (its radius, weighting and depth
     lookup), in the order the bench measures and lists them: for each interleaving, each
@@ -263,16 +280,23 @@ def run_bench(ctx, scene, config: BenchConfig, *, progress: StageProgress | None
         converged, raytraced = {}, None
         if config.references:
             by_technique = {}
-            for name in dict.fromkeys(s.technique for s in settings):
-                first = next(s for s in settings if s.technique == name)
+            # one converged reference per technique and model values (a bias, a thickness:
+            # what its limit depends on), shared by the settings that have them
+            firsts: dict[tuple, SSAOSettings] = {}
+            for s in settings:
+                firsts.setdefault(converged_key(s), s)
+            for key, first in firsts.items():
+                name = first.technique
                 start = time.perf_counter()
                 quality = config.converged_quality(name)
-                converged[name] = converged_reference(
+                converged[key] = converged_reference(
                     position, normal, projection, first, quality,
-                    progress=stage(f"converged reference ({name})"), cancel=cancel)
-                by_technique[name] = {"quality": quality,
-                                      "what": technique(name).converged_text(quality),
-                                      "seconds": time.perf_counter() - start}
+                    progress=stage(f"converged reference ({model_text(first)})"),
+                    cancel=cancel)
+                by_technique[model_text(first)] = {
+                    "technique": name, "quality": quality,
+                    "what": technique(name).converged_text(quality),
+                    "seconds": time.perf_counter() - start}
             start = time.perf_counter()
             tracer = OcclusionTracer(scene.world_triangles())
             raytraced = raytraced_visibility(
@@ -280,13 +304,13 @@ def run_bench(ctx, scene, config: BenchConfig, *, progress: StageProgress | None
                 config.cosine, tracer=tracer, progress=stage("ray-traced truth"), cancel=cancel,
             )
             raytraced_s = time.perf_counter() - start
-            first = next(iter(by_technique))
+            first = next(iter(by_technique.values()))
             references = {
                 # the first technique's, as files before GTAO had it
-                "converged": {"rays": config.converged_quality(first),
+                "converged": {"rays": config.converged_quality(first["technique"]),
                               "distribution": TRUTH_DISTRIBUTION,
                               "interpolate": config.interpolate,
-                              "seconds": by_technique[first]["seconds"]},
+                              "seconds": first["seconds"]},
                 "converged_by_technique": by_technique,
                 "raytraced": {"rays": config.truth_rays, "distribution": TRUTH_DISTRIBUTION,
                               "backend": tracer.backend, "seconds": raytraced_s,
@@ -305,7 +329,7 @@ def run_bench(ctx, scene, config: BenchConfig, *, progress: StageProgress | None
             if on_visibility is not None:
                 on_visibility(s, visibility, raytraced, mask)
             record = BenchRecord.of(s)
-            for name, ref in (("converged", converged.get(s.technique)),
+            for name, ref in (("converged", converged.get(converged_key(s))),
                               ("raytraced", raytraced)):
                 if ref is not None:
                     record.errors[name] = error_stats(visibility, ref, mask)

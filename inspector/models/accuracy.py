@@ -21,7 +21,7 @@ from gl.references import ErrorStats, error_stats
 from gl.settings import SSAOSettings
 from gl.techniques import TECHNIQUES, technique
 
-from ..commands.bench import BenchConfig, bench_settings
+from ..commands.bench import BenchConfig, bench_settings, converged_key
 from ..results.frame import Frame, StaleFrameError
 from ..results.pictures import ERROR_BUFFERS, ERROR_LIMIT, error_rgb8
 from ..results.probe import PixelReferences
@@ -50,12 +50,6 @@ def setting_text(s: SSAOSettings) -> str:
     "GTAO 4x8"."""
     spec = technique(s.technique)
     return spec.samples_text(spec.values(s)) + (" interleaved" if s.interleave else "")
-
-
-def converged_key(settings: SSAOSettings) -> tuple:
-    """What a converged reference depends on besides the g-buffer: the technique and its
-    model values (gl/techniques: ``model_values``)."""
-    return (settings.technique, technique(settings.technique).model_values(settings))
 
 
 @dataclass(frozen=True)
