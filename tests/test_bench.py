@@ -214,3 +214,24 @@ def test_bench_writes_each_settings_error_map_against_the_truth(tmp_path, capsys
         image = np.asarray(Image.open(maps / name))
         assert image.shape == (36, 48, 3)
     assert "wrote 3 maps" in capsys.readouterr().out
+
+
+@pytest.mark.gl
+def test_bench_maps_and_lines_tell_model_values_apart(tmp_path, capsys):
+    """Two bitmask thicknesses at one slices x steps: two maps (the thickness that is not
+    the default named in the file), two plot lines, each named by its thickness."""
+    maps = tmp_path / "maps"
+    out = tmp_path / "b.json"
+    assert main(["bench", "--size", "48x36", "--techniques", "bitmask", "--bitmask-settings",
+                 "1x2", "--bitmask-thickness", "0.02,0.05", "--interleave", "off",
+                 "--repeat", "1", "--truth-rays", "32", "--bitmask-converged", "2",
+                 "--maps", str(maps), "--json", str(out)]) == 0
+    names = sorted(p.name for p in maps.iterdir())
+    assert names == ["error_radius0_1_bitmask1x2.png",
+                     "error_radius0_1_bitmask1x2_thickness0_02.png", "truth_visibility.png"]
+    thin, default = (np.asarray(Image.open(maps / n)) for n in names[1::-1])
+    assert not np.array_equal(thin, default)  # not one map written twice
+    records = json.loads(out.read_text())["records"]
+    assert [r["distribution"] for r in records] == ["bitmask t0.02", "bitmask t0.05"]
+    table = capsys.readouterr().out
+    assert "bitmask t0.02  n" in table  # the column as wide as the longest name

@@ -81,7 +81,10 @@ class Bitmask(Technique):
         bench=twin.CONVERGED_SLICES, window=16, low=2, high=256, flag="--bitmask-converged",
         unit="slices, a step at every pixel of each")
     kinds = (OCCLUDES, SHADOWED, NO_SECTOR, BEYOND, BACKGROUND, OFF_SCREEN)
-    plot_lines: ClassVar = {PARAMETERS.key: ((23, 190, 207), "bitmask (slices×steps)")}
+    # a line per thickness, named by it (a bench may hold several): the default's in the
+    # technique's colour
+    plot_lines: ClassVar = {f"bitmask t{PARAMETERS['thickness'].default:g}":
+                            ((23, 190, 207), "bitmask (slices×steps)")}
     figure_label = "At the selected pixel (eye space, occluded sectors red)"
 
     def samples_per_pixel(self, values) -> int:
@@ -100,10 +103,7 @@ class Bitmask(Technique):
         return f"the bitmask's limit, {quality} slices"
 
     def plot_line(self, values) -> str:
-        # a line per thickness (the default's under the technique's own name)
-        default = PARAMETERS["thickness"].default
-        return self.name if values.thickness == default else \
-            f"{self.name} t{values.thickness:g}"
+        return f"{self.name} t{values.thickness:g}"
 
     def pattern(self, settings, override=None) -> dict:
         # what its pass uploads (as GTAO's): the slices' screen directions, the steps'

@@ -242,6 +242,17 @@ def model_text(settings: SSAOSettings) -> str:
     return ", ".join([spec.name, *parts])
 
 
+def model_suffix(settings: SSAOSettings) -> str:
+    """What tells apart, in a file name, settings that ``file_tag`` names alike: the
+    technique's model values that are not their defaults ("_thickness0_02"), as
+    ``model_text`` names their converged references."""
+    spec = technique(settings.technique)
+    v = spec.values(settings)
+    return "".join(f"_{p.name}{p.text(getattr(v, p.name))}".replace(".", "_").replace("-", "m")
+                   for p in spec.parameters.of_role("model")
+                   if getattr(v, p.name) != p.default)
+
+
 def bench_settings(base: SSAOSettings, config: BenchConfig) -> list[SSAOSettings]:
     """The bench's grid of settings around ``base`` (its radius, weighting and depth
     lookup), in the order the bench measures and lists them: for each interleaving, each
@@ -551,7 +562,8 @@ def run(args: argparse.Namespace) -> int:
         if not maps:
             maps.append(write_png(args.maps / "truth_visibility.png",
                                   to_rgb8("visibility", truth, covered, 0.0, 1.0)))
-        name = f"error_{file_tag(settings)}{'_interleaved' if settings.interleave else ''}.png"
+        name = (f"error_{file_tag(settings)}{model_suffix(settings)}"
+                f"{'_interleaved' if settings.interleave else ''}.png")
         maps.append(write_png(args.maps / name, error_rgb8(visibility - truth, covered)))
 
     try:
