@@ -235,3 +235,14 @@ def test_bench_maps_and_lines_tell_model_values_apart(tmp_path, capsys):
     assert [r["distribution"] for r in records] == ["bitmask t0.02", "bitmask t0.05"]
     table = capsys.readouterr().out
     assert "bitmask t0.02  n" in table  # the column as wide as the longest name
+
+
+def test_the_plots_caption_says_what_each_techniques_labels_count():
+    from gl.techniques import make_settings
+    from inspector.results.bench_files import point_tags
+    from inspector.results.records import BenchRecord
+
+    records = [BenchRecord.of(make_settings(name)) for name in
+               ("hemisphere", "gtao", "kernel", "bitmask", "gtao")]
+    assert point_tags(records) == \
+        "rays (hemisphere), slices x steps (gtao, bitmask), samples (kernel)"

@@ -127,6 +127,7 @@ class Technique:
     # the lines it draws on a plot: key -> (colour, legend text)
     plot_lines: ClassVar[Mapping[str, tuple[tuple[int, int, int], str]]]
     figure_label: ClassVar[str]  # the ray hemisphere dock's "at the selected pixel" box
+    point_tags: ClassVar[str]  # what its points' labels on a plot count: "rays", "slices x steps"
 
     def __repr__(self) -> str:
         return f"<technique {self.name}>"

@@ -86,6 +86,7 @@ class Bitmask(Technique):
     plot_lines: ClassVar = {f"bitmask t{PARAMETERS['thickness'].default:g}":
                             ((23, 190, 207), "bitmask (slices×steps)")}
     figure_label = "At the selected pixel (eye space, occluded sectors red)"
+    point_tags = "slices x steps"
 
     def samples_per_pixel(self, values) -> int:
         return 2 * values.slices * values.steps

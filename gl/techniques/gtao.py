@@ -184,6 +184,7 @@ class Gtao(Technique):
                             f"{PARAMETERS.key} weighted": ((166, 86, 40),
                                                            "GTAO, azimuth-weighted")}
     figure_label = "At the selected pixel (eye space, occluded arcs red)"
+    point_tags = "slices x steps"
 
     def samples_per_pixel(self, values) -> int:
         return 2 * values.slices * values.steps

@@ -65,6 +65,7 @@ class Hemisphere(Technique):
     kinds = (UNBLOCKED, BLOCKED, BACKGROUND, OFF_SCREEN)
     plot_lines: ClassVar = {d: (c, d) for d, c in LINE_COLORS.items()}
     figure_label = "At the selected pixel (eye space, blocked in red)"
+    point_tags = "rays"
 
     def samples_per_pixel(self, values) -> int:
         return values.ray_count

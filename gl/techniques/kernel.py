@@ -54,6 +54,7 @@ class Kernel(Technique):
     kinds = (OCCLUDED, FADED, OPEN, BACKGROUND, OFF_SCREEN)
     plot_lines: ClassVar = {PARAMETERS.key: ((148, 103, 189), "kernel SSAO (samples)")}
     figure_label = "At the selected pixel (eye space, occluded in red, faded in orange)"
+    point_tags = "samples"
 
     def samples_per_pixel(self, values) -> int:
         return values.samples

@@ -7,6 +7,8 @@ import json
 import math
 from pathlib import Path
 
+from gl.techniques import technique
+
 from .files import write_atomic, write_text
 from .plot import Series, loglog_panels, save_png
 from .records import CSV_FIELDS, REFERENCE_NAMES, BenchResult
@@ -61,12 +63,22 @@ def plot_panels(records) -> list[tuple[str, list[Series]]]:
     return panels
 
 
+def point_tags(records) -> str:
+    """What the points' labels count, for each technique on the plot: "rays (hemisphere),
+    slices x steps (gtao, bitmask)"."""
+    names = list(dict.fromkeys(r.technique for r in records))
+    meanings: dict[str, list[str]] = {}
+    for name in names:
+        meanings.setdefault(technique(name).point_tags, []).append(name)
+    return ", ".join(f"{m} ({', '.join(n)})" for m, n in meanings.items())
+
+
 def write_plot(result: BenchResult, path: Path) -> None:
     w, h = result.size
     caption = (f"{result.scene['name']}, {w}x{h}, radius {result.records[0].radius:g}; "
                f"SSAO pass ms (median of {result.config['repeat']}) on "
-               f"{result.machine['gl_renderer']}; labels: rays (GTAO: slices x steps); ringed: "
-               "Pareto front")
+               f"{result.machine['gl_renderer']}; labels: {point_tags(result.records)}; "
+               "ringed: Pareto front")
     figure = loglog_panels(plot_panels(result.records),
                            "SSAO [ms]: the pass, plus its blur when interleaved",
                            "RMSE of visibility", caption)
