@@ -214,3 +214,33 @@ def test_render_writes_its_files_and_refuses_a_thickness_of_zero(tmp_path, capsy
     assert main(["render", "--technique", "bitmask", "--thickness", "0"]) == 2
     assert capsys.readouterr().err.strip() == \
         "error: --thickness must be a number above 0 and at most 10000, got '0'"
+
+
+@pytest.mark.gl
+def test_on_thin_boards_it_is_closer_to_the_truth_than_gtao(make_pipeline):
+    """scenes/thin.toml: boards 1.5 cm thick (a shelf over the floor, slats before a wall).
+    Against the ray-traced truth the bitmask at the boards' thickness beats GTAO at the
+    same slices and steps, and GTAO at four times the samples (measured at 320x240: 0.047
+    against 0.068 and 0.061); set thicker than the radius it is GTAO again (0.073)."""
+    from gl.references import raytraced_visibility
+    from gl.scene.loading import load_scene
+
+    from .conftest import ROOT
+
+    scene = load_scene(ROOT / "scenes" / "thin.toml")
+    pipeline = make_pipeline(scene, None, (320, 240))
+    results = {}
+    for key, settings in {"gtao 4x8": make_settings("gtao", enabled=True),
+                          "gtao 8x16": make_settings("gtao", enabled=True, slices=8, steps=16),
+                          "thin": changed(BITMASK, enabled=True, thickness=0.015),
+                          "thick": changed(BITMASK, enabled=True, thickness=0.1)}.items():
+        pipeline.settings = settings
+        pipeline.render(("visibility",))
+        results[key] = pipeline.read("visibility")
+    p, n = pipeline.read("position"), pipeline.read("normal")
+    truth = raytraced_visibility(scene, scene.camera, p, n, BITMASK.radius, 256)
+    covered = p[..., 2] != 0
+    rmse = {k: float(np.sqrt(np.mean((v - truth)[covered] ** 2))) for k, v in results.items()}
+    assert rmse["thin"] < 0.8 * rmse["gtao 4x8"]
+    assert rmse["thin"] < 0.85 * rmse["gtao 8x16"]
+    assert rmse["thick"] > 0.95 * rmse["gtao 4x8"]
