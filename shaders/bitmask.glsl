@@ -111,82 +111,47 @@ float boundary_integral(int k, float gamma, float cos_g, float sin_g) {
 }
 
 void main() {
-    ivec2 texel = ivec2(gl_FragCoord.xy);
-    float z = texelFetch(view_z_buffer, texel, 0).r;
-    if (z == 0.0) {  // background: nothing to occlude
+    PixelFrame px;
+    if (!pixel_frame(ivec2(gl_FragCoord.xy), px)) {  // nothing to occlude
         visibility = 1.0;
         return;
     }
-    vec3 n = texelFetch(normal_buffer, texel, 0).xyz;
-    float len2 = dot(n, n);
-    if (!(len2 > 1e-12 && len2 < 1e12)) {  // zero or non-finite normal: no hemisphere
-        visibility = 1.0;
-        return;
-    }
-    vec2 centre = vec2(texel) + 0.5;
-    vec3 p = vec3(-z * (centre.x * unproject.x + unproject.y),
-                  -z * (centre.y * unproject.z + unproject.w), z);
-    float inv_len = 1.0 / sqrt((p.x * p.x + p.y * p.y) + p.z * p.z);
-    vec3 v = vec3(-p.x * inv_len, -p.y * inv_len, -p.z * inv_len);  // towards the eye
-    float pixel_radius = radius_scale / -z;
-    vec2 hi = screen_size - 0.5 - centre;  // to the outermost texel centres
-    vec2 lo = 0.5 - centre;
-#if defined INTERLEAVE
-    vec2 cs = rotations[(texel.y & 3) * 4 + (texel.x & 3)];
-#endif
+    vec3 p = px.p;
+    vec3 v = px.v;
+    vec2 centre = px.centre;
     float visible_sum = 0.0;
     float total_sum = 0.0;
     for (int k = 0; k < SLICE_SLOTS; ++k) {
 #if defined DYNAMIC_COUNTS
         if (k >= slice_count) break;
 #endif
-        vec2 d = directions[k];
-#if defined INTERLEAVE
-        d = vec2(cs.x * d.x - cs.y * d.y, cs.y * d.x + cs.x * d.y);
-#endif
-        // the slice plane holds v and o, the unit part of (d, 0) orthogonal to v
-        float dv = d.x * v.x + d.y * v.y;
-        vec3 o = vec3(d.x - dv * v.x, d.y - dv * v.y, -dv * v.z);
-        float inv_o = 1.0 / sqrt((o.x * o.x + o.y * o.y) + o.z * o.z);
-        o = vec3(o.x * inv_o, o.y * inv_o, o.z * inv_o);
-        // the normal in the slice plane: length L, angle gamma from v (positive towards +d)
-        float n_v = (n.x * v.x + n.y * v.y) + n.z * v.z;
-        float n_o = (n.x * o.x + n.y * o.y) + n.z * o.z;
-        float len = sqrt(n_v * n_v + n_o * n_o);
-        if (!(len > 0.0)) continue;  // the normal is orthogonal to the slice: no arc
-        float cos_g = n_v / len;
-        float sin_g = n_o / len;
-        float gamma = (n_o >= 0.0 ? 1.0 : -1.0) * polynomial_acos(clamp(cos_g, -1.0, 1.0));
-        bool clip_minus = n_v < 0.0 && n_o < 0.0;
-        bool clip_plus = n_v < 0.0 && n_o > 0.0;
-        float limit_minus = reach_limit(-d, hi, lo);
-        float limit_plus = reach_limit(d, hi, lo);
+        SliceFrame sl;
+        if (!slice_frame(k, px, sl)) continue;
+        vec2 d = sl.d;
+        float cos_g = sl.cos_g;
+        float sin_g = sl.sin_g;
+        float gamma = sl.gamma;
+        float limit_minus = reach_limit(-d, px.hi, px.lo);
+        float limit_plus = reach_limit(d, px.hi, px.lo);
         uint mask = 0u;
         // side -d's steps, then side +d's (the twin's order; the mask is their union)
         for (int j = 0; j < STEP_SLOTS; ++j) {
 #if defined DYNAMIC_COUNTS
             if (j >= step_count) break;
 #endif
-            float reach = fractions[j] * pixel_radius + min_step;
+            float reach = fractions[j] * px.pixel_radius + min_step;
             mask |= step_bits(centre, reach * -d, p, v, gamma, -1.0, reach <= limit_minus);
         }
         for (int j = 0; j < STEP_SLOTS; ++j) {
 #if defined DYNAMIC_COUNTS
             if (j >= step_count) break;
 #endif
-            float reach = fractions[j] * pixel_radius + min_step;
+            float reach = fractions[j] * px.pixel_radius + min_step;
             mask |= step_bits(centre, reach * d, p, v, gamma, 1.0, reach <= limit_plus);
         }
         // the whole half circle (clipped where a normal seen from behind passes an end), as
         // GTAO's open arc, then its occluded sectors' integrals, boundary by boundary
-        float a0 = clip_minus ? -PI : gamma - HALF_PI;
-        float a0_sin = clip_minus ? 0.0 : -cos_g;
-        float b0 = clip_plus ? PI : gamma + HALF_PI;
-        float b0_sin = clip_plus ? 0.0 : cos_g;
-        float low_minus = clip_minus ? -1.0 : sin_g;
-        float low_plus = clip_plus ? -1.0 : -sin_g;
-        float whole = arc_integral(b0, low_plus, b0_sin, cos_g, sin_g)
-                    - arc_integral(a0, low_minus, a0_sin, cos_g, sin_g);
+        float whole = whole_arc(sl, hemisphere_ends(sl));
         // by the sector table: constants times the normal's cosine and sine, the sectors
         // below k0 (theta < 0 at their middles) with the sign -1; the sector holding
         // theta = 0 exactly from its boundaries
@@ -200,7 +165,7 @@ void main() {
         float in_table = (ks >= k0 ? 1.0 : -1.0)
             * (cos_g * sector_weights[ks].x + sin_g * sector_weights[ks].y);
         occluded = occluded + float((mask >> uint(ks)) & 1u) * (exact - in_table);
-        if (clip_minus || clip_plus) {
+        if (sl.clip_minus || sl.clip_plus) {
             // a normal seen from behind takes the half circle past an end: the clipped
             // angles, boundary by boundary
             occluded = 0.0;
@@ -213,8 +178,8 @@ void main() {
         }
         float part = whole - occluded;
         if (cosine_weighted) {
-            part = len * part;
-            whole = len * whole;
+            part = sl.len * part;
+            whole = sl.len * whole;
         }
         visible_sum += part;
         total_sum += whole;

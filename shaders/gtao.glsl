@@ -77,102 +77,65 @@ float step_cos(vec2 centre, vec2 offset, vec3 p, vec3 v, float low, bool inside)
 }
 
 void main() {
-    ivec2 texel = ivec2(gl_FragCoord.xy);
-    float z = texelFetch(view_z_buffer, texel, 0).r;
-    if (z == 0.0) {  // background: nothing to occlude
+    PixelFrame px;
+    if (!pixel_frame(ivec2(gl_FragCoord.xy), px)) {  // nothing to occlude
         visibility = 1.0;
         return;
     }
-    vec3 n = texelFetch(normal_buffer, texel, 0).xyz;
-    float len2 = dot(n, n);
-    if (!(len2 > 1e-12 && len2 < 1e12)) {  // zero or non-finite normal: no hemisphere
-        visibility = 1.0;
-        return;
-    }
-    vec2 centre = vec2(texel) + 0.5;
-    vec3 p = vec3(-z * (centre.x * unproject.x + unproject.y),
-                  -z * (centre.y * unproject.z + unproject.w), z);
-    float inv_len = 1.0 / sqrt((p.x * p.x + p.y * p.y) + p.z * p.z);
-    vec3 v = vec3(-p.x * inv_len, -p.y * inv_len, -p.z * inv_len);  // towards the eye
-    float pixel_radius = radius_scale / -z;
-    vec2 hi = screen_size - 0.5 - centre;  // to the outermost texel centres
-    vec2 lo = 0.5 - centre;
-#if defined INTERLEAVE
-    vec2 cs = rotations[(texel.y & 3) * 4 + (texel.x & 3)];
-#endif
+    vec3 p = px.p;
+    vec3 v = px.v;
+    vec2 centre = px.centre;
     float visible_sum = 0.0;
     float total_sum = 0.0;
     for (int k = 0; k < SLICE_SLOTS; ++k) {
 #if defined DYNAMIC_COUNTS
         if (k >= slice_count) break;
 #endif
-        vec2 d = directions[k];
-#if defined INTERLEAVE
-        d = vec2(cs.x * d.x - cs.y * d.y, cs.y * d.x + cs.x * d.y);
-#endif
-        // the slice plane holds v and o, the unit part of (d, 0) orthogonal to v
-        float dv = d.x * v.x + d.y * v.y;
-        vec3 o = vec3(d.x - dv * v.x, d.y - dv * v.y, -dv * v.z);
-        float inv_o = 1.0 / sqrt((o.x * o.x + o.y * o.y) + o.z * o.z);
-        o = vec3(o.x * inv_o, o.y * inv_o, o.z * inv_o);
-        // the normal in the slice plane: length L, angle gamma from v (positive towards +d)
-        float n_v = (n.x * v.x + n.y * v.y) + n.z * v.z;
-        float n_o = (n.x * o.x + n.y * o.y) + n.z * o.z;
-        float len = sqrt(n_v * n_v + n_o * n_o);
-        if (!(len > 0.0)) continue;  // the normal is orthogonal to the slice: no arc
-        float cos_g = n_v / len;
-        float sin_g = n_o / len;
-        float gamma = (n_o >= 0.0 ? 1.0 : -1.0) * polynomial_acos(clamp(cos_g, -1.0, 1.0));
+        SliceFrame sl;
+        if (!slice_frame(k, px, sl)) continue;
+        vec2 d = sl.d;
         // each side's lowest horizon: the hemisphere's end (cos(gamma -+ pi/2) = +-sin
         // gamma), or the side's far end (-1) where a normal seen from behind takes the
         // hemisphere past it (clipped)
-        bool clip_minus = n_v < 0.0 && n_o < 0.0;
-        bool clip_plus = n_v < 0.0 && n_o > 0.0;
-        float low_minus = clip_minus ? -1.0 : sin_g;
-        float low_plus = clip_plus ? -1.0 : -sin_g;
+        HemisphereEnds e = hemisphere_ends(sl);
+        float low_minus = e.low_minus;
+        float low_plus = e.low_plus;
         float c_minus = low_minus;
         float c_plus = low_plus;
-        float limit_minus = reach_limit(-d, hi, lo);
-        float limit_plus = reach_limit(d, hi, lo);
+        float limit_minus = reach_limit(-d, px.hi, px.lo);
+        float limit_plus = reach_limit(d, px.hi, px.lo);
         // STEPS is a define: a loop of known length, which llvmpipe unrolls
         for (int j = 0; j < STEP_SLOTS; ++j) {
 #if defined DYNAMIC_COUNTS
             if (j >= step_count) break;
 #endif
-            float reach = fractions[j] * pixel_radius + min_step;
+            float reach = fractions[j] * px.pixel_radius + min_step;
             c_minus = max(c_minus, step_cos(centre, reach * -d, p, v, low_minus,
                                             reach <= limit_minus));
             c_plus = max(c_plus, step_cos(centre, reach * d, p, v, low_plus,
                                           reach <= limit_plus));
         }
-        // the ends of n's hemisphere in the slice, [a0, b0], with their cosines (the lowest
-        // horizons) and sines: gamma -+ pi/2, or the side's far end (-+pi) where clipped
-        float a0 = clip_minus ? -PI : gamma - HALF_PI;
-        float a0_sin = clip_minus ? 0.0 : -cos_g;
-        float b0 = clip_plus ? PI : gamma + HALF_PI;
-        float b0_sin = clip_plus ? 0.0 : cos_g;
         // the visible arc [h_minus, h_plus]: a side's horizon where a step raised it (and
-        // the hemisphere reaches that side), else the hemisphere's end
-        bool raised_minus = c_minus > low_minus + horizon_epsilon && !clip_plus;
-        bool raised_plus = c_plus > low_plus + horizon_epsilon && !clip_minus;
+        // the hemisphere reaches that side), else the hemisphere's end [a0, b0]
+        bool raised_minus = c_minus > low_minus + horizon_epsilon && !sl.clip_plus;
+        bool raised_plus = c_plus > low_plus + horizon_epsilon && !sl.clip_minus;
         float hc_minus = raised_minus ? clamp(c_minus, -1.0, 1.0) : low_minus;
         float hc_plus = raised_plus ? clamp(c_plus, -1.0, 1.0) : low_plus;
-        float h_minus = raised_minus ? -polynomial_acos(hc_minus) : a0;
-        float h_plus = raised_plus ? polynomial_acos(hc_plus) : b0;
-        float hs_minus = raised_minus ? -sqrt(1.0 - hc_minus * hc_minus) : a0_sin;
-        float hs_plus = raised_plus ? sqrt(1.0 - hc_plus * hc_plus) : b0_sin;
+        float h_minus = raised_minus ? -polynomial_acos(hc_minus) : e.a0;
+        float h_plus = raised_plus ? polynomial_acos(hc_plus) : e.b0;
+        float hs_minus = raised_minus ? -sqrt(1.0 - hc_minus * hc_minus) : e.a0_sin;
+        float hs_plus = raised_plus ? sqrt(1.0 - hc_plus * hc_plus) : e.b0_sin;
         float part = h_plus > h_minus
-            ? arc_integral(h_plus, hc_plus, hs_plus, cos_g, sin_g)
-              - arc_integral(h_minus, hc_minus, hs_minus, cos_g, sin_g)
+            ? arc_integral(h_plus, hc_plus, hs_plus, sl.cos_g, sl.sin_g)
+              - arc_integral(h_minus, hc_minus, hs_minus, sl.cos_g, sl.sin_g)
             : 0.0;
-        float whole = arc_integral(b0, low_plus, b0_sin, cos_g, sin_g)
-                    - arc_integral(a0, low_minus, a0_sin, cos_g, sin_g);
+        float whole = whole_arc(sl, e);
         if (cosine_weighted) {
-            part = len * part;
-            whole = len * whole;
+            part = sl.len * part;
+            whole = sl.len * whole;
         }
 #if defined AZIMUTH_WEIGHTS
-        float span = v.z * (inv_o * inv_o);
+        float span = v.z * (sl.inv_o * sl.inv_o);
         part = part * span;
         whole = whole * span;
 #endif

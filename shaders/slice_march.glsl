@@ -1,6 +1,6 @@
 // Included by the horizon techniques' passes (gtao, bitmask), after they declare
-// view_z_buffer, unproject, screen_size and cosine_weighted and include stored_z.glsl: what
-// their marches share. Its CPU twin is gl/twin/slice_march.py (acos: gl/slices.py).
+// normal_buffer, view_z_buffer, directions, unproject, radius_scale, rotations, screen_size
+// and cosine_weighted and include stored_z.glsl: what their marches share. Its CPU twin is gl/twin/slice_march.py (acos: gl/slices.py).
 
 const float PI = 3.14159265358979;
 const float HALF_PI = 1.57079632679490;
@@ -72,4 +72,121 @@ vec3 step_way(vec2 centre, vec2 offset, vec3 p, bool inside, out float zs) {
 #endif
     return vec3(-zs * (s.x * unproject.x + unproject.y),
                 -zs * (s.y * unproject.z + unproject.w), zs) - p;
+}
+
+// A pixel's frame for its march (gl/twin/slice_march.py: pixel_frame): its texel centre,
+// normal (as stored: the slice frame divides by its projected length), the eye-space point
+// its z gives at the texel centre, the unit view vector towards the eye, the radius in
+// pixels, the reach to the outermost texel centres, and (INTERLEAVE) its slices' turn.
+// Needs normal_buffer, radius_scale and rotations besides the uniforms above. False where
+// there is nothing to occlude: the background, or a zero or non-finite normal.
+struct PixelFrame {
+    vec2 centre;
+    vec3 n;
+    vec3 p;
+    vec3 v;
+    float pixel_radius;
+    vec2 hi;
+    vec2 lo;
+    vec2 turn;
+};
+
+bool pixel_frame(ivec2 texel, out PixelFrame f) {
+    // no early return: llvmpipe runs a function's returns as masks (measured: the
+    // bitmask pass 16 % slower with them); the caller returns on false
+    float z = texelFetch(view_z_buffer, texel, 0).r;
+    f.n = texelFetch(normal_buffer, texel, 0).xyz;
+    float len2 = dot(f.n, f.n);
+    f.centre = vec2(texel) + 0.5;
+    f.p = vec3(-z * (f.centre.x * unproject.x + unproject.y),
+               -z * (f.centre.y * unproject.z + unproject.w), z);
+    vec3 p = f.p;
+    float inv_len = 1.0 / sqrt((p.x * p.x + p.y * p.y) + p.z * p.z);
+    f.v = vec3(-p.x * inv_len, -p.y * inv_len, -p.z * inv_len);  // towards the eye
+    f.pixel_radius = radius_scale / -z;
+    f.hi = screen_size - 0.5 - f.centre;  // to the outermost texel centres
+    f.lo = 0.5 - f.centre;
+#if defined INTERLEAVE
+    f.turn = rotations[(texel.y & 3) * 4 + (texel.x & 3)];
+#else
+    f.turn = vec2(1.0, 0.0);
+#endif
+    // the background (z = 0) and a zero or non-finite normal: nothing to occlude
+    return z != 0.0 && len2 > 1e-12 && len2 < 1e12;
+}
+
+// Slice k's frame (gl/twin/slice_march.py: slice_frame): its screen direction d (turned
+// by the pixel's turn), the plane's unit o (the part of (d, 0) orthogonal to v) and
+// 1 / |o| before normalising; the normal projected into the plane, its length and its angle
+// gamma from v (positive towards +d); which ends a normal seen from behind clips. False
+// where the normal is orthogonal to the slice (no arc). Needs directions[].
+struct SliceFrame {
+    vec2 d;
+    vec3 o;
+    float inv_o;
+    float len;
+    float cos_g;
+    float sin_g;
+    float gamma;
+    bool clip_minus;
+    bool clip_plus;
+};
+
+bool slice_frame(int k, PixelFrame px, out SliceFrame sl) {
+    vec2 d = directions[k];
+#if defined INTERLEAVE
+    vec2 cs = px.turn;
+    d = vec2(cs.x * d.x - cs.y * d.y, cs.y * d.x + cs.x * d.y);
+#endif
+    sl.d = d;
+    vec3 v = px.v;
+    vec3 n = px.n;
+    // the slice plane holds v and o, the unit part of (d, 0) orthogonal to v
+    float dv = d.x * v.x + d.y * v.y;
+    vec3 o = vec3(d.x - dv * v.x, d.y - dv * v.y, -dv * v.z);
+    sl.inv_o = 1.0 / sqrt((o.x * o.x + o.y * o.y) + o.z * o.z);
+    o = vec3(o.x * sl.inv_o, o.y * sl.inv_o, o.z * sl.inv_o);
+    sl.o = o;
+    // the normal in the slice plane: length L, angle gamma from v (positive towards +d)
+    float n_v = (n.x * v.x + n.y * v.y) + n.z * v.z;
+    float n_o = (n.x * o.x + n.y * o.y) + n.z * o.z;
+    sl.len = sqrt(n_v * n_v + n_o * n_o);
+    if (!(sl.len > 0.0)) return false;  // the normal is orthogonal to the slice: no arc
+    sl.cos_g = n_v / sl.len;
+    sl.sin_g = n_o / sl.len;
+    sl.gamma = (n_o >= 0.0 ? 1.0 : -1.0) * polynomial_acos(clamp(sl.cos_g, -1.0, 1.0));
+    sl.clip_minus = n_v < 0.0 && n_o < 0.0;
+    sl.clip_plus = n_v < 0.0 && n_o > 0.0;
+    return true;
+}
+
+// The ends of the normal's hemisphere in a slice, [a0, b0]: gamma -+ pi/2, or the side's
+// far end (-+pi) where a normal seen from behind takes it past that end (clipped); their
+// sines, and their cosines to v, the lowest horizons (+-sin gamma, or -1 where clipped).
+// Made where they are used (after a step loop, not across it: llvmpipe keeps fewer values
+// alive through the unrolled steps).
+struct HemisphereEnds {
+    float a0;
+    float a0_sin;
+    float b0;
+    float b0_sin;
+    float low_minus;
+    float low_plus;
+};
+
+HemisphereEnds hemisphere_ends(SliceFrame sl) {
+    HemisphereEnds e;
+    e.a0 = sl.clip_minus ? -PI : sl.gamma - HALF_PI;
+    e.a0_sin = sl.clip_minus ? 0.0 : -sl.cos_g;
+    e.b0 = sl.clip_plus ? PI : sl.gamma + HALF_PI;
+    e.b0_sin = sl.clip_plus ? 0.0 : sl.cos_g;
+    e.low_minus = sl.clip_minus ? -1.0 : sl.sin_g;
+    e.low_plus = sl.clip_plus ? -1.0 : -sl.sin_g;
+    return e;
+}
+
+// The slice's open integral: the whole (clipped) hemisphere's arc, not yet times L.
+float whole_arc(SliceFrame sl, HemisphereEnds e) {
+    return arc_integral(e.b0, e.low_plus, e.b0_sin, sl.cos_g, sl.sin_g)
+         - arc_integral(e.a0, e.low_minus, e.a0_sin, sl.cos_g, sl.sin_g);
 }

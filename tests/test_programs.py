@@ -76,13 +76,13 @@ def test_the_cache_keeps_the_most_recent_variants_of_each_file(ctx, shaders, cre
     cache = ProgramCache(ctx, SHADER_DEFINES)
     released = []
     cache.on_release.append(released.append)
-    first = cache.get("hemisphere_floor.glsl", {"RAY_COUNT": 1})
-    programs = [cache.get("hemisphere_floor.glsl", {"RAY_COUNT": n})
+    first = cache.get("offset_floor.glsl", {"OFFSET_COUNT": 1})
+    programs = [cache.get("offset_floor.glsl", {"OFFSET_COUNT": n})
                 for n in range(2, cache.capacity + 1)]
-    assert cache.get("hemisphere_floor.glsl", {"RAY_COUNT": 1}) is first  # used again: kept
+    assert cache.get("offset_floor.glsl", {"OFFSET_COUNT": 1}) is first  # used again: kept
     other = cache.get("blur.glsl")  # another file has its own room
     cache.screen_vertex_array(programs[0])
-    cache.get("hemisphere_floor.glsl", {"RAY_COUNT": 99})  # one too many: the oldest goes
+    cache.get("offset_floor.glsl", {"OFFSET_COUNT": 99})  # one too many: the oldest goes
     assert released == [programs[0]]
     assert cache.get("blur.glsl") is other
     cache.release()
@@ -91,16 +91,16 @@ def test_the_cache_keeps_the_most_recent_variants_of_each_file(ctx, shaders, cre
 
 def test_a_reload_that_fails_keeps_every_old_variant_of_that_file(ctx, shaders, created):
     cache = ProgramCache(ctx, SHADER_DEFINES)
-    old = [cache.get("hemisphere_floor.glsl", {"RAY_COUNT": n}) for n in (4, 8)]
+    old = [cache.get("offset_floor.glsl", {"OFFSET_COUNT": n}) for n in (4, 8)]
     blur = cache.get("blur.glsl")
-    source = (shaders / "hemisphere_floor.glsl").read_text()
-    (shaders / "hemisphere_floor.glsl").write_text(source.replace("floor_value = acc;",
+    source = (shaders / "offset_floor.glsl").read_text()
+    (shaders / "offset_floor.glsl").write_text(source.replace("floor_value = acc;",
                                                                  "floor_value = acc +;", 1))
     (shaders / "blur.glsl").write_text((shaders / "blur.glsl").read_text() + "\n// edited\n")
     failed = cache.reload()
-    assert list(failed) == ["hemisphere_floor.glsl"] and "hemisphere_floor.glsl:" in \
-        failed["hemisphere_floor.glsl"]
-    assert [cache.get("hemisphere_floor.glsl", {"RAY_COUNT": n}) for n in (4, 8)] == old
+    assert list(failed) == ["offset_floor.glsl"] and "offset_floor.glsl:" in \
+        failed["offset_floor.glsl"]
+    assert [cache.get("offset_floor.glsl", {"OFFSET_COUNT": n}) for n in (4, 8)] == old
     assert cache.get("blur.glsl") is not blur  # the other file was rebuilt
     cache.release()
     assert live(created) == []

@@ -1,6 +1,6 @@
 """The hemisphere technique's passes: the assignment's SSAO pass (shaders/hemisphere.glsl,
 CPU twin gl/twin/hemisphere.py) and the fetch floor the bench times it against
-(shaders/hemisphere_floor.glsl)."""
+(shaders/offset_floor.glsl, which the kernel's baseline shares)."""
 
 from __future__ import annotations
 
@@ -73,24 +73,29 @@ class HemispherePass(UnrolledPass):
 
 class HemisphereFloorPass(ScreenPass):
     """Not part of a frame: the same texel fetches as the hemisphere pass and no other work,
-    which the bench times beside it (gl/floor.py)."""
+    which the bench times beside it (gl/floor.py). A pass that reads one eye z per point
+    of a set derives from it and says which points (``sample_points``)."""
 
     name = "hemisphere_floor"
-    shader = "hemisphere_floor.glsl"
+    shader = "offset_floor.glsl"
     inputs = ("position", "normal", "view_z")
     outputs: ClassVar = {"fetch_floor": BufferSpec(1, "f4")}
     uniforms_set = ("offsets",)
     typical_depth = 1.0  # eye-space distance; gl/floor.py sets the frame's median
-    default_defines: ClassVar = {"RAY_COUNT": DEFAULT_RAY_COUNT}
+    default_defines: ClassVar = {"OFFSET_COUNT": DEFAULT_RAY_COUNT}
+
+    def sample_points(self, frame: FrameState) -> np.ndarray:
+        """The (N, 3) points in the normal's frame whose reads it repeats: the rays."""
+        return frame_rays(frame)
 
     def defines(self, frame: FrameState) -> dict[str, object]:
-        return {"RAY_COUNT": len(frame_rays(frame)),
+        return {"OFFSET_COUNT": len(self.sample_points(frame)),
                 **({"INTERPOLATE": 1} if frame.settings.interpolate else {})}
 
     def uniforms(self, frame: FrameState) -> dict[str, object]:
-        # The rays' typical pixel offsets: their xy at the projected radius of the median
+        # The points' typical pixel offsets: their xy at the projected radius of the median
         # covered depth (``typical_depth``), so the floor reads texels as spread out as the
         # samples do.
         scale = frame.settings.radius * frame.projection[1, 1] / self.typical_depth \
             * frame.size[1] / 2.0
-        return {"offsets": np.round(frame_rays(frame)[:, :2] * scale).astype(np.int32)}
+        return {"offsets": np.round(self.sample_points(frame)[:, :2] * scale).astype(np.int32)}

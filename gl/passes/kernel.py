@@ -1,6 +1,6 @@
 """The kernel SSAO's passes: the kernel pass (shaders/kernel.glsl, CPU twin
-gl/twin/kernel.py) and the fetch baseline the bench times it against
-(shaders/kernel_floor.glsl)."""
+gl/twin/kernel.py) and the fetch baseline the bench times it against (the hemisphere's,
+shaders/offset_floor.glsl, at the kernel's offsets)."""
 
 from __future__ import annotations
 
@@ -11,7 +11,8 @@ import numpy as np
 from ..camera import perspective_terms
 from ..frame import FrameState
 from ..params.kernel import DEFAULT_KERNEL_SAMPLES, MAX_KERNEL_SAMPLES, PARAMETERS
-from .base import BufferSpec, ScreenPass, UnrolledPass, sampling_defines
+from .base import BufferSpec, UnrolledPass, sampling_defines
+from .hemisphere import HemisphereFloorPass
 
 
 def frame_offsets(frame: FrameState) -> np.ndarray:
@@ -71,26 +72,13 @@ class KernelPass(UnrolledPass):
         }
 
 
-class KernelFloorPass(ScreenPass):
+class KernelFloorPass(HemisphereFloorPass):
     """Not part of a frame: the same texel fetches as the kernel pass and no other work,
-    which the bench times beside it (gl/floor.py)."""
+    which the bench times beside it (gl/floor.py): the hemisphere's baseline at the
+    kernel's offsets."""
 
     name = "kernel_floor"
-    shader = "kernel_floor.glsl"
-    inputs = ("position", "normal", "view_z")
-    outputs: ClassVar = {"fetch_floor": BufferSpec(1, "f4")}
-    uniforms_set = ("offsets",)
-    typical_depth = 1.0  # eye-space distance; gl/floor.py sets the frame's median
-    default_defines: ClassVar = {"SAMPLE_COUNT": DEFAULT_KERNEL_SAMPLES}
+    default_defines: ClassVar = {"OFFSET_COUNT": DEFAULT_KERNEL_SAMPLES}
 
-    def defines(self, frame: FrameState) -> dict[str, object]:
-        return {"SAMPLE_COUNT": len(frame_offsets(frame)),
-                **({"INTERPOLATE": 1} if frame.settings.interpolate else {})}
-
-    def uniforms(self, frame: FrameState) -> dict[str, object]:
-        # The offsets' typical pixel offsets: their xy at the projected radius of the
-        # median covered depth (``typical_depth``), so the baseline reads texels as spread
-        # out as the samples do.
-        scale = frame.settings.radius * frame.projection[1, 1] / self.typical_depth \
-            * frame.size[1] / 2.0
-        return {"offsets": np.round(frame_offsets(frame)[:, :2] * scale).astype(np.int32)}
+    def sample_points(self, frame: FrameState) -> np.ndarray:
+        return frame_offsets(frame)

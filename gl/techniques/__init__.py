@@ -2,7 +2,8 @@
 the command line and the window ask (what an entry declares: gl/techniques/base.py).
 
 Adding a technique: its parameters (gl/params/<name>.py), its pass and fetch baseline
-(gl/passes/<name>.py with shaders/<name>.glsl and shaders/<name>_floor.glsl), its CPU twin
+(gl/passes/<name>.py with shaders/<name>.glsl, and shaders/<name>_floor.glsl or another's
+baseline, as the kernel shares the hemisphere's offset_floor.glsl), its CPU twin
 (gl/twin/<name>.py), its entry (gl/techniques/<name>.py), and one line here.
 """
 

@@ -31,7 +31,6 @@ from typing import ClassVar
 
 import numpy as np
 
-from ..estimate import checked_pixel, valid_normal
 from ..params.bitmask import (
     NIBBLES,
     PARAMETERS,
@@ -45,7 +44,6 @@ from ..params.bitmask import (
 from ..progress import Cancel, Progress
 from ..settings import SSAOSettings
 from ..slices import short_acos
-from .depth import pad_edges, window_z
 from .hemisphere import SampleField
 from .slice_march import (
     HALF_PI,
@@ -53,9 +51,9 @@ from .slice_march import (
     SliceParameters,
     arc_integral,
     march_continuous,
+    march_pixel,
     march_pixels,
     pixel_frame,
-    ratio,
     side_steps,
     slice_frame,
 )
@@ -375,59 +373,21 @@ class BitmaskInspection:
 def inspect_pixel(position, normal, projection, settings: SSAOSettings,
                   pixel: tuple[int, int]) -> BitmaskInspection:
     """Every step of every slice of the pixel at (column, row), top row first."""
-    position = np.asarray(position, dtype=_F)
-    normal = np.asarray(normal, dtype=_F)
-    h, w, _ = position.shape
-    col, row = checked_pixel(position, pixel)
+    h, w = np.shape(position)[:2]
     params = BitmaskParameters.of(settings, projection, (w, h))
-    z_window = window_z(position)
-    own = np.array([[col, h - 1 - row]], dtype=np.int64)
-    z = position[row, col, 2][None]
-    n = normal[row, col][None]
-    status = "ok"
-    if z[0] == 0:
-        status = "background"
-    elif not valid_normal(n)[0]:
-        status = "invalid normal"
-    visible, total, info = _march(z, n, own, params, z_window, pad_edges(z_window), True)
-    sl = info["slices"]
-    k_count, s_count = len(params.fractions), len(sl)
-
-    def per_sample(key):
-        return np.concatenate([side[key][0] for s in sl for side in s["sides"]])
-
-    window = per_sample("window")
-    on = per_sample("on_screen")
-    counts = per_sample("counts") & (status == "ok")
-    bits = per_sample("bits")
-    new_bits = np.zeros(len(on), dtype=np.int64)
-    for k in range(s_count):  # in march order: side -d's steps, then side +d's
+    m = march_pixel(_march, position, normal, params, pixel)
+    fields = m.fields()
+    k_count, counts = m.steps, fields["counts"]
+    bits = m.per_sample("bits")
+    new_bits = np.zeros(len(counts), dtype=np.int64)  # the sectors each step adds
+    for k in range(m.slices):  # in march order: side -d's steps, then side +d's
         seen = np.uint64(0)
         for i in range(k * 2 * k_count, (k + 1) * 2 * k_count):
             fresh = int(bits[i]) & ~int(seen) if counts[i] else 0
             new_bits[i] = bin(fresh).count("1")
             seen = np.uint64(int(seen) | (int(bits[i]) if counts[i] else 0))
-    texel = np.full((len(on), 2), -1, dtype=np.int64)
-    texel[on, 0] = np.floor(window[on, 0]).astype(np.int64)
-    texel[on, 1] = h - 1 - np.floor(window[on, 1]).astype(np.int64)
-    ok = status == "ok"
-
-    def per_slice(key):
-        return np.stack([s[key][0] for s in sl])
-
     return BitmaskInspection(
-        pixel=(col, row), status=status, position=info["point"][0], normal=n[0],
-        view=info["view"][0], pixel_radius=float(info["pixel_radius"][0]), slices=s_count,
-        steps=k_count, thickness=float(params.thickness), direction=per_slice("direction"),
-        gamma=per_slice("gamma"), normal_length=per_slice("length"), arc=per_slice("arc"),
-        mask=per_slice("mask") if ok else np.zeros(s_count, dtype=np.uint64),
-        slice_visible=per_slice("visible"), slice_total=per_slice("total"),
-        sample_slice=np.repeat(np.arange(s_count), 2 * k_count),
-        sample_side=np.tile(np.repeat([-1, 1], k_count), s_count),
-        sample_step=np.tile(np.arange(k_count), 2 * s_count),
-        window=window, texel=texel, on_screen=on, stored_z=per_sample("stored_z"),
-        point=per_sample("point"), distance=per_sample("distance"),
-        front=per_sample("front"), back=per_sample("back"), start=per_sample("start"),
-        end=per_sample("end"), counts=counts, new_bits=new_bits if ok else 0 * new_bits,
-        visibility=float(ratio(visible, total)[0]) if ok else 1.0,
-        interpolate=params.interpolate, cosine=params.cosine, image_size=(w, h))
+        **fields, thickness=float(params.thickness),
+        mask=m.per_slice("mask") if m.ok else np.zeros(m.slices, dtype=np.uint64),
+        front=m.per_sample("front"), back=m.per_sample("back"), start=m.per_sample("start"),
+        end=m.per_sample("end"), new_bits=new_bits if m.ok else 0 * new_bits)

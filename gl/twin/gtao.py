@@ -48,21 +48,19 @@ from typing import ClassVar
 
 import numpy as np
 
-from ..estimate import checked_pixel, valid_normal
 from ..params.gtao import PARAMETERS
 from ..progress import Cancel, Progress
 from ..settings import SSAOSettings
 from ..slices import HORIZON_EPSILON, falloff_terms, polynomial_acos
-from .depth import pad_edges, window_z
 from .hemisphere import SampleField  # a column of the pixel inspector's table
 from .slice_march import (
     SliceParameters,
     arc_integral,
     azimuth_span,
     march_continuous,
+    march_pixel,
     march_pixels,
     pixel_frame,
-    ratio,
     side_steps,
     slice_frame,
 )
@@ -329,58 +327,19 @@ class GtaoInspection:
 def inspect_pixel(position, normal, projection, settings: SSAOSettings,
                   pixel: tuple[int, int]) -> GtaoInspection:
     """Every step of every slice of the pixel at (column, row), top row first."""
-    position = np.asarray(position, dtype=_F)
-    normal = np.asarray(normal, dtype=_F)
-    h, w, _ = position.shape
-    col, row = checked_pixel(position, pixel)
-    params = GtaoParameters.of(settings, projection, (w, h))
-    z_window = window_z(position)
-    own = np.array([[col, h - 1 - row]], dtype=np.int64)
-    z = position[row, col, 2][None]
-    n = normal[row, col][None]
-    status = "ok"
-    if z[0] == 0:
-        status = "background"
-    elif not valid_normal(n)[0]:
-        status = "invalid normal"
-    visible, total, info = _march(z, n, own, params, z_window, pad_edges(z_window), True)
-    sl = info["slices"]
-    k_count, s_count = len(params.fractions), len(sl)
-
-    def per_sample(key):
-        return np.concatenate([side[key][0] for s in sl for side in s["sides"]])
-
-    window = per_sample("window")
-    on = per_sample("on_screen")
-    counts = per_sample("counts") & (status == "ok")
-    cos_h = per_sample("horizon_cos")
-    sets = np.zeros(len(on), dtype=bool)
-    for k, s in enumerate(sl):
+    h, w = np.shape(position)[:2]
+    m = march_pixel(_march, position, normal, GtaoParameters.of(settings, projection, (w, h)),
+                    pixel)
+    fields = m.fields()
+    k_count, counts = m.steps, fields["counts"]
+    cos_h = m.per_sample("horizon_cos")
+    sets = np.zeros(len(counts), dtype=bool)  # the step that sets each side's horizon
+    for k, s in enumerate(m.info["slices"]):
         for side in range(2):
             base = (k * 2 + side) * k_count
             c = np.where(counts[base:base + k_count], cos_h[base:base + k_count], -np.inf)
             if np.isfinite(c).any() and c.max() > s["low"][0, side] + _F(HORIZON_EPSILON):
                 sets[base + int(np.argmax(c))] = True
-    texel = np.full((len(on), 2), -1, dtype=np.int64)
-    texel[on, 0] = np.floor(window[on, 0]).astype(np.int64)
-    texel[on, 1] = h - 1 - np.floor(window[on, 1]).astype(np.int64)
-    ok = status == "ok"
-    visibility = float(ratio(visible, total)[0]) if ok else 1.0
-
-    def per_slice(key):
-        return np.stack([s[key][0] for s in sl])
-
-    return GtaoInspection(
-        pixel=(col, row), status=status, position=info["point"][0], normal=n[0],
-        view=info["view"][0], pixel_radius=float(info["pixel_radius"][0]), slices=s_count,
-        steps=k_count, direction=per_slice("direction"), gamma=per_slice("gamma"),
-        normal_length=per_slice("length"), horizon=per_slice("horizon"),
-        horizon_cos=per_slice("horizon_cos"), arc=per_slice("arc"),
-        slice_visible=per_slice("visible"), slice_total=per_slice("total"),
-        sample_slice=np.repeat(np.arange(s_count), 2 * k_count),
-        sample_side=np.tile(np.repeat([-1, 1], k_count), s_count),
-        sample_step=np.tile(np.arange(k_count), 2 * s_count),
-        window=window, texel=texel, on_screen=on, stored_z=per_sample("stored_z"),
-        point=per_sample("point"), distance=per_sample("distance"), sample_cos=cos_h,
-        counts=counts, sets_horizon=sets & ok, visibility=visibility,
-        interpolate=params.interpolate, cosine=params.cosine, image_size=(w, h))
+    return GtaoInspection(**fields, horizon=m.per_slice("horizon"),
+                          horizon_cos=m.per_slice("horizon_cos"), sample_cos=cos_h,
+                          sets_horizon=sets & m.ok)

@@ -17,7 +17,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from ..estimate import check_radius, covered_pixels
+from ..estimate import check_radius, checked_pixel, covered_pixels, valid_normal
 from ..progress import Cancel, Progress, check_cancel
 from ..settings import SSAOSettings
 from ..slices import (
@@ -333,3 +333,87 @@ def march_continuous(march: March, position, normal, params: SliceParameters,
         if progress is not None:
             progress(start, total)
     return visibility
+
+
+@dataclass
+class PixelMarch:
+    """One pixel's march with its inspection info (``march(..., inspect=True)``), what an
+    inspection of either technique is made from: per-sample arrays in march order (slice
+    after slice; in each, side -d's steps, then side +d's)."""
+
+    pixel: tuple[int, int]  # (column, row), top row first
+    status: str  # "ok", "background" or "invalid normal"
+    normal: np.ndarray
+    info: dict
+    visibility: float  # 1 unless ok
+    params: SliceParameters
+    image_size: tuple[int, int]
+
+    @property
+    def ok(self) -> bool:
+        return self.status == "ok"
+
+    @property
+    def slices(self) -> int:
+        return len(self.info["slices"])
+
+    @property
+    def steps(self) -> int:
+        return len(self.params.fractions)
+
+    def per_sample(self, key: str) -> np.ndarray:
+        return np.concatenate([side[key][0] for s in self.info["slices"]
+                               for side in s["sides"]])
+
+    def per_slice(self, key: str) -> np.ndarray:
+        return np.stack([s[key][0] for s in self.info["slices"]])
+
+    def fields(self) -> dict:
+        """The fields every slice inspection has (gl/twin/gtao.py GtaoInspection, and the
+        bitmask's): the pixel and its frame, the slices, and each step's where and what."""
+        s_count, k_count = self.slices, self.steps
+        window = self.per_sample("window")
+        on = self.per_sample("on_screen")
+        h = self.image_size[1]
+        texel = np.full((len(on), 2), -1, dtype=np.int64)
+        texel[on, 0] = np.floor(window[on, 0]).astype(np.int64)
+        texel[on, 1] = h - 1 - np.floor(window[on, 1]).astype(np.int64)
+        info = self.info
+        return {
+            "pixel": self.pixel, "status": self.status, "position": info["point"][0],
+            "normal": self.normal, "view": info["view"][0],
+            "pixel_radius": float(info["pixel_radius"][0]), "slices": s_count, "steps": k_count,
+            "direction": self.per_slice("direction"), "gamma": self.per_slice("gamma"),
+            "normal_length": self.per_slice("length"), "arc": self.per_slice("arc"),
+            "slice_visible": self.per_slice("visible"), "slice_total": self.per_slice("total"),
+            "sample_slice": np.repeat(np.arange(s_count), 2 * k_count),
+            "sample_side": np.tile(np.repeat([-1, 1], k_count), s_count),
+            "sample_step": np.tile(np.arange(k_count), 2 * s_count),
+            "window": window, "texel": texel, "on_screen": on,
+            "stored_z": self.per_sample("stored_z"), "point": self.per_sample("point"),
+            "distance": self.per_sample("distance"),
+            "counts": self.per_sample("counts") & self.ok, "visibility": self.visibility,
+            "interpolate": self.params.interpolate, "cosine": self.params.cosine,
+            "image_size": self.image_size}
+
+
+def march_pixel(march: March, position, normal, params: SliceParameters,
+                pixel: tuple[int, int]) -> PixelMarch:
+    """``march`` at the one pixel at (column, row), top row first, keeping what each slice
+    and step found (``params`` made for this image's size)."""
+    position = np.asarray(position, dtype=_F)
+    normal = np.asarray(normal, dtype=_F)
+    h, w, _ = position.shape
+    col, row = checked_pixel(position, pixel)
+    z_window = window_z(position)
+    own = np.array([[col, h - 1 - row]], dtype=np.int64)
+    z = position[row, col, 2][None]
+    n = normal[row, col][None]
+    status = "ok"
+    if z[0] == 0:
+        status = "background"
+    elif not valid_normal(n)[0]:
+        status = "invalid normal"
+    visible, total, info = march(z, n, own, params, z_window, pad_edges(z_window), True)
+    visibility = float(ratio(visible, total)[0]) if status == "ok" else 1.0
+    return PixelMarch((col, row), status, n[0], info, visibility, params, (w, h))
