@@ -1,5 +1,6 @@
 """A non-editable install finds shaders/ and scenes/ from any folder."""
 
+import shutil
 import subprocess
 import sys
 
@@ -12,9 +13,14 @@ from .conftest import ROOT
 def installed(tmp_path_factory):
     target = tmp_path_factory.mktemp("site")
     build = tmp_path_factory.mktemp("build")
+    # from a copy of the sources: pip builds in the tree it is given, and setuptools keeps
+    # what an earlier build left in its build/ folder (a renamed shader would come along)
+    source = build / "source"
+    shutil.copytree(ROOT, source, ignore=shutil.ignore_patterns(
+        ".git", ".venv", "build", "*.egg-info", "__pycache__", "out", ".pytest_cache"))
     result = subprocess.run(
         [sys.executable, "-m", "pip", "install", "--no-deps", "-q",
-         "--target", str(target), str(ROOT)],
+         "--target", str(target), str(source)],
         capture_output=True, text=True, cwd=build,
     )
     assert result.returncode == 0, result.stderr
