@@ -17,7 +17,8 @@ def installed(tmp_path_factory):
     # what an earlier build left in its build/ folder (a renamed shader would come along)
     source = build / "source"
     shutil.copytree(ROOT, source, ignore=shutil.ignore_patterns(
-        ".git", ".venv", "build", "*.egg-info", "__pycache__", "out", ".pytest_cache"))
+        ".git", ".venv", "build", "dist", "*.egg-info", "__pycache__", "out", ".pytest_cache",
+        ".ruff_cache", ".benchmarks"))
     result = subprocess.run(
         [sys.executable, "-m", "pip", "install", "--no-deps", "-q",
          "--target", str(target), str(source)],
