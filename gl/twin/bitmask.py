@@ -48,11 +48,13 @@ from .hemisphere import SampleField
 from .slice_march import (
     HALF_PI,
     PI,
+    SliceInspection,
     SliceParameters,
     arc_integral,
     march_continuous,
     march_pixel,
     march_pixels,
+    optional,
     pixel_frame,
     side_steps,
     slice_frame,
@@ -249,11 +251,6 @@ def converged_visibility(position, normal, projection, settings: SSAOSettings,
 
 # --- one pixel, for the pixel inspector -----------------------------------------------
 
-def _opt(v) -> float | None:
-    v = float(v)
-    return None if not np.isfinite(v) else v
-
-
 def mask_text(mask: int) -> str:
     """A slice's mask as the inspector writes it: one character per sector from the -d
     end of the normal's half circle, occluded "█", open "·"."""
@@ -264,110 +261,42 @@ def sectors_text(start: int, end: int) -> str:
     return "—" if end <= start else (f"{start}" if end == start + 1 else f"{start}–{end - 1}")
 
 
-@dataclass
-class BitmaskInspection:
-    """Every depth sample of one pixel, one row per (slice, side, step), and per slice
-    its direction, projected normal, mask and visibility. ``pixel`` is (column, row) from
-    the top-left corner; angles in radians from the view vector, positive towards +d;
-    a step's sectors are [start, end) (none when end <= start)."""
+@dataclass(kw_only=True)
+class BitmaskInspection(SliceInspection):
+    """Every depth sample of one pixel (slice_march.SliceInspection), with each slice's
+    mask and each step's two angles and its sectors [start, end) (none when end <=
+    start)."""
 
-    pixel: tuple[int, int]
-    status: str  # "ok", "background" or "invalid normal"
-    position: np.ndarray
-    normal: np.ndarray
-    view: np.ndarray
-    pixel_radius: float
-    slices: int
-    steps: int
     thickness: float
-    direction: np.ndarray  # (S, 2)
-    gamma: np.ndarray  # (S,)
-    normal_length: np.ndarray  # (S,)
-    arc: np.ndarray  # (S, 2): the ends of n's hemisphere in the slice
     mask: np.ndarray  # (S,) uint64 holding SECTORS bits
-    slice_visible: np.ndarray
-    slice_total: np.ndarray
-    sample_slice: np.ndarray
-    sample_side: np.ndarray  # -1 or +1
-    sample_step: np.ndarray
-    window: np.ndarray
-    texel: np.ndarray
-    on_screen: np.ndarray
-    stored_z: np.ndarray
-    point: np.ndarray
-    distance: np.ndarray
     front: np.ndarray  # the angle of the way to the step's point
     back: np.ndarray  # the angle of the way to the point thickness behind it
     start: np.ndarray
     end: np.ndarray
-    counts: np.ndarray
     new_bits: np.ndarray  # the sectors it is the first (in march order) to occlude
-    visibility: float
-    interpolate: bool
-    cosine: bool
-    image_size: tuple[int, int] = (0, 0)
 
     fields: ClassVar[tuple[SampleField, ...]] = (
-        SampleField("slice", lambda s, i: int(s.sample_slice[i]), "index",
-                    "the slice (screen direction) this step belongs to"),
-        SampleField("side", lambda s, i: "+d" if s.sample_side[i] > 0 else "-d", "text",
-                    "the side of the slice: along its direction d or against it"),
-        SampleField("step", lambda s, i: int(s.sample_step[i]), "index",
-                    "the step along that side, nearest first"),
+        *SliceInspection.STEP_FIELDS,
         SampleField("counts", lambda s, i: bool(s.counts[i]), "yes/no",
                     "on screen, on a surface, and within the radius of the pixel's point"),
         SampleField("sectors", lambda s, i: sectors_text(int(s.start[i]), int(s.end[i]))
                     if s.counts[i] else "—", "text",
                     "the sectors it marks occluded, 0 at the -d end of the normal's half "
                     "circle"),
-        SampleField("front °", lambda s, i: _opt(np.degrees(s.front[i])), "number",
+        SampleField("front °", lambda s, i: optional(np.degrees(s.front[i])), "number",
                     "angle from the view vector of the way to its point"),
-        SampleField("back °", lambda s, i: _opt(np.degrees(s.back[i])), "number",
+        SampleField("back °", lambda s, i: optional(np.degrees(s.back[i])), "number",
                     "angle of the way to the point the thickness behind it"),
-        SampleField("stored z", lambda s, i: _opt(s.stored_z[i]), "number",
-                    "eye-space z stored at the texel (nearest or linear)"),
-        SampleField("distance", lambda s, i: _opt(s.distance[i]), "number",
-                    "eye-space distance from the pixel's point; counts up to the radius"),
-        SampleField("texel (x, y)", lambda s, i: tuple(int(v) for v in s.texel[i]), "texel",
-                    "the (column, row) read, from the top-left corner"),
-        SampleField("projected (x, y)", lambda s, i: tuple(s.image_xy[i].tolist()), "window",
-                    "where the step lands, in pixels from the top-left corner"),
-        SampleField("sample point", lambda s, i: tuple(s.point[i].tolist()), "vector",
-                    "the eye-space point the stored z gives there"),
+        *SliceInspection.WHERE_FIELDS,
     )
 
-    @property
-    def sample_count(self) -> int:
-        return len(self.sample_slice)
+    def slice_record(self, k: int) -> dict:
+        return {"mask": mask_text(int(self.mask[k]))}
 
-    @property
-    def image_xy(self) -> np.ndarray:
-        return np.stack([self.window[:, 0], np.float32(self.image_size[1]) - self.window[:, 1]],
-                        axis=1)
-
-    @property
-    def slice_visibility(self) -> np.ndarray:
-        with np.errstate(divide="ignore", invalid="ignore"):
-            return np.where(self.slice_total > 0, self.slice_visible / self.slice_total, 1.0)
-
-    def records(self) -> list[dict]:
-        out = []
-        for i in range(self.sample_count):
-            k = int(self.sample_slice[i])
-            out.append({
-                "index": i, "slice": k, "side": int(self.sample_side[i]),
-                "step": int(self.sample_step[i]), "direction": self.direction[k].tolist(),
-                "gamma": float(self.gamma[k]), "normal_length": float(self.normal_length[k]),
-                "mask": mask_text(int(self.mask[k])),
-                "slice_visibility": float(self.slice_visibility[k]),
-                "image_xy": self.image_xy[i].tolist(), "texel": self.texel[i].tolist(),
-                "on_screen": bool(self.on_screen[i]), "stored_z": _opt(self.stored_z[i]),
-                "sample": self.point[i].tolist(), "distance": _opt(self.distance[i]),
-                "front": _opt(self.front[i]), "back": _opt(self.back[i]),
+    def step_record(self, i: int) -> dict:
+        return {"front": optional(self.front[i]), "back": optional(self.back[i]),
                 "sectors": [int(self.start[i]), int(self.end[i])] if self.counts[i] else [],
-                "counts": bool(self.counts[i]), "new_sectors": int(self.new_bits[i]),
-            })
-        return out
+                "counts": bool(self.counts[i]), "new_sectors": int(self.new_bits[i])}
 
 
 def inspect_pixel(position, normal, projection, settings: SSAOSettings,

@@ -54,12 +54,14 @@ from ..settings import SSAOSettings
 from ..slices import HORIZON_EPSILON, falloff_terms, polynomial_acos
 from .hemisphere import SampleField  # a column of the pixel inspector's table
 from .slice_march import (
+    SliceInspection,
     SliceParameters,
     arc_integral,
     azimuth_span,
     march_continuous,
     march_pixel,
     march_pixels,
+    optional,
     pixel_frame,
     side_steps,
     slice_frame,
@@ -211,117 +213,39 @@ def converged_visibility(position, normal, projection, settings: SSAOSettings,
 
 # --- one pixel, for the pixel inspector -----------------------------------------------
 
-def _opt(v) -> float | None:
-    v = float(v)
-    return None if not np.isfinite(v) else v
+@dataclass(kw_only=True)
+class GtaoInspection(SliceInspection):
+    """Every depth sample of one pixel (slice_march.SliceInspection), with each slice's
+    horizons and each step's horizon cosine and whether it sets its side's horizon."""
 
-
-@dataclass
-class GtaoInspection:
-    """Every depth sample of one pixel, one row per (slice, side, step), and per slice its
-    direction, projected normal, horizons and visibility.
-
-    ``pixel`` is (column, row) from the top-left corner; ``image_xy`` a sample's position
-    in pixels from the top-left corner; ``texel`` (column, row) the texel read ((-1, -1) off
-    screen). Angles are in radians from the view vector, positive towards +d."""
-
-    pixel: tuple[int, int]
-    status: str  # "ok", "background" or "invalid normal"
-    position: np.ndarray  # the eye-space point, reconstructed from its z as the samples are
-    normal: np.ndarray
-    view: np.ndarray
-    pixel_radius: float
-    slices: int
-    steps: int
-    direction: np.ndarray  # (S, 2): screen direction (x right, y up)
-    gamma: np.ndarray  # (S,): the projected normal's angle
-    normal_length: np.ndarray  # (S,): its length L
     horizon: np.ndarray  # (S, 2): the horizon angles (side -d, side +d), clipped to the arc
     horizon_cos: np.ndarray  # (S, 2): the largest cosines found (or the arc's ends)
-    arc: np.ndarray  # (S, 2): the ends of n's hemisphere in the slice
-    slice_visible: np.ndarray  # (S,): visible integral
-    slice_total: np.ndarray  # (S,): integral over the whole arc
-    # per sample (S * 2 * K rows, slice-major, then side -d / +d, then step)
-    sample_slice: np.ndarray
-    sample_side: np.ndarray  # -1 or +1
-    sample_step: np.ndarray
-    window: np.ndarray  # (N, 2) GL window position
-    texel: np.ndarray  # (N, 2) (column, row) from the top-left corner
-    on_screen: np.ndarray
-    stored_z: np.ndarray
-    point: np.ndarray  # (N, 3) the eye-space point the stored z gives
-    distance: np.ndarray
     sample_cos: np.ndarray  # cosine of its angle to v (blended by the falloff), NaN if none
-    counts: np.ndarray  # within the radius, on screen, on a surface
     sets_horizon: np.ndarray  # the sample whose cosine is its side's horizon
-    visibility: float
-    interpolate: bool
-    cosine: bool
-    image_size: tuple[int, int] = (0, 0)
 
     fields: ClassVar[tuple[SampleField, ...]] = (
-        SampleField("slice", lambda s, i: int(s.sample_slice[i]), "index",
-                  "the slice (screen direction) this step belongs to"),
-        SampleField("side", lambda s, i: "+d" if s.sample_side[i] > 0 else "-d", "text",
-                  "the side of the slice: along its direction d or against it"),
-        SampleField("step", lambda s, i: int(s.sample_step[i]), "index",
-                  "the step along that side, nearest first"),
+        *SliceInspection.STEP_FIELDS,
         SampleField("horizon", lambda s, i: bool(s.sets_horizon[i]), "mark",
-                  "this sample's cosine is its side's horizon"),
+                    "this sample's cosine is its side's horizon"),
         SampleField("counts", lambda s, i: bool(s.counts[i]), "yes/no",
-                  "on screen, on a surface, and within the radius of the pixel's point"),
-        SampleField("horizon cos", lambda s, i: _opt(s.sample_cos[i]), "number",
-                  "cosine of the angle between the view vector and the way to the sample"),
-        SampleField("stored z", lambda s, i: _opt(s.stored_z[i]), "number",
-                  "eye-space z stored at the texel (nearest or linear)"),
-        SampleField("distance", lambda s, i: _opt(s.distance[i]), "number",
-                  "eye-space distance from the pixel's point; counts up to the radius"),
-        SampleField("texel (x, y)", lambda s, i: tuple(int(v) for v in s.texel[i]), "texel",
-                  "the (column, row) read, from the top-left corner"),
-        SampleField("projected (x, y)", lambda s, i: tuple(s.image_xy[i].tolist()), "window",
-                  "where the step lands, in pixels from the top-left corner"),
-        SampleField("sample point", lambda s, i: tuple(s.point[i].tolist()), "vector",
-                  "the eye-space point the stored z gives there"),
+                    "on screen, on a surface, and within the radius of the pixel's point"),
+        SampleField("horizon cos", lambda s, i: optional(s.sample_cos[i]), "number",
+                    "cosine of the angle between the view vector and the way to the sample"),
+        *SliceInspection.WHERE_FIELDS,
     )
-
-    @property
-    def sample_count(self) -> int:
-        return len(self.sample_slice)
-
-    @property
-    def image_xy(self) -> np.ndarray:
-        return np.stack([self.window[:, 0], np.float32(self.image_size[1]) - self.window[:, 1]],
-                        axis=1)
 
     @property
     def blocked(self) -> np.ndarray:
         """The samples that set a horizon: what occludes, as far as GTAO can tell."""
         return self.sets_horizon
 
-    @property
-    def slice_visibility(self) -> np.ndarray:
-        with np.errstate(divide="ignore", invalid="ignore"):
-            return np.where(self.slice_total > 0, self.slice_visible / self.slice_total, 1.0)
+    def slice_record(self, k: int) -> dict:
+        return {"horizon_minus": float(self.horizon[k, 0]),
+                "horizon_plus": float(self.horizon[k, 1])}
 
-    def records(self) -> list[dict]:
-        out = []
-        for i in range(self.sample_count):
-            k = int(self.sample_slice[i])
-            out.append({
-                "index": i, "slice": k, "side": int(self.sample_side[i]),
-                "step": int(self.sample_step[i]),
-                "direction": self.direction[k].tolist(),
-                "gamma": float(self.gamma[k]), "normal_length": float(self.normal_length[k]),
-                "horizon_minus": float(self.horizon[k, 0]),
-                "horizon_plus": float(self.horizon[k, 1]),
-                "slice_visibility": float(self.slice_visibility[k]),
-                "image_xy": self.image_xy[i].tolist(), "texel": self.texel[i].tolist(),
-                "on_screen": bool(self.on_screen[i]), "stored_z": _opt(self.stored_z[i]),
-                "sample": self.point[i].tolist(), "distance": _opt(self.distance[i]),
-                "horizon_cos": _opt(self.sample_cos[i]), "counts": bool(self.counts[i]),
-                "sets_horizon": bool(self.sets_horizon[i]),
-            })
-        return out
+    def step_record(self, i: int) -> dict:
+        return {"horizon_cos": optional(self.sample_cos[i]), "counts": bool(self.counts[i]),
+                "sets_horizon": bool(self.sets_horizon[i])}
 
 
 def inspect_pixel(position, normal, projection, settings: SSAOSettings,

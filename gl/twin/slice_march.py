@@ -14,6 +14,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass, replace
+from typing import ClassVar
 
 import numpy as np
 
@@ -30,6 +31,7 @@ from ..slices import (
     unproject_terms,
 )
 from .depth import pad_edges, stored_z_linear, window_z
+from .hemisphere import SampleField  # a column of the pixel inspector's table
 
 _F = np.float32
 PI = _F(np.pi)
@@ -335,10 +337,118 @@ def march_continuous(march: March, position, normal, params: SliceParameters,
     return visibility
 
 
+def optional(v) -> float | None:
+    """A float for a table or a JSON record; None where it is not finite (no value)."""
+    v = float(v)
+    return None if not np.isfinite(v) else v
+
+
+@dataclass(kw_only=True)
+class SliceInspection:
+    """What every inspection of a slice march holds (gl/twin/gtao.py GtaoInspection and
+    gl/twin/bitmask.py BitmaskInspection add their own): one row per (slice, side, step),
+    and per slice its direction, projected normal and visibility.
+
+    ``pixel`` is (column, row) from the top-left corner; ``image_xy`` a sample's position
+    in pixels from the top-left corner; ``texel`` (column, row) the texel read ((-1, -1) off
+    screen). Angles are in radians from the view vector, positive towards +d."""
+
+    pixel: tuple[int, int]
+    status: str  # "ok", "background" or "invalid normal"
+    position: np.ndarray  # the eye-space point, reconstructed from its z as the samples are
+    normal: np.ndarray
+    view: np.ndarray
+    pixel_radius: float
+    slices: int
+    steps: int
+    direction: np.ndarray  # (S, 2): screen direction (x right, y up)
+    gamma: np.ndarray  # (S,): the projected normal's angle
+    normal_length: np.ndarray  # (S,): its length L
+    arc: np.ndarray  # (S, 2): the ends of n's hemisphere in the slice
+    slice_visible: np.ndarray  # (S,): visible integral
+    slice_total: np.ndarray  # (S,): integral over the whole arc
+    # per sample (S * 2 * K rows, slice-major, then side -d / +d, then step)
+    sample_slice: np.ndarray
+    sample_side: np.ndarray  # -1 or +1
+    sample_step: np.ndarray
+    window: np.ndarray  # (N, 2) GL window position
+    texel: np.ndarray  # (N, 2) (column, row) from the top-left corner
+    on_screen: np.ndarray
+    stored_z: np.ndarray
+    point: np.ndarray  # (N, 3) the eye-space point the stored z gives
+    distance: np.ndarray
+    counts: np.ndarray  # within the radius, on screen, on a surface
+    visibility: float
+    interpolate: bool
+    cosine: bool
+    image_size: tuple[int, int] = (0, 0)
+
+    # the pixel inspector's first columns (which step) and last ones (where it reads);
+    # a technique's ``fields`` put what decides the step between them
+    STEP_FIELDS: ClassVar[tuple[SampleField, ...]] = (
+        SampleField("slice", lambda s, i: int(s.sample_slice[i]), "index",
+                    "the slice (screen direction) this step belongs to"),
+        SampleField("side", lambda s, i: "+d" if s.sample_side[i] > 0 else "-d", "text",
+                    "the side of the slice: along its direction d or against it"),
+        SampleField("step", lambda s, i: int(s.sample_step[i]), "index",
+                    "the step along that side, nearest first"),
+    )
+    WHERE_FIELDS: ClassVar[tuple[SampleField, ...]] = (
+        SampleField("stored z", lambda s, i: optional(s.stored_z[i]), "number",
+                    "eye-space z stored at the texel (nearest or linear)"),
+        SampleField("distance", lambda s, i: optional(s.distance[i]), "number",
+                    "eye-space distance from the pixel's point; counts up to the radius"),
+        SampleField("texel (x, y)", lambda s, i: tuple(int(v) for v in s.texel[i]), "texel",
+                    "the (column, row) read, from the top-left corner"),
+        SampleField("projected (x, y)", lambda s, i: tuple(s.image_xy[i].tolist()), "window",
+                    "where the step lands, in pixels from the top-left corner"),
+        SampleField("sample point", lambda s, i: tuple(s.point[i].tolist()), "vector",
+                    "the eye-space point the stored z gives there"),
+    )
+
+    @property
+    def sample_count(self) -> int:
+        return len(self.sample_slice)
+
+    @property
+    def image_xy(self) -> np.ndarray:
+        return np.stack([self.window[:, 0], np.float32(self.image_size[1]) - self.window[:, 1]],
+                        axis=1)
+
+    @property
+    def slice_visibility(self) -> np.ndarray:
+        with np.errstate(divide="ignore", invalid="ignore"):
+            return np.where(self.slice_total > 0, self.slice_visible / self.slice_total, 1.0)
+
+    def slice_record(self, k: int) -> dict:
+        """A technique's own values of slice k in a sample's record."""
+        return {}
+
+    def step_record(self, i: int) -> dict:
+        """A technique's own values of sample i in its record."""
+        return {}
+
+    def records(self) -> list[dict]:
+        """One plain dict per sample (for tables, CSV and JSON)."""
+        out = []
+        for i in range(self.sample_count):
+            k = int(self.sample_slice[i])
+            out.append({
+                "index": i, "slice": k, "side": int(self.sample_side[i]),
+                "step": int(self.sample_step[i]), "direction": self.direction[k].tolist(),
+                "gamma": float(self.gamma[k]), "normal_length": float(self.normal_length[k]),
+                **self.slice_record(k), "slice_visibility": float(self.slice_visibility[k]),
+                "image_xy": self.image_xy[i].tolist(), "texel": self.texel[i].tolist(),
+                "on_screen": bool(self.on_screen[i]), "stored_z": optional(self.stored_z[i]),
+                "sample": self.point[i].tolist(), "distance": optional(self.distance[i]),
+                **self.step_record(i),
+            })
+        return out
+
 @dataclass
 class PixelMarch:
-    """One pixel's march with its inspection info (``march(..., inspect=True)``), what an
-    inspection of either technique is made from: per-sample arrays in march order (slice
+    """One pixel's march with its inspection info (``march(..., inspect=True)``), what a
+    SliceInspection is made from: per-sample arrays in march order (slice
     after slice; in each, side -d's steps, then side +d's)."""
 
     pixel: tuple[int, int]  # (column, row), top row first
@@ -369,8 +479,8 @@ class PixelMarch:
         return np.stack([s[key][0] for s in self.info["slices"]])
 
     def fields(self) -> dict:
-        """The fields every slice inspection has (gl/twin/gtao.py GtaoInspection, and the
-        bitmask's): the pixel and its frame, the slices, and each step's where and what."""
+        """SliceInspection's fields: the pixel and its frame, the slices, and each step's
+        where and what."""
         s_count, k_count = self.slices, self.steps
         window = self.per_sample("window")
         on = self.per_sample("on_screen")
