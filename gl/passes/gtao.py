@@ -26,65 +26,81 @@ from ..slices import (
 from .base import BufferSpec, ScreenPass, UnrolledPass, sampling_defines
 
 
-class GtaoPass(UnrolledPass):
-    """Per pixel, ``slices`` screen directions with ``steps`` depth samples each way; the
-    cosine-weighted visible arc between the two horizons, in closed form. Writes the
-    visibility the final image is multiplied by. One program per (slices, steps), drawn by
-    the uniform-loop program while it is built (base.py: UnrolledPass)."""
+class SlicePass(UnrolledPass):
+    """What the passes that march GTAO's slices and steps share (GTAO's and the visibility
+    bitmask's, gl/passes/bitmask.py): one program per (slices, steps) of its own
+    ``parameters``, drawn by the uniform-loop program while it is built (base.py:
+    UnrolledPass), and the uniforms of the march (shaders/slice_march.glsl)."""
 
-    name = "gtao"
-    shader = "gtao.glsl"
+    parameters: ClassVar = PARAMETERS
     inputs = ("normal", "view_z")
     outputs: ClassVar = {"visibility": BufferSpec(1, "f4")}
     effect = "ssao"
     toggles = (("enabled", "SSAO is off"),)
-    uniforms_set = ("directions", "fractions", "min_step", "horizon_epsilon", "unproject",
-                    "radius_scale", "radius", "falloff_terms", "rotations", "screen_size",
-                    "cosine_weighted", "slice_count", "step_count")
     default_defines: ClassVar = {"SLICES": DEFAULT_SLICES, "STEPS": DEFAULT_STEPS}
     constants: ClassVar = {"MAX_SLICES": MAX_SLICES, "MAX_STEPS": MAX_STEPS}
     dynamic_define = "DYNAMIC_COUNTS"
 
     def state_key(self, frame: FrameState) -> tuple:
         s = frame.settings
-        return (frame.size, s.radius, s.of(PARAMETERS), s.cosine, s.interpolate, s.interleave)
+        return (frame.size, s.radius, s.of(self.parameters), s.cosine, s.interpolate,
+                s.interleave)
 
     def counts(self, frame: FrameState) -> dict[str, int]:
-        v = frame.settings.of(PARAMETERS)
+        v = frame.settings.of(self.parameters)
         return {"SLICES": v.slices, "STEPS": v.steps}
 
     def neighbours(self, frame: FrameState) -> list[dict[str, int]]:
-        v = frame.settings.of(PARAMETERS)
+        v = frame.settings.of(self.parameters)
         return [{"SLICES": v.slices, "STEPS": k} for k in (v.steps + 1, v.steps - 1)
                 if 1 <= k <= MAX_STEPS]
 
     def counted_text(self, frame: FrameState) -> str:
-        v = frame.settings.of(PARAMETERS)
+        v = frame.settings.of(self.parameters)
         return f"{v.slices}x{v.steps}"
 
     def other_defines(self, frame: FrameState) -> dict[str, object]:
-        v = frame.settings.of(PARAMETERS)
-        return {**sampling_defines(frame), **({"FALLOFF": 1} if v.falloff > 0 else {}),
-                **({"AZIMUTH_WEIGHTS": 1} if v.azimuth_weights else {})}
+        return sampling_defines(frame)
 
     def uniforms(self, frame: FrameState) -> dict[str, object]:
         s = frame.settings
-        v = s.of(PARAMETERS)
+        v = s.of(self.parameters)
         return {
             "slice_count": v.slices,
             "step_count": v.steps,
             "directions": frame.pattern["directions"],
             "fractions": frame.pattern["fractions"][:, None],
             "min_step": MIN_STEP_PIXELS,
-            "horizon_epsilon": HORIZON_EPSILON,
             "unproject": tuple(unproject_terms(frame.projection, frame.size).tolist()),
             "radius_scale": pixel_radius_scale(frame.projection, frame.size, s.radius),
             "radius": s.radius,
-            "falloff_terms": tuple(falloff_terms(s.radius, v.falloff).tolist()),
             "rotations": frame.pattern["rotations"],
             "screen_size": frame.size,
             "cosine_weighted": s.cosine,
         }
+
+
+class GtaoPass(SlicePass):
+    """Per pixel, ``slices`` screen directions with ``steps`` depth samples each way; the
+    cosine-weighted visible arc between the two horizons, in closed form. Writes the
+    visibility the final image is multiplied by."""
+
+    name = "gtao"
+    shader = "gtao.glsl"
+    uniforms_set = ("directions", "fractions", "min_step", "horizon_epsilon", "unproject",
+                    "radius_scale", "radius", "falloff_terms", "rotations", "screen_size",
+                    "cosine_weighted", "slice_count", "step_count")
+
+    def other_defines(self, frame: FrameState) -> dict[str, object]:
+        v = frame.settings.of(PARAMETERS)
+        return {**super().other_defines(frame), **({"FALLOFF": 1} if v.falloff > 0 else {}),
+                **({"AZIMUTH_WEIGHTS": 1} if v.azimuth_weights else {})}
+
+    def uniforms(self, frame: FrameState) -> dict[str, object]:
+        v = frame.settings.of(PARAMETERS)
+        return {**super().uniforms(frame), "horizon_epsilon": HORIZON_EPSILON,
+                "falloff_terms": tuple(falloff_terms(frame.settings.radius,
+                                                     v.falloff).tolist())}
 
 
 class GtaoFloorPass(ScreenPass):

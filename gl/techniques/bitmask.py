@@ -13,11 +13,10 @@ import numpy as np
 
 from ..params.bitmask import PARAMETERS, SECTORS, sector_offsets
 from ..passes.bitmask import BitmaskFloorPass, BitmaskPass
-from ..slices import slice_directions, slice_rotations, step_fractions
 from ..twin import bitmask as twin
-from ..views import BACKGROUND, OFF_SCREEN, Figure3D, Overlay, SampleKind
-from .base import BenchAxis, ConvergedReference, Technique
-from .gtao import slice_arc, slice_figure, slice_overlay, slices_pattern_figure
+from ..views import BACKGROUND, OFF_SCREEN, Figure3D, SampleKind
+from .base import BenchAxis, ConvergedReference
+from .gtao import SliceTechnique, slice_arc, slice_figure, slices_pattern_figure
 
 OCCLUDES = SampleKind("occludes", (230, 40, 40), "marks sectors no nearer step of its slice "
                       "had marked")
@@ -62,15 +61,13 @@ def sector_planes(inspection) -> list[dict]:
     return out
 
 
-class Bitmask(Technique):
+class Bitmask(SliceTechnique):
     name = PARAMETERS.key
     title = "visibility bitmask (Therrien et al. 2023)"
     short = "bitmask"
     parameters = PARAMETERS
     pass_type = BitmaskPass
     floor_type = BitmaskFloorPass
-    labels: ClassVar = {"interleave": "interleaved slices (4×4 rotations) and blur"}
-    stepped = "steps"
     bench_axes = (
         BenchAxis("--bitmask-settings", ("slices", "steps"),
                   ((1, 2), (2, 4), (4, 8), (8, 16)), "bitmask: slices x steps"),
@@ -86,32 +83,12 @@ class Bitmask(Technique):
     plot_lines: ClassVar = {f"bitmask t{PARAMETERS['thickness'].default:g}":
                             ((23, 190, 207), "bitmask (slices×steps)")}
     figure_label = "At the selected pixel (eye space, occluded sectors red)"
-    point_tags = "slices x steps"
-
-    def samples_per_pixel(self, values) -> int:
-        return 2 * values.slices * values.steps
-
-    def samples_text(self, values) -> str:
-        return f"bitmask {values.slices}x{values.steps}"
-
-    def tag(self, values) -> str:
-        return f"bitmask{values.slices}x{values.steps}"
-
-    def point_tag(self, values) -> str:
-        return f"{values.slices}x{values.steps}"
 
     def converged_text(self, quality: int) -> str:
         return f"the bitmask's limit, {quality} slices"
 
     def plot_line(self, values) -> str:
         return f"{self.name} t{values.thickness:g}"
-
-    def pattern(self, settings, override=None) -> dict:
-        # what its pass uploads (as GTAO's): the slices' screen directions, the steps'
-        # fractions of the projected radius, the interleaved slice rotations
-        v = self.values(settings)
-        return {"directions": slice_directions(v.slices), "fractions": step_fractions(v.steps),
-                "rotations": slice_rotations(v.slices)}
 
     def visibility(self, position, normal, projection, settings, pattern, *, progress=None,
                    cancel=None) -> np.ndarray:
@@ -178,9 +155,6 @@ class Bitmask(Technique):
              "mask_bits": int(i.mask[k]), "arc": i.arc[k].tolist(),
              "visibility": float(i.slice_visibility[k])} for k in range(len(i.direction))],
             "sectors": SECTORS, "thickness": i.thickness}
-
-    def overlay(self, inspection, kinds) -> Overlay:
-        return slice_overlay(inspection, kinds)
 
     def pattern_figure(self, settings, pattern) -> Figure3D:
         v = self.values(settings)

@@ -159,15 +159,45 @@ def slice_kinds(inspection, horizon_mask) -> np.ndarray:
     return kinds
 
 
-class Gtao(Technique):
+class SliceTechnique(Technique):
+    """What the techniques that march GTAO's slices and steps declare alike (GTAO's entry
+    and the visibility bitmask's, gl/techniques/bitmask.py): the steps that e and E step,
+    the sample count and the names of a setting, the pattern its pass uploads (the slices'
+    screen directions, the steps' fractions of the projected radius, the interleaved slice
+    rotations: gl/slices.py), the viewport's markers along the slice lines."""
+
+    labels: ClassVar = {"interleave": "interleaved slices (4×4 rotations) and blur"}
+    stepped = "steps"
+    point_tags = "slices x steps"
+
+    def samples_per_pixel(self, values) -> int:
+        return 2 * values.slices * values.steps
+
+    def samples_text(self, values) -> str:
+        return f"{self.short} {values.slices}x{values.steps}"
+
+    def tag(self, values) -> str:
+        return f"{self.name}{values.slices}x{values.steps}"
+
+    def point_tag(self, values) -> str:
+        return f"{values.slices}x{values.steps}"
+
+    def pattern(self, settings, override=None) -> dict:
+        v = self.values(settings)
+        return {"directions": slice_directions(v.slices), "fractions": step_fractions(v.steps),
+                "rotations": slice_rotations(v.slices)}
+
+    def overlay(self, inspection, kinds) -> Overlay:
+        return slice_overlay(inspection, kinds)
+
+
+class Gtao(SliceTechnique):
     name = PARAMETERS.key
     title = "GTAO (horizon-based, Jimenez et al. 2016)"
     short = "GTAO"
     parameters = PARAMETERS
     pass_type = GtaoPass
     floor_type = GtaoFloorPass
-    labels: ClassVar = {"interleave": "interleaved slices (4×4 rotations) and blur"}
-    stepped = "steps"
     bench_axes = (
         # slices x steps: 4 to 256 depth samples a pixel, as the default ray counts span
         BenchAxis("--gtao-settings", ("slices", "steps"), ((1, 2), (2, 4), (4, 8), (8, 16)),
@@ -184,29 +214,9 @@ class Gtao(Technique):
                             f"{PARAMETERS.key} weighted": ((166, 86, 40),
                                                            "GTAO, azimuth-weighted")}
     figure_label = "At the selected pixel (eye space, occluded arcs red)"
-    point_tags = "slices x steps"
-
-    def samples_per_pixel(self, values) -> int:
-        return 2 * values.slices * values.steps
-
-    def samples_text(self, values) -> str:
-        return f"GTAO {values.slices}x{values.steps}"
-
-    def tag(self, values) -> str:
-        return f"gtao{values.slices}x{values.steps}"
-
-    def point_tag(self, values) -> str:
-        return f"{values.slices}x{values.steps}"
 
     def converged_text(self, quality: int) -> str:
         return f"GTAO's limit, {quality} slices"
-
-    def pattern(self, settings, override=None) -> dict:
-        # what its pass uploads: the slices' screen directions, the steps' fractions of the
-        # projected radius, the interleaved slice rotations (gl/slices.py)
-        v = self.values(settings)
-        return {"directions": slice_directions(v.slices), "fractions": step_fractions(v.steps),
-                "rotations": slice_rotations(v.slices)}
 
     def visibility(self, position, normal, projection, settings, pattern, *, progress=None,
                    cancel=None) -> np.ndarray:
@@ -259,9 +269,6 @@ class Gtao(Technique):
              "normal_length": float(i.normal_length[k]), "horizon": i.horizon[k].tolist(),
              "arc": i.arc[k].tolist(), "visibility": float(i.slice_visibility[k])}
             for k in range(len(i.direction))]}
-
-    def overlay(self, inspection, kinds) -> Overlay:
-        return slice_overlay(inspection, kinds)
 
     def pattern_figure(self, settings, pattern) -> Figure3D:
         v = self.values(settings)
