@@ -13,28 +13,9 @@
 
 #elif defined FRAGMENT_SHADER
 
-uniform sampler2D normal_buffer;  // eye-space unit normal
-uniform sampler2D view_z_buffer;  // eye-space z; background 0. Every point is rebuilt from it
-#if defined DYNAMIC_COUNTS
-// One program for every slice and step count, the counts uniforms: drawn while the
-// program of new counts (SLICES, STEPS: unrolled by llvmpipe) is compiled.
-#define SLICE_SLOTS MAX_SLICES
-#define STEP_SLOTS MAX_STEPS
-uniform int slice_count;
-uniform int step_count;
-#else
-#if SLICES < 1 || SLICES > MAX_SLICES || STEPS < 1 || STEPS > MAX_STEPS  // gl/slices.py
-#error SLICES and STEPS out of range
-#endif
-#define SLICE_SLOTS SLICES
-#define STEP_SLOTS STEPS
-#endif
-uniform vec2 directions[SLICE_SLOTS];  // unit screen directions (x right, y up)
-uniform float fractions[STEP_SLOTS];   // step j at fractions[j] of the projected radius
-uniform float min_step;                // ... plus this many pixels: never the own texel
-uniform vec4 unproject;                // (kx, cx, ky, cy): gl/slices.py
-uniform float radius_scale;            // the radius in pixels is radius_scale / -z
-uniform float radius;                  // eye-space cutoff: farther samples count for nothing
+// the march's inputs and uniforms, and its functions
+#include "slice_march.glsl"
+
 uniform float thickness;               // how far behind its point a step's occluder reaches
 // sector boundary k at gamma + sector_offsets[k], its (cos, sin) the normal's turned by
 // sector_turns[k]; sector k's integral sigma (cos gamma X + sin gamma Y) with (X, Y) =
@@ -45,18 +26,11 @@ uniform vec2 sector_turns[SECTORS + 1];
 uniform vec2 sector_weights[SECTORS];
 uniform vec2 sector_nibbles[SECTORS * 4];
 uniform float sector_epsilon;          // of a sector: a narrower overlap occludes nothing
-// INTERLEAVE (a define): every slice turned by this pixel's angle in its 4x4 tile
-uniform vec2 rotations[16];
-uniform vec2 screen_size;
-uniform bool cosine_weighted;          // else every direction of the hemisphere weighs 1
 
 out float visibility;
 
 const float INV_PI = 0.318309886183791;
 const float SECTOR_SCALE = float(SECTORS) * INV_PI;  // sectors per radian
-
-#include "stored_z.glsl"
-#include "slice_march.glsl"
 
 // the lowest n bits, n from 0 to SECTORS (a shift by 32 is undefined in GLSL)
 uint low_bits(int n) {

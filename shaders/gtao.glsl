@@ -13,48 +13,17 @@
 
 #elif defined FRAGMENT_SHADER
 
-uniform sampler2D normal_buffer;  // eye-space unit normal
-uniform sampler2D view_z_buffer;  // eye-space z; background 0. Every point is rebuilt from it
-#if defined DYNAMIC_COUNTS
-// One program for every slice and step count, the counts uniforms: drawn while the
-// program of new counts (SLICES, STEPS: unrolled by llvmpipe) is compiled. The same
-// arithmetic in the same order: the same visibility.
-#define SLICE_SLOTS MAX_SLICES
-#define STEP_SLOTS MAX_STEPS
-uniform int slice_count;
-uniform int step_count;
-#else
-#if SLICES < 1 || SLICES > MAX_SLICES || STEPS < 1 || STEPS > MAX_STEPS  // gl/slices.py
-#error SLICES and STEPS out of range
-#endif
-#define SLICE_SLOTS SLICES
-#define STEP_SLOTS STEPS
-#endif
-uniform vec2 directions[SLICE_SLOTS];  // unit screen directions (x right, y up)
-uniform float fractions[STEP_SLOTS];   // step j at fractions[j] of the projected radius
-uniform float min_step;                // ... plus this many pixels: never the own texel
+// the march's inputs and uniforms, and its functions
+#include "slice_march.glsl"
+
 uniform float horizon_epsilon;         // a step raises a horizon by more than this only
-// the eye point at window position s with eye z: (-z (s.x kx + cx), -z (s.y ky + cy), z)
-uniform vec4 unproject;                // (kx, cx, ky, cy)
-uniform float radius_scale;            // the radius in pixels is radius_scale / -z
-uniform float radius;                  // eye-space cutoff: farther samples count for nothing
 // FALLOFF (a define): a sample's horizon is blended towards the side's lowest over the
 // last part of the radius, weight clamp(distance mul + add, 0, 1)
 uniform vec2 falloff_terms;            // (mul, add)
-// INTERLEAVE (a define): every slice turned by this pixel's angle in its 4x4 tile
-uniform vec2 rotations[16];
-uniform vec2 screen_size;
-uniform bool cosine_weighted;          // else every direction of the hemisphere weighs 1
-// INTERPOLATE (a define): bilinear reads of the eye z (stored_z.glsl); steps then land at
-// their exact positions, and with nearest reads at texel centres (offsets rounded)
 // AZIMUTH_WEIGHTS (a define): each slice's integrals weighted by the azimuth span about v
 // its screen direction stands for, cos(beta) / |o|^2 (gl/params/gtao.py)
 
 out float visibility;
-
-#include "stored_z.glsl"
-
-#include "slice_march.glsl"
 
 // The horizon cosine one step offers: of the angle between the view vector and the way
 // from p to the point its texel stores; `low` (no occlusion) off screen (`inside` false),

@@ -1,6 +1,40 @@
-// Included by the horizon techniques' passes (gtao, bitmask), after they declare
-// normal_buffer, view_z_buffer, directions, unproject, radius_scale, rotations, screen_size
-// and cosine_weighted and include stored_z.glsl: what their marches share. Its CPU twin is gl/twin/slice_march.py (acos: gl/slices.py).
+// Included by the horizon techniques' passes (gtao, bitmask) in their fragment stage: what
+// their marches share, the inputs and uniforms gl/passes/gtao.py SlicePass sets for both,
+// and the functions. A technique declares its own uniforms beside it. Its CPU twin is
+// gl/twin/slice_march.py (acos: gl/slices.py).
+
+uniform sampler2D normal_buffer;  // eye-space unit normal
+uniform sampler2D view_z_buffer;  // eye-space z; background 0. Every point is rebuilt from it
+#if defined DYNAMIC_COUNTS
+// One program for every slice and step count, the counts uniforms: drawn while the
+// program of new counts (SLICES, STEPS: unrolled by llvmpipe) is compiled. The same
+// arithmetic in the same order: the same visibility.
+#define SLICE_SLOTS MAX_SLICES
+#define STEP_SLOTS MAX_STEPS
+uniform int slice_count;
+uniform int step_count;
+#else
+#if SLICES < 1 || SLICES > MAX_SLICES || STEPS < 1 || STEPS > MAX_STEPS  // gl/slices.py
+#error SLICES and STEPS out of range
+#endif
+#define SLICE_SLOTS SLICES
+#define STEP_SLOTS STEPS
+#endif
+uniform vec2 directions[SLICE_SLOTS];  // unit screen directions (x right, y up)
+uniform float fractions[STEP_SLOTS];   // step j at fractions[j] of the projected radius
+uniform float min_step;                // ... plus this many pixels: never the own texel
+// the eye point at window position s with eye z: (-z (s.x kx + cx), -z (s.y ky + cy), z)
+uniform vec4 unproject;                // (kx, cx, ky, cy): gl/slices.py
+uniform float radius_scale;            // the radius in pixels is radius_scale / -z
+uniform float radius;                  // eye-space cutoff: farther samples count for nothing
+// INTERLEAVE (a define): every slice turned by this pixel's angle in its 4x4 tile
+uniform vec2 rotations[16];
+uniform vec2 screen_size;
+uniform bool cosine_weighted;          // else every direction of the hemisphere weighs 1
+// INTERPOLATE (a define): bilinear reads of the eye z (stored_z.glsl); steps then land at
+// their exact positions, and with nearest reads at texel centres (offsets rounded)
+
+#include "stored_z.glsl"
 
 const float PI = 3.14159265358979;
 const float HALF_PI = 1.57079632679490;
