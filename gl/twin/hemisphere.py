@@ -170,15 +170,26 @@ class SampleField:
     tip: str
 
 
-def _tuple(a: np.ndarray) -> tuple:
+def as_tuple(a: np.ndarray) -> tuple:
     return tuple(a.tolist())
 
 
-@dataclass
-class HemisphereInspection:
-    """Every sample of one pixel, as the pixel debugger shows it.
+def window_texels(window: np.ndarray, on_screen: np.ndarray, height: int) -> np.ndarray:
+    """(N, 2) int64: the (column, row) from the top-left corner of the texel holding each GL
+    window position (origin bottom-left); (-1, -1) where it is not on screen."""
+    texel = np.full((len(window), 2), -1, dtype=np.int64)
+    texel[on_screen, 0] = np.floor(window[on_screen, 0]).astype(np.int64)
+    texel[on_screen, 1] = height - 1 - np.floor(window[on_screen, 1]).astype(np.int64)
+    return texel
 
-    Per-sample arrays have one row per ray. Pixel coordinates are the window's one
+
+@dataclass(kw_only=True)
+class PointInspection:
+    """What every inspection of a pass that samples a point set about the normal holds (the
+    hemisphere's rays, HemisphereInspection; the kernel's offsets, gl/twin/kernel.py
+    KernelInspection): every sample of one pixel, as the pixel inspector shows it.
+
+    Per-sample arrays have one row per point. Pixel coordinates are the window's one
     convention, from the image's top-left corner: ``pixel`` and ``texel`` are (column, row),
     ``image_xy`` the sample's projected position (x, y) in pixels (its texel is their floor;
     (-1, -1) when off screen or behind the camera). ``window`` is the same position in GL's
@@ -192,9 +203,8 @@ class HemisphereInspection:
     normal: np.ndarray
     tangent: np.ndarray
     bitangent: np.ndarray
-    rays: np.ndarray
-    direction: np.ndarray
-    sample: np.ndarray
+    direction: np.ndarray  # (N, 3) eye space: the point turned into the normal's frame
+    sample: np.ndarray  # (N, 3) eye space: p + radius direction
     sample_z: np.ndarray  # the eye z the depth test used (as the shader computes it)
     clip: np.ndarray
     window: np.ndarray
@@ -202,14 +212,67 @@ class HemisphereInspection:
     stored_z_nearest: np.ndarray
     stored_z_linear: np.ndarray
     on_screen: np.ndarray
-    own_texel: np.ndarray  # in the pixel's own texel on a camera-facing surface: unblocked
-    blocked: np.ndarray
-    weight: np.ndarray
     contribution: np.ndarray
     visibility: float
     interpolate: bool
-    cosine: bool
     image_size: tuple[int, int] = (0, 0)  # (width, height) of the buffers
+
+    @property
+    def points(self) -> np.ndarray:
+        """(N, 3) the pattern's points in the normal's frame (+z the normal)."""
+        raise NotImplementedError
+
+    @property
+    def image_xy(self) -> np.ndarray:
+        """(N, 2) float32: each sample's projected position (x, y) in pixels from the
+        image's top-left corner (NaN where it is behind the camera)."""
+        return np.stack([self.window[:, 0], np.float32(self.image_size[1]) - self.window[:, 1]],
+                        axis=1)
+
+    @property
+    def sample_count(self) -> int:
+        return len(self.points)
+
+    @property
+    def stored_z(self) -> np.ndarray:
+        """The stored z the depth test used."""
+        return self.stored_z_linear if self.interpolate else self.stored_z_nearest
+
+    # a technique's own values in a sample's record: its point, its depth test, its verdict
+    def point_record(self, i: int) -> dict:
+        return {}
+
+    def depth_record(self, i: int) -> dict:
+        return {}
+
+    def verdict_record(self, i: int) -> dict:
+        return {}
+
+    def records(self) -> list[dict]:
+        """One plain dict per sample (for tables, CSV and JSON)."""
+        return [{
+            "index": i, **self.point_record(i),
+            "direction": self.direction[i].tolist(),
+            "sample": self.sample[i].tolist(),
+            "image_xy": self.image_xy[i].tolist(),
+            "texel": self.texel[i].tolist(),
+            "stored_z_nearest": float(self.stored_z_nearest[i]),
+            "stored_z_linear": float(self.stored_z_linear[i]),
+            "sample_z": float(self.sample_z[i]), **self.depth_record(i),
+            "on_screen": bool(self.on_screen[i]), **self.verdict_record(i),
+            "contribution": float(self.contribution[i]),
+        } for i in range(self.sample_count)]
+
+
+@dataclass(kw_only=True)
+class HemisphereInspection(PointInspection):
+    """Every ray of one pixel (PointInspection), blocked or not and its weight."""
+
+    rays: np.ndarray
+    own_texel: np.ndarray  # in the pixel's own texel on a camera-facing surface: unblocked
+    blocked: np.ndarray
+    weight: np.ndarray
+    cosine: bool
 
     # The table's columns, what decides a sample first.
     fields: ClassVar[tuple[SampleField, ...]] = (
@@ -227,7 +290,7 @@ class HemisphereInspection:
                     "the sample point's z"),
         SampleField("texel (x, y)", lambda s, i: tuple(int(v) for v in s.texel[i]), "texel",
                     "the (column, row) read, from the top-left corner"),
-        SampleField("projected (x, y)", lambda s, i: _tuple(s.image_xy[i]), "window",
+        SampleField("projected (x, y)", lambda s, i: as_tuple(s.image_xy[i]), "window",
                     "where the sample projects, in pixels from the top-left corner"),
         SampleField("stored z nearest", lambda s, i: float(s.stored_z_nearest[i]), "number",
                     "eye-space z stored at the texel (nearest)"),
@@ -235,51 +298,24 @@ class HemisphereInspection:
                     "eye-space z bilinearly interpolated there"),
         SampleField("own texel", lambda s, i: bool(s.own_texel[i]), "mark",
                     "in the pixel's own texel on a camera-facing surface: never blocked"),
-        SampleField("ray (local)", lambda s, i: _tuple(s.rays[i]), "vector",
+        SampleField("ray (local)", lambda s, i: as_tuple(s.rays[i]), "vector",
                     "the ray in the normal's frame: +z is the normal"),
-        SampleField("direction (eye)", lambda s, i: _tuple(s.direction[i]), "vector",
+        SampleField("direction (eye)", lambda s, i: as_tuple(s.direction[i]), "vector",
                     "d = T r.x + B r.y + N r.z, eye space"),
-        SampleField("sample point", lambda s, i: _tuple(s.sample[i]), "vector",
+        SampleField("sample point", lambda s, i: as_tuple(s.sample[i]), "vector",
                     "p + radius d, eye space"),
     )
 
     @property
-    def image_xy(self) -> np.ndarray:
-        """(N, 2) float32: each sample's projected position (x, y) in pixels from the
-        image's top-left corner (NaN where it is behind the camera)."""
-        return np.stack([self.window[:, 0], np.float32(self.image_size[1]) - self.window[:, 1]],
-                        axis=1)
+    def points(self) -> np.ndarray:
+        return self.rays
 
-    @property
-    def sample_count(self) -> int:
-        return len(self.rays)
+    def point_record(self, i: int) -> dict:
+        return {"ray": self.rays[i].tolist()}
 
-    @property
-    def stored_z(self) -> np.ndarray:
-        """The stored z the depth test used."""
-        return self.stored_z_linear if self.interpolate else self.stored_z_nearest
-
-    def records(self) -> list[dict]:
-        """One plain dict per sample (for tables, CSV and JSON)."""
-        out = []
-        for i in range(len(self.rays)):
-            out.append({
-                "index": i,
-                "ray": self.rays[i].tolist(),
-                "direction": self.direction[i].tolist(),
-                "sample": self.sample[i].tolist(),
-                "image_xy": self.image_xy[i].tolist(),
-                "texel": self.texel[i].tolist(),
-                "stored_z_nearest": float(self.stored_z_nearest[i]),
-                "stored_z_linear": float(self.stored_z_linear[i]),
-                "sample_z": float(self.sample_z[i]),
-                "on_screen": bool(self.on_screen[i]),
-                "own_texel": bool(self.own_texel[i]),
-                "blocked": bool(self.blocked[i]),
-                "weight": float(self.weight[i]),
-                "contribution": float(self.contribution[i]),
-            })
-        return out
+    def verdict_record(self, i: int) -> dict:
+        return {"own_texel": bool(self.own_texel[i]), "blocked": bool(self.blocked[i]),
+                "weight": float(self.weight[i])}
 
 
 def inspect_pixel(
@@ -314,11 +350,8 @@ def inspect_pixel(
     with np.errstate(divide="ignore", invalid="ignore"):
         contribution = np.where(blocked & (total > 0), weight / total, _F(0)).astype(_F)
     visibility = float(visibility_from_samples(blocked[None], s["weight"][None], cosine)[0])
-    window = s["window"]
-    texel = np.full((len(rays), 2), -1, dtype=np.int64)
-    on = s["on_screen"]
-    texel[on, 0] = np.floor(window[on, 0]).astype(np.int64)
-    texel[on, 1] = h - 1 - np.floor(window[on, 1]).astype(np.int64)
+    window, on = s["window"], s["on_screen"]
+    texel = window_texels(window, on, h)
     return HemisphereInspection(
         pixel=(col, row), status=status, position=p[0], normal=n[0], tangent=s["tangent"],
         bitangent=s["bitangent"], rays=np.asarray(rays, dtype=_F), direction=s["direction"],

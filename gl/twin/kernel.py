@@ -48,7 +48,7 @@ from ..estimate import check_radius, checked_pixel, covered_pixels, valid_normal
 from ..params.kernel import MAX_KERNEL_SAMPLES
 from ..progress import Cancel, Progress, check_cancel
 from .depth import pad_edges, stored_z_linear, window_z
-from .hemisphere import SampleField  # a column of the pixel inspector's table
+from .hemisphere import PointInspection, SampleField, as_tuple, window_texels
 
 _F = np.float32
 _CHUNK_SAMPLES = 1 << 18  # per chunk: arrays stay in cache-sized blocks
@@ -305,47 +305,19 @@ def converged_visibility(
 
 # --- one pixel, for the pixel inspector -----------------------------------------------
 
-def _tuple(a: np.ndarray) -> tuple:
-    return tuple(a.tolist())
-
-
-@dataclass
-class KernelInspection:
-    """Every sample of one pixel, as the pixel inspector shows it.
-
-    Per-sample arrays have one row per offset. ``pixel`` and ``texel`` are (column, row)
-    from the image's top-left corner (``texel`` (-1, -1) off screen or behind the camera);
-    ``image_xy`` the sample's projected position in pixels from the top-left corner;
-    ``window`` the same in GL's window coordinates (origin bottom-left), as the shader
-    computes it. ``range_weight`` is the range check of an occluded sample (0 otherwise),
+@dataclass(kw_only=True)
+class KernelInspection(PointInspection):
+    """Every sample of one pixel (gl/twin/hemisphere.py PointInspection), one row per
+    offset. ``range_weight`` is the range check of an occluded sample (0 otherwise),
     ``contribution`` what the sample takes off the visibility (range weight / N)."""
 
-    pixel: tuple[int, int]
-    status: str  # "ok", "background" or "invalid normal"
-    position: np.ndarray
-    normal: np.ndarray  # normalised
-    tangent: np.ndarray
-    bitangent: np.ndarray
     offsets: np.ndarray  # (N, 3) local frame: +z the normal
-    direction: np.ndarray  # (N, 3) eye space: T o.x + B o.y + N o.z, (s - p) / radius
-    sample: np.ndarray  # (N, 3) eye space: p + direction radius
-    sample_z: np.ndarray  # the eye z the depth test used (as the shader computes it)
     threshold: np.ndarray  # sample z + bias, as the shader adds them
-    clip: np.ndarray
-    window: np.ndarray
-    texel: np.ndarray
-    stored_z_nearest: np.ndarray
-    stored_z_linear: np.ndarray
-    on_screen: np.ndarray
     occluded: np.ndarray
     range_weight: np.ndarray
-    contribution: np.ndarray
-    visibility: float
-    interpolate: bool
     noise_on: bool
     radius: float
     bias: float
-    image_size: tuple[int, int] = (0, 0)  # (width, height) of the buffers
 
     fields: ClassVar[tuple[SampleField, ...]] = (
         SampleField("#", lambda s, i: i, "index", "sample (offset) index"),
@@ -364,56 +336,31 @@ class KernelInspection:
                     "least this"),
         SampleField("texel (x, y)", lambda s, i: tuple(int(v) for v in s.texel[i]), "texel",
                     "the (column, row) read, from the top-left corner"),
-        SampleField("projected (x, y)", lambda s, i: _tuple(s.image_xy[i]), "window",
+        SampleField("projected (x, y)", lambda s, i: as_tuple(s.image_xy[i]), "window",
                     "where the sample projects, in pixels from the top-left corner"),
-        SampleField("offset (local)", lambda s, i: _tuple(s.offsets[i]), "vector",
+        SampleField("offset (local)", lambda s, i: as_tuple(s.offsets[i]), "vector",
                     "the kernel offset in the tangent frame: +z is the normal"),
-        SampleField("sample point", lambda s, i: _tuple(s.sample[i]), "vector",
+        SampleField("sample point", lambda s, i: as_tuple(s.sample[i]), "vector",
                     "p + (T o.x + B o.y + N o.z) radius, eye space"),
     )
 
     @property
-    def image_xy(self) -> np.ndarray:
-        """(N, 2) float32: each sample's projected position (x, y) in pixels from the
-        image's top-left corner (NaN behind the camera)."""
-        return np.stack([self.window[:, 0], np.float32(self.image_size[1]) - self.window[:, 1]],
-                        axis=1)
-
-    @property
-    def sample_count(self) -> int:
-        return len(self.offsets)
-
-    @property
-    def stored_z(self) -> np.ndarray:
-        """The stored z the depth test used."""
-        return self.stored_z_linear if self.interpolate else self.stored_z_nearest
+    def points(self) -> np.ndarray:
+        return self.offsets
 
     @property
     def blocked(self) -> np.ndarray:
         """The samples that take something off the visibility."""
         return self.occluded
 
-    def records(self) -> list[dict]:
-        """One plain dict per sample (for tables, CSV and JSON)."""
-        out = []
-        for i in range(self.sample_count):
-            out.append({
-                "index": i,
-                "offset": self.offsets[i].tolist(),
-                "direction": self.direction[i].tolist(),
-                "sample": self.sample[i].tolist(),
-                "image_xy": self.image_xy[i].tolist(),
-                "texel": self.texel[i].tolist(),
-                "stored_z_nearest": float(self.stored_z_nearest[i]),
-                "stored_z_linear": float(self.stored_z_linear[i]),
-                "sample_z": float(self.sample_z[i]),
-                "sample_z_plus_bias": float(self.threshold[i]),
-                "on_screen": bool(self.on_screen[i]),
-                "occluded": bool(self.occluded[i]),
-                "range": float(self.range_weight[i]),
-                "contribution": float(self.contribution[i]),
-            })
-        return out
+    def point_record(self, i: int) -> dict:
+        return {"offset": self.offsets[i].tolist()}
+
+    def depth_record(self, i: int) -> dict:
+        return {"sample_z_plus_bias": float(self.threshold[i])}
+
+    def verdict_record(self, i: int) -> dict:
+        return {"occluded": bool(self.occluded[i]), "range": float(self.range_weight[i])}
 
 
 def inspect_pixel(
@@ -452,11 +399,8 @@ def inspect_pixel(
     range_weight = np.where(occluded, s["range"], _F(0)).astype(_F)
     contribution = (range_weight / _F(count)).astype(_F)
     visibility = float(_visibility(range_weight[None])[0]) if ok else 1.0
-    window = s["window"]
-    on = s["on_screen"]
-    texel = np.full((count, 2), -1, dtype=np.int64)
-    texel[on, 0] = np.floor(window[on, 0]).astype(np.int64)
-    texel[on, 1] = h - 1 - np.floor(window[on, 1]).astype(np.int64)
+    window, on = s["window"], s["on_screen"]
+    texel = window_texels(window, on, h)
     return KernelInspection(
         pixel=(col, row), status=status, position=p[0], normal=n[0], tangent=s["tangent"],
         bitangent=s["bitangent"], offsets=offsets, direction=s["direction"],

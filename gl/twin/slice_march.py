@@ -31,7 +31,7 @@ from ..slices import (
     unproject_terms,
 )
 from .depth import pad_edges, stored_z_linear, window_z
-from .hemisphere import SampleField  # a column of the pixel inspector's table
+from .hemisphere import SampleField, window_texels
 
 _F = np.float32
 PI = _F(np.pi)
@@ -484,10 +484,7 @@ class PixelMarch:
         s_count, k_count = self.slices, self.steps
         window = self.per_sample("window")
         on = self.per_sample("on_screen")
-        h = self.image_size[1]
-        texel = np.full((len(on), 2), -1, dtype=np.int64)
-        texel[on, 0] = np.floor(window[on, 0]).astype(np.int64)
-        texel[on, 1] = h - 1 - np.floor(window[on, 1]).astype(np.int64)
+        texel = window_texels(window, on, self.image_size[1])
         info = self.info
         return {
             "pixel": self.pixel, "status": self.status, "position": info["point"][0],
