@@ -5,6 +5,8 @@ share: the sectors of a slice's half circle."""
 
 from __future__ import annotations
 
+from functools import cache
+
 import numpy as np
 
 from ..slices import DEFAULT_SLICES, DEFAULT_STEPS, MAX_SLICES, MAX_STEPS
@@ -30,13 +32,23 @@ PARAMETERS = ParameterSet("bitmask", (
 ))
 
 
+def _constant(values) -> np.ndarray:
+    """A float32 table, read-only: the tables below are made once (cached) and shared by
+    every frame's uniforms and the twin."""
+    table = np.asarray(values, dtype=np.float32)
+    table.flags.writeable = False
+    return table
+
+
+@cache
 def sector_offsets() -> np.ndarray:
     """(SECTORS + 1,) float32: sector boundary k lies at gamma + offsets[k] from the view
     vector, offsets[k] = -pi/2 + k pi / SECTORS (the normal's half circle, -d end first)."""
     k = np.arange(SECTORS + 1, dtype=np.float64)
-    return (-np.pi / 2 + k * np.pi / SECTORS).astype(np.float32)
+    return _constant(-np.pi / 2 + k * np.pi / SECTORS)
 
 
+@cache
 def sector_turns() -> np.ndarray:
     """(SECTORS + 1, 2) float32 (cos, sin) of ``sector_offsets``, exact at -pi/2, 0 and
     pi/2: boundary k's cosine and sine are the normal's angle's turned by them."""
@@ -45,9 +57,10 @@ def sector_turns() -> np.ndarray:
     sin = np.sin(np.pi * u)
     cos[[0, SECTORS // 2, SECTORS]] = 0.0, 1.0, 0.0
     sin[[0, SECTORS // 2, SECTORS]] = -1.0, 0.0, 1.0
-    return np.stack([cos, sin], axis=1).astype(np.float32)
+    return _constant(np.stack([cos, sin], axis=1))
 
 
+@cache
 def sector_weights(cosine: bool) -> np.ndarray:
     """(SECTORS, 2) float32 (X_k, Y_k): sector k's integral is sigma (cos gamma X_k +
     sin gamma Y_k) where it lies on one side of the view vector (sigma: that side's sign,
@@ -65,12 +78,13 @@ def sector_weights(cosine: bool) -> np.ndarray:
     else:
         x = np.cos(a) - np.cos(b)
         y = np.sin(b) - np.sin(a)
-    return np.stack([x, y], axis=1).astype(np.float32)
+    return _constant(np.stack([x, y], axis=1))
 
 
 NIBBLES = SECTORS // 4  # the mask read four bits at a time
 
 
+@cache
 def sector_nibbles(cosine: bool) -> np.ndarray:
     """(NIBBLES * 16, 2) float32: entry g * 16 + n is the sum of ``sector_weights`` over
     the set bits of the nibble n in the mask's bits 4g .. 4g + 3, so that the weights of a
@@ -82,4 +96,4 @@ def sector_nibbles(cosine: bool) -> np.ndarray:
             for b in range(4):
                 if (n >> b) & 1:
                     table[g, n] += weights[4 * g + b]
-    return table.reshape(-1, 2).astype(np.float32)
+    return _constant(table.reshape(-1, 2))
