@@ -28,6 +28,7 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
+from .alpha import MaskedSurfaces, split_masked
 from .basis import duff_basis
 from .camera import Camera
 from .estimate import check_radius, covered_pixels, visibility_from_samples
@@ -56,37 +57,48 @@ ORIGIN_OFFSET_ULPS = 32.0
 _EPS32 = float(np.finfo(np.float32).eps)
 
 
+# A segment that meets a cut-out texel of a masked triangle goes on from just past it
+# (MASK_STEP of the scene's extent), through at most MASK_LAYERS such texels (a ray along
+# a stack of leaf cards); past them it counts as blocked.
+MASK_STEP = 1e-6
+MASK_LAYERS = 64
+
+
 class SlowRayBackendWarning(UserWarning):
     """embreex is missing: rays go through trimesh's numpy code, 2-20 k rays/s."""
 
 
 class OcclusionTracer:
-    """Segment occlusion queries against fixed world-space triangles (T, 3, 3).
+    """Segment occlusion queries against fixed world-space triangles (T, 3, 3), and
+    alpha-masked ones (``masked``: gl.alpha.MaskedSurfaces) through whose cut-out texels
+    a segment goes on.
 
     ``backend``: "embree" (embreex), "trimesh" (trimesh's numpy ray code, needs rtree), or
     "auto": Embree when embreex imports, else trimesh with a SlowRayBackendWarning. Build
-    it once per scene and reuse it: building the BVH costs more than a small query.
+    it once per scene and reuse it (``for_scene``): building the BVH costs more than a
+    small query.
 
     Triangles are moved to their bounding box's centre in float64 before Embree rounds
     them to float32, so a scene far from the origin keeps its precision.
     """
 
-    def __init__(self, triangles: np.ndarray, backend: str = "auto"):
+    def __init__(self, triangles: np.ndarray, backend: str = "auto",
+                 masked: MaskedSurfaces | None = None):
         tri = np.asarray(triangles, dtype=np.float64).reshape(-1, 3, 3)
-        if len(tri) == 0:
+        every = tri if masked is None else np.concatenate([tri, masked.triangles])
+        if len(every) == 0:
             raise ValueError("the scene has no triangles to trace against")
-        if not np.all(np.isfinite(tri)):
+        if not np.all(np.isfinite(every)):
             raise ValueError("the scene has NaN or infinite vertex coordinates")
-        lo, hi = tri.reshape(-1, 3).min(axis=0), tri.reshape(-1, 3).max(axis=0)
+        lo, hi = every.reshape(-1, 3).min(axis=0), every.reshape(-1, 3).max(axis=0)
         self.origin = (lo + hi) / 2.0
         self.extent = float(np.max(hi - lo))
-        local = tri - self.origin
+        self.masked = masked
         if backend not in ("auto", "embree", "trimesh"):
             raise ValueError(f"unknown ray backend {backend!r} (auto, embree or trimesh)")
         if backend in ("auto", "embree"):
             try:
-                from embreex import rtcore_scene
-                from embreex.mesh_construction import TriangleMesh
+                import embreex  # noqa: F401
             except ImportError:
                 if backend == "embree":
                     raise
@@ -98,23 +110,19 @@ class OcclusionTracer:
                 )
                 backend = "trimesh"
             else:
-                self._embree = rtcore_scene.EmbreeScene()
-                # keep the float32 vertices alive as long as the scene that points at them
-                self._vertices = np.ascontiguousarray(local, dtype=np.float32)
-                TriangleMesh(self._embree, self._vertices)
                 backend = "embree"
-        if backend == "trimesh":
-            from trimesh import triangles as triangles_module
-
-            self._triangles = local
-            self._tree = triangles_module.bounds_tree(local)
-            normals, ok = triangles_module.normals(local)
-            # degenerate triangles get a zero normal: no plane, so never hit
-            self._normals = np.zeros((len(local), 3))
-            self._normals[ok] = normals
         self.backend = backend
+        self._opaque = _Triangles(tri - self.origin, backend) if len(tri) else None
+        self._masked = None if masked is None else \
+            _Triangles(masked.triangles - self.origin, backend)
         self.rays_cast = 0
         self.seconds = 0.0
+
+    @classmethod
+    def for_scene(cls, scene: Scene, backend: str = "auto") -> OcclusionTracer:
+        """A tracer over the scene's objects, their alpha masks followed."""
+        opaque, masked = split_masked(scene)
+        return cls(opaque, backend, masked)
 
     @property
     def rays_per_second(self) -> float:
@@ -123,8 +131,8 @@ class OcclusionTracer:
 
     def occluded(self, origins: np.ndarray, directions: np.ndarray, length: float) -> np.ndarray:
         """(N,) bool: does the segment origin + t * direction, 0 < t <= length, meet a
-        triangle? Origins in world space (float64 is kept until the shift to the
-        triangles' centre); directions unit length."""
+        triangle (a solid point of a masked one)? Origins in world space (float64 is kept
+        until the shift to the triangles' centre); directions unit length."""
         local = np.asarray(origins, dtype=np.float64) - self.origin
         return self._occluded_local(local, np.asarray(directions), length)
 
@@ -140,18 +148,113 @@ class OcclusionTracer:
     def _occluded_local(self, local: np.ndarray, directions: np.ndarray,
                         length: float) -> np.ndarray:
         start = time.perf_counter()
+        if self._opaque is not None:
+            hit = self._opaque.occluded(local, directions, length)
+        else:
+            hit = np.zeros(len(local), dtype=bool)
+        if self._masked is not None:
+            rest = np.flatnonzero(~hit)
+            hit[rest] = self._through_masks(np.asarray(local)[rest],
+                                            np.asarray(directions)[rest], length)
+        self.seconds += time.perf_counter() - start
+        self.rays_cast += len(local)
+        return hit
+
+    def _through_masks(self, origins: np.ndarray, directions: np.ndarray,
+                       length: float) -> np.ndarray:
+        """(N,) bool: does each segment meet a solid point of a masked triangle? Each
+        hit on a cut-out texel moves the segment's start just past it, up to
+        MASK_LAYERS times (then it counts as blocked)."""
+        blocked = np.zeros(len(origins), dtype=bool)
+        todo = np.arange(len(origins))
+        o = np.asarray(origins, dtype=np.float64).copy()
+        d = np.asarray(directions, dtype=np.float64)
+        left = np.full(len(origins), float(length))
+        step = MASK_STEP * max(self.extent, 1e-30)
+        for _ in range(MASK_LAYERS):
+            if len(todo) == 0:
+                return blocked
+            triangle, t, u, v = self._masked.first_hits(o[todo], d[todo], left[todo])
+            met = triangle >= 0
+            solid = np.zeros(len(todo), dtype=bool)
+            solid[met] = self.masked.solid(triangle[met], u[met], v[met])
+            blocked[todo[solid]] = True
+            on = met & ~solid
+            todo, t = todo[on], t[on]
+            o[todo] += d[todo] * (t + step)[:, None]
+            left[todo] -= t + step
+            keep = left[todo] > 0
+            todo = todo[keep]
+        blocked[todo] = True
+        return blocked
+
+
+class _Triangles:
+    """One set of triangles (local coordinates) behind one ray backend."""
+
+    def __init__(self, local: np.ndarray, backend: str):
+        self.backend = backend
+        if backend == "embree":
+            from embreex import rtcore_scene
+            from embreex.mesh_construction import TriangleMesh
+
+            self._embree = rtcore_scene.EmbreeScene()
+            # keep the float32 vertices alive as long as the scene that points at them
+            self._vertices = np.ascontiguousarray(local, dtype=np.float32)
+            TriangleMesh(self._embree, self._vertices)
+        else:
+            from trimesh import triangles as triangles_module
+
+            self._triangles = local
+            self._tree = triangles_module.bounds_tree(local)
+            normals, ok = triangles_module.normals(local)
+            # degenerate triangles get a zero normal: no plane, so never hit
+            self._normals = np.zeros((len(local), 3))
+            self._normals[ok] = normals
+
+    def occluded(self, origins, directions, length: float) -> np.ndarray:
         if self.backend == "embree":
-            hit = self._embree.run(
-                np.ascontiguousarray(local, dtype=np.float32),
+            return self._embree.run(
+                np.ascontiguousarray(origins, dtype=np.float32),
                 np.ascontiguousarray(directions, dtype=np.float32),
                 query="OCCLUDED",
                 dists=float(length),
             ) != -1
-        else:
-            hit = self._occluded_trimesh(local, np.asarray(directions, np.float64), length)
-        self.seconds += time.perf_counter() - start
-        self.rays_cast += len(local)
-        return hit
+        return self._occluded_trimesh(np.asarray(origins, np.float64),
+                                      np.asarray(directions, np.float64), length)
+
+    def first_hits(self, origins, directions, lengths):
+        """Per segment (lengths (N,)): the first triangle met (-1: none), its distance and
+        the hit's barycentric (u, v) (corner 1's and corner 2's weights)."""
+        n = len(origins)
+        if self.backend == "embree":
+            found = self._embree.run(
+                np.ascontiguousarray(origins, dtype=np.float32),
+                np.ascontiguousarray(directions, dtype=np.float32),
+                dists=np.ascontiguousarray(lengths, dtype=np.float32), output=1)
+            triangle = found["primID"].astype(np.int64)
+            return (triangle, found["tfar"].astype(np.float64),
+                    found["u"].astype(np.float64), found["v"].astype(np.float64))
+        from trimesh.ray.ray_triangle import ray_triangle_id
+        from trimesh.triangles import points_to_barycentric
+
+        triangle, t = np.full(n, -1, dtype=np.int64), np.full(n, np.inf)
+        u, v = np.zeros(n), np.zeros(n)
+        if n == 0:
+            return triangle, t, u, v
+        index_tri, index_ray, location = ray_triangle_id(
+            self._triangles, origins, directions, triangles_normal=self._normals,
+            tree=self._tree, multiple_hits=True)
+        if len(index_ray):
+            dist = np.einsum("ij,ij->i", location - origins[index_ray], directions[index_ray])
+            ok = (dist > 0) & (dist <= lengths[index_ray])
+            for ray, tri, s, at in zip(index_ray[ok], index_tri[ok], dist[ok], location[ok],
+                                       strict=True):
+                if s < t[ray]:
+                    t[ray], triangle[ray] = s, tri
+                    bary = points_to_barycentric(self._triangles[tri][None], at[None])[0]
+                    u[ray], v[ray] = bary[1], bary[2]
+        return triangle, t, u, v
 
     def _occluded_trimesh(self, origins, directions, length):
         from trimesh.ray.ray_triangle import ray_triangle_id
@@ -197,8 +300,8 @@ def raytraced_visibility(
 
     ``camera`` is the one the g-buffers were rendered with (its ``view()`` takes world to
     eye space). ``rays``: a count K (that many Fibonacci rays) or a (K, 3) array in the
-    local frame. ``radius`` in scene units. ``tracer``: an OcclusionTracer built from
-    ``scene.world_triangles()``, to reuse its BVH (then ``scene`` may be None).
+    local frame. ``radius`` in scene units. ``tracer``: an OcclusionTracer built by
+    ``OcclusionTracer.for_scene(scene)``, to reuse its BVH (then ``scene`` may be None).
     """
     radius = check_radius(radius)
     rays = _reference_rays(rays)
@@ -210,7 +313,7 @@ def raytraced_visibility(
     if tracer is None:
         if scene is None:
             raise ValueError("raytraced_visibility needs a scene or a tracer")
-        tracer = OcclusionTracer(scene.world_triangles())
+        tracer = OcclusionTracer.for_scene(scene)
     # float64 for the way back: the view's inverse applied to a float32 point adds no
     # rounding of its own, so only the g-buffer's float32 rounding is left
     eye_to_world = np.linalg.inv(camera.view())

@@ -20,6 +20,22 @@ from .commands import bench, render
 from .commands.args import EXIT_BAD_INPUT, Parser, UsageError, one_line
 
 COMMANDS = {"render": render, "bench": bench, "gui": launch}
+# flags whose value may start with a minus (--eye -1,0.5,2): argparse would take the value
+# for an option, so it is joined to its flag (--eye=-1,0.5,2) first
+VECTOR_FLAGS = ("--eye", "--target")
+
+
+def join_vector_values(argv: list[str]) -> list[str]:
+    out, i = [], 0
+    while i < len(argv):
+        value = argv[i + 1] if i + 1 < len(argv) else ""
+        if argv[i] in VECTOR_FLAGS and value[:1] == "-" and value[1:2] in "0123456789.":
+            out.append(f"{argv[i]}={value}")
+            i += 2
+        else:
+            out.append(argv[i])
+            i += 1
+    return out
 
 
 def build_parser() -> Parser:
@@ -31,7 +47,7 @@ def build_parser() -> Parser:
 
 
 def main(argv: list[str] | None = None) -> int:
-    argv = sys.argv[1:] if argv is None else argv
+    argv = join_vector_values(sys.argv[1:] if argv is None else list(argv))
     parser = build_parser()
     try:
         args = parser.parse_args(argv or ["gui"])  # no command at all: the window

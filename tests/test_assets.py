@@ -225,7 +225,7 @@ def _many_materials(path: Path, count: int) -> None:
     for i in range(count):
         quad = trimesh.creation.box(extents=(0.8, 0.8, 0.1))
         quad.apply_translation((i % 8, i // 8, 0))
-        colour = [int(255 * (i + 1) / count), 80, 40, 255]
+        colour = [int(255 * (i + 1) / count), 80 + 40 * (i % 2), 40, 255]
         quad.visual = TextureVisuals(uv=np.zeros((len(quad.vertices), 2)),
                                      material=PBRMaterial(name=f"m{i}", baseColorFactor=colour))
         scene.add_geometry(quad, geom_name=f"q{i}")
@@ -234,14 +234,15 @@ def _many_materials(path: Path, count: int) -> None:
 
 def test_materials_beyond_the_ids_share_the_last_and_keep_their_colours(tmp_path):
     path = tmp_path / "many.glb"
-    _many_materials(path, 40)
+    count = MAX_MATERIALS + 8
+    _many_materials(path, count)
     scene = load_scene(path)
     ids = [o.material.id for o in scene.objects[1:]]
     assert max(ids) == MAX_MATERIALS - 1 and min(ids) == 2
-    assert len(set(ids)) == MAX_MATERIALS - 2  # every id from 2 to 31
+    assert len(set(ids)) == MAX_MATERIALS - 2  # every id from 2 to 255
     colours = {o.material.diffuse for o in scene.objects[1:]}
-    assert len(colours) == 40
-    assert any("share id 31" in note for note in scene.notes)
+    assert len(colours) == count
+    assert any(f"share id {MAX_MATERIALS - 1}" in note for note in scene.notes)
 
 
 def test_a_texture_wider_than_the_limit_is_scaled_down_with_a_note(tmp_path):
@@ -298,11 +299,14 @@ def test_a_scene_file_places_a_gltf_with_its_materials_or_its_own(tmp_path):
 # --- bad files ------------------------------------------------------------------------
 BAD_ASSETS = {
     "gltf_missing_bin": r"missing_bin\.gltf: its buffer 'missing_bin\.bin' is missing",
-    "gltf_missing_texture": r"its texture 'missing_texture\.png' is missing",
-    "gltf_undecodable_texture": r"its texture 'undecodable_texture\.png' does not decode",
+    "gltf_missing_texture": r"materials\[0\] '\w+': its texture images\[0\] "
+                            r"'missing_texture\.png' is missing",
+    "gltf_undecodable_texture": r"materials\[0\] '\w+': its texture images\[0\] "
+                                r"'undecodable_texture\.png' does not decode",
     "point_cloud": r"points\.ply: the file holds no triangles: a point cloud of 1000 points",
     "lines_only": r"lines\.obj: the file holds no triangles: only lines \(12 line elements",
-    "truncated_glb": r"truncated\.glb: cannot read mesh",
+    "truncated_glb": r"truncated\.glb: buffers\[0\] \(the binary chunk\) holds [\d,]+ bytes, "
+                     r"the file says [\d,]+ \(the file is cut short\)",
 }
 
 
@@ -425,6 +429,7 @@ def test_an_embedded_texture_that_does_not_decode_is_named(tmp_path):
     assert start > 0
     data[start + 16:start + 48] = b"\x00" * 32  # the header chunk's fields and CRC
     path.write_bytes(bytes(data))
-    with pytest.raises(SceneError, match=r"textured\.glb: the texture of material '\w+' "
-                                         r"does not decode"):
+    with pytest.raises(SceneError, match=r"textured\.glb: materials\[\d+\] '\w+': its texture "
+                                         r"images\[\d+\] \(in bufferViews\[\d+\]\) does not "
+                                         r"decode \(UnidentifiedImageError\)$"):
         load_scene(path)

@@ -97,7 +97,7 @@ def test_z_is_up_reads_the_mesh_again_standing(qtbot, make_window):
     ("gltf_undecodable_texture", "does not decode"),
     ("point_cloud", "a point cloud of 1000 points"),
     ("lines_only", "only lines"),
-    ("truncated_glb", "cannot read mesh"),
+    ("truncated_glb", "buffers[0] (the binary chunk) holds"),
 ])
 def test_a_dropped_bad_asset_is_one_message_and_the_scene_stays(qtbot, make_window, tmp_path,
                                                                  make, message):

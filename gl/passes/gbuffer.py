@@ -20,6 +20,12 @@ def camera_uniforms(frame: FrameState) -> dict[str, object]:
     return {"projection": gl_matrix(frame.projection)}
 
 
+def alpha_defines(frame: FrameState) -> dict[str, object]:
+    """ALPHA_TEST when an object's material is alpha-masked: the test (a `discard`) is
+    compiled only then, as it turns off early depth testing for every object."""
+    return {"ALPHA_TEST": 1} if frame.scene is not None and frame.scene.masked else {}
+
+
 class GBufferPass(Pass):
     name = "gbuffer"
     shader = "gbuffer.glsl"
@@ -36,6 +42,9 @@ class GBufferPass(Pass):
 
     def state_key(self, frame: FrameState) -> tuple:
         return (frame.size, frame.scene_version, frame.camera, frame.proxies)
+
+    def defines(self, frame: FrameState) -> dict[str, object]:
+        return alpha_defines(frame)
 
     def prepare(self, frame: FrameState) -> None:
         super().prepare(frame)

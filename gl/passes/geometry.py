@@ -16,7 +16,8 @@ from ..scene.model import VERTEX_ATTRIBUTES, VERTEX_FORMAT, Texture
 GL_SRGB8_ALPHA8 = 0x8C43  # sampled as linear colour: glTF's base colour is sRGB-encoded
 BASE_COLOR_UNIT = 0  # the texture unit of the object passes' `base_color` sampler
 # the uniforms draw() fills per object, which both object passes declare
-OBJECT_UNIFORMS = ("object_to_eye", "normal_matrix", "uv_scale", "base_color")
+OBJECT_UNIFORMS = ("object_to_eye", "normal_matrix", "uv_scale", "base_color",
+                   "flip_back_faces", "alpha_factor", "alpha_cutoff")
 _FILTERS = {"nearest": moderngl.NEAREST, "linear": moderngl.LINEAR}
 _MIPMAP_FILTERS = {"nearest": moderngl.NEAREST_MIPMAP_LINEAR,
                    "linear": moderngl.LINEAR_MIPMAP_LINEAR}
@@ -80,7 +81,7 @@ class SceneGeometry:
         for texture in scene.textures():
             image, scale = texture_image(texture)
             gpu = self.ctx.texture((image.shape[1], image.shape[0]), 4, image.tobytes(),
-                                   internal_format=GL_SRGB8_ALPHA8)
+                                   internal_format=GL_SRGB8_ALPHA8 if texture.srgb else None)
             minify = _MIPMAP_FILTERS if texture.mipmaps else _FILTERS
             if texture.mipmaps:
                 gpu.build_mipmaps()
@@ -121,11 +122,14 @@ class SceneGeometry:
         self.ctx.enable(moderngl.DEPTH_TEST)
         self.ctx.disable(moderngl.BLEND)
         scene, view = frame.scene, frame.camera.view()
-        # Faces are drawn from both sides (the ground plane seen from below keeps its +y
-        # normal), except the back faces of closed objects seen from outside, which are
-        # always hidden: culling them halves llvmpipe's setup work for those objects.
-        cull = scene.cullable(frame.camera, frame.size[0] / frame.size[1], frame.proxies) \
-            if cull_closed else [False] * len(scene.objects)
+        # Back faces as the material says (Material.back_faces): culled for a single-sided
+        # one; otherwise drawn, with the normal as stored or turned toward the viewer, and
+        # culled only where they are always hidden (a closed object seen from outside:
+        # culling them halves llvmpipe's setup work for those objects). A mirrored object's
+        # front faces are its clockwise ones.
+        cull = scene.cullable(frame.camera, frame.size[0] / frame.size[1], frame.proxies)
+        if not cull_closed:
+            cull = [o.material.back_faces == "cull" for o in scene.objects]
         parts = zip(scene.objects, scene.object_to_eye(view), scene.normal_to_eye(view),
                     scene.index_ranges(frame.proxies), cull, strict=True)
         for obj, to_eye, normals, (first, count), on in parts:
@@ -133,15 +137,21 @@ class SceneGeometry:
                 self.ctx.enable(moderngl.CULL_FACE)
             else:
                 self.ctx.disable(moderngl.CULL_FACE)
-            texture = obj.material.texture
+            self.ctx.front_face = "cw" if obj.mirrored else "ccw"
+            material = obj.material
+            texture = material.texture
             gpu, scale = self.textures.get(id(texture), (self.white, (1.0, 1.0))) \
                 if texture is not None else (self.white, (1.0, 1.0))
             gpu.use(location=BASE_COLOR_UNIT)
             per_object(obj, {"object_to_eye": gl_matrix(to_eye),
                              "normal_matrix": gl_matrix(normals), "uv_scale": scale,
-                             "base_color": BASE_COLOR_UNIT})
+                             "base_color": BASE_COLOR_UNIT,
+                             "flip_back_faces": material.back_faces == "flip",
+                             "alpha_factor": float(material.alpha),
+                             "alpha_cutoff": material.cutoff})
             vao.render(moderngl.TRIANGLES, vertices=count, first=first)
         self.ctx.disable(moderngl.DEPTH_TEST | moderngl.CULL_FACE)
+        self.ctx.front_face = "ccw"
 
     def forget(self, program: moderngl.Program) -> None:
         """Release the vertex array of a program about to be released."""

@@ -24,12 +24,10 @@ formats are sRGB and decoded); ``up = "z"`` turns a Z-up file to the renderer's 
 from __future__ import annotations
 
 import contextlib
-import json
 import logging
 import os
 import re
-import struct
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
@@ -37,6 +35,9 @@ import trimesh
 from PIL import Image
 
 from ..progress import Cancel, CancelledError, Progress, is_cancelled
+from .gltf import GltfCamera, GltfError, GltfFile, material_name, primitive_materials
+from .gltf import cameras as gltf_cameras
+from .gltf import material as gltf_material
 from .model import Geometry, Material, Texture
 from .normals import row_ids
 from .primitives import mesh_geometry
@@ -91,6 +92,11 @@ class Asset:
     path: Path
     parts: list[Part]
     notes: list[str] = field(default_factory=list)
+    # the back-face rule of a part the file gives no material (Material.back_faces)
+    back_faces: str = "flip"
+    # a glTF's perspective cameras, their matrices in the asset's coordinates (turned as
+    # its parts are)
+    cameras: list[GltfCamera] = field(default_factory=list)
 
     @property
     def triangle_count(self) -> int:
@@ -121,67 +127,6 @@ def memory_limit() -> float:
 
 def _gb(value: float) -> str:
     return f"{value / 1e9:.2g} GB"
-
-
-# --- glTF's own JSON: what trimesh drops ------------------------------------------------
-def gltf_header(path: Path) -> dict:
-    """The JSON of a .gltf file, or of a .glb's first chunk."""
-    data = path.read_bytes()
-    try:
-        if path.suffix.lower() == ".glb":
-            magic, _, _ = struct.unpack_from("<4sII", data, 0)
-            length, kind = struct.unpack_from("<I4s", data, 12)
-            if magic != b"glTF" or kind != b"JSON":
-                raise ValueError("no glTF binary header")
-            return json.loads(data[20:20 + length])
-        return json.loads(data)
-    except (ValueError, struct.error, UnicodeDecodeError) as exc:
-        raise SceneError(f"{path}: not a valid {path.suffix} file ({exc})") from None
-
-
-def _check_gltf_files(path: Path, header: dict) -> None:
-    """The files a .gltf names next to it exist, and its images decode."""
-    for kind in ("buffers", "images"):
-        for entry in header.get(kind, []):
-            uri = entry.get("uri")
-            if not isinstance(uri, str) or uri.startswith("data:"):
-                continue
-            file = path.parent / uri
-            what = "buffer" if kind == "buffers" else "texture"
-            if not file.is_file():
-                raise SceneError(f"{path}: its {what} '{uri}' is missing (looked in "
-                                 f"{file.parent})")
-            if kind == "images":
-                try:
-                    with Image.open(file) as image:
-                        image.verify()
-                except Exception as exc:  # Pillow raises many kinds for a bad image
-                    raise SceneError(f"{path}: its texture '{uri}' does not decode "
-                                     f"({type(exc).__name__})") from None
-
-
-def _header_primitives(header: dict) -> list[dict]:
-    return [p for mesh in header.get("meshes", []) for p in mesh.get("primitives", [])]
-
-
-def _gltf_material(header: dict, index: int | None) -> dict:
-    """Base-colour factor, texture index, sampler and roughness of material ``index``."""
-    materials = header.get("materials", [])
-    if index is None or not 0 <= index < len(materials):
-        return {}
-    pbr = materials[index].get("pbrMetallicRoughness", {})
-    out = {"factor": pbr.get("baseColorFactor", [1.0, 1.0, 1.0, 1.0]),
-           "roughness": pbr.get("roughnessFactor", 1.0),
-           "name": materials[index].get("name", f"material {index}")}
-    texture = pbr.get("baseColorTexture")
-    if texture is not None:
-        textures = header.get("textures", [])
-        t = textures[texture["index"]] if 0 <= texture.get("index", -1) < len(textures) else {}
-        samplers = header.get("samplers", [])
-        s = t.get("sampler")
-        out["texture"] = texture.get("index")
-        out["sampler"] = samplers[s] if isinstance(s, int) and 0 <= s < len(samplers) else {}
-    return out
 
 
 # --- reading ------------------------------------------------------------------------------
@@ -241,6 +186,14 @@ def _no_triangles(path: Path, instances) -> SceneError:
     return SceneError(f"{path}: the file holds no triangles: {what}")
 
 
+def _short_faces(path: Path) -> int:
+    """Faces of an OBJ with fewer than three corners (trimesh drops them without a word)."""
+    if path.suffix.lower() != ".obj" or path.stat().st_size > 256e6:
+        return 0
+    faces = re.findall(rb"^f[ \t]+([^\n#]*)", path.read_bytes(), re.MULTILINE)
+    return sum(1 for f in faces if len(f.split()) < 3)
+
+
 def _srgb_to_linear(values: np.ndarray) -> np.ndarray:
     c = np.asarray(values, dtype=np.float64) / 255.0
     return np.where(c <= 0.04045, c / 12.92, ((c + 0.055) / 1.055) ** 2.4)
@@ -256,7 +209,8 @@ def _placeholder(material) -> bool:
             and np.array_equal(np.asarray(material.diffuse)[:3], [102, 102, 102]))
 
 
-def _texture(image: Image.Image, sampler: dict, name: str, notes: list[str]) -> Texture:
+def _texture(image: Image.Image, sampler: dict, name: str, notes: list[str],
+             srgb: bool = True) -> Texture:
     if max(image.size) > MAX_TEXTURE_SIZE:
         notes.append(f"texture '{name}' scaled from {image.size[0]}x{image.size[1]} to at "
                      f"most {MAX_TEXTURE_SIZE}")
@@ -270,7 +224,7 @@ def _texture(image: Image.Image, sampler: dict, name: str, notes: list[str]) -> 
         wrap=(_GL_WRAP.get(sampler.get("wrapS"), "repeat"),
               _GL_WRAP.get(sampler.get("wrapT"), "repeat")),
         mag_filter=_GL_FILTER.get(sampler.get("magFilter"), "linear"),
-        min_filter=min_filter, mipmaps=mipmaps, name=name,
+        min_filter=min_filter, mipmaps=mipmaps, name=name, srgb=srgb,
     )
 
 
@@ -282,65 +236,125 @@ def _shading(roughness: float) -> dict:
     return {"specular": 0.5 * (1.0 - r), "shininess": float(np.clip(2.0 / r**2 - 2.0, 1.0, 512.0))}
 
 
-class _Materials:
-    """The file's materials as ``Material``s, each distinct one made once."""
+def _linear_colors(geometry, gltf: bool) -> tuple[np.ndarray | None, bool]:
+    """A geometry's linear colours (None, or per vertex, or per face when ``per_face``)."""
+    visual = geometry.visual
+    colors, per_face = None, False
+    kind = getattr(visual, "kind", None)
+    if kind in ("vertex", "face"):
+        rgba = np.asarray(visual.vertex_colors if kind == "vertex" else visual.face_colors)
+        colors = rgba[:, :3] / 255.0 if gltf else _srgb_to_linear(rgba[:, :3])
+        per_face = kind == "face"
+    attributes = getattr(visual, "vertex_attributes", {}) or {}
+    if "color" in attributes and len(attributes["color"]) == len(geometry.vertices):
+        raw = np.asarray(attributes["color"])  # glTF's COLOR_0: float, or normalised
+        scale = np.iinfo(raw.dtype).max if raw.dtype.kind in "ui" else 1.0
+        colors, per_face = raw[:, :3].astype(np.float64) / scale, False
+    return colors, per_face
 
-    def __init__(self, path: Path, header: dict | None, notes: list[str]):
-        self.path, self.header, self.notes = path, header, notes
-        self.made: dict[object, Material] = {}
+
+def _uv_transform(uvs: np.ndarray, matrix) -> np.ndarray:
+    """OpenGL-convention texture coordinates through a glTF texture transform (which acts
+    on glTF's convention, v down from the image's top)."""
+    m = np.asarray(matrix, dtype=np.float64)
+    u, v = uvs[:, 0], 1.0 - uvs[:, 1]
+    out = np.stack([m[0, 0] * u + m[0, 1] * v + m[0, 2],
+                    1.0 - (m[1, 0] * u + m[1, 1] * v + m[1, 2])], axis=1)
+    return out
+
+
+class _Materials:
+    """The file's materials as ``Material``s, each distinct one made once, and each image
+    made a ``Texture`` once (per sampler), however many materials use it."""
+
+    def __init__(self, path: Path, gltf: GltfFile | None, notes: list[str]):
+        self.path, self.gltf, self.notes = path, gltf, notes
+        self.made: dict[object, tuple[Material, tuple | None]] = {}
+        self.textures: dict[object, Texture] = {}
+        # the rule for a part the file gives no material: glTF's default material is
+        # single-sided; the mesh formats have no notion of sides (drawn double-sided)
+        self.back_faces = "cull" if gltf is not None else "flip"
 
     def of(self, geometry, header_index: int | None):
-        """A geometry's material, and its linear colours (None, or per vertex, or per
-        face when ``per_face``): (material, colors, per_face)."""
-        visual = geometry.visual
-        colors, per_face = None, False
-        gltf = self.header is not None  # glTF's colours are linear, others' sRGB
-        kind = getattr(visual, "kind", None)
-        if kind in ("vertex", "face"):
-            rgba = np.asarray(visual.vertex_colors if kind == "vertex" else visual.face_colors)
-            colors = rgba[:, :3] / 255.0 if gltf else _srgb_to_linear(rgba[:, :3])
-            per_face = kind == "face"
-        attributes = getattr(visual, "vertex_attributes", {}) or {}
-        if "color" in attributes and len(attributes["color"]) == len(geometry.vertices):
-            raw = np.asarray(attributes["color"])  # glTF's COLOR_0: float, or normalised
-            scale = np.iinfo(raw.dtype).max if raw.dtype.kind in "ui" else 1.0
-            colors = raw[:, :3].astype(np.float64) / scale
-        material = getattr(visual, "material", None)
-        if material is None or _placeholder(material):
-            if colors is None:
-                return None, None, False
-            key = "the file's colours"
+        """A geometry's material, its linear colours (None, or per vertex, or per face
+        when ``per_face``) and its texture transform: (material, colors, per_face,
+        transform)."""
+        colors, per_face = _linear_colors(geometry, self.gltf is not None)
+        if colors is not None and not np.isfinite(colors).all():
+            bad = int(np.count_nonzero(~np.isfinite(colors).all(axis=1)))
+            self.notes.append(f"{bad} {'face' if per_face else 'vertex'} colours are NaN or "
+                              "infinite: drawn white")
+            colors = np.where(np.isfinite(colors), colors, 1.0)
+        if self.gltf is not None:
+            if header_index is None:
+                return self._colours_only(colors), colors, per_face, None
+            key = ("gltf", header_index)
             if key not in self.made:
-                self.made[key] = Material(diffuse=(1.0, 1.0, 1.0), id=0, name=key)
-            return self.made[key], colors, per_face
-        key = (id(material), header_index)
+                self.made[key] = self._from_gltf(header_index)
+            material, transform = self.made[key]
+            return material, colors, per_face, transform
+        material = getattr(geometry.visual, "material", None)
+        if material is None or _placeholder(material):
+            return self._colours_only(colors), colors, per_face, None
+        key = id(material)
         if key not in self.made:
-            self.made[key] = self._convert(material, header_index)
-        return self.made[key], colors, per_face
+            self.made[key] = (self._from_trimesh(material), None)
+        return self.made[key][0], colors, per_face, None
 
-    def _convert(self, material, header_index: int | None) -> Material:
-        gltf = _gltf_material(self.header, header_index) if self.header else {}
-        name = gltf.get("name") or getattr(material, "name", None) or "material"
+    def _colours_only(self, colors) -> Material | None:
+        if colors is None:
+            return None
+        key = "the file's colours"
+        if key not in self.made:
+            self.made[key] = (Material(diffuse=(1.0, 1.0, 1.0), id=0, name=key,
+                                       back_faces=self.back_faces), None)
+        return self.made[key][0]
+
+    def _texture(self, key, image_of, sampler: dict, name: str, srgb: bool) -> Texture:
+        key = (key, srgb)
+        if key not in self.textures:
+            self.textures[key] = _texture(image_of(), sampler, name, self.notes, srgb)
+        return self.textures[key]
+
+    def _from_gltf(self, index: int) -> tuple[Material, tuple | None]:
+        try:
+            spec = gltf_material(self.gltf, index)
+            texture = None
+            if spec.base is not None:
+                ref = spec.base
+                texture = self._texture(("gltf", ref.image, ref.sampler_key),
+                                        lambda: self.gltf.image(ref.image), ref.sampler,
+                                        self.gltf.image_name(ref.image), True)
+        except GltfError as exc:
+            raise SceneError(f"{self.path}: {material_name(self.gltf.header, index)}: "
+                             f"{exc}") from None
+        self.notes.extend(spec.notes)
+        alpha = float(np.clip(spec.factor[3], 0.0, 1.0))
+        material = Material(
+            diffuse=tuple(float(c) for c in np.clip(spec.factor[:3], 0.0, 1.0)), id=0,
+            texture=texture, name=spec.name, back_faces="flip" if spec.double_sided else "cull",
+            alpha_mode=spec.alpha_mode, alpha_cutoff=spec.alpha_cutoff, alpha=alpha,
+            **_shading(spec.roughness))
+        return material, None if spec.base is None else spec.base.transform
+
+    def _from_trimesh(self, material) -> Material:
+        name = getattr(material, "name", None) or "material"
         if isinstance(material, trimesh.visual.material.PBRMaterial):
-            factor = gltf.get("factor")
-            if factor is None:
-                base = material.baseColorFactor
-                factor = [1.0, 1.0, 1.0] if base is None else np.asarray(base)[:3] / 255.0
+            base = material.baseColorFactor
+            factor = [1.0, 1.0, 1.0] if base is None else np.asarray(base)[:3] / 255.0
             image = material.baseColorTexture
-            roughness = gltf.get("roughness", material.roughnessFactor or 1.0)
-            shading = _shading(1.0 if roughness is None else roughness)
+            shading = _shading(material.roughnessFactor or 1.0)
         else:  # SimpleMaterial (OBJ's MTL, a PLY's texture)
             factor = np.asarray(material.diffuse)[:3] / 255.0
             image = material.image
             glossiness = float(getattr(material, "glossiness", None) or 1.0)
             shading = {"specular": float(np.mean(np.asarray(material.specular)[:3]) / 255.0),
                        "shininess": float(np.clip(glossiness, 1.0, 512.0))}
-        if "texture" in gltf and image is None:
-            raise SceneError(f"{self.path}: the texture of material '{name}' does not decode")
         texture = None if image is None else \
-            _texture(image, gltf.get("sampler", {}), name, self.notes)
+            self._texture(("image", id(image)), lambda: image, {}, name, True)
         diffuse = tuple(float(c) for c in np.clip(np.asarray(factor, float)[:3], 0.0, 1.0))
-        return Material(diffuse=diffuse, id=0, texture=texture, name=name, **shading)
+        return Material(diffuse=diffuse, id=0, texture=texture, name=name,
+                        back_faces=self.back_faces, **shading)
 
 
 def _geometry_materials(header: dict | None, loaded) -> dict[str, int | None]:
@@ -348,25 +362,44 @@ def _geometry_materials(header: dict | None, loaded) -> dict[str, int | None]:
     file's meshes and primitives in order, one geometry each."""
     if header is None or not isinstance(loaded, trimesh.Scene):
         return {}
-    primitives = _header_primitives(header)
+    primitives = primitive_materials(header)
     names = list(loaded.geometry)
     if len(primitives) != len(names):
         return {}
-    return {name: p.get("material") for name, p in zip(names, primitives, strict=True)}
+    return dict(zip(names, primitives, strict=True))
 
 
-def _estimate(path: Path, instances) -> tuple[float, str]:
-    """Bytes the file's scene needs, and what it counts."""
+def _estimate(path: Path, instances, gltf: GltfFile | None,
+              header_materials: dict[str, int | None]) -> tuple[float, str]:
+    """Bytes the file's scene needs, and what it counts: each image the materials use
+    counted once (the materials share it)."""
     geometries = {name: g for _, name, _, g in instances}
     triangles = sum(len(g.faces) for g in geometries.values())
-    images = {}
-    for g in geometries.values():
-        material = getattr(g.visual, "material", None)
-        for image in (getattr(material, "baseColorTexture", None),
-                      getattr(material, "image", None)):
-            if isinstance(image, Image.Image):  # decoded whole once, then kept capped
-                kept = min(image.size[0], MAX_TEXTURE_SIZE) * min(image.size[1], MAX_TEXTURE_SIZE)
-                images[id(image)] = (kept, image.size[0] * image.size[1])
+    images = {}  # key -> (texels kept, texels decoded)
+
+    def count(key, size) -> None:
+        kept = min(size[0], MAX_TEXTURE_SIZE) * min(size[1], MAX_TEXTURE_SIZE)
+        images[key] = (kept, size[0] * size[1])
+
+    if gltf is not None:
+        for name in geometries:
+            index = header_materials.get(name)
+            if index is None:
+                continue
+            try:
+                spec = gltf_material(gltf, index)
+                if spec.base is not None:
+                    count(spec.base.image, gltf.image_size(spec.base.image))
+            except GltfError as exc:
+                raise SceneError(f"{path}: {material_name(gltf.header, index)}: "
+                                 f"{exc}") from None
+    else:
+        for g in geometries.values():
+            material = getattr(g.visual, "material", None)
+            for image in (getattr(material, "baseColorTexture", None),
+                          getattr(material, "image", None)):
+                if isinstance(image, Image.Image):  # decoded whole once, then kept capped
+                    count(id(image), image.size)
     texels = sum(kept for kept, _ in images.values())
     decoded = max((whole for _, whole in images.values()), default=0) * 4
     need = BASE_BYTES + triangles * BYTES_PER_TRIANGLE + texels * BYTES_PER_TEXEL + decoded
@@ -425,25 +458,37 @@ def read_asset(path: Path | str, smooth_angle: float = DEFAULT_SMOOTH_ANGLE, up:
                          f"({path.stat().st_size / 1e6:.0f} MB of {suffix[1:].upper()}); "
                          f"the limit is {_gb(limit)} (set {MEMORY_VARIABLE} to change it)")
     step()
-    header = gltf_header(path) if suffix in (".gltf", ".glb") else None
-    if header is not None:
-        _check_gltf_files(path, header)
+    gltf = None
+    notes = []
+    if suffix in (".gltf", ".glb"):
+        try:
+            gltf = GltfFile(path)
+            gltf.check_buffers()
+        except GltfError as exc:
+            raise SceneError(f"{path}: {exc}") from None
+        notes += gltf.extension_notes()
+        if up == "z":
+            notes.append("glTF is Y-up by its specification: read as Z-up (--up z), it is "
+                         "turned on its side")
     loaded = _read(path)
     instances = _instances(path, loaded)
     meshes = [i for i in instances if isinstance(i[3], trimesh.Trimesh) and len(i[3].faces)]
     if not meshes:
         raise _no_triangles(path, instances)
-    notes = []
+    short = _short_faces(path)
+    if short:
+        notes.append(f"{short} face{'s' if short > 1 else ''} with fewer than 3 corners left "
+                     "out")
     skipped = len(instances) - len(meshes)
     if skipped:
         notes.append(f"{skipped} part{'s' if skipped > 1 else ''} without triangles "
                      "(points or lines) left out")
-    need, what = _estimate(path, meshes)
+    header_materials = _geometry_materials(None if gltf is None else gltf.header, loaded)
+    need, what = _estimate(path, meshes, gltf, header_materials)
     if need > limit:
         raise SceneError(f"{path}: needs about {_gb(need)} of memory ({what}); the limit is "
                          f"{_gb(limit)} (set {MEMORY_VARIABLE} to change it)")
-    materials = _Materials(path, header, notes)
-    header_materials = _geometry_materials(header, loaded)
+    materials = _Materials(path, gltf, notes)
     made: dict[str, tuple[Geometry, Material | None]] = {}
     parts = []
     turn = _Z_UP if up == "z" else np.eye(4)
@@ -455,10 +500,13 @@ def read_asset(path: Path | str, smooth_angle: float = DEFAULT_SMOOTH_ANGLE, up:
             bad = int(np.count_nonzero(~np.isfinite(mesh.vertices).all(axis=1)))
             if bad:
                 raise SceneError(f"{path}: {bad} vertices have NaN or infinite coordinates")
-            material, colors, per_face = materials.of(mesh, header_materials.get(name))
+            material, colors, per_face, uv_transform = \
+                materials.of(mesh, header_materials.get(name))
             uv = getattr(mesh.visual, "uv", None)
             uvs = None if material is None or material.texture is None or uv is None \
                 or len(uv) != len(mesh.vertices) else np.asarray(uv, dtype=np.float64)
+            if uvs is not None and uv_transform is not None:
+                uvs = _uv_transform(uvs, uv_transform)
             vertices, faces = mesh.vertices, mesh.faces
             if per_face:  # a colour per face: each face's corners carry it
                 vertices = vertices[faces].reshape(-1, 3)
@@ -480,4 +528,9 @@ def read_asset(path: Path | str, smooth_angle: float = DEFAULT_SMOOTH_ANGLE, up:
             step()
         geometry, material = made[name]
         parts.append(Part(node, geometry, turn @ transform, material))
-    return Asset(path, parts, notes)
+    views = []
+    if gltf is not None:
+        found, camera_notes = gltf_cameras(gltf.header)
+        notes += camera_notes
+        views = [replace(c, matrix=turn @ c.matrix) for c in found]
+    return Asset(path, parts, list(dict.fromkeys(notes)), materials.back_faces, views)

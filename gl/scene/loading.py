@@ -25,6 +25,7 @@ from .assets import (
     read_asset,
 )
 from .model import (
+    BACK_FACES,
     EFFECTS,
     MAX_LIGHTS,
     MAX_MATERIALS,
@@ -164,9 +165,12 @@ _CAMERA_SPEC = _spec_of(Camera, {"eye": _vec3, "target": _vec3, "up": _vec3,
 _LIGHT_SPEC = _spec_of(Light, {"type": _choice(("directional", "point")), "direction": _vec3,
                                "position": _vec3, "color": _color, "intensity": _float},
                        keys={"type": "kind"})
-_MATERIAL_SPEC = _spec_of(Material, {"diffuse": _color, "id": _int,
-                                     "shading": _choice(SHADING_MODELS), "specular": _float,
-                                     "shininess": _positive}, required=("id",))
+_MATERIAL_SPEC = {**_spec_of(Material, {"diffuse": _color, "id": _int,
+                                        "shading": _choice(SHADING_MODELS),
+                                        "specular": _float, "shininess": _positive},
+                              required=("id",)),
+                  # a primitive's default is "keep", a mesh file's that of its format
+                  "back_faces": (_choice(BACK_FACES), None)}
 _OBJECT_SPEC = {
     "type": (_choice(("plane", "box", "sphere", "menger", "mesh")), _REQUIRED),
     "name": (_str, None),
@@ -189,6 +193,7 @@ _SCENE_SPEC = {
     "camera": (_table, _REQUIRED),
     "lights": (lambda v, w: v, []),  # none: the model's default light
     "objects": (lambda v, w: v, _REQUIRED),
+    "ground": (_bool, False),  # a ground plane added under the objects (add_ground)
     **_spec_of(Scene, {"background": _color, "ambient": _float, "effects": _effects,
                        "up": _choice(UP_AXES)}),
 }
@@ -251,26 +256,33 @@ def object_transform(translate, rotate, scale) -> np.ndarray:
     return m
 
 
-def _material(table: Any, where: str) -> Material:
-    material = Material(**_fields(table, _MATERIAL_SPEC, where))
+def _material(table: Any, where: str) -> tuple[Material, bool]:
+    """The material of a TOML table, and whether it names its back-face rule."""
+    spec = _fields(table, _MATERIAL_SPEC, where)
+    named = spec["back_faces"] is not None
+    if not named:
+        del spec["back_faces"]
+    material = Material(**spec)
     if not 1 <= material.id < MAX_MATERIALS:
         raise SceneError(
             f"{where}.id: expected 1 to {MAX_MATERIALS - 1} (0 is the background), "
             f"got {material.id}"
         )
-    return material
+    return material, named
 
 
 def number_materials(objects: list[SceneObject], notes: list[str]) -> list[SceneObject]:
     """Give the file materials (id 0) the ids no other object uses, one per distinct
-    material in order; beyond MAX_MATERIALS those left share the last id (they keep their
-    own colours and textures: an id picks the final pass's shading parameters)."""
+    material in order: materials that draw the same (``Material.content``: texture,
+    factors, sampler, alpha mode, sides) share one, whatever their names; beyond
+    MAX_MATERIALS those left share the last id (they keep their own colours and textures:
+    an id picks the final pass's shading parameters)."""
     taken = {o.material.id for o in objects if o.material.id}
     free = [i for i in range(1, MAX_MATERIALS) if i not in taken]
-    ids: dict[int, int] = {}
+    ids: dict[Material, int] = {}
     for obj in objects:
-        if obj.material.id == 0 and id(obj.material) not in ids:
-            ids[id(obj.material)] = free[min(len(ids), len(free) - 1)] if free else \
+        if obj.material.id == 0 and obj.material.content() not in ids:
+            ids[obj.material.content()] = free[min(len(ids), len(free) - 1)] if free else \
                 MAX_MATERIALS - 1
     if len(ids) > len(free):
         last = free[-1] if free else MAX_MATERIALS - 1
@@ -283,25 +295,30 @@ def number_materials(objects: list[SceneObject], notes: list[str]) -> list[Scene
         if material.id == 0:
             key = id(material)
             if key not in numbered:
-                numbered[key] = replace(material, id=ids[key])
+                numbered[key] = replace(material, id=ids[material.content()])
             material = numbered[key]
         out.append(replace(obj, material=material) if material is not obj.material else obj)
     return out
 
 
 def asset_objects(asset: Asset, transform: np.ndarray, material: Material | None,
-                  default: Material, name: str) -> list[SceneObject]:
+                  default: Material, name: str, sides_named: bool = False
+                  ) -> list[SceneObject]:
     """The file's parts as objects placed by ``transform``, with ``material`` for all of
     them when given, else each with its file's material (id 0 until numbered) or
-    ``default``."""
+    ``default``. A given material that does not name its back-face rule (``sides_named``)
+    takes the part's (the file's material's, or its format's)."""
     single = len(asset.parts) == 1
-    return [SceneObject(
-        name=name if single else f"{name}/{part.name}",
-        kind="mesh",
-        geometry=part.geometry,
-        material=material or part.material or default,
-        transform=transform @ part.transform,
-    ) for part in asset.parts]
+    default = replace(default, back_faces=asset.back_faces)
+    objects = []
+    for part in asset.parts:
+        own = part.material or default
+        chosen = own if material is None else material if sides_named else \
+            replace(material, back_faces=own.back_faces)
+        objects.append(SceneObject(
+            name=name if single else f"{name}/{part.name}", kind="mesh",
+            geometry=part.geometry, material=chosen, transform=transform @ part.transform))
+    return objects
 
 
 def _build_objects(table: Any, index: int, base: Path, prefix: str, up: str,
@@ -313,7 +330,7 @@ def _build_objects(table: Any, index: int, base: Path, prefix: str, up: str,
     kind = spec["type"]
     if spec["material"] is None and kind != "mesh":
         raise SceneError(f"{where}: missing key 'material'")
-    material = None if spec["material"] is None else \
+    material, sides_named = (None, False) if spec["material"] is None else \
         _material(spec["material"], f"{where}.material")
     transform = object_transform(spec["translate"], spec["rotate"], spec["scale"])
     name = spec["name"] or f"{kind}{index}"
@@ -328,14 +345,16 @@ def _build_objects(table: Any, index: int, base: Path, prefix: str, up: str,
             transform = transform @ fit_unit_cube(asset)
     except SceneError as exc:
         raise SceneError(f"{where}.file: {exc}") from None
-    return asset_objects(asset, transform, material, replace(MESH_MATERIAL, id=0), name)
+    return asset_objects(asset, transform, material, replace(MESH_MATERIAL, id=0), name,
+                         sides_named)
 
 
 def parse_scene(data: dict, base: Path, prefix: str = "", path: Path | None = None,
                 up: str | None = None, progress=None, cancel=None,
-                proxies: bool = False) -> Scene:
+                proxies: bool = False, ground: bool | None = None) -> Scene:
     """A Scene from already-parsed TOML data; paths inside are relative to ``base``.
-    ``up`` overrides the scene's own (for its mesh files)."""
+    ``up`` overrides the scene's own (for its mesh files), ``ground`` its ``ground`` key
+    (a ground plane added under its objects)."""
     spec = _fields(data, _SCENE_SPEC, prefix.rstrip(": ") or "scene")
     up = up or spec["up"]
     camera_spec = _fields(spec["camera"], _CAMERA_SPEC, f"{prefix}camera")
@@ -354,7 +373,8 @@ def parse_scene(data: dict, base: Path, prefix: str = "", path: Path | None = No
     objects = [obj for i, t in enumerate(spec["objects"])
                for obj in _build_objects(t, i, base, prefix, up, progress, cancel, proxies)]
     notes: list[str] = []
-    objects = number_materials(objects, notes)
+    wanted = spec["ground"] if ground is None else ground
+    objects = number_materials(add_ground(objects, notes, wanted), notes)
     return Scene(
         camera=camera,
         objects=objects,
@@ -370,7 +390,7 @@ def parse_scene(data: dict, base: Path, prefix: str = "", path: Path | None = No
 
 
 def load_scene_file(path: Path, up: str | None = None, progress=None, cancel=None,
-                    proxies: bool = False) -> Scene:
+                    proxies: bool = False, ground: bool | None = None) -> Scene:
     path = Path(path)
     if not path.is_file():
         raise SceneError(f"{path}: no such scene file")
@@ -381,31 +401,134 @@ def load_scene_file(path: Path, up: str | None = None, progress=None, cancel=Non
     except tomllib.TOMLDecodeError as exc:
         raise SceneError(f"{path}: not valid TOML ({exc})") from None
     return parse_scene(data, path.parent, prefix=f"{path.name}: ", path=path, up=up,
-                       progress=progress, cancel=cancel, proxies=proxies)
+                       progress=progress, cancel=cancel, proxies=proxies, ground=ground)
+
+
+# A file has its own floor when faces lying flat at its lowest point (within FLOOR_TOLERANCE
+# of its extent, normals within 18 degrees of up or down) cover FLOOR_COVER of its
+# footprint: no ground plane is added under it. A ground plane that is added sits
+# GROUND_GAP of the extent below faces lying at the lowest point (never coplanar with them).
+FLOOR_TOLERANCE = 1e-4
+FLOOR_COVER = 0.25
+GROUND_GAP = 1e-3
+CAMERA_CHOICES = "N (a glTF camera, from 0) or 'fit'"
+
+
+def _bottom_faces(objects: list[SceneObject]) -> tuple[float, float, float]:
+    """(lowest y, the area of the faces lying flat there, the footprint's area) of the
+    objects, world space."""
+    vertices = np.concatenate([o.world_vertices for o in objects])
+    lo, hi = vertices.min(axis=0), vertices.max(axis=0)
+    extent = float(np.max(hi - lo))
+    flat = 0.0
+    for obj in objects:
+        corners = obj.world_vertices[obj.geometry.indices].reshape(-1, 3, 3)
+        low = np.all(corners[:, :, 1] <= lo[1] + FLOOR_TOLERANCE * extent, axis=1)
+        if not low.any():
+            continue
+        c = corners[low]
+        cross = np.cross(c[:, 1] - c[:, 0], c[:, 2] - c[:, 0])
+        area = 0.5 * np.linalg.norm(cross, axis=1)
+        level = np.abs(cross[:, 1]) >= 0.95 * 2.0 * np.maximum(area, 1e-300)
+        flat += float(area[level].sum())
+    footprint = float((hi[0] - lo[0]) * (hi[2] - lo[2]))
+    return float(lo[1]), flat, footprint
+
+
+def add_ground(objects: list[SceneObject], notes: list[str], wanted: bool | None,
+               whole_scene: str | None = None) -> list[SceneObject]:
+    """The objects on a ground plane (the assignment's: single-sided, normal +y, 8 times
+    their extent across), when ``wanted``; when None (a bare mesh file), unless the file
+    has its own floor or is a whole scene (``whole_scene`` says why), with a note."""
+    vertices = np.concatenate([o.world_vertices for o in objects])
+    lo, hi = vertices.min(axis=0), vertices.max(axis=0)
+    extent = float(np.max(hi - lo)) or 1.0
+    low, flat, footprint = _bottom_faces(objects)
+    if wanted is None:
+        if whole_scene is not None:
+            notes.append(f"no ground plane added: {whole_scene} (--ground adds one)")
+            return objects
+        if footprint > 0 and flat >= FLOOR_COVER * footprint:
+            notes.append(f"no ground plane added: the file has its own floor (faces lying "
+                         f"flat at its lowest point cover {flat / footprint:.0%} of its "
+                         "footprint; --ground adds one)")
+            return objects
+    elif not wanted:
+        return objects
+    height = low - (GROUND_GAP * extent if flat > 0 else 0.0)
+    if flat > 0:
+        notes.append(f"ground plane {GROUND_GAP * extent:.3g} below the file's lowest faces, "
+                     "which lie flat there (never coplanar with them)")
+    positions, normals = plane(8.0 * extent)
+    centre = (lo + hi) / 2.0
+    positions = positions + np.array([centre[0], height, centre[2]])
+    ground = SceneObject.from_corners("ground", "plane", positions, normals,
+                                      replace(GROUND_MATERIAL, id=0))
+    return [ground, *objects]
+
+
+def file_camera(asset: Asset, fit: np.ndarray, index: int, vertices: np.ndarray) -> Camera:
+    """The file's camera ``index``, in the fitted scene's coordinates: at its node, looking
+    down the node's -z with its +y up, the target where the view axis passes closest to
+    the scene's centre (at least 1.5 near planes ahead)."""
+    view = asset.cameras[index]
+    m = fit @ view.matrix
+    scale = float(np.cbrt(abs(np.linalg.det(fit[:3, :3]))))
+    eye = m[:3, 3]
+    forward = -m[:3, 2] / np.linalg.norm(m[:3, 2])
+    up = m[:3, 1] / np.linalg.norm(m[:3, 1])
+    near = view.near * scale
+    centre = (vertices.min(axis=0) + vertices.max(axis=0)) / 2.0
+    ahead = max(float((centre - eye) @ forward), 1.5 * near)
+    reach = float(np.linalg.norm(vertices - eye, axis=1).max())
+    far = view.far * scale if view.far is not None else max(4.0 * reach, 10.0 * near)
+    return Camera(eye=tuple(eye), target=tuple(eye + forward * ahead), up=tuple(up),
+                  fov=view.fov, near=near, far=max(far, 2.0 * near))
+
+
+def _camera_index(asset: Asset, camera: int | str | None) -> int | None:
+    """Which of the file's cameras frames the scene (None: the fitted view)."""
+    if camera == "fit" or (camera is None and not asset.cameras):
+        return None
+    index = 0 if camera is None else camera
+    if not isinstance(index, int) or not 0 <= index < len(asset.cameras):
+        names = ", ".join(f"{i} '{c.name}'" for i, c in enumerate(asset.cameras)) or "none"
+        raise SceneError(f"{asset.path}: --camera {camera}: the file's cameras are {names} "
+                         "('fit' frames the scene)")
+    return index
 
 
 def scene_for_mesh(path: Path, up: str = "y", progress=None, cancel=None,
-                   proxies: bool = False) -> Scene:
-    """A mesh file's parts, fitted as a whole into a unit cube, on a ground plane, framed
-    by the camera."""
+                   proxies: bool = False, ground: bool | None = None,
+                   camera: int | str | None = None) -> Scene:
+    """A mesh file's parts, fitted as a whole into a unit cube, on a ground plane (see
+    ``add_ground``), seen through the file's first camera (a glTF's; ``camera``: which,
+    or "fit") or framed by a fitted one."""
     path = Path(path)
     asset = read_asset(path, DEFAULT_SMOOTH_ANGLE, up, progress, cancel, proxies)
     fit = fit_unit_cube(asset)
-    objects = [SceneObject.from_corners("ground", "plane", *plane(8.0), GROUND_MATERIAL),
-               *asset_objects(asset, fit, None, MESH_MATERIAL, path.stem)]
+    index = _camera_index(asset, camera)
     notes = list(asset.notes)
-    objects = number_materials(objects, notes)
-    vertices = np.concatenate([o.world_vertices for o in objects[1:]])
-    height = float(vertices[:, 1].max())
-    target = np.array([0.0, height / 2.0, 0.0])
-    radius = float(np.linalg.norm(vertices - target, axis=1).max())
-    fov = 40.0
-    distance = 1.15 * radius / np.sin(np.radians(fov) / 2.0)
-    direction = np.array([0.55, 0.45, 0.70])
-    eye = target + distance * direction / np.linalg.norm(direction)
-    camera = Camera(eye=tuple(eye), target=tuple(target), fov=fov, near=0.02, far=50.0)
+    objects = asset_objects(asset, fit, None, MESH_MATERIAL, path.stem)
+    whole = None if not asset.cameras else "the file is a whole scene with its own camera"
+    objects = number_materials(add_ground(objects, notes, ground, whole), notes)
+    vertices = np.concatenate([o.world_vertices for o in objects if o.kind == "mesh"])
+    if index is not None:
+        view = file_camera(asset, fit, index, vertices)
+        if len(asset.cameras) > 1:
+            notes.append(f"seen through camera {index} '{asset.cameras[index].name}' of "
+                         f"{len(asset.cameras)} (--camera N picks another)")
+    else:
+        height = float(vertices[:, 1].max())
+        target = np.array([0.0, height / 2.0, 0.0])
+        radius = float(np.linalg.norm(vertices - target, axis=1).max())
+        fov = 40.0
+        distance = 1.15 * radius / np.sin(np.radians(fov) / 2.0)
+        direction = np.array([0.55, 0.45, 0.70])
+        eye = target + distance * direction / np.linalg.norm(direction)
+        view = Camera(eye=tuple(eye), target=tuple(target), fov=fov, near=0.02, far=50.0)
     return Scene(
-        camera=camera,
+        camera=view,
         objects=objects,
         lights=[Light(direction=(-0.4, -1.0, -0.3))],
         name=path.stem,
@@ -416,13 +539,19 @@ def scene_for_mesh(path: Path, up: str = "y", progress=None, cancel=None,
 
 
 def load_scene(path: Path | str | None = None, up: str | None = None, progress=None,
-               cancel=None, proxies: bool = False) -> Scene:
+               cancel=None, proxies: bool = False, ground: bool | None = None,
+               camera: int | str | None = None) -> Scene:
     """A scene file (.toml) or a mesh file; the default scene when ``path`` is None.
     ``up`` ("y" or "z") is the up axis of the mesh files, the scene's own by default
     (its ``up`` key; "y" for a bare mesh file). ``progress`` and ``cancel`` as in
     ``gl.progress``, over the mesh files' parts. ``proxies``: give big meshes a
-    decimated proxy for a moving camera (the window)."""
+    decimated proxy for a moving camera (the window). ``ground``: add a ground plane (True),
+    not (False), or by the rule (None: a scene file's ``ground`` key, ``add_ground`` for a
+    mesh file). ``camera``: a mesh file's camera (N, or "fit"; a scene file has its own)."""
     path = default_scene_path() if path is None else Path(path)
     if path.suffix.lower() == ".toml":
-        return load_scene_file(path, up, progress, cancel, proxies)
-    return scene_for_mesh(path, up or "y", progress, cancel, proxies)
+        if camera is not None:
+            raise SceneError(f"{path}: --camera picks a glTF file's camera; a scene file "
+                             "has its own [camera] (--eye, --target and --fov change it)")
+        return load_scene_file(path, up, progress, cancel, proxies, ground)
+    return scene_for_mesh(path, up or "y", progress, cancel, proxies, ground, camera)

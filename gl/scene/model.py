@@ -11,7 +11,7 @@ rounded to float32, and a camera move uploads a few matrices instead of every ve
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from functools import cached_property
 from pathlib import Path
 
@@ -23,7 +23,20 @@ from .normals import encloses_volume, face_adjacency, row_ids
 EFFECTS = ("ssao", "silhouette")
 SHADING_MODELS = ("lambert", "blinn-phong")
 MAX_LIGHTS = 4
-MAX_MATERIALS = 32
+# Material ids in the g-buffer's integer target (0 is the background); the final pass looks
+# each one's shading parameters up in a uniform array of this size.
+MAX_MATERIALS = 256
+# What a back face (wound clockwise as seen) is: "keep" drawn with the normal the geometry
+# stores (the scene's own primitives: the ground plane seen from below keeps its +y normal
+# and reads 0, the assignment's rule); "flip" drawn with its normal turned toward the
+# viewer (a glTF material with doubleSided, and mesh formats that have no notion of it:
+# OBJ, STL, PLY, OFF; what Cycles does with every face); "cull" not drawn (a glTF
+# material without doubleSided).
+BACK_FACES = ("keep", "flip", "cull")
+# glTF's alphaMode: "mask" drops what is below ``alpha_cutoff``; "blend" is drawn as a mask
+# at 0.5 (a g-buffer keeps one surface per pixel; see README).
+ALPHA_MODES = ("opaque", "mask", "blend")
+BLEND_CUTOFF = 0.5
 
 # Per vertex: position relative to its geometry's centre, normal in object space, texture
 # coordinate (OpenGL's: v up from the image's bottom row) and a linear colour.
@@ -37,9 +50,11 @@ FILTERS = ("nearest", "linear")
 
 @dataclass(eq=False)
 class Texture:
-    """A base-colour image and the sampler its file names. ``pixels`` (H, W, 4) uint8, top
-    row first, sRGB-encoded (decoded to linear when sampled, as glTF specifies); a wrap
-    per axis (s, t) and a filter for magnification and for minification (mipmapped)."""
+    """An image and the sampler its file names. ``pixels`` (H, W, 4) uint8, top row first,
+    sRGB-encoded when ``srgb`` (a base colour: decoded to linear when sampled, as glTF
+    specifies), linear otherwise (a normal map); a wrap per axis (s, t) and a filter for
+    magnification and for minification (mipmapped). One Texture per image and sampler of a
+    file: the materials that use them share it (and its memory)."""
 
     pixels: np.ndarray
     wrap: tuple[str, str] = ("repeat", "repeat")
@@ -47,6 +62,7 @@ class Texture:
     min_filter: str = "linear"
     mipmaps: bool = True
     name: str = ""
+    srgb: bool = True
 
     @property
     def size(self) -> tuple[int, int]:
@@ -66,6 +82,29 @@ class Material:
     shininess: float = 32.0
     texture: Texture | None = None
     name: str = ""
+    back_faces: str = "keep"
+    alpha_mode: str = "opaque"
+    alpha_cutoff: float = 0.5
+    alpha: float = 1.0  # the base colour's alpha factor (the texture's alpha times it)
+    normal_texture: Texture | None = None  # tangent-space, linear (glTF's normalTexture)
+    normal_scale: float = 1.0
+
+    @property
+    def cutoff(self) -> float:
+        """The alpha below which a fragment is dropped (0: none is)."""
+        if self.alpha_mode == "mask":
+            return float(self.alpha_cutoff)
+        return BLEND_CUTOFF if self.alpha_mode == "blend" else 0.0
+
+    @property
+    def masked(self) -> bool:
+        """Can its surface have holes (an alpha test that may drop fragments)?"""
+        return self.cutoff > 0.0 and (self.alpha < 1.0 or self.texture is not None)
+
+    def content(self) -> Material:
+        """Itself without its id and name: equal for two materials that draw the same
+        (textures compare by identity; the loader shares one per image and sampler)."""
+        return replace(self, id=0, name="")
 
 
 @dataclass(frozen=True)
@@ -194,10 +233,16 @@ class SceneObject:
         return _unit_rows(self.geometry.normals @ self.normal_matrix.T)[self.geometry.indices]
 
     @cached_property
+    def mirrored(self) -> bool:
+        """Does its transform mirror it (turn its winding inside out)? Its front faces are
+        then the clockwise ones, as glTF specifies for a negative determinant."""
+        return bool(np.linalg.det(np.asarray(self.transform)[:3, :3]) < 0)
+
+    @cached_property
     def closed(self) -> bool:
-        """Closed, and not mirrored by its transform (a mirror turns its winding inside
-        out: its front faces would be the ones culled)."""
-        return np.linalg.det(self.transform[:3, :3]) > 0 and self.geometry.closed
+        """Closed (its back faces always hidden behind its front faces from outside) and
+        without holes its material cuts (an alpha mask shows what is behind)."""
+        return self.geometry.closed and not self.material.masked
 
     @cached_property
     def bounds(self) -> np.ndarray:
@@ -242,6 +287,11 @@ class Scene:
     def materials(self) -> dict[int, Material]:
         return {obj.material.id: obj.material for obj in self.objects}
 
+    @property
+    def masked(self) -> bool:
+        """Has any object an alpha mask (the object passes then test alpha)?"""
+        return any(obj.material.masked for obj in self.objects)
+
     def geometries(self) -> list[Geometry]:
         """Each distinct geometry once, in order of first use."""
         return list({id(o.geometry): o.geometry for o in self.objects}.values())
@@ -256,8 +306,10 @@ class Scene:
         return geometries + [g.proxy for g in geometries if g.proxy is not None]
 
     def textures(self) -> list[Texture]:
-        """Each distinct texture once, in order of first use."""
-        found = {id(o.material.texture): o.material.texture for o in self.objects}
+        """Each distinct texture once (base colours and normal maps), in order of first
+        use."""
+        found = {id(t): t for o in self.objects
+                 for t in (o.material.texture, o.material.normal_texture)}
         return [t for t in found.values() if t is not None]
 
     def vertex_data(self) -> np.ndarray:
@@ -311,10 +363,11 @@ class Scene:
         return [view[:3, :3] @ obj.normal_matrix for obj in self.objects]
 
     def cullable(self, camera: Camera, aspect: float, proxies: bool = False) -> list[bool]:
-        """Per object: may its back faces be culled for this camera? Only a closed object
-        (its proxy closed too, with ``proxies``) whose box the camera is outside of, by
-        more than the reach of the near plane (which would otherwise cut its front faces
-        open and show the back ones)."""
+        """Per object: are its back faces culled for this camera? Those of a single-sided
+        material (``back_faces = "cull"``) always; any other's only when they cannot show:
+        a closed object (its proxy closed too, with ``proxies``) whose box the camera is
+        outside of, by more than the reach of the near plane (which would otherwise cut
+        its front faces open and show the back ones)."""
         t = np.tan(np.radians(camera.fov) / 2.0)
         reach = camera.near * np.sqrt(1.0 + t * t * (1.0 + aspect * aspect)) * 1.01
         eye = np.asarray(camera.eye, dtype=np.float64)
@@ -323,5 +376,5 @@ class Scene:
             lo, hi = obj.box
             inside = bool(np.all(eye > lo - reach) and np.all(eye < hi + reach))
             closed = obj.closed and drawn(obj.geometry, proxies).closed
-            out.append(closed and not inside)
+            out.append(obj.material.back_faces == "cull" or (closed and not inside))
         return out

@@ -13,7 +13,6 @@ import sys
 from pathlib import Path
 
 from gl.context import GLUnavailableError
-from gl.scene.loading import load_scene
 from gl.settings import SHARED
 from gl.techniques import TECHNIQUES
 
@@ -24,6 +23,7 @@ from ..commands.args import (
     parse_list,
     parse_size,
     parse_technique,
+    scene_from,
     technique_changes,
 )
 
@@ -98,7 +98,7 @@ def open_window(args: argparse.Namespace):
     if args.buffer is not None and args.buffer not in SHOWABLE:
         raise ValueError(f"--buffer must be one of {', '.join(SHOWABLE)}, got {args.buffer!r}")
     # a bad SCENE is one line and exit 2, before any window
-    scene = load_scene(args.scene, args.up, proxies=True)  # the window moves big meshes
+    scene = scene_from(args, proxies=True)  # the window moves big meshes
     application(sys.argv[:1])
     one_shot = args.screenshot is not None or args.benchmark_fps is not None
     persist = not (one_shot or args.no_settings)

@@ -105,6 +105,7 @@ class MainWindow(QMainWindow):
         self.last_error: str | None = None
         self._error_box: QMessageBox | None = None
         self._help: HelpDialog | None = None
+        self._notes_box: QMessageBox | None = None
         self._closed = False
 
         self.controls = ControlsDock(self.state, self)
@@ -143,6 +144,8 @@ class MainWindow(QMainWindow):
         # through gl.programs, whose shader_dir is where the pipeline reads (tests move it)
         self.shader_watcher = ShaderWatcher(programs.shader_dir(), parent=self)
         self.shader_watcher.changed.connect(self.reload_shaders)
+        if scene.notes:  # however the scene came (the command line, the last session)
+            self.statusBar().showMessage(f"{scene.name}: {notes_summary(scene.notes)}", 15000)
 
     @property
     def docks(self):
@@ -200,6 +203,10 @@ class MainWindow(QMainWindow):
                                     "current one again")
         self.z_up_action.toggled.connect(lambda on: self.set_up_axis("z" if on else "y"))
         file_menu.addAction(self.z_up_action)
+        self.notes_action = QAction("Scene &notes…", self)
+        self.notes_action.setToolTip("what loading the scene changed or left out")
+        self.notes_action.triggered.connect(lambda _=False: self.show_scene_notes())
+        file_menu.addAction(self.notes_action)
         for text, slot in (("Save &viewport image…", self.saving.save_viewport_image),
                            ("Save &SSAO buffer…", self.saving.save_visibility_image)):
             action = QAction(text, self)
@@ -329,6 +336,7 @@ class MainWindow(QMainWindow):
 
     def _on_scene_changed(self) -> None:
         scene = self.state.scene
+        self.notes_action.setEnabled(bool(scene.notes))
         self.setWindowTitle(f"SSAO Inspector — {scene.name}")
         self.up_axis = scene.up
         with QSignalBlocker(self.z_up_action):
@@ -396,8 +404,22 @@ class MainWindow(QMainWindow):
         parts = len(scene.objects)
         text = f"loaded {path}: {scene.triangle_count:,} triangles, {parts} objects"
         if scene.notes:
-            text += " · " + " · ".join(scene.notes)
+            text += " · " + notes_summary(scene.notes)
         self.statusBar().showMessage(text, 12000)
+
+    def show_scene_notes(self) -> QMessageBox:
+        """What loading the scene changed or left out, one line each (File > Scene
+        notes…), in a box that stays until closed."""
+        notes = self.state.scene.notes
+        box = QMessageBox(QMessageBox.Icon.Information, "SSAO Inspector — scene notes",
+                          f"{self.state.scene.name}: {len(notes)} "
+                          f"note{'s' if len(notes) != 1 else ''} on loading",
+                          QMessageBox.StandardButton.Close, self)
+        box.setInformativeText("\n".join(f"• {note}" for note in notes) or "none")
+        box.setModal(False)
+        box.show()
+        self._notes_box = box
+        return box
 
     def set_up_axis(self, up: str) -> None:
         """The up axis of mesh files ("y" or "z"); the scene is read again with it."""
@@ -515,6 +537,12 @@ class MainWindow(QMainWindow):
                 if box is not None:
                     box.close()
         super().closeEvent(event)
+
+
+def notes_summary(notes: list[str]) -> str:
+    """The status bar's word on a scene's notes: how many, and the first."""
+    more = f" (+{len(notes) - 1} more: File > Scene notes…)" if len(notes) > 1 else ""
+    return f"note: {notes[0]}{more}"
 
 
 def initial_window_size(available: tuple[int, int]) -> tuple[int, int]:

@@ -9,10 +9,15 @@ with the same flag share it, and the value is checked by the technique it is app
 from __future__ import annotations
 
 import argparse
+import dataclasses
+import math
+import sys
 
 from gl.frame import MAX_SIZE
 from gl.params import Parameter
-from gl.scene.assets import UP_AXES
+from gl.scene.assets import UP_AXES, SceneError
+from gl.scene.loading import CAMERA_CHOICES, load_scene
+from gl.scene.model import Scene
 from gl.settings import SHARED, SHARED_PARAMETERS, SSAOSettings
 from gl.techniques import DEFAULT_TECHNIQUE, TECHNIQUES, Technique, technique
 
@@ -75,6 +80,29 @@ def parse_list(item):
     return parse
 
 
+def parse_vector(text: str) -> tuple[float, float, float]:
+    """'X,Y,Z' as three finite numbers."""
+    try:
+        values = tuple(float(v) for v in text.split(","))
+    except ValueError:
+        values = ()
+    if len(values) != 3 or not all(math.isfinite(v) for v in values):
+        raise argparse.ArgumentTypeError(f"expected X,Y,Z (three numbers), got {text!r}")
+    return values  # type: ignore[return-value]
+
+
+def parse_camera(text: str) -> int | str:
+    if text == "fit":
+        return text
+    try:
+        index = int(text)
+    except ValueError:
+        index = -1
+    if index < 0:
+        raise argparse.ArgumentTypeError(f"expected {CAMERA_CHOICES}, got {text!r}")
+    return index
+
+
 def add_scene_argument(parser: argparse.ArgumentParser, default: str = "the built-in "
                        "default scene") -> None:
     parser.add_argument("scene", nargs="?", help=f"a scene file (.toml) or a mesh file; "
@@ -82,6 +110,38 @@ def add_scene_argument(parser: argparse.ArgumentParser, default: str = "the buil
     parser.add_argument("--up", choices=UP_AXES, default=None,
                         help="the up axis of the mesh files (z: Z-up CAD and STL exports; "
                         "default: the scene's own, y for a mesh file, as glTF specifies)")
+    parser.add_argument("--ground", action=argparse.BooleanOptionalAction, default=None,
+                        help="add a ground plane under the objects, or not (default: a "
+                        "scene file's 'ground' key; under a mesh file unless it has its own "
+                        "floor or camera)")
+    parser.add_argument("--camera", type=parse_camera, default=None, metavar="N|fit",
+                        help="a glTF file's camera N (from 0; default: its first), or 'fit' "
+                        "to frame the whole file")
+    parser.add_argument("--eye", type=parse_vector, default=None, metavar="X,Y,Z",
+                        help="the camera's position, in the scene's coordinates (a mesh "
+                        "file is fitted into a unit cube; the window's View > Copy camera "
+                        "gives them)")
+    parser.add_argument("--target", type=parse_vector, default=None, metavar="X,Y,Z",
+                        help="the point the camera looks at")
+    parser.add_argument("--fov", type=float, default=None, metavar="DEG",
+                        help="the camera's vertical field of view, degrees")
+
+
+def scene_from(args: argparse.Namespace, proxies: bool = False) -> Scene:
+    """The scene the scene arguments name, seen through the camera they describe; its
+    notes on stderr. SceneError (one line) on a bad file or camera."""
+    scene = load_scene(args.scene, args.up, proxies=proxies, ground=args.ground,
+                       camera=args.camera)
+    changes = {name: getattr(args, name) for name in ("eye", "target", "fov")
+               if getattr(args, name) is not None}
+    if changes:
+        try:
+            scene = dataclasses.replace(scene, camera=dataclasses.replace(scene.camera,
+                                                                          **changes))
+        except ValueError as exc:
+            raise SceneError(f"--eye/--target/--fov: {exc}") from None
+    print_notes(scene)
+    return scene
 
 
 # --- the SSAO flags, from the declarations ----------------------------------------------
@@ -196,6 +256,12 @@ def settings_from(args: argparse.Namespace) -> SSAOSettings:
         return technique(args.technique).configure(base, **changes.get(args.technique, {}))
     except ValueError as exc:
         raise UsageError(str(exc)) from None
+
+
+def print_notes(scene) -> None:
+    """What loading the scene changed or left out, one line each, on stderr."""
+    for note in scene.notes:
+        print(f"note: {scene.name}: {note}", file=sys.stderr)
 
 
 def one_line(exc: BaseException) -> str:

@@ -43,7 +43,6 @@ from gl.references import (
     error_stats,
     raytraced_visibility,
 )
-from gl.scene.loading import load_scene
 from gl.settings import SHARED, SSAOSettings
 from gl.techniques import TECHNIQUES, Technique, file_tag, technique
 
@@ -60,6 +59,7 @@ from .args import (
     parse_list,
     parse_size,
     parse_technique,
+    scene_from,
     technique_changes,
 )
 
@@ -309,7 +309,7 @@ def run_bench(ctx, scene, config: BenchConfig, *, progress: StageProgress | None
                     "what": technique(name).converged_text(quality),
                     "seconds": time.perf_counter() - start}
             start = time.perf_counter()
-            tracer = OcclusionTracer(scene.world_triangles())
+            tracer = OcclusionTracer.for_scene(scene)
             raytraced = raytraced_visibility(
                 scene, pipeline.camera, position, normal, config.radius, config.truth_rays,
                 config.cosine, tracer=tracer, progress=stage("ray-traced truth"), cancel=cancel,
@@ -550,7 +550,7 @@ def run(args: argparse.Namespace) -> int:
             raise UsageError("--maps draws the error, which --no-reference does not measure")
         if args.maps.exists() and not args.maps.is_dir():
             raise UsageError(f"--maps {args.maps}: exists and is not a folder")
-    scene = load_scene(args.scene, args.up)
+    scene = scene_from(args)
     ctx = create_headless_context()
     bars = _TqdmStages()
     maps: list[Path] = []

@@ -12,12 +12,11 @@ from gl.capture import PATTERN_KEYS
 from gl.context import create_headless_context
 from gl.estimate import covered_pixels
 from gl.pipeline import Pipeline
-from gl.scene.loading import load_scene
 from gl.techniques import file_tag, technique
 
 from ..results.files import write_atomic, write_png
 from ..results.pictures import BUFFERS, to_rgb8
-from .args import UsageError, add_ssao_arguments, settings_from
+from .args import UsageError, add_ssao_arguments, scene_from, settings_from
 
 
 def add_parser(sub) -> argparse.ArgumentParser:
@@ -32,7 +31,7 @@ def run(args: argparse.Namespace) -> int:
     settings = settings_from(args)
     spec = technique(settings.technique)
     tag = file_tag(settings)
-    scene = load_scene(args.scene, args.up)
+    scene = scene_from(args)
     if args.out.exists() and not args.out.is_dir():
         raise UsageError(f"--out {args.out}: exists and is not a folder")
     ctx = create_headless_context()

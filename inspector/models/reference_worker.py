@@ -79,7 +79,7 @@ class _Worker(QObject):
                 self.finished.emit(job, result)
                 return
             if self._tracer_scene is not request.scene:
-                self._tracer = OcclusionTracer(request.scene.world_triangles())
+                self._tracer = OcclusionTracer.for_scene(request.scene)
                 self._tracer_scene = request.scene
             result = compute_references(
                 request, cancel=cancel, tracer=self._tracer,

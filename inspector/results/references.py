@@ -170,7 +170,7 @@ def compute_references(request: ReferenceRequest, *, progress=None, cancel: Canc
         try:
             nonlocal tracer
             if tracer is None:
-                tracer = OcclusionTracer(request.scene.world_triangles())
+                tracer = OcclusionTracer.for_scene(request.scene)
             results["raytraced"] = raytraced_visibility(
                 None, request.camera, request.position, request.normal, request.radius,
                 request.truth_rays, request.cosine, tracer=tracer,
