@@ -25,7 +25,7 @@ out vec4 color;
 
 void main() {
     vec3 albedo = surface_diffuse();  // as the g-buffer's 8-bit target stores it
-    color = vec4(clamp(shade(v_position, unit_normal(v_normal), albedo, params), 0.0, 1.0),
+    color = vec4(clamp(shade(v_position, surface_normal(v_normal), albedo, params), 0.0, 1.0),
                  1.0);
 }
 

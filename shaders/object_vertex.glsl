@@ -12,11 +12,13 @@ in vec3 in_position;
 in vec3 in_normal;
 in vec2 in_uv;  // OpenGL's convention: v = 0 at the image's bottom row
 in vec3 in_color;  // linear; white where the file has none
+in vec4 in_tangent;  // xyz toward increasing u, w the handedness; zero without a normal map
 
 out vec3 v_position;
 out vec3 v_normal;
 out vec2 v_uv;
 out vec3 v_color;
+out vec4 v_tangent;  // eye space; w the handedness there (a mirroring object turns it)
 
 void main() {
     vec4 eye = object_to_eye * vec4(in_position, 1.0);
@@ -24,5 +26,8 @@ void main() {
     v_normal = normal_matrix * in_normal;
     v_uv = in_uv * uv_scale;
     v_color = in_color;
+    mat3 linear = mat3(object_to_eye);
+    v_tangent = vec4(linear * in_tangent.xyz,
+                     determinant(linear) < 0.0 ? -in_tangent.w : in_tangent.w);
     gl_Position = projection * eye;
 }

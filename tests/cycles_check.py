@@ -12,8 +12,8 @@ SCENE is anything ``gl.scene.loading.load_scene`` reads (a .toml scene, or a mes
   scene's camera, and ``gl.references.raytraced_visibility`` casts ``--rays`` Fibonacci
   rays per covered pixel, cosine-weighted, as segments of length ``--radius``.
 - Blender's side (bpy, Blender 4.5 as a Python module): one mesh made of every world-space
-  triangle of the scene, three corners each, smooth, with the project's corner normals as
-  custom split normals (so both sides shade with the same normals); a perspective camera
+  triangle of the scene, three corners each, with the project's corner normals as its
+  custom normals (so both sides shade with the same normals); a perspective camera
   at the scene camera's eye, looking at its target with its up, vertical sensor fit with
   the scene's vertical fov, its near and far as clip start and end; the same resolution,
   pixel aspect 1. Cycles renders the AO pass with:
@@ -38,6 +38,10 @@ Compared over the pixels the g-buffer covers (gl/estimate.py ``covered_pixels``)
 Cycles sees more occlusion). Cycles shades every face as double-sided (a back face's
 normal is turned toward the viewer); the truth takes the g-buffer's normals as they are,
 so where a scene shows back faces the two differ, and the numbers say so as they are.
+Cycles' AO rays start on the surface and skip only their own triangle: a model made of
+coincident twin layers (a double-sided sheet as two opposite triangles at one place)
+has about half of them blocked by the twin, where the truth (its origin moved off the
+surface) finds it open; that shows as a grey, blotchy surface in ``<name>_cycles.png``.
 
 Written into ``--out`` (default /tmp/cycles_check) per scene ``<name>``: ``<name>_truth.png``
 and ``<name>_cycles.png`` (the AO, background tinted blue), ``<name>_diff_x10.png`` (the

@@ -10,7 +10,7 @@ import numpy as np
 
 from ..frame import FrameState
 from .base import BufferSpec, Pass
-from .gbuffer import OBJECT_PASS_UNIFORMS, alpha_defines, camera_uniforms
+from .gbuffer import OBJECT_PASS_UNIFORMS, camera_uniforms, surface_defines
 from .geometry import proxy_note
 from .lighting import LIGHTING_UNIFORMS, lighting_uniforms, material_table
 
@@ -44,7 +44,7 @@ class ForwardPass(Pass):
         self.note = proxy_note(frame)
 
     def defines(self, frame: FrameState) -> dict[str, object]:
-        return {"LIGHT_COUNT": len(frame.scene.lights), **alpha_defines(frame)}
+        return {"LIGHT_COUNT": len(frame.scene.lights), **surface_defines(frame)}
 
     def bind_framebuffer(self, textures: dict[str, moderngl.Texture]) -> None:
         target = textures["final"]

@@ -20,10 +20,17 @@ def camera_uniforms(frame: FrameState) -> dict[str, object]:
     return {"projection": gl_matrix(frame.projection)}
 
 
-def alpha_defines(frame: FrameState) -> dict[str, object]:
-    """ALPHA_TEST when an object's material is alpha-masked: the test (a `discard`) is
-    compiled only then, as it turns off early depth testing for every object."""
-    return {"ALPHA_TEST": 1} if frame.scene is not None and frame.scene.masked else {}
+def surface_defines(frame: FrameState) -> dict[str, object]:
+    """ALPHA_TEST when an object's material is alpha-masked (the test, a `discard`, is
+    compiled only then: it turns off early depth testing for every object), NORMAL_MAP
+    when one is normal-mapped."""
+    scene = frame.scene
+    defines: dict[str, object] = {}
+    if scene is not None and scene.masked:
+        defines["ALPHA_TEST"] = 1
+    if scene is not None and scene.normal_mapped:
+        defines["NORMAL_MAP"] = 1
+    return defines
 
 
 class GBufferPass(Pass):
@@ -44,7 +51,7 @@ class GBufferPass(Pass):
         return (frame.size, frame.scene_version, frame.camera, frame.proxies)
 
     def defines(self, frame: FrameState) -> dict[str, object]:
-        return alpha_defines(frame)
+        return surface_defines(frame)
 
     def prepare(self, frame: FrameState) -> None:
         super().prepare(frame)

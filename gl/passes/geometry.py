@@ -15,9 +15,11 @@ from ..scene.model import VERTEX_ATTRIBUTES, VERTEX_FORMAT, Texture
 
 GL_SRGB8_ALPHA8 = 0x8C43  # sampled as linear colour: glTF's base colour is sRGB-encoded
 BASE_COLOR_UNIT = 0  # the texture unit of the object passes' `base_color` sampler
+NORMAL_MAP_UNIT = 1  # and of their `normal_map` (NORMAL_MAP defined)
 # the uniforms draw() fills per object, which both object passes declare
 OBJECT_UNIFORMS = ("object_to_eye", "normal_matrix", "uv_scale", "base_color",
-                   "flip_back_faces", "alpha_factor", "alpha_cutoff")
+                   "flip_back_faces", "alpha_factor", "alpha_cutoff", "normal_map",
+                   "normal_scale")
 _FILTERS = {"nearest": moderngl.NEAREST, "linear": moderngl.LINEAR}
 _MIPMAP_FILTERS = {"nearest": moderngl.NEAREST_MIPMAP_LINEAR,
                    "linear": moderngl.LINEAR_MIPMAP_LINEAR}
@@ -143,12 +145,17 @@ class SceneGeometry:
             gpu, scale = self.textures.get(id(texture), (self.white, (1.0, 1.0))) \
                 if texture is not None else (self.white, (1.0, 1.0))
             gpu.use(location=BASE_COLOR_UNIT)
+            bumps = material.normal_texture
+            bent = bumps is not None and obj.geometry.tangents is not None
+            self.textures.get(id(bumps), (self.white, None))[0].use(location=NORMAL_MAP_UNIT)
             per_object(obj, {"object_to_eye": gl_matrix(to_eye),
                              "normal_matrix": gl_matrix(normals), "uv_scale": scale,
                              "base_color": BASE_COLOR_UNIT,
                              "flip_back_faces": material.back_faces == "flip",
                              "alpha_factor": float(material.alpha),
-                             "alpha_cutoff": material.cutoff})
+                             "alpha_cutoff": material.cutoff,
+                             "normal_map": NORMAL_MAP_UNIT,
+                             "normal_scale": float(material.normal_scale) if bent else 0.0})
             vao.render(moderngl.TRIANGLES, vertices=count, first=first)
         self.ctx.disable(moderngl.DEPTH_TEST | moderngl.CULL_FACE)
         self.ctx.front_face = "ccw"

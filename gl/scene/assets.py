@@ -186,6 +186,18 @@ def _no_triangles(path: Path, instances) -> SceneError:
     return SceneError(f"{path}: the file holds no triangles: {what}")
 
 
+def _unique_faces(vertices: np.ndarray, faces: np.ndarray) -> tuple[np.ndarray, int]:
+    """The faces without those at the same three corner positions as an earlier one
+    (either winding), and how many were left out."""
+    position = row_ids(np.asarray(vertices, dtype=np.float64))
+    corners = np.sort(position[np.asarray(faces)], axis=1)
+    _, first = np.unique(corners, axis=0, return_index=True)
+    if len(first) == len(faces):
+        return faces, 0
+    keep = np.sort(first)
+    return np.asarray(faces)[keep], len(faces) - len(keep)
+
+
 def _short_faces(path: Path) -> int:
     """Faces of an OBJ with fewer than three corners (trimesh drops them without a word)."""
     if path.suffix.lower() != ".obj" or path.stat().st_size > 256e6:
@@ -267,8 +279,10 @@ class _Materials:
     """The file's materials as ``Material``s, each distinct one made once, and each image
     made a ``Texture`` once (per sampler), however many materials use it."""
 
-    def __init__(self, path: Path, gltf: GltfFile | None, notes: list[str]):
+    def __init__(self, path: Path, gltf: GltfFile | None, notes: list[str],
+                 normal_maps: bool = True):
         self.path, self.gltf, self.notes = path, gltf, notes
+        self.normal_maps = normal_maps
         self.made: dict[object, tuple[Material, tuple | None]] = {}
         self.textures: dict[object, Texture] = {}
         # the rule for a part the file gives no material: glTF's default material is
@@ -328,13 +342,24 @@ class _Materials:
         except GltfError as exc:
             raise SceneError(f"{self.path}: {material_name(self.gltf.header, index)}: "
                              f"{exc}") from None
+        bumps = None
+        if self.normal_maps and spec.normal is not None:
+            ref = spec.normal
+            try:
+                bumps = self._texture(("gltf", ref.image, ref.sampler_key),
+                                      lambda: self.gltf.image(ref.image), ref.sampler,
+                                      self.gltf.image_name(ref.image), False)
+            except GltfError as exc:
+                raise SceneError(f"{self.path}: {material_name(self.gltf.header, index)}: "
+                                 f"its normal map: {exc} (--no-normal-maps reads the file "
+                                 "without them)") from None
         self.notes.extend(spec.notes)
         alpha = float(np.clip(spec.factor[3], 0.0, 1.0))
         material = Material(
             diffuse=tuple(float(c) for c in np.clip(spec.factor[:3], 0.0, 1.0)), id=0,
             texture=texture, name=spec.name, back_faces="flip" if spec.double_sided else "cull",
             alpha_mode=spec.alpha_mode, alpha_cutoff=spec.alpha_cutoff, alpha=alpha,
-            **_shading(spec.roughness))
+            normal_texture=bumps, normal_scale=spec.normal_scale, **_shading(spec.roughness))
         return material, None if spec.base is None else spec.base.transform
 
     def _from_trimesh(self, material) -> Material:
@@ -370,7 +395,8 @@ def _geometry_materials(header: dict | None, loaded) -> dict[str, int | None]:
 
 
 def _estimate(path: Path, instances, gltf: GltfFile | None,
-              header_materials: dict[str, int | None]) -> tuple[float, str]:
+              header_materials: dict[str, int | None],
+              normal_maps: bool = True) -> tuple[float, str]:
     """Bytes the file's scene needs, and what it counts: each image the materials use
     counted once (the materials share it)."""
     geometries = {name: g for _, name, _, g in instances}
@@ -388,11 +414,11 @@ def _estimate(path: Path, instances, gltf: GltfFile | None,
                 continue
             try:
                 spec = gltf_material(gltf, index)
-                if spec.base is not None:
-                    count(spec.base.image, gltf.image_size(spec.base.image))
-            except GltfError as exc:
-                raise SceneError(f"{path}: {material_name(gltf.header, index)}: "
-                                 f"{exc}") from None
+                for ref in (spec.base, spec.normal if normal_maps else None):
+                    if ref is not None:
+                        count(ref.image, gltf.image_size(ref.image))
+            except GltfError:
+                continue  # said when the material is made, with what uses the image
     else:
         for g in geometries.values():
             material = getattr(g.visual, "material", None)
@@ -427,11 +453,12 @@ def proxy_geometry(vertices: np.ndarray, faces: np.ndarray, smooth_angle: float,
 
 def read_asset(path: Path | str, smooth_angle: float = DEFAULT_SMOOTH_ANGLE, up: str = "y",
                progress: Progress | None = None, cancel: Cancel | None = None,
-               proxies: bool = False) -> Asset:
+               proxies: bool = False, normal_maps: bool = True) -> Asset:
     """The parts of a mesh file (see the module's docstring); SceneError if unusable.
     ``progress(done, total)`` counts the distinct geometries made (the file read is the
     first step); ``cancel`` is looked at between them (``gl.progress``). ``proxies``:
-    give each untextured geometry above PROXY_ABOVE triangles a decimated proxy."""
+    give each untextured geometry above PROXY_ABOVE triangles a decimated proxy.
+    ``normal_maps``: read a glTF's normal maps (tangents are made for their surfaces)."""
     path = Path(path)
     steps = [0, 1]
 
@@ -484,11 +511,11 @@ def read_asset(path: Path | str, smooth_angle: float = DEFAULT_SMOOTH_ANGLE, up:
         notes.append(f"{skipped} part{'s' if skipped > 1 else ''} without triangles "
                      "(points or lines) left out")
     header_materials = _geometry_materials(None if gltf is None else gltf.header, loaded)
-    need, what = _estimate(path, meshes, gltf, header_materials)
+    need, what = _estimate(path, meshes, gltf, header_materials, normal_maps)
     if need > limit:
         raise SceneError(f"{path}: needs about {_gb(need)} of memory ({what}); the limit is "
                          f"{_gb(limit)} (set {MEMORY_VARIABLE} to change it)")
-    materials = _Materials(path, gltf, notes)
+    materials = _Materials(path, gltf, notes, normal_maps)
     made: dict[str, tuple[Geometry, Material | None]] = {}
     parts = []
     turn = _Z_UP if up == "z" else np.eye(4)
@@ -503,7 +530,9 @@ def read_asset(path: Path | str, smooth_angle: float = DEFAULT_SMOOTH_ANGLE, up:
             material, colors, per_face, uv_transform = \
                 materials.of(mesh, header_materials.get(name))
             uv = getattr(mesh.visual, "uv", None)
-            uvs = None if material is None or material.texture is None or uv is None \
+            textured = material is not None and (material.texture is not None
+                                                 or material.normal_texture is not None)
+            uvs = None if not textured or uv is None \
                 or len(uv) != len(mesh.vertices) else np.asarray(uv, dtype=np.float64)
             if uvs is not None and uv_transform is not None:
                 uvs = _uv_transform(uvs, uv_transform)
@@ -513,7 +542,19 @@ def read_asset(path: Path | str, smooth_angle: float = DEFAULT_SMOOTH_ANGLE, up:
                 faces = np.arange(len(vertices)).reshape(-1, 3)
                 colors = np.repeat(colors, 3, axis=0)
                 uvs = None if uvs is None else uvs[mesh.faces].reshape(-1, 2)
-            geometry = mesh_geometry(vertices, faces, smooth_angle, uvs=uvs, colors=colors)
+            sides = material.back_faces if material is not None else materials.back_faces
+            if sides == "flip":  # drawn from both sides: a face twice is one face too many
+                faces, twins = _unique_faces(vertices, faces)
+                if twins:
+                    notes.append(f"'{name}': {twins} faces repeat another at the same corners "
+                                 "(a sheet modelled once per side): drawn once, from both "
+                                 "sides")
+            bumpy = material is not None and material.normal_texture is not None
+            if bumpy and uvs is None:
+                notes.append(f"'{name}' has a normal map but no texture coordinates: drawn "
+                             "without it")
+            geometry = mesh_geometry(vertices, faces, smooth_angle, uvs=uvs, colors=colors,
+                                     tangents=bumpy)
             if proxies and geometry.triangle_count > PROXY_ABOVE:
                 if uvs is None and colors is None:
                     step()

@@ -294,7 +294,8 @@ def _transform(info: dict) -> tuple | None:
     r = float(ext.get("rotation", 0.0))
     c, s = math.cos(r), math.sin(r)
     t = np.array([[1, 0, ox], [0, 1, oy], [0, 0, 1]], dtype=np.float64)
-    rot = np.array([[c, s, 0], [-s, c, 0], [0, 0, 1]], dtype=np.float64)
+    # the extension's GLSL builds mat3(cos, sin, 0, -sin, cos, 0, 0, 0, 1), column by column
+    rot = np.array([[c, -s, 0], [s, c, 0], [0, 0, 1]], dtype=np.float64)
     scale = np.diag([sx, sy, 1.0])
     return tuple(map(tuple, t @ rot @ scale))
 

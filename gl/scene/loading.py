@@ -322,7 +322,8 @@ def asset_objects(asset: Asset, transform: np.ndarray, material: Material | None
 
 
 def _build_objects(table: Any, index: int, base: Path, prefix: str, up: str,
-                   progress=None, cancel=None, proxies=False) -> list[SceneObject]:
+                   progress=None, cancel=None, proxies=False,
+                   normal_maps: bool = True) -> list[SceneObject]:
     where = f"{prefix}objects[{index}]"
     spec = _fields(table, _OBJECT_SPEC, where)
     for key in sorted((set(table) & _SHARED_TYPE_KEYS) - _TYPE_KEYS[spec["type"]]):
@@ -340,7 +341,7 @@ def _build_objects(table: Any, index: int, base: Path, prefix: str, up: str,
         raise SceneError(f"{where}: a mesh needs 'file'")
     try:
         asset = read_asset(base / spec["file"], spec["smooth_angle"], up, progress, cancel,
-                           proxies)
+                           proxies, normal_maps)
         if spec["normalize"]:
             transform = transform @ fit_unit_cube(asset)
     except SceneError as exc:
@@ -351,7 +352,8 @@ def _build_objects(table: Any, index: int, base: Path, prefix: str, up: str,
 
 def parse_scene(data: dict, base: Path, prefix: str = "", path: Path | None = None,
                 up: str | None = None, progress=None, cancel=None,
-                proxies: bool = False, ground: bool | None = None) -> Scene:
+                proxies: bool = False, ground: bool | None = None,
+                normal_maps: bool = True) -> Scene:
     """A Scene from already-parsed TOML data; paths inside are relative to ``base``.
     ``up`` overrides the scene's own (for its mesh files), ``ground`` its ``ground`` key
     (a ground plane added under its objects)."""
@@ -371,7 +373,8 @@ def parse_scene(data: dict, base: Path, prefix: str = "", path: Path | None = No
     if not isinstance(spec["objects"], list) or not spec["objects"]:
         raise SceneError(f"{prefix}objects: expected at least one [[objects]] table")
     objects = [obj for i, t in enumerate(spec["objects"])
-               for obj in _build_objects(t, i, base, prefix, up, progress, cancel, proxies)]
+               for obj in _build_objects(t, i, base, prefix, up, progress, cancel, proxies,
+                                         normal_maps)]
     notes: list[str] = []
     wanted = spec["ground"] if ground is None else ground
     objects = number_materials(add_ground(objects, notes, wanted), notes)
@@ -380,6 +383,7 @@ def parse_scene(data: dict, base: Path, prefix: str = "", path: Path | None = No
         objects=objects,
         up=up,
         notes=notes,
+        normal_maps=normal_maps,
         **({"lights": lights} if lights else {}),
         background=spec["background"],
         ambient=spec["ambient"],
@@ -390,7 +394,8 @@ def parse_scene(data: dict, base: Path, prefix: str = "", path: Path | None = No
 
 
 def load_scene_file(path: Path, up: str | None = None, progress=None, cancel=None,
-                    proxies: bool = False, ground: bool | None = None) -> Scene:
+                    proxies: bool = False, ground: bool | None = None,
+                    normal_maps: bool = True) -> Scene:
     path = Path(path)
     if not path.is_file():
         raise SceneError(f"{path}: no such scene file")
@@ -401,12 +406,13 @@ def load_scene_file(path: Path, up: str | None = None, progress=None, cancel=Non
     except tomllib.TOMLDecodeError as exc:
         raise SceneError(f"{path}: not valid TOML ({exc})") from None
     return parse_scene(data, path.parent, prefix=f"{path.name}: ", path=path, up=up,
-                       progress=progress, cancel=cancel, proxies=proxies, ground=ground)
+                       progress=progress, cancel=cancel, proxies=proxies, ground=ground,
+                       normal_maps=normal_maps)
 
 
 # A file has its own floor when faces lying flat at its lowest point (within FLOOR_TOLERANCE
-# of its extent, normals within 18 degrees of up or down) cover FLOOR_COVER of its
-# footprint: no ground plane is added under it. A ground plane that is added sits
+# of its extent, normals within 18 degrees of the vertical) and wound facing up cover
+# FLOOR_COVER of its footprint: no ground plane is added under it. A ground plane that is added sits
 # GROUND_GAP of the extent below faces lying at the lowest point (never coplanar with them).
 FLOOR_TOLERANCE = 1e-4
 FLOOR_COVER = 0.25
@@ -415,12 +421,12 @@ CAMERA_CHOICES = "N (a glTF camera, from 0) or 'fit'"
 
 
 def _bottom_faces(objects: list[SceneObject]) -> tuple[float, float, float]:
-    """(lowest y, the area of the faces lying flat there, the footprint's area) of the
-    objects, world space."""
+    """(lowest y, the area of the faces lying flat there, that of those wound facing up,
+    the footprint's area) of the objects, world space."""
     vertices = np.concatenate([o.world_vertices for o in objects])
     lo, hi = vertices.min(axis=0), vertices.max(axis=0)
     extent = float(np.max(hi - lo))
-    flat = 0.0
+    flat = floor = 0.0
     for obj in objects:
         corners = obj.world_vertices[obj.geometry.indices].reshape(-1, 3, 3)
         low = np.all(corners[:, :, 1] <= lo[1] + FLOOR_TOLERANCE * extent, axis=1)
@@ -430,9 +436,11 @@ def _bottom_faces(objects: list[SceneObject]) -> tuple[float, float, float]:
         cross = np.cross(c[:, 1] - c[:, 0], c[:, 2] - c[:, 0])
         area = 0.5 * np.linalg.norm(cross, axis=1)
         level = np.abs(cross[:, 1]) >= 0.95 * 2.0 * np.maximum(area, 1e-300)
+        up = level & (cross[:, 1] > 0)  # wound facing up: a floor (a box's bottom faces down)
         flat += float(area[level].sum())
+        floor += float(area[up].sum())
     footprint = float((hi[0] - lo[0]) * (hi[2] - lo[2]))
-    return float(lo[1]), flat, footprint
+    return float(lo[1]), flat, floor, footprint
 
 
 def add_ground(objects: list[SceneObject], notes: list[str], wanted: bool | None,
@@ -443,14 +451,14 @@ def add_ground(objects: list[SceneObject], notes: list[str], wanted: bool | None
     vertices = np.concatenate([o.world_vertices for o in objects])
     lo, hi = vertices.min(axis=0), vertices.max(axis=0)
     extent = float(np.max(hi - lo)) or 1.0
-    low, flat, footprint = _bottom_faces(objects)
+    low, flat, floor, footprint = _bottom_faces(objects)
     if wanted is None:
         if whole_scene is not None:
             notes.append(f"no ground plane added: {whole_scene} (--ground adds one)")
             return objects
-        if footprint > 0 and flat >= FLOOR_COVER * footprint:
-            notes.append(f"no ground plane added: the file has its own floor (faces lying "
-                         f"flat at its lowest point cover {flat / footprint:.0%} of its "
+        if footprint > 0 and floor >= FLOOR_COVER * footprint:
+            notes.append(f"no ground plane added: the file has its own floor (faces facing "
+                         f"up at its lowest point cover {floor / footprint:.0%} of its "
                          "footprint; --ground adds one)")
             return objects
     elif not wanted:
@@ -500,12 +508,12 @@ def _camera_index(asset: Asset, camera: int | str | None) -> int | None:
 
 def scene_for_mesh(path: Path, up: str = "y", progress=None, cancel=None,
                    proxies: bool = False, ground: bool | None = None,
-                   camera: int | str | None = None) -> Scene:
+                   camera: int | str | None = None, normal_maps: bool = True) -> Scene:
     """A mesh file's parts, fitted as a whole into a unit cube, on a ground plane (see
     ``add_ground``), seen through the file's first camera (a glTF's; ``camera``: which,
     or "fit") or framed by a fitted one."""
     path = Path(path)
-    asset = read_asset(path, DEFAULT_SMOOTH_ANGLE, up, progress, cancel, proxies)
+    asset = read_asset(path, DEFAULT_SMOOTH_ANGLE, up, progress, cancel, proxies, normal_maps)
     fit = fit_unit_cube(asset)
     index = _camera_index(asset, camera)
     notes = list(asset.notes)
@@ -535,23 +543,26 @@ def scene_for_mesh(path: Path, up: str = "y", progress=None, cancel=None,
         path=path,
         up=up,
         notes=notes,
+        normal_maps=normal_maps,
     )
 
 
 def load_scene(path: Path | str | None = None, up: str | None = None, progress=None,
                cancel=None, proxies: bool = False, ground: bool | None = None,
-               camera: int | str | None = None) -> Scene:
+               camera: int | str | None = None, normal_maps: bool = True) -> Scene:
     """A scene file (.toml) or a mesh file; the default scene when ``path`` is None.
     ``up`` ("y" or "z") is the up axis of the mesh files, the scene's own by default
     (its ``up`` key; "y" for a bare mesh file). ``progress`` and ``cancel`` as in
     ``gl.progress``, over the mesh files' parts. ``proxies``: give big meshes a
     decimated proxy for a moving camera (the window). ``ground``: add a ground plane (True),
     not (False), or by the rule (None: a scene file's ``ground`` key, ``add_ground`` for a
-    mesh file). ``camera``: a mesh file's camera (N, or "fit"; a scene file has its own)."""
+    mesh file). ``camera``: a mesh file's camera (N, or "fit"; a scene file has its own).
+    ``normal_maps``: read the files' normal maps."""
     path = default_scene_path() if path is None else Path(path)
     if path.suffix.lower() == ".toml":
         if camera is not None:
             raise SceneError(f"{path}: --camera picks a glTF file's camera; a scene file "
                              "has its own [camera] (--eye, --target and --fov change it)")
-        return load_scene_file(path, up, progress, cancel, proxies, ground)
-    return scene_for_mesh(path, up or "y", progress, cancel, proxies, ground, camera)
+        return load_scene_file(path, up, progress, cancel, proxies, ground, normal_maps)
+    return scene_for_mesh(path, up or "y", progress, cancel, proxies, ground, camera,
+                          normal_maps)

@@ -40,10 +40,11 @@ BLEND_CUTOFF = 0.5
 
 # Per vertex: position relative to its geometry's centre, normal in object space, texture
 # coordinate (OpenGL's: v up from the image's bottom row) and a linear colour.
+# A tangent (xyz, w the handedness) where the surface is normal-mapped, else zero.
 VERTEX_DTYPE = np.dtype([("position", "<f4", 3), ("normal", "<f4", 3), ("uv", "<f4", 2),
-                         ("color", "<f4", 3)])
-VERTEX_FORMAT = "3f 3f 2f 3f"
-VERTEX_ATTRIBUTES = ("in_position", "in_normal", "in_uv", "in_color")
+                         ("color", "<f4", 3), ("tangent", "<f4", 4)])
+VERTEX_FORMAT = "3f 3f 2f 3f 4f"
+VERTEX_ATTRIBUTES = ("in_position", "in_normal", "in_uv", "in_color", "in_tangent")
 WRAPS = ("repeat", "clamp", "mirror")
 FILTERS = ("nearest", "linear")
 
@@ -134,13 +135,15 @@ class Geometry:
     """Indexed triangles in object space: what the GPU gets once, however many objects
     show it (a glTF mesh in several nodes is one geometry). ``positions`` and ``normals``
     (V, 3) float64, ``indices`` (3 T,) uint32, three per triangle; ``uvs`` (V, 2) and
-    ``colors`` (V, 3, linear) float32 or None."""
+    ``colors`` (V, 3, linear) float32 or None; ``tangents`` (V, 4) float32 or None (see
+    ``primitives.vertex_tangents``)."""
 
     positions: np.ndarray
     normals: np.ndarray
     indices: np.ndarray
     uvs: np.ndarray | None = None
     colors: np.ndarray | None = None
+    tangents: np.ndarray | None = None
     # a decimated stand-in the window draws while the camera moves (a big mesh), its
     # vertices relative to this geometry's centre
     proxy: Geometry | None = field(default=None, repr=False)
@@ -273,6 +276,7 @@ class Scene:
     name: str = "scene"
     path: Path | None = None
     up: str = "y"  # the up axis its mesh files were read with
+    normal_maps: bool = True  # its files' normal maps were read (a load option)
     notes: list[str] = field(default_factory=list)  # what loading changed (one line each)
 
     @property
@@ -291,6 +295,12 @@ class Scene:
     def masked(self) -> bool:
         """Has any object an alpha mask (the object passes then test alpha)?"""
         return any(obj.material.masked for obj in self.objects)
+
+    @property
+    def normal_mapped(self) -> bool:
+        """Has any object a normal map (and the tangents it needs)?"""
+        return any(obj.material.normal_texture is not None and obj.geometry.tangents
+                   is not None for obj in self.objects)
 
     def geometries(self) -> list[Geometry]:
         """Each distinct geometry once, in order of first use."""
@@ -326,6 +336,7 @@ class Scene:
             data["normal"][start:stop] = g.normals
             data["uv"][start:stop] = 0.0 if g.uvs is None else g.uvs
             data["color"][start:stop] = 1.0 if g.colors is None else g.colors
+            data["tangent"][start:stop] = 0.0 if g.tangents is None else g.tangents
             start = stop
         return data
 

@@ -29,14 +29,49 @@ def plane(size: float) -> tuple[np.ndarray, np.ndarray]:
     return positions, np.tile([0.0, 1.0, 0.0], (6, 1))
 
 
+def vertex_tangents(positions: np.ndarray, normals: np.ndarray, uvs: np.ndarray,
+                    faces: np.ndarray) -> np.ndarray:
+    """(V, 4) float32 per-vertex tangents for tangent-space normal maps: xyz the direction
+    of increasing u, orthogonal to the vertex normal, w = +-1 the handedness (the bitangent,
+    toward increasing v, is w * cross(n, t)). Each face's tangent and bitangent from its
+    texture-coordinate derivatives (Lengyel's method), summed per vertex weighted by the
+    face's area in uv space, then made orthogonal to the normal (as MikkTSpace, without its
+    splitting of vertices); a vertex with none gets any direction orthogonal to n."""
+    p = np.asarray(positions, dtype=np.float64)
+    uv = np.asarray(uvs, dtype=np.float64)
+    f = np.asarray(faces, dtype=np.int64).reshape(-1, 3)
+    e1, e2 = p[f[:, 1]] - p[f[:, 0]], p[f[:, 2]] - p[f[:, 0]]
+    d1, d2 = uv[f[:, 1]] - uv[f[:, 0]], uv[f[:, 2]] - uv[f[:, 0]]
+    det = d1[:, 0] * d2[:, 1] - d2[:, 0] * d1[:, 1]
+    sign = np.where(det < 0, -1.0, 1.0)[:, None]  # area weights: the uv determinant's size
+    face_t = (e1 * d2[:, 1:2] - e2 * d1[:, 1:2]) * sign
+    face_b = (e2 * d1[:, 0:1] - e1 * d2[:, 0:1]) * sign
+    t, b = np.zeros_like(p), np.zeros_like(p)
+    for corner in range(3):
+        np.add.at(t, f[:, corner], face_t)
+        np.add.at(b, f[:, corner], face_b)
+    n = np.asarray(normals, dtype=np.float64)
+    t -= n * np.einsum("ij,ij->i", n, t)[:, None]
+    length = np.linalg.norm(t, axis=1)
+    missing = ~(length > 1e-20)
+    if missing.any():  # any direction orthogonal to n
+        other = np.where(np.abs(n[missing, 0:1]) < 0.9, [[1.0, 0, 0]], [[0, 1.0, 0]])
+        t[missing] = np.cross(n[missing], other)
+        length[missing] = np.linalg.norm(t[missing], axis=1)
+    t /= np.maximum(length, 1e-300)[:, None]
+    w = np.where(np.einsum("ij,ij->i", np.cross(n, t), b) < 0, -1.0, 1.0)
+    return np.concatenate([t, w[:, None]], axis=1).astype(np.float32)
+
+
 def mesh_geometry(vertices: np.ndarray, faces: np.ndarray, smooth_angle: float,
                   uvs: np.ndarray | None = None, colors: np.ndarray | None = None,
-                  split: np.ndarray | None = None) -> Geometry:
+                  split: np.ndarray | None = None, tangents: bool = False) -> Geometry:
     """Indexed geometry with crease-angle normals: smoothed across edges whose dihedral
     angle is below ``smooth_angle`` degrees and split along sharper ones (``normals``), so
     a CAD part keeps its creases while a scanned mesh looks smooth; 0 gives flat facets.
     ``uvs`` and ``colors`` are per input vertex; faces with different ``split`` values
-    (per face) share no vertex (a colour per face)."""
+    (per face) share no vertex (a colour per face). ``tangents``: give it per-vertex
+    tangents from its ``uvs`` (a normal-mapped surface)."""
     extra = [np.asarray(a, dtype=np.float64) for a in (uvs, colors) if a is not None]
     smooth = smooth_vertices(vertices, faces, np.radians(smooth_angle),
                              attributes=np.concatenate(extra, axis=1) if extra else None,
@@ -49,6 +84,9 @@ def mesh_geometry(vertices: np.ndarray, faces: np.ndarray, smooth_angle: float,
         uvs=None if uvs is None else np.asarray(uvs, dtype=np.float32)[source],
         colors=None if colors is None else np.asarray(colors, dtype=np.float32)[source],
     )
+    if tangents and geometry.uvs is not None:
+        geometry.tangents = vertex_tangents(geometry.positions, geometry.normals,
+                                            geometry.uvs, geometry.indices)
     geometry.closed = smooth.closed  # known from its topology: not worked out again
     geometry.centre  # noqa: B018 (worked out now, where the mesh is made: a worker thread)
     return geometry

@@ -114,6 +114,9 @@ def add_scene_argument(parser: argparse.ArgumentParser, default: str = "the buil
                         help="add a ground plane under the objects, or not (default: a "
                         "scene file's 'ground' key; under a mesh file unless it has its own "
                         "floor or camera)")
+    parser.add_argument("--normal-maps", action=argparse.BooleanOptionalAction, default=True,
+                        help="bend the normals by the files' normal maps (default: on; the "
+                        "g-buffer, the techniques and the truth then use the bent normal)")
     parser.add_argument("--camera", type=parse_camera, default=None, metavar="N|fit",
                         help="a glTF file's camera N (from 0; default: its first), or 'fit' "
                         "to frame the whole file")
@@ -131,7 +134,7 @@ def scene_from(args: argparse.Namespace, proxies: bool = False) -> Scene:
     """The scene the scene arguments name, seen through the camera they describe; its
     notes on stderr. SceneError (one line) on a bad file or camera."""
     scene = load_scene(args.scene, args.up, proxies=proxies, ground=args.ground,
-                       camera=args.camera)
+                       camera=args.camera, normal_maps=args.normal_maps)
     changes = {name: getattr(args, name) for name in ("eye", "target", "fov")
                if getattr(args, name) is not None}
     if changes:

@@ -12,6 +12,7 @@ from gl.capture import PATTERN_KEYS
 from gl.context import create_headless_context
 from gl.estimate import covered_pixels
 from gl.pipeline import Pipeline
+from gl.references import TRUTH_RAYS, raytraced_visibility
 from gl.techniques import file_tag, technique
 
 from ..results.files import write_atomic, write_png
@@ -24,6 +25,11 @@ def add_parser(sub) -> argparse.ArgumentParser:
     add_ssao_arguments(render)
     render.add_argument("--out", type=Path, default=Path("out"), metavar="DIR")
     render.add_argument("--npz", action="store_true", help="also write the raw buffers")
+    render.add_argument("--truth", action="store_true",
+                        help="also ray-trace the truth (the AO the technique estimates, "
+                        f"{TRUTH_RAYS} cosine rays a pixel against the scene's triangles, "
+                        "alpha masks followed) and write it beside the visibility (PNG, and "
+                        "'truth' in the npz)")
     return render
 
 
@@ -52,10 +58,17 @@ def run(args: argparse.Namespace) -> int:
     finally:
         ctx.release()
     foreground = buffers["position"][..., 2] != 0
+    truth = None
+    if args.truth:
+        truth = raytraced_visibility(scene, scene.camera, buffers["position"][..., :3],
+                                     buffers["normal"][..., :3], settings.radius, TRUTH_RAYS,
+                                     settings.cosine)
     cam = scene.camera
     images = {name: to_rgb8(name, buffers[name], foreground, cam.near, cam.far)
               for name in BUFFERS}
     args.out.mkdir(parents=True, exist_ok=True)
+    if truth is not None:
+        images["truth"] = to_rgb8("visibility", truth, foreground, cam.near, cam.far)
     written = [write_png(args.out / f"{name}_{tag}.png", rgb) for name, rgb in images.items()]
     if args.npz:
         arrays = {
@@ -63,6 +76,7 @@ def run(args: argparse.Namespace) -> int:
             "position": buffers["position"],
             "normal": buffers["normal"],
             "visibility": buffers["visibility"],
+            **({} if truth is None else {"truth": truth}),
             "material": buffers["material"].astype(np.int32),
             "projection": projection.astype(np.float32),
             "radius": np.float32(settings.radius),
@@ -87,6 +101,11 @@ def run(args: argparse.Namespace) -> int:
     print(f"{scene.name}: {scene.triangle_count} triangles, {w}x{h}, "
           f"{spec.status_text(settings)}, radius {settings.radius:g}")
     print(f"{renderer}: {report.summary()}")
+    if truth is not None:
+        covered = covered_pixels(buffers["position"], buffers["normal"])
+        error = buffers["visibility"][covered].astype(np.float64) - truth[covered]
+        print(f"truth: {TRUTH_RAYS} rays a pixel; {spec.status_text(settings)} against it: "
+              f"RMSE {np.sqrt(np.mean(error ** 2)):.4f}, bias {np.mean(error):+.4f}")
     unusable = int((foreground & ~covered_pixels(buffers["position"], buffers["normal"])).sum())
     if unusable:
         print(f"{unusable} pixels have a zero or non-finite normal (degenerate triangles): "
