@@ -111,6 +111,27 @@ class Camera:
             return self
         return replace(self, eye=tuple(target + offset))
 
+    def zoom_toward(self, point, factor: float) -> Camera:
+        """Move the eye and the target toward a world ``point`` (factor < 1) or away from it
+        (factor > 1), scaling both about it: the point stays where it is on the screen, so
+        the wheel walks into what is under the cursor (an interior) and the orbit's centre
+        follows. Unchanged when the eye would come nearer the point than two near planes."""
+        p = np.asarray(point, dtype=np.float64)
+        eye = p + (np.array(self.eye) - p) * factor
+        if np.linalg.norm(eye - p) < self.near * 2:
+            return self
+        target = p + (np.array(self.target) - p) * factor
+        return replace(self, eye=tuple(eye), target=tuple(target))
+
+    def as_toml(self) -> str:
+        """The camera as a scene file's [camera] table (what Copy camera gives)."""
+        def vector(v) -> str:
+            return "[" + ", ".join(f"{float(x):.6g}" for x in v) + "]"
+
+        return (f"[camera]\neye = {vector(self.eye)}\ntarget = {vector(self.target)}\n"
+                f"up = {vector(self.up)}\nfov = {self.fov:.6g}\nnear = {self.near:.6g}\n"
+                f"far = {self.far:.6g}\n")
+
     def pan(self, dx: float, dy: float) -> Camera:
         """Shift eye and target along the view plane; dx, dy in units of the target distance."""
         view = self.view()

@@ -398,3 +398,49 @@ def test_render_and_bench_print_the_notes_and_render_writes_the_truth(tmp_path, 
     np.testing.assert_allclose(arrays["truth"], again, atol=1e-6)
     assert (arrays["truth"] < 0.9).any()  # the box's foot on the ground
     assert list(out.glob("truth_*.png"))
+
+
+# --- memory -------------------------------------------------------------------------------
+@pytest.mark.gl
+def test_textures_are_shared_and_the_estimate_bounds_the_peak(tmp_path):
+    """60 materials over 3 base-colour images and 3 normal maps of 1024 x 1024 (Sponza's
+    shape: 103 materials over 25 images): memory follows the images, not the materials, and
+    a run allowed just its estimate stays under it."""
+    from gl.scene import assets as asset_module
+    from gl.scene.gltf import GltfFile
+
+    from .test_assets import _peak_rss_mb
+
+    rng = np.random.default_rng(0)
+    g = GltfBuilder()
+    base = [g.texture(g.image(rng.integers(0, 255, (1024, 1024, 3), dtype=np.uint8),
+                              f"base{i}.png", tmp_path)) for i in range(3)]
+    bumps = [g.texture(g.image(rng.integers(100, 155, (1024, 1024, 3), dtype=np.uint8),
+                               f"bump{i}.png", tmp_path)) for i in range(3)]
+    positions, indices, uvs = quad(size=0.8)
+    for i in range(60):
+        m = g.material(name=f"m{i}", doubleSided=True,
+                       pbrMetallicRoughness={"baseColorTexture": {"index": base[i % 3]},
+                                             "baseColorFactor": [1, 1, 1 - i / 120, 1]},
+                       normalTexture={"index": bumps[i % 3]})
+        g.node(mesh=g.mesh(positions + [i % 8, i // 8, 0], indices, uvs, material=m))
+    path = g.save(tmp_path / "shared.gltf", bin_file="shared.bin")
+    scene = load_scene(path)
+    assert len(scene.textures()) == 6
+    import trimesh
+
+    loaded = trimesh.load(path, process=False)
+    gltf = GltfFile(path)
+    need, what = asset_module._estimate(
+        path, asset_module._instances(path, loaded), gltf,
+        asset_module._geometry_materials(gltf.header, loaded))
+    assert "6 textures of 6.3 M texels" in what
+    limit_gb = need / 1e9 * 1.001
+    args = ["render", str(path), "--size", "160x120", "--rays", "8",
+            "--out", str(tmp_path / "out")]
+    rc, peak_mb, err = _peak_rss_mb(args, env={"SSAO_INSPECTOR_MEMORY_GB": f"{limit_gb:.4f}"})
+    assert rc == 0, err
+    assert peak_mb * 2**20 < limit_gb * 1e9, (peak_mb, limit_gb)
+    rc, _, err = _peak_rss_mb(args, env={"SSAO_INSPECTOR_MEMORY_GB":
+                                         f"{need / 1e9 * 0.9:.4f}"})
+    assert rc == 2 and "needs about" in err

@@ -42,10 +42,13 @@ def gl_matrix(m: np.ndarray) -> np.ndarray:
 
 
 def texture_image(texture: Texture) -> tuple[np.ndarray, tuple[float, float]]:
-    """The image to upload (bottom row first, as OpenGL's t runs up) and the scale of the
+    """The image to upload, RGBA (bottom row first, as OpenGL's t runs up) and the scale of the
     texture coordinates: a mirrored axis (GL_MIRRORED_REPEAT, which moderngl does not
     expose) is the image and its mirror side by side, repeated, at half the scale."""
     image = texture.pixels[::-1]
+    if image.shape[2] == 3:  # uploaded as RGBA: llvmpipe keeps RGB8 in more memory, not less
+        image = np.concatenate([image, np.full(image.shape[:2] + (1,), 255, np.uint8)],
+                               axis=2)
     scale = [1.0, 1.0]
     if texture.wrap[0] == "mirror":
         image = np.concatenate([image, image[:, ::-1]], axis=1)
@@ -82,8 +85,9 @@ class SceneGeometry:
                                       internal_format=GL_SRGB8_ALPHA8)
         for texture in scene.textures():
             image, scale = texture_image(texture)
-            gpu = self.ctx.texture((image.shape[1], image.shape[0]), 4, image.tobytes(),
+            gpu = self.ctx.texture((image.shape[1], image.shape[0]), 4, image,
                                    internal_format=GL_SRGB8_ALPHA8 if texture.srgb else None)
+            del image  # the upload's copy: the texture keeps its own
             minify = _MIPMAP_FILTERS if texture.mipmaps else _FILTERS
             if texture.mipmaps:
                 gpu.build_mipmaps()

@@ -222,7 +222,9 @@ def _placeholder(material) -> bool:
 
 
 def _texture(image: Image.Image, sampler: dict, name: str, notes: list[str],
-             srgb: bool = True) -> Texture:
+             srgb: bool = True, alpha: bool = True) -> Texture:
+    """The image as a Texture: RGBA, or RGB where no material reads its alpha (a quarter
+    less memory, on the CPU and the GPU)."""
     if max(image.size) > MAX_TEXTURE_SIZE:
         notes.append(f"texture '{name}' scaled from {image.size[0]}x{image.size[1]} to at "
                      f"most {MAX_TEXTURE_SIZE}")
@@ -232,7 +234,7 @@ def _texture(image: Image.Image, sampler: dict, name: str, notes: list[str],
         image.thumbnail((MAX_TEXTURE_SIZE, MAX_TEXTURE_SIZE), Image.Resampling.LANCZOS)
     min_filter, mipmaps = _GL_MIN_FILTER.get(sampler.get("minFilter"), ("linear", True))
     return Texture(
-        pixels=np.asarray(image.convert("RGBA"), dtype=np.uint8),
+        pixels=np.asarray(image.convert("RGBA" if alpha else "RGB"), dtype=np.uint8),
         wrap=(_GL_WRAP.get(sampler.get("wrapS"), "repeat"),
               _GL_WRAP.get(sampler.get("wrapT"), "repeat")),
         mag_filter=_GL_FILTER.get(sampler.get("magFilter"), "linear"),
@@ -324,10 +326,11 @@ class _Materials:
                                        back_faces=self.back_faces), None)
         return self.made[key][0]
 
-    def _texture(self, key, image_of, sampler: dict, name: str, srgb: bool) -> Texture:
-        key = (key, srgb)
+    def _texture(self, key, image_of, sampler: dict, name: str, srgb: bool,
+                 alpha: bool = True) -> Texture:
+        key = (key, srgb, alpha)
         if key not in self.textures:
-            self.textures[key] = _texture(image_of(), sampler, name, self.notes, srgb)
+            self.textures[key] = _texture(image_of(), sampler, name, self.notes, srgb, alpha)
         return self.textures[key]
 
     def _from_gltf(self, index: int) -> tuple[Material, tuple | None]:
@@ -338,7 +341,8 @@ class _Materials:
                 ref = spec.base
                 texture = self._texture(("gltf", ref.image, ref.sampler_key),
                                         lambda: self.gltf.image(ref.image), ref.sampler,
-                                        self.gltf.image_name(ref.image), True)
+                                        self.gltf.image_name(ref.image), True,
+                                        alpha=spec.alpha_mode != "opaque")
         except GltfError as exc:
             raise SceneError(f"{self.path}: {material_name(self.gltf.header, index)}: "
                              f"{exc}") from None
@@ -348,7 +352,7 @@ class _Materials:
             try:
                 bumps = self._texture(("gltf", ref.image, ref.sampler_key),
                                       lambda: self.gltf.image(ref.image), ref.sampler,
-                                      self.gltf.image_name(ref.image), False)
+                                      self.gltf.image_name(ref.image), False, alpha=False)
             except GltfError as exc:
                 raise SceneError(f"{self.path}: {material_name(self.gltf.header, index)}: "
                                  f"its normal map: {exc} (--no-normal-maps reads the file "

@@ -207,6 +207,18 @@ _TYPE_KEYS = {
 _SHARED_TYPE_KEYS = set().union(*_TYPE_KEYS.values())
 
 
+def camera_from_toml(text: str, where: str = "camera") -> Camera:
+    """A camera from a [camera] table's text (``Camera.as_toml``); SceneError if bad."""
+    try:
+        table = tomllib.loads(text).get("camera")
+    except tomllib.TOMLDecodeError as exc:
+        raise SceneError(f"{where}: not valid TOML ({exc})") from None
+    try:
+        return Camera(**_fields(table, _CAMERA_SPEC, where))
+    except ValueError as exc:
+        raise SceneError(f"{where}: {exc}") from None
+
+
 def euler_matrix(degrees_xyz: tuple[float, float, float]) -> np.ndarray:
     """Rotation about x, then y, then z (degrees), float64 (3, 3)."""
     ax, ay, az = np.radians(degrees_xyz)

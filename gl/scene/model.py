@@ -51,7 +51,8 @@ FILTERS = ("nearest", "linear")
 
 @dataclass(eq=False)
 class Texture:
-    """An image and the sampler its file names. ``pixels`` (H, W, 4) uint8, top row first,
+    """An image and the sampler its file names. ``pixels`` (H, W, 4) or (H, W, 3: no
+    material reads its alpha, which is then 1) uint8, top row first,
     sRGB-encoded when ``srgb`` (a base colour: decoded to linear when sampled, as glTF
     specifies), linear otherwise (a normal map); a wrap per axis (s, t) and a filter for
     magnification and for minification (mipmapped). One Texture per image and sampler of a

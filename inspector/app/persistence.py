@@ -1,5 +1,6 @@
 """What the window keeps between runs (QSettings, an .ini file): the layout, the SSAO
-settings, the buffer shown, the render size, the last scene and the output folder.
+settings, the buffer shown, the render size, the last scene and its camera, and the output
+folder.
 
 The SSAO keys are derived from the declarations: ``ssao/technique``, ``ssao/<name>`` for
 each shared parameter (gl/settings.py) and ``ssao/<technique>/<name>`` for each technique's
@@ -19,7 +20,8 @@ from PySide6.QtWidgets import QMainWindow
 
 from gl.params import Parameter
 from gl.resources import default_scene_path
-from gl.scene.assets import UP_AXES
+from gl.scene.assets import UP_AXES, SceneError
+from gl.scene.loading import camera_from_toml
 from gl.settings import SHARED_PARAMETERS
 from gl.techniques import TECHNIQUES
 
@@ -114,6 +116,7 @@ class WindowSettings:
         path = window.state.scene_path
         q.setValue("scene/path", str(path) if path else "")
         q.setValue("scene/up", window.state.scene.up)
+        q.setValue("scene/camera", window.state.camera.as_toml())  # the view, with its scene
         for key, value in self.values().items():
             saved, given = self._run_only.get(key, (None, None))
             q.setValue(key, saved if key in self._run_only and value == given else value)
@@ -169,7 +172,14 @@ class WindowSettings:
         if isinstance(folder, str) and folder:
             window.output_folder = Path(folder)
         path = q.value("scene/path")
+        camera = None
+        with contextlib.suppress(SceneError, TypeError):
+            camera = camera_from_toml(str(q.value("scene/camera", "")), "saved camera")
         if scene and isinstance(path, str) and path and state.scene_path is not None \
                 and Path(path) != state.scene_path and state.scene_path == default_scene_path():
             up = q.value("scene/up")
+            window.camera_for(Path(path), camera)  # once that scene has come
             window.load_scene(path, up if up in UP_AXES else None)
+        elif isinstance(path, str) and path and state.scene_path is not None \
+                and Path(path) == state.scene_path and camera is not None:
+            state.set_camera(camera)  # the scene it was saved with: its view comes back

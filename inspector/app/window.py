@@ -97,6 +97,7 @@ class MainWindow(QMainWindow):
         self.shader_status = ShaderStatus(self)
         self.loader = SceneLoader(self)
         self.up_axis = scene.up  # mesh files are read with it (File > Z is up)
+        self.normal_maps = scene.normal_maps  # and their normal maps read or not
         # the views, each subscribed to the models it shows
         self.viewport = Viewport(self.state, self.feed, self.probe, self.shader_status,
                                  self.accuracy_model)
@@ -106,6 +107,7 @@ class MainWindow(QMainWindow):
         self._error_box: QMessageBox | None = None
         self._help: HelpDialog | None = None
         self._notes_box: QMessageBox | None = None
+        self._camera_for = None  # (path, camera) to see a scene through once it comes
         self._closed = False
 
         self.controls = ControlsDock(self.state, self)
@@ -203,6 +205,14 @@ class MainWindow(QMainWindow):
                                     "current one again")
         self.z_up_action.toggled.connect(lambda on: self.set_up_axis("z" if on else "y"))
         file_menu.addAction(self.z_up_action)
+        self.normal_maps_action = QAction("&Normal maps", self)
+        self.normal_maps_action.setCheckable(True)
+        self.normal_maps_action.setChecked(self.normal_maps)
+        self.normal_maps_action.setToolTip("bend the normals by the files' normal maps (the "
+                                           "g-buffer, the techniques and the truth use the "
+                                           "bent normal) and open the current scene again")
+        self.normal_maps_action.toggled.connect(self.set_normal_maps)
+        file_menu.addAction(self.normal_maps_action)
         self.notes_action = QAction("Scene &notes…", self)
         self.notes_action.setToolTip("what loading the scene changed or left out")
         self.notes_action.triggered.connect(lambda _=False: self.show_scene_notes())
@@ -236,6 +246,17 @@ class MainWindow(QMainWindow):
             action.triggered.connect(lambda _=False, move=move: self._move_selection(move))
             self.addAction(action)  # window-wide, not in a menu
             self.pixel_actions.append(action)
+        camera_menu = self.menuBar().addMenu("&Camera")
+        self.copy_camera_action = QAction("&Copy camera as TOML", self)
+        self.copy_camera_action.setShortcut(QKeySequence("Ctrl+Shift+C"))
+        self.copy_camera_action.setToolTip("the current camera as a scene file's [camera] "
+                                           "table (and the render/bench flags), to the "
+                                           "clipboard")
+        self.copy_camera_action.triggered.connect(lambda _=False: self.copy_camera())
+        camera_menu.addAction(self.copy_camera_action)
+        reset = QAction("&Reset camera (Home)", self)
+        reset.triggered.connect(lambda _=False: self.state.reset_camera())
+        camera_menu.addAction(reset)
         docks_menu = self.menuBar().addMenu("&Docks")
         for dock in self.docks:
             docks_menu.addAction(dock.toggleViewAction())
@@ -383,7 +404,7 @@ class MainWindow(QMainWindow):
         """Load in the worker thread; the current scene stays until the new one is ready.
         ``up``: the mesh files' up axis (the scene's own, else the Z-up menu item's)."""
         self.statusBar().showMessage(f"loading {path} …")
-        self.loader.load(path, up or self.up_axis)
+        self.loader.load(path, up or self.up_axis, self.normal_maps)
 
     def _on_loading(self, busy: bool) -> None:
         if busy:
@@ -399,8 +420,16 @@ class MainWindow(QMainWindow):
         self.statusBar().showMessage(f"loading {path} cancelled; the current scene stays",
                                      8000)
 
+    def camera_for(self, path: Path, camera) -> None:
+        """See the scene ``path`` through ``camera`` when it comes (a saved view)."""
+        self._camera_for = None if camera is None else (Path(path), camera)
+
     def _on_scene_loaded(self, scene: Scene, path: str) -> None:
         self.state.set_scene(scene)
+        wanted = self._camera_for
+        self._camera_for = None
+        if wanted is not None and wanted[0] == Path(path):
+            self.state.set_camera(wanted[1])
         parts = len(scene.objects)
         text = f"loaded {path}: {scene.triangle_count:,} triangles, {parts} objects"
         if scene.notes:
@@ -420,6 +449,32 @@ class MainWindow(QMainWindow):
         box.show()
         self._notes_box = box
         return box
+
+    def copy_camera(self) -> str:
+        """The current camera as a [camera] table, and the flags that give it to render,
+        bench and gui, on the clipboard (returned too)."""
+        camera = self.state.camera
+
+        def flag(v) -> str:
+            return ",".join(f"{float(x):.6g}" for x in v)
+
+        text = (camera.as_toml() + f"# render/bench/gui: --eye={flag(camera.eye)} "
+                f"--target={flag(camera.target)} --fov {camera.fov:.6g}\n")
+        QApplication.clipboard().setText(text)
+        self.statusBar().showMessage("camera copied as TOML (a scene file's [camera] table, "
+                                     "and the flags)", 6000)
+        return text
+
+    def set_normal_maps(self, on: bool) -> None:
+        """Read the files' normal maps or not; the current scene is read again."""
+        if on == self.normal_maps:
+            return
+        self.normal_maps = on
+        with QSignalBlocker(self.normal_maps_action):
+            self.normal_maps_action.setChecked(on)
+        path = self.state.scene_path
+        if path is not None:
+            self.load_scene(path, self.up_axis)
 
     def set_up_axis(self, up: str) -> None:
         """The up axis of mesh files ("y" or "z"); the scene is read again with it."""

@@ -23,13 +23,13 @@ class _Worker(QObject):
         super().__init__()
         self.cancel = cancel
 
-    @Slot(int, str, str)
-    def load(self, number: int, path: str, up: str) -> None:
+    @Slot(int, str, str, bool)
+    def load(self, number: int, path: str, up: str, normal_maps: bool) -> None:
         try:
             scene = load_scene(Path(path), up or None,
                                progress=lambda done, total: self.progressed.emit(
                                    done, total, number),
-                               cancel=self.cancel, proxies=True)
+                               cancel=self.cancel, proxies=True, normal_maps=normal_maps)
         except CancelledError:
             self.cancelled.emit(number)
         except SceneError as exc:
@@ -44,7 +44,7 @@ class _Worker(QObject):
 
 
 class SceneLoader(QObject):
-    """``load(path, up)`` returns at once; ``loaded`` or ``failed`` follows, or
+    """``load(path, up, normal_maps)`` returns at once; ``loaded`` or ``failed`` follows, or
     ``cancelled`` after ``cancel()``, with ``progress(done, total)`` meanwhile. Only the
     latest request counts: the result of an earlier one that finishes later is dropped."""
 
@@ -53,7 +53,7 @@ class SceneLoader(QObject):
     cancelled = Signal(str)  # path
     progress = Signal(int, int)  # done, total
     busy_changed = Signal(bool)
-    _request = Signal(int, str, str)
+    _request = Signal(int, str, str, bool)
 
     def __init__(self, parent: QObject | None = None):
         super().__init__(parent)
@@ -75,13 +75,13 @@ class SceneLoader(QObject):
     def busy(self) -> bool:
         return bool(self._pending)
 
-    def load(self, path: Path | str, up: str | None = None) -> None:
+    def load(self, path: Path | str, up: str | None = None, normal_maps: bool = True) -> None:
         self._latest += 1
         self._cancel.clear()
         self._pending[self._latest] = str(path)
         if len(self._pending) == 1:
             self.busy_changed.emit(True)
-        self._request.emit(self._latest, str(path), up or "")
+        self._request.emit(self._latest, str(path), up or "", bool(normal_maps))
 
     def cancel(self) -> None:
         """Stop the loads in progress (the worker stops at its next step); the current

@@ -41,7 +41,7 @@ from ..models.probe import PixelProbe
 from ..models.shader_watch import ShaderStatus
 from ..models.state import InspectorState
 from ..models.subscriptions import Subscriptions
-from ..results.frame import Frame
+from ..results.frame import Frame, StaleFrameError
 from ..results.pictures import ERROR_BUFFERS, depth_lut, material_palette, value_range
 from .navigation import CameraNavigation
 from .overlay import MarkerOverlay
@@ -94,7 +94,7 @@ class Viewport(QOpenGLWidget):
         self._lut = depth_lut()
         self._palette = material_palette(MAX_MATERIALS)
         # the camera moves (a drag, the wheel): big meshes by their proxies
-        self.navigation = CameraNavigation(state, self.height, self)
+        self.navigation = CameraNavigation(state, self.height, self.world_point_at, self)
         self.navigation.clicked.connect(self._on_clicked)
         self.navigation.moving_changed.connect(self._on_moving_changed)
         self._announce_pending = False
@@ -447,6 +447,21 @@ class Viewport(QOpenGLWidget):
         if not (0 <= u < width and 0 <= v < height):
             return None
         return math.floor(u), math.floor(v)
+
+    def world_point_at(self, pos: QPointF | QPoint) -> np.ndarray | None:
+        """The world point the latest frame drew under a widget position (from its
+        eye-space position buffer), or None: background, or no g-buffer in that frame."""
+        pixel, frame = self.pixel_at(pos), self.frame
+        if pixel is None or frame is None or "position" not in frame.available:
+            return None
+        try:
+            p = frame.buffer("position")[pixel[1], pixel[0], :3].astype(np.float64)
+        except (StaleFrameError, KeyError):
+            return None
+        if p[2] == 0.0:
+            return None
+        to_world = np.linalg.inv(frame.camera.view())
+        return to_world[:3, :3] @ p + to_world[:3, 3]
 
     def texel_center(self, col: float, row: float) -> QPointF:
         """Widget position of a texel's centre."""

@@ -1,8 +1,9 @@
 """Camera navigation with the mouse, for the viewport: left drag orbits, right or middle
-drag (or shift + left) pans, the wheel zooms; a left press and release closer than
-CLICK_SLOP_PIXELS is a click (it selects a pixel). While the camera moves (a drag, and the
-wheel until SETTLE_MS after its last step) ``moving`` is True: big meshes are then drawn
-by their proxies. It changes the state's camera only; no GL here."""
+drag (or shift + left) pans, the wheel zooms toward the point under the cursor (the way
+into an interior); a left press and release closer than CLICK_SLOP_PIXELS is a click (it
+selects a pixel). While the camera moves (a drag, and the wheel until SETTLE_MS after its
+last step) ``moving`` is True: big meshes are then drawn by their proxies. It changes the
+state's camera only; no GL here."""
 
 from __future__ import annotations
 
@@ -27,11 +28,15 @@ class CameraNavigation(QObject):
     clicked = Signal(QPointF)
     moving_changed = Signal(bool)
 
-    def __init__(self, state: InspectorState, height, parent: QObject | None = None):
-        """``height()``: the view's height in widget pixels (a drag's scale)."""
+    def __init__(self, state: InspectorState, height, point_at=None,
+                 parent: QObject | None = None):
+        """``height()``: the view's height in widget pixels (a drag's scale);
+        ``point_at(position)``: the world point drawn under a widget position, or None
+        (background, no g-buffer): the wheel zooms toward it."""
         super().__init__(parent)
         self.state = state
         self.height = height
+        self.point_at = point_at
         self.moving = False
         self._press: tuple[QPointF, Qt.MouseButton, Qt.KeyboardModifier] | None = None
         self._last: QPointF | None = None
@@ -89,11 +94,17 @@ class CameraNavigation(QObject):
         self.set_moving(False)
 
     def wheel(self, event) -> None:
+        """Zoom toward the point under the cursor (into an interior: the orbit's centre
+        moves with it), or toward the target over the background."""
         steps = event.angleDelta().y() / 120.0
         if steps:
             self.set_moving(True)
             self._settle.start()
-            self.state.set_camera(self.state.camera.dolly(ZOOM_PER_WHEEL_STEP ** steps))
+            factor = ZOOM_PER_WHEEL_STEP ** steps
+            point = self.point_at(event.position()) if self.point_at is not None else None
+            camera = self.state.camera
+            self.state.set_camera(camera.dolly(factor) if point is None
+                                  else camera.zoom_toward(point, factor))
 
     def set_moving(self, moving: bool) -> None:
         if moving != self.moving:
