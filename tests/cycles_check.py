@@ -1,8 +1,12 @@
 """Check the project's ray-traced AO truth against Blender Cycles' ambient-occlusion pass.
 
-A standalone script (not a pytest module), run from the checkout::
+A standalone script (not a pytest module), run from the checkout in a venv of its own:
+bpy (Blender 4.5 as a Python module, about 400 MB) pins numpy 1.x, which the project's
+venv must not get::
 
-    .venv/bin/python tests/cycles_check.py SCENE [SCENE ...] [--size 320x240]
+    python3.11 -m venv .venv-blender
+    .venv-blender/bin/pip install -e ".[embree]" "bpy<5" OpenEXR
+    .venv-blender/bin/python tests/cycles_check.py SCENE [SCENE ...] [--size 320x240]
         [--radius 0.1] [--spp 1024] [--rays 1024] [--out DIR]
 
 SCENE is anything ``gl.scene.loading.load_scene`` reads (a .toml scene, or a mesh file:
@@ -35,13 +39,14 @@ SCENE is anything ``gl.scene.loading.load_scene`` reads (a .toml scene, or a mes
 
 Compared over the pixels the g-buffer covers (gl/estimate.py ``covered_pixels``):
 ``rmse = sqrt(mean((cycles - truth)^2))`` and ``bias = mean(cycles - truth)`` (negative:
-Cycles sees more occlusion). Cycles shades every face as double-sided (a back face's
-normal is turned toward the viewer); the truth takes the g-buffer's normals as they are,
-so where a scene shows back faces the two differ, and the numbers say so as they are.
-Cycles' AO rays start on the surface and skip only their own triangle: a model made of
-coincident twin layers (a double-sided sheet as two opposite triangles at one place)
-has about half of them blocked by the twin, where the truth (its origin moved off the
-surface) finds it open; that shows as a grey, blotchy surface in ``<name>_cycles.png``.
+Cycles sees more occlusion).
+
+Cycles shades every face as double-sided (a back face's normal is turned toward the
+viewer), as the project does with a mesh file's faces and a double-sided glTF material
+(README, "Back faces"). Cycles' AO rays start on the surface and skip only their own
+triangle: a model made of coincident twin layers (a double-sided sheet as two opposite
+triangles at one place) would have about half of them blocked by the twin; the loader
+draws such twins once (a note says so), so both sides trace the same single layer.
 
 Written into ``--out`` (default /tmp/cycles_check) per scene ``<name>``: ``<name>_truth.png``
 and ``<name>_cycles.png`` (the AO, background tinted blue), ``<name>_diff_x10.png`` (the
@@ -77,8 +82,9 @@ DIFF_SCALE = 10.0
 
 # --- the project's side ------------------------------------------------------------------
 def project_truth(scene: Scene, size: tuple[int, int], radius: float,
-                  rays: int) -> tuple[np.ndarray, np.ndarray]:
-    """(truth (H, W) float32, covered (H, W) bool), top row first."""
+                  rays: int) -> tuple[np.ndarray, ...]:
+    """(truth (H, W) float32, covered (H, W) bool, the eye-space position and normal
+    (H, W, 3)), top row first."""
     ctx = create_headless_context()
     try:
         with ctx:
@@ -93,7 +99,7 @@ def project_truth(scene: Scene, size: tuple[int, int], radius: float,
         ctx.release()
     truth = raytraced_visibility(scene, scene.camera, position, normal, radius, rays=rays,
                                  cosine=True)
-    return truth, covered_pixels(position, normal)
+    return truth, covered_pixels(position, normal), position[..., :3], normal[..., :3]
 
 
 # --- Blender's side ----------------------------------------------------------------------
@@ -150,8 +156,9 @@ def blender_mesh(bpy, scene: Scene):
 
 
 def cycles_ao(scene: Scene, size: tuple[int, int], radius: float, spp: int,
-              exr: Path, log: Path) -> np.ndarray:
-    """Cycles' AO pass (H, W) float32, top row first."""
+              exr: Path, log: Path) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Cycles' AO pass (H, W) float32, its normal pass (H, W, 3, world space) and its depth
+    pass (H, W, distance along the view axis), top row first."""
     import bpy
     import OpenEXR
     from mathutils import Matrix
@@ -204,6 +211,8 @@ def cycles_ao(scene: Scene, size: tuple[int, int], radius: float, spp: int,
     cycles.seed = 0
     layer = bscene.view_layers[0]
     layer.use_pass_ambient_occlusion = True
+    layer.use_pass_normal = True  # to check that both sides see the same surfaces
+    layer.use_pass_z = True
 
     settings = render.image_settings
     settings.file_format = "OPEN_EXR_MULTILAYER"
@@ -225,7 +234,10 @@ def cycles_ao(scene: Scene, size: tuple[int, int], radius: float, spp: int,
     ao = np.asarray(channels[channel].pixels, dtype=np.float32)
     if ao.shape != (size[1], size[0]):
         raise RuntimeError(f"{exr}: {ao.shape[1]}x{ao.shape[0]}, expected {size[0]}x{size[1]}")
-    return ao
+    normal = np.stack([np.asarray(channels[f"{layer.name}.Normal.{c}"].pixels, np.float64)
+                       for c in "XYZ"], axis=-1)
+    depth = np.asarray(channels[f"{layer.name}.Depth.Z"].pixels, dtype=np.float64)
+    return ao, normal, depth
 
 
 # --- comparing ---------------------------------------------------------------------------
@@ -240,9 +252,15 @@ def check(path: Path, size: tuple[int, int], radius: float, spp: int, rays: int,
           out: Path) -> None:
     scene = load_scene(path)
     name = path.name
-    truth, covered = project_truth(scene, size, radius, rays)
-    ao = cycles_ao(scene, size, radius, spp, out / f"{name}_cycles.exr",
-                   out / f"{name}_cycles.log")
+    truth, covered, position, normal = project_truth(scene, size, radius, rays)
+    ao, cycles_normal, cycles_depth = cycles_ao(scene, size, radius, spp,
+                                                out / f"{name}_cycles.exr",
+                                                out / f"{name}_cycles.log")
+    to_world = np.linalg.inv(scene.camera.view())[:3, :3]
+    ours = normal.astype(np.float64) @ to_world.T
+    agree = np.einsum("ijk,ijk->ij", ours, cycles_normal)[covered] > math.cos(math.radians(1))
+    depth_agree = np.abs(cycles_depth + position[..., 2])[covered] <= 1e-4 * cycles_depth[
+        covered]
     diff = (ao.astype(np.float64) - truth)[covered]
     n = int(covered.sum())
     rmse = math.sqrt(float(np.mean(diff**2))) if n else math.nan
@@ -252,7 +270,9 @@ def check(path: Path, size: tuple[int, int], radius: float, spp: int, rays: int,
     picture(np.abs(ao - truth) * DIFF_SCALE, covered).save(out / f"{name}_diff_x10.png")
     w, h = size
     print(f"scene {name} {w}x{h} radius {radius:g} spp {spp}: rmse {rmse:.4f} "
-          f"bias {bias:.4f} over {n} pixels", flush=True)
+          f"bias {bias:.4f} over {n} pixels (the same surface: normals within 1 degree "
+          f"at {np.mean(agree):.2%}, depth within 1e-4 at {np.mean(depth_agree):.2%})",
+          flush=True)
 
 
 def parse_size(text: str) -> tuple[int, int]:

@@ -329,8 +329,12 @@ def test_a_bad_asset_is_one_line_and_exit_2(make, command, tmp_path, capsys):
 # --- memory ---------------------------------------------------------------------------
 def _peak_rss_mb(args: list[str], env: dict | None = None) -> tuple[int, float, str]:
     """Run the command line in a fresh interpreter: exit status, its peak RSS (MB), stderr."""
-    code = ("import resource, sys\nfrom inspector.main import main\nrc = main(sys.argv[1:])\n"
-            "print(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024)\nsys.exit(rc)\n")
+    # VmHWM: the high-water mark of this process's own memory since its exec. (Not
+    # ru_maxrss, which Linux carries over an exec from the forked copy of the parent: a
+    # test process of 380 MB would make every child report at least that.)
+    code = ("import sys\nfrom inspector.main import main\nrc = main(sys.argv[1:])\n"
+            "hwm = [l for l in open('/proc/self/status') if l.startswith('VmHWM')][0]\n"
+            "print(int(hwm.split()[1]) / 1024)\nsys.exit(rc)\n")
     import os
 
     result = subprocess.run([sys.executable, "-c", code, *args], capture_output=True,

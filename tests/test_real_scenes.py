@@ -201,8 +201,12 @@ def test_materials_that_draw_the_same_share_an_id_and_an_image_is_one_texture(tm
     ids = [o.material.id for o in objects]
     assert ids[:5] == ids[5:]  # the same content under another name: the same id
     assert len(set(ids[:5])) == 4  # the first two draw the same (one image, one sampler)
-    assert len({id(t) for t in scene.textures()}) == 1
-    assert objects[0].material.texture is objects[3].material.texture
+    # one texture for the image; the masked material reads its alpha: an RGBA copy
+    assert objects[0].material.texture is objects[1].material.texture
+    assert objects[0].material.texture is objects[2].material.texture
+    assert len({id(t) for t in scene.textures()}) == 2
+    assert objects[0].material.texture.pixels.shape[2] == 3
+    assert objects[3].material.texture.pixels.shape[2] == 4
 
 
 def test_specular_glossiness_draws_its_diffuse_and_texture_transforms_move_the_uvs(tmp_path):
@@ -444,3 +448,28 @@ def test_textures_are_shared_and_the_estimate_bounds_the_peak(tmp_path):
     rc, _, err = _peak_rss_mb(args, env={"SSAO_INSPECTOR_MEMORY_GB":
                                          f"{need / 1e9 * 0.9:.4f}"})
     assert rc == 2 and "needs about" in err
+
+
+def test_faces_repeated_by_another_part_are_drawn_once(tmp_path):
+    """chair_model.obj repeats its frame's 2684 faces in a second part, and its seat's
+    faces once per side: Cycles' AO rays (which skip only their own triangle) are blocked
+    by the twin, at distance 0. A double-sided face at the corners of an earlier one is
+    drawn once; a part that repeats another face for face is left out."""
+    g = GltfBuilder()
+    m = g.material(pbrMetallicRoughness={"baseColorFactor": [0.8, 0.8, 0.8, 1]},
+                   doubleSided=True)
+    positions, indices, _ = quad()
+    two = np.concatenate([positions, positions + [1.0, 0.0, 0.0]])
+    g.node(mesh=g.mesh(two, np.concatenate([indices, indices + 4]), material=m))
+    g.node(mesh=g.mesh(positions, indices.reshape(-1, 3)[:, ::-1].ravel(), material=m))
+    g.node(mesh=g.mesh(two + [0.0, 0.0, 0.0], np.concatenate([indices, indices + 4]),
+                       material=m), translation=[0.0, 2.0, 0.0])  # moved: not a repeat
+    asset = read_asset(g.save(tmp_path / "twins.gltf"))
+    assert [p.geometry.triangle_count for p in asset.parts] == [4, 4]
+    assert any("repeats another part face for face" in n for n in asset.notes)
+    single = GltfBuilder()  # single-sided twins are a sheet's two sides: both drawn
+    m = single.material(pbrMetallicRoughness={"baseColorFactor": [0.8, 0.8, 0.8, 1]})
+    single.node(mesh=single.mesh(positions, np.concatenate(
+        [indices, indices.reshape(-1, 3)[:, ::-1].ravel()]), material=m))
+    assert read_asset(single.save(tmp_path / "sides.gltf")).parts[0].geometry.triangle_count \
+        == 4

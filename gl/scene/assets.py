@@ -186,16 +186,27 @@ def _no_triangles(path: Path, instances) -> SceneError:
     return SceneError(f"{path}: the file holds no triangles: {what}")
 
 
-def _unique_faces(vertices: np.ndarray, faces: np.ndarray) -> tuple[np.ndarray, int]:
-    """The faces without those at the same three corner positions as an earlier one
-    (either winding), and how many were left out."""
-    position = row_ids(np.asarray(vertices, dtype=np.float64))
-    corners = np.sort(position[np.asarray(faces)], axis=1)
-    _, first = np.unique(corners, axis=0, return_index=True)
-    if len(first) == len(faces):
-        return faces, 0
-    keep = np.sort(first)
-    return np.asarray(faces)[keep], len(faces) - len(keep)
+def _unique_faces(vertices: np.ndarray, faces: np.ndarray, transform: np.ndarray | None,
+                  seen: list[np.ndarray]) -> tuple[np.ndarray, int]:
+    """The faces without those at the same three corner positions (either winding) as an
+    earlier one: of this geometry, or (``transform`` given: the geometry's one node) of the
+    geometries before it, whose corner keys ``seen`` collects. And how many were left out."""
+    v = np.asarray(vertices, dtype=np.float64)
+    if transform is not None:
+        v = v @ transform[:3, :3].T + transform[:3, 3]
+    corners = np.ascontiguousarray(v[np.asarray(faces)] + 0.0)  # -0.0 and 0.0 are one
+    rows = corners.view(np.dtype([("x", "<f8"), ("y", "<f8"), ("z", "<f8")]))[..., 0]
+    keys = np.ascontiguousarray(np.sort(rows, axis=1)).view(np.dtype((np.void, 72)))[:, 0]
+    _, first = np.unique(keys, return_index=True)
+    keep = np.zeros(len(keys), dtype=bool)
+    keep[first] = True
+    if transform is not None and seen:
+        keep &= ~np.isin(keys, np.concatenate(seen))
+        seen.append(keys[keep])
+    elif transform is not None:
+        seen.append(keys[keep])
+    dropped = int(len(keys) - keep.sum())
+    return (np.asarray(faces)[keep], dropped) if dropped else (faces, 0)
 
 
 def _short_faces(path: Path) -> int:
@@ -520,10 +531,17 @@ def read_asset(path: Path | str, smooth_angle: float = DEFAULT_SMOOTH_ANGLE, up:
         raise SceneError(f"{path}: needs about {_gb(need)} of memory ({what}); the limit is "
                          f"{_gb(limit)} (set {MEMORY_VARIABLE} to change it)")
     materials = _Materials(path, gltf, notes, normal_maps)
-    made: dict[str, tuple[Geometry, Material | None]] = {}
+    made: dict[str, tuple[Geometry, Material | None] | None] = {}
     parts = []
     turn = _Z_UP if up == "z" else np.eye(4)
     big = {name for _, name, _, g in meshes if len(g.faces) > PROXY_ABOVE} if proxies else ()
+    # faces of double-sided geometries shown by one node each, world space: a face that one
+    # of them repeats from another is drawn once (an OBJ group copied into another)
+    shows = {}
+    for _, name, transform, _ in meshes:
+        shows.setdefault(name, []).append(transform)
+    shown_once = {name: t[0] for name, t in shows.items() if len(t) == 1}
+    seen_faces: list[np.ndarray] = []
     steps[1] = 2 + len({name for _, name, _, _ in meshes}) + len(big)
     step()
     for node, name, transform, mesh in meshes:
@@ -548,11 +566,17 @@ def read_asset(path: Path | str, smooth_angle: float = DEFAULT_SMOOTH_ANGLE, up:
                 uvs = None if uvs is None else uvs[mesh.faces].reshape(-1, 2)
             sides = material.back_faces if material is not None else materials.back_faces
             if sides == "flip":  # drawn from both sides: a face twice is one face too many
-                faces, twins = _unique_faces(vertices, faces)
+                placed = shown_once.get(name)  # its node's transform, if only one shows it
+                faces, twins = _unique_faces(vertices, faces, placed, seen_faces)
+                if len(faces) == 0:  # all of it repeats another part
+                    notes.append(f"'{name}' repeats another part face for face: drawn once")
+                    made[name] = None
+                    step()
+                    continue
                 if twins:
                     notes.append(f"'{name}': {twins} faces repeat another at the same corners "
-                                 "(a sheet modelled once per side): drawn once, from both "
-                                 "sides")
+                                 "(a sheet modelled once per side, or a part copied): drawn "
+                                 "once, from both sides")
             bumpy = material is not None and material.normal_texture is not None
             if bumpy and uvs is None:
                 notes.append(f"'{name}' has a normal map but no texture coordinates: drawn "
@@ -571,6 +595,8 @@ def read_asset(path: Path | str, smooth_angle: float = DEFAULT_SMOOTH_ANGLE, up:
                                  "moves it whole")
             made[name] = (geometry, material)
             step()
+        if made[name] is None:
+            continue
         geometry, material = made[name]
         parts.append(Part(node, geometry, turn @ transform, material))
     views = []

@@ -422,35 +422,38 @@ def load_scene_file(path: Path, up: str | None = None, progress=None, cancel=Non
                        normal_maps=normal_maps)
 
 
-# A file has its own floor when faces lying flat at its lowest point (within FLOOR_TOLERANCE
-# of its extent, normals within 18 degrees of the vertical) and wound facing up cover
-# FLOOR_COVER of its footprint: no ground plane is added under it. A ground plane that is added sits
-# GROUND_GAP of the extent below faces lying at the lowest point (never coplanar with them).
+# A file has its own floor when faces facing up (wound so, normals within 18 degrees of +y)
+# lying within FLOOR_BAND of its height above its lowest point cover FLOOR_COVER of its
+# footprint (Sponza's floor, a slab's thickness above its underside): no ground plane is
+# added under it. A ground plane that is added sits GROUND_GAP of the extent below faces
+# lying flat at the lowest point (within FLOOR_TOLERANCE of the extent): never coplanar.
+FLOOR_BAND = 0.02
 FLOOR_TOLERANCE = 1e-4
 FLOOR_COVER = 0.25
 GROUND_GAP = 1e-3
 CAMERA_CHOICES = "N (a glTF camera, from 0) or 'fit'"
 
 
-def _bottom_faces(objects: list[SceneObject]) -> tuple[float, float, float]:
-    """(lowest y, the area of the faces lying flat there, that of those wound facing up,
-    the footprint's area) of the objects, world space."""
+def _bottom_faces(objects: list[SceneObject]) -> tuple[float, float, float, float]:
+    """(lowest y, the area of the faces lying flat there, the area of the faces facing up
+    near it (FLOOR_BAND), the footprint's area) of the objects, world space."""
     vertices = np.concatenate([o.world_vertices for o in objects])
     lo, hi = vertices.min(axis=0), vertices.max(axis=0)
     extent = float(np.max(hi - lo))
+    band = max(FLOOR_BAND * float(hi[1] - lo[1]), FLOOR_TOLERANCE * extent)
     flat = floor = 0.0
     for obj in objects:
         corners = obj.world_vertices[obj.geometry.indices].reshape(-1, 3, 3)
-        low = np.all(corners[:, :, 1] <= lo[1] + FLOOR_TOLERANCE * extent, axis=1)
-        if not low.any():
+        near = np.all(corners[:, :, 1] <= lo[1] + band, axis=1)
+        if not near.any():
             continue
-        c = corners[low]
+        c = corners[near]
         cross = np.cross(c[:, 1] - c[:, 0], c[:, 2] - c[:, 0])
         area = 0.5 * np.linalg.norm(cross, axis=1)
         level = np.abs(cross[:, 1]) >= 0.95 * 2.0 * np.maximum(area, 1e-300)
-        up = level & (cross[:, 1] > 0)  # wound facing up: a floor (a box's bottom faces down)
-        flat += float(area[level].sum())
-        floor += float(area[up].sum())
+        lowest = np.all(c[:, :, 1] <= lo[1] + FLOOR_TOLERANCE * extent, axis=1)
+        flat += float(area[level & lowest].sum())
+        floor += float(area[level & (cross[:, 1] > 0)].sum())  # a box's bottom faces down
     footprint = float((hi[0] - lo[0]) * (hi[2] - lo[2]))
     return float(lo[1]), flat, floor, footprint
 
@@ -470,8 +473,8 @@ def add_ground(objects: list[SceneObject], notes: list[str], wanted: bool | None
             return objects
         if footprint > 0 and floor >= FLOOR_COVER * footprint:
             notes.append(f"no ground plane added: the file has its own floor (faces facing "
-                         f"up at its lowest point cover {floor / footprint:.0%} of its "
-                         "footprint; --ground adds one)")
+                         f"up at its bottom cover {floor / footprint:.0%} of its footprint; "
+                         "--ground adds one)")
             return objects
     elif not wanted:
         return objects
