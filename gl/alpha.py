@@ -25,10 +25,20 @@ def _wrap(i: np.ndarray, size: int, mode: str) -> np.ndarray:
     return np.mod(i, size)
 
 
-def texture_alpha(texture: Texture, uv: np.ndarray) -> np.ndarray:
+def alpha_channel(texture: Texture) -> np.ndarray:
+    """(H, W) uint8 the texture's alpha, bottom row first (as t runs up); 255 for RGB."""
+    pixels = texture.pixels
+    if pixels.shape[2] < 4:
+        return np.full(pixels.shape[:2], 255, dtype=np.uint8)
+    return np.ascontiguousarray(pixels[::-1, :, 3])
+
+
+def texture_alpha(texture: Texture, uv: np.ndarray, alpha: np.ndarray | None = None
+                  ) -> np.ndarray:
     """(N,) float64 in [0, 1]: the texture's alpha at ``uv`` (N, 2), OpenGL's convention
-    (v up from the image's bottom row), bilinear over the full-size image."""
-    alpha = texture.pixels[::-1, :, 3]  # bottom row first, as t runs up
+    (v up from the image's bottom row), bilinear over the full-size image (``alpha``: its
+    ``alpha_channel``, when the caller keeps it)."""
+    alpha = alpha_channel(texture) if alpha is None else alpha
     h, w = alpha.shape
     x = uv[:, 0] * w - 0.5
     y = uv[:, 1] * h - 0.5
@@ -54,6 +64,11 @@ class MaskedSurfaces:
     textures: list[Texture | None]
     factors: np.ndarray  # (M,) alpha factor
     cutoffs: np.ndarray  # (M,)
+    alphas: list[np.ndarray | None] = None  # each texture's alpha_channel, kept
+
+    def __post_init__(self) -> None:
+        if self.alphas is None:
+            self.alphas = [None if t is None else alpha_channel(t) for t in self.textures]
 
     def solid(self, triangle: np.ndarray, u: np.ndarray, v: np.ndarray) -> np.ndarray:
         """(N,) bool: is the point at barycentric (u, v) (Embree's: weights 1 - u - v,
@@ -67,7 +82,7 @@ class MaskedSurfaces:
             rows = which == m
             texture = self.textures[m]
             alpha = np.ones(int(rows.sum())) if texture is None else \
-                texture_alpha(texture, uv[rows])
+                texture_alpha(texture, uv[rows], self.alphas[m])
             out[rows] = alpha * self.factors[m] >= self.cutoffs[m]
         return out
 

@@ -87,7 +87,8 @@ class SceneGeometry:
             image, scale = texture_image(texture)
             gpu = self.ctx.texture((image.shape[1], image.shape[0]), 4, image,
                                    internal_format=GL_SRGB8_ALPHA8 if texture.srgb else None)
-            del image  # the upload's copy: the texture keeps its own
+            del image  # the upload's copy
+            texture.forget()  # the GPU has it: decoded again from the file's bytes if needed
             minify = _MIPMAP_FILTERS if texture.mipmaps else _FILTERS
             if texture.mipmaps:
                 gpu.build_mipmaps()

@@ -3,27 +3,32 @@ file's material.
 
 A glTF/GLB file (or an OBJ with its MTL, a PLY with colours, anything trimesh reads)
 becomes one part per node that shows a mesh, with the node's world transform: a mesh that
-several nodes show is one ``Geometry``, drawn several times. Each distinct material of the
-file becomes a ``Material`` (numbered by the scene that places the file): glTF's
-base-colour factor (read from the file itself, exact), its base-colour texture with the
-sampler the file names (trimesh reads neither the sampler nor the exact factor), and
-vertex colours. Normals are the crease-angle rule of ``gl.scene.normals`` for every file.
+several nodes show is one ``Geometry``, drawn several times. trimesh reads the geometry; a
+glTF's materials, images and cameras are read from its own JSON (``gl.scene.gltf``):
+factors, alpha mode and cutoff, doubleSided, the specular-glossiness extension, texture
+transforms, normal maps. Each image becomes one ``Texture`` per sampler, shared by every
+material that uses it; each glTF material one ``Material`` (the scene numbers them by
+content). Back faces: a glTF material's doubleSided decides ("flip" or "cull"); the other
+formats are double-sided ("flip"); a double-sided face at the corners of an earlier one is
+drawn once. Normals are the crease-angle rule of ``gl.scene.normals`` for every file.
 
 Bounded work: a file whose parsing or rendering would need more memory than the limit
 (``SSAO_INSPECTOR_MEMORY_GB``, default 2) is refused before the work starts, with the
-estimate; textures wider than MAX_TEXTURE_SIZE are scaled down. A file the loader cannot
-use is one ``SceneError`` line naming it and why (a missing buffer or texture, a texture
-that does not decode, a point cloud, lines only).
+estimate (each image counted once); textures wider than MAX_TEXTURE_SIZE are scaled down.
+A file the loader cannot use is one ``SceneError`` line naming it and the part (a missing
+or cut-short buffer, an accessor past its buffer, a texture missing or not decoding, a
+point cloud, lines only); a part not used (a normal map with normal maps off) is not read.
 
 Conventions: texture coordinates are OpenGL's (v up from the image's bottom row; trimesh
 flips glTF's); colours are linear (glTF's vertex colours are; 8-bit colours of other
 formats are sRGB and decoded); ``up = "z"`` turns a Z-up file to the renderer's Y-up
-(glTF is Y-up by its specification, so "y" is right for it).
+(glTF is Y-up by its specification, so "y" is right for it: "z" gets a note).
 """
 
 from __future__ import annotations
 
 import contextlib
+import io
 import logging
 import os
 import re
@@ -51,11 +56,19 @@ MEMORY_VARIABLE = "SSAO_INSPECTOR_MEMORY_GB"
 DEFAULT_MEMORY_GB = 2.0
 # The estimate, from peaks measured on this project's machines (2 cores, llvmpipe): the
 # process before any mesh; per triangle through smoothing and upload (about 600 B measured
-# at 1.3 and 2.6 M triangles); per texel, the decoded image, its RGBA copy and the GPU's
-# mipmapped copy; per byte of file while trimesh parses it (a text format much more).
-BASE_BYTES = 260e6
-BYTES_PER_TRIANGLE = 650.0
+# at 1.3 and 2.6 M triangles); per texel of a texture trimesh decoded (OBJ, PLY), its
+# image, the texture's copy and the GPU's mipmapped RGBA copy; per texel of a glTF's
+# texture, the GPU's copy alone (its decoded copy is dropped once uploaded, one texture at
+# a time, and the file's encoded bytes are kept: counted as they are), plus the largest
+# image in flight (decoded, converted, padded to RGBA); per byte of file while trimesh
+# parses it (a text format much more). The sum is taken MARGIN times: peaks vary by a few
+# percent from run to run (llvmpipe's threads, the allocator).
+BASE_BYTES = 280e6
+BYTES_PER_TRIANGLE = 800.0
+MARGIN = 1.1
 BYTES_PER_TEXEL = 4 * (1 + 1 + 4 / 3)
+GPU_BYTES_PER_TEXEL = 4 * 4 / 3
+IN_FLIGHT_BYTES_PER_TEXEL = 12.0
 PARSE_BYTES_PER_BYTE = {".obj": 12.0, ".off": 12.0, ".gltf": 4.0, ".glb": 4.0, ".ply": 6.0,
                         ".stl": 4.0}
 MAX_TEXTURE_SIZE = 4096
@@ -232,24 +245,36 @@ def _placeholder(material) -> bool:
             and np.array_equal(np.asarray(material.diffuse)[:3], [102, 102, 102]))
 
 
-def _texture(image: Image.Image, sampler: dict, name: str, notes: list[str],
-             srgb: bool = True, alpha: bool = True) -> Texture:
-    """The image as a Texture: RGBA, or RGB where no material reads its alpha (a quarter
-    less memory, on the CPU and the GPU)."""
+def _decoded(image: Image.Image, alpha: bool) -> np.ndarray:
+    """An image as the texture keeps it: at most MAX_TEXTURE_SIZE wide, RGBA or RGB."""
     if max(image.size) > MAX_TEXTURE_SIZE:
-        notes.append(f"texture '{name}' scaled from {image.size[0]}x{image.size[1]} to at "
-                     f"most {MAX_TEXTURE_SIZE}")
         with contextlib.suppress(Exception):  # a JPEG decodes at a fraction of its size
             image.draft("RGB", (MAX_TEXTURE_SIZE, MAX_TEXTURE_SIZE))
         image = image.copy()
         image.thumbnail((MAX_TEXTURE_SIZE, MAX_TEXTURE_SIZE), Image.Resampling.LANCZOS)
+    return np.asarray(image.convert("RGBA" if alpha else "RGB"), dtype=np.uint8)
+
+
+def _texture(image: Image.Image, sampler: dict, name: str, notes: list[str],
+             srgb: bool = True, alpha: bool = True, encoded: bytes | None = None) -> Texture:
+    """The image as a Texture: RGBA, or RGB where no material reads its alpha (a quarter
+    less memory). With the file's ``encoded`` image, the texture can decode it again (and
+    forget the decoded one once the GPU has it)."""
+    if max(image.size) > MAX_TEXTURE_SIZE:
+        notes.append(f"texture '{name}' scaled from {image.size[0]}x{image.size[1]} to at "
+                     f"most {MAX_TEXTURE_SIZE}")
     min_filter, mipmaps = _GL_MIN_FILTER.get(sampler.get("minFilter"), ("linear", True))
+
+    def decode() -> np.ndarray:
+        return _decoded(Image.open(io.BytesIO(encoded)), alpha)
+
     return Texture(
-        pixels=np.asarray(image.convert("RGBA" if alpha else "RGB"), dtype=np.uint8),
+        _decoded(image, alpha),
         wrap=(_GL_WRAP.get(sampler.get("wrapS"), "repeat"),
               _GL_WRAP.get(sampler.get("wrapT"), "repeat")),
         mag_filter=_GL_FILTER.get(sampler.get("magFilter"), "linear"),
         min_filter=min_filter, mipmaps=mipmaps, name=name, srgb=srgb,
+        decode=None if encoded is None else decode,
     )
 
 
@@ -338,10 +363,11 @@ class _Materials:
         return self.made[key][0]
 
     def _texture(self, key, image_of, sampler: dict, name: str, srgb: bool,
-                 alpha: bool = True) -> Texture:
+                 alpha: bool = True, encoded=None) -> Texture:
         key = (key, srgb, alpha)
         if key not in self.textures:
-            self.textures[key] = _texture(image_of(), sampler, name, self.notes, srgb, alpha)
+            self.textures[key] = _texture(image_of(), sampler, name, self.notes, srgb, alpha,
+                                          None if encoded is None else encoded())
         return self.textures[key]
 
     def _from_gltf(self, index: int) -> tuple[Material, tuple | None]:
@@ -353,7 +379,8 @@ class _Materials:
                 texture = self._texture(("gltf", ref.image, ref.sampler_key),
                                         lambda: self.gltf.image(ref.image), ref.sampler,
                                         self.gltf.image_name(ref.image), True,
-                                        alpha=spec.alpha_mode != "opaque")
+                                        alpha=spec.alpha_mode != "opaque",
+                                        encoded=lambda: self.gltf.encoded(ref.image))
         except GltfError as exc:
             raise SceneError(f"{self.path}: {material_name(self.gltf.header, index)}: "
                              f"{exc}") from None
@@ -363,7 +390,8 @@ class _Materials:
             try:
                 bumps = self._texture(("gltf", ref.image, ref.sampler_key),
                                       lambda: self.gltf.image(ref.image), ref.sampler,
-                                      self.gltf.image_name(ref.image), False, alpha=False)
+                                      self.gltf.image_name(ref.image), False, alpha=False,
+                                      encoded=lambda: self.gltf.encoded(ref.image))
             except GltfError as exc:
                 raise SceneError(f"{self.path}: {material_name(self.gltf.header, index)}: "
                                  f"its normal map: {exc} (--no-normal-maps reads the file "
@@ -416,11 +444,11 @@ def _estimate(path: Path, instances, gltf: GltfFile | None,
     counted once (the materials share it)."""
     geometries = {name: g for _, name, _, g in instances}
     triangles = sum(len(g.faces) for g in geometries.values())
-    images = {}  # key -> (texels kept, texels decoded)
+    images = {}  # key -> (texels kept, texels decoded, bytes kept per texel, encoded bytes)
 
-    def count(key, size) -> None:
+    def count(key, size, per_texel=BYTES_PER_TEXEL, encoded=0) -> None:
         kept = min(size[0], MAX_TEXTURE_SIZE) * min(size[1], MAX_TEXTURE_SIZE)
-        images[key] = (kept, size[0] * size[1])
+        images[key] = (kept, size[0] * size[1], per_texel, encoded)
 
     if gltf is not None:
         for name in geometries:
@@ -431,7 +459,8 @@ def _estimate(path: Path, instances, gltf: GltfFile | None,
                 spec = gltf_material(gltf, index)
                 for ref in (spec.base, spec.normal if normal_maps else None):
                     if ref is not None:
-                        count(ref.image, gltf.image_size(ref.image))
+                        count(ref.image, gltf.image_size(ref.image), GPU_BYTES_PER_TEXEL,
+                              len(gltf.encoded(ref.image)))
             except GltfError:
                 continue  # said when the material is made, with what uses the image
     else:
@@ -441,9 +470,11 @@ def _estimate(path: Path, instances, gltf: GltfFile | None,
                           getattr(material, "image", None)):
                 if isinstance(image, Image.Image):  # decoded whole once, then kept capped
                     count(id(image), image.size)
-    texels = sum(kept for kept, _ in images.values())
-    decoded = max((whole for _, whole in images.values()), default=0) * 4
-    need = BASE_BYTES + triangles * BYTES_PER_TRIANGLE + texels * BYTES_PER_TEXEL + decoded
+    texels = sum(kept for kept, *_ in images.values())
+    kept = sum(k * per_texel + encoded for k, _, per_texel, encoded in images.values())
+    in_flight = max((whole for _, whole, *_ in images.values()), default=0) * \
+        IN_FLIGHT_BYTES_PER_TEXEL
+    need = MARGIN * (BASE_BYTES + triangles * BYTES_PER_TRIANGLE + kept + in_flight)
     what = f"{triangles:,} triangles"
     if images:
         what += f", {len(images)} texture{'s' if len(images) > 1 else ''} of " \

@@ -84,13 +84,11 @@ def _entry(header: dict, kind: str, index, what: str) -> dict:
 
 
 class GltfFile:
-    """A glTF file's JSON, its buffers' sizes checked, and its images decoded on demand
-    (each once)."""
+    """A glTF file's JSON, its buffers' sizes checked, and its images read on demand."""
 
     def __init__(self, path: Path):
         self.path = path
         self.header, self.binary = read_header(path)
-        self._images: dict[int, Image.Image] = {}
 
     # --- buffers and accessors: a truncated or inconsistent file is named here ----------
     def _buffer_size(self, index: int) -> int:
@@ -171,42 +169,43 @@ class GltfFile:
 
     def image_size(self, index: int) -> tuple[int, int]:
         """Width and height from the image's header, without decoding it."""
-        if index in self._images:
-            return self._images[index].size
         with self._open(index) as image:
             return image.size
 
-    def _open(self, index: int) -> Image.Image:
+    def encoded(self, index: int) -> bytes:
+        """The image's bytes as the file stores them (PNG, JPEG, ...)."""
         entry = _entry(self.header, "images", index, "a texture")
         name = self.image_name(index)
         uri = entry.get("uri")
-        try:
-            if isinstance(uri, str) and uri.startswith("data:"):
-                return Image.open(io.BytesIO(_data_uri(uri, name)))
-            if isinstance(uri, str):
-                file = self.path.parent / uri
-                if not file.is_file():
-                    raise GltfError(f"its texture {name} is missing (looked in {file.parent})")
-                return Image.open(file)
-            if "bufferView" in entry:
-                return Image.open(io.BytesIO(self._view_bytes(entry["bufferView"], name)))
-        except GltfError:
-            raise
-        except Exception as exc:  # Pillow raises many kinds for a bad image
-            raise GltfError(f"its texture {name} does not decode ({_why(exc)})") from None
+        if isinstance(uri, str) and uri.startswith("data:"):
+            return _data_uri(uri, name)
+        if isinstance(uri, str):
+            file = self.path.parent / uri
+            if not file.is_file():
+                raise GltfError(f"its texture {name} is missing (looked in {file.parent})")
+            return file.read_bytes()
+        if "bufferView" in entry:
+            return self._view_bytes(entry["bufferView"], name)
         raise GltfError(f"its texture {name} has neither a uri nor a bufferView")
 
+    def _open(self, index: int) -> Image.Image:
+        data = self.encoded(index)
+        try:
+            return Image.open(io.BytesIO(data))
+        except Exception as exc:  # Pillow raises many kinds for a bad image
+            raise GltfError(f"its texture {self.image_name(index)} does not decode "
+                            f"({_why(exc)})") from None
+
     def image(self, index: int) -> Image.Image:
-        """The decoded image (each decoded once, whatever uses it)."""
-        if index not in self._images:
-            image = self._open(index)
-            try:
-                image.load()  # a valid header over corrupt data fails here, not later
-            except Exception as exc:
-                raise GltfError(f"its texture {self.image_name(index)} does not decode "
-                                f"({_why(exc)})") from None
-            self._images[index] = image
-        return self._images[index]
+        """The decoded image (not kept: the caller makes its texture from it and lets it
+        go, so that one image at a time is in flight)."""
+        image = self._open(index)
+        try:
+            image.load()  # a valid header over corrupt data fails here, not later
+        except Exception as exc:
+            raise GltfError(f"its texture {self.image_name(index)} does not decode "
+                            f"({_why(exc)})") from None
+        return image
 
     def texture_source(self, texture_index: int, what: str) -> tuple[int, dict]:
         """(image index, sampler) of textures[texture_index]."""

@@ -11,6 +11,7 @@ rounded to float32, and a camera move uploads a few matrices instead of every ve
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field, replace
 from functools import cached_property
 from pathlib import Path
@@ -56,19 +57,40 @@ class Texture:
     sRGB-encoded when ``srgb`` (a base colour: decoded to linear when sampled, as glTF
     specifies), linear otherwise (a normal map); a wrap per axis (s, t) and a filter for
     magnification and for minification (mipmapped). One Texture per image and sampler of a
-    file: the materials that use them share it (and its memory)."""
+    file: the materials that use them share it (and its memory).
 
-    pixels: np.ndarray
+    ``source`` is the decoded image; a texture with a ``decode`` (the file's encoded image,
+    kept, a fifth of the size) may ``forget`` it once the GPU has it, and ``pixels``
+    decodes it again when asked (a new upload, the truth's alpha lookups)."""
+
+    source: np.ndarray | None
     wrap: tuple[str, str] = ("repeat", "repeat")
     mag_filter: str = "linear"
     min_filter: str = "linear"
     mipmaps: bool = True
     name: str = ""
     srgb: bool = True
+    decode: Callable[[], np.ndarray] | None = field(default=None, repr=False)
+
+    def __post_init__(self) -> None:
+        self.shape = tuple(np.shape(self.source))
+
+    @property
+    def pixels(self) -> np.ndarray:
+        return self.source if self.source is not None else self.decode()
+
+    def forget(self) -> None:
+        """Drop the decoded image when it can be decoded again."""
+        if self.decode is not None:
+            self.source = None
 
     @property
     def size(self) -> tuple[int, int]:
-        return int(self.pixels.shape[1]), int(self.pixels.shape[0])
+        return int(self.shape[1]), int(self.shape[0])
+
+    @property
+    def channels(self) -> int:
+        return int(self.shape[2])
 
 
 @dataclass(frozen=True)
