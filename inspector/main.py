@@ -51,6 +51,7 @@ def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
     try:
         args = parser.parse_args(argv or ["gui"])  # no command at all: the window
+        args.argv = list(argv)  # which flags were given (a replayed frame's radius)
         if args.command is None:
             parser.print_help()
             return 0

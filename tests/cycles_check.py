@@ -155,12 +155,10 @@ def blender_mesh(bpy, scene: Scene):
     return mesh
 
 
-def cycles_ao(scene: Scene, size: tuple[int, int], radius: float, spp: int,
-              exr: Path, log: Path) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Cycles' AO pass (H, W) float32, its normal pass (H, W, 3, world space) and its depth
-    pass (H, W, distance along the view axis), top row first."""
+def blender_scene(scene: Scene, size: tuple[int, int], radius: float, spp: int, log: Path):
+    """A Blender scene of the project's triangles, corner normals and camera, set up for
+    Cycles' AO pass (see the module's docstring); returns its view layer."""
     import bpy
-    import OpenEXR
     from mathutils import Matrix
 
     log.unlink(missing_ok=True)
@@ -213,7 +211,18 @@ def cycles_ao(scene: Scene, size: tuple[int, int], radius: float, spp: int,
     layer.use_pass_ambient_occlusion = True
     layer.use_pass_normal = True  # to check that both sides see the same surfaces
     layer.use_pass_z = True
+    return layer
 
+
+def cycles_ao(scene: Scene, size: tuple[int, int], radius: float, spp: int,
+              exr: Path, log: Path) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Cycles' AO pass (H, W) float32, its normal pass (H, W, 3, world space) and its depth
+    pass (H, W, distance along the view axis), top row first."""
+    import bpy
+    import OpenEXR
+
+    layer = blender_scene(scene, size, radius, spp, log)
+    render = bpy.context.scene.render
     settings = render.image_settings
     settings.file_format = "OPEN_EXR_MULTILAYER"
     settings.color_depth = "32"

@@ -162,6 +162,8 @@ def _spec_of(cls, checks: dict[str, Any], required: tuple[str, ...] = (),
 _CAMERA_SPEC = _spec_of(Camera, {"eye": _vec3, "target": _vec3, "up": _vec3,
                                  "fov": _positive, "near": _positive, "far": _positive},
                         required=("eye",))
+CAMERA_SPEC = _CAMERA_SPEC  # a camera table's keys, for other files that hold one (frames)
+check_table = _fields  # a TOML table checked against a spec, the bad key named
 _LIGHT_SPEC = _spec_of(Light, {"type": _choice(("directional", "point")), "direction": _vec3,
                                "position": _vec3, "color": _color, "intensity": _float},
                        keys={"type": "kind"})

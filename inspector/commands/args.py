@@ -15,6 +15,7 @@ import sys
 
 from gl.frame import MAX_SIZE
 from gl.params import Parameter
+from gl.replay import ReplayFrame, is_frame, load_frame
 from gl.scene.assets import UP_AXES, SceneError
 from gl.scene.loading import CAMERA_CHOICES, load_scene
 from gl.scene.model import Scene
@@ -105,8 +106,9 @@ def parse_camera(text: str) -> int | str:
 
 def add_scene_argument(parser: argparse.ArgumentParser, default: str = "the built-in "
                        "default scene") -> None:
-    parser.add_argument("scene", nargs="?", help=f"a scene file (.toml) or a mesh file; "
-                        f"default: {default}")
+    parser.add_argument("scene", nargs="?", help=f"a scene file (.toml), a mesh file, or a "
+                        f"frame of another renderer to replay (a frame TOML, or an .npz of "
+                        f"render --npz); default: {default}")
     parser.add_argument("--up", choices=UP_AXES, default=None,
                         help="the up axis of the mesh files (z: Z-up CAD and STL exports; "
                         "default: the scene's own, y for a mesh file, as glTF specifies)")
@@ -128,6 +130,37 @@ def add_scene_argument(parser: argparse.ArgumentParser, default: str = "the buil
                         help="the point the camera looks at")
     parser.add_argument("--fov", type=float, default=None, metavar="DEG",
                         help="the camera's vertical field of view, degrees")
+
+
+def given(args: argparse.Namespace, flag: str) -> bool:
+    """Was ``flag`` on the command line (not its default)?"""
+    return any(a == flag or a.startswith(flag + "=") for a in getattr(args, "argv", ()))
+
+
+def input_from(args: argparse.Namespace, proxies: bool = False
+               ) -> tuple[Scene, ReplayFrame | None]:
+    """What SCENE names: a scene (``scene_from``), or a frame of another renderer to
+    replay (gl/replay.py) with a scene that holds its camera and no triangles. A frame's
+    AO radius is the radius unless --radius is given. Notes on stderr."""
+    if not is_frame(args.scene):
+        return scene_from(args, proxies), None
+    for flag in ("--camera", "--eye", "--target", "--fov", "--ground", "--up"):
+        if given(args, flag):
+            raise UsageError(f"{flag}: a replayed frame is seen through its own camera, "
+                             "with its own surfaces")
+    frame = load_frame(args.scene)
+    scene = Scene(camera=frame.camera, objects=[], name=frame.name, path=frame.path,
+                  notes=list(frame.notes))
+    print_notes(scene)
+    return scene, frame
+
+
+def frame_settings(args: argparse.Namespace, settings: SSAOSettings,
+                   frame: ReplayFrame | None) -> SSAOSettings:
+    """The settings, with a replayed frame's AO radius unless --radius was given."""
+    if frame is None or frame.truth_radius is None or given(args, "--radius"):
+        return settings
+    return dataclasses.replace(settings, radius=frame.truth_radius)
 
 
 def scene_from(args: argparse.Namespace, proxies: bool = False) -> Scene:

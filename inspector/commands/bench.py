@@ -43,6 +43,7 @@ from gl.references import (
     error_stats,
     raytraced_visibility,
 )
+from gl.replay import ReplayFrame
 from gl.settings import SHARED, SSAOSettings
 from gl.techniques import TECHNIQUES, Technique, file_tag, technique
 
@@ -55,11 +56,12 @@ from .args import (
     add_scene_argument,
     add_technique_arguments,
     check_applies,
+    frame_settings,
+    input_from,
     integer_argument,
     parse_list,
     parse_size,
     parse_technique,
-    scene_from,
     technique_changes,
 )
 
@@ -269,8 +271,12 @@ def bench_settings(base: SSAOSettings, config: BenchConfig) -> list[SSAOSettings
 
 def run_bench(ctx, scene, config: BenchConfig, *, progress: StageProgress | None = None,
               cancel: Cancel | None = None,
-              on_visibility: Callable[..., None] | None = None) -> BenchResult:
+              on_visibility: Callable[..., None] | None = None,
+              frame: ReplayFrame | None = None) -> BenchResult:
     """Time and measure every setting of ``config`` on ``scene`` with the caller's context.
+    With a replayed ``frame`` (gl/replay.py), every setting runs on its g-buffer (at its
+    size) and its AO pass is the truth (none when the file has none); the SSAO-off
+    comparison of the forward and deferred paths needs triangles and is left out.
 
     Errors are over the covered pixels; records have none with ``config.references`` off.
     ``on_visibility(settings, visibility, truth, covered)`` hears each setting's AO (as the
@@ -282,6 +288,8 @@ def run_bench(ctx, scene, config: BenchConfig, *, progress: StageProgress | None
 
     settings = config.settings()
     pipeline = Pipeline(ctx, scene, settings[0], config.size)
+    if frame is not None:
+        pipeline.replay(frame.capture)
     try:
         pipeline.render(("final",), force=True)
         position, normal = pipeline.read("position"), pipeline.read("normal")
@@ -309,12 +317,22 @@ def run_bench(ctx, scene, config: BenchConfig, *, progress: StageProgress | None
                     "what": technique(name).converged_text(quality),
                     "seconds": time.perf_counter() - start}
             start = time.perf_counter()
-            tracer = OcclusionTracer.for_scene(scene)
-            raytraced = raytraced_visibility(
-                scene, pipeline.camera, position, normal, config.radius, config.truth_rays,
-                config.cosine, tracer=tracer, progress=stage("ray-traced truth"), cancel=cancel,
-            )
-            raytraced_s = time.perf_counter() - start
+            if frame is None:
+                tracer = OcclusionTracer.for_scene(scene)
+                raytraced = raytraced_visibility(
+                    scene, pipeline.camera, position, normal, config.radius,
+                    config.truth_rays, config.cosine, tracer=tracer,
+                    progress=stage("ray-traced truth"), cancel=cancel)
+                truth = {"rays": config.truth_rays, "distribution": TRUTH_DISTRIBUTION,
+                         "backend": tracer.backend,
+                         "seconds": time.perf_counter() - start,
+                         "rays_cast": tracer.rays_cast,
+                         "rays_per_second": tracer.rays_per_second}
+                truth["rays_per_second_overall"] = tracer.rays_cast / truth["seconds"]
+            else:  # the other renderer's AO pass, or none
+                raytraced = frame.truth
+                truth = {"source": str(frame.path), "radius": frame.truth_radius,
+                         "present": frame.truth is not None}
             first = next(iter(by_technique.values()))
             references = {
                 # the first technique's, as files before GTAO had it
@@ -323,11 +341,7 @@ def run_bench(ctx, scene, config: BenchConfig, *, progress: StageProgress | None
                               "interpolate": config.interpolate,
                               "seconds": first["seconds"]},
                 "converged_by_technique": by_technique,
-                "raytraced": {"rays": config.truth_rays, "distribution": TRUTH_DISTRIBUTION,
-                              "backend": tracer.backend, "seconds": raytraced_s,
-                              "rays_cast": tracer.rays_cast,
-                              "rays_per_second": tracer.rays_per_second,
-                              "rays_per_second_overall": tracer.rays_cast / raytraced_s},
+                "raytraced": truth,
             }
         records = []
         settings_progress = stage("settings")
@@ -372,14 +386,15 @@ def run_bench(ctx, scene, config: BenchConfig, *, progress: StageProgress | None
             record.blur_ms = statistics.median(blur[i])
             record.pass_ms = statistics.median(floor[i][0])
             record.floor_ms = statistics.median(floor[i][1])
-        without_ssao = _time_without_ssao(pipeline, settings[0], config.repeat)
+        without_ssao = {} if frame is not None else \
+            _time_without_ssao(pipeline, settings[0], config.repeat)
     finally:
         pipeline.release()
     mark_pareto(records)
     return BenchResult(
         machine=machine_info(ctx),
         scene={"name": scene.name, "path": str(scene.path) if scene.path else None,
-               "triangles": scene.triangle_count},
+               "triangles": scene.triangle_count, "replayed": frame is not None},
         size=tuple(config.size),
         config=config.to_json(),
         covered_pixels=int(mask.sum()),
@@ -550,7 +565,11 @@ def run(args: argparse.Namespace) -> int:
             raise UsageError("--maps draws the error, which --no-reference does not measure")
         if args.maps.exists() and not args.maps.is_dir():
             raise UsageError(f"--maps {args.maps}: exists and is not a folder")
-    scene = scene_from(args)
+    scene, frame = input_from(args)
+    if frame is not None:
+        config = replace(config, size=frame.size,
+                         radius=frame_settings(args, SSAOSettings(radius=config.radius),
+                                               frame).radius)
     ctx = create_headless_context()
     bars = _TqdmStages()
     maps: list[Path] = []
@@ -568,25 +587,33 @@ def run(args: argparse.Namespace) -> int:
 
     try:
         with ctx:  # current for the run only (see run_render)
-            result = run_bench(ctx, scene, config, progress=bars, on_visibility=write_maps)
+            result = run_bench(ctx, scene, config, progress=bars, on_visibility=write_maps,
+                               frame=frame)
     finally:
         bars.close()
         ctx.release()
-    print(f"{scene.name}: {scene.triangle_count} triangles, {config.size[0]}x{config.size[1]}, "
+    what = "a replayed frame" if frame is not None else f"{scene.triangle_count} triangles"
+    print(f"{scene.name}: {what}, {config.size[0]}x{config.size[1]}, "
           f"radius {config.radius:g}, {result.machine['gl_renderer']}")
     refs = result.references
     if refs:
         rt = refs["raytraced"]
         converged = "; ".join(f"{name} converged: {c['what']} {c['seconds']:.1f} s"
                               for name, c in refs["converged_by_technique"].items())
-        print(f"references: {converged}; ray-traced {rt['rays']} rays "
-              f"{rt['seconds']:.1f} s ({rt['backend']}, {rt['rays_per_second'] / 1e6:.1f} M "
-              f"rays/s tracing, {rt['rays_per_second_overall'] / 1e6:.1f} M rays/s overall)")
+        if "source" in rt:
+            truth = (f"the truth: the file's AO pass (radius {rt['radius']:g})"
+                     if rt["present"] else "no truth (the file has no AO pass)")
+        else:
+            truth = (f"ray-traced {rt['rays']} rays {rt['seconds']:.1f} s ({rt['backend']}, "
+                     f"{rt['rays_per_second'] / 1e6:.1f} M rays/s tracing, "
+                     f"{rt['rays_per_second_overall'] / 1e6:.1f} M rays/s overall)")
+        print(f"references: {converged}; {truth}")
     print(format_table(result))
     w = result.without_ssao
-    print(f"SSAO off, the final image alone: forward pass {w['forward_ms']:.1f} ms, g-buffer "
-          f"and final passes {w['deferred_ms']:.1f} ms ({w['ratio']:.2f}x; medians of "
-          f"{len(w['runs']['forward'])})")
+    if w:
+        print(f"SSAO off, the final image alone: forward pass {w['forward_ms']:.1f} ms, "
+              f"g-buffer and final passes {w['deferred_ms']:.1f} ms ({w['ratio']:.2f}x; "
+              f"medians of {len(w['runs']['forward'])})")
     for line in anchor_lines(result):
         print(line)
     written = []

@@ -17,7 +17,7 @@ from gl.techniques import file_tag, technique
 
 from ..results.files import write_atomic, write_png
 from ..results.pictures import BUFFERS, to_rgb8
-from .args import UsageError, add_ssao_arguments, scene_from, settings_from
+from .args import UsageError, add_ssao_arguments, frame_settings, input_from, settings_from
 
 
 def add_parser(sub) -> argparse.ArgumentParser:
@@ -34,10 +34,11 @@ def add_parser(sub) -> argparse.ArgumentParser:
 
 
 def run(args: argparse.Namespace) -> int:
-    settings = settings_from(args)
+    scene, frame = input_from(args)
+    settings = frame_settings(args, settings_from(args), frame)
     spec = technique(settings.technique)
     tag = file_tag(settings)
-    scene = scene_from(args)
+    size = args.size if frame is None else frame.size
     if args.out.exists() and not args.out.is_dir():
         raise UsageError(f"--out {args.out}: exists and is not a folder")
     ctx = create_headless_context()
@@ -47,7 +48,9 @@ def run(args: argparse.Namespace) -> int:
     # in a process with another GL context (a test run, a window) leaves that one alone.
     try:
         with ctx:
-            pipeline = Pipeline(ctx, scene, settings, args.size)
+            pipeline = Pipeline(ctx, scene, settings, size)
+            if frame is not None:
+                pipeline.replay(frame.capture)
             try:
                 report = pipeline.render(("final", "visibility", "depth"), force=True)
                 buffers = {name: pipeline.read(name) for name in BUFFERS}
@@ -59,7 +62,9 @@ def run(args: argparse.Namespace) -> int:
         ctx.release()
     foreground = buffers["position"][..., 2] != 0
     truth = None
-    if args.truth:
+    if frame is not None:
+        truth = frame.truth  # the other renderer's AO pass (None: absent, said in a note)
+    elif args.truth:
         truth = raytraced_visibility(scene, scene.camera, buffers["position"][..., :3],
                                      buffers["normal"][..., :3], settings.radius, TRUTH_RAYS,
                                      settings.cosine)
@@ -79,6 +84,9 @@ def run(args: argparse.Namespace) -> int:
             **({} if truth is None else {"truth": truth}),
             "material": buffers["material"].astype(np.int32),
             "projection": projection.astype(np.float32),
+            # the camera (eye, target, up, fov, near, far): what a replay of the file needs
+            "camera": np.array([*cam.eye, *cam.target, *cam.up, cam.fov, cam.near, cam.far],
+                               dtype=np.float64),
             "radius": np.float32(settings.radius),
             "technique": np.str_(settings.technique),
             "cosine": np.bool_(settings.cosine),
@@ -97,14 +105,17 @@ def run(args: argparse.Namespace) -> int:
                 np.savez(f, **arrays)
 
         written.append(write_atomic(args.out / f"buffers_{tag}.npz", save))
-    w, h = args.size
-    print(f"{scene.name}: {scene.triangle_count} triangles, {w}x{h}, "
+    w, h = size
+    what = "a replayed frame" if frame is not None else f"{scene.triangle_count} triangles"
+    print(f"{scene.name}: {what}, {w}x{h}, "
           f"{spec.status_text(settings)}, radius {settings.radius:g}")
     print(f"{renderer}: {report.summary()}")
     if truth is not None:
         covered = covered_pixels(buffers["position"], buffers["normal"])
         error = buffers["visibility"][covered].astype(np.float64) - truth[covered]
-        print(f"truth: {TRUTH_RAYS} rays a pixel; {spec.status_text(settings)} against it: "
+        source = f"{TRUTH_RAYS} rays a pixel" if frame is None else \
+            f"the file's AO pass (radius {frame.truth_radius:g})"
+        print(f"truth: {source}; {spec.status_text(settings)} against it: "
               f"RMSE {np.sqrt(np.mean(error ** 2)):.4f}, bias {np.mean(error):+.4f}")
     unusable = int((foreground & ~covered_pixels(buffers["position"], buffers["normal"])).sum())
     if unusable:
