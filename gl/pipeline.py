@@ -89,6 +89,8 @@ class Pipeline:
         # draw big meshes by their proxies (the window while the camera moves); the
         # frames say so (FrameState.proxies) and only where the scene has proxies
         self.proxies = False
+        if scene.replay is not None:  # another renderer's frame: its g-buffer, its size
+            self.replay(scene.replay.capture)
 
     # --- state ---------------------------------------------------------------------
     @property
@@ -101,6 +103,8 @@ class Pipeline:
         self._scene_version += 1
         self.camera = scene.camera
         self._capture = None
+        if scene.replay is not None:
+            self.replay(scene.replay.capture)
 
     @property
     def capture(self) -> Capture | None:
@@ -120,7 +124,8 @@ class Pipeline:
         return self._size
 
     def resize(self, size: tuple[int, int]) -> None:
-        size = check_size(size)
+        """Render at ``size`` from now on (a replayed capture keeps its own size)."""
+        size = check_size(size if self._capture is None else self._capture.size)
         if size != self._size:
             self._release_targets()  # free the old attachments before making new ones
             self._size = size

@@ -35,6 +35,7 @@ from .camera import Camera, perspective
 from .capture import Capture
 from .scene.assets import SceneError
 from .scene.loading import CAMERA_SPEC, check_table
+from .scene.model import Scene
 
 FRAME_SUFFIXES = (".exr", ".npz")
 DEPTH_KINDS = ("view_z", "eye_z", "ndc", "distance")
@@ -63,6 +64,13 @@ class ReplayFrame:
     @property
     def size(self) -> tuple[int, int]:
         return self.capture.size
+
+
+def frame_scene(frame: ReplayFrame) -> Scene:
+    """The scene a replayed frame is shown as: its camera, its notes, no objects (the
+    pipeline replays its g-buffer: ``Scene.replay``)."""
+    return Scene(camera=frame.camera, objects=[], name=frame.name, path=frame.path,
+                 notes=list(frame.notes), replay=frame)
 
 
 def is_frame(path: Path | str | None) -> bool:
@@ -278,6 +286,10 @@ def load_frame(path: Path | str) -> ReplayFrame:
         color = np.clip(_vector(channels, spec["color"], 3, image, "colour"), 0.0, 1.0)
     except SceneError:
         notes.append(f"no colour channels '{spec['color']}': the diffuse picture is grey")
+    if color is not None and not (color[covered] > 1e-3).any():
+        notes.append(f"the colour channels '{spec['color']}' are black (a render with no "
+                     "light): the diffuse picture is grey")
+        color = None
     truth = None
     if any(n.startswith(spec["ao"] + ".") or n == spec["ao"] for n in channels):
         ao = _vector(channels, spec["ao"], 3, image, "AO") if spec["ao"] not in channels \

@@ -300,6 +300,10 @@ class Scene:
     path: Path | None = None
     up: str = "y"  # the up axis its mesh files were read with
     normal_maps: bool = True  # its files' normal maps were read (a load option)
+    # a frame of another renderer replayed in place of the objects (gl.replay.ReplayFrame,
+    # which depends on this module: not named here): its g-buffer, camera and AO pass;
+    # the scene then has no objects
+    replay: object | None = None
     notes: list[str] = field(default_factory=list)  # what loading changed (one line each)
 
     @property

@@ -20,10 +20,10 @@ from ..commands.args import (
     add_scene_argument,
     add_shared_arguments,
     add_technique_arguments,
+    input_from,
     parse_list,
     parse_size,
     parse_technique,
-    scene_from,
     technique_changes,
 )
 
@@ -98,7 +98,7 @@ def open_window(args: argparse.Namespace):
     if args.buffer is not None and args.buffer not in SHOWABLE:
         raise ValueError(f"--buffer must be one of {', '.join(SHOWABLE)}, got {args.buffer!r}")
     # a bad SCENE is one line and exit 2, before any window
-    scene = scene_from(args, proxies=True)  # the window moves big meshes
+    scene, _ = input_from(args, proxies=True)  # the window moves big meshes
     application(sys.argv[:1])
     one_shot = args.screenshot is not None or args.benchmark_fps is not None
     persist = not (one_shot or args.no_settings)

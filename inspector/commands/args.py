@@ -15,7 +15,7 @@ import sys
 
 from gl.frame import MAX_SIZE
 from gl.params import Parameter
-from gl.replay import ReplayFrame, is_frame, load_frame
+from gl.replay import ReplayFrame, frame_scene, is_frame, load_frame
 from gl.scene.assets import UP_AXES, SceneError
 from gl.scene.loading import CAMERA_CHOICES, load_scene
 from gl.scene.model import Scene
@@ -148,11 +148,9 @@ def input_from(args: argparse.Namespace, proxies: bool = False
         if given(args, flag):
             raise UsageError(f"{flag}: a replayed frame is seen through its own camera, "
                              "with its own surfaces")
-    frame = load_frame(args.scene)
-    scene = Scene(camera=frame.camera, objects=[], name=frame.name, path=frame.path,
-                  notes=list(frame.notes))
+    scene = frame_scene(load_frame(args.scene))
     print_notes(scene)
-    return scene, frame
+    return scene, scene.replay
 
 
 def frame_settings(args: argparse.Namespace, settings: SSAOSettings,

@@ -10,6 +10,7 @@ from pathlib import Path
 from PySide6.QtCore import QObject, QThread, Signal, Slot
 
 from gl.progress import CancelledError
+from gl.replay import frame_scene, is_frame, load_frame
 from gl.scene.loading import SceneError, load_scene
 
 
@@ -26,6 +27,9 @@ class _Worker(QObject):
     @Slot(int, str, str, bool)
     def load(self, number: int, path: str, up: str, normal_maps: bool) -> None:
         try:
+            if is_frame(path):  # another renderer's frame, replayed
+                self.loaded.emit(frame_scene(load_frame(path)), number)
+                return
             scene = load_scene(Path(path), up or None,
                                progress=lambda done, total: self.progressed.emit(
                                    done, total, number),

@@ -78,7 +78,7 @@ class _Worker(QObject):
                                        total: self.progress.emit(job, stage, done, total))
                 self.finished.emit(job, result)
                 return
-            if self._tracer_scene is not request.scene:
+            if self._tracer_scene is not request.scene and request.scene.replay is None:
                 self._tracer = OcclusionTracer.for_scene(request.scene)
                 self._tracer_scene = request.scene
             result = compute_references(

@@ -167,6 +167,12 @@ def compute_references(request: ReferenceRequest, *, progress=None, cancel: Canc
 
     def truth() -> None:
         start = time.perf_counter()
+        replay = request.scene.replay if request.scene is not None else None
+        if replay is not None:  # another renderer's frame: its AO pass, or none (NaN)
+            results["raytraced"] = replay.truth if replay.truth is not None else \
+                np.full(request.position.shape[:2], np.nan, dtype=np.float32)
+            results["raytraced_seconds"] = 0.0
+            return
         try:
             nonlocal tracer
             if tracer is None:
@@ -201,6 +207,6 @@ def compute_references(request: ReferenceRequest, *, progress=None, cancel: Canc
         mask=covered_pixels(request.position, request.normal),
         converged_seconds=converged_seconds,
         raytraced_seconds=float(results["raytraced_seconds"]),
-        backend=tracer.backend,
-        extra={"rays_per_second": tracer.rays_per_second},
+        backend=tracer.backend if tracer is not None else "the file's AO pass",
+        extra={"rays_per_second": tracer.rays_per_second if tracer is not None else 0.0},
     )

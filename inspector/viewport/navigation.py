@@ -68,6 +68,8 @@ class CameraNavigation(QObject):
             return True
         dx, dy = pos.x() - self._last.x(), pos.y() - self._last.y()
         self._last = pos
+        if self.state.scene.replay is not None:
+            return True  # a replayed frame is seen through its own camera
         self.set_moving(True)
         camera = self.state.camera
         pan = button in (Qt.MouseButton.RightButton, Qt.MouseButton.MiddleButton) or (
@@ -97,7 +99,7 @@ class CameraNavigation(QObject):
         """Zoom toward the point under the cursor (into an interior: the orbit's centre
         moves with it), or toward the target over the background."""
         steps = event.angleDelta().y() / 120.0
-        if steps:
+        if steps and self.state.scene.replay is None:  # a replayed frame's camera stays
             self.set_moving(True)
             self._settle.start()
             factor = ZOOM_PER_WHEEL_STEP ** steps
