@@ -115,3 +115,30 @@ def test_notes_show_however_the_scene_came_and_normal_maps_toggle_reloads(
     flat = window.viewport.read_now(("normal",))["normal"][on][:, :3]
     turned = np.degrees(np.arccos(np.clip(np.sum(bent * flat, axis=1), -1, 1)))
     assert np.abs(turned - 30.0).max() < 0.5  # the map's 30 degrees, and only with it
+
+
+def test_a_replayed_frame_in_the_window(qtbot, make_window, tmp_path):
+    """A frame saved by render --npz --truth, opened in the window: it is drawn at its own
+    size whatever the window's, its visibility is the one render computed, the camera does
+    not move, and the accuracy dock's truth is the frame's own."""
+    from gl.replay import frame_scene, load_frame
+    from inspector.main import main
+
+    from .test_gui_accuracy import compute
+
+    out = tmp_path / "out"
+    assert main(["render", "--size", "120x90", "--npz", "--truth", "--out", str(out)]) == 0
+    npz = next(out.glob("*.npz"))
+    arrays = np.load(npz)
+    scene = frame_scene(load_frame(npz))
+    window = make_window(scene=scene, render_size=None)
+    window.state.update_settings(enabled=True)
+    frame = wait_for_frame(qtbot, window)
+    assert frame.size == (120, 90)
+    np.testing.assert_allclose(frame.buffer("visibility"), arrays["visibility"], atol=1e-6)
+    camera = window.state.camera
+    _wheel(window.viewport, window.viewport.rect().center(), 3)
+    assert window.state.camera == camera
+    refs = compute(qtbot, window)
+    np.testing.assert_array_equal(refs.raytraced, arrays["truth"])
+    assert refs.backend == "the file's AO pass"

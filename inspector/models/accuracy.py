@@ -340,9 +340,15 @@ class AccuracyModel(QObject):
             f"{v.request.technique} "
             f"{technique(v.request.technique).converged_text(v.request.converged_rays)} "
             f"({v.converged_seconds:.1f} s)" for v in self.by_technique.values())
+        replay = r.scene.replay if r.scene is not None else None
+        if replay is None:
+            truth = (f"ray-traced {r.truth_rays} rays ({references.raytraced_seconds:.1f} s, "
+                     f"{references.backend})")
+        else:
+            truth = ("the truth: the file's AO pass" if replay.truth is not None
+                     else "no truth (the replayed frame has no AO pass)")
         self.message = (f"{r.size[0]}×{r.size[1]}, radius {r.radius:g}: converged "
-                        f"{converged}; ray-traced {r.truth_rays} rays "
-                        f"({references.raytraced_seconds:.1f} s, {references.backend})")
+                        f"{converged}; {truth}")
         if self.frame is not None:
             self._evaluate(self.frame)
         self.references_changed.emit()
