@@ -431,7 +431,9 @@ class MainWindow(QMainWindow):
         if wanted is not None and wanted[0] == Path(path):
             self.state.set_camera(wanted[1])
         parts = len(scene.objects)
-        text = f"loaded {path}: {scene.triangle_count:,} triangles, {parts} objects"
+        text = f"loaded {path}: " + (f"a replayed frame, {scene.replay.size[0]}×"
+                                     f"{scene.replay.size[1]}" if scene.replay is not None
+                                     else f"{scene.triangle_count:,} triangles, {parts} objects")
         if scene.notes:
             text += " · " + notes_summary(scene.notes)
         self.statusBar().showMessage(text, 12000)

@@ -7,6 +7,7 @@ technique declares, and the lines above the table (one per slice, say) the techn
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 
 import numpy as np
@@ -120,9 +121,14 @@ def describe_probe(probe: Probe) -> tuple[str, str]:
     summary = head + f"{probe.spec.pixel_summary(i, probe.settings)} · {lookup}"
     cpu = f"CPU visibility {i.visibility:.6f}"
     refs = probe.references
+    if refs is None:
+        truth = ""
+    elif math.isnan(refs.raytraced):
+        truth = "no truth (none in the replayed frame)"
+    else:
+        truth = f"ray-traced {refs.raytraced:.6f} ({refs.truth_rays} rays)"
     references = "" if refs is None else (
-        f" · references: converged {refs.converged:.6f} ({refs.converged_text}), "
-        f"ray-traced {refs.raytraced:.6f} ({refs.truth_rays} rays)")
+        f" · references: converged {refs.converged:.6f} ({refs.converged_text}), {truth}")
     if probe.gpu_visibility is None:
         return summary, f"{cpu} · GPU: SSAO is off (press s), nothing to compare{references}"
     gpu = f"GPU {probe.gpu_visibility:.6f}"
