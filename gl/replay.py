@@ -1,8 +1,10 @@
 """A frame from another renderer, replayed: its depth, normals and camera become the
 g-buffer every technique runs on, and its own AO pass (when it has one) is the truth.
 
-A frame is an OpenEXR file (Blender's multilayer EXR needs no description), an ``.npz``
-from ``render --npz``, or a frame TOML that points at one and says how to read it::
+A frame is a frame TOML that points at an OpenEXR file (Blender's multilayer EXR needs no
+description of its channels) or at an ``.npz`` of ``render --npz`` and says how to read it
+(an EXR holds no camera: given alone, the TOML of the same name beside it is read), or the
+``.npz`` itself::
 
     [frame]
     file = "shot.exr"            # relative to the TOML
@@ -252,10 +254,14 @@ def load_frame(path: Path | str) -> ReplayFrame:
     suffix = path.suffix.lower()
     if suffix == ".npz":
         return _npz_frame(path)
-    if suffix == ".exr":
-        raise SceneError(f"{path}: an EXR holds no camera (Blender writes none): give a "
-                         "frame TOML with [frame] file = and a [camera] table "
-                         "(inspector/blender_frame.py writes one from Blender)")
+    if suffix == ".exr":  # its camera is in the frame TOML beside it, when there is one
+        beside = path.with_suffix(".toml")
+        if beside.is_file() and is_frame(beside):
+            return load_frame(beside)
+        raise SceneError(f"{path}: an EXR holds no camera (Blender writes none) and there is "
+                         f"no frame TOML beside it ({beside.name}): give one with [frame] "
+                         "file = and a [camera] table (inspector/blender_frame.py writes "
+                         "both from Blender)")
     try:
         data = tomllib.loads(path.read_text(encoding="utf-8"))
     except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:

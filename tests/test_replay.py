@@ -166,8 +166,12 @@ def test_bad_frames_are_one_line_naming_the_key_or_the_channel(native, tmp_path)
         (folder / name).write_text(text)
         with pytest.raises(SceneError, match=message):
             load_frame(folder / name)
-    with pytest.raises(SceneError, match=r"an EXR holds no camera .* frame TOML"):
-        load_frame(folder / "shot.exr")
+    # an EXR alone: the frame TOML of the same name beside it, else a line saying so
+    assert load_frame(folder / "shot.exr").path == folder / "shot.toml"
+    (tmp_path / "alone.exr").write_bytes((folder / "shot.exr").read_bytes())
+    with pytest.raises(SceneError, match=r"an EXR holds no camera .* no frame TOML beside "
+                                         r"it \(alone\.toml\)"):
+        load_frame(tmp_path / "alone.exr")
     out = tmp_path / "out"
     assert main(["render", str(folder / "unknown.toml"), "--out", str(out)]) == 2
     assert main(["render", str(folder / "shot.toml"), "--eye", "1,1,1", "--out",
