@@ -10,6 +10,7 @@ It subscribes to the frames, the state (the selection) and the accuracy model (t
 from __future__ import annotations
 
 import math
+import time
 
 import numpy as np
 import pyqtgraph as pg
@@ -38,7 +39,12 @@ VIEWS = (*BUFFERS, *ERROR_BUFFERS)
 # the error maps' titles on lines short enough for a column
 TITLES = {"error_converged": "SSAO − converged", "error_raytraced": "SSAO − ray-traced"}
 TITLE_SIZE = "8pt"  # two lines of it at most, so that the views keep their height
-REFRESH_DELAY_MS = 60  # frames arriving faster than this (a drag) are pictured once
+# Frames arriving faster than this (a drag) are pictured once, after the last. When frames
+# keep coming more slowly (a key held on a busy machine), the wait grows to twice their
+# interval, up to REFRESH_WAIT_MAX_MS, so that the views still wait for the burst's end
+# rather than ask the window for a composite of their own between its frames.
+REFRESH_DELAY_MS = 60
+REFRESH_WAIT_MAX_MS = 400
 
 
 def _vector(v) -> str:
@@ -148,6 +154,7 @@ class GBufferDock(QDockWidget):
         self._timer.setSingleShot(True)
         self._timer.setInterval(REFRESH_DELAY_MS)
         self._timer.timeout.connect(self.refresh)
+        self._last_frame_at: float | None = None
         self.graphics.scene().sigMouseMoved.connect(self._on_mouse_moved)
         self.graphics.scene().sigMouseClicked.connect(self._on_mouse_clicked)
         self.subscriptions = Subscriptions()
@@ -171,8 +178,14 @@ class GBufferDock(QDockWidget):
             self._describe_hovered()
             return
         self._pending = frame
+        now = time.monotonic()
+        interval_ms = (now - self._last_frame_at) * 1e3 if self._last_frame_at else None
+        self._last_frame_at = now
+        wait = REFRESH_DELAY_MS
+        if interval_ms is not None and interval_ms < REFRESH_WAIT_MAX_MS:
+            wait = int(min(REFRESH_WAIT_MAX_MS, max(REFRESH_DELAY_MS, 2 * interval_ms)))
         if self.isVisible():
-            self._timer.start()
+            self._timer.start(wait)
 
     def set_error_maps(self, maps: dict[str, np.ndarray] | None, mask: np.ndarray | None,
                        note: str = "") -> None:
