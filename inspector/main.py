@@ -48,9 +48,12 @@ def build_parser() -> Parser:
 
 def main(argv: list[str] | None = None) -> int:
     argv = join_vector_values(sys.argv[1:] if argv is None else list(argv))
+    if argv and argv[0].startswith("-") and argv[0] not in ("-h", "--help"):
+        argv = ["gui", *argv]  # the window's flags with no command: the window
     parser = build_parser()
     try:
-        args = parser.parse_args(argv or ["gui"])  # no command at all: the window
+        argv = argv or ["gui"]  # no command at all: the window
+        args = parser.parse_args(argv)
         args.argv = list(argv)  # which flags were given (a replayed frame's radius)
         if args.command is None:
             parser.print_help()

@@ -74,8 +74,24 @@ def _parse_pixel(text: str) -> tuple[int, int]:
     return int(parts[0]), int(parts[1])
 
 
+# The shared libraries Qt's xcb platform plugin loads (Debian's package names): without one
+# Qt's own message blames xcb-cursor0 whichever is missing.
+XCB_LIBRARIES = {"xcb-icccm": "libxcb-icccm4", "xcb-keysyms": "libxcb-keysyms1",
+                 "xcb-cursor": "libxcb-cursor0", "xkbcommon-x11": "libxkbcommon-x11-0",
+                 "xcb-render-util": "libxcb-render-util0", "xcb-image": "libxcb-image0"}
+
+
+def missing_xcb_libraries(find=None) -> list[str]:
+    """The Debian packages of the xcb plugin's libraries that are not installed."""
+    import ctypes.util
+
+    find = find or ctypes.util.find_library
+    return [package for name, package in XCB_LIBRARIES.items() if find(name) is None]
+
+
 def _check_display() -> None:
-    """Qt aborts the process when it cannot reach a display: say so in one line first."""
+    """Qt aborts the process when it cannot reach a display or load its xcb plugin: say
+    so in one line first."""
     platform = os.environ.get("QT_QPA_PLATFORM", "")
     if platform.startswith("offscreen"):
         raise GLUnavailableError(
@@ -86,6 +102,13 @@ def _check_display() -> None:
         raise GLUnavailableError(
             "no display (DISPLAY is not set); run on a desktop or under a virtual X server: "
             "xvfb-run -a -s '-screen 0 1600x1000x24' ssao-inspector gui ...")
+    if sys.platform.startswith("linux") and platform in ("", "xcb") \
+            and not os.environ.get("WAYLAND_DISPLAY"):
+        missing = missing_xcb_libraries()
+        if missing:
+            raise GLUnavailableError(
+                f"Qt's xcb plugin needs {', '.join(missing)}, not installed: run "
+                "`bash .ci/setup` as root (or apt-get install " + " ".join(missing) + ")")
 
 
 def open_window(args: argparse.Namespace):

@@ -555,6 +555,7 @@ class MainWindow(QMainWindow):
             self._help = HelpDialog(self)
         self._help.show()
         self._help.raise_()
+        self._help.activateWindow()  # its keys (Esc) are its own, with or without a WM
 
     # --- saving between runs ---------------------------------------------------------------
     def for_this_run(self, **settings) -> None:

@@ -356,8 +356,8 @@ class AccuracyModel(QObject):
         self.sweep.references_arrived()
 
     def _on_cancelled(self) -> None:
-        self.message = "Cancelled: " + ("the references are kept" if self.references
-                                        else "no references")
+        self.message = "Cancelled: " + ("the references are kept." if self.references
+                                        else "no references.")
         self.changed.emit()
         self.sweep.references_arrived()
 
