@@ -325,10 +325,12 @@ def test_an_error_map_is_shown_large_on_a_double_click(qtbot, make_window, tmp_p
     centre = view.mapViewToScene(QPointF(frame.size[0] / 2, frame.size[1] / 2))
     where = window.gbuffers.graphics.mapFromScene(centre)
     graphics = window.gbuffers.graphics.viewport()
+    window.state.select_pixel((5, 7))
     qtbot.mouseClick(graphics, Qt.MouseButton.LeftButton, pos=where)  # as a real double click
     qtbot.mouseDClick(graphics, Qt.MouseButton.LeftButton, pos=where)
     qtbot.mouseRelease(graphics, Qt.MouseButton.LeftButton, pos=where)
     qtbot.waitUntil(lambda: window.state.buffer == "error_raytraced")
+    assert window.state.selected_pixel == (5, 7)  # the double click did not move it
     wait_for_frame(qtbot, window)
     qtbot.waitUntil(lambda: window.viewport.overlay.note == "")
     expected = error_rgb8(model.error_maps["error_raytraced"], refs.mask, model.error_limit)

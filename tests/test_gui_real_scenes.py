@@ -142,3 +142,33 @@ def test_a_replayed_frame_in_the_window(qtbot, make_window, tmp_path):
     refs = compute(qtbot, window)
     np.testing.assert_array_equal(refs.raytraced, arrays["truth"])
     assert refs.backend == "the file's AO pass"
+
+
+def test_reset_layout_and_a_saved_layout_too_big_for_the_screen(qtbot, make_window):
+    """Docks > Reset layout brings the docks back; a layout saved on a larger screen is not
+    restored (Qt would shrink the window and keep the docks' sizes: slivers)."""
+    window = make_window(persist=True, restore=True)
+    window.gbuffers.hide()
+    window.inspector.hide()
+    window.reset_layout_action.trigger()
+    assert window.gbuffers.isVisible() and window.inspector.isVisible()
+    screen = window.screen().availableGeometry()
+    window.resize(screen.width() * 3, screen.height() * 3)  # a larger screen's window
+    qtbot.wait(50)
+    assert window.frameGeometry().width() > screen.width()
+    window.close()
+    from inspector.app.window import MainWindow
+
+    resets = []
+    original = MainWindow.reset_layout
+    MainWindow.reset_layout = lambda self: (resets.append(1), original(self))
+    try:
+        again = MainWindow(window.state.scene, persist=True, restore=True)  # as restored
+    finally:
+        MainWindow.reset_layout = original
+    assert resets == [1]  # the saved layout was not restored: the first one instead
+    qtbot.addWidget(again)
+    size = again.frameGeometry().size()
+    assert size.width() <= screen.width() and size.height() <= screen.height()
+    assert not again.gbuffers.isHidden()
+    again.close()

@@ -66,6 +66,17 @@ def read_value(value, p: Parameter):
         return None
 
 
+def fits_screen(window: QMainWindow, saved) -> bool:
+    """Does a window of the ``saved`` size ("WxH"; anything else: yes) fit the available
+    area of the screen the window is on?"""
+    try:
+        w, h = (int(v) for v in str(saved).split("x"))
+    except ValueError:
+        return True
+    screen = window.screen().availableGeometry()
+    return w <= screen.width() and h <= screen.height()
+
+
 class WindowSettings:
     """Saves and restores the window's settings; ``for_this_run`` applies flags for one
     run over the saved ones."""
@@ -113,6 +124,7 @@ class WindowSettings:
         q = open_settings()
         q.setValue("window/geometry", window.saveGeometry())
         q.setValue("window/state", window.saveState(LAYOUT_VERSION))
+        q.setValue("window/size", f"{window.width()}x{window.height()}")  # on this screen
         path = window.state.scene_path
         q.setValue("scene/path", str(path) if path else "")
         q.setValue("scene/up", window.state.scene.up)
@@ -129,10 +141,16 @@ class WindowSettings:
         window, state = self.window, self.window.state
         q = open_settings()
         geometry, layout = q.value("window/geometry"), q.value("window/state")
-        if isinstance(geometry, QByteArray):
-            window.restoreGeometry(geometry)
-        if isinstance(layout, QByteArray):
-            window.restoreState(layout, LAYOUT_VERSION)
+        if not fits_screen(window, q.value("window/size")):
+            # saved on a larger screen: Qt would shrink the window and keep the docks' old
+            # sizes (bottom docks a sliver); the first layout instead
+            log.info("the saved layout does not fit this screen: not restored")
+            window.reset_layout()
+        else:
+            if isinstance(geometry, QByteArray):
+                window.restoreGeometry(geometry)
+            if isinstance(layout, QByteArray):
+                window.restoreState(layout, LAYOUT_VERSION)
         shared, own = {}, {}
         for key, name, p in parameter_keys():
             raw = q.value(key)

@@ -62,7 +62,7 @@ from ..results.pictures import ERROR_BUFFERS, depth_range_text
 from ..results.probe import pixel_text
 from ..viewport import Viewport
 from .keys import KEY_BINDINGS, PIXEL_KEYS, HelpDialog
-from .persistence import APPLICATION, ORGANIZATION, WindowSettings
+from .persistence import APPLICATION, LAYOUT_VERSION, ORGANIZATION, WindowSettings
 from .saving import Saving
 from .status import StatusText
 
@@ -138,6 +138,9 @@ class MainWindow(QMainWindow):
         self._connect()
         self.setAcceptDrops(True)
         self.resize(*initial_window_size(self.screen().availableGeometry().size().toTuple()))
+        # the first layout, for Docks > Reset layout (and for a saved one that no longer fits)
+        self._initial_layout = self.saveState(LAYOUT_VERSION)
+        self._initially_hidden = [dock for dock in self.docks if dock.isHidden()]
         self._on_scene_changed()
         self._on_settings_changed()
         if restore and persist:
@@ -260,6 +263,12 @@ class MainWindow(QMainWindow):
         docks_menu = self.menuBar().addMenu("&Docks")
         for dock in self.docks:
             docks_menu.addAction(dock.toggleViewAction())
+        docks_menu.addSeparator()
+        self.reset_layout_action = QAction("&Reset layout", self)
+        self.reset_layout_action.setToolTip("the docks as at the first start, the window sized "
+                                            "to the screen")
+        self.reset_layout_action.triggered.connect(lambda _=False: self.reset_layout())
+        docks_menu.addAction(self.reset_layout_action)
         help_menu = self.menuBar().addMenu("&Help")
         help_action = QAction("&Keys…", self)
         help_action.setShortcut(QKeySequence.StandardKey.HelpContents)
@@ -549,6 +558,14 @@ class MainWindow(QMainWindow):
     def set_render_size(self, size: tuple[int, int] | None) -> None:
         """Render at a fixed (width, height), shown scaled to fit; None: the viewport's."""
         self.state.set_render_size(size)
+
+    def reset_layout(self) -> None:
+        """The docks where the first start put them, each shown that was, and the window
+        sized to the screen."""
+        self.restoreState(self._initial_layout, LAYOUT_VERSION)
+        for dock in self.docks:
+            dock.setVisible(dock not in self._initially_hidden)
+        self.resize(*initial_window_size(self.screen().availableGeometry().size().toTuple()))
 
     def show_help(self) -> None:
         if self._help is None:

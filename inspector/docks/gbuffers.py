@@ -155,6 +155,7 @@ class GBufferDock(QDockWidget):
         self._timer.setInterval(REFRESH_DELAY_MS)
         self._timer.timeout.connect(self.refresh)
         self._last_frame_at: float | None = None
+        self._before_click: tuple[int, int] | None = None  # the selection a click replaced
         self.graphics.scene().sigMouseMoved.connect(self._on_mouse_moved)
         self.graphics.scene().sigMouseClicked.connect(self._on_mouse_clicked)
         self.subscriptions = Subscriptions()
@@ -325,5 +326,8 @@ class GBufferDock(QDockWidget):
         name, col, row = hit
         if event.double():
             self.state.set_buffer(name)  # an error map too: the viewport shows it large
+            # the double click's first click selected a pixel: the selection goes back
+            self.state.select_pixel(self._before_click)
         else:
+            self._before_click = self.state.selected_pixel
             self.state.select_pixel((col, row))
