@@ -270,7 +270,7 @@ def load_frame(path: Path | str) -> ReplayFrame:
         if key not in ("frame", "camera"):
             raise SceneError(f"{path.name}: unknown key '{key}' (expected one of: frame, "
                              "camera)")
-    spec = check_table(data["frame"], _FRAME_SPEC, f"{path.name}: frame")
+    spec = check_table(data.get("frame"), _FRAME_SPEC, f"{path.name}: frame")
     if spec["file"] is None:
         raise SceneError(f"{path.name}: frame: missing key 'file'")
     image = path.parent / spec["file"]
