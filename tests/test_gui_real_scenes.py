@@ -31,6 +31,7 @@ def _wheel(widget, position, steps: int = 1) -> None:
 def test_the_wheel_walks_toward_the_point_under_the_cursor(qtbot, make_window):
     window = make_window(render_size=(160, 120))
     viewport = window.viewport
+    window.state.update_settings(enabled=True)  # the frames hold a g-buffer
     frame = wait_for_frame(qtbot, window)
     position = frame.buffer("position")
     rows, cols = np.nonzero(position[..., 2] != 0)
