@@ -178,6 +178,10 @@ def test_export_csv_and_json_hold_the_table(qtbot, make_window, tmp_path):
     with open(tmp_path / "samples.csv", newline="") as f:
         rows = list(csv.DictReader(f))
     assert len(rows) == len(records) == window.state.values.ray_count
+    assert {(int(r["pixel_x"]), int(r["pixel_y"])) for r in rows} == {tuple(pixel)}
+    assert {r["technique"] for r in rows} == {"hemisphere"}
+    assert {float(r["radius"]) for r in rows} == {window.state.settings.radius}
+    assert rows[0]["setting"] == "64 fibonacci rays"
     for row, record in zip(rows, records, strict=True):
         assert int(row["index"]) == record["index"]
         assert [float(row[f"direction_{c}"]) for c in "xyz"] == record["direction"]

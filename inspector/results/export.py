@@ -72,9 +72,15 @@ def probe_summary(probe: Probe, scene_name: str = "") -> dict:
 
 def table_rows(probe: Probe) -> list[dict]:
     """One flat dict per sample: its record's keys (vectors split into columns), plus the
-    sample's kind and the pixel's visibilities."""
+    sample's kind, the pixel, the settings and the pixel's visibilities."""
     rows = []
-    pixel = reference_fields(probe)  # the same on every row: the pixel's, not the sample's
+    # the same on every row: the pixel's and the settings', not the sample's (a CSV read
+    # alone still says which pixel of which setting it is)
+    pixel = {"pixel_x": int(probe.pixel[0]), "pixel_y": int(probe.pixel[1]),
+             "technique": probe.settings.technique,
+             "setting": probe.spec.status_text(probe.settings),
+             "radius": probe.settings.radius, "cosine": probe.settings.cosine,
+             "interpolate": probe.settings.interpolate, **reference_fields(probe)}
     for record, kind in zip(probe.inspection.records(), probe.kinds, strict=True):
         row = flat_record(record)
         row["kind"] = str(kind)
