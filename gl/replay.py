@@ -36,7 +36,7 @@ import tomllib
 from .camera import Camera, perspective
 from .capture import Capture
 from .scene.assets import SceneError
-from .scene.loading import CAMERA_SPEC, check_table
+from .scene.loading import CAMERA_SPEC, check_choice, check_positive, check_table, check_text
 from .scene.model import Scene
 
 FRAME_SUFFIXES = (".exr", ".npz")
@@ -214,35 +214,16 @@ def _camera(table, where: str) -> Camera:
 
 
 _FRAME_SPEC = {
-    "file": (lambda v, w: _text(v, w), None),
-    "depth": (lambda v, w: _text(v, w), DEFAULTS["depth"]),
-    "depth_kind": (lambda v, w: _choice(v, w, DEPTH_KINDS), DEFAULTS["depth_kind"]),
-    "normal": (lambda v, w: _text(v, w), DEFAULTS["normal"]),
-    "normal_space": (lambda v, w: _choice(v, w, NORMAL_SPACES), DEFAULTS["normal_space"]),
-    "normal_encoding": (lambda v, w: _choice(v, w, NORMAL_ENCODINGS),
-                        DEFAULTS["normal_encoding"]),
-    "ao": (lambda v, w: _text(v, w), DEFAULTS["ao"]),
-    "ao_radius": (lambda v, w: _positive(v, w), None),
-    "color": (lambda v, w: _text(v, w), DEFAULTS["color"]),
+    "file": (check_text, None),
+    "depth": (check_text, DEFAULTS["depth"]),
+    "depth_kind": (check_choice(DEPTH_KINDS), DEFAULTS["depth_kind"]),
+    "normal": (check_text, DEFAULTS["normal"]),
+    "normal_space": (check_choice(NORMAL_SPACES), DEFAULTS["normal_space"]),
+    "normal_encoding": (check_choice(NORMAL_ENCODINGS), DEFAULTS["normal_encoding"]),
+    "ao": (check_text, DEFAULTS["ao"]),
+    "ao_radius": (check_positive, None),
+    "color": (check_text, DEFAULTS["color"]),
 }
-
-
-def _text(value, where: str) -> str:
-    if not isinstance(value, str):
-        raise SceneError(f"{where}: expected a string, got {value!r}")
-    return value
-
-
-def _choice(value, where: str, options: tuple[str, ...]) -> str:
-    if value not in options:
-        raise SceneError(f"{where}: {value!r} is not one of {', '.join(options)}")
-    return value
-
-
-def _positive(value, where: str) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float)) or not value > 0:
-        raise SceneError(f"{where}: expected a positive number, got {value!r}")
-    return float(value)
 
 
 def load_frame(path: Path | str) -> ReplayFrame:

@@ -116,3 +116,17 @@ class GltfBuilder:
         header["buffers"] = [{"byteLength": len(self.data), "uri": uri}]
         path.write_text(json.dumps(header))
         return path
+
+
+def tilted_normal_map_square(degrees: float = 30.0) -> tuple[GltfBuilder, np.ndarray]:
+    """A double-sided square 1.5 across whose constant tangent-space normal map tilts its
+    normal ``degrees`` toward +u (its texel, 8-bit, returned too)."""
+    angle = np.radians(degrees)
+    texel = np.round(255 * (0.5 + 0.5 * np.array([np.sin(angle), 0.0, np.cos(angle)])))
+    g = GltfBuilder()
+    bumps = g.texture(g.image(np.tile(texel.astype(np.uint8), (4, 4, 1))))
+    m = g.material(pbrMetallicRoughness={"baseColorFactor": [0.8, 0.8, 0.8, 1]},
+                   normalTexture={"index": bumps}, doubleSided=True)
+    positions, indices, uvs = quad(size=1.5)
+    g.node(mesh=g.mesh(positions, indices, uvs, material=m))
+    return g, texel

@@ -83,16 +83,9 @@ def test_the_camera_is_copied_as_toml_and_comes_back_with_its_scene(qtbot, make_
 
 def test_notes_show_however_the_scene_came_and_normal_maps_toggle_reloads(
         qtbot, make_window, tmp_path):
-    from tests.gltf_builder import GltfBuilder, quad
+    from tests.gltf_builder import tilted_normal_map_square
 
-    angle = np.radians(30.0)
-    texel = np.round(255 * (0.5 + 0.5 * np.array([np.sin(angle), 0.0, np.cos(angle)])))
-    g = GltfBuilder()
-    bumps = g.texture(g.image(np.tile(texel.astype(np.uint8), (4, 4, 1))))
-    m = g.material(pbrMetallicRoughness={"baseColorFactor": [0.8, 0.8, 0.8, 1]},
-                   normalTexture={"index": bumps}, doubleSided=True)
-    positions, indices, uvs = quad(size=1.5)
-    g.node(mesh=g.mesh(positions, indices, uvs, material=m))
+    g, _ = tilted_normal_map_square(30.0)
     g.json["extensionsUsed"] = ["KHR_materials_sheen"]
     path = g.save(tmp_path / "bumpy.gltf")
     scene = load_scene(path)

@@ -19,7 +19,7 @@ from gl.settings import SSAOSettings
 from inspector.main import main
 
 from .conftest import render_buffers
-from .gltf_builder import GltfBuilder, quad
+from .gltf_builder import GltfBuilder, quad, tilted_normal_map_square
 
 CAMERA = {"eye": [0.0, 0.0, 3.0], "target": [0.0, 0.0, 0.0], "fov": 40.0, "near": 0.1,
           "far": 20.0}
@@ -249,14 +249,7 @@ def test_a_normal_map_bends_the_gbuffer_normal_and_the_toggle_turns_it_off(tmp_p
     """A constant normal map tilted 30 degrees toward +u: the square's eye-space normal
     turns 30 degrees toward +x (its u runs along x), exactly, and the truth and SSAO read
     that normal (they take the g-buffer's)."""
-    angle = math.radians(30.0)
-    texel = np.round(255 * (0.5 + 0.5 * np.array([math.sin(angle), 0.0, math.cos(angle)])))
-    g = GltfBuilder()
-    bumps = g.texture(g.image(np.tile(texel.astype(np.uint8), (4, 4, 1))))
-    m = g.material(pbrMetallicRoughness={"baseColorFactor": [0.8, 0.8, 0.8, 1]},
-                   normalTexture={"index": bumps}, doubleSided=True)
-    positions, indices, uvs = quad(size=1.5)
-    g.node(mesh=g.mesh(positions, indices, uvs, material=m))
+    g, texel = tilted_normal_map_square(30.0)
     path = g.save(tmp_path / "bumpy.gltf")
     stored = (texel / 255.0) * 2 - 1
     expected = stored / np.linalg.norm(stored)

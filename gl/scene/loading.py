@@ -164,6 +164,8 @@ _CAMERA_SPEC = _spec_of(Camera, {"eye": _vec3, "target": _vec3, "up": _vec3,
                         required=("eye",))
 CAMERA_SPEC = _CAMERA_SPEC  # a camera table's keys, for other files that hold one (frames)
 check_table = _fields  # a TOML table checked against a spec, the bad key named
+# the value checkers of such a spec: a string, a positive number, one of some names
+check_text, check_positive, check_choice = _str, _positive, _choice
 _LIGHT_SPEC = _spec_of(Light, {"type": _choice(("directional", "point")), "direction": _vec3,
                                "position": _vec3, "color": _color, "intensity": _float},
                        keys={"type": "kind"})

@@ -43,7 +43,6 @@ from gl.references import (
     error_stats,
     raytraced_visibility,
 )
-from gl.replay import ReplayFrame
 from gl.settings import SHARED, SSAOSettings
 from gl.techniques import TECHNIQUES, Technique, file_tag, technique
 
@@ -271,12 +270,12 @@ def bench_settings(base: SSAOSettings, config: BenchConfig) -> list[SSAOSettings
 
 def run_bench(ctx, scene, config: BenchConfig, *, progress: StageProgress | None = None,
               cancel: Cancel | None = None,
-              on_visibility: Callable[..., None] | None = None,
-              frame: ReplayFrame | None = None) -> BenchResult:
+              on_visibility: Callable[..., None] | None = None) -> BenchResult:
     """Time and measure every setting of ``config`` on ``scene`` with the caller's context.
-    With a replayed ``frame`` (gl/replay.py), every setting runs on its g-buffer (at its
-    size) and its AO pass is the truth (none when the file has none); the SSAO-off
-    comparison of the forward and deferred paths needs triangles and is left out.
+    A scene that replays a frame (``Scene.replay``, gl/replay.py) runs every setting on the
+    frame's g-buffer (at its size) and its AO pass is the truth (none when the file has
+    none); the SSAO-off comparison of the forward and deferred paths needs triangles and is
+    left out.
 
     Errors are over the covered pixels; records have none with ``config.references`` off.
     ``on_visibility(settings, visibility, truth, covered)`` hears each setting's AO (as the
@@ -287,9 +286,8 @@ def run_bench(ctx, scene, config: BenchConfig, *, progress: StageProgress | None
         return None if progress is None else (lambda done, total: progress(name, done, total))
 
     settings = config.settings()
-    pipeline = Pipeline(ctx, scene, settings[0], config.size)
-    if frame is not None:
-        pipeline.replay(frame.capture)
+    pipeline = Pipeline(ctx, scene, settings[0], config.size)  # a frame: replayed
+    frame = scene.replay
     try:
         pipeline.render(("final",), force=True)
         position, normal = pipeline.read("position"), pipeline.read("normal")
@@ -587,8 +585,7 @@ def run(args: argparse.Namespace) -> int:
 
     try:
         with ctx:  # current for the run only (see run_render)
-            result = run_bench(ctx, scene, config, progress=bars, on_visibility=write_maps,
-                               frame=frame)
+            result = run_bench(ctx, scene, config, progress=bars, on_visibility=write_maps)
     finally:
         bars.close()
         ctx.release()

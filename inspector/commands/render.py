@@ -48,9 +48,7 @@ def run(args: argparse.Namespace) -> int:
     # in a process with another GL context (a test run, a window) leaves that one alone.
     try:
         with ctx:
-            pipeline = Pipeline(ctx, scene, settings, size)
-            if frame is not None:
-                pipeline.replay(frame.capture)
+            pipeline = Pipeline(ctx, scene, settings, size)  # a frame: replayed (Scene.replay)
             try:
                 report = pipeline.render(("final", "visibility", "depth"), force=True)
                 buffers = {name: pipeline.read(name) for name in BUFFERS}
