@@ -290,7 +290,7 @@ def test_the_depth_view_spreads_the_objects_over_the_colour_map(qtbot, make_wind
     index = np.abs(rgb[objects][:, None, :].astype(int) - table[None]).sum(axis=2).argmin(axis=1)
     assert index.std() > 30  # of 255 (linear distance: about 12)
     assert (index > 0.8 * 255).mean() < 0.6  # not nearly all the bright end
-    qtbot.waitUntil(lambda: "1/d, " in window.gbuffers.titles["depth"].text, timeout=5000)
+    qtbot.waitUntil(lambda: "1/d " in window.gbuffers.titles["depth"].text, timeout=5000)
     # a title that widened its column would shrink every linked view: they stay alike
     widths = [view.width() for view in window.gbuffers.views.values()]
     assert max(widths) < 1.05 * min(widths), widths

@@ -20,6 +20,7 @@ from pathlib import Path
 
 from PySide6.QtCore import (
     QElapsedTimer,
+    QEvent,
     QEventLoop,
     QSignalBlocker,
     Qt,
@@ -58,7 +59,7 @@ from ..models.probe import PixelProbe
 from ..models.shader_watch import ShaderStatus, ShaderWatcher
 from ..models.state import InspectorState, initial_settings
 from ..results.frame import Frame, StaleFrameError
-from ..results.pictures import ERROR_BUFFERS, depth_range_text
+from ..results.pictures import ERROR_BUFFERS, buffer_title, depth_range_text
 from ..results.probe import pixel_text
 from ..viewport import Viewport
 from .keys import KEY_BINDINGS, PIXEL_KEYS, HelpDialog
@@ -75,6 +76,7 @@ STATUS_INTERVAL_MS = 250
 # The first window (before any saved geometry): this size, or 90 % of the screen where that
 # is smaller (a laptop's 1366x768 screen gets a window that fits on it).
 WINDOW_SIZE = (1600, 1000)
+BOTTOM_SHARE = 0.36  # of the window's height, the bottom docks' at the first start
 SCENE_FILTER = "Scenes and meshes (*.toml {});;All files (*)".format(
     " ".join(f"*{s}" for s in MESH_SUFFIXES))
 
@@ -116,6 +118,9 @@ class MainWindow(QMainWindow):
         self.inspector = PixelInspectorDock(self.probe, self.state, self)
         self.shader_log = ShaderLogDock(self.shader_status, self)
         self.accuracy = AccuracyDock(self.accuracy_model, self)
+        # the right column (the ray hemisphere, the accuracy plot) takes the window's height:
+        # at 1366x768 the plot had a 20 px strip above the bottom docks
+        self.setCorner(Qt.Corner.BottomRightCorner, Qt.DockWidgetArea.RightDockWidgetArea)
         self.addDockWidget(Qt.DockWidgetArea.LeftDockWidgetArea, self.controls)
         self.addDockWidget(Qt.DockWidgetArea.RightDockWidgetArea, self.hemisphere)
         self.addDockWidget(Qt.DockWidgetArea.BottomDockWidgetArea, self.gbuffers)
@@ -125,9 +130,8 @@ class MainWindow(QMainWindow):
         self.addDockWidget(Qt.DockWidgetArea.RightDockWidgetArea, self.accuracy)
         self.tabifyDockWidget(self.hemisphere, self.accuracy)
         self.hemisphere.raise_()  # in front of the accuracy dock
-        self.resizeDocks([self.controls, self.hemisphere], [290, 380], Qt.Orientation.Horizontal)
-        self.resizeDocks([self.gbuffers, self.inspector], [620, 880], Qt.Orientation.Horizontal)
-        self.resizeDocks([self.gbuffers], [340], Qt.Orientation.Vertical)
+        self.resizeDocks([self.controls, self.hemisphere], [290, 340], Qt.Orientation.Horizontal)
+        self.resizeDocks([self.gbuffers, self.inspector], [600, 600], Qt.Orientation.Horizontal)
         movable = QDockWidget.DockWidgetFeature
         for dock in self.docks:
             dock.setFeatures(movable.DockWidgetMovable | movable.DockWidgetClosable
@@ -138,13 +142,21 @@ class MainWindow(QMainWindow):
         self._connect()
         self.setAcceptDrops(True)
         self.resize(*initial_window_size(self.screen().availableGeometry().size().toTuple()))
+        self.resizeDocks([self.gbuffers], [int(BOTTOM_SHARE * self.height())],
+                         Qt.Orientation.Vertical)
         # the first layout, for Docks > Reset layout (and for a saved one that no longer fits)
         self._initial_layout = self.saveState(LAYOUT_VERSION)
         self._initially_hidden = [dock for dock in self.docks if dock.isHidden()]
+        # the docks' sizes as the user (or the first layout) left them: a window shrunk
+        # and grown again gives the docks back their room (Qt would give it all to the
+        # viewport, and leave the bottom docks a strip)
+        self.dock_sizes = DockSizes(self)
+        self._separator_drag = False
         self._on_scene_changed()
         self._on_settings_changed()
         if restore and persist:
             self.settings_store.restore(restore_scene)
+            self.dock_sizes.forget()
         self.shader_log.hide()  # until a reload fails (a saved layout may have it open)
         # through gl.programs, whose shader_dir is where the pipeline reads (tests move it)
         self.shader_watcher = ShaderWatcher(programs.shader_dir(), parent=self)
@@ -357,7 +369,7 @@ class MainWindow(QMainWindow):
             shared.append("interleaved")
         text = (f"SSAO {'on' if s.enabled else 'off'} · radius {s.radius:g} · "
                 f"{spec.status_text(s)} · " + "".join(f"{t} · " for t in shared)
-                + f"showing {self.state.buffer}")
+                + f"showing {buffer_title(self.state.buffer)}")
         if self.state.buffer == "depth" and self.depth_range:
             text += f" (distance as {self.depth_range})"
         if size is not None:
@@ -566,6 +578,27 @@ class MainWindow(QMainWindow):
         for dock in self.docks:
             dock.setVisible(dock not in self._initially_hidden)
         self.resize(*initial_window_size(self.screen().availableGeometry().size().toTuple()))
+        self.dock_sizes.forget()  # the first layout's proportions, once it is laid out
+
+    def resizeEvent(self, event) -> None:  # noqa: N802 (Qt's name)
+        super().resizeEvent(event)
+        self.dock_sizes.window_resized(event.oldSize(), event.size())
+
+    def showEvent(self, event) -> None:  # noqa: N802 (Qt's name)
+        super().showEvent(event)
+        if not self.dock_sizes.wanted:
+            self.dock_sizes.forget()  # taken once the first layout is on screen
+
+    def event(self, event) -> bool:
+        kind = event.type()
+        if kind == QEvent.Type.MouseButtonPress:  # on a dock separator: Qt shows its cursor
+            self._separator_drag = self.cursor().shape() in (Qt.CursorShape.SplitHCursor,
+                                                             Qt.CursorShape.SplitVCursor)
+        handled = super().event(event)
+        if kind == QEvent.Type.MouseButtonRelease and self._separator_drag:
+            self._separator_drag = False
+            self.dock_sizes.remember()  # the user's sizes
+        return handled
 
     def show_help(self) -> None:
         if self._help is None:
@@ -612,6 +645,55 @@ class MainWindow(QMainWindow):
                 if box is not None:
                     box.close()
         super().closeEvent(event)
+
+
+class DockSizes:
+    """The size each docked dock should have (its width and height): taken when the layout
+    settles (after the first layout, a restored one, or a separator dragged), and given
+    back, as far as the window has room, each time the window grows. Shrinking is Qt's:
+    the viewport gives up room first, down to its minimum, then the docks down to
+    theirs."""
+
+    def __init__(self, window: QMainWindow):
+        self.window = window
+        self.wanted: dict[QDockWidget, tuple[int, int]] = {}
+        self._timer = QTimer(window)
+        self._timer.setSingleShot(True)
+        self._timer.setInterval(0)
+        self._timer.timeout.connect(self._give_back)
+        self._settle = QTimer(window)
+        self._settle.setSingleShot(True)
+        self._settle.setInterval(0)
+        self._settle.timeout.connect(self.remember)
+        self.forget()
+
+    def _docked(self) -> list[QDockWidget]:
+        """The docks shown in the window (of tabified ones, the tab in front)."""
+        return [dock for dock in self.window.findChildren(QDockWidget)
+                if dock.isVisible() and not dock.isFloating()
+                and not dock.visibleRegion().isEmpty()]
+
+    def forget(self) -> None:
+        """Take the sizes again once the layout has settled."""
+        self.wanted = {}
+        self._settle.start()
+
+    def remember(self) -> None:
+        self.wanted = {dock: (dock.width(), dock.height()) for dock in self._docked()}
+
+    def window_resized(self, old, new) -> None:
+        if self.wanted and old.isValid() and (new.width() > old.width()
+                                              or new.height() > old.height()):
+            self._timer.start()
+
+    def _give_back(self) -> None:
+        for axis, orientation in enumerate((Qt.Orientation.Horizontal,
+                                            Qt.Orientation.Vertical)):
+            docks = [dock for dock in self._docked() if dock in self.wanted]
+            if any(dock.size().toTuple()[axis] < self.wanted[dock][axis] for dock in docks):
+                # all of them: neighbours in one area share its room as they did
+                self.window.resizeDocks(docks, [self.wanted[d][axis] for d in docks],
+                                        orientation)
 
 
 def notes_summary(notes: list[str]) -> str:

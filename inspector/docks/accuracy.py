@@ -22,11 +22,11 @@ from PySide6.QtWidgets import (
     QProgressBar,
     QPushButton,
     QSpinBox,
+    QTabWidget,
     QVBoxLayout,
     QWidget,
 )
 
-from gl.references import ErrorStats
 from gl.techniques import TECHNIQUES
 
 from ..commands.bench import MAX_REFERENCE_RAYS
@@ -34,18 +34,13 @@ from ..models.accuracy import SWEEP_REPEAT, SWEEP_TECHNIQUES, AccuracyModel, set
 from ..models.subscriptions import Subscriptions
 from ..results.references import STAGE_TITLES, STAGES
 from .accuracy_plot import AccuracyPlot, positive
-from .text import scrolling
+from .text import fixed_lines, scrolling, set_text
 
 REFERENCES = {"converged": "converged SSAO (sampling error)",
               "raytraced": "ray-traced truth (total error)"}
 ERROR_LIMITS = (0.05, 0.1, 0.25, 0.5, 1.0)
 INTERLEAVE_CHOICES = {"plain": (False,), "interleaved": (True,), "both": (False, True)}
-
-
-def _stats_cells(stats: ErrorStats) -> str:
-    return "".join(f"<td align='right'>&nbsp;{v:+.4f}&nbsp;</td>" if k == "bias"
-                   else f"<td align='right'>&nbsp;{v:.4f}&nbsp;</td>"
-                   for k, v in (("rmse", stats.rmse), ("bias", stats.bias), ("p99", stats.p99)))
+NUMBER_LINES = 3  # the current setting, and a line for each reference
 
 
 class AccuracyDock(QDockWidget):
@@ -104,10 +99,24 @@ class AccuracyDock(QDockWidget):
             bar.hide()
             bars.addWidget(bar)
             self.bars[stage] = bar
-        layout.addLayout(rays_row)
+        fixed_lines(self.status, 2)
+        self.sweep_bar = QProgressBar()  # one row with the references' bars
+        self.sweep_bar.setFormat("sweep %v of %m")
+        self.sweep_bar.hide()
+        bars.addWidget(self.sweep_bar)
         layout.addLayout(buttons)
-        layout.addLayout(bars)
+        # the references' bars or the sweep's, in a row that keeps its height when they
+        # are hidden: the plot does not move when they come and go
+        bars_row = QWidget()
+        bars_row.setLayout(bars)
+        bars.setContentsMargins(0, 0, 0, 0)
+        bars_row.setFixedHeight(self.sweep_bar.sizeHint().height())
+        layout.addWidget(bars_row)
         layout.addWidget(self.status)
+        references_page = QWidget()
+        references_layout = QVBoxLayout(references_page)
+        references_layout.setContentsMargins(4, 4, 4, 4)
+        references_layout.addLayout(rays_row)
 
         # sweep or file: each technique's bench axes, as text the bench's flags take
         sweep = QGridLayout()
@@ -154,18 +163,21 @@ class AccuracyDock(QDockWidget):
                                   "restored after each step")
         self.load = QPushButton("Load bench JSON…")
         self.load.setToolTip("the records of ssao-inspector bench --json")
-        self.sweep_bar = QProgressBar()
-        self.sweep_bar.setFormat("sweep %v of %m")
-        self.sweep_bar.hide()
         sweep_buttons = QHBoxLayout()
         sweep_buttons.addWidget(self.run_sweep, 1)
         sweep_buttons.addWidget(self.load, 1)
-        layout.addLayout(sweep)
-        layout.addLayout(sweep_buttons)
-        layout.addWidget(self.sweep_bar)
+        sweep_page = QWidget()
+        sweep_layout = QVBoxLayout(sweep_page)
+        sweep_layout.setContentsMargins(4, 4, 4, 4)
+        sweep_layout.addLayout(sweep)
+        sweep_layout.addLayout(sweep_buttons)
+        self.sweep_note = fixed_lines(QLabel(), 2)
+        sweep_layout.addWidget(self.sweep_note)
+        sweep_layout.addStretch(1)
 
         # the plot
         choose = QHBoxLayout()
+        choose.setContentsMargins(0, 0, 0, 0)
         self.reference = QComboBox()
         for key, text in REFERENCES.items():
             self.reference.addItem(f"RMSE vs {text}", key)
@@ -175,27 +187,47 @@ class AccuracyDock(QDockWidget):
         self.error_limit.setCurrentIndex(ERROR_LIMITS.index(model.error_limit))
         self.error_limit.setToolTip("range of the error maps in the G-buffers dock (blue: "
                                     "SSAO darker than the reference, red: brighter)")
-        layout.addWidget(self.reference)  # a row of its own: the dock stays narrow
-        choose.addWidget(QLabel("error maps"))
-        choose.addWidget(self.error_limit)
-        choose.addStretch(1)
-        layout.addLayout(choose)
+        maps_row = QHBoxLayout()
+        maps_row.addWidget(QLabel("error maps in the G-buffers dock"))
+        maps_row.addWidget(self.error_limit)
+        maps_row.addStretch(1)
+        references_layout.addLayout(maps_row)
+        references_layout.addStretch(1)
+        # shows what fits (its list the whole text): a long entry does not widen the dock
+        self.reference.setSizeAdjustPolicy(
+            QComboBox.SizeAdjustPolicy.AdjustToMinimumContentsLengthWithIcon)
+        self.reference.setMinimumContentsLength(18)
+        self.reference.setToolTip("the error the plot shows: against each technique's "
+                                  "converged result (sampling error) or the ray-traced truth "
+                                  "(total error)")
+        choose.addWidget(self.reference, 1)
         self.plot = AccuracyPlot()
         self.enlarge = QPushButton("Enlarge…")
         self.enlarge.setToolTip("the plot in a window of its own, with room for every label")
         self.enlarged: PlotWindow | None = None
-        self.source = QLabel()
-        self.source.setWordWrap(True)
+        self.source = fixed_lines(QLabel(), 1)
         self.source.setStyleSheet("color: #555;")
-        self.numbers = QLabel()
+        self.numbers = fixed_lines(QLabel(), NUMBER_LINES)
         self.numbers.setTextFormat(Qt.TextFormat.RichText)
-        self.numbers.setWordWrap(True)
         self.numbers.setTextInteractionFlags(Qt.TextInteractionFlag.TextSelectableByMouse)
         choose.addWidget(self.enlarge)
-        layout.addWidget(self.plot, 1)
-        layout.addWidget(self.source)
-        layout.addWidget(self.numbers)
-        self.setWidget(scrolling(body))
+        plot_page = QWidget()
+        plot_layout = QVBoxLayout(plot_page)
+        plot_layout.setContentsMargins(2, 2, 2, 2)
+        plot_layout.setSpacing(2)
+        plot_layout.addLayout(choose)
+        plot_layout.addWidget(self.plot, 1)
+        plot_layout.addWidget(self.source)
+        plot_layout.addWidget(self.numbers)
+        # three pages, so that the plot has the dock's height (at 1366x768 it had 20 px
+        # below the controls); the pages that only hold controls scroll if they must
+        self.tabs = QTabWidget()
+        self.tabs.setDocumentMode(True)
+        self.tabs.addTab(plot_page, "Plot")
+        self.tabs.addTab(scrolling(references_page), "References")
+        self.tabs.addTab(scrolling(sweep_page), "Sweep")
+        layout.addWidget(self.tabs, 1)
+        self.setWidget(body)
         self.pictured_curves = None  # the curves object last drawn
         self.current_point: tuple[float, float] | None = None  # (ms, RMSE) marked
 
@@ -240,8 +272,9 @@ class AccuracyDock(QDockWidget):
         try:
             self.model.run_sweep(self.sweep_settings(), self.sweep_repeat.value())
         except (ValueError, RuntimeError) as exc:
-            self.source.setText(f"<span style='color:#b3261e'>Sweep: {exc}</span>")
+            self._refused(f"Sweep: {exc}")
             return
+        self.tabs.setCurrentIndex(0)  # the plot, where its curves come
         self._on_busy()
 
     def _on_load_clicked(self) -> None:
@@ -254,9 +287,16 @@ class AccuracyDock(QDockWidget):
         try:
             self.model.load_curves(path)
         except ValueError as exc:
-            self.source.setText(f"<span style='color:#b3261e'>{exc}</span>")
+            self._refused(str(exc))
             return False
+        self.tabs.setCurrentIndex(0)
         return True
+
+    def _refused(self, text: str) -> None:
+        """A refusal in red, on the plot's page and on the sweep's (where the button is)."""
+        html = f"<span style='color:#b3261e'>{text}</span>"
+        set_text(self.source, html)
+        set_text(self.sweep_note, html)
 
     # --- progress -----------------------------------------------------------------------
     def _on_busy(self, _=None) -> None:
@@ -295,13 +335,13 @@ class AccuracyDock(QDockWidget):
         status = model.message
         if model.references is not None and model.stale_reason is not None:
             size = model.references.request.size
-            status = (f"<span style='color:#b3261e'><b>Stale</b>: {model.stale_reason}. "
-                      f"They are kept for {size[0]}×{size[1]} and that view: current again "
-                      "when the frame is, or compute them again; until then the maps and the "
-                      "marker are hidden.</span><br>" + model.message)
+            status = (f"<span style='color:#b3261e'><b>Stale</b>: {model.stale_reason}; "
+                      f"kept for {size[0]}×{size[1]} and that view (current again when the "
+                      "frame is, or compute again): the maps and the marker are hidden."
+                      "</span> " + model.message)
         elif model.references is None and not model.busy:
             status = model.message + " Compute them to see the error of this setting."
-        self.status.setText(status)
+        set_text(self.status, status)
         if force or model.curves is not self.pictured_curves:
             self._draw_curves()
         self._draw_current()
@@ -325,7 +365,7 @@ class AccuracyDock(QDockWidget):
         for plot in self.plots:
             plot.draw([] if curves is None else curves.records, key)
         if curves is None:
-            self.source.setText("No curves yet: run a sweep, or load a bench JSON.")
+            set_text(self.source, "No curves yet: run a sweep, or load a bench JSON.")
             return
         size = curves.size
         frame = self.model.frame
@@ -335,7 +375,8 @@ class AccuracyDock(QDockWidget):
         if size and frame is not None and tuple(size) != tuple(frame.size):
             text += (f". <b>Its size differs from the render size ({frame.size[0]}×"
                      f"{frame.size[1]}): times and errors do not compare with the marker.</b>")
-        self.source.setText(text)
+        set_text(self.source, text)
+        self.sweep_note.setText("")
 
     def _draw_current(self) -> None:
         current, key = self.model.current, self.reference_key
@@ -349,7 +390,7 @@ class AccuracyDock(QDockWidget):
             label = setting_text(current.settings)
         for plot in self.plots:
             plot.mark(point, label)
-        self.numbers.setText(self._numbers_html())
+        set_text(self.numbers, self._numbers_html())
 
     def _numbers_html(self) -> str:
         model, current = self.model, self.model.current
@@ -359,13 +400,13 @@ class AccuracyDock(QDockWidget):
             return "SSAO is off (press s): nothing to measure."
         s = current.settings
         ms = "—" if current.ssao_ms is None else f"{current.ssao_ms:.2f} ms"
-        head = (f"<b>current</b>: {setting_text(s)}, radius {s.radius:g} · SSAO {ms} · "
-                f"{current.converged.pixels} covered pixels")
-        rows = "".join(f"<tr><td>vs {name}</td>{_stats_cells(getattr(current, key))}</tr>"
-                       for key, name in (("converged", "converged"),
-                                         ("raytraced", "ray-traced")))
-        return (f"{head}<table cellspacing='0'><tr><th></th><th>&nbsp;RMSE</th>"
-                f"<th>&nbsp;bias</th><th>&nbsp;p99 |err|</th></tr>{rows}</table>")
+        lines = [f"<b>current</b>: {setting_text(s)}, radius {s.radius:g} · SSAO {ms} · "
+                 f"{current.converged.pixels} px"]
+        for key, name in (("converged", "converged"), ("raytraced", "ray-traced")):
+            stats = getattr(current, key)
+            lines.append(f"vs {name}: RMSE <b>{stats.rmse:.4f}</b> · bias {stats.bias:+.4f}"
+                         f" · p99 |err| {stats.p99:.4f}")
+        return "<br>".join(lines)
 
 
 class PlotWindow(QDialog):

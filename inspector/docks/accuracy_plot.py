@@ -13,11 +13,12 @@ import numpy as np
 import pyqtgraph as pg
 from PySide6.QtCore import QPointF, QRectF, Qt, QTimer
 from PySide6.QtGui import QFont
-from PySide6.QtWidgets import QLabel, QSizePolicy, QVBoxLayout, QWidget
+from PySide6.QtWidgets import QLabel, QVBoxLayout, QWidget
 
 from gl.techniques import TECHNIQUES
 
 from ..results.records import BenchRecord
+from .text import fixed_lines, set_text
 
 # each technique's lines in its colours (gl/techniques: ``plot_lines``), as the bench's plot
 # draws them, so the two pictures read alike
@@ -28,6 +29,7 @@ TITLES = {key: title for spec in TECHNIQUES.values()
 OTHER_COLOR = (148, 103, 189)
 FRONT_COLOR = (150, 150, 150)
 CURRENT_COLOR = (255, 200, 0)
+METRICS = {"converged": "converged", "raytraced": "ray-traced truth"}
 MARKER_RADIUS = 7  # pixels around a point kept free of tags (the front's rings: 13 across)
 
 
@@ -54,7 +56,7 @@ class AccuracyPlot(QWidget):
         # widgets behind when the window closes
         self.graphics = pg.GraphicsLayoutWidget()
         self.graphics.setBackground("w")
-        self.graphics.setMinimumSize(240, 200)
+        self.graphics.setMinimumSize(240, 150)
         self.view = pg.ViewBox(enableMenu=False)
         self.axes = {"bottom": LogAxis("bottom"), "left": LogAxis("left")}
         for side, axis in self.axes.items():
@@ -70,10 +72,10 @@ class AccuracyPlot(QWidget):
         self.graphics.ci.addItem(self.axes["left"], row=0, col=0)
         self.graphics.ci.addItem(self.view, row=0, col=1)
         self.graphics.ci.addItem(self.axes["bottom"], row=1, col=1)
-        self.legend = QLabel()
+        # two lines whatever the curves (the rest in its tooltip): its text never resizes
+        # the dock
+        self.legend = fixed_lines(QLabel(), 2)
         self.legend.setTextFormat(Qt.TextFormat.RichText)
-        self.legend.setWordWrap(True)
-        self.legend.setSizePolicy(QSizePolicy.Policy.Ignored, QSizePolicy.Policy.Preferred)
         layout.addWidget(self.graphics, 1)
         layout.addWidget(self.legend)
         self.items: list = []
@@ -143,7 +145,8 @@ class AccuracyPlot(QWidget):
             self._add(pg.PlotDataItem([x for x, _ in front], [y for _, y in front], pen=None,
                                       symbol="o", symbolSize=13, symbolBrush=None,
                                       symbolPen=pg.mkPen((0, 0, 0), width=1)))
-        self.legend.setText(_legend_html(lines))
+        set_text(self.legend, _legend_html(lines))
+        self.axes["left"].setLabel(f"RMSE vs {METRICS.get(key, key)}", color=(60, 60, 60))
         self._layout_timer.start(0)
         return lines
 

@@ -12,7 +12,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 
-from PySide6.QtCore import QSignalBlocker, Signal
+from PySide6.QtCore import QSignalBlocker, Qt, Signal
 from PySide6.QtWidgets import (
     QCheckBox,
     QComboBox,
@@ -32,11 +32,15 @@ from gl.techniques import TECHNIQUES, technique
 
 from ..models.state import BUFFER_KEYS, SHOWABLE, InspectorState
 from ..models.subscriptions import Subscriptions
+from ..results.pictures import buffer_title
+from .text import scrolling
 
 RENDER_SIZES = {"window": None, "640×480": (640, 480), "320×240": (320, 240),
                 "1280×720": (1280, 720), "160×120": (160, 120)}
 _KEY_OF_BUFFER = {name: key for key, name in BUFFER_KEYS.items()}
 _KEYS = {"radius": "r / R"}  # a shared parameter's keys, shown in its label
+COMBO_CHARACTERS = 16  # what a choice box shows of its entry (its list shows it whole)
+SCROLL_BAR = 16  # px the dock keeps for its scroll bar
 
 
 def size_label(size: tuple[int, int] | None) -> str:
@@ -137,7 +141,8 @@ class ControlsDock(QDockWidget):
         self.buffer = QComboBox()
         for name in SHOWABLE:
             key = _KEY_OF_BUFFER.get(name)
-            self.buffer.addItem(f"{name}  ({key})" if key else name, name)
+            title = buffer_title(name)
+            self.buffer.addItem(f"{title}  ({key})" if key else title, name)
         self._sizes = dict(RENDER_SIZES)
         self.render_size = QComboBox()
         self.render_size.addItems(list(self._sizes))
@@ -153,7 +158,16 @@ class ControlsDock(QDockWidget):
         outer.addLayout(row)
         outer.addWidget(self.reset_camera)
         outer.addStretch(1)
-        self.setWidget(body)
+        # a long entry (a technique's title, an error map's name) does not widen the dock:
+        # the boxes show what fits, their lists the whole text
+        for box in body.findChildren(QComboBox):
+            box.setSizeAdjustPolicy(QComboBox.SizeAdjustPolicy.AdjustToMinimumContentsLengthWithIcon)
+            box.setMinimumContentsLength(COMBO_CHARACTERS)
+            box.view().setTextElideMode(Qt.TextElideMode.ElideNone)
+        # the rows a technique shows do not set the window's minimum height either: the
+        # controls scroll where the dock is shorter than them
+        self.setWidget(scrolling(body))
+        self.setMinimumWidth(body.minimumSizeHint().width() + SCROLL_BAR)
 
         self.ssao.toggled.connect(lambda on: self._update(enabled=on))
         self.technique.currentIndexChanged.connect(

@@ -15,7 +15,7 @@ import time
 import numpy as np
 import pyqtgraph as pg
 from PySide6.QtCore import Qt, QTimer
-from PySide6.QtGui import QTextOption
+from PySide6.QtGui import QFont, QFontMetricsF, QTextOption
 from PySide6.QtWidgets import QDockWidget, QLabel, QSizePolicy, QVBoxLayout, QWidget
 
 from ..models.accuracy import AccuracyModel
@@ -26,6 +26,7 @@ from ..results.frame import Frame, StaleFrameError
 from ..results.pictures import (
     BUFFERS,
     ERROR_BUFFERS,
+    buffer_title,
     depth_range_text,
     error_rgb8,
     linear_depth,
@@ -37,8 +38,10 @@ from .text import fixed_lines
 COLUMNS = 5
 VIEWS = (*BUFFERS, *ERROR_BUFFERS)
 # the error maps' titles on lines short enough for a column
-TITLES = {"error_converged": "SSAO − converged", "error_raytraced": "SSAO − ray-traced"}
-TITLE_SIZE = "8pt"  # two lines of it at most, so that the views keep their height
+TITLES = {"error_converged": "SSAO − conv.", "error_raytraced": "SSAO − truth"}
+TITLE_SIZE = "8pt"
+TITLE_LINES = 2  # every title this high, so that the views keep their height
+MIN_VIEW_HEIGHT = 40  # px: the dock's minimum size keeps each view this high (at 4:3)
 # Frames arriving faster than this (a drag) are pictured once, after the last. When frames
 # keep coming more slowly (a key held on a busy machine), the wait grows to twice their
 # interval, up to REFRESH_WAIT_MAX_MS, so that the views still wait for the burst's end
@@ -70,12 +73,21 @@ def describe_value(name: str, frame: Frame, col: int, row: int) -> str:
 class Title(pg.LabelItem):
     """A view's title that never sets its column's width and wraps to it: pyqtgraph makes
     a label as wide as its text, and a wide title would widen its column and shrink every
-    linked view. Its row takes no more height than its lines."""
+    linked view. Its row is TITLE_LINES lines high whatever the text (a third line took
+    the views' height, down to nothing at 1366x768): what does not fit is cut, and the
+    whole text is the tooltip."""
 
     def __init__(self, text: str, **options):
         super().__init__(text, **options)
         self.setSizePolicy(QSizePolicy.Policy.Preferred, QSizePolicy.Policy.Fixed)
+        self.setFlag(self.GraphicsItemFlag.ItemClipsChildrenToShape)
         self.item.document().setDefaultTextOption(QTextOption(Qt.AlignmentFlag.AlignHCenter))
+        self.item.document().setDocumentMargin(1)
+        self.setToolTip(text.replace("<br>", " "))
+
+    def setText(self, text: str, **args) -> None:  # noqa: N802 (pyqtgraph's name)
+        super().setText(text, **args)
+        self.setToolTip(text.replace("<br>", " "))
 
     def resizeEvent(self, event) -> None:  # noqa: N802 (Qt's name)
         self.item.setTextWidth(max(self.rect().width(), 1.0))
@@ -83,8 +95,13 @@ class Title(pg.LabelItem):
 
     def updateMin(self) -> None:  # noqa: N802 (pyqtgraph's name)
         super().updateMin()
-        height = self.itemRect().height()
+        font = QFont(self.item.font())
+        font.setPointSizeF(float(TITLE_SIZE.removesuffix("pt")))  # the text's size
+        height = QFontMetricsF(font).lineSpacing() * TITLE_LINES + 2 * \
+            self.item.document().documentMargin()
         self.setMinimumWidth(0)
+        self.setMinimumHeight(height)
+        self.setMaximumHeight(height)
         for hint in (Qt.SizeHint.MinimumSize, Qt.SizeHint.PreferredSize):
             self._sizeHint[hint] = (0, height)
 
@@ -130,6 +147,14 @@ class GBufferDock(QDockWidget):
             self.views[name], self.images[name], self.markers[name] = view, image, marker
         for col in range(COLUMNS):
             self.graphics.ci.layout.setColumnStretchFactor(col, 1)
+        self.graphics.ci.layout.setSpacing(2)
+        self.graphics.ci.setContentsMargins(2, 2, 2, 2)
+        # the dock is never so short that a view is smaller than MIN_VIEW_HEIGHT
+        rows = -(-len(VIEWS) // COLUMNS)
+        title = Title("")
+        self.graphics.setMinimumSize(
+            int(COLUMNS * (MIN_VIEW_HEIGHT * 4 / 3 + 4) + 8),
+            int(rows * (title.minimumHeight() + MIN_VIEW_HEIGHT + 4) + 8))
         self.value_label = fixed_lines(
             QLabel("Hover over a buffer for its values; click to inspect a pixel."), 2)
         self.value_label.setTextInteractionFlags(Qt.TextInteractionFlag.TextSelectableByMouse)
@@ -209,11 +234,15 @@ class GBufferDock(QDockWidget):
             if maps is None:
                 self.images[name].clear()
                 # the note on a line of its own, so that each line fits a column
-                self.titles[name].setText(f"{TITLES[name]}<br>({self._error_note})")
+                self.titles[name].setText(f"{TITLES[name]}<br>{self._error_note}")
+                self.titles[name].setToolTip(f"{buffer_title(name)}: {self._error_note}")
             else:
                 rgb = error_rgb8(maps[name], self.error_mask, self.error_limit)
                 self.images[name].setImage(rgb, autoLevels=False, levels=(0, 255))
                 self.titles[name].setText(f"{TITLES[name]}<br>(±{self.error_limit:g})")
+                self.titles[name].setToolTip(f"{buffer_title(name)}, blue below −"
+                                             f"{self.error_limit:g}, red above +"
+                                             f"{self.error_limit:g}")
         self.pictured_errors = maps
 
     def refresh(self) -> None:
@@ -236,7 +265,7 @@ class GBufferDock(QDockWidget):
             self.images[name].setImage(rgb, autoLevels=False, levels=(0, 255))
         # what the depth colours span, on a line of its own (each line fits a column)
         span = depth_range_text(data["depth"], foreground, near, far)
-        self.titles["depth"].setText(f"depth<br>{span}")
+        self.titles["depth"].setText(f"depth<br>{span.replace(', ', ' ')}")
         first = self.views[BUFFERS[0]]
         if self.pictured_version is None or (self.frame and self.frame.size != frame.size):
             first.setRange(xRange=(0, frame.size[0]), yRange=(0, frame.size[1]), padding=0.02)

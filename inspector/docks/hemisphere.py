@@ -14,7 +14,7 @@ from __future__ import annotations
 import numpy as np
 import pyqtgraph.opengl as pgl
 from PySide6.QtCore import QTimer
-from PySide6.QtWidgets import QCheckBox, QDockWidget, QLabel, QVBoxLayout, QWidget
+from PySide6.QtWidgets import QCheckBox, QDockWidget, QLabel, QSizePolicy, QVBoxLayout, QWidget
 
 from gl.techniques import technique
 from gl.views import Figure3D
@@ -87,6 +87,9 @@ class HemisphereDock(QDockWidget):
                                  "(rays: blocked red; GTAO: each slice's circle, visible arc "
                                  "green, occluded red)")
         self.at_pixel.setEnabled(False)
+        # each technique has its own label: it never sets the dock's width (it is cut
+        # where the dock is narrower, and its tooltip says it)
+        self.at_pixel.setSizePolicy(QSizePolicy.Policy.Ignored, QSizePolicy.Policy.Fixed)
         self.at_pixel.toggled.connect(self._redraw)
         self.figures = fixed_lines(QLabel(), 3)
         self.pixel_figures = fixed_lines(QLabel(), 2)
@@ -155,6 +158,8 @@ class HemisphereDock(QDockWidget):
         spec = technique(settings.technique)
         if self.at_pixel.text() != spec.figure_label:
             self.at_pixel.setText(spec.figure_label)
+            self.at_pixel.setToolTip(f"{spec.figure_label}: the selected pixel's samples as "
+                                     "its technique shows them")
         pattern_figure = None
         if self.frame is not None and self.frame.settings.technique == spec.name:
             pattern_figure = spec.pattern_figure(self.frame.settings, self.frame.pattern)

@@ -105,6 +105,14 @@ def depth_range_text(depth: np.ndarray, foreground: np.ndarray, near: float,
 # --- error maps: an estimate minus a reference, through a diverging colour map ----------
 # the error maps the accuracy model makes: visibility - each reference
 ERROR_BUFFERS = ("error_converged", "error_raytraced")
+# how the window names them (the files and the state keep the names above)
+ERROR_TITLES = {"error_converged": "SSAO − converged (error map)",
+                "error_raytraced": "SSAO − ray-traced truth (error map)"}
+
+
+def buffer_title(name: str) -> str:
+    """A buffer's name as the window shows it."""
+    return ERROR_TITLES.get(name, name)
 ERROR_COLORMAP = "CET-D1"  # blue (negative) - near white (0) - red (positive)
 ERROR_LIMIT = 0.25  # default half range: |error| >= this gets the map's end colour
 

@@ -65,6 +65,8 @@ def collect_garbage(ctx: moderngl.Context) -> int:
     return ctx.gc()
 
 
+MINIMUM_SIZE = (320, 240)  # px: the viewport stays at least this large
+
 class Viewport(QOpenGLWidget):
     """Renders the state's scene with the pipeline and shows ``state.buffer``."""
 
@@ -105,7 +107,7 @@ class Viewport(QOpenGLWidget):
         self._idle.timeout.connect(self._build_ahead)
         self.setFocusPolicy(Qt.FocusPolicy.StrongFocus)
         self.setMouseTracking(True)
-        self.setMinimumSize(160, 120)
+        self.setMinimumSize(*MINIMUM_SIZE)  # the docks give way before it gets smaller
         self.subscriptions = Subscriptions()
         for signal in (state.scene_changed, state.camera_changed, state.settings_changed,
                        state.buffer_changed, state.render_size_changed):
