@@ -262,3 +262,28 @@ def test_benchmark_fps_times_the_three_cases_and_the_passes_each_runs(gui, tmp_p
     assert cases == {"SSAO off, orbiting": "forward",
                      "SSAO on, orbiting": "gbuffer, hemisphere, final",
                      "SSAO on, radius changes": "hemisphere, final"}
+
+
+def test_benchmark_latency_times_each_input_to_the_composite_that_shows_it(gui, tmp_path):
+    """Each key and a click, from the input until the window showed its picture and the
+    filled pixel inspector: a key that changes a setting runs the SSAO pass (its time is in
+    the line), an arrow or a click none; the inspector never comes before the picture."""
+    result = run_gui("--benchmark-latency", "1", "--rays", "16",
+                     env={"SSAO_INSPECTOR_SETTINGS": str(tmp_path / "s.ini")})
+    assert result.returncode == 0, result.stderr
+    lines = result.stdout.strip().splitlines()
+    assert "window 1440x900" in lines[0] and "640x480, 16 fibonacci rays" in lines[0]
+    rows = {}
+    for line in lines[3:]:
+        match = re.fullmatch(r"(.+?)\s+(\d+\.\d) \(\s*(\d+)\)\s+(\d+\.\d) \(\s*(\d+)\)\s+"
+                             r"(\d+\.\d)\s+(-?\d+\.\d)", line)
+        assert match, line
+        name, picture, _, inspector, _, passes, rest = match.groups()
+        rows[name] = float(picture), float(inspector), float(passes), float(rest)
+    assert list(rows) == ["s", "r", "R", "e", "E", "Right", "Left", "Down", "Up", "click",
+                          "1st click"]
+    for name, (picture, inspector, passes, rest) in rows.items():
+        assert 0 < picture <= inspector, name
+        assert inspector == pytest.approx(passes + rest, abs=0.11)
+        # a setting changed: the SSAO pass ran (and took time); the selection moved: none
+        assert (passes > 0) == (name in ("s", "r", "R", "e", "E")), name

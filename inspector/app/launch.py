@@ -41,6 +41,11 @@ def add_parser(sub) -> argparse.ArgumentParser:
                         f"{BENCHMARK_SIZE[1]} with the settings given (e.g. --rays 32), SSAO "
                         "off and on; "
                         "print the frame rates and exit")
+    parser.add_argument("--benchmark-latency", type=int, metavar="ROUNDS", nargs="?", const=5,
+                        help="time each key (s r R e E and the arrows) and a click on the "
+                        "viewport, ROUNDS times, from the input until its picture and the "
+                        "pixel inspector are on screen, in a 1440x900 window at "
+                        f"{BENCHMARK_SIZE[0]}x{BENCHMARK_SIZE[1]}; print them and exit")
     parser.add_argument("--size", type=parse_size, metavar="WxH",
                         help="render at a fixed size (default: the viewport's own size)")
     parser.add_argument("--ssao", action="store_true", help="start with SSAO on (s toggles)")
@@ -63,7 +68,7 @@ def add_parser(sub) -> argparse.ArgumentParser:
                         f"(default every one: {','.join(TECHNIQUES)}; implies --references)")
     parser.add_argument("--no-settings", action="store_true",
                         help="neither read nor write the saved layout and parameters "
-                        "(always so with --screenshot and --benchmark-fps)")
+                        "(always so with --screenshot and the benchmarks)")
     return parser
 
 
@@ -123,12 +128,17 @@ def open_window(args: argparse.Namespace):
     # a bad SCENE is one line and exit 2, before any window
     scene, _ = input_from(args, proxies=True)  # the window moves big meshes
     application(sys.argv[:1])
-    one_shot = args.screenshot is not None or args.benchmark_fps is not None
+    one_shot = args.screenshot is not None or args.benchmark_fps is not None \
+        or args.benchmark_latency is not None
     persist = not (one_shot or args.no_settings)
     window = MainWindow(scene, persist=persist, restore=persist,
                         restore_scene=args.scene is None)
     if args.window_size:
         window.resize(*args.window_size)
+    elif args.benchmark_latency is not None:
+        from .scripted import LATENCY_WINDOW
+
+        window.resize(*LATENCY_WINDOW)
     changes = {name: getattr(args, p.dest) for name, p in SHARED.items()
                if getattr(args, p.dest) is not None}
     if args.technique is not None:
@@ -154,6 +164,11 @@ def run(args: argparse.Namespace) -> int:
     if args.benchmark_fps is not None:
         try:
             return scripted.benchmark(window, args.benchmark_fps, BENCHMARK_SIZE)
+        finally:
+            window.close()
+    if args.benchmark_latency is not None:
+        try:
+            return scripted.benchmark_latency(window, args.benchmark_latency, BENCHMARK_SIZE)
         finally:
             window.close()
     accuracy = args.references or args.sweep is not None

@@ -1,6 +1,7 @@
 """The window run by a script instead of a user: ``gui --references/--sweep`` (compute the
 accuracy dock's contents first), ``gui --screenshot`` (save the whole window once it has
-settled) and ``gui --benchmark-fps`` (time frames while orbiting)."""
+settled), ``gui --benchmark-fps`` (time frames while orbiting) and ``gui
+--benchmark-latency`` (time each input until its picture is on screen)."""
 
 from __future__ import annotations
 
@@ -9,7 +10,7 @@ import statistics
 import time
 from pathlib import Path
 
-from PySide6.QtCore import QEventLoop
+from PySide6.QtCore import QEvent, QEventLoop, QObject, QPoint, Qt
 
 from gl.context import GLUnavailableError
 from gl.techniques import technique
@@ -19,6 +20,7 @@ from ..viewport import IDLE_BUILD_MS
 from .window import MainWindow, process_events_until
 
 BURST = 5  # consecutive timed frames of one case in --benchmark-fps
+READY_MS = 120_000
 
 
 def _wait(*signals) -> None:
@@ -189,3 +191,148 @@ def _time_ray_steps(window: MainWindow, steps: int) -> None:
         print(f"{label:24s} {statistics.median(walls[1:]):6.1f} ms from the key to the frame, "
               f"SSAO {statistics.median(ssao[1:]):.1f} ms (medians of {steps}; {notes} of "
               f"{steps + 1} drawn by the uniform loop)")
+
+
+# --- latency: an input event until its picture and the pixel inspector are on screen ----
+LATENCY_WINDOW = (1440, 900)
+LATENCY_KEYS = ("s", "r", "R", "e", "E", "Right", "Left", "Down", "Up")
+LATENCY_PAUSE_MS = 300  # between two inputs: a user's pace (and the docks catch up)
+
+
+class _Painted(QObject):
+    """Records when each watched widget was last painted (a Paint event reached it)."""
+
+    def __init__(self, widgets):
+        super().__init__()
+        self.at: dict[QObject, float] = {}
+        self.widgets = list(widgets)
+        for widget in self.widgets:
+            widget.installEventFilter(self)
+
+    def eventFilter(self, watched, event) -> bool:  # noqa: N802 (Qt's name)
+        if event.type() == QEvent.Type.Paint:
+            self.at[watched] = time.perf_counter()
+        return False
+
+    def remove(self) -> None:
+        for widget in self.widgets:
+            widget.removeEventFilter(self)
+
+
+def _time_input(window: MainWindow, send, swaps, painted: _Painted):
+    """``send()`` an input; once it is on screen, (ms to the composite that showed its
+    picture, ms to the one that showed the filled pixel inspector, paintGL ms and passes
+    ms of its frame (0 when it needed none)); None if it never came."""
+    state, viewport, inspector = window.state, window.viewport, window.inspector
+    table = inspector.table.viewport()
+    before = viewport.frame
+    start = time.perf_counter()
+    send()
+    wanted = (state.settings, state.camera, state.scene)
+    pixel = state.selected_pixel
+
+    def shown() -> bool:
+        frame = viewport.frame
+        if frame is None or (frame.settings, frame.camera, frame.scene) != wanted:
+            return False
+        if frame is not before and not any(t > start and f is frame for t, f in swaps):
+            return False  # rendered, not yet on screen
+        probe = inspector.probe
+        return pixel is None or (probe is not None and probe.pixel == pixel
+                                 and probe.frame_version == frame.version
+                                 and painted.at.get(table, 0) > start)
+
+    if not process_events_until(shown, READY_MS):
+        return None
+    process_events_until(lambda: swaps[-1][0] > painted.at.get(table, 0), 2_000)
+    frame = viewport.frame
+    picture = next((t for t, f in swaps if t > start and f is frame), None)
+    if picture is None:  # no new frame (an arrow): the marker moved in the overlay
+        overlay = painted.at.get(viewport.overlay, start)
+        picture = next((t for t, _ in swaps if t > overlay), time.perf_counter())
+    # the window composite that put the filled table on screen
+    filled = painted.at.get(table, start)
+    done = next((t for t, _ in swaps if t > filled), time.perf_counter())
+    new = frame is not before
+    return ((picture - start) * 1e3, (done - start) * 1e3,
+            frame.frame_ms if new else 0.0, frame.report.total_ms if new else 0.0)
+
+
+def benchmark_latency(window: MainWindow, rounds: int, size: tuple[int, int]) -> int:
+    """From an input (a key through Qt's shortcuts, a click on the viewport) until what it
+    changes is on screen: the viewport's new frame composited (its ``frameSwapped``) and the
+    pixel inspector painted with the selected pixel of that frame. Each kind ``rounds``
+    times, interleaved, after a warm-up round; medians and maxima, and where the time went."""
+    from PySide6.QtTest import QTest
+
+    if rounds < 1:
+        raise ValueError("--benchmark-latency needs at least 1 round")
+    state, viewport, inspector = window.state, window.viewport, window.inspector
+    window.set_render_size(size)
+    state.update_settings(enabled=True)
+    window.activateWindow()
+    viewport.setFocus()
+    if not process_events_until(lambda: window.feed.frame is not None or viewport.failure,
+                                READY_MS) or viewport.failure:
+        raise GLUnavailableError(viewport.failure or "the viewport never rendered")
+    centre = (size[0] // 2, size[1] // 2)
+    state.select_pixel(centre)
+    swaps: list[tuple[float, object]] = []
+    viewport.frameSwapped.connect(lambda: swaps.append((time.perf_counter(), viewport.frame)))
+    painted = _Painted([inspector.table.viewport(), viewport.overlay])
+    renderer = viewport.ctx.info.get("GL_RENDERER", "?")
+    print(f"{state.scene.name}: {size[0]}x{size[1]}, "
+          f"{technique(state.settings.technique).status_text(state.settings)}, {renderer}, "
+          f"{os.cpu_count()} cores; window {window.width()}x{window.height()}, viewport "
+          f"{viewport.width()}x{viewport.height()}; a pixel selected")
+
+    def settle() -> None:
+        process_events_until(lambda: window.settled() or viewport.failure is not None,
+                             READY_MS)
+        process_events_until(lambda: False, LATENCY_PAUSE_MS)
+
+    clicks = [0]
+
+    def click() -> None:
+        # two points a little apart, in turn: each click selects a new pixel
+        clicks[0] += 1
+        x, _, w, _ = viewport.display_rect or (0, 0, viewport.width(), viewport.height())
+        ratio = viewport.devicePixelRatioF()
+        at = QPoint(int((x + w * (0.45 if clicks[0] % 2 else 0.55)) / ratio),
+                    int(viewport.height() * 0.5))
+        QTest.mouseClick(viewport, Qt.MouseButton.LeftButton, Qt.KeyboardModifier.NoModifier,
+                         at)
+
+    def key(name: str):
+        code = getattr(Qt.Key, f"Key_{name.upper() if len(name) == 1 else name}")
+        shift = Qt.KeyboardModifier.ShiftModifier if name in ("R", "E") else \
+            Qt.KeyboardModifier.NoModifier
+        return lambda: QTest.keyClick(viewport, code, shift)
+
+    kinds = {name: key(name) for name in LATENCY_KEYS}
+    kinds["click"] = click  # another pixel while one is selected
+    kinds["1st click"] = click  # with none selected: the probe's buffers are asked for
+    results: dict[str, list[tuple[float, float, float, float]]] = {k: [] for k in kinds}
+    for i in range(rounds + 1):
+        for name, send in kinds.items():
+            if name == "1st click":
+                state.select_pixel(None)
+            settle()
+            timed = _time_input(window, send, swaps, painted)
+            if timed is None:
+                raise GLUnavailableError(f"{name}: the window did not show it in time")
+            if i > 0:
+                results[name].append(timed)
+    painted.remove()
+    print(f"medians of {rounds} (max) in ms, from the input to the window composite that "
+          "showed: its picture, the pixel inspector filled; of that, the frame's passes "
+          "and the rest (probe, docks, composite)")
+    print(f"{'input':9s} {'picture':>14s} {'inspector':>14s} {'passes':>7s} {'rest':>6s}")
+    for name, values in results.items():
+        pic = [v[0] for v in values]
+        whole = [v[1] for v in values]
+        passes = statistics.median(v[3] for v in values)
+        print(f"{name:9s} {statistics.median(pic):6.1f} ({max(pic):5.0f}) "
+              f"{statistics.median(whole):6.1f} ({max(whole):5.0f}) {passes:7.1f} "
+              f"{statistics.median(whole) - passes:6.1f}")
+    return 0

@@ -11,7 +11,7 @@ import math
 from collections.abc import Callable
 
 import numpy as np
-from PySide6.QtCore import QAbstractTableModel, QModelIndex, Qt, Signal
+from PySide6.QtCore import QAbstractTableModel, QModelIndex, QSortFilterProxyModel, Qt, Signal
 from PySide6.QtGui import QColor
 from PySide6.QtWidgets import (
     QDockWidget,
@@ -61,18 +61,46 @@ def row_colors(probe: Probe) -> dict[str, QColor]:
     return {k.name: QColor(*k.pale()) for k in probe.spec.kinds}
 
 
+SORT_ROLE = Qt.ItemDataRole.UserRole + 1  # what a click on the header sorts by
+
+
+def sort_key(value) -> object:
+    """A value the table can sort by: a number as it is, a pair (a texel) by its first
+    coordinate, a flag as 0/1, None or NaN below every number."""
+    if isinstance(value, (tuple, list, np.ndarray)):
+        value = value[0] if len(value) else None
+    if value is None:
+        return -math.inf
+    if isinstance(value, (bool, np.bool_)):
+        return int(value)
+    if isinstance(value, (int, float, np.integer, np.floating)):
+        return -math.inf if math.isnan(float(value)) else float(value)
+    return str(value)
+
+
 class SampleTableModel(QAbstractTableModel):
-    """Rows: samples; DisplayRole gives the text, UserRole the raw number (or tuple)."""
+    """Rows: samples; DisplayRole gives the text, UserRole the raw number (or tuple),
+    SORT_ROLE a key to sort by. Texts and keys are made once per probe (a table repainted,
+    sized or sorted asks for them many times)."""
 
     def __init__(self, parent=None):
         super().__init__(parent)
         self.probe: Probe | None = None
         self.colors: dict[str, QColor] = {}
+        self.texts: list[list[str]] = []
+        self.keys: list[list[object]] = []
 
     def set_probe(self, probe: Probe | None) -> None:
         self.beginResetModel()
         self.probe = probe
         self.colors = {} if probe is None else row_colors(probe)
+        values = [] if probe is None else [
+            [column.value(probe.inspection, row) for column in self.fields]
+            for row in range(probe.inspection.sample_count)]
+        self.texts = [[TEXT_OF_KIND[column.kind](v) for column, v in zip(self.fields, row,
+                                                                         strict=True)]
+                      for row in values]
+        self.keys = [[sort_key(v) for v in row] for row in values]
         self.endResetModel()
 
     @property
@@ -91,9 +119,11 @@ class SampleTableModel(QAbstractTableModel):
             return None
         column, row = self.fields[index.column()], index.row()
         if role == Qt.ItemDataRole.DisplayRole:
-            return TEXT_OF_KIND[column.kind](column.value(self.probe.inspection, row))
+            return self.texts[row][index.column()]
         if role == Qt.ItemDataRole.UserRole:
             return column.value(self.probe.inspection, row)
+        if role == SORT_ROLE:
+            return self.keys[row][index.column()]
         if role == Qt.ItemDataRole.BackgroundRole:
             return self.colors.get(self.probe.kinds[row])
         if role == Qt.ItemDataRole.ForegroundRole:
@@ -164,12 +194,21 @@ class PixelInspectorDock(QDockWidget):
         self.details.setFixedHeight(DETAIL_LINES_SHOWN * line + 12)  # more: it scrolls
         self.details.hide()
         self.model = SampleTableModel(self)
+        # a click on a column's header sorts by it (the raw values, not their texts)
+        self.sorted = QSortFilterProxyModel(self)
+        self.sorted.setSourceModel(self.model)
+        self.sorted.setSortRole(SORT_ROLE)
         self.table = QTableView()
-        self.table.setModel(self.model)
+        self.table.setModel(self.sorted)
+        self.table.setSortingEnabled(True)
+        self.table.sortByColumn(0, Qt.SortOrder.AscendingOrder)  # sample order
         self.table.setAlternatingRowColors(False)
         self.table.verticalHeader().setVisible(False)
-        self.table.verticalHeader().setDefaultSectionSize(20)
-        self.table.horizontalHeader().setSectionResizeMode(QHeaderView.ResizeMode.ResizeToContents)
+        self.table.verticalHeader().setDefaultSectionSize(self.fontMetrics().height() + 4)
+        # sized to the contents when the columns change (another technique), not with
+        # every probe: sizing reads every cell, which made each arrow key 40 ms slower
+        self.table.horizontalHeader().setSectionResizeMode(QHeaderView.ResizeMode.Interactive)
+        self._columns: tuple = ()
         buttons = QHBoxLayout()
         self.export_csv = QPushButton("Export CSV…")
         self.export_json = QPushButton("Export JSON…")
@@ -197,6 +236,10 @@ class PixelInspectorDock(QDockWidget):
     def set_probe(self, probe: Probe | None) -> None:
         self.probe = probe
         self.model.set_probe(probe)
+        columns = tuple(f.title for f in self.model.fields)
+        if probe is not None and columns != self._columns:
+            self._columns = columns
+            self.table.resizeColumnsToContents()
         for button in (self.export_csv, self.export_json):
             button.setEnabled(probe is not None)
         if probe is None:
