@@ -140,7 +140,7 @@ def test_a_drag_draws_a_big_mesh_by_its_proxy_and_the_mesh_when_it_stops(
         qtbot.waitUntil(lambda: viewport.frame.camera == window.state.camera, timeout=10000)
     assert viewport.moving and viewport.frame.proxy
     assert published == []  # none of the drag's frames went to the models
-    qtbot.waitUntil(lambda: "proxy while moving" in window.passes_label.text(), timeout=5000)
+    qtbot.waitUntil(lambda: "proxy while moving" in window.passes_label.own, timeout=5000)
     qtbot.mouseRelease(viewport, Qt.MouseButton.LeftButton, pos=centre + QPoint(40, 0))
     qtbot.waitUntil(lambda: bool(published) and not published[-1].proxy, timeout=10000)
     assert not viewport.moving and published[-1].camera == window.state.camera

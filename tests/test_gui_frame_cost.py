@@ -103,25 +103,24 @@ def test_frame_counters_are_repainted_a_few_times_a_second(qtbot, make_window):
         assert 0.1 < float(match.group(1)) < 1000.0
     assert float(match.group(2)) > 0.0
     frame = window.viewport.frame
-    assert window.passes_label.text().startswith("ran gbuffer ")
+    assert re.match(rf"frame {frame.version}, hemisphere rays: ran gbuffer ",
+                    window.passes_label.text()), window.passes_label.text()
     # the passes shown are those of the latest frame that ran any
     assert all(f"{t.name} " in window.passes_label.text() for t in frame.report.ran)
 
 
-def test_status_text_asks_for_room_only_when_it_needs_more(qtbot, gui):
+def test_a_status_field_keeps_its_room_and_elides_what_does_not_fit(qtbot, gui):
     text = StatusText()
     qtbot.addWidget(text)
     text.setText("short")
-    room = text.sizeHint().width()
-    assert room > text.fontMetrics().horizontalAdvance("short")
+    room = text.sizeHint()
+    text.setText("a much longer line of status text than the first one, and longer still")
+    assert text.sizeHint() == room  # the text never asks for room: the bar shares it out
+    text.resize(120, room.height())
+    assert text.elided
+    assert text.toolTip() == text.text()  # the whole text, where it is cut
     text.setText("tiny")
-    assert text.sizeHint().width() == room  # shorter: keeps its room
-    text.setText("a much longer line of status text than the first one")
-    assert text.sizeHint().width() > room
-    assert text.text() == "a much longer line of status text than the first one"
-    assert text.minimumSizeHint().width() <= 48  # a narrow window may squeeze it
-    text.setText("")  # nothing to say (the cursor left the view): the room goes
-    assert text.sizeHint().width() == 0
+    assert not text.elided
 
 
 @pytest.mark.parametrize(("screen", "expected"), [

@@ -5,6 +5,8 @@ the pixel inspector's columns, orbiting and the rest."""
 
 from __future__ import annotations
 
+import itertools
+
 import numpy as np
 import pytest
 from PySide6.QtCore import QPoint, QPointF, Qt
@@ -150,16 +152,26 @@ def test_the_table_shows_what_decides_a_sample_first(qtbot, make_window):
 
 
 @pytest.mark.parametrize("size", [(1366, 768), (1440, 900)])
-def test_the_status_bar_says_what_ran_in_full(qtbot, make_window, size):
-    """What ran and what was reused is never cut ("reused: gbu…"); the frame counter says
-    something from the first frame on; the value under the cursor follows the buffer."""
-    from inspector.app.window import STATUS_INTERVAL_MS
+def test_the_status_bar_fields_keep_their_room_and_say_their_frame(qtbot, make_window, size):
+    """The fields (what ran, the value under the cursor, the settings, the frame rate) sit
+    side by side in fixed shares whatever their texts (a long one is elided, whole in its
+    tooltip); a message takes the first field's place for its time and gives it back; what
+    ran names its frame and technique, so that it is never read as another frame's."""
+    from inspector.app.window import STATUS_FIELDS, STATUS_INTERVAL_MS
 
     window = make_window(render_size=None)
     window.resize(*size)
     window.state.update_settings(enabled=True)
     wait_for_frame(qtbot, window)
     qtbot.wait(STATUS_INTERVAL_MS + 100)
+    fields = [getattr(window, name) for name in STATUS_FIELDS]
+
+    def geometry():
+        return [field.geometry().getRect() for field in fields]
+
+    rooms = geometry()
+    for (x, _, w, _), (next_x, _, _, _) in itertools.pairwise(rooms):
+        assert w >= 40 and x + w <= next_x  # side by side, never over each other
     assert "fps" in window.fps_label.text()  # no interaction yet: idle, with its bound
     window.viewport.hovered.emit((40, 30))
     assert "showing" not in window.hover_label.text() and ": final " in \
@@ -168,15 +180,26 @@ def test_the_status_bar_says_what_ran_in_full(qtbot, make_window, size):
     wait_for_frame(qtbot, window)
     qtbot.waitUntil(lambda: "reused gbuffer" in window.passes_label.text(),
                     timeout=STATUS_INTERVAL_MS * 8)
-    assert not window.passes_label.elided, window.passes_label.text()
+
+    def names_the_latest(name):
+        frame = window.viewport.frame  # (the G-buffers dock may have asked for one more)
+        return window.passes_label.text().startswith(f"frame {frame.version}, {name}: ran ")
+
+    qtbot.waitUntil(lambda: names_the_latest("hemisphere rays"), timeout=STATUS_INTERVAL_MS * 8)
+    window.state.update_settings(technique="gtao")
+    wait_for_frame(qtbot, window)
+    qtbot.waitUntil(lambda: names_the_latest("GTAO"), timeout=STATUS_INTERVAL_MS * 8)
     window.state.set_buffer("depth")
     wait_for_frame(qtbot, window)
     assert ": depth " in window.hover_label.text()  # not the old buffer's name
-    # the cursor leaves: the readout gives its room back to the parameters beside it
-    assert window.hover_label.width() > 100
+    window.statusBar().showMessage("loading /a/very/long/path/to/a/scene/file/that/goes/on/"
+                                   "and/on/sponza.gltf …", 300)
+    assert window.passes_label.text().startswith("loading ")
+    assert window.passes_label.elided and "sponza.gltf" in window.passes_label.toolTip()
     window.viewport.hovered.emit(None)
-    qtbot.waitUntil(lambda: window.hover_label.width() == 0)
-    assert not window.params_label.elided, window.params_label.text()
+    assert geometry() == rooms  # texts and messages changed no field's room
+    qtbot.waitUntil(lambda: window.passes_label.text().startswith("frame "), timeout=3000)
+    assert window.statusBar().currentMessage() == ""
 
 
 def test_saving_asks_where_and_remembers_the_folder(qtbot, make_window, tmp_path, monkeypatch,

@@ -65,7 +65,7 @@ from ..viewport import Viewport
 from .keys import KEY_BINDINGS, PIXEL_KEYS, HelpDialog
 from .persistence import APPLICATION, LAYOUT_VERSION, ORGANIZATION, WindowSettings
 from .saving import Saving
-from .status import StatusText
+from .status import MessageField, StatusBar, StatusText
 
 log = logging.getLogger(__name__)
 # The frame counters in the status bar are repainted at most this often: set after a
@@ -73,6 +73,9 @@ log = logging.getLogger(__name__)
 # llvmpipe costs about as much as the g-buffer pass (and a number that changes 30 times a
 # second cannot be read anyway).
 STATUS_INTERVAL_MS = 250
+# the status bar's fields, left to right, and their shares of its width
+STATUS_FIELDS = ("passes_label", "hover_label", "params_label", "fps_label")
+STATUS_SHARES = (3, 3, 4, 2)
 # The first window (before any saved geometry): this size, or 90 % of the screen where that
 # is smaller (a laptop's 1366x768 screen gets a window that fits on it).
 WINDOW_SIZE = (1600, 1000)
@@ -171,8 +174,11 @@ class MainWindow(QMainWindow):
 
     # --- building ----------------------------------------------------------------------------
     def _build_status_bar(self) -> None:
-        bar = self.statusBar()
-        self.passes_label = StatusText(whole=True)  # what ran: never cut
+        bar = StatusBar()
+        self.setStatusBar(bar)
+        # the latest frame's passes (and the messages, for their time), the value under
+        # the cursor, the settings, the frame rate: each field has its share of the width
+        self.passes_label = MessageField()
         self.hover_label = StatusText()
         self.hovered_pixel: tuple[int, int] | None = None
         self.depth_range: str | None = None  # what the depth view spans, when shown
@@ -196,11 +202,9 @@ class MainWindow(QMainWindow):
         self.cancel_load = QPushButton("Cancel")
         self.cancel_load.setToolTip("stop loading; the current scene stays")
         self.cancel_load.hide()
-        bar.addWidget(self.passes_label, 1)
-        bar.addPermanentWidget(self.shader_label)  # permanent: a message does not hide it
-        bar.addWidget(self.hover_label)
-        bar.addPermanentWidget(self.params_label)
-        bar.addPermanentWidget(self.fps_label)
+        for field, share in zip(STATUS_FIELDS, STATUS_SHARES, strict=True):
+            bar.add_field(getattr(self, field), share)
+        bar.addPermanentWidget(self.shader_label)
         bar.addPermanentWidget(self.progress)
         bar.addPermanentWidget(self.cancel_load)
 
@@ -340,13 +344,14 @@ class MainWindow(QMainWindow):
         if not frames:
             return
         report = frames[-1][1].report
-        text = "ran " + ", ".join(f"{t.name} {t.ms:.1f}" for t in report.ran) + " ms"
+        frame = frames[-1][1]
+        text = (f"frame {frame.version}, {technique(frame.settings.technique).short}: ran "
+                + ", ".join(f"{t.name} {t.ms:.1f}" for t in report.ran) + " ms")
         if report.notes:  # how a pass was drawn, when unusually (a ray count's first frame)
             text += " (" + "; ".join(report.notes.values()) + ")"
         if report.reused:
             text += " · reused " + ", ".join(report.reused)
-        self.passes_label.setText(text)
-        self.passes_label.setToolTip(report.summary())
+        self.passes_label.set_own(text)
         paint = statistics.median(f.frame_ms for _, f in frames)
         span = frames[-1][0] - frames[0][0]
         if span > 0:
@@ -591,6 +596,9 @@ class MainWindow(QMainWindow):
 
     def event(self, event) -> bool:
         kind = event.type()
+        if kind == QEvent.Type.StatusTip:  # a menu item's tip: in the message's place
+            self.statusBar().showMessage(event.tip())
+            return True
         if kind == QEvent.Type.MouseButtonPress:  # on a dock separator: Qt shows its cursor
             self._separator_drag = self.cursor().shape() in (Qt.CursorShape.SplitHCursor,
                                                              Qt.CursorShape.SplitVCursor)
