@@ -72,7 +72,7 @@ def frame_scene(frame: ReplayFrame) -> Scene:
     """The scene a replayed frame is shown as: its camera, its notes, no objects (the
     pipeline replays its g-buffer: ``Scene.replay``)."""
     return Scene(camera=frame.camera, objects=[], name=frame.name, path=frame.path,
-                 notes=list(frame.notes), replay=frame)
+                 notes=list(frame.notes), replay=frame, radius=frame.truth_radius)
 
 
 def is_frame(path: Path | str | None) -> bool:

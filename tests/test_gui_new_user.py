@@ -313,7 +313,8 @@ def test_the_depth_view_spreads_the_objects_over_the_colour_map(qtbot, make_wind
     index = np.abs(rgb[objects][:, None, :].astype(int) - table[None]).sum(axis=2).argmin(axis=1)
     assert index.std() > 30  # of 255 (linear distance: about 12)
     assert (index > 0.8 * 255).mean() < 0.6  # not nearly all the bright end
-    qtbot.waitUntil(lambda: "1/d " in window.gbuffers.titles["depth"].text, timeout=5000)
+    qtbot.waitUntil(lambda: "depth 1/d<br>" in window.gbuffers.titles["depth"].text,
+                    timeout=5000)
     # a title that widened its column would shrink every linked view: they stay alike
     widths = [view.width() for view in window.gbuffers.views.values()]
     assert max(widths) < 1.05 * min(widths), widths
@@ -521,3 +522,29 @@ def test_an_error_escaping_a_slot_is_said_in_the_window(qtbot, make_window, caps
     assert "Traceback" in capsys.readouterr().err
     window.state.step_radius(+1)
     wait_for_frame(qtbot, window)
+
+
+def test_the_radius_is_shown_against_the_scene_and_a_too_large_one_is_said(qtbot,
+                                                                          make_window,
+                                                                          tmp_path):
+    """The settings field gives the radius as a share of the scene's size; a radius whose
+    samples leave the picture for most pixels gets a line over the viewport, gone once the
+    radius suits the view; a file seen through its own camera brings its view's radius."""
+    from inspector.app.window import STATUS_INTERVAL_MS
+
+    from .test_real_scenes import _with_camera
+
+    window = make_window(render_size=(160, 120))
+    size = window.state.scene.size
+    window.state.update_settings(enabled=True, ray_count=8, radius=2.0)
+    wait_for_frame(qtbot, window)
+    assert f"radius 2 ({100 * 2.0 / size:.2g}% of the scene)" in window.params_label.text()
+    overlay = window.viewport.overlay
+    qtbot.waitUntil(lambda: "reach past the picture's edge" in overlay.hint,
+                    timeout=STATUS_INTERVAL_MS * 8)
+    assert overlay.hint.startswith("radius 2, ") and "(r)" in overlay.hint
+    window.state.update_settings(radius=0.05)
+    wait_for_frame(qtbot, window)
+    qtbot.waitUntil(lambda: overlay.hint == "", timeout=STATUS_INTERVAL_MS * 8)
+    window.load_scene(_with_camera(tmp_path))
+    qtbot.waitUntil(lambda: window.state.settings.radius == 0.067, timeout=20000)

@@ -525,6 +525,19 @@ def _camera_index(asset: Asset, camera: int | str | None) -> int | None:
     return index
 
 
+# A file seen through its own camera (a room, a building) gets an AO radius of this part of
+# the distance from the camera to where it looks: the fitted view of an object is about 3
+# away from it, which gives the default radius, 0.1; inside Sponza's atrium, about 0.02.
+VIEW_RADIUS_SHARE = 1.0 / 30.0
+
+
+def view_radius(camera: Camera) -> float:
+    """The AO radius for a view: VIEW_RADIUS_SHARE of the eye's distance to the target, to
+    two significant digits."""
+    distance = float(np.linalg.norm(np.subtract(camera.target, camera.eye)))
+    return float(f"{max(distance * VIEW_RADIUS_SHARE, 1e-6):.2g}")
+
+
 def scene_for_mesh(path: Path, up: str = "y", progress=None, cancel=None,
                    proxies: bool = False, ground: bool | None = None,
                    camera: int | str | None = None, normal_maps: bool = True) -> Scene:
@@ -540,8 +553,12 @@ def scene_for_mesh(path: Path, up: str = "y", progress=None, cancel=None,
     whole = None if not asset.cameras else "the file is a whole scene with its own camera"
     objects = number_materials(add_ground(objects, notes, ground, whole), notes)
     vertices = np.concatenate([o.world_vertices for o in objects if o.kind == "mesh"])
+    ao_radius = None
     if index is not None:
         view = file_camera(asset, fit, index, vertices)
+        ao_radius = view_radius(view)
+        notes.append(f"AO radius {ao_radius:g} for the file's own view (a thirtieth of the "
+                     "distance to what it looks at; --radius sets another)")
         if len(asset.cameras) > 1:
             notes.append(f"seen through camera {index} '{asset.cameras[index].name}' of "
                          f"{len(asset.cameras)} (--camera N picks another)")
@@ -563,6 +580,7 @@ def scene_for_mesh(path: Path, up: str = "y", progress=None, cancel=None,
         up=up,
         notes=notes,
         normal_maps=normal_maps,
+        radius=ao_radius,
     )
 
 

@@ -305,6 +305,19 @@ class Scene:
     # the scene then has no objects
     replay: object | None = None
     notes: list[str] = field(default_factory=list)  # what loading changed (one line each)
+    # the scene's own AO radius (a replayed frame's AO pass's, a file camera's scale), or
+    # None: the settings' default
+    radius: float | None = None
+
+    @property
+    def size(self) -> float | None:
+        """The diagonal of what the scene shows, planes (a ground) left out; None with no
+        such object (a replayed frame)."""
+        corners = [o.world_vertices for o in self.objects if o.kind != "plane"]
+        if not corners:
+            return None
+        points = np.concatenate(corners)
+        return float(np.linalg.norm(points.max(axis=0) - points.min(axis=0)))
 
     @property
     def triangle_count(self) -> int:

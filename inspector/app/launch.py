@@ -141,6 +141,8 @@ def open_window(args: argparse.Namespace):
         window.resize(*LATENCY_WINDOW)
     changes = {name: getattr(args, p.dest) for name, p in SHARED.items()
                if getattr(args, p.dest) is not None}
+    if "radius" not in changes and scene.radius is not None and args.scene is not None:
+        changes["radius"] = scene.radius  # the scene's own (a frame's AO pass's, a view's)
     if args.technique is not None:
         changes["technique"] = args.technique
     if args.ssao:

@@ -197,7 +197,7 @@ class WindowSettings:
                 and Path(path) != state.scene_path and state.scene_path == default_scene_path():
             up = q.value("scene/up")
             window.camera_for(Path(path), camera)  # once that scene has come
-            window.load_scene(path, up if up in UP_AXES else None)
+            window.load_scene(path, up if up in UP_AXES else None, own_radius=False)
         elif isinstance(path, str) and path and state.scene_path is not None \
                 and Path(path) == state.scene_path and camera is not None:
             state.set_camera(camera)  # the scene it was saved with: its view comes back

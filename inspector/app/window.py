@@ -40,6 +40,7 @@ from PySide6.QtWidgets import (
 )
 
 from gl import programs
+from gl.reach import off_screen_share, radius_note
 from gl.resources import scene_dir
 from gl.scene.assets import MESH_SUFFIXES
 from gl.scene.model import Scene
@@ -75,7 +76,7 @@ log = logging.getLogger(__name__)
 STATUS_INTERVAL_MS = 250
 # the status bar's fields, left to right, and their shares of its width
 STATUS_FIELDS = ("passes_label", "hover_label", "params_label", "fps_label")
-STATUS_SHARES = (3, 3, 4, 2)
+STATUS_SHARES = (4, 3, 4, 2)
 # The first window (before any saved geometry): this size, or 90 % of the screen where that
 # is smaller (a laptop's 1366x768 screen gets a window that fits on it).
 WINDOW_SIZE = (1600, 1000)
@@ -113,6 +114,7 @@ class MainWindow(QMainWindow):
         self._help: HelpDialog | None = None
         self._notes_box: QMessageBox | None = None
         self._camera_for = None  # (path, camera) to see a scene through once it comes
+        self._own_radius_for: Path | None = None  # the scene loading takes its own radius
         self._closed = False
 
         self.controls = ControlsDock(self.state, self)
@@ -187,6 +189,8 @@ class MainWindow(QMainWindow):
         self._clock = QElapsedTimer()
         self._clock.start()
         self.status_frames: list[tuple[int, Frame]] = []  # (ms, frame) since the last update
+        self._radius_checked = None  # (radius, camera, size, scene) of the last check
+        self.radius_note: str | None = None  # the radius is too large for the view
         self.status_timer = QTimer(self)
         self.status_timer.setSingleShot(True)
         self.status_timer.setInterval(STATUS_INTERVAL_MS)
@@ -343,6 +347,7 @@ class MainWindow(QMainWindow):
         frames, self.status_frames = self.status_frames, []
         if not frames:
             return
+        self._check_radius(frames[-1][1])
         report = frames[-1][1].report
         frame = frames[-1][1]
         text = (f"frame {frame.version}, {technique(frame.settings.technique).short}: ran "
@@ -360,6 +365,25 @@ class MainWindow(QMainWindow):
             rate = f"idle (up to {1000.0 / max(paint, 1e-3):.1f} fps)"
         self.fps_label.setText(f"{rate} · paintGL {paint:.1f} ms")
 
+    def _check_radius(self, frame: Frame) -> None:
+        """Over the viewport, a line when the radius reaches past the picture's edge for
+        most pixels of the frame (once per setting and view, after the frames stop)."""
+        key = (frame.settings.radius, frame.camera, frame.size, frame.scene)
+        if not frame.ssao_active or "position" not in frame.available \
+                or key == self._radius_checked:
+            if not frame.ssao_active:
+                self.viewport.overlay.set_hint("")
+            return
+        try:
+            share = off_screen_share(frame.buffer("position"), frame.projection,
+                                     frame.settings.radius)
+        except StaleFrameError:
+            return  # a newer frame comes, and is checked
+        self._radius_checked = key
+        note = radius_note(frame.settings.radius, share, frame.scene.size, "a smaller radius (r)")
+        self.radius_note = note
+        self.viewport.overlay.set_hint(note or "")
+
     def _on_settings_changed(self, size: tuple[int, int] | None = None) -> None:
         s = self.state.settings
         if size is None and self.feed.frame is not None:
@@ -372,7 +396,9 @@ class MainWindow(QMainWindow):
             shared.append(f"{'linear' if s.interpolate else 'nearest'} z")
         if "interleave" in spec.reads and s.interleave:
             shared.append("interleaved")
-        text = (f"SSAO {'on' if s.enabled else 'off'} · radius {s.radius:g} · "
+        size_of_scene = self.state.scene.size
+        scale = f" ({100 * s.radius / size_of_scene:.2g}% of the scene)" if size_of_scene else ""
+        text = (f"SSAO {'on' if s.enabled else 'off'} · radius {s.radius:g}{scale} · "
                 f"{spec.status_text(s)} · " + "".join(f"{t} · " for t in shared)
                 + f"showing {buffer_title(self.state.buffer)}")
         if self.state.buffer == "depth" and self.depth_range:
@@ -426,9 +452,13 @@ class MainWindow(QMainWindow):
         self.raise_()
         self.viewport.setFocus(Qt.FocusReason.ActiveWindowFocusReason)
 
-    def load_scene(self, path: Path | str, up: str | None = None) -> None:
+    def load_scene(self, path: Path | str, up: str | None = None,
+                   own_radius: bool = True) -> None:
         """Load in the worker thread; the current scene stays until the new one is ready.
-        ``up``: the mesh files' up axis (the scene's own, else the Z-up menu item's)."""
+        ``up``: the mesh files' up axis (the scene's own, else the Z-up menu item's);
+        ``own_radius``: take the scene's own AO radius, if it has one (not for the saved
+        scene of the last session, which comes with its saved radius)."""
+        self._own_radius_for = Path(path) if own_radius else None
         self.statusBar().showMessage(f"loading {path} …")
         self.loader.load(path, up or self.up_axis, self.normal_maps)
 
@@ -452,6 +482,8 @@ class MainWindow(QMainWindow):
 
     def _on_scene_loaded(self, scene: Scene, path: str) -> None:
         self.state.set_scene(scene)
+        if scene.radius is not None and self._own_radius_for == Path(path):
+            self.state.update_settings(radius=scene.radius)  # a frame's AO pass's, a view's
         wanted = self._camera_for
         self._camera_for = None
         if wanted is not None and wanted[0] == Path(path):

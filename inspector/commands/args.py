@@ -153,12 +153,13 @@ def input_from(args: argparse.Namespace, proxies: bool = False
     return scene, scene.replay
 
 
-def frame_settings(args: argparse.Namespace, settings: SSAOSettings,
-                   frame: ReplayFrame | None) -> SSAOSettings:
-    """The settings, with a replayed frame's AO radius unless --radius was given."""
-    if frame is None or frame.truth_radius is None or given(args, "--radius"):
+def scene_settings(args: argparse.Namespace, settings: SSAOSettings,
+                   scene: Scene) -> SSAOSettings:
+    """The settings, with the scene's own AO radius (a replayed frame's AO pass's, a file
+    camera's) unless --radius was given."""
+    if scene.radius is None or given(args, "--radius"):
         return settings
-    return dataclasses.replace(settings, radius=frame.truth_radius)
+    return dataclasses.replace(settings, radius=scene.radius)
 
 
 def scene_from(args: argparse.Namespace, proxies: bool = False) -> Scene:

@@ -55,12 +55,12 @@ from .args import (
     add_scene_argument,
     add_technique_arguments,
     check_applies,
-    frame_settings,
     input_from,
     integer_argument,
     parse_list,
     parse_size,
     parse_technique,
+    scene_settings,
     technique_changes,
 )
 
@@ -564,10 +564,10 @@ def run(args: argparse.Namespace) -> int:
         if args.maps.exists() and not args.maps.is_dir():
             raise UsageError(f"--maps {args.maps}: exists and is not a folder")
     scene, frame = input_from(args)
+    config = replace(config, radius=scene_settings(args, SSAOSettings(radius=config.radius),
+                                                   scene).radius)
     if frame is not None:
-        config = replace(config, size=frame.size,
-                         radius=frame_settings(args, SSAOSettings(radius=config.radius),
-                                               frame).radius)
+        config = replace(config, size=frame.size)
     ctx = create_headless_context()
     bars = _TqdmStages()
     maps: list[Path] = []

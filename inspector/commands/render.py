@@ -4,6 +4,7 @@ the arrays the GPU computed)."""
 from __future__ import annotations
 
 import argparse
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -12,12 +13,13 @@ from gl.capture import PATTERN_KEYS
 from gl.context import create_headless_context
 from gl.estimate import covered_pixels
 from gl.pipeline import Pipeline
+from gl.reach import off_screen_share, radius_note
 from gl.references import TRUTH_RAYS, raytraced_visibility
 from gl.techniques import file_tag, technique
 
 from ..results.files import write_atomic, write_png
 from ..results.pictures import BUFFERS, to_rgb8
-from .args import UsageError, add_ssao_arguments, frame_settings, input_from, settings_from
+from .args import UsageError, add_ssao_arguments, input_from, scene_settings, settings_from
 
 
 def add_parser(sub) -> argparse.ArgumentParser:
@@ -35,7 +37,7 @@ def add_parser(sub) -> argparse.ArgumentParser:
 
 def run(args: argparse.Namespace) -> int:
     scene, frame = input_from(args)
-    settings = frame_settings(args, settings_from(args), frame)
+    settings = scene_settings(args, settings_from(args), scene)
     spec = technique(settings.technique)
     tag = file_tag(settings)
     size = args.size if frame is None else frame.size
@@ -115,6 +117,10 @@ def run(args: argparse.Namespace) -> int:
             f"the file's AO pass (radius {frame.truth_radius:g})"
         print(f"truth: {source}; {spec.status_text(settings)} against it: "
               f"RMSE {np.sqrt(np.mean(error ** 2)):.4f}, bias {np.mean(error):+.4f}")
+    note = radius_note(settings.radius, off_screen_share(buffers["position"], projection,
+                                                         settings.radius), scene.size)
+    if note:
+        print(f"note: {note}", file=sys.stderr)
     unusable = int((foreground & ~covered_pixels(buffers["position"], buffers["normal"])).sum())
     if unusable:
         print(f"{unusable} pixels have a zero or non-finite normal (degenerate triangles): "

@@ -265,7 +265,9 @@ class GBufferDock(QDockWidget):
             self.images[name].setImage(rgb, autoLevels=False, levels=(0, 255))
         # what the depth colours span, on a line of its own (each line fits a column)
         span = depth_range_text(data["depth"], foreground, near, far)
-        self.titles["depth"].setText(f"depth<br>{span.replace(', ', ' ')}")
+        kind, _, values = span.partition(", ")  # "1/d, 2.11–11.4": a line each that fits
+        self.titles["depth"].setText(f"depth {kind}<br>{values}" if values else
+                                     f"depth<br>{kind}")
         first = self.views[BUFFERS[0]]
         if self.pictured_version is None or (self.frame and self.frame.size != frame.size):
             first.setRange(xRange=(0, frame.size[0]), yRange=(0, frame.size[1]), padding=0.02)

@@ -38,6 +38,7 @@ class MarkerOverlay(QWidget):
         self.colors: dict[str, QColor] = {}
         self.selection: tuple[int, int] | None = None
         self.note = ""  # a line over the picture (why an error map is not shown)
+        self.hint = ""  # a line under it (the radius is too large for the view)
         self.subscriptions = Subscriptions()
         self.subscriptions.connect(probe.probed, self._on_probed)
         self.subscriptions.connect(state.selection_changed, self._on_selection_changed)
@@ -66,12 +67,24 @@ class MarkerOverlay(QWidget):
         self.selection = selection
         self.update()
 
+    def set_hint(self, text: str) -> None:
+        if text != self.hint:
+            self.hint = text
+            self.update()
+
     def paintEvent(self, event) -> None:  # noqa: N802 (Qt's name)
         viewport = self.viewport
         if viewport.display_rect is None:
             return
         painter = QPainter(self)
         painter.setRenderHint(QPainter.RenderHint.Antialiasing)
+        if self.hint:  # at the bottom, wrapped to the view's width
+            flags = int(Qt.AlignmentFlag.AlignLeft | Qt.AlignmentFlag.AlignBottom
+                        | Qt.TextFlag.TextWordWrap)
+            box = painter.boundingRect(self.rect().adjusted(8, 8, -8, -8), flags, self.hint)
+            painter.fillRect(box.adjusted(-4, -2, 4, 2), QColor(255, 243, 205, 225))
+            painter.setPen(QColor(90, 60, 0))
+            painter.drawText(box, flags, self.hint)
         if self.note:
             box = painter.boundingRect(self.rect().adjusted(8, 8, -8, -8),
                                        int(Qt.AlignmentFlag.AlignLeft), self.note)
