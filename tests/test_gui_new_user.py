@@ -6,6 +6,7 @@ the pixel inspector's columns, orbiting and the rest."""
 from __future__ import annotations
 
 import itertools
+import math
 
 import numpy as np
 import pytest
@@ -464,6 +465,21 @@ def test_the_accuracy_plots_tags_never_collide_and_it_can_be_enlarged(qtbot, mak
     qtbot.wait(100)
     enlarged = check(big)
     assert enlarged > in_dock and enlarged >= 30
+    # it says which error it shows, on its axis and in its title, and labels the decades'
+    # 1-2-5 steps above 0.1 too
+    for plot in (dock.plot, big):
+        assert plot.axes["left"].labelText == "RMSE vs converged"
+    assert dock.enlarged.windowTitle() == f"Accuracy vs cost — {dock.reference.currentText()}"
+    dock.reference.setCurrentIndex(1)
+    assert big.axes["left"].labelText == "RMSE vs ray-traced truth"
+    axis = big.axes["left"]
+    big.view.setYRange(math.log10(0.015), math.log10(0.35), padding=0)
+    qtbot.wait(50)
+    low, high = axis.range
+    values = [v for _, ticks in axis.tickValues(low, high, axis.height()) for v in ticks]
+    shown = [float(t) for t in axis.tickStrings(values, 1.0, 1.0) if t]
+    assert {0.02, 0.05, 0.1, 0.2} <= set(shown)
+    assert 0.3 in shown, shown  # the range's top, 0.24 decades past 0.2, is labelled too
 
 
 def test_a_ray_count_step_after_a_pause_needs_no_new_program(qtbot, make_window):

@@ -287,3 +287,35 @@ def test_benchmark_latency_times_each_input_to_the_composite_that_shows_it(gui, 
         assert inspector == pytest.approx(passes + rest, abs=0.11)
         # a setting changed: the SSAO pass ran (and took time); the selection moved: none
         assert (passes > 0) == (name in ("s", "r", "R", "e", "E")), name
+
+
+def test_the_viewport_keeps_its_picture_behind_a_modal_dialog(qtbot, make_window):
+    """While File > Open's dialog is open (its own event loop), the viewport still shows
+    the scene, not the background."""
+    from PySide6.QtCore import QTimer
+    from PySide6.QtWidgets import QFileDialog
+
+    window = make_window()
+    window.state.update_settings(enabled=True)
+    wait_for_frame(qtbot, window)
+    seen = {}
+
+    def look():
+        dialogs = [w for w in QApplication.topLevelWidgets()
+                   if isinstance(w, QFileDialog) and w.isVisible()]
+        seen["dialog"] = bool(dialogs)
+        window.viewport.update()  # a repaint while the dialog's loop runs
+        QTimer.singleShot(300, lambda: finish(dialogs))
+
+    def finish(dialogs):
+        picture = window.viewport.grabFramebuffer()
+        rgb = np.asarray(picture.constBits(), np.uint8).reshape(
+            picture.height(), picture.bytesPerLine())[:, :picture.width() * 4]
+        seen["std"] = float(rgb.reshape(picture.height(), picture.width(), 4)[..., :3].std())
+        for dialog in dialogs:
+            dialog.reject()
+
+    QTimer.singleShot(1000, look)
+    window.open_scene_dialog()  # returns when the dialog is rejected
+    assert seen["dialog"]
+    assert seen["std"] > 20  # the scene's picture: a plain background is nearly uniform

@@ -205,7 +205,7 @@ class AccuracyDock(QDockWidget):
         self.enlarge = QPushButton("Enlarge…")
         self.enlarge.setToolTip("the plot in a window of its own, with room for every label")
         self.enlarged: PlotWindow | None = None
-        self.source = fixed_lines(QLabel(), 1)
+        self.source = fixed_lines(QLabel(), 2)
         self.source.setStyleSheet("color: #555;")
         self.numbers = fixed_lines(QLabel(), NUMBER_LINES)
         self.numbers.setTextFormat(Qt.TextFormat.RichText)
@@ -364,6 +364,8 @@ class AccuracyDock(QDockWidget):
         self.pictured_curves = curves
         for plot in self.plots:
             plot.draw([] if curves is None else curves.records, key)
+        if self.enlarged is not None:
+            self.enlarged.setWindowTitle(f"Accuracy vs cost — {self.reference.currentText()}")
         if curves is None:
             set_text(self.source, "No curves yet: run a sweep, or load a bench JSON.")
             return

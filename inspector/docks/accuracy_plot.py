@@ -30,6 +30,7 @@ OTHER_COLOR = (148, 103, 189)
 FRONT_COLOR = (150, 150, 150)
 CURRENT_COLOR = (255, 200, 0)
 METRICS = {"converged": "converged", "raytraced": "ray-traced truth"}
+END_GAP = 0.2  # decades of an axis's ends left unlabelled at most (where a tick is)
 MARKER_RADIUS = 7  # pixels around a point kept free of tags (the front's rings: 13 across)
 
 
@@ -230,8 +231,29 @@ class LogAxis(pg.AxisItem):
         for mantissas in ((1, 2, 5), range(1, 10)):
             labels = at(mantissas)
             if sum(1 for t in labels if t) >= 2:
-                return labels
+                return self._label_ends(numbers, labels)
         return [f"{x:.3g}" for x in numbers]
+
+    def _label_ends(self, numbers: list[float], labels: list[str]) -> list[str]:
+        """Label the tick nearest each end of the range as well when the 1-2-5 labels
+        stop more than END_GAP decades short of it (a range up to 0.18 said nothing above
+        0.1)."""
+        low, high = (v * 1.0 for v in self.range)
+        shown = [math.log10(x) for x, t in zip(numbers, labels, strict=True) if t]
+        if not shown:
+            return labels
+        labels = list(labels)
+        inside = [(math.log10(x), i) for i, x in enumerate(numbers)
+                  if low <= math.log10(x) <= high]
+        if inside and high - max(shown) > END_GAP:
+            value, i = max(inside)
+            if value - max(shown) > END_GAP / 2:
+                labels[i] = f"{numbers[i]:.2g}"
+        if inside and min(shown) - low > END_GAP:
+            value, i = min(inside)
+            if min(shown) - value > END_GAP / 2:
+                labels[i] = f"{numbers[i]:.2g}"
+        return labels
 
 
 def _legend_html(lines) -> str:
