@@ -109,15 +109,9 @@ class Viewport(QOpenGLWidget):
         self.setMouseTracking(True)
         self.setMinimumSize(*MINIMUM_SIZE)  # the docks give way before it gets smaller
         self.subscriptions = Subscriptions()
-        # a frame with a pixel selected is rendered ahead of its paint (_render_ahead)
-        self._ahead = QTimer(self)
-        self._ahead.setSingleShot(True)
-        self._ahead.setInterval(0)
-        self._ahead.timeout.connect(self._render_ahead)
-        self._ahead_frame: Frame | None = None  # published before its paint
         for signal in (state.scene_changed, state.camera_changed, state.settings_changed,
                        state.buffer_changed, state.render_size_changed):
-            self.subscriptions.connect(signal, self._on_state_changed)
+            self.subscriptions.connect(signal, self.update)
         self.subscriptions.connect(feed.wants_changed, self._on_wants_changed)
         self.subscriptions.connect(feed.measure_requested, self.measure)
         self.subscriptions.connect(accuracy.changed, self._on_accuracy_changed)
@@ -282,10 +276,6 @@ class Viewport(QOpenGLWidget):
             self.overlay.note = ""
         self.display_rect = rect
         self._finish_gl()
-        ahead, self._ahead_frame = self._ahead_frame, None
-        if not report.ran and ahead is not None and ahead is self.frame \
-                and ahead.version == self._version:
-            return  # rendered ahead and published: this paint only showed it
         self._make_frame(report, start)
         if not self._announce_pending:
             self._announce_pending = True
@@ -314,36 +304,6 @@ class Viewport(QOpenGLWidget):
             read_buffers=self._cache,
         )
         self._idle.start()  # (again): build ahead once the frames stop
-
-    def _on_state_changed(self, *_) -> None:
-        """Paint again; with a pixel selected, render first (outside the paint) and publish
-        the frame, so that the pixel inspector has probed it when the window is painted:
-        one window composite shows both (they took two, 55 ms apart, on llvmpipe)."""
-        if self.state.selected_pixel is not None and self.pipeline is not None \
-                and self.isVisible() and self.framebuffer_size != (1, 1):
-            self._ahead.start()
-        else:
-            self.update()
-
-    def _render_ahead(self) -> None:
-        if self.pipeline is None or self.ctx is None:
-            self.update()
-            return
-        start = time.perf_counter()
-        self.makeCurrent()
-        try:
-            report = self._render(self.outputs())
-            if report.ran:
-                self._finish_gl()
-                self._make_frame(report, start)
-        except Exception:  # the paint renders again and says what failed
-            report = None
-        finally:
-            self.doneCurrent()
-        if report is not None and report.ran:
-            self._ahead_frame = self.frame
-            self.feed.publish(self.frame)  # the probe, the docks: before the paint
-        self.update()
 
     def _build_ahead(self) -> None:
         """One program the next frames may need, built while nothing else happens; again
