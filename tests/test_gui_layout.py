@@ -99,3 +99,20 @@ def test_a_laptop_window_survives_references_a_technique_switch_and_a_resize(qtb
     print(after)
     for key in ("viewport", "window", "docks", "thumbnails", "plot"):
         assert after[key] == before[key], key
+
+
+@pytest.mark.parametrize("technique", ["hemisphere", "gtao"])
+def test_the_sample_table_shows_rows_at_a_laptops_size(qtbot, make_window, technique):
+    """At 1229x691 the pixel inspector shows at least 5 sample rows (hemisphere rays) or 3
+    under GTAO's slice lines (they were 6 and 2)."""
+    window = make_window(render_size=(192, 144))
+    window.resize(*LAPTOP)
+    window.state.update_settings(enabled=True, technique=technique)
+    wait_for_frame(qtbot, window)
+    window.state.select_pixel((96, 80))
+    qtbot.waitUntil(lambda: window.inspector.model.rowCount() > 0, timeout=20000)
+    settle(qtbot, window)
+    table = window.inspector.table
+    rows = table.viewport().height() / table.verticalHeader().defaultSectionSize()
+    assert rows >= (5 if technique == "hemisphere" else 3), rows
+    assert window.inspector.details.isVisible() == (technique == "gtao")

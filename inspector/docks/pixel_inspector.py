@@ -19,8 +19,9 @@ from PySide6.QtWidgets import (
     QHeaderView,
     QLabel,
     QPlainTextEdit,
-    QPushButton,
+    QSplitter,
     QTableView,
+    QToolButton,
     QVBoxLayout,
     QWidget,
 )
@@ -31,7 +32,7 @@ from ..models.subscriptions import Subscriptions
 from ..results.probe import AGREEMENT_TOLERANCE, Probe, pixel_text
 from .text import fixed_lines, set_text
 
-DETAIL_LINES_SHOWN = 4  # the technique's lines (one per slice, say) in view at once
+DETAIL_LINES_SHOWN = 3  # the technique's lines (one per slice, say) shown at first
 
 
 def _vector(v) -> str:
@@ -191,7 +192,7 @@ class PixelInspectorDock(QDockWidget):
         self.details.setReadOnly(True)
         self.details.setLineWrapMode(QPlainTextEdit.LineWrapMode.NoWrap)
         line = self.details.fontMetrics().lineSpacing()
-        self.details.setFixedHeight(DETAIL_LINES_SHOWN * line + 12)  # more: it scrolls
+        self.details.setMinimumHeight(line + 12)
         self.details.hide()
         self.model = SampleTableModel(self)
         # a click on a column's header sorts by it (the raw values, not their texts)
@@ -209,10 +210,19 @@ class PixelInspectorDock(QDockWidget):
         # every probe: sizing reads every cell, which made each arrow key 40 ms slower
         self.table.horizontalHeader().setSectionResizeMode(QHeaderView.ResizeMode.Interactive)
         self._columns: tuple = ()
+        # beside the verdict, short: the table keeps the dock's height (at 1366x768 a GTAO
+        # pixel showed 2 rows of it)
         buttons = QHBoxLayout()
-        self.export_csv = QPushButton("Export CSV…")
-        self.export_json = QPushButton("Export JSON…")
-        self.clear = QPushButton("Clear selection")
+        buttons.setSpacing(2)
+        self.export_csv = QToolButton()
+        self.export_csv.setText("CSV…")
+        self.export_csv.setToolTip("export the table (and the pixel and settings) as CSV")
+        self.export_json = QToolButton()
+        self.export_json.setText("JSON…")
+        self.export_json.setToolTip("export the probe (samples, lines, settings) as JSON")
+        self.clear = QToolButton()
+        self.clear.setText("Clear")
+        self.clear.setToolTip("clear the selection (Esc)")
         for button in (self.export_csv, self.export_json):
             button.setEnabled(False)
         self.export_csv.clicked.connect(lambda: self.export_requested.emit("csv"))
@@ -220,13 +230,20 @@ class PixelInspectorDock(QDockWidget):
         self.clear.clicked.connect(lambda: state.select_pixel(None))
         buttons.addWidget(self.export_csv)
         buttons.addWidget(self.export_json)
-        buttons.addStretch(1)
         buttons.addWidget(self.clear)
+        verdict_row = QHBoxLayout()
+        verdict_row.addWidget(self.verdict, 1)
+        verdict_row.addLayout(buttons)
+        # the technique's lines over the table, the split between them the user's
+        self.split = QSplitter(Qt.Orientation.Vertical)
+        self.split.addWidget(self.details)
+        self.split.addWidget(self.table)
+        self.split.setChildrenCollapsible(False)
+        self.split.setStretchFactor(1, 1)
+        self.split.setSizes([DETAIL_LINES_SHOWN * line + 12, 10 * line])
         layout.addWidget(self.summary)
-        layout.addWidget(self.verdict)
-        layout.addWidget(self.details)
-        layout.addWidget(self.table, 1)
-        layout.addLayout(buttons)
+        layout.addLayout(verdict_row)
+        layout.addWidget(self.split, 1)
         self.setWidget(body)
         self.probe: Probe | None = None
         self.detail_lines: list[str] = []
