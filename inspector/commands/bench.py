@@ -33,6 +33,7 @@ from tqdm import tqdm
 from gl.context import create_headless_context, describe
 from gl.estimate import covered_pixels
 from gl.floor import time_against_floor
+from gl.peer import Peer, peer_agreement, time_against_peer
 from gl.pipeline import Pipeline
 from gl.progress import Cancel, check_cancel
 from gl.references import (
@@ -270,7 +271,8 @@ def bench_settings(base: SSAOSettings, config: BenchConfig) -> list[SSAOSettings
 
 def run_bench(ctx, scene, config: BenchConfig, *, progress: StageProgress | None = None,
               cancel: Cancel | None = None,
-              on_visibility: Callable[..., None] | None = None) -> BenchResult:
+              on_visibility: Callable[..., None] | None = None,
+              peer: Path | None = None) -> BenchResult:
     """Time and measure every setting of ``config`` on ``scene`` with the caller's context.
     A scene that replays a frame (``Scene.replay``, gl/replay.py) runs every setting on the
     frame's g-buffer (at its size) and its AO pass is the truth (none when the file has
@@ -280,7 +282,8 @@ def run_bench(ctx, scene, config: BenchConfig, *, progress: StageProgress | None
     Errors are over the covered pixels; records have none with ``config.references`` off.
     ``on_visibility(settings, visibility, truth, covered)`` hears each setting's AO (as the
     final image is multiplied by it) beside the ray-traced truth (None without references)
-    and the covered pixels.
+    and the covered pixels. ``peer``: a GTAO peer's file (gl/peer.py), timed against each
+    plain GTAO setting, alternating, ``config.repeat`` times.
     """
     def stage(name: str):
         return None if progress is None else (lambda done, total: progress(name, done, total))
@@ -288,7 +291,11 @@ def run_bench(ctx, scene, config: BenchConfig, *, progress: StageProgress | None
     settings = config.settings()
     pipeline = Pipeline(ctx, scene, settings[0], config.size)  # a frame: replayed
     frame = scene.replay
+    peer_pass = None
     try:
+        if peer is not None:  # a peer that does not build: said before anything is timed
+            peer_pass = Peer(pipeline, peer)
+            peer_pass.check()
         pipeline.render(("final",), force=True)
         position, normal = pipeline.read("position"), pipeline.read("normal")
         projection = pipeline.last_frame.projection
@@ -386,7 +393,11 @@ def run_bench(ctx, scene, config: BenchConfig, *, progress: StageProgress | None
             record.floor_ms = statistics.median(floor[i][1])
         without_ssao = {} if frame is not None else \
             _time_without_ssao(pipeline, settings[0], config.repeat)
+        peer_runs = None if peer_pass is None else _time_peer(pipeline, peer_pass, settings,
+                                                              config.repeat)
     finally:
+        if peer_pass is not None:
+            peer_pass.release()
         pipeline.release()
     mark_pareto(records)
     return BenchResult(
@@ -399,7 +410,50 @@ def run_bench(ctx, scene, config: BenchConfig, *, progress: StageProgress | None
         references=references,
         records=records,
         without_ssao=without_ssao,
+        peer=peer_runs,
     )
+
+
+def _time_peer(pipeline, peer: Peer, settings: list[SSAOSettings], repeat: int) -> dict:
+    """Each plain GTAO setting's pass against the peer at its slice and step counts, on
+    the same frame, alternating; the medians, their ratio, and how the two agree."""
+    spec = technique("gtao")
+    rows = []
+    for s in settings:
+        if s.technique != "gtao" or s.interleave:
+            continue
+        pipeline.settings = s
+        pipeline.render(("final",), force=True)
+        values = spec.values(s)
+        times = time_against_peer(pipeline, peer, values.slices, values.steps, repeat)
+        share, bias = peer_agreement(pipeline, peer, values.slices, values.steps)
+        medians = {key: statistics.median(v) for key, v in times.items()}
+        rows.append({"setting": s.to_dict(), "tag": spec.tag(values),
+                     "slices": values.slices, "steps": values.steps,
+                     "pass_ms": medians["pass"], "peer_ms": medians["peer"],
+                     "peer_early_out_ms": medians["peer_early_out"],
+                     "ratio": medians["pass"] / medians["peer_early_out"],
+                     "agree_within_0.05": share, "mean_difference": bias,
+                     "runs": times})
+    return {"file": str(peer.path), "repeat": repeat, "rows": rows}
+
+
+def peer_lines(result: BenchResult) -> list[str]:
+    """The peer's table: each GTAO setting's pass against it."""
+    peer = result.peer
+    if not peer:
+        return []
+    lines = [f"peer {peer['file']} (medians of {peer['repeat']}, alternating on the same "
+             "frame; ratio: the project's pass over the peer with the background early-out)"]
+    for row in peer["rows"]:
+        lines.append(f"  GTAO {row['slices']}x{row['steps']}: pass {row['pass_ms']:.1f} ms, "
+                     f"peer {row['peer_ms']:.1f} ms, with the early-out "
+                     f"{row['peer_early_out_ms']:.1f} ms: {row['ratio']:.2f}x; raw "
+                     f"visibilities within 0.05 at {row['agree_within_0.05']:.0%} of the "
+                     f"covered pixels (peer - pass {row['mean_difference']:+.3f})")
+    if not peer["rows"]:
+        lines.append("  no plain GTAO setting in the grid to time it against")
+    return lines
 
 
 def _time_without_ssao(pipeline, settings: SSAOSettings, repeat: int) -> dict:
@@ -469,6 +523,10 @@ def add_parser(sub) -> argparse.ArgumentParser:
                        help="write each setting's error map against the ray-traced truth "
                        "(error_<tag>.png: blue darker, red lighter, ±0.25 at the ends) and "
                        "the truth itself (truth_visibility.png) into DIR")
+    bench.add_argument("--peer", type=Path, metavar="FILE.glsl",
+                       help="a GTAO peer in XeGTAO's conventions (../shared/peers/xegtao/"
+                       "xegtao_main.glsl): timed against each GTAO setting on the same "
+                       "frame, alternating, and compared on the same pixels")
     bench.add_argument("--no-reference", action="store_true",
                        help="skip both references: only time the settings")
     bench.add_argument("--truth-rays",
@@ -563,6 +621,12 @@ def run(args: argparse.Namespace) -> int:
             raise UsageError("--maps draws the error, which --no-reference does not measure")
         if args.maps.exists() and not args.maps.is_dir():
             raise UsageError(f"--maps {args.maps}: exists and is not a folder")
+    if args.peer is not None:
+        if "gtao" not in config.techniques:
+            raise UsageError("--peer times a GTAO peer against the GTAO settings: add gtao "
+                             "to --techniques")
+        if not args.peer.is_file():
+            raise UsageError(f"--peer {args.peer}: no such file")
     scene, frame = input_from(args)
     config = replace(config, radius=scene_settings(args, SSAOSettings(radius=config.radius),
                                                    scene).radius)
@@ -585,7 +649,8 @@ def run(args: argparse.Namespace) -> int:
 
     try:
         with ctx:  # current for the run only (see run_render)
-            result = run_bench(ctx, scene, config, progress=bars, on_visibility=write_maps)
+            result = run_bench(ctx, scene, config, progress=bars, on_visibility=write_maps,
+                               peer=args.peer)
     finally:
         bars.close()
         ctx.release()
@@ -612,6 +677,8 @@ def run(args: argparse.Namespace) -> int:
               f"g-buffer and final passes {w['deferred_ms']:.1f} ms ({w['ratio']:.2f}x; "
               f"medians of {len(w['runs']['forward'])})")
     for line in anchor_lines(result):
+        print(line)
+    for line in peer_lines(result):
         print(line)
     written = []
     if args.json:

@@ -239,11 +239,16 @@ class BenchResult:
     references: dict | None  # None when timed only
     records: list[BenchRecord]
     without_ssao: dict  # the final image with SSAO off: forward pass against deferred
+    # with --peer: each GTAO setting's pass timed against the peer's (gl/peer.py)
+    peer: dict | None = None
 
     def to_json(self) -> dict:
-        return {
+        out = {
             "machine": self.machine, "scene": self.scene, "size": list(self.size),
             "config": self.config, "covered_pixels": self.covered_pixels,
             "references": self.references, "records": [r.to_json() for r in self.records],
             "without_ssao": self.without_ssao,
         }
+        if self.peer is not None:
+            out["peer"] = self.peer
+        return out

@@ -1,0 +1,214 @@
+"""A peer's AO pass on the pipeline's g-buffer: a GLSL file from outside the project (Intel's
+XeGTAO main pass ported to GLSL, say) drawn on the same frame as the project's pass and
+timed back to back with it, as the fetch floor is (gl/floor.py), so that both see the same
+machine state; and its output read back on the same pixels.
+
+A peer follows XeGTAO's conventions (the port's README): one file with a VERTEX_SHADER and
+a FRAGMENT_SHADER part, the counts as the float defines SLICE_COUNT and STEPS_PER_SLICE
+(steps per side), BG_EARLY_OUT and RAW_VISIBILITY as optional defines; its inputs are an
+R32F view depth (``sourceViewspaceDepth``, positive, the background at ``backgroundDepth``)
+and an RGB32F normal (``viewspaceNormalTex``, x right, y up, z forward), both uploaded top
+row first, and GTAOConstants' uniforms by their own names. The project's eye space has z
+towards the viewer: depth = -z, normal (nx, ny, -nz).
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+import moderngl
+import numpy as np
+
+from .pipeline import Pipeline
+
+# XeGTAO's default constants (XeGTAO.h): its sampling reaches EffectRadius times this
+RADIUS_MULTIPLIER = 1.457
+FALLOFF_RANGE = 0.615
+FINAL_VALUE_POWER = 2.2
+BACKGROUND_DEPTH = 1.0e15  # a background texel: far beyond any radius (its squares stay finite)
+
+
+class PeerError(ValueError):
+    """A peer file that cannot be read or built (one line)."""
+
+
+@dataclass
+class PeerInputs:
+    """What the peer reads, made once from the pipeline's frame."""
+
+    depth: moderngl.Texture
+    normal: moderngl.Texture
+    uniforms: dict[str, object]
+    covered: np.ndarray  # (H, W) bool, top row first: the pixels a surface covers
+
+
+class Peer:
+    """The peer file ``path`` compiled for a slice and step count, with and without the
+    background early-out, on ``pipeline``'s current frame."""
+
+    def __init__(self, pipeline: Pipeline, path: Path | str):
+        self.pipeline = pipeline
+        self.ctx = pipeline.ctx
+        self.path = Path(path)
+        try:
+            self.source = self.path.read_text()
+        except (OSError, UnicodeDecodeError) as exc:
+            raise PeerError(f"--peer {self.path}: cannot read it ({exc})") from exc
+        if "FRAGMENT_SHADER" not in self.source or "VERTEX_SHADER" not in self.source:
+            raise PeerError(f"--peer {self.path}: not a peer pass (a GLSL file with "
+                            "VERTEX_SHADER and FRAGMENT_SHADER parts, as XeGTAO's port)")
+        self.programs: dict[tuple, moderngl.Program] = {}
+        self.vaos: dict[tuple, moderngl.VertexArray] = {}  # one per program, no buffers
+        self.inputs: PeerInputs | None = None
+        self.target = None
+        self.framebuffer = None
+
+    # --- building -------------------------------------------------------------------------
+    def check(self) -> None:
+        """Build the peer once (1 slice, 1 step): PeerError if it does not build."""
+        self._program(1, 1, ())
+
+    def _program(self, slices: int, steps: int, defines: tuple[str, ...]) -> moderngl.Program:
+        key = (slices, steps, defines)
+        if key not in self.programs:
+            head = (f"#version 330 core\n#define SLICE_COUNT {float(slices):.1f}\n"
+                    f"#define STEPS_PER_SLICE {float(steps):.1f}\n"
+                    + "".join(f"#define {d}\n" for d in defines))
+            try:
+                self.programs[key] = self.ctx.program(
+                    vertex_shader=head + "#define VERTEX_SHADER\n" + self.source,
+                    fragment_shader=head + "#define FRAGMENT_SHADER\n" + self.source)
+            except moderngl.Error as exc:
+                lines = [t.strip() for t in str(exc).strip().splitlines() if t.strip()]
+                said = next((t for t in lines if "error" in t.lower() and "failed" not in
+                             t.lower()), lines[0] if lines else "no log")
+                raise PeerError(f"--peer {self.path}: does not build ({said})") from exc
+            self.vaos[key] = self.ctx.vertex_array(self.programs[key], [])
+        return self.programs[key]
+
+    def prepare(self) -> PeerInputs:
+        """The peer's inputs from the pipeline's frame (its settings' radius), uploaded."""
+        pipeline, ctx = self.pipeline, self.ctx
+        position = pipeline.read("position")[..., :3].astype(np.float64)
+        normal = pipeline.read("normal")[..., :3].astype(np.float64)
+        projection = pipeline.last_frame.projection
+        w, h = pipeline.size
+        z = position[..., 2]
+        covered = z < 0
+        depth = np.where(covered, -z, BACKGROUND_DEPTH).astype(np.float32)
+        view_normal = np.stack([normal[..., 0], normal[..., 1], -normal[..., 2]], axis=-1)
+        view_normal[~covered] = (0.0, 0.0, -1.0)
+        self.release_inputs()
+        depth_tex = ctx.texture((w, h), 1, np.ascontiguousarray(depth).tobytes(), dtype="f4")
+        normal_tex = ctx.texture((w, h), 3, np.ascontiguousarray(
+            view_normal.astype(np.float32)).tobytes(), dtype="f4")
+        for tex in (depth_tex, normal_tex):  # XeGTAO's point-clamp sampler
+            tex.filter = (moderngl.NEAREST, moderngl.NEAREST)
+            tex.repeat_x = tex.repeat_y = False
+        tan_x, tan_y = 1.0 / projection[0, 0], 1.0 / projection[1, 1]
+        mul = (2.0 * tan_x, -2.0 * tan_y)
+        uniforms = {
+            "ViewportSize": (w, h), "ViewportPixelSize": (1.0 / w, 1.0 / h),
+            "NDCToViewMul": mul, "NDCToViewAdd": (-tan_x, tan_y),
+            "NDCToViewMul_x_PixelSize": (mul[0] / w, mul[1] / h),
+            # the same screen footprint as the project's radius
+            "EffectRadius": pipeline.settings.radius / RADIUS_MULTIPLIER,
+            "EffectFalloffRange": FALLOFF_RANGE, "FinalValuePower": FINAL_VALUE_POWER,
+            "localNoise": (0.5, 0.5), "backgroundDepth": BACKGROUND_DEPTH,
+            "sourceViewspaceDepth": 0, "viewspaceNormalTex": 1,
+        }
+        self.inputs = PeerInputs(depth_tex, normal_tex, uniforms, covered)
+        if self.target is None or self.target.size != (w, h):
+            self.release_target()
+            self.target = ctx.texture((w, h), 1, dtype="f4")
+            self.framebuffer = ctx.framebuffer(color_attachments=[self.target])
+        return self.inputs
+
+    # --- running --------------------------------------------------------------------------
+    def run(self, slices: int, steps: int, defines: tuple[str, ...] = ()) -> float:
+        """Draw the peer once; its wall time in ms between two ``ctx.finish()``."""
+        if self.inputs is None:
+            self.prepare()
+        program = self._program(slices, steps, defines)
+        for name, value in self.inputs.uniforms.items():
+            if name in program:
+                program[name].value = value
+        vao = self.vaos[(slices, steps, defines)]
+        self.inputs.depth.use(0)
+        self.inputs.normal.use(1)
+        self.framebuffer.use()
+        self.ctx.viewport = (0, 0, *self.pipeline.size)
+        self.ctx.finish()
+        start = time.perf_counter()
+        vao.render(moderngl.TRIANGLES, vertices=3)
+        self.ctx.finish()
+        return (time.perf_counter() - start) * 1e3
+
+    def visibility(self) -> np.ndarray:
+        """(H, W) float32, top row first: what the last draw wrote."""
+        w, h = self.pipeline.size
+        data = np.frombuffer(self.target.read(), dtype=np.float32).reshape(h, w)
+        return data[::-1].copy()
+
+    # --- lifetime -------------------------------------------------------------------------
+    def release_inputs(self) -> None:
+        if self.inputs is not None:
+            self.inputs.depth.release()
+            self.inputs.normal.release()
+            self.inputs = None
+
+    def release_target(self) -> None:
+        if self.framebuffer is not None:
+            self.framebuffer.release()
+            self.target.release()
+            self.framebuffer = self.target = None
+
+    def release(self) -> None:
+        self.release_inputs()
+        self.release_target()
+        for vao in self.vaos.values():
+            vao.release()
+        for program in self.programs.values():
+            program.release()
+        self.programs, self.vaos = {}, {}
+
+
+def time_against_peer(pipeline: Pipeline, peer: Peer, slices: int, steps: int,
+                      repeat: int = 5) -> dict[str, list[float]]:
+    """Wall times (ms), alternating after one warm-up run of each: the settings' AO pass
+    (``"pass"``), the peer as it ships (``"peer"``) and with the project's background
+    early-out (``"peer_early_out"``)."""
+    pipeline.render(("visibility",))
+    if not pipeline.is_active("visibility"):
+        raise RuntimeError("the peer is timed against an active AO pass")
+    ao = pipeline.ambient_pass
+    frame = pipeline.last_frame
+    textures = set(pipeline.textures)
+    peer.prepare()
+    runs = {"pass": lambda: pipeline.run_pass(ao, frame, textures),
+            "peer": lambda: peer.run(slices, steps),
+            "peer_early_out": lambda: peer.run(slices, steps, ("BG_EARLY_OUT",))}
+    times: dict[str, list[float]] = {key: [] for key in runs}
+    for i in range(repeat + 1):
+        for key, run in runs.items():
+            ms = run()
+            if i > 0:
+                times[key].append(ms)
+    return times
+
+
+def peer_agreement(pipeline: Pipeline, peer: Peer, slices: int, steps: int,
+                   tolerance: float = 0.05) -> tuple[float, float]:
+    """On the covered pixels: the share where the peer's raw visibility (its slices'
+    average, before its final power) is within ``tolerance`` of the project's, and the
+    mean difference (peer - project)."""
+    peer.run(slices, steps, ("BG_EARLY_OUT", "RAW_VISIBILITY"))
+    theirs = peer.visibility()
+    ours = pipeline.read("visibility")
+    covered = peer.inputs.covered
+    diff = theirs[covered].astype(np.float64) - ours[covered]
+    if not covered.any():
+        return 1.0, 0.0
+    return float(np.mean(np.abs(diff) <= tolerance)), float(np.mean(diff))
