@@ -9,7 +9,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from gl.peer import BACKGROUND_DEPTH, Peer, PeerError, peer_agreement, time_against_peer
+from gl.peer import BACKGROUND_DEPTH, Peer, peer_agreement, time_against_peer
 from gl.pipeline import Pipeline
 from gl.settings import SSAOSettings
 from inspector.main import main
