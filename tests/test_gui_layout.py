@@ -93,6 +93,16 @@ def test_a_laptop_window_survives_references_a_technique_switch_and_a_resize(qtb
         qtbot.wait(50)
         assert usable_buttons(window) == [], window.accuracy.tabs.tabText(page)
     window.accuracy.tabs.setCurrentIndex(0)
+    window.hemisphere.raise_()  # the other tab of the right column, in front while small
+    settle(qtbot, window)
+    window.resize(*LAPTOP)
+    settle(qtbot, window)
+    tabbed = layout(window)
+    assert tabbed["viewport"] == before["viewport"]
+    assert tabbed["docks"]["hemisphere_dock"] == before["docks"]["accuracy_dock"]
+    window.accuracy.raise_()
+    window.resize(window.minimumSizeHint())
+    settle(qtbot, window)
     window.resize(*LAPTOP)
     settle(qtbot, window)
     after = layout(window)

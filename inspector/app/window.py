@@ -719,7 +719,13 @@ class DockSizes:
         self._settle.start()
 
     def remember(self) -> None:
-        self.wanted = {dock: (dock.width(), dock.height()) for dock in self._docked()}
+        """Each shown dock's size, and the same for the docks in tabs behind it (they
+        share its place: the one in front when the window grows gets it back)."""
+        self.wanted = {}
+        for dock in self._docked():
+            size = (dock.width(), dock.height())
+            for other in (dock, *self.window.tabifiedDockWidgets(dock)):
+                self.wanted[other] = size
 
     def window_resized(self, old, new) -> None:
         if self.wanted and old.isValid() and (new.width() > old.width()

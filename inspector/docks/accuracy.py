@@ -208,6 +208,7 @@ class AccuracyDock(QDockWidget):
         self.source = fixed_lines(QLabel(), 2)
         self.source.setStyleSheet("color: #555;")
         self.numbers = fixed_lines(QLabel(), NUMBER_LINES)
+        self.numbers_tip = ""  # the current setting in full, for the tooltip
         self.numbers.setTextFormat(Qt.TextFormat.RichText)
         self.numbers.setTextInteractionFlags(Qt.TextInteractionFlag.TextSelectableByMouse)
         choose.addWidget(self.enlarge)
@@ -392,7 +393,10 @@ class AccuracyDock(QDockWidget):
             label = setting_text(current.settings)
         for plot in self.plots:
             plot.mark(point, label)
+        self.numbers_tip = ""
         set_text(self.numbers, self._numbers_html())
+        if self.numbers_tip:
+            self.numbers.setToolTip(self.numbers_tip + "<br>" + self.numbers.text())
 
     def _numbers_html(self) -> str:
         model, current = self.model, self.model.current
@@ -402,12 +406,15 @@ class AccuracyDock(QDockWidget):
             return "SSAO is off (press s): nothing to measure."
         s = current.settings
         ms = "—" if current.ssao_ms is None else f"{current.ssao_ms:.2f} ms"
-        lines = [f"<b>current</b>: {setting_text(s)}, radius {s.radius:g} · SSAO {ms} · "
-                 f"{current.converged.pixels} px"]
+        # one line each (the dock keeps NUMBER_LINES): the radius and the pixel count are
+        # in the tooltip, the radius in the status bar too
+        lines = [f"<b>current</b>: {setting_text(s)} · SSAO {ms}"]
         for key, name in (("converged", "converged"), ("raytraced", "ray-traced")):
             stats = getattr(current, key)
             lines.append(f"vs {name}: RMSE <b>{stats.rmse:.4f}</b> · bias {stats.bias:+.4f}"
                          f" · p99 |err| {stats.p99:.4f}")
+        self.numbers_tip = (f"{setting_text(s)}, radius {s.radius:g}: SSAO {ms}, over "
+                            f"{current.converged.pixels} covered pixels")
         return "<br>".join(lines)
 
 

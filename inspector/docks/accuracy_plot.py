@@ -30,6 +30,7 @@ OTHER_COLOR = (148, 103, 189)
 FRONT_COLOR = (150, 150, 150)
 CURRENT_COLOR = (255, 200, 0)
 METRICS = {"converged": "converged", "raytraced": "ray-traced truth"}
+EMPTY_RANGE = ((0.0, 2.0), (-3.0, 0.0))  # log10 (ms, RMSE) shown before any curve
 END_GAP = 0.2  # decades of an axis's ends left unlabelled at most (where a tick is)
 MARKER_RADIUS = 7  # pixels around a point kept free of tags (the front's rings: 13 across)
 
@@ -146,6 +147,8 @@ class AccuracyPlot(QWidget):
             self._add(pg.PlotDataItem([x for x, _ in front], [y for _, y in front], pen=None,
                                       symbol="o", symbolSize=13, symbolBrush=None,
                                       symbolPen=pg.mkPen((0, 0, 0), width=1)))
+        if not records:  # nothing to fit: a range that reads as one (1-100 ms, 0.001-1)
+            self.view.setRange(xRange=EMPTY_RANGE[0], yRange=EMPTY_RANGE[1], padding=0)
         set_text(self.legend, _legend_html(lines))
         self.axes["left"].setLabel(f"RMSE vs {METRICS.get(key, key)}", color=(60, 60, 60))
         self._layout_timer.start(0)
@@ -159,7 +162,11 @@ class AccuracyPlot(QWidget):
         else:
             self.current_item.setData([point[0]], [point[1]])
             self.current_label.setText(label)
-            self.current_label.setPos(math.log10(point[0]), math.log10(point[1]))
+            x, y = math.log10(point[0]), math.log10(point[1])
+            self.current_label.setPos(x, y)
+            if not self.points:  # no curves: the view around the star
+                self.view.setRange(xRange=(x - 1.0, x + 1.0), yRange=(y - 1.0, y + 1.0),
+                                   padding=0)
 
     def _add(self, item) -> None:
         """Add to the plot; data items get log axes (their data stays linear)."""
