@@ -45,12 +45,14 @@ out float visibility;
 
 void main() {
     ivec2 texel = ivec2(gl_FragCoord.xy);
-    vec3 p = texelFetch(position_buffer, texel, 0).xyz;
+    // through the nearest samplers at the texel's centre (stored_z.glsl: texel_z)
+    vec2 uv = (vec2(texel) + 0.5) * (1.0 / screen_size);
+    vec3 p = textureLod(position_buffer, uv, 0.0).xyz;
     if (p.z == 0.0) {  // background: nothing to occlude
         visibility = 1.0;
         return;
     }
-    vec3 n = texelFetch(normal_buffer, texel, 0).xyz;
+    vec3 n = textureLod(normal_buffer, uv, 0.0).xyz;
     float len2 = n.x * n.x + n.y * n.y + n.z * n.z;
     if (!(len2 > 1e-12 && len2 < 1e12)) {  // zero or non-finite normal: no hemisphere
         visibility = 1.0;

@@ -93,7 +93,7 @@ float reach_limit(vec2 dir, vec2 hi, vec2 lo) {
 // at `offset` pixels from the texel centre (rounded to a texel centre with nearest reads;
 // bilinear reads at its exact position). Off screen (`inside` false) it reads its own
 // texel, harmlessly: the caller does not count it. Nearest: the step is a texel centre,
-// so the conversion's truncation is stored_z's floor.
+// read as stored_z reads one (texel_z).
 vec3 step_way(vec2 centre, vec2 offset, vec3 p, bool inside, out float zs) {
 #if !defined INTERPOLATE
     offset = floor(offset + 0.5);  // to a texel centre
@@ -102,7 +102,7 @@ vec3 step_way(vec2 centre, vec2 offset, vec3 p, bool inside, out float zs) {
 #if defined INTERPOLATE
     zs = stored_z(inside ? s : centre);
 #else
-    zs = texelFetch(view_z_buffer, ivec2(inside ? s : centre), 0).r;
+    zs = texel_z(inside ? s : centre);
 #endif
     return vec3(-zs * (s.x * unproject.x + unproject.y),
                 -zs * (s.y * unproject.z + unproject.w), zs) - p;
@@ -128,10 +128,10 @@ struct PixelFrame {
 bool pixel_frame(ivec2 texel, out PixelFrame f) {
     // no early return: llvmpipe runs a function's returns as masks (measured: the
     // bitmask pass 16 % slower with them); the caller returns on false
-    float z = texelFetch(view_z_buffer, texel, 0).r;
-    f.n = texelFetch(normal_buffer, texel, 0).xyz;
-    float len2 = dot(f.n, f.n);
     f.centre = vec2(texel) + 0.5;
+    float z = texel_z(f.centre);
+    f.n = textureLod(normal_buffer, f.centre * (1.0 / screen_size), 0.0).xyz;
+    float len2 = dot(f.n, f.n);
     f.p = vec3(-z * (f.centre.x * unproject.x + unproject.y),
                -z * (f.centre.y * unproject.z + unproject.w), z);
     vec3 p = f.p;
