@@ -116,7 +116,7 @@ def test_a_bad_peer_is_one_line_before_anything_is_timed(tmp_path, capsys, sourc
     err = capsys.readouterr().err.strip()
     assert len(err.splitlines()) == 1 and words in err, err
     assert main(["bench", "--techniques", "hemisphere", "--peer", str(path)]) == 2
-    assert "add gtao to --techniques" in capsys.readouterr().err
+    assert "gtao: add it to --techniques" in capsys.readouterr().err
 
 
 @pytest.mark.skipif(not XEGTAO.is_file(), reason="XeGTAO's port is not beside the project")

@@ -128,6 +128,8 @@ class Technique:
     plot_lines: ClassVar[Mapping[str, tuple[tuple[int, int, int], str]]]
     figure_label: ClassVar[str]  # the ray hemisphere dock's "at the selected pixel" box
     point_tags: ClassVar[str]  # what its points' labels on a plot count: "rays", "slices x steps"
+    # a peer pass in XeGTAO's conventions (gl/peer.py, bench --peer) does its work
+    peer_conventions: ClassVar[bool] = False
 
     def __repr__(self) -> str:
         return f"<technique {self.name}>"
@@ -135,6 +137,11 @@ class Technique:
     # --- parameters ---------------------------------------------------------------------
     def values(self, settings: SSAOSettings):
         return settings.of(self.parameters)
+
+    def peer_counts(self, values) -> tuple[int, int]:
+        """The (slice count, steps per side) a peer in XeGTAO's conventions draws for these
+        values (``peer_conventions`` techniques)."""
+        raise NotImplementedError(f"{self.name} has no peer")
 
     def configure(self, settings: SSAOSettings, **changes) -> SSAOSettings:
         """``settings`` with this technique chosen and its parameters changed; the shared

@@ -198,6 +198,10 @@ class Gtao(SliceTechnique):
     parameters = PARAMETERS
     pass_type = GtaoPass
     floor_type = GtaoFloorPass
+    peer_conventions = True  # XeGTAO's main pass does the same work
+
+    def peer_counts(self, values) -> tuple[int, int]:
+        return values.slices, values.steps
     bench_axes = (
         # slices x steps: 4 to 256 depth samples a pixel, as the default ray counts span
         BenchAxis("--gtao-settings", ("slices", "steps"), ((1, 2), (2, 4), (4, 8), (8, 16)),

@@ -417,19 +417,20 @@ def run_bench(ctx, scene, config: BenchConfig, *, progress: StageProgress | None
 def _time_peer(pipeline, peer: Peer, settings: list[SSAOSettings], repeat: int) -> dict:
     """Each plain GTAO setting's pass against the peer at its slice and step counts, on
     the same frame, alternating; the medians, their ratio, and how the two agree."""
-    spec = technique("gtao")
     rows = []
     for s in settings:
-        if s.technique != "gtao" or s.interleave:
+        spec = technique(s.technique)
+        if not spec.peer_conventions or s.interleave:
             continue
         pipeline.settings = s
         pipeline.render(("final",), force=True)
         values = spec.values(s)
-        times = time_against_peer(pipeline, peer, values.slices, values.steps, repeat)
-        share, bias = peer_agreement(pipeline, peer, values.slices, values.steps)
+        slices, steps = spec.peer_counts(values)
+        times = time_against_peer(pipeline, peer, slices, steps, repeat)
+        share, bias = peer_agreement(pipeline, peer, slices, steps)
         medians = {key: statistics.median(v) for key, v in times.items()}
         rows.append({"setting": s.to_dict(), "tag": spec.tag(values),
-                     "slices": values.slices, "steps": values.steps,
+                     "technique": spec.short, "slices": slices, "steps": steps,
                      "pass_ms": medians["pass"], "peer_ms": medians["peer"],
                      "peer_early_out_ms": medians["peer_early_out"],
                      "ratio": medians["pass"] / medians["peer_early_out"],
@@ -446,13 +447,14 @@ def peer_lines(result: BenchResult) -> list[str]:
     lines = [f"peer {peer['file']} (medians of {peer['repeat']}, alternating on the same "
              "frame; ratio: the project's pass over the peer with the background early-out)"]
     for row in peer["rows"]:
-        lines.append(f"  GTAO {row['slices']}x{row['steps']}: pass {row['pass_ms']:.1f} ms, "
+        lines.append(f"  {row['technique']} {row['slices']}x{row['steps']}: pass "
+                     f"{row['pass_ms']:.1f} ms, "
                      f"peer {row['peer_ms']:.1f} ms, with the early-out "
                      f"{row['peer_early_out_ms']:.1f} ms: {row['ratio']:.2f}x; raw "
                      f"visibilities within 0.05 at {row['agree_within_0.05']:.0%} of the "
                      f"covered pixels (peer - pass {row['mean_difference']:+.3f})")
     if not peer["rows"]:
-        lines.append("  no plain GTAO setting in the grid to time it against")
+        lines.append("  no plain setting of its technique in the grid to time it against")
     return lines
 
 
@@ -622,9 +624,10 @@ def run(args: argparse.Namespace) -> int:
         if args.maps.exists() and not args.maps.is_dir():
             raise UsageError(f"--maps {args.maps}: exists and is not a folder")
     if args.peer is not None:
-        if "gtao" not in config.techniques:
-            raise UsageError("--peer times a GTAO peer against the GTAO settings: add gtao "
-                             "to --techniques")
+        peers = [name for name, spec in TECHNIQUES.items() if spec.peer_conventions]
+        if not set(peers) & set(config.techniques):
+            raise UsageError(f"--peer times a peer in XeGTAO's conventions against "
+                             f"{', '.join(peers)}: add it to --techniques")
         if not args.peer.is_file():
             raise UsageError(f"--peer {args.peer}: no such file")
     scene, frame = input_from(args)
