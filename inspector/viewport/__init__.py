@@ -67,6 +67,7 @@ def collect_garbage(ctx: moderngl.Context) -> int:
 
 MINIMUM_SIZE = (320, 240)  # px: the viewport stays at least this large
 
+
 class Viewport(QOpenGLWidget):
     """Renders the state's scene with the pipeline and shows ``state.buffer``."""
 
