@@ -409,12 +409,14 @@ class AccuracyDock(QDockWidget):
         # one line each (the dock keeps NUMBER_LINES): the radius and the pixel count are
         # in the tooltip, the radius in the status bar too
         lines = [f"<b>current</b>: {setting_text(s)} · SSAO {ms}"]
-        for key, name in (("converged", "converged"), ("raytraced", "ray-traced")):
-            stats = getattr(current, key)
-            lines.append(f"vs {name}: RMSE <b>{stats.rmse:.4f}</b> · bias {stats.bias:+.4f}"
-                         f" · p99 |err| {stats.p99:.4f}")
+        for key, name in (("converged", "converged"), ("raytraced", "truth")):
+            stats = getattr(current, key)  # short: a line of a 330 px dock
+            lines.append(f"{name}: RMSE <b>{stats.rmse:.4f}</b> · bias {stats.bias:+.4f}"
+                         f" · p99 {stats.p99:.4f}")
         self.numbers_tip = (f"{setting_text(s)}, radius {s.radius:g}: SSAO {ms}, over "
-                            f"{current.converged.pixels} covered pixels")
+                            f"{current.converged.pixels} covered pixels; RMSE, bias and the "
+                            "99th percentile of |error| against the converged result and the "
+                            "ray-traced truth")
         return "<br>".join(lines)
 
 
