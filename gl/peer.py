@@ -208,7 +208,7 @@ def peer_agreement(pipeline: Pipeline, peer: Peer, slices: int, steps: int,
     theirs = peer.visibility()
     ours = pipeline.read("visibility")
     covered = peer.inputs.covered
-    diff = theirs[covered].astype(np.float64) - ours[covered]
     if not covered.any():
         return 1.0, 0.0
+    diff = theirs[covered].astype(np.float64) - ours[covered]
     return float(np.mean(np.abs(diff) <= tolerance)), float(np.mean(diff))

@@ -4,7 +4,7 @@
 // A texel read as the AO passes read one (stored_z.glsl: texel_z): through the nearest
 // sampler at its centre.
 float floor_z(ivec2 q, ivec2 last) {
-    return textureLod(view_z_buffer, (vec2(q) + 0.5) / vec2(last + 1), 0.0).r;
+    return textureLod(view_z_buffer, (vec2(q) + 0.5) * (1.0 / vec2(last + 1)), 0.0).r;
 }
 
 float fetches(ivec2 q, ivec2 last, float pz) {

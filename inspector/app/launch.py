@@ -170,7 +170,8 @@ def run(args: argparse.Namespace) -> int:
             window.close()
     if args.benchmark_latency is not None:
         try:
-            return scripted.benchmark_latency(window, args.benchmark_latency, BENCHMARK_SIZE)
+            return scripted.benchmark_latency(window, args.benchmark_latency, BENCHMARK_SIZE,
+                                              READY_TIMEOUT_MS)
         finally:
             window.close()
     accuracy = args.references or args.sweep is not None

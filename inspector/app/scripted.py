@@ -20,7 +20,6 @@ from ..viewport import IDLE_BUILD_MS
 from .window import MainWindow, process_events_until
 
 BURST = 5  # consecutive timed frames of one case in --benchmark-fps
-READY_MS = 120_000
 
 
 def _wait(*signals) -> None:
@@ -219,7 +218,7 @@ class _Painted(QObject):
             widget.removeEventFilter(self)
 
 
-def _time_input(window: MainWindow, send, swaps, painted: _Painted):
+def _time_input(window: MainWindow, send, swaps, painted: _Painted, timeout_ms: int):
     """``send()`` an input; once it is on screen, (ms to the composite that showed its
     picture, ms to the one that showed the filled pixel inspector, paintGL ms and passes
     ms of its frame (0 when it needed none)); None if it never came."""
@@ -242,7 +241,7 @@ def _time_input(window: MainWindow, send, swaps, painted: _Painted):
                                  and probe.frame_version == frame.version
                                  and painted.at.get(table, 0) > start)
 
-    if not process_events_until(shown, READY_MS):
+    if not process_events_until(shown, timeout_ms):
         return None
     process_events_until(lambda: swaps[-1][0] > painted.at.get(table, 0), 2_000)
     frame = viewport.frame
@@ -258,7 +257,8 @@ def _time_input(window: MainWindow, send, swaps, painted: _Painted):
             frame.frame_ms if new else 0.0, frame.report.total_ms if new else 0.0)
 
 
-def benchmark_latency(window: MainWindow, rounds: int, size: tuple[int, int]) -> int:
+def benchmark_latency(window: MainWindow, rounds: int, size: tuple[int, int],
+                      timeout_ms: int) -> int:
     """From an input (a key through Qt's shortcuts, a click on the viewport) until what it
     changes is on screen: the viewport's new frame composited (its ``frameSwapped``) and the
     pixel inspector painted with the selected pixel of that frame. Each kind ``rounds``
@@ -273,7 +273,7 @@ def benchmark_latency(window: MainWindow, rounds: int, size: tuple[int, int]) ->
     window.activateWindow()
     viewport.setFocus()
     if not process_events_until(lambda: window.feed.frame is not None or viewport.failure,
-                                READY_MS) or viewport.failure:
+                                timeout_ms) or viewport.failure:
         raise GLUnavailableError(viewport.failure or "the viewport never rendered")
     centre = (size[0] // 2, size[1] // 2)
     state.select_pixel(centre)
@@ -288,7 +288,7 @@ def benchmark_latency(window: MainWindow, rounds: int, size: tuple[int, int]) ->
 
     def settle() -> None:
         process_events_until(lambda: window.settled() or viewport.failure is not None,
-                             READY_MS)
+                             timeout_ms)
         process_events_until(lambda: False, LATENCY_PAUSE_MS)
 
     clicks = [0]
@@ -318,7 +318,7 @@ def benchmark_latency(window: MainWindow, rounds: int, size: tuple[int, int]) ->
             if name == "1st click":
                 state.select_pixel(None)
             settle()
-            timed = _time_input(window, send, swaps, painted)
+            timed = _time_input(window, send, swaps, painted, timeout_ms)
             if timed is None:
                 raise GLUnavailableError(f"{name}: the window did not show it in time")
             if i > 0:

@@ -157,7 +157,6 @@ class MainWindow(QMainWindow):
         # and grown again gives the docks back their room (Qt would give it all to the
         # viewport, and leave the bottom docks a strip)
         self.dock_sizes = DockSizes(self)
-        self._separator_drag = False
         self._on_scene_changed()
         self._on_settings_changed()
         if restore and persist:
@@ -191,7 +190,6 @@ class MainWindow(QMainWindow):
         self._clock.start()
         self.status_frames: list[tuple[int, Frame]] = []  # (ms, frame) since the last update
         self._radius_checked = None  # (radius, camera, size, scene) of the last check
-        self.radius_note: str | None = None  # the radius is too large for the view
         self.status_timer = QTimer(self)
         self.status_timer.setSingleShot(True)
         self.status_timer.setInterval(STATUS_INTERVAL_MS)
@@ -348,9 +346,9 @@ class MainWindow(QMainWindow):
         frames, self.status_frames = self.status_frames, []
         if not frames:
             return
-        self._check_radius(frames[-1][1])
-        report = frames[-1][1].report
         frame = frames[-1][1]
+        self._check_radius(frame)
+        report = frame.report
         text = (f"frame {frame.version}, {technique(frame.settings.technique).short}: ran "
                 + ", ".join(f"{t.name} {t.ms:.1f}" for t in report.ran) + " ms")
         if report.notes:  # how a pass was drawn, when unusually (a ray count's first frame)
@@ -369,11 +367,11 @@ class MainWindow(QMainWindow):
     def _check_radius(self, frame: Frame) -> None:
         """Over the viewport, a line when the radius reaches past the picture's edge for
         most pixels of the frame (once per setting and view, after the frames stop)."""
+        if not frame.ssao_active:
+            self.viewport.overlay.set_hint("")
+            return
         key = (frame.settings.radius, frame.camera, frame.size, frame.scene)
-        if not frame.ssao_active or "position" not in frame.available \
-                or key == self._radius_checked:
-            if not frame.ssao_active:
-                self.viewport.overlay.set_hint("")
+        if "position" not in frame.available or key == self._radius_checked:
             return
         try:
             share = off_screen_share(frame.buffer("position"), frame.projection,
@@ -382,7 +380,6 @@ class MainWindow(QMainWindow):
             return  # a newer frame comes, and is checked
         self._radius_checked = key
         note = radius_note(frame.settings.radius, share, frame.scene.size, "a smaller radius (r)")
-        self.radius_note = note
         self.viewport.overlay.set_hint(note or "")
 
     def _on_settings_changed(self, size: tuple[int, int] | None = None) -> None:
@@ -618,28 +615,11 @@ class MainWindow(QMainWindow):
         self.resize(*initial_window_size(self.screen().availableGeometry().size().toTuple()))
         self.dock_sizes.forget()  # the first layout's proportions, once it is laid out
 
-    def resizeEvent(self, event) -> None:  # noqa: N802 (Qt's name)
-        super().resizeEvent(event)
-        self.dock_sizes.window_resized(event.oldSize(), event.size())
-
-    def showEvent(self, event) -> None:  # noqa: N802 (Qt's name)
-        super().showEvent(event)
-        if not self.dock_sizes.wanted:
-            self.dock_sizes.forget()  # taken once the first layout is on screen
-
     def event(self, event) -> bool:
-        kind = event.type()
-        if kind == QEvent.Type.StatusTip:  # a menu item's tip: in the message's place
+        if event.type() == QEvent.Type.StatusTip:  # a menu item's tip: in the message's place
             self.statusBar().showMessage(event.tip())
             return True
-        if kind == QEvent.Type.MouseButtonPress:  # on a dock separator: Qt shows its cursor
-            self._separator_drag = self.cursor().shape() in (Qt.CursorShape.SplitHCursor,
-                                                             Qt.CursorShape.SplitVCursor)
-        handled = super().event(event)
-        if kind == QEvent.Type.MouseButtonRelease and self._separator_drag:
-            self._separator_drag = False
-            self.dock_sizes.remember()  # the user's sizes
-        return handled
+        return super().event(event)
 
     def show_help(self) -> None:
         if self._help is None:

@@ -208,7 +208,6 @@ class AccuracyDock(QDockWidget):
         self.source = fixed_lines(QLabel(), 2)
         self.source.setStyleSheet("color: #555;")
         self.numbers = fixed_lines(QLabel(), NUMBER_LINES)
-        self.numbers_tip = ""  # the current setting in full, for the tooltip
         self.numbers.setTextFormat(Qt.TextFormat.RichText)
         self.numbers.setTextInteractionFlags(Qt.TextInteractionFlag.TextSelectableByMouse)
         choose.addWidget(self.enlarge)
@@ -393,17 +392,17 @@ class AccuracyDock(QDockWidget):
             label = setting_text(current.settings)
         for plot in self.plots:
             plot.mark(point, label)
-        self.numbers_tip = ""
-        set_text(self.numbers, self._numbers_html())
-        if self.numbers_tip:
-            self.numbers.setToolTip(self.numbers_tip + "<br>" + self.numbers.text())
+        html, tip = self._numbers_html()
+        self.numbers.setText(html)
+        self.numbers.setToolTip(f"{tip}<br>{html}" if tip else html)
 
-    def _numbers_html(self) -> str:
+    def _numbers_html(self) -> tuple[str, str]:
+        """The current setting's errors (three lines), and what its tooltip adds."""
         model, current = self.model, self.model.current
         if model.references is None or model.stale_reason is not None:
-            return ""
+            return "", ""
         if current is None:
-            return "SSAO is off (press s): nothing to measure."
+            return "SSAO is off (press s): nothing to measure.", ""
         s = current.settings
         ms = "—" if current.ssao_ms is None else f"{current.ssao_ms:.2f} ms"
         # one line each (the dock keeps NUMBER_LINES): the radius and the pixel count are
@@ -413,11 +412,10 @@ class AccuracyDock(QDockWidget):
             stats = getattr(current, key)  # short: a line of a 330 px dock
             lines.append(f"{name}: RMSE <b>{stats.rmse:.4f}</b> · bias {stats.bias:+.4f}"
                          f" · p99 {stats.p99:.4f}")
-        self.numbers_tip = (f"{setting_text(s)}, radius {s.radius:g}: SSAO {ms}, over "
-                            f"{current.converged.pixels} covered pixels; RMSE, bias and the "
-                            "99th percentile of |error| against the converged result and the "
-                            "ray-traced truth")
-        return "<br>".join(lines)
+        tip = (f"{setting_text(s)}, radius {s.radius:g}: SSAO {ms}, over "
+               f"{current.converged.pixels} covered pixels; RMSE, bias and the 99th "
+               "percentile of |error| against the converged result and the ray-traced truth")
+        return "<br>".join(lines), tip
 
 
 class PlotWindow(QDialog):

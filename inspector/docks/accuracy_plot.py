@@ -245,7 +245,7 @@ class LogAxis(pg.AxisItem):
         """Label the tick nearest each end of the range as well when the 1-2-5 labels
         stop more than END_GAP decades short of it (a range up to 0.18 said nothing above
         0.1)."""
-        low, high = (v * 1.0 for v in self.range)
+        low, high = self.range
         shown = [math.log10(x) for x, t in zip(numbers, labels, strict=True) if t]
         if not shown:
             return labels

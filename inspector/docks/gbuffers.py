@@ -83,7 +83,6 @@ class Title(pg.LabelItem):
         self.setFlag(self.GraphicsItemFlag.ItemClipsChildrenToShape)
         self.item.document().setDefaultTextOption(QTextOption(Qt.AlignmentFlag.AlignHCenter))
         self.item.document().setDocumentMargin(1)
-        self.setToolTip(text.replace("<br>", " "))
 
     def setText(self, text: str, **args) -> None:  # noqa: N802 (pyqtgraph's name)
         super().setText(text, **args)
