@@ -15,6 +15,8 @@ import numpy as np
 
 # ``render --npz`` names the arrays of the technique's sample pattern in this array
 PATTERN_KEYS = "pattern_keys"
+# the window depth of a covered texel at most: below the background's 1 in a 24-bit depth too
+COVERED_DEPTH_MAX = 1.0 - 2.0 ** -23
 
 
 @dataclass(frozen=True, eq=False)
@@ -76,6 +78,9 @@ class Capture:
         p = self.projection
         z = np.where(covered, self.position[..., 2], -1.0).astype(np.float64)
         depth = np.where(covered, ((p[2, 2] * z + p[2, 3]) / -z) * 0.5 + 0.5, 1.0)
+        # a covered texel stays nearer than the background (a point beyond the far plane
+        # too): the AO passes run where it is (passes/base.py: ScreenPass, covered_only)
+        depth = np.where(covered, np.minimum(depth, COVERED_DEPTH_MAX), depth)
 
         def flip(a, dtype):
             return np.ascontiguousarray(a[::-1], dtype=dtype).tobytes()

@@ -23,7 +23,7 @@ import numpy as np
 
 from .capture import Capture
 from .frame import NEUTRAL_VALUES, FrameReport, FrameState, PassTime, ambient_buffer, check_size
-from .passes.base import SHADER_DEFINES, BufferSpec, Pass, PassResources
+from .passes.base import COVERAGE, SHADER_DEFINES, BufferSpec, Pass, PassResources
 from .passes.blur import BlurPass
 from .passes.final import FinalPass
 from .passes.forward import ForwardPass
@@ -260,9 +260,12 @@ class Pipeline:
     def run_pass(self, p: Pass, frame: FrameState, active) -> float:
         """Run one pass on ``frame`` with its inputs bound (those in ``active``); returns
         its wall time in ms, between two ``ctx.finish()``."""
+        coverage = self.textures.get(COVERAGE) if p.covered_only else None
+        if p.framebuffer is not None and coverage is not p.coverage:
+            p.release_framebuffer()  # the g-buffer's depth was made anew
         if p.framebuffer is None:
-            p.bind_framebuffer({name: self._texture(name, spec)
-                                for name, spec in p.outputs.items()})
+            targets = {name: self._texture(name, spec) for name, spec in p.outputs.items()}
+            p.bind_framebuffer({**targets, COVERAGE: coverage} if coverage else targets)
         p.prepare(frame)
         p.bind_inputs(self.textures, active)
         self.ctx.viewport = (0, 0, *self._size)
@@ -327,17 +330,24 @@ class Pipeline:
                     p.variant(defines)  # kept among the most recent
                     continue
                 spec = next(iter(p.outputs.values()))
-                p.draw_once(frame, defines, self.textures, self._scratch(spec))
+                p.draw_once(frame, defines, self.textures,
+                            self._scratch(spec, p.covered_only))
                 return True
         return False
 
-    def _scratch(self, spec: BufferSpec) -> moderngl.Framebuffer:
-        """A one-texel target of ``spec``'s format (for ``build_ahead``)."""
-        key = (spec.components, spec.dtype)
+    def _scratch(self, spec: BufferSpec, covered: bool = False) -> moderngl.Framebuffer:
+        """A one-texel target of ``spec``'s format (for ``build_ahead``); ``covered``: with
+        a depth like the g-buffer's (a surface on it), so that a ``covered_only`` pass draws
+        it with the state of its frames (llvmpipe compiles a shader per depth state)."""
+        key = (spec.components, spec.dtype, covered)
         if key not in self._scratch_targets:
             texture = self.ctx.texture((1, 1), spec.components, dtype=spec.dtype)
-            self._scratch_targets[key] = (texture, self.ctx.framebuffer([texture]))
-        return self._scratch_targets[key][1]
+            depth = self.ctx.depth_texture((1, 1)) if covered else None
+            framebuffer = self.ctx.framebuffer([texture], depth)
+            if depth is not None:
+                framebuffer.clear(depth=0.0)
+            self._scratch_targets[key] = (texture, depth, framebuffer)
+        return self._scratch_targets[key][2]
 
     def instrument(self, pass_type: type[Pass]) -> Pass:
         """A pass outside the frame graph (the bench's fetch floor), made on first use from
@@ -464,9 +474,11 @@ class Pipeline:
         if self._presenter is not None:
             self._presenter.release()
             self._presenter = None
-        for texture, framebuffer in self._scratch_targets.values():
+        for texture, depth, framebuffer in self._scratch_targets.values():
             framebuffer.release()
             texture.release()
+            if depth is not None:
+                depth.release()
         self._scratch_targets.clear()
         self.programs.release()
         self.geometry.release()

@@ -113,14 +113,14 @@ void main() {
 #if defined DYNAMIC_COUNTS
             if (j >= step_count) break;
 #endif
-            float reach = fractions[j] * px.pixel_radius + min_step;
+            float reach = STEP_FRACTION(j) * px.pixel_radius + min_step;
             mask |= step_bits(centre, reach * -d, p, v, gamma, -1.0, reach <= limit_minus);
         }
         for (int j = 0; j < STEP_SLOTS; ++j) {
 #if defined DYNAMIC_COUNTS
             if (j >= step_count) break;
 #endif
-            float reach = fractions[j] * px.pixel_radius + min_step;
+            float reach = STEP_FRACTION(j) * px.pixel_radius + min_step;
             mask |= step_bits(centre, reach * d, p, v, gamma, 1.0, reach <= limit_plus);
         }
         // the whole half circle (clipped where a normal seen from behind passes an end), as

@@ -78,7 +78,7 @@ void main() {
 #if defined DYNAMIC_COUNTS
             if (j >= step_count) break;
 #endif
-            float reach = fractions[j] * px.pixel_radius + min_step;
+            float reach = STEP_FRACTION(j) * px.pixel_radius + min_step;
             c_minus = max(c_minus, step_cos(centre, reach * -d, p, v, low_minus,
                                             reach <= limit_minus));
             c_plus = max(c_plus, step_cos(centre, reach * d, p, v, low_plus,

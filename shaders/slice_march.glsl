@@ -13,15 +13,25 @@ uniform sampler2D view_z_buffer;  // eye-space z; background 0. Every point is r
 #define STEP_SLOTS MAX_STEPS
 uniform int slice_count;
 uniform int step_count;
+uniform vec2 directions[SLICE_SLOTS];  // unit screen directions (x right, y up)
+uniform float fractions[STEP_SLOTS];   // step j at fractions[j] of the projected radius
+#define SLICE_DIRECTION(k) directions[k]
+#define STEP_FRACTION(j) fractions[j]
 #else
 #if SLICES < 1 || SLICES > MAX_SLICES || STEPS < 1 || STEPS > MAX_STEPS  // gl/slices.py
 #error SLICES and STEPS out of range
 #endif
 #define SLICE_SLOTS SLICES
 #define STEP_SLOTS STEPS
+// The same directions and fractions as constants of this program (SLICE_DIRECTIONS and
+// STEP_FRACTIONS: the uniforms' float32 values written out, gl/passes/gtao.py): llvmpipe
+// folds them into the unrolled steps (measured: a GTAO 4x8 pass 0.78 times the one that
+// reads them from uniform arrays, the same run).
+const vec2 SLICE_DIRECTION_VALUES[SLICES] = SLICE_DIRECTIONS;
+const float STEP_FRACTION_VALUES[STEPS] = STEP_FRACTIONS;
+#define SLICE_DIRECTION(k) SLICE_DIRECTION_VALUES[k]
+#define STEP_FRACTION(j) STEP_FRACTION_VALUES[j]
 #endif
-uniform vec2 directions[SLICE_SLOTS];  // unit screen directions (x right, y up)
-uniform float fractions[STEP_SLOTS];   // step j at fractions[j] of the projected radius
 uniform float min_step;                // ... plus this many pixels: never the own texel
 // the eye point at window position s with eye z: (-z (s.x kx + cx), -z (s.y ky + cy), z)
 uniform vec4 unproject;                // (kx, cx, ky, cy): gl/slices.py
@@ -153,7 +163,7 @@ bool pixel_frame(ivec2 texel, out PixelFrame f) {
 // by the pixel's turn), the plane's unit o (the part of (d, 0) orthogonal to v) and
 // 1 / |o| before normalising; the normal projected into the plane, its length and its angle
 // gamma from v (positive towards +d); which ends a normal seen from behind clips. False
-// where the normal is orthogonal to the slice (no arc). Needs directions[].
+// where the normal is orthogonal to the slice (no arc). Needs SLICE_DIRECTION.
 struct SliceFrame {
     vec2 d;
     vec3 o;
@@ -167,7 +177,7 @@ struct SliceFrame {
 };
 
 bool slice_frame(int k, PixelFrame px, out SliceFrame sl) {
-    vec2 d = directions[k];
+    vec2 d = SLICE_DIRECTION(k);
 #if defined INTERLEAVE
     vec2 cs = px.turn;
     d = vec2(cs.x * d.x - cs.y * d.y, cs.y * d.x + cs.x * d.y);

@@ -21,6 +21,10 @@ from .geometry import SceneGeometry
 # Defines every program gets: constants defined once, in Python (a pass adds its own:
 # ``Pass.constants``).
 SHADER_DEFINES = {"MAX_LIGHTS": MAX_LIGHTS, "MAX_MATERIALS": MAX_MATERIALS}
+# The buffer a ``covered_only`` pass tests against (the g-buffer's window depth), and the
+# depth the g-buffer leaves on the background (its clear value): a surface is drawn nearer.
+COVERAGE = "depth"
+BACKGROUND_DEPTH = 1.0
 
 
 @dataclass(frozen=True)
@@ -58,6 +62,8 @@ class Pass:
     default_defines: ClassVar[dict[str, object]] = {}
     # defines every variant of its shader gets: its constants (MAX_RAYS), defined in Python
     constants: ClassVar[dict[str, object]] = {}
+    # runs only where a surface covers the pixel (ScreenPass: how)
+    covered_only: ClassVar[bool] = False
 
     def __init__(self, resources: PassResources):
         self.ctx = resources.ctx
@@ -68,6 +74,7 @@ class Pass:
         self.note: str | None = None  # how the last prepared frame is drawn, if unusually
         self.variant_defines: dict[str, object] = {}  # of the variant the last frame used
         self._attachments: list = []  # what bind_framebuffer made beside the textures
+        self.coverage: moderngl.Texture | None = None  # the depth a covered_only pass tests
         samplers = [f"{name}_buffer" for name in self.inputs + self.optional_inputs]
         self.declaration = UniformDeclaration(self.name,
                                               frozenset(self.uniforms_set) | frozenset(samplers))
@@ -145,6 +152,7 @@ class Pass:
             self.ctx.detect_framebuffer(0).use()
             self.framebuffer.release()
             self.framebuffer = None
+        self.coverage = None
         for obj in self._attachments:
             obj.release()
         self._attachments.clear()
@@ -157,12 +165,50 @@ class Pass:
 
 
 class ScreenPass(Pass):
-    """A pass that draws one triangle over the viewport."""
+    """A pass that draws one triangle over the viewport.
+
+    ``covered_only``: it runs only where a surface covers the pixel (the AO passes and their
+    fetch floors). The g-buffer's depth (``COVERAGE``) is attached to its framebuffer, read
+    and never written, and the triangle is drawn at window depth 1 (the background's, the
+    g-buffer's clear value; every surface is nearer) with the test GREATER, so that the
+    rasteriser's early depth test drops the background before the shader runs: llvmpipe
+    skips a block of pixels that all fail it, where a return in the shader only masks the
+    lanes and runs the rest (measured: a GTAO 1x8 pass on an all-background frame took 60 %
+    of its time on an all-covered one). The background keeps ``background_value``, cleared
+    before the draw. A target without that depth (a scratch texel without one) draws
+    every pixel."""
+
+    background_value: ClassVar[float] = 0.0
+
+    def bind_framebuffer(self, textures: dict[str, moderngl.Texture]) -> None:
+        self.coverage = textures.get(COVERAGE) if self.covered_only else None
+        if self.coverage is None:
+            super().bind_framebuffer(textures)
+            return
+        self.framebuffer = self.ctx.framebuffer(
+            color_attachments=[textures[n] for n in self.outputs],
+            depth_attachment=self.coverage)
+        self.framebuffer.depth_mask = False  # the g-buffer's depth: tested, never written
 
     def draw(self, framebuffer: moderngl.Framebuffer | None = None) -> None:
-        (framebuffer or self.framebuffer).use()
+        target = framebuffer or self.framebuffer
+        target.use()
         self.ctx.disable(moderngl.DEPTH_TEST | moderngl.BLEND)
-        self.programs.screen_vertex_array(self.program).render(moderngl.TRIANGLES, vertices=3)
+        covered = self.covered_only and target.depth_attachment is not None
+        if covered:
+            target.depth_mask = False
+            target.clear(self.background_value)  # the colour only: depth writes are off
+            self.ctx.enable(moderngl.DEPTH_TEST)
+            self.ctx.depth_func = ">"
+            self.ctx.depth_clamp_range = (BACKGROUND_DEPTH, BACKGROUND_DEPTH)  # every fragment
+        try:
+            self.programs.screen_vertex_array(self.program).render(moderngl.TRIANGLES,
+                                                                   vertices=3)
+        finally:
+            if covered:  # the state every other pass expects
+                self.ctx.depth_clamp_range = None
+                self.ctx.depth_func = "<"
+                self.ctx.disable(moderngl.DEPTH_TEST)
 
     def draw_once(self, frame: FrameState, defines: dict[str, object],
                   textures: dict[str, moderngl.Texture], target: moderngl.Framebuffer) -> None:

@@ -8,7 +8,7 @@ from typing import ClassVar
 import moderngl
 
 from ..frame import FrameState
-from .base import BufferSpec, Pass
+from .base import BACKGROUND_DEPTH, BufferSpec, Pass
 from .geometry import OBJECT_UNIFORMS, gl_matrix, proxy_note
 
 # What both object passes set: the projection, and per object (SceneGeometry.draw) its
@@ -63,7 +63,7 @@ class GBufferPass(Pass):
                 textures[name].write(data)
             return
         self.framebuffer.use()
-        self.framebuffer.clear(0.0, 0.0, 0.0, 0.0, depth=1.0)
+        self.framebuffer.clear(0.0, 0.0, 0.0, 0.0, depth=BACKGROUND_DEPTH)
         self.set_uniforms(camera_uniforms(frame))
 
         def per_object(obj, uniforms) -> None:

@@ -8,7 +8,7 @@ from typing import ClassVar
 
 import numpy as np
 
-from ..frame import FrameState
+from ..frame import NEUTRAL_VALUES, FrameState
 from ..params.gtao import PARAMETERS
 from ..slices import (
     DEFAULT_SLICES,
@@ -26,6 +26,26 @@ from ..slices import (
 from .base import BufferSpec, ScreenPass, UnrolledPass, sampling_defines
 
 
+def glsl_array(kind: str, values: np.ndarray) -> str:
+    """A GLSL array constructor of float32 ``values`` ((N,) floats or (N, k) vecs), each
+    written so that it parses back to the same float32."""
+    def number(x) -> str:
+        return repr(float(np.float32(x)))
+
+    rows = np.asarray(values, dtype=np.float32)
+    items = [number(x) if rows.ndim == 1 else f"{kind}({', '.join(number(c) for c in x)})"
+             for x in rows]
+    return f"{kind}[]({', '.join(items)})"
+
+
+def pattern_defines(slices: int, steps: int) -> dict[str, object]:
+    """The defines of a (slices, steps) program: the counts, and the pattern the uniforms
+    of the uniform-loop program carry (gl/slices.py), as constants (slice_march.glsl)."""
+    return {"SLICES": slices, "STEPS": steps,
+            "SLICE_DIRECTIONS": glsl_array("vec2", slice_directions(slices)),
+            "STEP_FRACTIONS": glsl_array("float", step_fractions(steps))}
+
+
 class SlicePass(UnrolledPass):
     """What the passes that march GTAO's slices and steps share (GTAO's and the visibility
     bitmask's, gl/passes/bitmask.py): one program per (slices, steps) of its own
@@ -35,9 +55,11 @@ class SlicePass(UnrolledPass):
     parameters: ClassVar = PARAMETERS
     inputs = ("normal", "view_z")
     outputs: ClassVar = {"visibility": BufferSpec(1, "f4")}
+    covered_only = True  # the background is visible: never drawn (base.py: ScreenPass)
+    background_value = NEUTRAL_VALUES["visibility"]
     effect = "ssao"
     toggles = (("enabled", "SSAO is off"),)
-    default_defines: ClassVar = {"SLICES": DEFAULT_SLICES, "STEPS": DEFAULT_STEPS}
+    default_defines: ClassVar = pattern_defines(DEFAULT_SLICES, DEFAULT_STEPS)
     constants: ClassVar = {"MAX_SLICES": MAX_SLICES, "MAX_STEPS": MAX_STEPS}
     dynamic_define = "DYNAMIC_COUNTS"
 
@@ -49,6 +71,12 @@ class SlicePass(UnrolledPass):
     def counts(self, frame: FrameState) -> dict[str, int]:
         v = frame.settings.of(self.parameters)
         return {"SLICES": v.slices, "STEPS": v.steps}
+
+    def unrolled(self, frame: FrameState, counts: dict[str, int] | None = None
+                 ) -> dict[str, object]:
+        counts = counts or self.counts(frame)
+        return {**pattern_defines(counts["SLICES"], counts["STEPS"]),
+                **self.other_defines(frame)}
 
     def neighbours(self, frame: FrameState) -> list[dict[str, int]]:
         v = frame.settings.of(self.parameters)
@@ -115,6 +143,7 @@ class GtaoFloorPass(ScreenPass):
     parameters: ClassVar = PARAMETERS
     inputs = ("normal", "view_z")
     outputs: ClassVar = {"fetch_floor": BufferSpec(1, "f4")}
+    covered_only = True  # where its pass runs
     uniforms_set = ("offsets",)
     default_defines: ClassVar = {"SLICES": DEFAULT_SLICES, "STEPS": DEFAULT_STEPS}
     typical_depth = 1.0  # eye-space distance; gl/floor.py sets the frame's median

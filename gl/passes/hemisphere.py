@@ -9,7 +9,7 @@ from typing import ClassVar
 import numpy as np
 
 from ..camera import perspective_terms
-from ..frame import FrameState
+from ..frame import NEUTRAL_VALUES, FrameState
 from ..params.hemisphere import PARAMETERS
 from ..rays import DEFAULT_RAY_COUNT, MAX_RAYS
 from .base import BufferSpec, ScreenPass, UnrolledPass, sampling_defines
@@ -31,6 +31,8 @@ class HemispherePass(UnrolledPass):
     shader = "hemisphere.glsl"
     inputs = ("position", "normal", "view_z")
     outputs: ClassVar = {"visibility": BufferSpec(1, "f4")}
+    covered_only = True  # the background is visible: never drawn (base.py: ScreenPass)
+    background_value = NEUTRAL_VALUES["visibility"]
     effect = "ssao"
     toggles = (("enabled", "SSAO is off"),)
     uniforms_set = ("rays", "rotations", "radius", "projection_xy", "screen_size",
@@ -80,6 +82,7 @@ class HemisphereFloorPass(ScreenPass):
     shader = "offset_floor.glsl"
     inputs = ("position", "normal", "view_z")
     outputs: ClassVar = {"fetch_floor": BufferSpec(1, "f4")}
+    covered_only = True  # where its pass runs
     uniforms_set = ("offsets",)
     typical_depth = 1.0  # eye-space distance; gl/floor.py sets the frame's median
     default_defines: ClassVar = {"OFFSET_COUNT": DEFAULT_RAY_COUNT}

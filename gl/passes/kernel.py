@@ -9,7 +9,7 @@ from typing import ClassVar
 import numpy as np
 
 from ..camera import perspective_terms
-from ..frame import FrameState
+from ..frame import NEUTRAL_VALUES, FrameState
 from ..params.kernel import DEFAULT_KERNEL_SAMPLES, MAX_KERNEL_SAMPLES, PARAMETERS
 from .base import BufferSpec, UnrolledPass, sampling_defines
 from .hemisphere import HemisphereFloorPass
@@ -32,6 +32,8 @@ class KernelPass(UnrolledPass):
     shader = "kernel.glsl"
     inputs = ("position", "normal", "view_z")
     outputs: ClassVar = {"visibility": BufferSpec(1, "f4")}
+    covered_only = True  # the background is visible: never drawn (base.py: ScreenPass)
+    background_value = NEUTRAL_VALUES["visibility"]
     effect = "ssao"
     toggles = (("enabled", "SSAO is off"),)
     uniforms_set = ("offsets", "noise", "radius", "bias", "projection_xy", "screen_size",
