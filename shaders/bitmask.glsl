@@ -38,12 +38,11 @@ uint low_bits(int n) {
 }
 
 // The sectors one step marks occluded: those between the sector coordinates u of the way
-// to its point and of the way to the point thickness behind it, clamped to the normal's
-// half circle; none if it does not count (off screen, background, p itself, beyond the
-// radius). `sgn` is the side: -1 for -d, +1 for +d.
-uint step_bits(vec2 centre, vec2 offset, vec3 p, vec3 v, float gamma, float sgn, bool inside) {
-    float zs;
-    vec3 e = step_way(centre, offset, p, inside, zs);
+// to its point (at window position s, stored z `zs`) and of the way to the point thickness
+// behind it, clamped to the normal's half circle; none if it does not count (off screen,
+// background, p itself, beyond the radius). `sgn` is the side: -1 for -d, +1 for +d.
+uint step_bits(vec2 s, float zs, vec3 p, vec3 v, float gamma, float sgn, bool inside) {
+    vec3 e = step_way(s, zs, p);
     float dist2 = (e.x * e.x + e.y * e.y) + e.z * e.z;
     bool counts = inside && zs < 0.0 && dist2 > 0.0 && dist2 <= radius * radius;
     float ev = (e.x * v.x + e.y * v.y) + e.z * v.z;
@@ -99,29 +98,44 @@ void main() {
 #if defined DYNAMIC_COUNTS
         if (k >= slice_count) break;
 #endif
+        vec2 d = slice_direction(k, px);
+        float limit_minus = reach_limit(-d, px.hi, px.lo);
+        float limit_plus = reach_limit(d, px.hi, px.lo);
+        // every step's stored z first, both sides, then the slice's frame and the steps'
+        // arithmetic, as GTAO's pass does (gtao.glsl)
+        float z_minus[STEP_SLOTS];
+        float z_plus[STEP_SLOTS];
+        for (int j = 0; j < STEP_SLOTS; ++j) {
+#if defined DYNAMIC_COUNTS
+            if (j >= step_count) break;
+#endif
+            float reach = step_reach(j, px.pixel_radius);
+            z_minus[j] = step_z(step_position(centre, reach * -d), centre,
+                                reach <= limit_minus);
+            z_plus[j] = step_z(step_position(centre, reach * d), centre, reach <= limit_plus);
+        }
         SliceFrame sl;
-        if (!slice_frame(k, px, sl)) continue;
-        vec2 d = sl.d;
+        if (!slice_frame(d, px, sl)) continue;
         float cos_g = sl.cos_g;
         float sin_g = sl.sin_g;
         float gamma = sl.gamma;
-        float limit_minus = reach_limit(-d, px.hi, px.lo);
-        float limit_plus = reach_limit(d, px.hi, px.lo);
         uint mask = 0u;
         // side -d's steps, then side +d's (the twin's order; the mask is their union)
         for (int j = 0; j < STEP_SLOTS; ++j) {
 #if defined DYNAMIC_COUNTS
             if (j >= step_count) break;
 #endif
-            float reach = STEP_FRACTION(j) * px.pixel_radius + min_step;
-            mask |= step_bits(centre, reach * -d, p, v, gamma, -1.0, reach <= limit_minus);
+            float reach = step_reach(j, px.pixel_radius);
+            mask |= step_bits(step_position(centre, reach * -d), z_minus[j], p, v, gamma, -1.0,
+                              reach <= limit_minus);
         }
         for (int j = 0; j < STEP_SLOTS; ++j) {
 #if defined DYNAMIC_COUNTS
             if (j >= step_count) break;
 #endif
-            float reach = STEP_FRACTION(j) * px.pixel_radius + min_step;
-            mask |= step_bits(centre, reach * d, p, v, gamma, 1.0, reach <= limit_plus);
+            float reach = step_reach(j, px.pixel_radius);
+            mask |= step_bits(step_position(centre, reach * d), z_plus[j], p, v, gamma, 1.0,
+                              reach <= limit_plus);
         }
         // the whole half circle (clipped where a normal seen from behind passes an end), as
         // GTAO's open arc, then its occluded sectors' integrals, boundary by boundary

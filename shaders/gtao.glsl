@@ -26,12 +26,11 @@ uniform vec2 falloff_terms;            // (mul, add)
 out float visibility;
 
 // The horizon cosine one step offers: of the angle between the view vector and the way
-// from p to the point its texel stores; `low` (no occlusion) off screen (`inside` false),
-// on the background, at p itself and beyond the radius. Written without branches: every
-// lane of llvmpipe's vectors runs every instruction anyway.
-float step_cos(vec2 centre, vec2 offset, vec3 p, vec3 v, float low, bool inside) {
-    float zs;
-    vec3 e = step_way(centre, offset, p, inside, zs);
+// from p to the point at window position s with stored z `zs`; `low` (no occlusion) off
+// screen (`inside` false), on the background, at p itself and beyond the radius. Written
+// without branches: every lane of llvmpipe's vectors runs every instruction anyway.
+float step_cos(vec2 s, float zs, vec3 p, vec3 v, float low, bool inside) {
+    vec3 e = step_way(s, zs, p);
     float dist2 = (e.x * e.x + e.y * e.y) + e.z * e.z;
 #if defined FALLOFF
     float c = ((e.x * v.x + e.y * v.y) + e.z * v.z) / sqrt(dist2);
@@ -60,9 +59,27 @@ void main() {
 #if defined DYNAMIC_COUNTS
         if (k >= slice_count) break;
 #endif
+        vec2 d = slice_direction(k, px);
+        float limit_minus = reach_limit(-d, px.hi, px.lo);
+        float limit_plus = reach_limit(d, px.hi, px.lo);
+        // Every step's stored z first, both sides, then the slice's frame and the steps'
+        // arithmetic: llvmpipe then has all of the slice's texel reads under way together
+        // and the frame's arithmetic to do while they arrive (measured: a GTAO 4x8 pass
+        // 0.86 times the one that reads each step just before its arithmetic, 1x2 0.87).
+        // STEPS is a define: loops of known length, which llvmpipe unrolls.
+        float z_minus[STEP_SLOTS];
+        float z_plus[STEP_SLOTS];
+        for (int j = 0; j < STEP_SLOTS; ++j) {
+#if defined DYNAMIC_COUNTS
+            if (j >= step_count) break;
+#endif
+            float reach = step_reach(j, px.pixel_radius);
+            z_minus[j] = step_z(step_position(centre, reach * -d), centre,
+                                reach <= limit_minus);
+            z_plus[j] = step_z(step_position(centre, reach * d), centre, reach <= limit_plus);
+        }
         SliceFrame sl;
-        if (!slice_frame(k, px, sl)) continue;
-        vec2 d = sl.d;
+        if (!slice_frame(d, px, sl)) continue;
         // each side's lowest horizon: the hemisphere's end (cos(gamma -+ pi/2) = +-sin
         // gamma), or the side's far end (-1) where a normal seen from behind takes the
         // hemisphere past it (clipped)
@@ -71,18 +88,15 @@ void main() {
         float low_plus = e.low_plus;
         float c_minus = low_minus;
         float c_plus = low_plus;
-        float limit_minus = reach_limit(-d, px.hi, px.lo);
-        float limit_plus = reach_limit(d, px.hi, px.lo);
-        // STEPS is a define: a loop of known length, which llvmpipe unrolls
         for (int j = 0; j < STEP_SLOTS; ++j) {
 #if defined DYNAMIC_COUNTS
             if (j >= step_count) break;
 #endif
-            float reach = STEP_FRACTION(j) * px.pixel_radius + min_step;
-            c_minus = max(c_minus, step_cos(centre, reach * -d, p, v, low_minus,
-                                            reach <= limit_minus));
-            c_plus = max(c_plus, step_cos(centre, reach * d, p, v, low_plus,
-                                          reach <= limit_plus));
+            float reach = step_reach(j, px.pixel_radius);
+            c_minus = max(c_minus, step_cos(step_position(centre, reach * -d), z_minus[j], p,
+                                            v, low_minus, reach <= limit_minus));
+            c_plus = max(c_plus, step_cos(step_position(centre, reach * d), z_plus[j], p, v,
+                                          low_plus, reach <= limit_plus));
         }
         // the visible arc [h_minus, h_plus]: a side's horizon where a step raised it (and
         // the hemisphere reaches that side), else the hemisphere's end [a0, b0]

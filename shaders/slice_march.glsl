@@ -99,23 +99,35 @@ float reach_limit(vec2 dir, vec2 hi, vec2 lo) {
     return min(tx, ty);
 }
 
-// The way e from p to the point one step reads, and the stored z there (``zs``): the step
-// at `offset` pixels from the texel centre (rounded to a texel centre with nearest reads;
-// bilinear reads at its exact position). Off screen (`inside` false) it reads its own
-// texel, harmlessly: the caller does not count it. Nearest: the step is a texel centre,
-// read as stored_z reads one (texel_z).
-vec3 step_way(vec2 centre, vec2 offset, vec3 p, bool inside, out float zs) {
+// Where one step reads: the texel centre plus `offset` pixels (rounded to a texel centre
+// with nearest reads; bilinear reads at its exact position).
+vec2 step_position(vec2 centre, vec2 offset) {
 #if !defined INTERPOLATE
     offset = floor(offset + 0.5);  // to a texel centre
 #endif
-    vec2 s = centre + offset;
+    return centre + offset;
+}
+
+// The stored z at step position s, or (off screen: `inside` false) at the pixel's own
+// texel, harmlessly: the caller does not count it. Nearest: s is a texel centre, read as
+// stored_z reads one (texel_z).
+float step_z(vec2 s, vec2 centre, bool inside) {
 #if defined INTERPOLATE
-    zs = stored_z(inside ? s : centre);
+    return stored_z(inside ? s : centre);
 #else
-    zs = texel_z(inside ? s : centre);
+    return texel_z(inside ? s : centre);
 #endif
+}
+
+// The way from p to the eye-space point of z `zs` at window position s.
+vec3 step_way(vec2 s, float zs, vec3 p) {
     return vec3(-zs * (s.x * unproject.x + unproject.y),
                 -zs * (s.y * unproject.z + unproject.w), zs) - p;
+}
+
+// How far step j reaches, in pixels: its fraction of the pixel's radius, plus min_step.
+float step_reach(int j, float pixel_radius) {
+    return STEP_FRACTION(j) * pixel_radius + min_step;
 }
 
 // A pixel's frame for its march (gl/twin/slice_march.py: pixel_frame): its texel centre,
@@ -159,11 +171,11 @@ bool pixel_frame(ivec2 texel, out PixelFrame f) {
     return z != 0.0 && len2 > 1e-12 && len2 < 1e12;
 }
 
-// Slice k's frame (gl/twin/slice_march.py: slice_frame): its screen direction d (turned
-// by the pixel's turn), the plane's unit o (the part of (d, 0) orthogonal to v) and
-// 1 / |o| before normalising; the normal projected into the plane, its length and its angle
-// gamma from v (positive towards +d); which ends a normal seen from behind clips. False
-// where the normal is orthogonal to the slice (no arc). Needs SLICE_DIRECTION.
+// The frame of the slice along screen direction d (gl/twin/slice_march.py: slice_frame):
+// d, the plane's unit o (the part of (d, 0) orthogonal to v) and 1 / |o| before
+// normalising; the normal projected into the plane, its length and its angle gamma from v
+// (positive towards +d); which ends a normal seen from behind clips. False where the
+// normal is orthogonal to the slice (no arc).
 struct SliceFrame {
     vec2 d;
     vec3 o;
@@ -176,12 +188,17 @@ struct SliceFrame {
     bool clip_plus;
 };
 
-bool slice_frame(int k, PixelFrame px, out SliceFrame sl) {
+// Slice k's unit screen direction: SLICE_DIRECTION(k), turned by the pixel's turn.
+vec2 slice_direction(int k, PixelFrame px) {
     vec2 d = SLICE_DIRECTION(k);
 #if defined INTERLEAVE
     vec2 cs = px.turn;
     d = vec2(cs.x * d.x - cs.y * d.y, cs.y * d.x + cs.x * d.y);
 #endif
+    return d;
+}
+
+bool slice_frame(vec2 d, PixelFrame px, out SliceFrame sl) {
     sl.d = d;
     vec3 v = px.v;
     vec3 n = px.n;
