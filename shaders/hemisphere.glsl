@@ -42,6 +42,48 @@ out float visibility;
 
 #include "stored_z.glsl"
 
+// What every ray of one pixel shares: the sample s = p + radius (T r.x + B r.y + N r.z) is
+// linear in the ray, and so are its clip x, y (clip w = -s.z) and the weight dot(N, d).
+// Projecting the basis once per pixel leaves three multiply-adds per quantity per sample.
+// gl/twin/hemisphere.py computes the same expressions in the same order.
+struct RayFrame {
+    ivec2 texel;
+    float pz;
+    bool front_facing;  // the pixel's surface faces the eye
+    vec2 cp;            // clip x, y of p
+    vec2 ct;            // of radius T, radius B, radius N
+    vec2 cb;
+    vec2 cn;
+    vec3 zs;            // eye z of radius (T, B, N)
+    vec3 nw;            // (N.T, N.B, N.N): the weight's terms
+    vec2 half_size;
+};
+
+// One ray r (local frame: +z is the normal): its weight added to weight_sum, and to
+// blocked_sum where the surface stored at its pixel is in front of its sample.
+void ray_sample(vec3 r, RayFrame f, inout float weight_sum, inout float blocked_sum) {
+    float w = cosine_weighted ? f.nw.x * r.x + f.nw.y * r.y + f.nw.z * r.z : 1.0;
+    weight_sum += w;
+    float sz = f.pz + (f.zs.x * r.x + f.zs.y * r.y + f.zs.z * r.z);
+    float clip_w = -sz;
+    vec2 clip_xy = f.cp + (f.ct * r.x + f.cb * r.y + f.cn * r.z);
+    vec2 pixel = clip_xy * (f.half_size / clip_w) + f.half_size;
+    // behind the camera or off screen: unblocked. On a surface that faces the camera, a
+    // sample in the pixel's own texel is never blocked either: the surface stored there is
+    // p itself, and a sample on the camera's side of p's tangent plane cannot lie behind
+    // it. Without this rule a tiny radius on a tilted plane gives self-occlusion acne. (A
+    // back-facing surface, like the ground plane seen from below, has its whole hemisphere
+    // behind it and stays occluded.)
+    bool on = clip_w > 0.0 && pixel.x >= 0.0 && pixel.y >= 0.0
+          && pixel.x < screen_size.x && pixel.y < screen_size.y
+          && !(f.front_facing && ivec2(floor(pixel)) == f.texel);
+    // No branch per ray: one that does not count reads the pixel's own texel and adds
+    // nothing (measured: 0.83-0.95 times the pass with a `continue` for each case, the same
+    // run, 16-64 rays; bit for bit the same visibility)
+    float z = stored_z(on ? pixel : vec2(f.texel) + 0.5);
+    blocked_sum += (on && z < 0.0 && sz < z) ? w : 0.0;
+}
+
 void main() {
     ivec2 texel = ivec2(gl_FragCoord.xy);
     // through the nearest samplers at the texel's centre (stored_z.glsl: texel_z)
@@ -71,46 +113,35 @@ void main() {
     bt = cs.x * bt - cs.y * t0;
 #endif
 
-    bool front_facing = n.x * p.x + n.y * p.y + n.z * p.z < 0.0;  // the eye is at 0
+    RayFrame f;
+    f.texel = texel;
+    f.pz = p.z;
+    f.front_facing = n.x * p.x + n.y * p.y + n.z * p.z < 0.0;  // the eye is at 0
+    vec4 P = projection_xy;
+    f.cp = vec2(P.x * p.x + P.y * p.z, P.z * p.y + P.w * p.z);
+    f.ct = radius * vec2(P.x * t.x + P.y * t.z, P.z * t.y + P.w * t.z);
+    f.cb = radius * vec2(P.x * bt.x + P.y * bt.z, P.z * bt.y + P.w * bt.z);
+    f.cn = radius * vec2(P.x * n.x + P.y * n.z, P.z * n.y + P.w * n.z);
+    f.zs = radius * vec3(t.z, bt.z, n.z);
+    f.nw = vec3(dot(n, t), dot(n, bt), dot(n, n));
+    f.half_size = 0.5 * screen_size;
     float blocked_sum = 0.0;
     float weight_sum = 0.0;
-    // The sample s = p + radius (T r.x + B r.y + N r.z) is linear in the ray, and so are
-    // its clip x, y (clip w = -s.z) and the weight dot(N, d). Projecting the basis once
-    // per pixel leaves three multiply-adds per quantity per sample. gl/twin/hemisphere.py
-    // computes the same expressions in the same order.
-    vec4 P = projection_xy;
-    vec2 cp = vec2(P.x * p.x + P.y * p.z, P.z * p.y + P.w * p.z);
-    vec2 ct = radius * vec2(P.x * t.x + P.y * t.z, P.z * t.y + P.w * t.z);
-    vec2 cb = radius * vec2(P.x * bt.x + P.y * bt.z, P.z * bt.y + P.w * bt.z);
-    vec2 cn = radius * vec2(P.x * n.x + P.y * n.z, P.z * n.y + P.w * n.z);
-    vec3 zs = radius * vec3(t.z, bt.z, n.z);
-    vec3 nw = vec3(dot(n, t), dot(n, bt), dot(n, n));
-    vec2 half_size = 0.5 * screen_size;
-    // RAY_COUNT is a define (one program per ray count): a loop of known length, which
-    // llvmpipe unrolls, and no dynamic indexing into the ray array
-    for (int i = 0; i < RAY_SLOTS; ++i) {
 #if defined DYNAMIC_RAYS
+    for (int i = 0; i < RAY_SLOTS; ++i) {
         if (i >= ray_count) break;
-#endif
-        vec3 r = rays[i];
-        float w = cosine_weighted ? nw.x * r.x + nw.y * r.y + nw.z * r.z : 1.0;
-        weight_sum += w;
-        float sz = p.z + (zs.x * r.x + zs.y * r.y + zs.z * r.z);
-        float clip_w = -sz;
-        if (!(clip_w > 0.0)) continue;  // behind the camera: unblocked
-        vec2 clip_xy = cp + (ct * r.x + cb * r.y + cn * r.z);
-        vec2 pixel = clip_xy * (half_size / clip_w) + half_size;
-        if (!(pixel.x >= 0.0 && pixel.y >= 0.0 && pixel.x < screen_size.x
-              && pixel.y < screen_size.y)) continue;  // off screen: unblocked
-        // On a surface that faces the camera, a sample in the pixel's own texel is never
-        // blocked: the surface stored there is p itself, and a sample on the camera's side
-        // of p's tangent plane cannot lie behind it. Without this rule a tiny radius on a
-        // tilted plane gives self-occlusion acne. (A back-facing surface, like the ground
-        // plane seen from below, has its whole hemisphere behind it and stays occluded.)
-        if (front_facing && ivec2(floor(pixel)) == texel) continue;
-        float z = stored_z(pixel);
-        if (z < 0.0 && sz < z) blocked_sum += w;
+        ray_sample(rays[i], f, weight_sum, blocked_sum);
     }
+#else
+    // RAY_SAMPLES (a define, gl/passes/hemisphere.py): RAY(r) once per ray, in order, each
+    // ray written out as a constant: no loop (llvmpipe's compiler unrolls none of more
+    // than 32 iterations) and no uniform reads; the arithmetic is the loop's, in the same
+    // order (measured: 0.54-0.62 times the unrolled loop over the uniform array, 16-128
+    // rays, the same run; bit for bit the same visibility).
+#define RAY(r) ray_sample(r, f, weight_sum, blocked_sum);
+    RAY_SAMPLES
+#undef RAY
+#endif
     visibility = weight_sum > 0.0 ? clamp(1.0 - blocked_sum / weight_sum, 0.0, 1.0) : 1.0;
 }
 

@@ -43,6 +43,40 @@ out float visibility;
 
 #include "stored_z.glsl"
 
+// What every sample of one pixel shares: the sample s = p + (T o.x + B o.y + N o.z) radius
+// is linear in the offset, and so are its clip x, y (clip w = -s.z). Projecting the basis
+// once per pixel leaves three multiply-adds per quantity per sample. gl/twin/kernel.py
+// computes the same expressions in the same order.
+struct KernelFrame {
+    float pz;
+    vec2 cp;  // clip x, y of p
+    vec2 ct;  // of radius T, radius B, radius N
+    vec2 cb;
+    vec2 cn;
+    vec3 zs;  // eye z of radius (T, B, N)
+    vec2 half_size;
+};
+
+// One kernel offset o (local frame: +z is the normal): its range-checked occlusion added
+// to `occlusion` where the surface stored at its texel is at least the bias in front of
+// its sample. No branch: a sample behind the camera or off screen reads the centre texel
+// and counts nothing (measured: pass / fetch baseline 1.76 at 64 samples against 1.89
+// with `continue`).
+void kernel_sample(vec3 o, KernelFrame f, inout float occlusion) {
+    float sz = f.pz + (f.zs.x * o.x + f.zs.y * o.y + f.zs.z * o.z);
+    float clip_w = -sz;
+    vec2 clip_xy = f.cp + (f.ct * o.x + f.cb * o.y + f.cn * o.z);
+    vec2 pixel = clip_xy * (f.half_size / clip_w) + f.half_size;
+    // behind the camera or off screen: not occluded
+    bool on = clip_w > 0.0 && pixel.x >= 0.0 && pixel.y >= 0.0 && pixel.x < screen_size.x
+          && pixel.y < screen_size.y;
+    float z = stored_z(on ? pixel : f.half_size);
+    // a background texel (z = 0) occludes nothing; the range check's radius / 0 is +inf,
+    // which min() takes to 1 (smoothstep(0, 1, x) written out, as the twin has it)
+    float x = min(radius / abs(f.pz - z), 1.0);
+    occlusion += on && z < 0.0 && z >= sz + bias ? x * x * (3.0 - 2.0 * x) : 0.0;
+}
+
 void main() {
     ivec2 texel = ivec2(gl_FragCoord.xy);
     // through the nearest samplers at the texel's centre (stored_z.glsl: texel_z)
@@ -78,40 +112,28 @@ void main() {
     }
 #endif
 
-    // The sample s = p + (T o.x + B o.y + N o.z) radius is linear in the offset, and so
-    // are its clip x, y (clip w = -s.z). Projecting the basis once per pixel leaves three
-    // multiply-adds per quantity per sample. gl/twin/kernel.py computes the same
-    // expressions in the same order.
+    KernelFrame f;
+    f.pz = p.z;
     vec4 P = projection_xy;
-    vec2 cp = vec2(P.x * p.x + P.y * p.z, P.z * p.y + P.w * p.z);
-    vec2 ct = radius * vec2(P.x * t.x + P.y * t.z, P.z * t.y + P.w * t.z);
-    vec2 cb = radius * vec2(P.x * bt.x + P.y * bt.z, P.z * bt.y + P.w * bt.z);
-    vec2 cn = radius * vec2(P.x * n.x + P.y * n.z, P.z * n.y + P.w * n.z);
-    vec3 zs = radius * vec3(t.z, bt.z, n.z);
-    vec2 half_size = 0.5 * screen_size;
+    f.cp = vec2(P.x * p.x + P.y * p.z, P.z * p.y + P.w * p.z);
+    f.ct = radius * vec2(P.x * t.x + P.y * t.z, P.z * t.y + P.w * t.z);
+    f.cb = radius * vec2(P.x * bt.x + P.y * bt.z, P.z * bt.y + P.w * bt.z);
+    f.cn = radius * vec2(P.x * n.x + P.y * n.z, P.z * n.y + P.w * n.z);
+    f.zs = radius * vec3(t.z, bt.z, n.z);
+    f.half_size = 0.5 * screen_size;
     float occlusion = 0.0;
-    // SAMPLE_COUNT is a define (one program per count): a loop of known length, which
-    // llvmpipe unrolls, and no dynamic indexing into the offsets. No branch per sample: a
-    // sample behind the camera or off screen reads the centre texel and counts nothing
-    // (measured: pass / fetch baseline 1.76 at 64 samples against 1.89 with `continue`).
-    for (int i = 0; i < SAMPLE_SLOTS; ++i) {
 #if defined DYNAMIC_SAMPLES
+    for (int i = 0; i < SAMPLE_SLOTS; ++i) {
         if (i >= sample_count) break;
-#endif
-        vec3 o = offsets[i];
-        float sz = p.z + (zs.x * o.x + zs.y * o.y + zs.z * o.z);
-        float clip_w = -sz;
-        vec2 clip_xy = cp + (ct * o.x + cb * o.y + cn * o.z);
-        vec2 pixel = clip_xy * (half_size / clip_w) + half_size;
-        // behind the camera or off screen: not occluded
-        bool on = clip_w > 0.0 && pixel.x >= 0.0 && pixel.y >= 0.0 && pixel.x < screen_size.x
-              && pixel.y < screen_size.y;
-        float z = stored_z(on ? pixel : half_size);
-        // a background texel (z = 0) occludes nothing; the range check's radius / 0 is
-        // +inf, which min() takes to 1 (smoothstep(0, 1, x) written out, as the twin has it)
-        float x = min(radius / abs(p.z - z), 1.0);
-        occlusion += on && z < 0.0 && z >= sz + bias ? x * x * (3.0 - 2.0 * x) : 0.0;
+        kernel_sample(offsets[i], f, occlusion);
     }
+#else
+    // KERNEL_SAMPLES (a define, gl/passes/kernel.py): SAMPLE(o) once per offset, in order,
+    // each written out as a constant, as the hemisphere pass's rays (hemisphere.glsl)
+#define SAMPLE(o) kernel_sample(o, f, occlusion);
+    KERNEL_SAMPLES
+#undef SAMPLE
+#endif
 #if defined DYNAMIC_SAMPLES
     float count = float(sample_count);
 #else

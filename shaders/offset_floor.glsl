@@ -30,7 +30,11 @@ void main() {
         return;
     }
     float acc = texelFetch(normal_buffer, texel, 0).x;
-    for (int i = 0; i < OFFSET_COUNT; ++i) acc += fetches(texel + offsets[i], last, pz);
+    // OFFSET_FETCHES (gl/passes/hemisphere.py): FETCH(i) for i = 0 .. OFFSET_COUNT - 1,
+    // written out as the passes write out their samples (no loop)
+#define FETCH(i) acc += fetches(texel + offsets[i], last, pz);
+    OFFSET_FETCHES
+#undef FETCH
     floor_value = acc;
 }
 

@@ -14,14 +14,9 @@ from gl.camera import perspective
 from gl.capture import Capture
 from gl.estimate import covered_pixels
 from gl.floor import time_against_floor
+from gl.kernels import kernel_offsets, noise_vectors
 from gl.techniques import changed, make_settings, technique
-from gl.twin.kernel import (
-    converged_visibility,
-    inspect_pixel,
-    kernel_offsets,
-    kernel_visibility,
-    noise_vectors,
-)
+from gl.twin.kernel import converged_visibility, inspect_pixel, kernel_visibility
 from inspector.main import main
 
 from .conftest import agreement

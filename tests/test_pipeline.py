@@ -194,12 +194,16 @@ def test_a_shader_that_fails_at_creation_frees_what_was_made(ctx, default_scene,
 
 
 def test_the_shader_refuses_more_rays_than_max_rays(ctx):
-    from gl.passes.base import SHADER_DEFINES
+    from gl.passes.base import SHADER_DEFINES, written_out
     from gl.passes.hemisphere import HemispherePass
-    from gl.rays import MAX_RAYS
+    from gl.rays import MAX_RAYS, sample_rays
 
     defines = {**SHADER_DEFINES, **HemispherePass.constants}  # MAX_RAYS: the pass's constant
-    program = build_program(ctx, "hemisphere.glsl", {**defines, "RAY_COUNT": MAX_RAYS})
+    # the most rays, written out (one program per ray set), and the uniform loop's array
+    program = build_program(ctx, "hemisphere.glsl", {
+        **defines, "RAY_COUNT": MAX_RAYS, "RAY_SAMPLES": written_out("RAY", sample_rays(MAX_RAYS))})
+    program.release()
+    program = build_program(ctx, "hemisphere.glsl", {**defines, "DYNAMIC_RAYS": 1})
     assert program["rays"].array_length == MAX_RAYS
     program.release()
     with pytest.raises(ShaderError, match="RAY_COUNT must be between 1 and MAX_RAYS"):

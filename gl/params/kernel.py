@@ -1,12 +1,10 @@
 """The kernel SSAO's parameters: how many offsets, the depth bias, and the seed of the
-offsets and the noise (the kernel's pattern: gl/twin/kernel.py)."""
+offsets and the noise (the kernel's pattern: gl/kernels.py)."""
 
 from __future__ import annotations
 
+from ..kernels import DEFAULT_KERNEL_SAMPLES, MAX_KERNEL_SAMPLES
 from . import Parameter, ParameterSet
-
-MAX_KERNEL_SAMPLES = 128  # the pass's uniform array: a define of its shader
-DEFAULT_KERNEL_SAMPLES = 64  # LearnOpenGL's kernel size
 
 PARAMETERS = ParameterSet("kernel", (
     Parameter("samples", int, DEFAULT_KERNEL_SAMPLES, "samples",

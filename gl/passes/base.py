@@ -12,6 +12,7 @@ from dataclasses import dataclass
 from typing import ClassVar
 
 import moderngl
+import numpy as np
 
 from ..frame import FrameState
 from ..programs import ProgramCache, UniformDeclaration
@@ -230,6 +231,31 @@ class ScreenPass(Pass):
     def run(self, frame: FrameState, textures: dict[str, moderngl.Texture]) -> None:
         self.set_uniforms(self.uniforms(frame))
         self.draw()
+
+
+def glsl_number(x) -> str:
+    """A float32 as a GLSL literal that parses back to the same float32."""
+    return repr(float(np.float32(x)))
+
+
+def glsl_vector(row) -> str:
+    """A row of float32s as a GLSL vector constructor (vec2, vec3, vec4)."""
+    return f"vec{len(row)}({', '.join(glsl_number(x) for x in row)})"
+
+
+def glsl_array(kind: str, values) -> str:
+    """A GLSL array constructor of float32 ``values``: (N,) floats or (N, k) vectors."""
+    rows = np.asarray(values, dtype=np.float32)
+    items = [glsl_number(x) if rows.ndim == 1 else glsl_vector(x) for x in rows]
+    return f"{kind}[]({', '.join(items)})"
+
+
+def written_out(macro: str, values) -> str:
+    """``macro(v)`` for every row v of ``values`` (each a GLSL constant), in order: a loop
+    over a pattern written out for the preprocessor, so that the shader has no loop (the
+    GLSL compiler of llvmpipe unrolls none longer than 32) and no uniform reads."""
+    rows = np.asarray(values, dtype=np.float32)
+    return " ".join(f"{macro}({glsl_vector(row)})" for row in rows)
 
 
 def sampling_defines(frame: FrameState) -> dict[str, object]:

@@ -23,19 +23,7 @@ from ..slices import (
     step_fractions,
     unproject_terms,
 )
-from .base import BufferSpec, ScreenPass, UnrolledPass, sampling_defines
-
-
-def glsl_array(kind: str, values: np.ndarray) -> str:
-    """A GLSL array constructor of float32 ``values`` ((N,) floats or (N, k) vecs), each
-    written so that it parses back to the same float32."""
-    def number(x) -> str:
-        return repr(float(np.float32(x)))
-
-    rows = np.asarray(values, dtype=np.float32)
-    items = [number(x) if rows.ndim == 1 else f"{kind}({', '.join(number(c) for c in x)})"
-             for x in rows]
-    return f"{kind}[]({', '.join(items)})"
+from .base import BufferSpec, ScreenPass, UnrolledPass, glsl_array, sampling_defines
 
 
 def pattern_defines(slices: int, steps: int) -> dict[str, object]:

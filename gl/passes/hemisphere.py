@@ -11,13 +11,18 @@ import numpy as np
 from ..camera import perspective_terms
 from ..frame import NEUTRAL_VALUES, FrameState
 from ..params.hemisphere import PARAMETERS
-from ..rays import DEFAULT_RAY_COUNT, MAX_RAYS
-from .base import BufferSpec, ScreenPass, UnrolledPass, sampling_defines
+from ..rays import DEFAULT_RAY_COUNT, MAX_RAYS, sample_rays
+from .base import BufferSpec, ScreenPass, UnrolledPass, sampling_defines, written_out
 
 
 def frame_rays(frame: FrameState) -> np.ndarray:
     """The rays of this frame's pattern (the technique's, or a captured frame's)."""
     return frame.pattern["rays"]
+
+
+def offset_fetches(count: int) -> str:
+    """The fetch floor's reads written out (offset_floor.glsl: OFFSET_FETCHES)."""
+    return " ".join(f"FETCH({i})" for i in range(count))
 
 
 class HemispherePass(UnrolledPass):
@@ -37,7 +42,8 @@ class HemispherePass(UnrolledPass):
     toggles = (("enabled", "SSAO is off"),)
     uniforms_set = ("rays", "rotations", "radius", "projection_xy", "screen_size",
                     "cosine_weighted", "ray_count")
-    default_defines: ClassVar = {"RAY_COUNT": DEFAULT_RAY_COUNT}
+    default_defines: ClassVar = {"RAY_COUNT": DEFAULT_RAY_COUNT, "RAY_SAMPLES": written_out(
+        "RAY", sample_rays(DEFAULT_RAY_COUNT, PARAMETERS.values().distribution))}
     constants: ClassVar = {"MAX_RAYS": MAX_RAYS}
     dynamic_define = "DYNAMIC_RAYS"
 
@@ -52,6 +58,18 @@ class HemispherePass(UnrolledPass):
     def neighbours(self, frame: FrameState) -> list[dict[str, int]]:
         n = len(frame_rays(frame))
         return [{"RAY_COUNT": m} for m in (n + 1, n - 1) if 1 <= m <= MAX_RAYS]
+
+    def unrolled(self, frame: FrameState, counts: dict[str, int] | None = None
+                 ) -> dict[str, object]:
+        """The count, and the rays written out (hemisphere.glsl: RAY_SAMPLES): the frame's
+        own, or for another count those its settings would give."""
+        counts = counts or self.counts(frame)
+        rays = frame_rays(frame)
+        if counts["RAY_COUNT"] != len(rays):
+            v = frame.settings.of(PARAMETERS)
+            rays = sample_rays(counts["RAY_COUNT"], v.distribution, v.seed)
+        return {**counts, "RAY_SAMPLES": written_out("RAY", rays),
+                **self.other_defines(frame)}
 
     def counted_text(self, frame: FrameState) -> str:
         return f"{len(frame_rays(frame))}-ray"
@@ -85,14 +103,16 @@ class HemisphereFloorPass(ScreenPass):
     covered_only = True  # where its pass runs
     uniforms_set = ("offsets",)
     typical_depth = 1.0  # eye-space distance; gl/floor.py sets the frame's median
-    default_defines: ClassVar = {"OFFSET_COUNT": DEFAULT_RAY_COUNT}
+    default_defines: ClassVar = {"OFFSET_COUNT": DEFAULT_RAY_COUNT,
+                                 "OFFSET_FETCHES": offset_fetches(DEFAULT_RAY_COUNT)}
 
     def sample_points(self, frame: FrameState) -> np.ndarray:
         """The (N, 3) points in the normal's frame whose reads it repeats: the rays."""
         return frame_rays(frame)
 
     def defines(self, frame: FrameState) -> dict[str, object]:
-        return {"OFFSET_COUNT": len(self.sample_points(frame)),
+        count = len(self.sample_points(frame))
+        return {"OFFSET_COUNT": count, "OFFSET_FETCHES": offset_fetches(count),
                 **({"INTERPOLATE": 1} if frame.settings.interpolate else {})}
 
     def uniforms(self, frame: FrameState) -> dict[str, object]:

@@ -10,9 +10,10 @@ import numpy as np
 
 from ..camera import perspective_terms
 from ..frame import NEUTRAL_VALUES, FrameState
-from ..params.kernel import DEFAULT_KERNEL_SAMPLES, MAX_KERNEL_SAMPLES, PARAMETERS
-from .base import BufferSpec, UnrolledPass, sampling_defines
-from .hemisphere import HemisphereFloorPass
+from ..kernels import DEFAULT_KERNEL_SAMPLES, MAX_KERNEL_SAMPLES, kernel_offsets
+from ..params.kernel import PARAMETERS
+from .base import BufferSpec, UnrolledPass, sampling_defines, written_out
+from .hemisphere import HemisphereFloorPass, offset_fetches
 
 
 def frame_offsets(frame: FrameState) -> np.ndarray:
@@ -38,7 +39,9 @@ class KernelPass(UnrolledPass):
     toggles = (("enabled", "SSAO is off"),)
     uniforms_set = ("offsets", "noise", "radius", "bias", "projection_xy", "screen_size",
                     "sample_count")
-    default_defines: ClassVar = {"SAMPLE_COUNT": DEFAULT_KERNEL_SAMPLES}
+    default_defines: ClassVar = {"SAMPLE_COUNT": DEFAULT_KERNEL_SAMPLES, "KERNEL_SAMPLES":
+                                 written_out("SAMPLE", kernel_offsets(DEFAULT_KERNEL_SAMPLES,
+                                                                      PARAMETERS.values().seed))}
     constants: ClassVar = {"MAX_KERNEL_SAMPLES": MAX_KERNEL_SAMPLES}
     dynamic_define = "DYNAMIC_SAMPLES"
 
@@ -53,6 +56,17 @@ class KernelPass(UnrolledPass):
     def neighbours(self, frame: FrameState) -> list[dict[str, int]]:
         n = len(frame_offsets(frame))
         return [{"SAMPLE_COUNT": m} for m in (n + 1, n - 1) if 1 <= m <= MAX_KERNEL_SAMPLES]
+
+    def unrolled(self, frame: FrameState, counts: dict[str, int] | None = None
+                 ) -> dict[str, object]:
+        """The count, and the offsets written out (kernel.glsl: KERNEL_SAMPLES): the
+        frame's own, or for another count those its settings would give."""
+        counts = counts or self.counts(frame)
+        offsets = frame_offsets(frame)
+        if counts["SAMPLE_COUNT"] != len(offsets):
+            offsets = kernel_offsets(counts["SAMPLE_COUNT"], frame.settings.of(PARAMETERS).seed)
+        return {**counts, "KERNEL_SAMPLES": written_out("SAMPLE", offsets),
+                **self.other_defines(frame)}
 
     def counted_text(self, frame: FrameState) -> str:
         return f"{len(frame_offsets(frame))}-sample"
@@ -80,7 +94,8 @@ class KernelFloorPass(HemisphereFloorPass):
     kernel's offsets."""
 
     name = "kernel_floor"
-    default_defines: ClassVar = {"OFFSET_COUNT": DEFAULT_KERNEL_SAMPLES}
+    default_defines: ClassVar = {"OFFSET_COUNT": DEFAULT_KERNEL_SAMPLES,
+                                 "OFFSET_FETCHES": offset_fetches(DEFAULT_KERNEL_SAMPLES)}
 
     def sample_points(self, frame: FrameState) -> np.ndarray:
         return frame_offsets(frame)

@@ -12,6 +12,7 @@ from typing import ClassVar
 
 import numpy as np
 
+from .. import kernels
 from ..params.kernel import PARAMETERS
 from ..passes.kernel import KernelFloorPass, KernelPass
 from ..twin import kernel as twin
@@ -47,8 +48,8 @@ class Kernel(Technique):
     )
     # Sobol offsets of the kernel's own distribution: low-discrepancy, so the average
     # settles where random offsets wander (tests/test_kernel.py measures it)
-    converged_reference = ConvergedReference(bench=twin.CONVERGED_SAMPLES,
-                                             window=twin.CONVERGED_WINDOW, low=16,
+    converged_reference = ConvergedReference(bench=kernels.CONVERGED_SAMPLES,
+                                             window=kernels.CONVERGED_WINDOW, low=16,
                                              high=1 << 16, flag="--kernel-converged",
                                              unit="samples")
     kinds = (OCCLUDED, FADED, OPEN, BACKGROUND, OFF_SCREEN)
@@ -77,10 +78,10 @@ class Kernel(Technique):
         # of the 4x4 tile; a captured frame may bring either
         v = self.values(settings)
         override = override or {}
-        offsets = twin.check_offsets(override["offsets"]) if "offsets" in override \
-            else twin.kernel_offsets(v.samples, v.seed)
-        noise = twin.check_noise(override["noise"]) if "noise" in override \
-            else twin.noise_vectors(v.seed)
+        offsets = kernels.check_offsets(override["offsets"]) if "offsets" in override \
+            else kernels.kernel_offsets(v.samples, v.seed)
+        noise = kernels.check_noise(override["noise"]) if "noise" in override \
+            else kernels.noise_vectors(v.seed)
         return {"offsets": offsets, "noise": noise}
 
     def visibility(self, position, normal, projection, settings, pattern, *, progress=None,
