@@ -22,12 +22,16 @@ import moderngl
 import numpy as np
 
 from .pipeline import Pipeline
+from .techniques import technique
 
 # XeGTAO's default constants (XeGTAO.h): its sampling reaches EffectRadius times this
 RADIUS_MULTIPLIER = 1.457
 FALLOFF_RANGE = 0.615
 FINAL_VALUE_POWER = 2.2
 BACKGROUND_DEPTH = 1.0e15  # a background texel: far beyond any radius (its squares stay finite)
+# the peer's radius for its open run, times its own: no step reaches it (every step is at
+# least a texel away), so every horizon stays at its lowest
+OPEN_RADIUS_SCALE = 1.0e-6
 
 
 class PeerError(ValueError):
@@ -199,16 +203,59 @@ def time_against_peer(pipeline: Pipeline, peer: Peer, slices: int, steps: int,
     return times
 
 
+def _slice_sums(raw: np.ndarray, slices: int, depth: np.ndarray, effect_radius: float,
+                pixel_size_x: float) -> np.ndarray:
+    """The sum of a peer's slice integrals from its raw visibility: XeGTAO adds
+    clamp((10 - r) / 100, 0, 1) / 2 for a screen radius r under 10 pixels, then divides by
+    the slice count."""
+    screen_radius = effect_radius * RADIUS_MULTIPLIER / (depth * 0.99999 * pixel_size_x)
+    fade = np.clip((10.0 - screen_radius) / 100.0, 0.0, 1.0) * 0.5
+    return raw * slices - fade
+
+
 def peer_agreement(pipeline: Pipeline, peer: Peer, slices: int, steps: int,
-                   tolerance: float = 0.05) -> tuple[float, float]:
-    """On the covered pixels: the share where the peer's raw visibility (its slices'
-    average, before its final power) is within ``tolerance`` of the project's, and the
-    mean difference (peer - project)."""
-    peer.run(slices, steps, ("BG_EARLY_OUT", "RAW_VISIBILITY"))
-    theirs = peer.visibility()
-    ours = pipeline.read("visibility")
-    covered = peer.inputs.covered
+                   tolerance: float = 0.05) -> dict[str, tuple[float, float]]:
+    """How the peer's visibility and the project's agree on the covered pixels: for each
+    comparison, the share within ``tolerance`` and the mean difference (peer - project).
+
+    ``"raw"``: the peer's raw visibility (its slices' average, before its final power)
+    against the settings' pass. ``"aligned"``: the two with the conventions that differ
+    made the same: the peer's slice integrals summed over those of its open slices (the
+    same frame drawn with a radius no step reaches, which leaves every horizon at its
+    lowest: the project's ratio of visible to open integrals, an open plane 1 at any slice
+    count, where XeGTAO averages slices whose open value is cos n + n sin n), against the
+    project's pass at the peer's falloff (technique's ``peer_aligned``)."""
+    covered = peer.prepare().covered
     if not covered.any():
-        return 1.0, 0.0
-    diff = theirs[covered].astype(np.float64) - ours[covered]
-    return float(np.mean(np.abs(diff) <= tolerance)), float(np.mean(diff))
+        return {"raw": (1.0, 0.0), "aligned": (1.0, 0.0)}
+    uniforms = peer.inputs.uniforms
+    radius = float(uniforms["EffectRadius"])
+    pixel_size_x = float(uniforms["NDCToViewMul_x_PixelSize"][0])
+    defines = ("BG_EARLY_OUT", "RAW_VISIBILITY")
+    peer.run(slices, steps, defines)
+    raw = peer.visibility()[covered].astype(np.float64)
+    try:
+        uniforms["EffectRadius"] = radius * OPEN_RADIUS_SCALE
+        peer.run(slices, steps, defines)
+        open_raw = peer.visibility()[covered].astype(np.float64)
+    finally:
+        uniforms["EffectRadius"] = radius
+    depth = -pipeline.read("position")[..., 2][covered].astype(np.float64)
+    aligned = (_slice_sums(raw, slices, depth, radius, pixel_size_x)
+               / _slice_sums(open_raw, slices, depth, radius * OPEN_RADIUS_SCALE,
+                             pixel_size_x))
+    settings = pipeline.settings
+    ours = pipeline.read("visibility")[covered]
+    try:
+        pipeline.settings = technique(settings.technique).peer_aligned(settings, FALLOFF_RANGE)
+        pipeline.render(("visibility",))
+        ours_aligned = pipeline.read("visibility")[covered]
+    finally:
+        pipeline.settings = settings
+        pipeline.render(("visibility",))
+
+    def agreement(theirs, mine) -> tuple[float, float]:
+        diff = theirs - mine
+        return float(np.mean(np.abs(diff) <= tolerance)), float(np.mean(diff))
+
+    return {"raw": agreement(raw, ours), "aligned": agreement(aligned, ours_aligned)}

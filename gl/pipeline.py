@@ -474,6 +474,8 @@ class Pipeline:
         if self._presenter is not None:
             self._presenter.release()
             self._presenter = None
+        if self._scratch_targets:  # moderngl re-binds the last framebuffer used: not these
+            self.ctx.detect_framebuffer(0).use()
         for texture, depth, framebuffer in self._scratch_targets.values():
             framebuffer.release()
             texture.release()

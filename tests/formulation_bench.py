@@ -14,11 +14,18 @@ the project's pass) and the largest difference of the two visibilities are print
 
 - kernel, "LearnOpenGL as written": the chapter's loop (TBN times the kernel offset, the
   full projection matrix, the position buffer read at the projected uv with ``texture``,
-  ``smoothstep``'s range check), none of the project's handling of the background and the
-  screen's edge (hence a small difference).
-- hemisphere, tuned forms of the assignment's algorithm: the pixel's point rebuilt from the
-  4-byte eye z; the weights as the rays' z (n.t = n.b = 0); a select for every
-  ``continue``.
+  ``smoothstep``'s range check, a loop over the uniform offsets), none of the project's
+  handling of the background and the screen's edge (hence a small difference).
+- bitmask, "Therrien et al. as written": the published listing's per-step arithmetic on the
+  same slices, steps and reads (GLSL's acos for the front and back horizons, the sectors
+  set by start bit and span, 1 - bitCount / 32 per slice: every sector weighs the same,
+  where the project's pass integrates the cosine-weighted sectors; hence a difference).
+- hemisphere, the tuned pass of the assignment's algorithm (issue 21): the same rays, basis
+  and selects, as a loop over the uniform rays, each read a ``texelFetch``; and the same
+  loop with the project's reads.
+
+Each project pass writes its samples out (a constant per ray, no loop) where these loop
+over a uniform array: the formulations show what that is worth.
 """
 
 from __future__ import annotations
@@ -65,49 +72,93 @@ LEARNOPENGL = """    // LearnOpenGL's SSAO chapter, as it is written
                  + 0.0 * screen_size.x;
 """
 
-HEMISPHERE_LOOP = '''        float clip_w = -sz;
-        if (!(clip_w > 0.0)) continue;  // behind the camera: unblocked
-        vec2 clip_xy = cp + (ct * r.x + cb * r.y + cn * r.z);
-        vec2 pixel = clip_xy * (half_size / clip_w) + half_size;
-        if (!(pixel.x >= 0.0 && pixel.y >= 0.0 && pixel.x < screen_size.x
-              && pixel.y < screen_size.y)) continue;  // off screen: unblocked'''
-HEMISPHERE_SELECTS = '''        float clip_w = -sz;
-        vec2 clip_xy = cp + (ct * r.x + cb * r.y + cn * r.z);
-        vec2 pixel = clip_xy * (half_size / clip_w) + half_size;
-        bool on = clip_w > 0.0 && pixel.x >= 0.0 && pixel.y >= 0.0 && pixel.x < screen_size.x
-              && pixel.y < screen_size.y;'''
-HEMISPHERE_OWN = '''        if (front_facing && ivec2(floor(pixel)) == texel) continue;
-        float z = stored_z(pixel);
-        if (z < 0.0 && sz < z) blocked_sum += w;'''
-HEMISPHERE_OWN_SELECTS = '''        on = on && !(front_facing && ivec2(floor(pixel)) == texel);
-        float z = stored_z(on ? pixel : vec2(texel) + 0.5);
-        blocked_sum += (on && z < 0.0 && sz < z) ? w : 0.0;'''
-P_READ = "    vec3 p = textureLod(position_buffer, uv, 0.0).xyz;"
-P_FROM_Z = """    float pz = textureLod(view_z_buffer, uv, 0.0).r;
-    vec2 ndc = uv * 2.0 - 1.0;
-    vec3 p = vec3(-pz * (ndc.x + projection_xy.y) / projection_xy.x,
-                  -pz * (ndc.y + projection_xy.w) / projection_xy.z, pz);"""
+RAYS_WRITTEN_OUT = """#if defined DYNAMIC_RAYS
+    for (int i = 0; i < RAY_SLOTS; ++i) {
+        if (i >= ray_count) break;
+        ray_sample(rays[i], f, weight_sum, blocked_sum);
+    }
+#else"""
+RAYS_LOOP = """    // a loop over the uniform array of rays, as a pass of the algorithm is written
+    for (int i = 0; i < RAY_SLOTS; ++i) {
+        ray_sample(rays[i], f, weight_sum, blocked_sum);
+    }
+#if 0"""
+RAY_READ = "    float z = stored_z(on ? pixel : vec2(f.texel) + 0.5);"
+RAY_TEXEL_FETCH = ("    float z = texelFetch(view_z_buffer, on ? ivec2(floor(pixel)) : f.texel,"
+                   " 0).r;")
 
 
 def kernel_as_written(text: str) -> str:
-    start = text.index("    vec4 P = projection_xy;\n    vec2 cp = ")
+    start = text.index("    KernelFrame f;\n")
     end = text.index(KERNEL_LOOP_END) + len(KERNEL_LOOP_END)
     return text[:start] + LEARNOPENGL + text[end:]
 
 
+BITMASK_SLICE_START = "        uint mask = 0u;\n"
+BITMASK_SLICE_END = "        total_sum += whole;\n"
+THERRIEN = """
+        // Therrien, Levesque, Gilet 2023 as their listing writes it: per step, the
+        // front and back horizon angles by acos, mapped to [0, 1] across the normal's
+        // half circle, the sectors between them set (start bit, ceil of the span); per
+        // slice, 1 - the set bits' count / 32 (every sector weighs the same)
+        uint occlusion = 0u;
+        for (int side = 0; side < 2; ++side) {
+            float sgn = side == 0 ? -1.0 : 1.0;
+            for (int j = 0; j < STEP_SLOTS; ++j) {
+                float reach = step_reach(j, px.pixel_radius);
+                vec2 s = step_position(centre, reach * sgn * d);
+                float zs = side == 0 ? z_minus[j] : z_plus[j];
+                vec3 e = step_way(s, zs, p);
+                float len = length(e);
+                bool counts = reach <= (side == 0 ? limit_minus : limit_plus) && zs < 0.0
+                    && len > 0.0 && len <= radius;
+                vec2 fb = vec2(dot(e / len, v), dot(normalize(e - v * thickness), v));
+                fb = acos(clamp(fb, -1.0, 1.0));
+                fb = clamp((sgn * fb - gamma + HALF_PI) / PI, 0.0, 1.0);
+                float lo = min(fb.x, fb.y);
+                float hi = max(fb.x, fb.y);
+                uint start = uint(lo * 32.0);
+                uint span = uint(ceil((hi - lo) * 32.0));
+                uint bits = span > 0u ? (0xFFFFFFFFu >> (32u - span)) << start : 0u;
+                occlusion |= counts ? bits : 0u;
+            }
+        }
+        // bitCount (GLSL 4.00) as the listing's GLSL 3.3 ports write it
+        uint c = occlusion - ((occlusion >> 1u) & 0x55555555u);
+        c = (c & 0x33333333u) + ((c >> 2u) & 0x33333333u);
+        c = (((c + (c >> 4u)) & 0x0F0F0F0Fu) * 0x01010101u) >> 24u;
+        visible_sum += 1.0 - float(c) / 32.0;
+        total_sum += 1.0;
+"""
+
+
+def bitmask_as_written(text: str) -> str:
+    start = text.index(BITMASK_SLICE_START)
+    end = text.index(BITMASK_SLICE_END) + len(BITMASK_SLICE_END)
+    return text[:start] + THERRIEN + text[end:]
+
+
+def rays_looped(text: str) -> str:
+    return text.replace(RAYS_WRITTEN_OUT, RAYS_LOOP)
+
+
 FORMULATIONS = {
     "kernel": {"LearnOpenGL as written": {"kernel.glsl": kernel_as_written}},
+    "bitmask": {"Therrien et al. as written": {"bitmask.glsl": bitmask_as_written}},
     "hemisphere": {
-        "point from the eye z": {"hemisphere.glsl": lambda t: t.replace(P_READ, P_FROM_Z)},
-        "weights as the rays' z": {"hemisphere.glsl": lambda t: t.replace(
-            "float w = cosine_weighted ? nw.x * r.x + nw.y * r.y + nw.z * r.z : 1.0;",
-            "float w = cosine_weighted ? r.z : 1.0;")},
-        "selects for continue": {"hemisphere.glsl": lambda t: t.replace(
-            HEMISPHERE_LOOP, HEMISPHERE_SELECTS).replace(HEMISPHERE_OWN,
-                                                         HEMISPHERE_OWN_SELECTS)},
+        # the issue's tuned pass of the assignment's algorithm: the same rays and basis,
+        # a select per ray, a loop over the uniform rays, each read a texelFetch
+        "loop over the uniform rays, texelFetch reads": {"hemisphere.glsl": lambda t: (
+            rays_looped(t).replace(RAY_READ, RAY_TEXEL_FETCH))},
+        "loop over the uniform rays": {"hemisphere.glsl": rays_looped},
     },
 }
-COUNTS = (16, 32, 64)
+# the settings each technique is timed at: three sample counts
+POINTS = {
+    "kernel": [{"samples": n} for n in (16, 32, 64)],
+    "bitmask": [{"slices": s, "steps": k} for s, k in ((1, 2), (3, 3), (4, 8))],
+    "hemisphere": [{"ray_count": n} for n in (16, 32, 64)],
+}
 
 
 def shader_copy(edits: dict) -> Path:
@@ -143,9 +194,10 @@ def main() -> int:
                 other = Pipeline(ctx, scene, SSAOSettings(enabled=True, technique=name),
                                  args.size)
                 cells = []
-                for count in COUNTS:
+                for point in POINTS[name]:
                     settings = SSAOSettings(enabled=True, technique=name).with_values(
-                        spec.parameters, **{spec.stepped: count})
+                        spec.parameters, **point)
+                    label = spec.point_tag(spec.values(settings))
                     for p, folder_now in ((base, None), (other, folder)):
                         programs.shader_dir = original if folder_now is None else \
                             (lambda f=folder_now: f)
@@ -159,10 +211,12 @@ def main() -> int:
                             if i:
                                 times[key].append(ms)
                     a, b = (statistics.median(times[k]) for k in ("pass", "other"))
-                    diff = float(np.abs(base.read("visibility")
-                                        - other.read("visibility")).max())
-                    cells.append(f"{count}: {b:.1f} / {a:.1f} ms = {b / a:.2f} "
-                                 f"(max diff {diff:.1e})")
+                    ours, theirs = base.read("visibility"), other.read("visibility")
+                    covered = base.read("position")[..., 2] != 0
+                    diff = np.abs(ours - theirs)
+                    cells.append(f"{label}: {b:.1f} / {a:.1f} ms = {b / a:.2f} "
+                                 f"(max diff {float(diff.max()):.1e}, mean "
+                                 f"{float(diff[covered].mean()):.1e})")
                 print(f"{name}, {title}: " + "; ".join(cells))
                 other.release()
             base.release()

@@ -42,16 +42,17 @@ def gpu_and_cpu(pipeline):
     return gpu, cpu
 
 
-def wall_capture(w=96, h=64, z=-2.0, normal=(0.0, 0.0, 1.0), rays=None, bumps=True):
-    """A wall at eye-space depth z filling the view, with boxes standing on it, as a
-    g-buffer made in code. Normals are set per pixel by the caller."""
+def wall_capture(w=96, h=64, z=-2.0, normal=(0.0, 0.0, 1.0), rays=None, bumps=True,
+                 bump_height=0.15):
+    """A wall at eye-space depth z filling the view, with boxes ``bump_height`` high
+    standing on it, as a g-buffer made in code. Normals are set per pixel by the caller."""
     proj = perspective(60.0, w / h, 0.1, 100.0)
     cols, rows = np.meshgrid(np.arange(w), np.arange(h))
     ndc_x = (cols + 0.5) / w * 2 - 1
     ndc_y = (h - rows - 0.5) / h * 2 - 1
     depth = np.full((h, w), z, dtype=np.float64)
     if bumps:  # raised squares, so that there is something to occlude
-        depth[(rows // 16 + cols // 16) % 2 == 0] += 0.15
+        depth[(rows // 16 + cols // 16) % 2 == 0] += bump_height
     position = np.stack([ndc_x * -depth / proj[0, 0], ndc_y * -depth / proj[1, 1], depth], -1)
     normals = np.broadcast_to(np.asarray(normal, dtype=np.float32), (h, w, 3)).copy()
     return Capture(position.astype(np.float32), normals, proj,

@@ -73,8 +73,8 @@ def test_a_peer_reads_the_frame_on_the_same_pixels(ctx, default_scene, echo):
         assert np.all(peer.visibility()[~covered] == 1.0)
         # the comparison reads the normal's z in XeGTAO's axes (z forward): -nz of the
         # project's, against the project's visibility, on the covered pixels
-        share, bias = peer_agreement(pipeline, peer, 2, 4, tolerance=1e9)
         visibility = pipeline.read("visibility")
+        share, bias = peer_agreement(pipeline, peer, 2, 4, tolerance=1e9)["raw"]
         assert share == 1.0
         assert bias == pytest.approx(float(np.mean(-normal[..., 2][covered]
                                                    - visibility[covered])), abs=1e-5)
@@ -122,19 +122,29 @@ def test_a_bad_peer_is_one_line_before_anything_is_timed(tmp_path, capsys, sourc
 @pytest.mark.skipif(not XEGTAO.is_file(), reason="XeGTAO's port is not beside the project")
 def test_xegtao_port_runs_as_a_peer(ctx, default_scene):
     """Intel's XeGTAO main pass ported to GLSL (../shared/peers/): it builds and runs on
-    the frame; on the default scene its raw visibility is within 0.05 of the project's at
-    most covered pixels at 4x8 (their conventions differ: XeGTAO's falloff, 1/S)."""
+    the frame. Its raw visibility averages slices whose open value is not 1 (cos n + n sin
+    n), so with one slice it is far from the project's; with the conventions aligned (its
+    slice integrals over its open ones, the project's pass at its falloff) the two agree
+    within 0.05 at almost every covered pixel, and the pass's own settings are left as
+    they were."""
     from gl.techniques import technique
 
     spec = technique("gtao")
-    settings = SSAOSettings(enabled=True, technique="gtao").with_values(
-        spec.parameters, slices=4, steps=8, falloff=0.615)
-    pipeline = Pipeline(ctx, default_scene, settings, (160, 120))
-    peer = Peer(pipeline, XEGTAO)
-    try:
-        pipeline.render(("final",), force=True)
-        share, bias = peer_agreement(pipeline, peer, 4, 8)
-        assert share > 0.6 and abs(bias) < 0.1, (share, bias)
-    finally:
-        peer.release()
-        pipeline.release()
+    for slices, steps in ((1, 2), (4, 8)):
+        settings = SSAOSettings(enabled=True, technique="gtao").with_values(
+            spec.parameters, slices=slices, steps=steps)
+        pipeline = Pipeline(ctx, default_scene, settings, (160, 120))
+        peer = Peer(pipeline, XEGTAO)
+        try:
+            pipeline.render(("final",), force=True)
+            before = pipeline.read("visibility")
+            agreement = peer_agreement(pipeline, peer, slices, steps)
+            share, bias = agreement["aligned"]
+            assert share > 0.9 and abs(bias) < 0.02, (slices, agreement)
+            if slices == 1:  # the raw average: the open tilted floor above 1
+                assert agreement["raw"][0] < 0.5 and agreement["raw"][1] > 0.1, agreement
+            assert pipeline.settings == settings
+            np.testing.assert_array_equal(pipeline.read("visibility"), before)
+        finally:
+            peer.release()
+            pipeline.release()

@@ -11,11 +11,18 @@ import pytest
 
 import gl.programs
 from gl.passes.base import SHADER_DEFINES
+from gl.passes.hemisphere import offset_fetches
 from gl.programs import ProgramCache, ShaderError, UniformDeclaration, UniformError
 from gl.settings import SSAOSettings
 from gl.techniques import make_settings
 
 from .conftest import ROOT, live
+
+
+def floor_defines(count: int) -> dict:
+    """A variant of the offset floor (a shader that builds quickly): its count's defines."""
+    return {"OFFSET_COUNT": count, "OFFSET_FETCHES": offset_fetches(count)}
+
 
 pytestmark = pytest.mark.gl
 
@@ -76,13 +83,13 @@ def test_the_cache_keeps_the_most_recent_variants_of_each_file(ctx, shaders, cre
     cache = ProgramCache(ctx, SHADER_DEFINES)
     released = []
     cache.on_release.append(released.append)
-    first = cache.get("offset_floor.glsl", {"OFFSET_COUNT": 1})
-    programs = [cache.get("offset_floor.glsl", {"OFFSET_COUNT": n})
+    first = cache.get("offset_floor.glsl", floor_defines(1))
+    programs = [cache.get("offset_floor.glsl", floor_defines(n))
                 for n in range(2, cache.capacity + 1)]
-    assert cache.get("offset_floor.glsl", {"OFFSET_COUNT": 1}) is first  # used again: kept
+    assert cache.get("offset_floor.glsl", floor_defines(1)) is first  # used again: kept
     other = cache.get("blur.glsl")  # another file has its own room
     cache.screen_vertex_array(programs[0])
-    cache.get("offset_floor.glsl", {"OFFSET_COUNT": 99})  # one too many: the oldest goes
+    cache.get("offset_floor.glsl", floor_defines(99))  # one too many: the oldest goes
     assert released == [programs[0]]
     assert cache.get("blur.glsl") is other
     cache.release()
@@ -91,7 +98,7 @@ def test_the_cache_keeps_the_most_recent_variants_of_each_file(ctx, shaders, cre
 
 def test_a_reload_that_fails_keeps_every_old_variant_of_that_file(ctx, shaders, created):
     cache = ProgramCache(ctx, SHADER_DEFINES)
-    old = [cache.get("offset_floor.glsl", {"OFFSET_COUNT": n}) for n in (4, 8)]
+    old = [cache.get("offset_floor.glsl", floor_defines(n)) for n in (4, 8)]
     blur = cache.get("blur.glsl")
     source = (shaders / "offset_floor.glsl").read_text()
     (shaders / "offset_floor.glsl").write_text(source.replace("floor_value = acc;",
@@ -100,7 +107,7 @@ def test_a_reload_that_fails_keeps_every_old_variant_of_that_file(ctx, shaders, 
     failed = cache.reload()
     assert list(failed) == ["offset_floor.glsl"] and "offset_floor.glsl:" in \
         failed["offset_floor.glsl"]
-    assert [cache.get("offset_floor.glsl", {"OFFSET_COUNT": n}) for n in (4, 8)] == old
+    assert [cache.get("offset_floor.glsl", floor_defines(n)) for n in (4, 8)] == old
     assert cache.get("blur.glsl") is not blur  # the other file was rebuilt
     cache.release()
     assert live(created) == []

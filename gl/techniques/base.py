@@ -143,6 +143,12 @@ class Technique:
         values (``peer_conventions`` techniques)."""
         raise NotImplementedError(f"{self.name} has no peer")
 
+    def peer_aligned(self, settings: SSAOSettings, falloff_range: float) -> SSAOSettings:
+        """``settings`` with the conventions of a peer in XeGTAO's conventions where this
+        technique has a choice of them (its falloff over ``falloff_range`` of the radius),
+        for comparing the two on the same pixels (``peer_conventions`` techniques)."""
+        raise NotImplementedError(f"{self.name} has no peer")
+
     def configure(self, settings: SSAOSettings, **changes) -> SSAOSettings:
         """``settings`` with this technique chosen and its parameters changed; the shared
         ones (radius, cosine, ...) may be changed too. ValueError names the flag."""

@@ -202,6 +202,10 @@ class Gtao(SliceTechnique):
 
     def peer_counts(self, values) -> tuple[int, int]:
         return values.slices, values.steps
+
+    def peer_aligned(self, settings, falloff_range: float):
+        return self.configure(settings, falloff=falloff_range)
+
     bench_axes = (
         # slices x steps: 4 to 256 depth samples a pixel, as the default ray counts span
         BenchAxis("--gtao-settings", ("slices", "steps"), ((1, 2), (2, 4), (4, 8), (8, 16)),

@@ -33,7 +33,7 @@ from tqdm import tqdm
 from gl.context import create_headless_context, describe
 from gl.estimate import covered_pixels
 from gl.floor import time_against_floor
-from gl.peer import Peer, peer_agreement, time_against_peer
+from gl.peer import FALLOFF_RANGE, Peer, peer_agreement, time_against_peer
 from gl.pipeline import Pipeline
 from gl.progress import Cancel, check_cancel
 from gl.references import (
@@ -427,7 +427,8 @@ def _time_peer(pipeline, peer: Peer, settings: list[SSAOSettings], repeat: int) 
         values = spec.values(s)
         slices, steps = spec.peer_counts(values)
         times = time_against_peer(pipeline, peer, slices, steps, repeat)
-        share, bias = peer_agreement(pipeline, peer, slices, steps)
+        agreement = peer_agreement(pipeline, peer, slices, steps)
+        (share, bias), (aligned_share, aligned_bias) = agreement["raw"], agreement["aligned"]
         medians = {key: statistics.median(v) for key, v in times.items()}
         rows.append({"setting": s.to_dict(), "tag": spec.tag(values),
                      "technique": spec.short, "slices": slices, "steps": steps,
@@ -435,6 +436,8 @@ def _time_peer(pipeline, peer: Peer, settings: list[SSAOSettings], repeat: int) 
                      "peer_early_out_ms": medians["peer_early_out"],
                      "ratio": medians["pass"] / medians["peer_early_out"],
                      "agree_within_0.05": share, "mean_difference": bias,
+                     "aligned_within_0.05": aligned_share,
+                     "aligned_mean_difference": aligned_bias,
                      "runs": times})
     return {"file": str(peer.path), "repeat": repeat, "rows": rows}
 
@@ -452,7 +455,12 @@ def peer_lines(result: BenchResult) -> list[str]:
                      f"peer {row['peer_ms']:.1f} ms, with the early-out "
                      f"{row['peer_early_out_ms']:.1f} ms: {row['ratio']:.2f}x; raw "
                      f"visibilities within 0.05 at {row['agree_within_0.05']:.0%} of the "
-                     f"covered pixels (peer - pass {row['mean_difference']:+.3f})")
+                     f"covered pixels (peer - pass {row['mean_difference']:+.3f}), with "
+                     f"the conventions aligned at {row['aligned_within_0.05']:.0%} "
+                     f"({row['aligned_mean_difference']:+.3f})")
+    if peer["rows"]:
+        lines.append("  (aligned: the peer's slice integrals over those of its open slices, "
+                     f"the pass at the peer's falloff {FALLOFF_RANGE})")
     if not peer["rows"]:
         lines.append("  no plain setting of its technique in the grid to time it against")
     return lines
