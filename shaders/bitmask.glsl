@@ -62,13 +62,21 @@ uint step_bits(vec2 s, float zs, vec3 p, vec3 v, float gamma, float sgn, bool in
     return counts && end > start ? low_bits(end) & ~low_bits(start) : 0u;
 }
 
-// the sector weights summed over the set bits of m: a look-up per nibble, in order
-vec2 sector_sum(uint m) {
-    vec2 total = sector_nibbles[int(m & 15u)];
-    for (int g = 1; g < SECTORS / 4; ++g) {
-        total = total + sector_nibbles[g * 16 + int((m >> uint(4 * g)) & 15u)];
+// The sector weights summed over the set bits of m, those below sector k0 with the sign
+// -1: one look-up per nibble (a nibble below k0's own: -1, from it on: +1), then k0's own
+// nibble's bits below k0 taken off twice; in that order, as the twin adds them (measured:
+// 0.91-0.92 times the pass that summed the mask and its bits below k0 apart, 16 look-ups).
+vec2 signed_sector_sum(uint m, int k0) {
+    int g0 = k0 / 4;
+    vec2 total = vec2(0.0);
+    for (int g = 0; g < SECTORS / 4; ++g) {
+        vec2 t = sector_nibbles[g * 16 + int((m >> uint(4 * g)) & 15u)];
+        total += g < g0 ? -t : t;
     }
-    return total;
+    int last = SECTORS / 4 - 1;
+    int gc = min(g0, last);
+    uint below = g0 <= last ? (m >> uint(4 * gc)) & ((1u << uint(k0 - 4 * g0)) - 1u) : 0u;
+    return total - 2.0 * sector_nibbles[gc * 16 + int(below)];
 }
 
 // sign(theta) times the integral of the slice's weight from 0 to sector boundary k, its
@@ -145,7 +153,7 @@ void main() {
         // theta = 0 exactly from its boundaries
         float x = (HALF_PI - gamma) * SECTOR_SCALE;  // in sectors from the -d end
         int k0 = clamp(int(ceil(x - 0.5)), 0, SECTORS);
-        vec2 sums = sector_sum(mask) - 2.0 * sector_sum(mask & low_bits(k0));
+        vec2 sums = signed_sector_sum(mask, k0);
         float occluded = cos_g * sums.x + sin_g * sums.y;
         int ks = clamp(int(floor(x)), 0, SECTORS - 1);
         float exact = boundary_integral(ks + 1, gamma, cos_g, sin_g)

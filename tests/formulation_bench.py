@@ -4,6 +4,7 @@ A standalone script (not a pytest module; timings stay out of the tests), run fr
 checkout with the project's venv::
 
     .venv/bin/python tests/formulation_bench.py [--size 640x480] [--repeat 9]
+        [--techniques kernel,bitmask,hemisphere]
 
 Each formulation is the project's own shader with its sample loop (or its reads) written
 another way: a copy of ``shaders/`` with the text replaced, built into a second pipeline on
@@ -178,14 +179,22 @@ def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--size", type=parse_size, default=(640, 480))
     parser.add_argument("--repeat", type=int, default=9)
+    parser.add_argument("--techniques", default=",".join(FORMULATIONS),
+                        help="which passes, comma-separated (default: all of them)")
     args = parser.parse_args()
+    chosen = [t for t in args.techniques.split(",") if t]
+    unknown = sorted(set(chosen) - set(FORMULATIONS))
+    if unknown:
+        parser.error(f"no formulations for {', '.join(unknown)} (there are: "
+                     f"{', '.join(FORMULATIONS)})")
     ctx = create_headless_context()
     scene = load_scene()
     original = programs.shader_dir
     print(f"default scene, {args.size[0]}x{args.size[1]}, {ctx.info['GL_RENDERER']}, "
           f"medians of {args.repeat}, alternating; ratio: the formulation over the pass")
     with ctx:
-        for name, formulations in FORMULATIONS.items():
+        for name in chosen:
+            formulations = FORMULATIONS[name]
             spec = technique(name)
             base = Pipeline(ctx, scene, SSAOSettings(enabled=True, technique=name), args.size)
             for title, edits in formulations.items():

@@ -111,30 +111,38 @@ def boundary(sl, offsets, turns, k):
     return theta, np.where(beyond, _F(-1), c), np.where(beyond, _F(0), s)
 
 
-def sector_sum(table, mask):
-    """(M, 2): the sum of the sector weights over the set bits of ``mask``, NIBBLES table
-    look-ups (gl/params/bitmask.py sector_nibbles), added in the shader's order."""
-    total = table[(mask & np.uint64(15)).astype(np.int64)]
-    for g in range(1, NIBBLES):
+def signed_sector_sum(table, mask, k0):
+    """(M, 2): the sector weights over the set bits of ``mask``, those below sector ``k0``
+    with the sign -1, by NIBBLES table look-ups (gl/params/bitmask.py sector_nibbles): a
+    nibble below k0's own -1, from it on +1, then k0's own nibble's bits below k0 taken off
+    twice; added in the shader's order."""
+    g0 = k0 // 4
+    total = np.zeros((len(mask), 2), dtype=_F)
+    for g in range(NIBBLES):
         nibble = ((mask >> np.uint64(4 * g)) & np.uint64(15)).astype(np.int64)
-        total = total + table[g * 16 + nibble]
-    return total
+        t = table[g * 16 + nibble]
+        total = total + np.where((g < g0)[:, None], -t, t)
+    gc = np.minimum(g0, NIBBLES - 1)
+    shift = (k0 - 4 * g0).astype(np.uint64)  # 0 to 3 (0 where k0 = SECTORS)
+    below = np.where(g0 < NIBBLES, (mask >> (np.uint64(4) * gc.astype(np.uint64)))
+                     & ((np.uint64(1) << shift) - np.uint64(1)), np.uint64(0))
+    return total - _F(2) * table[gc * 16 + below.astype(np.int64)]
 
 
 def occluded_integral(sl, mask, cosine):
     """The integral of a slice's occluded sectors (the mask's set bits), before the factor
     L. A sector on one side of the view vector weighs sigma (cos gamma X + sin gamma Y)
     (gl/params/bitmask.py sector_weights), sigma -1 for the sectors below k0 (theta < 0 at
-    their middles) and +1 from it: the mask's sums by nibble table, those below k0 taken
-    off twice. The sector holding theta = 0 is integrated exactly from its boundaries.
-    Where a normal seen from behind takes the half circle past an end: boundary by
-    boundary (the clipped angles)."""
+    their middles) and +1 from it: the mask's signed sums by nibble table
+    (``signed_sector_sum``). The sector holding theta = 0 is integrated exactly from its
+    boundaries. Where a normal seen from behind takes the half circle past an end: boundary
+    by boundary (the clipped angles)."""
     offsets, turns = sector_offsets(), sector_turns()
     weights, table = sector_weights(cosine), sector_nibbles(cosine)
     arc = (sl.cos_g, sl.sin_g, cosine)
     x = np.nan_to_num((HALF_PI - sl.gamma) * SECTOR_SCALE)  # in sectors from the -d end
     k0 = np.clip(np.ceil(x - _F(0.5)), 0, SECTORS).astype(np.int64)
-    sums = sector_sum(table, mask) - _F(2) * sector_sum(table, mask & low_bits(k0))
+    sums = signed_sector_sum(table, mask, k0)
     occluded = sl.cos_g * sums[:, 0] + sl.sin_g * sums[:, 1]
     ks = np.clip(np.floor(x), 0, SECTORS - 1).astype(np.int64)
     exact = arc_integral(*boundary(sl, offsets, turns, ks + 1), *arc) - \
