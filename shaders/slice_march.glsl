@@ -25,8 +25,8 @@ uniform float fractions[STEP_SLOTS];   // step j at fractions[j] of the projecte
 #define STEP_SLOTS STEPS
 // The same directions and fractions as constants of this program (SLICE_DIRECTIONS and
 // STEP_FRACTIONS: the uniforms' float32 values written out, gl/passes/gtao.py): llvmpipe
-// folds them into the unrolled steps (measured: a GTAO 4x8 pass 0.78 times the one that
-// reads them from uniform arrays, the same run).
+// folds them into the unrolled steps (measured: a GTAO 4x8 pass 0.86-0.87 times the one
+// that reads them from uniform arrays, the same run).
 const vec2 SLICE_DIRECTION_VALUES[SLICES] = SLICE_DIRECTIONS;
 const float STEP_FRACTION_VALUES[STEPS] = STEP_FRACTIONS;
 #define SLICE_DIRECTION(k) SLICE_DIRECTION_VALUES[k]
