@@ -15,8 +15,9 @@ uniform sampler2D normal_buffer;    // eye-space unit normal
 uniform sampler2D view_z_buffer;    // eye-space z alone, 4 bytes a texel: the samples' reads
 #if defined DYNAMIC_RAYS
 // One program for every ray count, the count a uniform: drawn while the program of a new
-// count (RAY_COUNT, unrolled by llvmpipe) is compiled, so that e / E answer at once. The
-// loop does the same arithmetic in the same order: the same visibility.
+// ray set (RAY_COUNT and RAY_SAMPLES, its rays written out) is compiled, so that e / E
+// answer at once. The loop does the same arithmetic in the same order: the same
+// visibility.
 #define RAY_SLOTS MAX_RAYS
 uniform int ray_count;
 #else

@@ -17,8 +17,9 @@ uniform sampler2D normal_buffer;    // eye-space normal
 uniform sampler2D view_z_buffer;    // eye-space z alone, 4 bytes a texel: the samples' reads
 #if defined DYNAMIC_SAMPLES
 // One program for every sample count, the count a uniform: drawn while the program of a
-// new count (SAMPLE_COUNT, unrolled by llvmpipe) is compiled, so that e / E answer at once.
-// The loop does the same arithmetic in the same order: the same visibility.
+// new kernel (SAMPLE_COUNT and KERNEL_SAMPLES, its offsets written out) is compiled, so
+// that e / E answer at once. The loop does the same arithmetic in the same order: the
+// same visibility.
 #define SAMPLE_SLOTS MAX_KERNEL_SAMPLES
 uniform int sample_count;
 #else

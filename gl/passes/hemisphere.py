@@ -29,8 +29,8 @@ class HemispherePass(UnrolledPass):
     """Rays on the normal-oriented hemisphere, projected; blocked where the stored surface
     is in front of the sample. Writes the visibility the final image is multiplied by.
 
-    Each ray count has a program of its own (unrolled), drawn by the uniform-loop program
-    while it is built (base.py: UnrolledPass)."""
+    Each ray set has a program of its own (the rays written out), drawn by the uniform-loop
+    program while it is built (base.py: UnrolledPass)."""
 
     name = "hemisphere"
     shader = "hemisphere.glsl"

@@ -26,7 +26,7 @@ class KernelPass(UnrolledPass):
     where the stored surface is at least the bias in front of the sample, weighted by the
     range check. Writes the visibility the final image is multiplied by.
 
-    Each sample count has a program of its own (unrolled), drawn by the uniform-loop
+    Each kernel has a program of its own (the offsets written out), drawn by the uniform-loop
     program while it is built (base.py: UnrolledPass)."""
 
     name = "kernel"
