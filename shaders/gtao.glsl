@@ -62,22 +62,10 @@ void main() {
         vec2 d = slice_direction(k, px);
         float limit_minus = reach_limit(-d, px.hi, px.lo);
         float limit_plus = reach_limit(d, px.hi, px.lo);
-        // Every step's stored z first, both sides, then the slice's frame and the steps'
-        // arithmetic: llvmpipe then has all of the slice's texel reads under way together
-        // and the frame's arithmetic to do while they arrive (measured: a GTAO 4x8 pass
-        // 0.86 times the one that reads each step just before its arithmetic, 1x2 0.87).
-        // STEPS is a define: loops of known length, which llvmpipe unrolls.
+        // every step's stored z first, then the slice's frame (slice_march.glsl: slice_reads)
         float z_minus[STEP_SLOTS];
         float z_plus[STEP_SLOTS];
-        for (int j = 0; j < STEP_SLOTS; ++j) {
-#if defined DYNAMIC_COUNTS
-            if (j >= step_count) break;
-#endif
-            float reach = step_reach(j, px.pixel_radius);
-            z_minus[j] = step_z(step_position(centre, reach * -d), centre,
-                                reach <= limit_minus);
-            z_plus[j] = step_z(step_position(centre, reach * d), centre, reach <= limit_plus);
-        }
+        slice_reads(d, centre, px.pixel_radius, limit_minus, limit_plus, z_minus, z_plus);
         SliceFrame sl;
         if (!slice_frame(d, px, sl)) continue;
         // each side's lowest horizon: the hemisphere's end (cos(gamma -+ pi/2) = +-sin

@@ -42,20 +42,15 @@ uniform vec2 rotations[16];
 out float visibility;
 
 #include "stored_z.glsl"
+#include "sample_basis.glsl"
 
-// What every ray of one pixel shares: the sample s = p + radius (T r.x + B r.y + N r.z) is
-// linear in the ray, and so are its clip x, y (clip w = -s.z) and the weight dot(N, d).
-// Projecting the basis once per pixel leaves three multiply-adds per quantity per sample.
-// gl/twin/hemisphere.py computes the same expressions in the same order.
+// What every ray of one pixel shares: its projected basis (sample_basis.glsl), and the
+// weight dot(N, d), linear in the ray too. gl/twin/hemisphere.py computes the same
+// expressions in the same order.
 struct RayFrame {
     ivec2 texel;
-    float pz;
     bool front_facing;  // the pixel's surface faces the eye
-    vec2 cp;            // clip x, y of p
-    vec2 ct;            // of radius T, radius B, radius N
-    vec2 cb;
-    vec2 cn;
-    vec3 zs;            // eye z of radius (T, B, N)
+    SampleBasis b;
     vec3 nw;            // (N.T, N.B, N.N): the weight's terms
     vec2 half_size;
 };
@@ -65,9 +60,9 @@ struct RayFrame {
 void ray_sample(vec3 r, RayFrame f, inout float weight_sum, inout float blocked_sum) {
     float w = cosine_weighted ? f.nw.x * r.x + f.nw.y * r.y + f.nw.z * r.z : 1.0;
     weight_sum += w;
-    float sz = f.pz + (f.zs.x * r.x + f.zs.y * r.y + f.zs.z * r.z);
+    float sz = sample_z(f.b, r);
     float clip_w = -sz;
-    vec2 clip_xy = f.cp + (f.ct * r.x + f.cb * r.y + f.cn * r.z);
+    vec2 clip_xy = sample_clip_xy(f.b, r);
     vec2 pixel = clip_xy * (f.half_size / clip_w) + f.half_size;
     // behind the camera or off screen: unblocked. On a surface that faces the camera, a
     // sample in the pixel's own texel is never blocked either: the surface stored there is
@@ -116,14 +111,8 @@ void main() {
 
     RayFrame f;
     f.texel = texel;
-    f.pz = p.z;
     f.front_facing = n.x * p.x + n.y * p.y + n.z * p.z < 0.0;  // the eye is at 0
-    vec4 P = projection_xy;
-    f.cp = vec2(P.x * p.x + P.y * p.z, P.z * p.y + P.w * p.z);
-    f.ct = radius * vec2(P.x * t.x + P.y * t.z, P.z * t.y + P.w * t.z);
-    f.cb = radius * vec2(P.x * bt.x + P.y * bt.z, P.z * bt.y + P.w * bt.z);
-    f.cn = radius * vec2(P.x * n.x + P.y * n.z, P.z * n.y + P.w * n.z);
-    f.zs = radius * vec3(t.z, bt.z, n.z);
+    f.b = sample_basis(p, t, bt, n);
     f.nw = vec3(dot(n, t), dot(n, bt), dot(n, n));
     f.half_size = 0.5 * screen_size;
     float blocked_sum = 0.0;

@@ -43,18 +43,12 @@ uniform vec3 noise[16];
 out float visibility;
 
 #include "stored_z.glsl"
+#include "sample_basis.glsl"
 
-// What every sample of one pixel shares: the sample s = p + (T o.x + B o.y + N o.z) radius
-// is linear in the offset, and so are its clip x, y (clip w = -s.z). Projecting the basis
-// once per pixel leaves three multiply-adds per quantity per sample. gl/twin/kernel.py
-// computes the same expressions in the same order.
+// What every sample of one pixel shares: its projected basis (sample_basis.glsl).
+// gl/twin/kernel.py computes the same expressions in the same order.
 struct KernelFrame {
-    float pz;
-    vec2 cp;  // clip x, y of p
-    vec2 ct;  // of radius T, radius B, radius N
-    vec2 cb;
-    vec2 cn;
-    vec3 zs;  // eye z of radius (T, B, N)
+    SampleBasis b;
     vec2 half_size;
 };
 
@@ -64,9 +58,9 @@ struct KernelFrame {
 // and counts nothing (measured: pass / fetch baseline 1.76 at 64 samples against 1.89
 // with `continue`).
 void kernel_sample(vec3 o, KernelFrame f, inout float occlusion) {
-    float sz = f.pz + (f.zs.x * o.x + f.zs.y * o.y + f.zs.z * o.z);
+    float sz = sample_z(f.b, o);
     float clip_w = -sz;
-    vec2 clip_xy = f.cp + (f.ct * o.x + f.cb * o.y + f.cn * o.z);
+    vec2 clip_xy = sample_clip_xy(f.b, o);
     vec2 pixel = clip_xy * (f.half_size / clip_w) + f.half_size;
     // behind the camera or off screen: not occluded
     bool on = clip_w > 0.0 && pixel.x >= 0.0 && pixel.y >= 0.0 && pixel.x < screen_size.x
@@ -74,7 +68,7 @@ void kernel_sample(vec3 o, KernelFrame f, inout float occlusion) {
     float z = stored_z(on ? pixel : f.half_size);
     // a background texel (z = 0) occludes nothing; the range check's radius / 0 is +inf,
     // which min() takes to 1 (smoothstep(0, 1, x) written out, as the twin has it)
-    float x = min(radius / abs(f.pz - z), 1.0);
+    float x = min(radius / abs(f.b.pz - z), 1.0);
     occlusion += on && z < 0.0 && z >= sz + bias ? x * x * (3.0 - 2.0 * x) : 0.0;
 }
 
@@ -114,13 +108,7 @@ void main() {
 #endif
 
     KernelFrame f;
-    f.pz = p.z;
-    vec4 P = projection_xy;
-    f.cp = vec2(P.x * p.x + P.y * p.z, P.z * p.y + P.w * p.z);
-    f.ct = radius * vec2(P.x * t.x + P.y * t.z, P.z * t.y + P.w * t.z);
-    f.cb = radius * vec2(P.x * bt.x + P.y * bt.z, P.z * bt.y + P.w * bt.z);
-    f.cn = radius * vec2(P.x * n.x + P.y * n.z, P.z * n.y + P.w * n.z);
-    f.zs = radius * vec3(t.z, bt.z, n.z);
+    f.b = sample_basis(p, t, bt, n);
     f.half_size = 0.5 * screen_size;
     float occlusion = 0.0;
 #if defined DYNAMIC_SAMPLES

@@ -130,6 +130,23 @@ float step_reach(int j, float pixel_radius) {
     return STEP_FRACTION(j) * pixel_radius + min_step;
 }
 
+// Every step's stored z of one slice along d, both sides, before any of their arithmetic
+// (the caller does that after the slice's frame): llvmpipe then has all of the slice's
+// texel reads under way together and the frame's arithmetic to do while they arrive
+// (measured: a GTAO 4x8 pass 0.86 times the one that reads each step just before its
+// arithmetic, 1x2 0.87). STEPS is a define: a loop of known length, which llvmpipe unrolls.
+void slice_reads(vec2 d, vec2 centre, float pixel_radius, float limit_minus,
+                 float limit_plus, out float z_minus[STEP_SLOTS], out float z_plus[STEP_SLOTS]) {
+    for (int j = 0; j < STEP_SLOTS; ++j) {
+#if defined DYNAMIC_COUNTS
+        if (j >= step_count) break;
+#endif
+        float reach = step_reach(j, pixel_radius);
+        z_minus[j] = step_z(step_position(centre, reach * -d), centre, reach <= limit_minus);
+        z_plus[j] = step_z(step_position(centre, reach * d), centre, reach <= limit_plus);
+    }
+}
+
 // A pixel's frame for its march (gl/twin/slice_march.py: pixel_frame): its texel centre,
 // normal (as stored: the slice frame divides by its projected length), the eye-space point
 // its z gives at the texel centre, the unit view vector towards the eye, the radius in
