@@ -57,16 +57,66 @@ def perspective_terms(projection: np.ndarray) -> tuple[float, float, float, floa
 
 # Orbiting stops this many degrees short of straight above or below the target.
 MAX_ELEVATION = 89.0
+# An orbit camera's wheel: what one notch of the wheel adds to the radius, in scene units
+# (the CS5625 framework adds Java's units to scroll, 3 a notch with the usual settings).
+ORBIT_UNITS_PER_NOTCH = 3.0
+
+
+@dataclass(frozen=True)
+class Orbit:
+    """An orbit camera's place about its target, as the CS5625 framework keeps it
+    (SSAOSceneController): the eye is the rotation about +y by ``longitude`` times the
+    rotation about +x by ``latitude`` (degrees) applied to (0, 0, ``radius``). A drag
+    turns both by a degree a pixel, the latitude kept within MAX_ELEVATION; the wheel adds
+    its units to the radius."""
+
+    radius: float
+    longitude: float
+    latitude: float
+
+    def __post_init__(self) -> None:
+        if not (np.isfinite(self.radius) and self.radius > 0):
+            raise ValueError(f"orbit radius must be a positive number, got {self.radius}")
+        if not (np.isfinite(self.longitude) and abs(self.latitude) <= 90.0):
+            raise ValueError("orbit needs a finite longitude and a latitude from -90 to 90 "
+                             f"degrees, got {self.longitude}, {self.latitude}")
+
+    def offset(self) -> np.ndarray:
+        """(3,) float64: the eye's position relative to the target."""
+        lon, lat = np.radians(self.longitude), np.radians(self.latitude)
+        about_y = np.array([[np.cos(lon), 0.0, np.sin(lon)], [0.0, 1.0, 0.0],
+                            [-np.sin(lon), 0.0, np.cos(lon)]])
+        about_x = np.array([[1.0, 0.0, 0.0], [0.0, np.cos(lat), -np.sin(lat)],
+                            [0.0, np.sin(lat), np.cos(lat)]])
+        return about_y @ about_x @ np.array([0.0, 0.0, self.radius])
+
+    def dragged(self, dx: float, dy: float) -> Orbit:
+        """A drag of (dx, dy) widget pixels, as the framework turns it: the longitude
+        down by dx (wrapped to [0, 360]), the latitude down by dy unless that passes
+        MAX_ELEVATION, where it stays at MAX_ELEVATION on its own side."""
+        longitude = self.longitude - dx
+        if longitude > 360.0:
+            longitude -= 360.0
+        elif longitude < 0.0:
+            longitude += 360.0
+        latitude = self.latitude - dy
+        if abs(latitude) > MAX_ELEVATION:
+            latitude = MAX_ELEVATION * float(np.sign(self.latitude) or 1.0)
+        return replace(self, longitude=longitude, latitude=latitude)
 
 
 @dataclass(frozen=True)
 class Camera:
+    """``orbit``: an orbit camera's place about its target (the eye is then where it puts
+    it); None for a free camera. A camera whose eye is set otherwise (--eye) is free."""
+
     eye: tuple[float, float, float] = (3.0, 2.0, 3.0)
     target: tuple[float, float, float] = (0.0, 0.0, 0.0)
     up: tuple[float, float, float] = (0.0, 1.0, 0.0)
     fov: float = 45.0
     near: float = 0.05
     far: float = 100.0
+    orbit_about: Orbit | None = None
 
     def __post_init__(self) -> None:
         if not 0.0 < self.fov < 180.0:
@@ -76,6 +126,24 @@ class Camera:
                 f"camera needs 0 < near < far (finite), got near={self.near}, far={self.far}"
             )
         look_at(np.array(self.eye), np.array(self.target), np.array(self.up))
+        if self.orbit_about is not None:
+            placed = np.asarray(self.target, dtype=np.float64) + self.orbit_about.offset()
+            if not np.allclose(placed, self.eye, rtol=0.0,
+                               atol=1e-9 * max(1.0, self.orbit_about.radius)):
+                object.__setattr__(self, "orbit_about", None)  # moved by other means
+
+    @classmethod
+    def orbiting(cls, orbit: Orbit, target=(0.0, 0.0, 0.0), **lens) -> Camera:
+        """An orbit camera about ``target`` (world +y up), with ``lens`` (fov, near,
+        far)."""
+        target = tuple(float(v) for v in target)
+        eye = tuple(float(v) for v in np.asarray(target, dtype=np.float64) + orbit.offset())
+        return cls(eye=eye, target=target, up=(0.0, 1.0, 0.0), orbit_about=orbit, **lens)
+
+    def placed(self, orbit: Orbit) -> Camera:
+        """This orbit camera at ``orbit`` about the same target."""
+        eye = tuple(float(v) for v in np.asarray(self.target, dtype=np.float64) + orbit.offset())
+        return replace(self, eye=eye, orbit_about=orbit)
 
     def view(self) -> np.ndarray:
         return look_at(np.array(self.eye), np.array(self.target), np.array(self.up))
@@ -124,13 +192,19 @@ class Camera:
         return replace(self, eye=tuple(eye), target=tuple(target))
 
     def as_toml(self) -> str:
-        """The camera as a scene file's [camera] table (what Copy camera gives)."""
+        """The camera as a scene file's [camera] table (what Copy camera gives); an orbit
+        camera as its orbit about its target."""
         def vector(v) -> str:
             return "[" + ", ".join(f"{float(x):.6g}" for x in v) + "]"
 
+        lens = f"fov = {self.fov:.6g}\nnear = {self.near:.6g}\nfar = {self.far:.6g}\n"
+        if self.orbit_about is not None:
+            o = self.orbit_about
+            return (f"[camera]\ntarget = {vector(self.target)}\norbit = {{ radius = "
+                    f"{o.radius:.9g}, longitude = {o.longitude:.9g}, latitude = "
+                    f"{o.latitude:.9g} }}\n" + lens)
         return (f"[camera]\neye = {vector(self.eye)}\ntarget = {vector(self.target)}\n"
-                f"up = {vector(self.up)}\nfov = {self.fov:.6g}\nnear = {self.near:.6g}\n"
-                f"far = {self.far:.6g}\n")
+                f"up = {vector(self.up)}\n" + lens)
 
     def pan(self, dx: float, dy: float) -> Camera:
         """Shift eye and target along the view plane; dx, dy in units of the target distance."""

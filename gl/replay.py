@@ -36,7 +36,13 @@ import tomllib
 from .camera import Camera, perspective
 from .capture import Capture
 from .scene.assets import SceneError
-from .scene.loading import CAMERA_SPEC, check_choice, check_positive, check_table, check_text
+from .scene.loading import (
+    camera_from_table,
+    check_choice,
+    check_positive,
+    check_table,
+    check_text,
+)
 from .scene.model import Scene
 
 FRAME_SUFFIXES = (".exr", ".npz")
@@ -207,10 +213,7 @@ def _camera(table, where: str) -> Camera:
                 raise SceneError(f"{where}: '{key}' and 'world_to_camera' both given")
         table.update(eye=list(eye), target=list(eye + forward / np.linalg.norm(forward)),
                      up=list(up))
-    try:
-        return Camera(**check_table(table, CAMERA_SPEC, where))
-    except ValueError as exc:
-        raise SceneError(f"{where}: {exc}") from None
+    return camera_from_table(table, where)
 
 
 _FRAME_SPEC = {

@@ -10,6 +10,7 @@ from gl.scene.loading import SceneError, load_scene, parse_scene, scene_for_mesh
 from gl.scene.primitives import menger_solid, menger_sponge
 
 from .conftest import MESHES
+from .pa4_files import FRAMEWORK
 
 
 def minimal(**extra):
@@ -162,7 +163,14 @@ def test_far_from_origin_gives_the_same_eye_space_vertices(tmp_path):
 
 def test_bundled_scenes_load():
     for path in sorted(Path(default_scene_path()).parent.glob("*.toml")):
-        scene = load_scene(path)
+        if "[input]" in path.read_text(encoding="utf-8"):  # reads a folder of its own
+            with pytest.raises(SceneError, match=rf"{path.name} reads .*: open that folder"):
+                load_scene(path)
+            if FRAMEWORK is None:
+                continue
+            scene = load_scene(FRAMEWORK)
+        else:
+            scene = load_scene(path)
         assert scene.triangle_count > 0, path
 
 

@@ -46,6 +46,7 @@ from .gltf import material as gltf_material
 from .model import Geometry, Material, Texture
 from .normals import row_ids
 from .primitives import mesh_geometry
+from .wavefront import MtlMaterial, ObjText, read_obj_text
 
 MESH_SUFFIXES = (".obj", ".ply", ".stl", ".glb", ".gltf", ".off")
 UP_AXES = ("y", "z")
@@ -89,6 +90,30 @@ class SceneError(ValueError):
     """A scene or mesh file that cannot be used; the message names the file and the key."""
 
 
+NORMAL_SOURCES = ("crease", "file")
+TEXTURE_ENCODINGS = ("srgb", "linear")
+
+
+@dataclass(frozen=True)
+class MeshOptions:
+    """How a scene reads one mesh file, beyond its geometry (a scene's mesh object's keys).
+
+    ``normals``: "crease" (the crease-angle rule at ``smooth_angle``, every file alike) or
+    "file" (the normals the file stores, where it has them: what a renderer that reads them
+    draws, the CS5625 framework among them). ``texture_encoding``: "srgb" (a base colour's
+    texels are sRGB-encoded and decoded to linear, as glTF specifies) or "linear" (used as
+    they are, as renderers of the assignment's time did). ``mipmaps``: minify textures
+    through mipmaps (else linear filtering of the full image, which aliases far away).
+    ``back_faces``: the rule of every part's material (``Material.back_faces``), None for
+    the file's own."""
+
+    smooth_angle: float = DEFAULT_SMOOTH_ANGLE
+    normals: str = "crease"
+    texture_encoding: str = "srgb"
+    mipmaps: bool = True
+    back_faces: str | None = None
+
+
 @dataclass
 class Part:
     """One node's geometry, its world transform in the file, and the file's material for
@@ -98,6 +123,9 @@ class Part:
     geometry: Geometry
     transform: np.ndarray
     material: Material | None
+    # the file's object it belongs to (an OBJ's ``o``, whose materials are parts of their
+    # own; a glTF node's name): what a scene's per-part settings name
+    group: str | None = None
 
 
 @dataclass
@@ -158,11 +186,14 @@ def _quiet_trimesh():
 
 def _read(path: Path):
     suffix = path.suffix.lower()
+    # an OBJ's objects (``o``) are parts of their own, each material of one a part of it,
+    # as renderers that read the format (the CS5625 framework) make them
+    split = {"split_objects": True} if suffix == ".obj" else {}
     try:
         # unprocessed: processing would silently drop non-finite vertices, and the
         # vertices a file repeats are merged by the smoothing (``normals.row_ids``)
         with _quiet_trimesh():
-            return trimesh.load(path, process=False)
+            return trimesh.load(path, process=False, **split)
     except FileNotFoundError as exc:
         raise SceneError(f"{path}: a file it refers to is missing ({exc})") from None
     except ImportError:  # a loader's optional helper, tried only on files it cannot parse
@@ -256,14 +287,18 @@ def _decoded(image: Image.Image, alpha: bool) -> np.ndarray:
 
 
 def _texture(image: Image.Image, sampler: dict, name: str, notes: list[str],
-             srgb: bool = True, alpha: bool = True, encoded: bytes | None = None) -> Texture:
+             srgb: bool = True, alpha: bool = True, encoded: bytes | None = None,
+             mipmaps: bool = True) -> Texture:
     """The image as a Texture: RGBA, or RGB where no material reads its alpha (a quarter
     less memory). With the file's ``encoded`` image, the texture can decode it again (and
-    forget the decoded one once the GPU has it)."""
+    forget the decoded one once the GPU has it). Without ``mipmaps`` it is minified by
+    linear filtering of the whole image, whatever the sampler says."""
     if max(image.size) > MAX_TEXTURE_SIZE:
         notes.append(f"texture '{name}' scaled from {image.size[0]}x{image.size[1]} to at "
                      f"most {MAX_TEXTURE_SIZE}")
-    min_filter, mipmaps = _GL_MIN_FILTER.get(sampler.get("minFilter"), ("linear", True))
+    min_filter, mipmapped = _GL_MIN_FILTER.get(sampler.get("minFilter"), ("linear", True))
+    if not mipmaps:
+        min_filter, mipmapped = "linear", False
 
     def decode() -> np.ndarray:
         return _decoded(Image.open(io.BytesIO(encoded)), alpha)
@@ -273,7 +308,7 @@ def _texture(image: Image.Image, sampler: dict, name: str, notes: list[str],
         wrap=(_GL_WRAP.get(sampler.get("wrapS"), "repeat"),
               _GL_WRAP.get(sampler.get("wrapT"), "repeat")),
         mag_filter=_GL_FILTER.get(sampler.get("magFilter"), "linear"),
-        min_filter=min_filter, mipmaps=mipmaps, name=name, srgb=srgb,
+        min_filter=min_filter, mipmaps=mipmapped, name=name, srgb=srgb,
         decode=None if encoded is None else decode,
     )
 
@@ -318,14 +353,18 @@ class _Materials:
     made a ``Texture`` once (per sampler), however many materials use it."""
 
     def __init__(self, path: Path, gltf: GltfFile | None, notes: list[str],
-                 normal_maps: bool = True):
+                 normal_maps: bool = True, obj: ObjText | None = None,
+                 options: MeshOptions = MeshOptions()):
         self.path, self.gltf, self.notes = path, gltf, notes
         self.normal_maps = normal_maps
+        self.obj = obj
+        self.options = options
+        self.srgb = options.texture_encoding == "srgb"  # of base colours (normal maps: never)
         self.made: dict[object, tuple[Material, tuple | None]] = {}
         self.textures: dict[object, Texture] = {}
         # the rule for a part the file gives no material: glTF's default material is
         # single-sided; the mesh formats have no notion of sides (drawn double-sided)
-        self.back_faces = "cull" if gltf is not None else "flip"
+        self.back_faces = options.back_faces or ("cull" if gltf is not None else "flip")
 
     def of(self, geometry, header_index: int | None):
         """A geometry's material, its linear colours (None, or per vertex, or per face
@@ -367,7 +406,8 @@ class _Materials:
         key = (key, srgb, alpha)
         if key not in self.textures:
             self.textures[key] = _texture(image_of(), sampler, name, self.notes, srgb, alpha,
-                                          None if encoded is None else encoded())
+                                          None if encoded is None else encoded(),
+                                          self.options.mipmaps)
         return self.textures[key]
 
     def _from_gltf(self, index: int) -> tuple[Material, tuple | None]:
@@ -378,7 +418,7 @@ class _Materials:
                 ref = spec.base
                 texture = self._texture(("gltf", ref.image, ref.sampler_key),
                                         lambda: self.gltf.image(ref.image), ref.sampler,
-                                        self.gltf.image_name(ref.image), True,
+                                        self.gltf.image_name(ref.image), self.srgb,
                                         alpha=spec.alpha_mode != "opaque",
                                         encoded=lambda: self.gltf.encoded(ref.image))
         except GltfError as exc:
@@ -400,13 +440,45 @@ class _Materials:
         alpha = float(np.clip(spec.factor[3], 0.0, 1.0))
         material = Material(
             diffuse=tuple(float(c) for c in np.clip(spec.factor[:3], 0.0, 1.0)), id=0,
-            texture=texture, name=spec.name, back_faces="flip" if spec.double_sided else "cull",
+            texture=texture, name=spec.name,
+            back_faces=self.options.back_faces or ("flip" if spec.double_sided else "cull"),
             alpha_mode=spec.alpha_mode, alpha_cutoff=spec.alpha_cutoff, alpha=alpha,
             normal_texture=bumps, normal_scale=spec.normal_scale, **_shading(spec.roughness))
         return material, None if spec.base is None else spec.base.transform
 
+    def _from_library(self, entry: MtlMaterial) -> Material:
+        """An OBJ's material as its .mtl library writes it: Kd, Ks (their mean: the
+        highlight is grey), Ns, and map_Kd read from the path relative to the library (a
+        texture that cannot be read is a note, and the material is drawn without it)."""
+        texture = None
+        path = entry.texture_path
+        if path is not None:
+            where = f"{entry.library.name}: material '{entry.name}': its texture " \
+                    f"'{entry.texture}' ({path})"
+            try:
+                image = Image.open(path)
+                image.load()
+            except FileNotFoundError:
+                self.notes.append(f"{where} is missing: drawn without it")
+            except (OSError, ValueError, Image.DecompressionBombError) as exc:
+                self.notes.append(f"{where} cannot be read ({type(exc).__name__}: {exc}): "
+                                  "drawn without it")
+            else:
+                # an OBJ's material has no alpha mode: the texture is kept RGB
+                texture = self._texture(("file", path.resolve()), lambda: image, {},
+                                        entry.texture, self.srgb, alpha=False)
+        specular = 0.0 if entry.specular is None else float(np.mean(entry.specular))
+        shininess = 1.0 if entry.shininess is None else float(np.clip(entry.shininess, 1.0,
+                                                                         512.0))
+        diffuse = (0.8, 0.8, 0.8) if entry.diffuse is None else entry.diffuse
+        return Material(diffuse=tuple(float(np.clip(c, 0.0, 1.0)) for c in diffuse), id=0,
+                        texture=texture, name=entry.name, back_faces=self.back_faces,
+                        specular=float(np.clip(specular, 0.0, 1.0)), shininess=shininess)
+
     def _from_trimesh(self, material) -> Material:
         name = getattr(material, "name", None) or "material"
+        if self.obj is not None and name in self.obj.materials:
+            return self._from_library(self.obj.materials[name])
         if isinstance(material, trimesh.visual.material.PBRMaterial):
             base = material.baseColorFactor
             factor = [1.0, 1.0, 1.0] if base is None else np.asarray(base)[:3] / 255.0
@@ -419,7 +491,7 @@ class _Materials:
             shading = {"specular": float(np.mean(np.asarray(material.specular)[:3]) / 255.0),
                        "shininess": float(np.clip(glossiness, 1.0, 512.0))}
         texture = None if image is None else \
-            self._texture(("image", id(image)), lambda: image, {}, name, True)
+            self._texture(("image", id(image)), lambda: image, {}, name, self.srgb)
         diffuse = tuple(float(c) for c in np.clip(np.asarray(factor, float)[:3], 0.0, 1.0))
         return Material(diffuse=diffuse, id=0, texture=texture, name=name,
                         back_faces=self.back_faces, **shading)
@@ -439,7 +511,7 @@ def _geometry_materials(header: dict | None, loaded) -> dict[str, int | None]:
 
 def _estimate(path: Path, instances, gltf: GltfFile | None,
               header_materials: dict[str, int | None],
-              normal_maps: bool = True) -> tuple[float, str]:
+              normal_maps: bool = True, obj: ObjText | None = None) -> tuple[float, str]:
     """Bytes the file's scene needs, and what it counts: each image the materials use
     counted once (the materials share it)."""
     geometries = {name: g for _, name, _, g in instances}
@@ -466,6 +538,13 @@ def _estimate(path: Path, instances, gltf: GltfFile | None,
     else:
         for g in geometries.values():
             material = getattr(g.visual, "material", None)
+            entry = None if obj is None else obj.materials.get(getattr(material, "name", None))
+            if entry is not None:  # read from the library's path (its header: the size)
+                if entry.texture_path is not None:
+                    with contextlib.suppress(OSError, ValueError, Image.DecompressionBombError), \
+                            Image.open(entry.texture_path) as image:
+                        count(("file", entry.texture_path.resolve()), image.size)
+                continue
             for image in (getattr(material, "baseColorTexture", None),
                           getattr(material, "image", None)):
                 if isinstance(image, Image.Image):  # decoded whole once, then kept capped
@@ -497,15 +576,34 @@ def proxy_geometry(vertices: np.ndarray, faces: np.ndarray, smooth_angle: float,
     return mesh_geometry(small.vertices, small.faces, smooth_angle)
 
 
+def _file_normals(mesh: trimesh.Trimesh) -> np.ndarray | None:
+    """The per-vertex normals the file stores (trimesh keeps what it read in its cache;
+    asking ``vertex_normals`` of a mesh without them would compute some), unit; None
+    where the file has none or they are not usable (wrong count, zero or not finite)."""
+    if "vertex_normals" not in getattr(mesh, "_cache", {}):
+        return None
+    normals = np.asarray(mesh.vertex_normals, dtype=np.float64)
+    if normals.shape != (len(mesh.vertices), 3):
+        return None
+    length = np.linalg.norm(normals, axis=1, keepdims=True)
+    if not (np.all(np.isfinite(length)) and np.all(length > 0)):
+        return None
+    return normals / length
+
+
 def read_asset(path: Path | str, smooth_angle: float = DEFAULT_SMOOTH_ANGLE, up: str = "y",
                progress: Progress | None = None, cancel: Cancel | None = None,
-               proxies: bool = False, normal_maps: bool = True) -> Asset:
+               proxies: bool = False, normal_maps: bool = True,
+               options: MeshOptions | None = None) -> Asset:
     """The parts of a mesh file (see the module's docstring); SceneError if unusable.
     ``progress(done, total)`` counts the distinct geometries made (the file read is the
     first step); ``cancel`` is looked at between them (``gl.progress``). ``proxies``:
     give each untextured geometry above PROXY_ABOVE triangles a decimated proxy.
-    ``normal_maps``: read a glTF's normal maps (tangents are made for their surfaces)."""
+    ``normal_maps``: read a glTF's normal maps (tangents are made for their surfaces).
+    ``options``: the normals, textures and back faces a scene asks for (``MeshOptions``;
+    its smooth angle is ``smooth_angle``'s)."""
     path = Path(path)
+    options = replace(options or MeshOptions(), smooth_angle=smooth_angle)
     steps = [0, 1]
 
     def step() -> None:
@@ -544,6 +642,9 @@ def read_asset(path: Path | str, smooth_angle: float = DEFAULT_SMOOTH_ANGLE, up:
             notes.append("glTF is Y-up by its specification: read as Z-up (--up z), it is "
                          "turned on its side")
     loaded = _read(path)
+    obj = read_obj_text(path) if suffix == ".obj" else None
+    if obj is not None:
+        notes += obj.notes
     instances = _instances(path, loaded)
     meshes = [i for i in instances if isinstance(i[3], trimesh.Trimesh) and len(i[3].faces)]
     if not meshes:
@@ -557,11 +658,17 @@ def read_asset(path: Path | str, smooth_angle: float = DEFAULT_SMOOTH_ANGLE, up:
         notes.append(f"{skipped} part{'s' if skipped > 1 else ''} without triangles "
                      "(points or lines) left out")
     header_materials = _geometry_materials(None if gltf is None else gltf.header, loaded)
-    need, what = _estimate(path, meshes, gltf, header_materials, normal_maps)
+    need, what = _estimate(path, meshes, gltf, header_materials, normal_maps, obj)
     if need > limit:
         raise SceneError(f"{path}: needs about {_gb(need)} of memory ({what}); the limit is "
                          f"{_gb(limit)} (set {MEMORY_VARIABLE} to change it)")
-    materials = _Materials(path, gltf, notes, normal_maps)
+    materials = _Materials(path, gltf, notes, normal_maps, obj, options)
+    # an OBJ object's part is named after it, where it has one material (one part)
+    groups = {name: obj.object_of(name) if obj is not None else node
+              for node, name, _, _ in meshes}
+    per_group = {}
+    for group in groups.values():
+        per_group[group] = per_group.get(group, 0) + 1
     made: dict[str, tuple[Geometry, Material | None] | None] = {}
     parts = []
     turn = _Z_UP if up == "z" else np.eye(4)
@@ -590,8 +697,13 @@ def read_asset(path: Path | str, smooth_angle: float = DEFAULT_SMOOTH_ANGLE, up:
             if uvs is not None and uv_transform is not None:
                 uvs = _uv_transform(uvs, uv_transform)
             vertices, faces = mesh.vertices, mesh.faces
+            stored = _file_normals(mesh) if options.normals == "file" else None
+            if options.normals == "file" and stored is None:
+                notes.append(f"'{name}' has no usable normals in the file: crease-angle "
+                             "normals")
             if per_face:  # a colour per face: each face's corners carry it
                 vertices = vertices[faces].reshape(-1, 3)
+                stored = None if stored is None else stored[faces].reshape(-1, 3)
                 faces = np.arange(len(vertices)).reshape(-1, 3)
                 colors = np.repeat(colors, 3, axis=0)
                 uvs = None if uvs is None else uvs[mesh.faces].reshape(-1, 2)
@@ -613,7 +725,7 @@ def read_asset(path: Path | str, smooth_angle: float = DEFAULT_SMOOTH_ANGLE, up:
                 notes.append(f"'{name}' has a normal map but no texture coordinates: drawn "
                              "without it")
             geometry = mesh_geometry(vertices, faces, smooth_angle, uvs=uvs, colors=colors,
-                                     tangents=bumpy)
+                                     tangents=bumpy, normals=stored)
             if proxies and geometry.triangle_count > PROXY_ABOVE:
                 if uvs is None and colors is None:
                     step()
@@ -629,7 +741,10 @@ def read_asset(path: Path | str, smooth_angle: float = DEFAULT_SMOOTH_ANGLE, up:
         if made[name] is None:
             continue
         geometry, material = made[name]
-        parts.append(Part(node, geometry, turn @ transform, material))
+        group = groups[name]
+        own = group if obj is not None and group is not None and per_group[group] == 1 \
+            else node
+        parts.append(Part(own, geometry, turn @ transform, material, group or node))
     views = []
     if gltf is not None:
         found, camera_notes = gltf_cameras(gltf.header)

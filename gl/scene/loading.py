@@ -15,12 +15,15 @@ import numpy as np
 import tomllib
 import trimesh
 
-from ..camera import Camera
-from ..resources import default_scene_path
+from ..camera import Camera, Orbit
+from ..resources import default_scene_path, scene_dir
 from .assets import (
     DEFAULT_SMOOTH_ANGLE,
+    NORMAL_SOURCES,
+    TEXTURE_ENCODINGS,
     UP_AXES,
     Asset,
+    MeshOptions,
     SceneError,
     read_asset,
 )
@@ -159,11 +162,37 @@ def _spec_of(cls, checks: dict[str, Any], required: tuple[str, ...] = (),
             for key, check in checks.items()}
 
 
-_CAMERA_SPEC = _spec_of(Camera, {"eye": _vec3, "target": _vec3, "up": _vec3,
-                                 "fov": _positive, "near": _positive, "far": _positive},
-                        required=("eye",))
-CAMERA_SPEC = _CAMERA_SPEC  # a camera table's keys, for other files that hold one (frames)
+_CAMERA_SPEC = {**_spec_of(Camera, {"eye": _vec3, "target": _vec3, "up": _vec3,
+                                    "fov": _positive, "near": _positive, "far": _positive}),
+                "eye": (_vec3, None), "orbit": (_table, None)}
+_ORBIT_SPEC = {"radius": (_positive, _REQUIRED), "longitude": (_float, _REQUIRED),
+               "latitude": (_float, _REQUIRED)}
 check_table = _fields  # a TOML table checked against a spec, the bad key named
+
+
+def camera_from_table(table: Any, where: str = "camera") -> Camera:
+    """A camera from a [camera] table: an ``eye`` looking at ``target`` (``up``), or an
+    ``orbit = {radius, longitude, latitude}`` about ``target`` (the CS5625 framework's
+    orbit camera, gl.camera.Orbit); ``fov`` (vertical, degrees), ``near``, ``far``.
+    SceneError naming the bad key."""
+    spec = _fields(table, _CAMERA_SPEC, where)
+    orbit_table = spec.pop("orbit")
+    try:
+        if orbit_table is None:
+            if spec["eye"] is None:
+                raise SceneError(f"{where}: missing key 'eye' (or an 'orbit' about the target)")
+            return Camera(**spec)
+        for key in ("eye", "up"):
+            if key in _table(table, where):
+                raise SceneError(f"{where}: '{key}' and 'orbit' both given (an orbit camera's "
+                                 "eye is where its orbit puts it, +y up)")
+        orbit = Orbit(**_fields(orbit_table, _ORBIT_SPEC, f"{where}.orbit"))
+        return Camera.orbiting(orbit, spec["target"], fov=spec["fov"], near=spec["near"],
+                               far=spec["far"])
+    except ValueError as exc:
+        if isinstance(exc, SceneError):
+            raise
+        raise SceneError(f"{where}: {exc}") from None
 # the value checkers of such a spec: a string, a positive number, one of some names
 check_text, check_positive, check_choice = _str, _positive, _choice
 _LIGHT_SPEC = _spec_of(Light, {"type": _choice(("directional", "point")), "direction": _vec3,
@@ -191,10 +220,32 @@ _OBJECT_SPEC = {
     "file": (_str, None),
     "normalize": (_bool, False),
     "smooth_angle": (_float, DEFAULT_SMOOTH_ANGLE),
+    "normals": (_choice(NORMAL_SOURCES), "crease"),
+    "texture_encoding": (_choice(TEXTURE_ENCODINGS), "srgb"),
+    "mipmaps": (_bool, True),
+    "back_faces": (_choice(BACK_FACES), None),
+    "parts": (_table, None),
 }
+# A mesh file's part, by its name in the file (an OBJ's object, a glTF node): moved about
+# its ``pivot`` (a point in the file's coordinates, or "mean": the mean of its vertices,
+# about which the CS5625 framework's OBJ loader turns an object), given a material of its
+# own (its id is then numbered by content, unless given).
+_PART_SPEC = {
+    "translate": (_vec3, (0.0, 0.0, 0.0)),
+    "rotate": (_vec3, (0.0, 0.0, 0.0)),
+    "scale": (_scale, (1.0, 1.0, 1.0)),
+    "pivot": (lambda v, w: v if v == "mean" else _vec3(v, w), (0.0, 0.0, 0.0)),
+    "material": (_table, None),
+}
+# A scene's [ssao] table: its own AO radius, and per technique (a table named after it)
+# the parameter values it starts with and, in its ``most`` table, upper bounds (the
+# framework's MAX_RAYS); the techniques' registry checks them (gl.techniques).
+_INPUT_SPEC = {"what": (_str, _REQUIRED), "files": (lambda v, w: v, _REQUIRED)}
 _SCENE_SPEC = {
     "name": (_str, None),  # the file's stem
     "camera": (_table, _REQUIRED),
+    "ssao": (_table, None),
+    "input": (_table, None),  # the folder of files the scene reads (see load_scene_file)
     "lights": (lambda v, w: v, []),  # none: the model's default light
     "objects": (lambda v, w: v, _REQUIRED),
     "ground": (_bool, False),  # a ground plane added under the objects (add_ground)
@@ -206,7 +257,8 @@ _TYPE_KEYS = {
     "box": {"extents"},
     "sphere": {"radius", "subdivisions"},
     "menger": {"level", "size"},
-    "mesh": {"file", "normalize", "smooth_angle"},
+    "mesh": {"file", "normalize", "smooth_angle", "normals", "texture_encoding", "mipmaps",
+             "back_faces", "parts"},
 }
 _SHARED_TYPE_KEYS = set().union(*_TYPE_KEYS.values())
 
@@ -217,10 +269,7 @@ def camera_from_toml(text: str, where: str = "camera") -> Camera:
         table = tomllib.loads(text).get("camera")
     except tomllib.TOMLDecodeError as exc:
         raise SceneError(f"{where}: not valid TOML ({exc})") from None
-    try:
-        return Camera(**_fields(table, _CAMERA_SPEC, where))
-    except ValueError as exc:
-        raise SceneError(f"{where}: {exc}") from None
+    return camera_from_table(table, where)
 
 
 def euler_matrix(degrees_xyz: tuple[float, float, float]) -> np.ndarray:
@@ -272,14 +321,16 @@ def object_transform(translate, rotate, scale) -> np.ndarray:
     return m
 
 
-def _material(table: Any, where: str) -> tuple[Material, bool]:
-    """The material of a TOML table, and whether it names its back-face rule."""
-    spec = _fields(table, _MATERIAL_SPEC, where)
+def _material(table: Any, where: str, numbered: bool = False) -> tuple[Material, bool]:
+    """The material of a TOML table, and whether it names its back-face rule. With
+    ``numbered`` its id may be left out: the scene numbers it by content."""
+    spec = _fields(table, {**_MATERIAL_SPEC, "id": (_int, 0)} if numbered else _MATERIAL_SPEC,
+                   where)
     named = spec["back_faces"] is not None
     if not named:
         del spec["back_faces"]
     material = Material(**spec)
-    if not 1 <= material.id < MAX_MATERIALS:
+    if not (1 <= material.id < MAX_MATERIALS or (numbered and material.id == 0)):
         raise SceneError(
             f"{where}.id: expected 1 to {MAX_MATERIALS - 1} (0 is the background), "
             f"got {material.id}"
@@ -317,29 +368,73 @@ def number_materials(objects: list[SceneObject], notes: list[str]) -> list[Scene
     return out
 
 
+# What a scene sets for one part of a mesh file: its move in the file's coordinates, and
+# a material of its own (with whether it names its back-face rule), or None.
+PartSetting = tuple[np.ndarray, Material | None, bool]
+
+
+def _part_settings(table: dict, asset: Asset, where: str) -> dict[str, PartSetting]:
+    """A mesh object's ``parts`` table: per part name (a part's ``group``, an OBJ object,
+    or its own name), its move about its pivot and its material; SceneError naming a part
+    the file does not have."""
+    out = {}
+    names = sorted({n for p in asset.parts for n in (p.group, p.name) if n})
+    for key, value in table.items():
+        at = f"{where}.parts.{key}"
+        parts = [p for p in asset.parts if key in (p.group, p.name)]
+        if not parts:
+            raise SceneError(f"{at}: the file has no part '{key}' (its parts: "
+                             f"{', '.join(names)})")
+        spec = _fields(value, _PART_SPEC, at)
+        pivot = spec["pivot"]
+        if pivot == "mean":  # of the part's vertices, in the file's coordinates
+            pivot = np.concatenate([p.geometry.positions @ p.transform[:3, :3].T
+                                    + p.transform[:3, 3] for p in parts]).mean(axis=0)
+        about = np.eye(4)
+        about[:3, 3] = pivot
+        back = np.eye(4)
+        back[:3, 3] = -np.asarray(pivot, dtype=np.float64)
+        move = about @ object_transform(spec["translate"], spec["rotate"], spec["scale"]) @ back
+        material, named = (None, False) if spec["material"] is None else \
+            _material(spec["material"], f"{at}.material", numbered=True)
+        out[key] = (move, material, named)
+    return out
+
+
 def asset_objects(asset: Asset, transform: np.ndarray, material: Material | None,
-                  default: Material, name: str, sides_named: bool = False
-                  ) -> list[SceneObject]:
+                  default: Material, name: str, sides_named: bool = False,
+                  parts: dict[str, PartSetting] | None = None) -> list[SceneObject]:
     """The file's parts as objects placed by ``transform``, with ``material`` for all of
     them when given, else each with its file's material (id 0 until numbered) or
-    ``default``. A given material that does not name its back-face rule (``sides_named``)
-    takes the part's (the file's material's, or its format's)."""
+    ``default``; a part named in ``parts`` (``_part_settings``) is moved and given its
+    material first. A given material that does not name its back-face rule
+    (``sides_named``) takes the part's (the file's material's, or its format's)."""
     single = len(asset.parts) == 1
     default = replace(default, back_faces=asset.back_faces)
     objects = []
     for part in asset.parts:
         own = part.material or default
-        chosen = own if material is None else material if sides_named else \
-            replace(material, back_faces=own.back_faces)
+        move, given, named = np.eye(4), material, sides_named
+        setting = (parts or {}).get(part.group) or (parts or {}).get(part.name)
+        if setting is not None:
+            move = setting[0]
+            if setting[1] is not None:
+                given, named = setting[1], setting[2]
+        chosen = own if given is None else given if named else \
+            replace(given, back_faces=own.back_faces)
         objects.append(SceneObject(
             name=name if single else f"{name}/{part.name}", kind="mesh",
-            geometry=part.geometry, material=chosen, transform=transform @ part.transform))
+            geometry=part.geometry, material=chosen,
+            transform=transform @ move @ part.transform))
     return objects
 
 
 def _build_objects(table: Any, index: int, base: Path, prefix: str, up: str,
                    progress=None, cancel=None, proxies=False,
-                   normal_maps: bool = True) -> list[SceneObject]:
+                   normal_maps: bool = True, notes: list[str] | None = None
+                   ) -> list[SceneObject]:
+    """The objects of ``objects[index]``; a mesh file's notes go to ``notes``, each
+    naming the file."""
     where = f"{prefix}objects[{index}]"
     spec = _fields(table, _OBJECT_SPEC, where)
     for key in sorted((set(table) & _SHARED_TYPE_KEYS) - _TYPE_KEYS[spec["type"]]):
@@ -355,15 +450,20 @@ def _build_objects(table: Any, index: int, base: Path, prefix: str, up: str,
         return [SceneObject(name, kind, _object_geometry(spec, where), material, transform)]
     if spec["file"] is None:
         raise SceneError(f"{where}: a mesh needs 'file'")
+    options = MeshOptions(normals=spec["normals"], texture_encoding=spec["texture_encoding"],
+                          mipmaps=spec["mipmaps"], back_faces=spec["back_faces"])
     try:
         asset = read_asset(base / spec["file"], spec["smooth_angle"], up, progress, cancel,
-                           proxies, normal_maps)
+                           proxies, normal_maps, options)
         if spec["normalize"]:
             transform = transform @ fit_unit_cube(asset)
     except SceneError as exc:
         raise SceneError(f"{where}.file: {exc}") from None
+    parts = None if spec["parts"] is None else _part_settings(spec["parts"], asset, where)
+    if notes is not None:
+        notes.extend(f"{asset.path.name}: {note}" for note in asset.notes)
     return asset_objects(asset, transform, material, replace(MESH_MATERIAL, id=0), name,
-                         sides_named)
+                         sides_named, parts)
 
 
 def parse_scene(data: dict, base: Path, prefix: str = "", path: Path | None = None,
@@ -375,11 +475,9 @@ def parse_scene(data: dict, base: Path, prefix: str = "", path: Path | None = No
     (a ground plane added under its objects)."""
     spec = _fields(data, _SCENE_SPEC, prefix.rstrip(": ") or "scene")
     up = up or spec["up"]
-    camera_spec = _fields(spec["camera"], _CAMERA_SPEC, f"{prefix}camera")
-    try:
-        camera = Camera(**camera_spec)
-    except ValueError as exc:
-        raise SceneError(f"{prefix}camera: {exc}") from None
+    camera = camera_from_table(spec["camera"], f"{prefix}camera")
+    radius, ssao = (None, {}) if spec["ssao"] is None else \
+        _ssao_table(spec["ssao"], f"{prefix}ssao")
     if not isinstance(spec["lights"], list) or len(spec["lights"]) > MAX_LIGHTS:
         raise SceneError(f"{prefix}lights: expected a list of at most {MAX_LIGHTS} [[lights]]")
     lights = []
@@ -388,10 +486,10 @@ def parse_scene(data: dict, base: Path, prefix: str = "", path: Path | None = No
         lights.append(Light(kind=fields.pop("type"), **fields))
     if not isinstance(spec["objects"], list) or not spec["objects"]:
         raise SceneError(f"{prefix}objects: expected at least one [[objects]] table")
+    notes: list[str] = []
     objects = [obj for i, t in enumerate(spec["objects"])
                for obj in _build_objects(t, i, base, prefix, up, progress, cancel, proxies,
-                                         normal_maps)]
-    notes: list[str] = []
+                                         normal_maps, notes)]
     wanted = spec["ground"] if ground is None else ground
     objects = number_materials(add_ground(objects, notes, wanted), notes)
     return Scene(
@@ -406,24 +504,119 @@ def parse_scene(data: dict, base: Path, prefix: str = "", path: Path | None = No
         effects=spec["effects"],
         name=spec["name"] or (path.stem if path else "scene"),
         path=path,
+        radius=radius,
+        ssao=ssao,
     )
 
 
-def load_scene_file(path: Path, up: str | None = None, progress=None, cancel=None,
-                    proxies: bool = False, ground: bool | None = None,
-                    normal_maps: bool = True) -> Scene:
-    path = Path(path)
+def _ssao_table(table: Any, where: str) -> tuple[float | None, dict[str, dict[str, Any]]]:
+    """A scene's [ssao] table: its AO radius, and per technique its starting values and
+    their upper bounds (``most``), as written (the registry checks names and values)."""
+    radius, techniques = None, {}
+    for key, value in _table(table, where).items():
+        if key == "radius":
+            radius = _positive(value, f"{where}.radius")
+            continue
+        if not isinstance(value, dict):
+            raise SceneError(f"{where}.{key}: expected 'radius' or a technique's table of "
+                             f"parameter values, got {value!r}")
+        values = {}
+        for name, v in value.items():
+            if name == "most":
+                values["most"] = {n: _float(b, f"{where}.{key}.most.{n}")
+                                  for n, b in _table(v, f"{where}.{key}.most").items()}
+            elif isinstance(v, (bool, int, float, str)):
+                values[name] = v
+            else:
+                raise SceneError(f"{where}.{key}.{name}: expected a value, got {v!r}")
+        techniques[key] = values
+    return radius, techniques
+
+
+def _read_toml(path: Path) -> dict:
     if not path.is_file():
         raise SceneError(f"{path}: no such scene file")
     try:
-        data = tomllib.loads(path.read_text(encoding="utf-8"))
+        return tomllib.loads(path.read_text(encoding="utf-8"))
     except UnicodeDecodeError:
         raise SceneError(f"{path}: not a text file") from None
     except tomllib.TOMLDecodeError as exc:
         raise SceneError(f"{path}: not valid TOML ({exc})") from None
-    return parse_scene(data, path.parent, prefix=f"{path.name}: ", path=path, up=up,
-                       progress=progress, cancel=cancel, proxies=proxies, ground=ground,
-                       normal_maps=normal_maps)
+
+
+def scene_input(data: dict, path: Path) -> tuple[str, list[str]] | None:
+    """A scene file's [input]: what folder it reads, in words, and the files (relative to
+    that folder) it needs; None for a scene that reads none."""
+    if "input" not in data:
+        return None
+    where = f"{path.name}: input"
+    spec = _fields(data["input"], _INPUT_SPEC, where)
+    files = spec["files"]
+    if not isinstance(files, list) or not files or not all(isinstance(f, str) for f in files):
+        raise SceneError(f"{where}.files: expected a list of file names")
+    return spec["what"], files
+
+
+def missing_inputs(folder: Path, files: list[str]) -> list[str]:
+    return [f for f in files if not (folder / f).is_file()]
+
+
+def load_scene_file(path: Path, up: str | None = None, progress=None, cancel=None,
+                    proxies: bool = False, ground: bool | None = None,
+                    normal_maps: bool = True, folder: Path | None = None) -> Scene:
+    """A scene file. One with an [input] (``what``, ``files``) reads the files of
+    ``folder`` (its mesh files' paths are relative to it); the scene is then the folder's:
+    its ``path`` is the folder, so that it opens again as it was opened."""
+    path = Path(path)
+    data = _read_toml(path)
+    needs = scene_input(data, path)
+    if needs is None:
+        if folder is not None:
+            raise SceneError(f"{path.name}: reads no folder (it has no [input]), got {folder}")
+        return parse_scene(data, path.parent, prefix=f"{path.name}: ", path=path, up=up,
+                           progress=progress, cancel=cancel, proxies=proxies, ground=ground,
+                           normal_maps=normal_maps)
+    what, files = needs
+    if folder is None:
+        raise SceneError(f"{path.name} reads {what}: open that folder "
+                         "(ssao-inspector gui FOLDER)")
+    folder = Path(folder)
+    missing = missing_inputs(folder, files)
+    if missing:
+        raise SceneError(f"{folder}: not {what} ({path.name}): it lacks "
+                         f"{', '.join(missing)}")
+    scene = parse_scene(data, folder, prefix=f"{path.name}: ", path=folder, up=up,
+                        progress=progress, cancel=cancel, proxies=proxies, ground=ground,
+                        normal_maps=normal_maps)
+    return scene if "name" in data else replace(scene, name=path.stem)
+
+
+# Where, inside a folder given as the scene, the files a scene reads may also lie (the
+# framework's checkout holds its source folder as src/)
+FOLDER_PLACES = (".", "src")
+
+
+def scene_for_folder(folder: Path, **options) -> Scene:
+    """The project's scene (scenes/*.toml with an [input]) that reads the files ``folder``
+    holds, read from it (or from its ``src`` folder, as the framework's checkout holds
+    them). SceneError naming what the folder lacks for each such scene otherwise."""
+    folder = Path(folder)
+    lacking = []
+    for path in sorted(scene_dir().glob("*.toml")):
+        try:
+            needs = scene_input(_read_toml(path), path)
+        except SceneError:
+            continue
+        if needs is None:
+            continue
+        what, files = needs
+        for place in FOLDER_PLACES:
+            if not missing_inputs(folder / place, files):
+                return load_scene_file(path, folder=(folder / place).resolve(), **options)
+        lacking.append(f"{what} ({path.name}) lacks {', '.join(missing_inputs(folder, files))}")
+    raise SceneError(f"{folder}: a folder opens as the scene that reads its files, and "
+                     f"this one is none of them: " + ("; ".join(lacking) or "no scene reads a "
+                                                     "folder"))
 
 
 # A file has its own floor when faces facing up (wound so, normals within 18 degrees of +y)
@@ -596,6 +789,12 @@ def load_scene(path: Path | str | None = None, up: str | None = None, progress=N
     mesh file). ``camera``: a mesh file's camera (N, or "fit"; a scene file has its own).
     ``normal_maps``: read the files' normal maps."""
     path = default_scene_path() if path is None else Path(path)
+    if path.is_dir():
+        if camera is not None:
+            raise SceneError(f"{path}: --camera picks a glTF file's camera; a folder's scene "
+                             "has its own [camera] (--eye, --target and --fov change it)")
+        return scene_for_folder(path, up=up, progress=progress, cancel=cancel,
+                                proxies=proxies, ground=ground, normal_maps=normal_maps)
     if path.suffix.lower() == ".toml":
         if camera is not None:
             raise SceneError(f"{path}: --camera picks a glTF file's camera; a scene file "

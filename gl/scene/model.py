@@ -305,9 +305,13 @@ class Scene:
     # the scene then has no objects
     replay: object | None = None
     notes: list[str] = field(default_factory=list)  # what loading changed (one line each)
-    # the scene's own AO radius (a replayed frame's AO pass's, a file camera's scale), or
-    # None: the settings' default
+    # the scene's own AO radius (a replayed frame's AO pass's, a file camera's scale, a
+    # scene file's [ssao] radius), or None: the settings' default
     radius: float | None = None
+    # a scene file's [ssao] tables, per technique: the parameter values it starts with,
+    # and under "most" their upper bounds (the framework's MAX_RAYS), as written: checked
+    # by the registry (gl.techniques.scene_values)
+    ssao: dict[str, dict] = field(default_factory=dict)
 
     @property
     def size(self) -> float | None:

@@ -65,13 +65,28 @@ def vertex_tangents(positions: np.ndarray, normals: np.ndarray, uvs: np.ndarray,
 
 def mesh_geometry(vertices: np.ndarray, faces: np.ndarray, smooth_angle: float,
                   uvs: np.ndarray | None = None, colors: np.ndarray | None = None,
-                  split: np.ndarray | None = None, tangents: bool = False) -> Geometry:
+                  split: np.ndarray | None = None, tangents: bool = False,
+                  normals: np.ndarray | None = None) -> Geometry:
     """Indexed geometry with crease-angle normals: smoothed across edges whose dihedral
     angle is below ``smooth_angle`` degrees and split along sharper ones (``normals``), so
     a CAD part keeps its creases while a scanned mesh looks smooth; 0 gives flat facets.
     ``uvs`` and ``colors`` are per input vertex; faces with different ``split`` values
     (per face) share no vertex (a colour per face). ``tangents``: give it per-vertex
-    tangents from its ``uvs`` (a normal-mapped surface)."""
+    tangents from its ``uvs`` (a normal-mapped surface). Given ``normals`` (per input
+    vertex, unit: the file's own), the vertices keep them and nothing is smoothed."""
+    if normals is not None:
+        geometry = Geometry(
+            positions=np.asarray(vertices, dtype=np.float64),
+            normals=np.asarray(normals, dtype=np.float64),
+            indices=np.asarray(faces, dtype=np.uint32).ravel(),
+            uvs=None if uvs is None else np.asarray(uvs, dtype=np.float32),
+            colors=None if colors is None else np.asarray(colors, dtype=np.float32),
+        )
+        if tangents and geometry.uvs is not None:
+            geometry.tangents = vertex_tangents(geometry.positions, geometry.normals,
+                                                geometry.uvs, geometry.indices)
+        geometry.centre  # noqa: B018 (worked out now, where the mesh is made: a worker thread)
+        return geometry
     extra = [np.asarray(a, dtype=np.float64) for a in (uvs, colors) if a is not None]
     smooth = smooth_vertices(vertices, faces, np.radians(smooth_angle),
                              attributes=np.concatenate(extra, axis=1) if extra else None,

@@ -9,6 +9,7 @@ baseline, as the kernel shares the hemisphere's offset_floor.glsl), its CPU twin
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import fields, replace
 
 from ..settings import SSAOSettings
@@ -22,7 +23,8 @@ TECHNIQUES: dict[str, Technique] = {t.name: t for t in (HEMISPHERE, GTAO, KERNEL
 DEFAULT_TECHNIQUE = SSAOSettings().technique  # gl/settings.py's, registered above
 
 __all__ = ["DEFAULT_TECHNIQUE", "TECHNIQUES", "BenchAxis", "ConvergedReference", "Technique",
-           "changed", "file_tag", "make_settings", "samples_text", "technique"]
+           "changed", "check_most", "file_tag", "make_settings", "samples_text", "scene_most",
+           "scene_tables", "technique", "with_scene"]
 
 
 def technique(name: str) -> Technique:
@@ -68,3 +70,77 @@ def file_tag(settings: SSAOSettings) -> str:
     spec = technique(settings.technique)
     count = spec.tag(spec.values(settings))
     return f"radius{settings.radius:g}_{count}".replace(".", "_").replace("-", "m")
+
+
+def scene_tables(scene) -> dict[str, tuple[object, dict[str, float]]]:
+    """A scene's [ssao] tables checked against the registry: per technique it names, its
+    starting values (the technique's values with the table's over its defaults) and the
+    upper bounds of its ``most`` table, by parameter name. ValueError naming the scene, the
+    key and what is allowed."""
+    out = {}
+    for name, table in scene.ssao.items():
+        where = f"{scene.name}: ssao.{name}"
+        try:
+            spec = technique(name)
+        except ValueError as exc:
+            raise ValueError(f"{where}: {exc}") from None
+        values = {k: v for k, v in table.items() if k != "most"}
+        try:
+            checked = spec.parameters.values(**values)
+        except ValueError as exc:
+            raise ValueError(f"{where}: {exc}") from None
+        most = {}
+        for param, bound in table.get("most", {}).items():
+            if param not in spec.parameters.by_name or spec.parameters[param].kind not in (int,
+                                                                                         float):
+                raise ValueError(f"{where}.most.{param}: not a number parameter of {name} "
+                                 f"(its parameters: {', '.join(spec.parameters.by_name)})")
+            p = spec.parameters[param]
+            most[param] = p.check(p.kind(bound)) if p.kind is int else p.check(bound)
+            if getattr(checked, param) > most[param]:
+                raise ValueError(f"{where}.{param}: {getattr(checked, param)} is above its "
+                                 f"most, {most[param]:g}")
+        out[name] = (checked, most)
+    return out
+
+
+def scene_most(scene, name: str) -> dict[str, float]:
+    """The upper bounds a scene sets on technique ``name``'s parameters (its [ssao] table's
+    ``most``: the CS5625 framework's MAX_RAYS), by parameter name."""
+    table = scene_tables(scene).get(name)
+    return {} if table is None else table[1]
+
+
+def with_scene(settings: SSAOSettings, scene, given=lambda technique_name, param: False,
+               clamp: bool = False) -> SSAOSettings:
+    """``settings`` with the scene's own starting values: its AO radius (unless
+    ``given(None, "radius")``) and each technique's values from its [ssao] table (those
+    ``given(technique, parameter)`` says the user gave stay); a value above the scene's
+    most for it is a ValueError naming its flag, or with ``clamp`` brought down to it."""
+    out = settings
+    if scene.radius is not None and not given(None, "radius"):
+        out = replace(out, radius=scene.radius)
+    for name, (values, _) in scene_tables(scene).items():
+        spec = technique(name)
+        own = {p.name: getattr(values, p.name) for p in spec.parameters
+               if p.name in scene.ssao[name] and not given(name, p.name)}
+        if own:
+            out = out.with_values(spec.parameters, **own)
+        if clamp:
+            values = spec.values(out)
+            over = {p: bound for p, bound in scene_most(scene, name).items()
+                    if getattr(values, p) > bound}
+            out = out.with_values(spec.parameters, **over) if over else out
+        check_most(scene, name, spec.parameters.as_dict(spec.values(out)))
+    return out
+
+
+def check_most(scene, name: str, values: Mapping[str, object]) -> None:
+    """ValueError (naming the flag) when one of technique ``name``'s ``values`` (by
+    parameter name) is above the scene's most for it."""
+    spec = technique(name)
+    for param, bound in scene_most(scene, name).items():
+        if param in values and values[param] > bound:
+            p = spec.parameters[param]
+            raise ValueError(f"{p.flag} {values[param]}: {scene.name} takes at most "
+                             f"{p.text(bound)} ({name}'s {p.label}: its [ssao] table's most)")

@@ -175,11 +175,14 @@ class Technique:
         own = tuple((p.name, getattr(v, p.name)) for p in self.parameters.of_role("model"))
         return shared + own
 
-    def step_samples(self, settings: SSAOSettings, steps: int) -> SSAOSettings:
-        """The e / E keys: ``stepped`` moved by ``steps``, kept in its range."""
+    def step_samples(self, settings: SSAOSettings, steps: int,
+                     most: float | None = None) -> SSAOSettings:
+        """The e / E keys: ``stepped`` moved by ``steps``, kept in its range (and at
+        ``most``, a scene's bound: the framework's MAX_RAYS)."""
         p = self.parameters[self.stepped]
         value = getattr(self.values(settings), self.stepped) + steps
-        value = min(p.high, max(p.low, value))
+        high = p.high if most is None else min(p.high, most)
+        value = min(high, max(p.low, value))
         return settings.with_values(self.parameters, **{self.stepped: value})
 
     # --- what a setting is, in words and numbers -----------------------------------------

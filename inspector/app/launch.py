@@ -14,7 +14,7 @@ from pathlib import Path
 
 from gl.context import GLUnavailableError
 from gl.settings import SHARED
-from gl.techniques import TECHNIQUES
+from gl.techniques import TECHNIQUES, check_most, scene_tables
 
 from ..commands.args import (
     add_scene_argument,
@@ -125,8 +125,11 @@ def open_window(args: argparse.Namespace):
 
     if args.buffer is not None and args.buffer not in SHOWABLE:
         raise ValueError(f"--buffer must be one of {', '.join(SHOWABLE)}, got {args.buffer!r}")
-    # a bad SCENE is one line and exit 2, before any window
+    # a bad SCENE, or a flag above the scene's most, is one line and exit 2, before any
+    # window
     scene, _ = input_from(args, proxies=True)  # the window moves big meshes
+    for name, given in technique_changes(args).items():
+        check_most(scene, name, given)
     application(sys.argv[:1])
     one_shot = args.screenshot is not None or args.benchmark_fps is not None \
         or args.benchmark_latency is not None
@@ -141,14 +144,19 @@ def open_window(args: argparse.Namespace):
         window.resize(*LATENCY_WINDOW)
     changes = {name: getattr(args, p.dest) for name, p in SHARED.items()
                if getattr(args, p.dest) is not None}
-    if "radius" not in changes and scene.radius is not None and args.scene is not None:
-        changes["radius"] = scene.radius  # the scene's own (a frame's AO pass's, a view's)
+    values = technique_changes(args)
+    if args.scene is not None:  # the scene's own starting values, where no flag gives them
+        if "radius" not in changes and scene.radius is not None:
+            changes["radius"] = scene.radius  # a frame's AO pass's, a view's, a scene file's
+        for name, (own, _) in scene_tables(scene).items():
+            for param in scene.ssao[name]:
+                if param != "most" and param not in values.get(name, {}):
+                    values.setdefault(name, {})[param] = getattr(own, param)
     if args.technique is not None:
         changes["technique"] = args.technique
     if args.ssao:
         changes["enabled"] = True
-    window.for_this_run(buffer=args.buffer, render_size=args.size,
-                        values=technique_changes(args), **changes)
+    window.for_this_run(buffer=args.buffer, render_size=args.size, values=values, **changes)
     return window
 
 

@@ -480,8 +480,10 @@ class MainWindow(QMainWindow):
 
     def _on_scene_loaded(self, scene: Scene, path: str) -> None:
         self.state.set_scene(scene)
-        if scene.radius is not None and self._own_radius_for == Path(path):
-            self.state.update_settings(radius=scene.radius)  # a frame's AO pass's, a view's
+        if self._own_radius_for == Path(path):
+            # its own starting values: a frame's AO pass's radius, a view's, a scene file's
+            # [ssao] (the framework's radius and ray count)
+            self.state.take_scene_values()
         wanted = self._camera_for
         self._camera_for = None
         if wanted is not None and wanted[0] == Path(path):

@@ -20,7 +20,7 @@ from gl.scene.assets import UP_AXES, SceneError
 from gl.scene.loading import CAMERA_CHOICES, load_scene
 from gl.scene.model import Scene
 from gl.settings import SHARED, SHARED_PARAMETERS, SSAOSettings
-from gl.techniques import DEFAULT_TECHNIQUE, TECHNIQUES, Technique, technique
+from gl.techniques import DEFAULT_TECHNIQUE, TECHNIQUES, Technique, technique, with_scene
 
 EXIT_BAD_INPUT = 2
 
@@ -133,8 +133,9 @@ def add_scene_argument(parser: argparse.ArgumentParser, default: str = "the buil
 
 
 def given(args: argparse.Namespace, flag: str) -> bool:
-    """Was ``flag`` on the command line (not its default)?"""
-    return any(a == flag or a.startswith(flag + "=") for a in getattr(args, "argv", ()))
+    """Was ``flag`` (or its --no- form) on the command line (not its default)?"""
+    forms = (flag, "--no-" + flag[2:])
+    return any(a in forms or a.startswith(flag + "=") for a in getattr(args, "argv", ()))
 
 
 def input_from(args: argparse.Namespace, proxies: bool = False
@@ -155,11 +156,18 @@ def input_from(args: argparse.Namespace, proxies: bool = False
 
 def scene_settings(args: argparse.Namespace, settings: SSAOSettings,
                    scene: Scene) -> SSAOSettings:
-    """The settings, with the scene's own AO radius (a replayed frame's AO pass's, a file
-    camera's) unless --radius was given."""
-    if scene.radius is None or given(args, "--radius"):
-        return settings
-    return dataclasses.replace(settings, radius=scene.radius)
+    """The settings, with the scene's own starting values where no flag gives them: its AO
+    radius (a replayed frame's AO pass's, a file camera's, a scene file's [ssao]) unless
+    --radius was given, its techniques' values ([ssao.<technique>]) unless their flags
+    were; UsageError on a value above the scene's most (the framework's MAX_RAYS)."""
+    def flagged(name: str | None, param: str) -> bool:
+        flag = SHARED[param].flag if name is None else technique(name).parameters[param].flag
+        return given(args, flag)
+
+    try:
+        return with_scene(settings, scene, flagged)
+    except ValueError as exc:
+        raise UsageError(str(exc)) from None
 
 
 def scene_from(args: argparse.Namespace, proxies: bool = False) -> Scene:

@@ -36,8 +36,9 @@ def add_parser(sub) -> argparse.ArgumentParser:
 
 
 def run(args: argparse.Namespace) -> int:
+    settings = settings_from(args)  # a bad flag is refused before any work
     scene, frame = input_from(args)
-    settings = scene_settings(args, settings_from(args), scene)
+    settings = scene_settings(args, settings, scene)
     spec = technique(settings.technique)
     tag = file_tag(settings)
     size = args.size if frame is None else frame.size

@@ -16,7 +16,7 @@ from PySide6.QtCore import QObject, Signal
 from gl.camera import Camera
 from gl.scene.model import Scene
 from gl.settings import SSAOSettings
-from gl.techniques import changed, technique
+from gl.techniques import changed, check_most, scene_most, technique, with_scene
 
 from ..results.pictures import BUFFERS, ERROR_BUFFERS
 
@@ -83,10 +83,15 @@ class InspectorState(QObject):
         return self._scene.path
 
     def set_scene(self, scene: Scene) -> None:
-        """A new scene, seen through its own camera; the selection is cleared."""
+        """A new scene, seen through its own camera; the selection is cleared; a value
+        above what the scene takes at most (its [ssao] most) is brought down to it."""
         self._scene = scene
         self._camera = scene.camera
         self._selected = None
+        bounded = with_scene(self._settings, scene, lambda *_: True, clamp=True)
+        if bounded != self._settings:
+            self._settings = bounded
+            self.settings_changed.emit()
         self.scene_changed.emit()
         self.camera_changed.emit()
         self.selection_changed.emit()
@@ -123,7 +128,8 @@ class InspectorState(QObject):
         return self._set(self._settings.with_values(spec.parameters, **changes))
 
     def _set(self, settings: SSAOSettings) -> SSAOSettings:
-        technique(settings.technique)  # a registered one
+        spec = technique(settings.technique)  # a registered one, within the scene's most
+        check_most(self._scene, spec.name, spec.parameters.as_dict(spec.values(settings)))
         if settings != self._settings:
             self._settings = settings
             self.settings_changed.emit()
@@ -141,11 +147,18 @@ class InspectorState(QObject):
     def step_radius(self, steps: int) -> None:
         self.update_settings(radius=step_radius(self._settings.radius, steps))
 
+    def take_scene_values(self) -> None:
+        """The scene's own starting values over the settings: its AO radius and its
+        [ssao] tables' values (gl.techniques.with_scene), a value above the scene's most
+        brought down to it."""
+        self._set(with_scene(self._settings, self._scene, clamp=True))
+
     def step_samples(self, steps: int) -> None:
         """The `e` / `E` keys: the technique's stepped count (``Technique.stepped``: the
         hemisphere's rays, GTAO's steps per side) by SAMPLE_STEP, kept in its range."""
         spec = technique(self._settings.technique)
-        self._set(spec.step_samples(self._settings, steps * SAMPLE_STEP))
+        most = scene_most(self._scene, spec.name).get(spec.stepped)
+        self._set(spec.step_samples(self._settings, steps * SAMPLE_STEP, most))
 
     # --- what is shown and selected ---------------------------------------------------------
     @property

@@ -1,15 +1,20 @@
 """Camera navigation with the mouse, for the viewport: left drag orbits, right or middle
 drag (or shift + left) pans, the wheel zooms toward the point under the cursor (the way
 into an interior); a left press and release closer than CLICK_SLOP_PIXELS is a click (it
-selects a pixel). While the camera moves (a drag, and the wheel until SETTLE_MS after its
-last step) ``moving`` is True: big meshes are then drawn by their proxies. It changes the
-state's camera only; no GL here."""
+selects a pixel). An orbit camera (a scene's ``orbit``, the CS5625 framework's) turns as
+the framework turns it: a degree of longitude and latitude a pixel of drag, and the wheel
+adds ORBIT_UNITS_PER_NOTCH to its radius a notch. While the camera moves (a drag, and the
+wheel until SETTLE_MS after its last step) ``moving`` is True: big meshes are then drawn by
+their proxies. It changes the state's camera only; no GL here."""
 
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 
 from PySide6.QtCore import QObject, QPointF, Qt, QTimer, Signal
+
+from gl.camera import ORBIT_UNITS_PER_NOTCH
 
 from ..models.state import InspectorState
 
@@ -81,6 +86,8 @@ class CameraNavigation(QObject):
             # a drag across the widget's height moves the view by about the target distance
             scale = 2.0 * math.tan(math.radians(camera.fov) / 2.0) / height
             self.state.set_camera(camera.pan(-dx * scale, dy * scale))
+        elif button == Qt.MouseButton.LeftButton and camera.orbit_about is not None:
+            self.state.set_camera(camera.placed(camera.orbit_about.dragged(dx, dy)))
         elif button == Qt.MouseButton.LeftButton:
             per_pixel = ORBIT_DEGREES_PER_VIEW / height
             self.state.set_camera(camera.orbit(-dx * per_pixel, dy * per_pixel))
@@ -102,9 +109,15 @@ class CameraNavigation(QObject):
         if steps and self.state.scene.replay is None:  # a replayed frame's camera stays
             self.set_moving(True)
             self._settle.start()
+            camera = self.state.camera
+            orbit = camera.orbit_about
+            if orbit is not None:  # the framework's wheel: away from the user comes nearer
+                radius = orbit.radius - ORBIT_UNITS_PER_NOTCH * steps
+                if radius >= 2.0 * camera.near:  # never through the target
+                    self.state.set_camera(camera.placed(replace(orbit, radius=radius)))
+                return
             factor = ZOOM_PER_WHEEL_STEP ** steps
             point = self.point_at(event.position()) if self.point_at is not None else None
-            camera = self.state.camera
             self.state.set_camera(camera.dolly(factor) if point is None
                                   else camera.zoom_toward(point, factor))
 
