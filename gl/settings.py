@@ -10,8 +10,15 @@ from typing import Any
 from .params import Parameter, ParameterSet
 from .params.hemisphere import PARAMETERS as DEFAULT_TECHNIQUE_PARAMETERS
 
+# How the g-buffer keeps its values: "float32", the inspector's own targets; "framework",
+# the CS5625 framework's (RGBA16F, the normal in two channels of Mittring's encoding, each
+# value rounded to a half float toward zero, as the examples' GPU wrote them:
+# shaders/framework_gbuffer.glsl).
+GBUFFER_PRECISIONS = ("float32", "framework")
+
 # What every technique may read besides its own parameters; a technique says which of
-# these it reads (gl/techniques: ``Technique.reads``).
+# these it reads (gl/techniques: ``Technique.reads``), besides those every one reads
+# (EVERY_TECHNIQUE).
 SHARED_PARAMETERS = (
     Parameter("radius", float, 0.1, "radius", "radius of the occlusion, in scene units",
               low=0.0, above=True, step=0.01, decimals=4, status="radius {value}",
@@ -23,8 +30,15 @@ SHARED_PARAMETERS = (
               "read the stored depth with bilinear filtering (else nearest)", status=None),
     Parameter("interleave", bool, False, "interleaved",
               "turn the samples per pixel of a 4x4 tile and blur the tile", status=None),
+    Parameter("gbuffer", str, "float32", "g-buffer precision",
+              "how the g-buffer keeps positions and normals: float32 (the inspector's), or "
+              "framework (the CS5625 framework's RGBA16F targets and two-component normal "
+              "encoding, rounded toward zero as its examples were)",
+              choices=GBUFFER_PRECISIONS, status="{value} g-buffer", quiet_default=True),
 )
 SHARED = {p.name: p for p in SHARED_PARAMETERS}
+# The shared parameters every technique reads: the radius, and the g-buffer every one reads.
+EVERY_TECHNIQUE = ("radius", "gbuffer")
 
 
 @dataclass(frozen=True)
@@ -42,6 +56,7 @@ class SSAOSettings:
     interpolate: bool = SHARED["interpolate"].default
     silhouette: bool = True
     interleave: bool = SHARED["interleave"].default  # 4x4 per-pixel rotation plus a blur
+    gbuffer: str = SHARED["gbuffer"].default  # GBUFFER_PRECISIONS
     params: tuple[tuple[str, Any], ...] = ()
 
     def __post_init__(self) -> None:

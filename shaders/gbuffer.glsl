@@ -14,6 +14,9 @@
 
 #include "unit_normal.glsl"
 #include "surface.glsl"
+#if defined FRAMEWORK_GBUFFER
+#include "framework_gbuffer.glsl"
+#endif
 
 uniform int material;
 
@@ -28,11 +31,18 @@ layout(location = 4) out float out_view_z;  // eye-space z alone: what SSAO samp
 
 void main() {
     out_diffuse = vec4(surface_diffuse(), 1.0);  // stored in 8 bits
-    out_position = vec4(v_position, 1.0);
+    vec3 p = v_position;
+    vec3 n = surface_normal(v_normal);
+#if defined FRAMEWORK_GBUFFER
+    // the CS5625 framework's precision: its half floats and normal encoding
+    p = half_toward_zero(p);
+    n = framework_normal(n);
+#endif
+    out_position = vec4(p, 1.0);
     // w: the eye z again, so that one fetch gives the blur both of what it compares
-    out_normal = vec4(surface_normal(v_normal), v_position.z);
+    out_normal = vec4(n, p.z);
     out_material = material;
-    out_view_z = v_position.z;
+    out_view_z = p.z;
 }
 
 #endif

@@ -38,6 +38,8 @@ uniform bool cosine_weighted;
 // in a 4x4 tile (gl/rays.py); the blur pass then averages the tile.
 uniform vec2 rotations[16];
 // INTERPOLATE (a define, set per program variant): bilinear reads of the eye z
+// OWN_TEXEL (a define): the inspector's own-texel rule (below); without it, the rule the
+// assignment states alone: blocked where the stored surface is in front of the sample
 
 out float visibility;
 
@@ -65,14 +67,17 @@ void ray_sample(vec3 r, RayFrame f, inout float weight_sum, inout float blocked_
     vec2 clip_xy = sample_clip_xy(f.b, r);
     vec2 pixel = clip_xy * (f.half_size / clip_w) + f.half_size;
     // behind the camera or off screen: unblocked. On a surface that faces the camera, a
-    // sample in the pixel's own texel is never blocked either: the surface stored there is
-    // p itself, and a sample on the camera's side of p's tangent plane cannot lie behind
-    // it. Without this rule a tiny radius on a tilted plane gives self-occlusion acne. (A
-    // back-facing surface, like the ground plane seen from below, has its whole hemisphere
-    // behind it and stays occluded.)
+    // sample in the pixel's own texel is never blocked either (OWN_TEXEL): the surface
+    // stored there is p itself, and a sample on the camera's side of p's tangent plane
+    // cannot lie behind it. Without this rule a tiny radius on a tilted plane gives
+    // self-occlusion acne. (A back-facing surface, like the ground plane seen from below,
+    // has its whole hemisphere behind it and stays occluded.)
     bool on = clip_w > 0.0 && pixel.x >= 0.0 && pixel.y >= 0.0
           && pixel.x < screen_size.x && pixel.y < screen_size.y
-          && !(f.front_facing && ivec2(floor(pixel)) == f.texel);
+#if defined OWN_TEXEL
+          && !(f.front_facing && ivec2(floor(pixel)) == f.texel)
+#endif
+          ;
     // No branch per ray: one that does not count reads the pixel's own texel and adds
     // nothing (measured: 0.83-0.95 times the pass with a `continue` for each case, the same
     // run, 16-64 rays; bit for bit the same visibility)

@@ -77,7 +77,7 @@ def test_render_a_mesh_file(tmp_path):
         (["--distribution", "sobol"],
          "--distribution must be one of uniform, hammersley, fibonacci, got 'sobol'"),
         (["--slices", "4"], "--slices is gtao's, not hemisphere's (hemisphere takes --rays, "
-                            "--distribution, --seed)"),
+                            "--distribution, --seed, --own-texel)"),
         (["--technique", "hbao"], "unknown AO technique 'hbao'"),
         (["nothing-here.obj"], "no such mesh file"),
         (["nothing-here.toml"], "no such scene file"),

@@ -15,4 +15,10 @@ PARAMETERS = ParameterSet("hemisphere", (
     Parameter("seed", int, 0, "seed", "seed of the uniform (random) rays", low=0,
               high=2**31 - 1, role="pattern", status="seed {value}",
               shown_if=("distribution", "uniform")),
+    # the inspector's one rule beyond the assignment's text (shaders/hemisphere.glsl):
+    # without it a tiny radius on a tilted plane gives self-occlusion acne
+    Parameter("own_texel", bool, True, "own-texel rule",
+              "on a surface facing the camera, a sample in the pixel's own texel is never "
+              "blocked (the inspector's rule against acne at tiny radii); off: the "
+              "assignment's rule alone", status="no own-texel rule", quiet_default=True),
 ))

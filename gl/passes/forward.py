@@ -34,6 +34,8 @@ class ForwardPass(Pass):
     def inactive_reason(self, frame: FrameState) -> str | None:
         if frame.capture is not None:
             return "a captured g-buffer has no objects to draw"
+        if frame.settings.gbuffer != "float32":
+            return "the framework's g-buffer lights the picture from its rounded values"
         return None
 
     def state_key(self, frame: FrameState) -> tuple:

@@ -48,10 +48,13 @@ class GBufferPass(Pass):
     cull_closed = True  # cull the back faces of closed objects seen from outside
 
     def state_key(self, frame: FrameState) -> tuple:
-        return (frame.size, frame.scene_version, frame.camera, frame.proxies)
+        return (frame.size, frame.scene_version, frame.camera, frame.proxies,
+                frame.settings.gbuffer)
 
     def defines(self, frame: FrameState) -> dict[str, object]:
-        return surface_defines(frame)
+        # FRAMEWORK_GBUFFER: the CS5625 framework's precision (shaders/framework_gbuffer.glsl)
+        framework = frame.settings.gbuffer == "framework"
+        return {**surface_defines(frame), **({"FRAMEWORK_GBUFFER": 1} if framework else {})}
 
     def prepare(self, frame: FrameState) -> None:
         super().prepare(frame)

@@ -43,7 +43,8 @@ class HemispherePass(UnrolledPass):
     uniforms_set = ("rays", "rotations", "radius", "projection_xy", "screen_size",
                     "cosine_weighted", "ray_count")
     default_defines: ClassVar = {"RAY_COUNT": DEFAULT_RAY_COUNT, "RAY_SAMPLES": written_out(
-        "RAY", sample_rays(DEFAULT_RAY_COUNT, PARAMETERS.values().distribution))}
+        "RAY", sample_rays(DEFAULT_RAY_COUNT, PARAMETERS.values().distribution)),
+        "OWN_TEXEL": 1}
     constants: ClassVar = {"MAX_RAYS": MAX_RAYS}
     dynamic_define = "DYNAMIC_RAYS"
 
@@ -75,7 +76,9 @@ class HemispherePass(UnrolledPass):
         return f"{len(frame_rays(frame))}-ray"
 
     def other_defines(self, frame: FrameState) -> dict[str, object]:
-        return sampling_defines(frame)
+        # OWN_TEXEL: the inspector's own-texel rule (off: the assignment's rule alone)
+        own = frame.settings.of(PARAMETERS).own_texel
+        return {**sampling_defines(frame), **({"OWN_TEXEL": 1} if own else {})}
 
     def uniforms(self, frame: FrameState) -> dict[str, object]:
         s = frame.settings

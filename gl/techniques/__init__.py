@@ -16,15 +16,23 @@ from ..settings import SSAOSettings
 from .base import BenchAxis, ConvergedReference, Technique
 from .bitmask import BITMASK
 from .gtao import GTAO
-from .hemisphere import HEMISPHERE
+from .hemisphere import (
+    DEPARTURES,
+    HEMISPHERE,
+    Departure,
+    as_assignment,
+    follows_assignment,
+    inspector_rules,
+)
 from .kernel import KERNEL
 
 TECHNIQUES: dict[str, Technique] = {t.name: t for t in (HEMISPHERE, GTAO, KERNEL, BITMASK)}
 DEFAULT_TECHNIQUE = SSAOSettings().technique  # gl/settings.py's, registered above
 
-__all__ = ["DEFAULT_TECHNIQUE", "TECHNIQUES", "BenchAxis", "ConvergedReference", "Technique",
-           "changed", "check_most", "file_tag", "make_settings", "samples_text", "scene_most",
-           "scene_tables", "technique", "with_scene"]
+__all__ = ["DEFAULT_TECHNIQUE", "DEPARTURES", "TECHNIQUES", "BenchAxis", "ConvergedReference",
+           "Departure", "Technique", "as_assignment", "changed", "check_most", "file_tag",
+           "follows_assignment", "inspector_rules", "make_settings", "samples_text",
+           "scene_most", "scene_tables", "technique", "with_scene"]
 
 
 def technique(name: str) -> Technique:

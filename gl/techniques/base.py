@@ -25,7 +25,7 @@ import numpy as np
 
 from ..params import Parameter, ParameterSet
 from ..passes.base import Pass
-from ..settings import SHARED, SSAOSettings
+from ..settings import EVERY_TECHNIQUE, SHARED, SSAOSettings
 from ..views import BACKGROUND, OFF_SCREEN, Figure3D, Overlay, SampleKind
 
 Pattern = Mapping[str, np.ndarray]
@@ -157,8 +157,9 @@ class Technique:
         return replace(out, technique=self.name, **shared)
 
     def shared_parameters(self) -> tuple[Parameter, ...]:
-        """The shared parameters it reads, the radius first, with its own labels."""
-        out = [SHARED["radius"]]
+        """The shared parameters it reads, those every technique reads first (the radius),
+        with its own labels."""
+        out = [SHARED[name] for name in EVERY_TECHNIQUE]
         for name in self.reads:
             p = SHARED[name]
             out.append(replace(p, label=self.labels[name]) if name in self.labels else p)
@@ -169,9 +170,9 @@ class Technique:
         parameters it reads that change the estimate (radius, cosine weighting, the depth
         lookup) and its own model parameters."""
         v = self.values(settings)
-        shared = tuple((name, getattr(settings, name)) for name in ("radius", "cosine",
-                                                                   "interpolate")
-                       if name == "radius" or name in self.reads)
+        shared = tuple((name, getattr(settings, name)) for name in ("radius", "gbuffer",
+                                                                   "cosine", "interpolate")
+                       if name in EVERY_TECHNIQUE or name in self.reads)
         own = tuple((p.name, getattr(v, p.name)) for p in self.parameters.of_role("model"))
         return shared + own
 

@@ -5,6 +5,8 @@ gl/twin/hemisphere.py, parameters gl/params/hemisphere.py)."""
 
 from __future__ import annotations
 
+from collections.abc import Mapping
+from dataclasses import dataclass, field, replace
 from typing import ClassVar
 
 import numpy as np
@@ -12,6 +14,7 @@ import numpy as np
 from ..params.hemisphere import PARAMETERS
 from ..passes.hemisphere import HemisphereFloorPass, HemispherePass
 from ..rays import DISTRIBUTIONS, MAX_RAYS, interleave_rotations, sample_rays
+from ..settings import SHARED
 from ..twin import hemisphere as twin
 from ..uniformity import RANDOM_DISTRIBUTIONS, uniformity
 from ..views import BACKGROUND, OFF_SCREEN, Figure3D, Overlay, SampleKind, rays_to
@@ -102,13 +105,15 @@ class Hemisphere(Technique):
         s = settings
         return twin.hemisphere_visibility(
             position, normal, projection, pattern["rays"], s.radius, s.cosine, s.interpolate,
-            interleave=s.interleave, progress=progress, cancel=cancel)
+            interleave=s.interleave, own_texel=self.values(s).own_texel, progress=progress,
+            cancel=cancel)
 
     def inspect(self, position, normal, projection, settings, pattern, pixel):
         s = settings
         return twin.inspect_pixel(position, normal, projection, pattern["rays"], s.radius,
                                   pixel, cosine=s.cosine, interpolate=s.interpolate,
-                                  interleave=s.interleave)
+                                  interleave=s.interleave,
+                                  own_texel=self.values(s).own_texel)
 
     def converged(self, position, normal, projection, settings, quality=None, *,
                   progress=None, cancel=None) -> np.ndarray:
@@ -116,7 +121,8 @@ class Hemisphere(Technique):
         s = settings
         return twin.converged_visibility(
             position, normal, projection, s.radius, s.cosine, s.interpolate,
-            quality or self.converged_reference.bench, progress=progress, cancel=cancel)
+            quality or self.converged_reference.bench, own_texel=self.values(s).own_texel,
+            progress=progress, cancel=cancel)
 
     # --- views --------------------------------------------------------------------------
     def sample_kinds(self, inspection) -> np.ndarray:
@@ -165,3 +171,71 @@ class Hemisphere(Technique):
 
 
 HEMISPHERE = Hemisphere()
+
+
+@dataclass(frozen=True)
+class Departure:
+    """One place where the inspector departs from the assignment's text: what the inspector
+    does, what the text asks, and the settings that follow the text (``shared``: the
+    shared parameters; ``values``: the hemisphere's own)."""
+
+    name: str
+    inspector: str
+    assignment: str
+    shared: Mapping[str, object] = field(default_factory=dict)
+    values: Mapping[str, object] = field(default_factory=dict)
+
+    def follow(self, settings):
+        """``settings`` with this rule as the assignment states it."""
+        out = replace(settings, **self.shared)
+        return out.with_values(PARAMETERS, **self.values) if self.values else out
+
+    def followed(self, settings) -> bool:
+        v = settings.of(PARAMETERS)
+        return all(getattr(settings, k) == x for k, x in self.shared.items()) and \
+            all(getattr(v, k) == x for k, x in self.values.items())
+
+
+# The CS5625 PA4 assignment's text (its section 2 and 3, as ../shared/pa4/README.md
+# summarises the framework) against what the inspector does by default; --as-assignment
+# (the window's "As the assignment") follows the text in all of them, on the hemisphere
+# technique with cosine weighting, nearest reads and no interleaving (its sections 3.2, 3.3
+# and the appendix).
+DEPARTURES = (
+    Departure("rays", "64 Fibonacci rays: a low-discrepancy set, least error per millisecond",
+              "random unit rays uniform over the hemisphere, as createNewSSAORays asks",
+              values={"distribution": "uniform"}),
+    Departure("own_texel", "a sample in the pixel's own texel is never blocked on a surface "
+              "facing the camera (no acne at tiny radii)",
+              "blocked wherever the stored z is negative and in front of the sample",
+              values={"own_texel": False}),
+    Departure("gbuffer", "float32 positions and normals",
+              "the framework's g-buffer: RGBA16F targets, the normal in two channels of its "
+              "encoding (each value rounded toward zero, as its examples' GPU did)",
+              shared={"gbuffer": "framework"}),
+)
+# what the assignment's sections fix besides the departures
+_ASSIGNMENT_SHARED = {"technique": PARAMETERS.key, "cosine": True, "interpolate": False,
+                      "interleave": False}
+
+
+def as_assignment(settings):
+    """``settings`` following the assignment's text alone: its technique (the hemisphere
+    rays), its weighting and reads, and every one of DEPARTURES the text's way."""
+    out = replace(settings, **_ASSIGNMENT_SHARED)
+    for departure in DEPARTURES:
+        out = departure.follow(out)
+    return out
+
+
+def inspector_rules(settings):
+    """``settings`` with the inspector's own way of each of DEPARTURES (their defaults)."""
+    shared = {k: SHARED[k].default for d in DEPARTURES for k in d.shared}
+    values = {k: PARAMETERS[k].default for d in DEPARTURES for k in d.values}
+    return replace(settings, **shared).with_values(PARAMETERS, **values)
+
+
+def follows_assignment(settings) -> bool:
+    """Whether ``settings`` follow the assignment's text alone (``as_assignment``)."""
+    return all(getattr(settings, k) == v for k, v in _ASSIGNMENT_SHARED.items()) and \
+        all(d.followed(settings) for d in DEPARTURES)

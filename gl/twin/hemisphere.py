@@ -41,9 +41,10 @@ CONVERGED_DISTRIBUTION = "fibonacci"
 
 
 def _trace(p, n, own, rays, radius, projection, z_window, interpolate, details=False,
-           z_padded=None, interleave=False):
+           z_padded=None, interleave=False, own_texel_rule=True):
     """Samples of M pixels x N rays. p, n: (M, 3) float32; own: (M, 2) the pixels' own
-    window texels (x, y). Returns per-sample (M, N) arrays.
+    window texels (x, y); ``own_texel_rule``: the inspector's own-texel rule (OWN_TEXEL).
+    Returns per-sample (M, N) arrays.
 
     Written per component on (M, N) arrays (not (M, N, 3) stacks): half the memory
     traffic, which is what bounds numpy here. ``sz`` and the window position are computed
@@ -99,6 +100,8 @@ def _trace(p, n, own, rays, radius, projection, z_window, interpolate, details=F
     # surface stored there is p itself; see shaders/hemisphere.glsl)
     front = ((n[:, 0] * p[:, 0] + n[:, 1] * p[:, 1]) + n[:, 2] * p[:, 2]) < 0
     own_texel = (tx == own[:, None, 0]) & (ty == own[:, None, 1]) & front[:, None] & on_screen
+    if not own_texel_rule:  # the assignment's rule alone: a sample there is like any other
+        own_texel = np.zeros_like(own_texel)
     with np.errstate(invalid="ignore"):
         out["blocked"] = on_screen & ~own_texel & (z < 0) & (sz < z)
     if details:
@@ -128,11 +131,13 @@ def hemisphere_visibility(
     interpolate: bool = False,
     *,
     interleave: bool = False,
+    own_texel: bool = True,
     progress: Progress | None = None,
     cancel: Cancel | None = None,
 ) -> np.ndarray:
     """Visibility (H, W), float32, top row first: the SSAO pass computed on the CPU
-    (with ``interleave``, before the blur: see ``depth_aware_blur``).
+    (with ``interleave``, before the blur: see ``depth_aware_blur``; ``own_texel``: the
+    inspector's own-texel rule, shaders/hemisphere.glsl's OWN_TEXEL).
 
     Any number of rays (the converged reference uses thousands); pixels go in chunks of
     about two million samples. ``progress(done, total)`` is called with covered pixels
@@ -151,7 +156,8 @@ def hemisphere_visibility(
         r, c = rows[start:start + step], cols[start:start + step]
         own = np.stack([c, h - 1 - r], axis=1).astype(_F)
         s = _trace(position[r, c], normal[r, c], own, rays, radius, projection, z_window,
-                   interpolate, z_padded=z_padded, interleave=interleave)
+                   interpolate, z_padded=z_padded, interleave=interleave,
+                   own_texel_rule=own_texel)
         visibility[r, c] = visibility_from_samples(s["blocked"], s["weight"], cosine)
         if progress is not None:
             progress(start + len(r), len(rows))
@@ -328,6 +334,7 @@ def inspect_pixel(
     cosine: bool = True,
     interpolate: bool = False,
     interleave: bool = False,
+    own_texel: bool = True,
 ) -> HemisphereInspection:
     """Every sample of the pixel at (column, row), top row first, and its visibility."""
     position = np.asarray(position, dtype=_F)
@@ -337,7 +344,7 @@ def inspect_pixel(
     p, n = position[row, col][None], normal[row, col][None]
     own = np.array([[col, h - 1 - row]], dtype=_F)
     s = _trace(p, n, own, rays, radius, projection, window_z(position), interpolate,
-               details=True, interleave=interleave)
+               details=True, interleave=interleave, own_texel_rule=own_texel)
     s = {k: v[0] for k, v in s.items()}
     status = "ok"
     if p[0, 2] == 0:
@@ -373,6 +380,7 @@ def converged_visibility(
     ray_count: int = CONVERGED_RAYS,
     distribution: str = CONVERGED_DISTRIBUTION,
     *,
+    own_texel: bool = True,
     progress: Progress | None = None,
     cancel: Cancel | None = None,
 ) -> np.ndarray:
@@ -385,4 +393,5 @@ def converged_visibility(
     radius = check_radius(radius)
     rays = hemisphere_rays(ray_count, distribution)
     return hemisphere_visibility(position, normal, projection, rays, radius, cosine,
-                                 interpolate, progress=progress, cancel=cancel)
+                                 interpolate, own_texel=own_texel, progress=progress,
+                                 cancel=cancel)

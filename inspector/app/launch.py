@@ -17,9 +17,11 @@ from gl.settings import SHARED
 from gl.techniques import TECHNIQUES, check_most, scene_tables
 
 from ..commands.args import (
+    add_assignment_argument,
     add_scene_argument,
     add_shared_arguments,
     add_technique_arguments,
+    assignment_technique,
     input_from,
     parse_list,
     parse_size,
@@ -50,6 +52,7 @@ def add_parser(sub) -> argparse.ArgumentParser:
                         help="render at a fixed size (default: the viewport's own size)")
     parser.add_argument("--ssao", action="store_true", help="start with SSAO on (s toggles)")
     # the SSAO settings' flags, from the declarations; given ones apply for this run only
+    add_assignment_argument(parser)
     add_shared_arguments(parser, defaults=False)
     add_technique_arguments(parser, defaults=False)
     parser.add_argument("--buffer", help="the buffer shown (final, diffuse, position, normal, "
@@ -156,12 +159,14 @@ def open_window(args: argparse.Namespace):
         changes["technique"] = args.technique
     if args.ssao:
         changes["enabled"] = True
-    window.for_this_run(buffer=args.buffer, render_size=args.size, values=values, **changes)
+    window.for_this_run(buffer=args.buffer, render_size=args.size, values=values,
+                        as_assignment=args.as_assignment, **changes)
     return window
 
 
 def run(args: argparse.Namespace) -> int:
     technique_changes(args)  # a parameter out of range: one line, before any window
+    assignment_technique(args)
     _check_display()
     pixel = _parse_pixel(args.select) if args.select else None
     # the window (and Qt) from here on: imported when it opens, see the module's docstring

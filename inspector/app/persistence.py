@@ -101,13 +101,17 @@ class WindowSettings:
 
     def for_this_run(self, *, buffer: str | None = None,
                      render_size: tuple[int, int] | None = None,
-                     values: dict[str, dict[str, object]] | None = None, **settings) -> None:
+                     values: dict[str, dict[str, object]] | None = None,
+                     as_assignment: bool = False, **settings) -> None:
         """Apply settings given for this run (the command line's flags) over the saved
-        ones: the toggles, the technique and the shared parameters (``settings``), each
-        technique's own (``values``: {technique: {name: value}}), the buffer shown and the
-        render size. A setting still at the given value on close keeps its saved value."""
+        ones: the assignment's text (``as_assignment``) first, then the toggles, the
+        technique and the shared parameters (``settings``), each technique's own
+        (``values``: {technique: {name: value}}), the buffer shown and the render size. A
+        setting still at the given value on close keeps its saved value."""
         window = self.window
         before = self.values()
+        if as_assignment:
+            window.state.follow_assignment(True)
         window.state.update_settings(**settings)
         for name, changes in (values or {}).items():
             window.state.update_values(name, **changes)

@@ -44,8 +44,8 @@ from gl.reach import off_screen_share, radius_note
 from gl.resources import scene_dir
 from gl.scene.assets import MESH_SUFFIXES
 from gl.scene.model import Scene
-from gl.settings import SSAOSettings
-from gl.techniques import technique
+from gl.settings import SHARED, SSAOSettings
+from gl.techniques import follows_assignment, technique
 
 from ..docks.accuracy import AccuracyDock
 from ..docks.controls import ControlsDock
@@ -394,6 +394,10 @@ class MainWindow(QMainWindow):
             shared.append(f"{'linear' if s.interpolate else 'nearest'} z")
         if "interleave" in spec.reads and s.interleave:
             shared.append("interleaved")
+        if (gbuffer := SHARED["gbuffer"].status_text(s)) is not None:
+            shared.append(gbuffer)
+        if follows_assignment(s):
+            shared.append("as the assignment")
         size_of_scene = self.state.scene.size
         scale = f" ({100 * s.radius / size_of_scene:.2g}% of the scene)" if size_of_scene else ""
         text = (f"SSAO {'on' if s.enabled else 'off'} · radius {s.radius:g}{scale} · "

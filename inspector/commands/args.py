@@ -20,7 +20,14 @@ from gl.scene.assets import UP_AXES, SceneError
 from gl.scene.loading import CAMERA_CHOICES, load_scene
 from gl.scene.model import Scene
 from gl.settings import SHARED, SHARED_PARAMETERS, SSAOSettings
-from gl.techniques import DEFAULT_TECHNIQUE, TECHNIQUES, Technique, technique, with_scene
+from gl.techniques import (
+    DEFAULT_TECHNIQUE,
+    TECHNIQUES,
+    Technique,
+    as_assignment,
+    technique,
+    with_scene,
+)
 
 EXIT_BAD_INPUT = 2
 
@@ -278,25 +285,54 @@ def add_shared_arguments(parser: argparse.ArgumentParser, *, defaults: bool,
         _add_flag(parser, p, help_text, default, typed=True)
 
 
+AS_ASSIGNMENT_HELP = (
+    "follow the assignment's text alone: its hemisphere rays, uniform random unit rays, no "
+    "own-texel rule, the framework's g-buffer precision, cosine weighting, nearest reads; "
+    "flags given with it change one of these (--distribution fibonacci: the inspector's rays)")
+
+
+def add_assignment_argument(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--as-assignment", action="store_true", help=AS_ASSIGNMENT_HELP)
+
+
 def add_ssao_arguments(parser: argparse.ArgumentParser) -> None:
     """render's arguments: the scene, the size, SSAO on or off, the technique and every
     parameter."""
     add_scene_argument(parser)
     parser.add_argument("--size", type=parse_size, default=(640, 480), metavar="WxH")
     parser.add_argument("--no-ssao", action="store_true", help="render with SSAO off")
+    add_assignment_argument(parser)
     add_shared_arguments(parser, defaults=True)
     add_technique_arguments(parser, defaults=True)
 
 
+def assignment_technique(args: argparse.Namespace) -> None:
+    """UsageError when --as-assignment comes with another technique than the
+    assignment's."""
+    assignment = as_assignment(SSAOSettings()).technique
+    if getattr(args, "as_assignment", False) and args.technique not in (None, assignment):
+        raise UsageError(f"--as-assignment follows the assignment's {assignment} rays; "
+                         f"--technique {args.technique} is another technique")
+
+
 def settings_from(args: argparse.Namespace) -> SSAOSettings:
     """The settings render's arguments describe; UsageError on a parameter the chosen
-    technique does not take."""
+    technique does not take. With --as-assignment, the assignment's text (gl.techniques
+    as_assignment) and over it the flags given."""
     changes = technique_changes(args)
     check_applies([args.technique], changes)
-    shared = {p.name: getattr(args, p.dest) for p in SHARED_PARAMETERS}
-    base = SSAOSettings(enabled=not args.no_ssao, **shared)
+    assignment_technique(args)
+    if getattr(args, "as_assignment", False):
+        shared = {p.name: getattr(args, p.dest) for p in SHARED_PARAMETERS
+                  if given(args, p.flag)}
+        base = dataclasses.replace(as_assignment(SSAOSettings(enabled=not args.no_ssao)),
+                                   **shared)
+    else:
+        shared = {p.name: getattr(args, p.dest) for p in SHARED_PARAMETERS}
+        base = dataclasses.replace(SSAOSettings(enabled=not args.no_ssao, **shared),
+                                   technique=args.technique)
     try:
-        return technique(args.technique).configure(base, **changes.get(args.technique, {}))
+        return technique(base.technique).configure(base, **changes.get(base.technique, {}))
     except ValueError as exc:
         raise UsageError(str(exc)) from None
 

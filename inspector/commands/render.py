@@ -15,7 +15,8 @@ from gl.estimate import covered_pixels
 from gl.pipeline import Pipeline
 from gl.reach import off_screen_share, radius_note
 from gl.references import TRUTH_RAYS, raytraced_visibility
-from gl.techniques import file_tag, technique
+from gl.settings import SHARED
+from gl.techniques import file_tag, follows_assignment, technique
 
 from ..results.files import write_atomic, write_png
 from ..results.pictures import BUFFERS, to_rgb8
@@ -108,8 +109,10 @@ def run(args: argparse.Namespace) -> int:
         written.append(write_atomic(args.out / f"buffers_{tag}.npz", save))
     w, h = size
     what = "a replayed frame" if frame is not None else f"{scene.triangle_count} triangles"
-    print(f"{scene.name}: {what}, {w}x{h}, "
-          f"{spec.status_text(settings)}, radius {settings.radius:g}")
+    gbuffer = SHARED["gbuffer"].status_text(settings)
+    print(f"{scene.name}: {what}, {w}x{h}, {spec.status_text(settings)}, "
+          f"radius {settings.radius:g}" + (f", {gbuffer}" if gbuffer else "")
+          + (", as the assignment" if follows_assignment(settings) else ""))
     print(f"{renderer}: {report.summary()}")
     if truth is not None:
         covered = covered_pixels(buffers["position"], buffers["normal"])

@@ -27,8 +27,8 @@ from PySide6.QtWidgets import (
 )
 
 from gl.params import Parameter
-from gl.settings import SHARED
-from gl.techniques import TECHNIQUES, technique
+from gl.settings import EVERY_TECHNIQUE, SHARED
+from gl.techniques import DEPARTURES, TECHNIQUES, follows_assignment, technique
 
 from ..models.state import BUFFER_KEYS, SHOWABLE, InspectorState
 from ..models.subscriptions import Subscriptions
@@ -111,7 +111,14 @@ class ControlsDock(QDockWidget):
             self.technique.addItem(t.title, name)
         self.technique.setToolTip("the AO technique: its pass writes the SSAO buffer, its CPU "
                                   "twin answers the pixel inspector")
+        self.assignment = QCheckBox("As the assignment")
+        self.assignment.setToolTip(
+            "follow the assignment's text alone: the hemisphere rays with cosine weighting and "
+            "nearest reads, and where the inspector departs from the text, the text's way:\n"
+            + "\n".join(f"• {d.assignment} (the inspector: {d.inspector})"
+                        for d in DEPARTURES) + "\n(--as-assignment on the command line)")
         form.addRow(self.ssao)
+        form.addRow(self.assignment)
         form.addRow("technique", self.technique)
         # the shared parameters (their own labels for each technique; bools as check boxes)
         self.shared: dict[str, QWidget] = {}
@@ -170,6 +177,7 @@ class ControlsDock(QDockWidget):
         self.setMinimumWidth(body.minimumSizeHint().width() + SCROLL_BAR)
 
         self.ssao.toggled.connect(lambda on: self._update(enabled=on))
+        self.assignment.toggled.connect(self._on_assignment_toggled)
         self.technique.currentIndexChanged.connect(
             lambda i: self._update(technique=self.technique.itemData(i)))
         self.buffer.currentIndexChanged.connect(
@@ -203,18 +211,25 @@ class ControlsDock(QDockWidget):
         except ValueError:
             self._on_settings_changed()
 
+    def _on_assignment_toggled(self, on: bool) -> None:
+        try:
+            self.state.follow_assignment(on)
+        except ValueError:  # a value the scene does not take
+            self._on_settings_changed()
+
     def _on_settings_changed(self) -> None:
         """Show the state's settings, the current technique's rows only."""
         s = self.state.settings
         spec = technique(s.technique)
         show_value(self.ssao, s.enabled)
+        show_value(self.assignment, follows_assignment(s))  # derived from the settings
         for name, widget in self.shared.items():
             show_value(widget, getattr(s, name))
         for p in spec.shared_parameters():  # its own labels for the shared ones
             widget = self.shared[p.name]
             if isinstance(widget, QCheckBox) and widget.text() != p.label:
                 widget.setText(p.label)
-        reads = {"radius", *spec.reads}
+        reads = {*EVERY_TECHNIQUE, *spec.reads}
         for name, widget in self.shared.items():
             if self.form.isRowVisible(widget) != (name in reads):
                 self.form.setRowVisible(widget, name in reads)

@@ -16,7 +16,15 @@ from PySide6.QtCore import QObject, Signal
 from gl.camera import Camera
 from gl.scene.model import Scene
 from gl.settings import SSAOSettings
-from gl.techniques import changed, check_most, scene_most, technique, with_scene
+from gl.techniques import (
+    as_assignment,
+    changed,
+    check_most,
+    inspector_rules,
+    scene_most,
+    technique,
+    with_scene,
+)
 
 from ..results.pictures import BUFFERS, ERROR_BUFFERS
 
@@ -146,6 +154,11 @@ class InspectorState(QObject):
 
     def step_radius(self, steps: int) -> None:
         self.update_settings(radius=step_radius(self._settings.radius, steps))
+
+    def follow_assignment(self, on: bool) -> None:
+        """The assignment's text alone (gl.techniques.as_assignment: its technique and
+        rules), or (off) the inspector's own way of each of its departures."""
+        self._set(as_assignment(self._settings) if on else inspector_rules(self._settings))
 
     def take_scene_values(self) -> None:
         """The scene's own starting values over the settings: its AO radius and its

@@ -129,6 +129,8 @@ class References:
             return f"the radius changed ({r.radius:g} → {s.radius:g})"
         if s.cosine != r.cosine:
             return "cosine weighting changed"
+        if s.gbuffer != r.settings.gbuffer:
+            return f"the g-buffer precision changed ({r.settings.gbuffer} → {s.gbuffer})"
         spec = technique(s.technique)
         if s.interpolate != r.interpolate and "interpolate" in spec.reads:
             return "the depth lookup (nearest / linear) changed"
