@@ -322,14 +322,15 @@ def settings_from(args: argparse.Namespace) -> SSAOSettings:
     changes = technique_changes(args)
     check_applies([args.technique], changes)
     assignment_technique(args)
+    no_ssao = getattr(args, "no_ssao", False)
     if getattr(args, "as_assignment", False):
         shared = {p.name: getattr(args, p.dest) for p in SHARED_PARAMETERS
                   if given(args, p.flag)}
-        base = dataclasses.replace(as_assignment(SSAOSettings(enabled=not args.no_ssao)),
+        base = dataclasses.replace(as_assignment(SSAOSettings(enabled=not no_ssao)),
                                    **shared)
     else:
         shared = {p.name: getattr(args, p.dest) for p in SHARED_PARAMETERS}
-        base = dataclasses.replace(SSAOSettings(enabled=not args.no_ssao, **shared),
+        base = dataclasses.replace(SSAOSettings(enabled=not no_ssao, **shared),
                                    technique=args.technique)
     try:
         return technique(base.technique).configure(base, **changes.get(base.technique, {}))
