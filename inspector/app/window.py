@@ -63,6 +63,7 @@ from ..results.frame import Frame, StaleFrameError
 from ..results.pictures import ERROR_BUFFERS, buffer_title, depth_range_text
 from ..results.probe import pixel_text
 from ..viewport import Viewport
+from .comparing import Comparing
 from .dock_sizes import DockSizes
 from .keys import KEY_BINDINGS, PIXEL_KEYS, HelpDialog
 from .persistence import APPLICATION, LAYOUT_VERSION, ORGANIZATION, WindowSettings
@@ -96,6 +97,7 @@ class MainWindow(QMainWindow):
         self.persist = persist
         self.settings_store = WindowSettings(self)
         self.saving = Saving(self)
+        self.comparing = Comparing(self)
         # the models
         self.state = InspectorState(scene, settings or initial_settings(), self)
         self.feed = FrameFeed(self)
@@ -217,6 +219,16 @@ class MainWindow(QMainWindow):
         self.open_action.setShortcut(QKeySequence.StandardKey.Open)
         self.open_action.triggered.connect(self.open_scene_dialog)
         file_menu.addAction(self.open_action)
+        self.open_folder_action = QAction("Open &folder…", self)
+        self.open_folder_action.setToolTip("a folder the project's scenes read: the CS5625 "
+                                           "PA4 framework's source folder opens its scene")
+        self.open_folder_action.triggered.connect(lambda _=False: self.open_folder_dialog())
+        file_menu.addAction(self.open_folder_action)
+        self.compare_action = QAction("&Compare with image…", self)
+        self.compare_action.setToolTip("an example image (a capture of the framework's window) "
+                                       "against the scene's own view, side by side")
+        self.compare_action.triggered.connect(lambda _=False: self.comparing.ask())
+        file_menu.addAction(self.compare_action)
         self.reload_shaders_action = QAction("&Reload shaders", self)
         self.reload_shaders_action.setShortcut(QKeySequence(Qt.Key.Key_F5))
         self.reload_shaders_action.triggered.connect(lambda _=False: self.reload_shaders())
@@ -447,6 +459,13 @@ class MainWindow(QMainWindow):
         if path:
             self.load_scene(path)
 
+    def open_folder_dialog(self) -> None:
+        start = str(self.state.scene_path or scene_dir())
+        path = QFileDialog.getExistingDirectory(self, "Open a folder a scene reads", start)
+        self.take_focus_back()
+        if path:
+            self.load_scene(path)
+
     def take_focus_back(self) -> None:
         """After a dialog: the window active again and the viewport focused, so that the
         next key is the window's (without a window manager nobody else gives it back)."""
@@ -663,6 +682,7 @@ class MainWindow(QMainWindow):
             if self.persist:
                 self.settings_store.save()
             self.loader.shutdown()
+            self.comparing.model.shutdown()
             self.accuracy_model.shutdown()
             self.shader_watcher.stop()
             self.viewport.release_gl()  # and its subscriptions

@@ -45,7 +45,7 @@ from gl.references import (
     raytraced_visibility,
 )
 from gl.settings import SHARED, SSAOSettings
-from gl.techniques import TECHNIQUES, Technique, file_tag, technique
+from gl.techniques import TECHNIQUES, Technique, file_tag, scene_most, technique
 
 from ..results.bench_files import format_table, write_csv, write_json, write_plot
 from ..results.files import write_png
@@ -253,6 +253,32 @@ def model_suffix(settings: SSAOSettings) -> str:
     return "".join(f"_{p.name}{p.text(getattr(v, p.name))}".replace(".", "_").replace("-", "m")
                    for p in spec.parameters.of_role("model")
                    if getattr(v, p.name) != p.default)
+
+
+def within_scene_most(config: BenchConfig, scene) -> BenchConfig:
+    """``config`` without the grid points above what the scene takes at most (its [ssao]
+    most: the framework's MAX_RAYS), each left out named on stderr; UsageError when none
+    of an axis is left."""
+    grids = dict(config.grids)
+    for name in config.techniques:
+        spec = technique(name)
+        most = scene_most(scene, name)
+        for axis in spec.bench_axes:
+            if not set(axis.parameters) & set(most):
+                continue
+            points = _points(axis, grids.get(axis.dest, axis.default))
+            kept = tuple(p for p in points if all(
+                v <= most.get(param, v) for param, v in zip(axis.parameters, p, strict=True)))
+            bounds = ", ".join(f"{spec.parameters[k].flag} {v:g}" for k, v in most.items())
+            if not kept:
+                raise UsageError(f"{axis.flag} {axis.text(points)}: {scene.name} takes at most "
+                                 f"{bounds}")
+            if kept != points:
+                left = axis.text(sorted(set(points) - set(kept)))
+                print(f"note: {scene.name}: {axis.flag} {left} left out: the scene takes at "
+                      f"most {bounds}", file=sys.stderr)
+            grids[axis.dest] = kept
+    return replace(config, grids=grids)
 
 
 def bench_settings(base: SSAOSettings, config: BenchConfig) -> list[SSAOSettings]:
@@ -641,6 +667,7 @@ def run(args: argparse.Namespace) -> int:
     scene, frame = input_from(args)
     config = replace(config, radius=scene_settings(args, SSAOSettings(radius=config.radius),
                                                    scene).radius)
+    config = within_scene_most(config, scene)
     if frame is not None:
         config = replace(config, size=frame.size)
     ctx = create_headless_context()

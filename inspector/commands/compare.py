@@ -47,7 +47,9 @@ from .args import (
 )
 
 DEFAULT_SETS = 8  # random ray sets for the noise floor: 28 pairs
-ERROR_LIMIT = 0.25  # the error map's half range, as the bench's maps
+# the error map's half range: an example differs from the inspector by a few hundredths
+# (the bench's maps, against the truth, span 0.25)
+ERROR_LIMIT = 0.1
 
 
 def add_parser(sub) -> argparse.ArgumentParser:
