@@ -24,10 +24,13 @@ from gl.settings import SHARED, SSAOSettings
 from gl.techniques import follows_assignment, technique
 
 from ..results.compare import (
+    ALIGNED,
     REGISTERED_SHARE,
     Comparison,
     ExampleError,
+    best_row_shift,
     compare,
+    drawn_pixels,
     error_picture,
     read_example,
 )
@@ -174,13 +177,20 @@ def run_compare(args) -> tuple[Comparison, np.ndarray, SSAOSettings, object]:
               "as_assignment": follows_assignment(settings), "sets": len(pictures)}
     comparison = compare(example, own, pictures, covered, material, material_names(scene),
                          scene.background, record, random_draw(settings))
-    if comparison.registered < REGISTERED_SHARE:
+    if comparison.registered < REGISTERED_SHARE or comparison.aligned < ALIGNED:
+        how = f"{comparison.registered:.0%} of its drawn pixels fall on the scene's " \
+              f"surfaces (a picture of its view puts at least {REGISTERED_SHARE:.0%} " \
+              f"there), and the two correlate by {comparison.aligned:.2f} (at least " \
+              f"{ALIGNED})"
+        rows, best = best_row_shift(example, own,
+                                    covered | drawn_pixels(example, scene.background))
+        moved = f"; moved {abs(rows)} rows {'down' if rows > 0 else 'up'} it would " \
+                f"correlate by {best:.2f} (a title bar left on or cut?)" \
+            if best >= ALIGNED and rows else ""
         raise UsageError(
-            f"{args.image}: does not show {scene.name}'s view: {comparison.registered:.0%} of "
-            f"its drawn pixels fall on the scene's surfaces at {example.size[0]}x"
-            f"{example.size[1]} (a picture of the scene's own camera puts at least "
-            f"{REGISTERED_SHARE:.0%} there); expected a capture of its initial view, "
-            f"{example.where()}")
+            f"{args.image}: does not show {scene.name}'s view at {example.size[0]}x"
+            f"{example.size[1]}: {how}{moved}; expected a capture of the scene's own view, "
+            f"here {example.where()}")
     comparison.seconds = time.perf_counter() - start
     return comparison, own, settings, scene
 

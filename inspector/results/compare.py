@@ -37,8 +37,12 @@ SIDE_MOST = 16
 GREY_SHARE = 0.999  # a grey picture: all but this share of its pixels have R = G = B (+-2)
 SMALLEST_CANVAS = 32
 # the share of an example's drawn pixels (not its background) that must fall on the
-# surfaces the inspector draws for the same view: below it, the image is another view
+# surfaces the inspector draws for the same view, and the correlation the two pictures
+# must have over the compared pixels: below either, the image is another view (measured:
+# the framework's examples of its scene 0.77 (5 rays) to 1.00 (a lit picture); pictures of
+# other views -0.10 to -0.04)
 REGISTERED_SHARE = 0.9
+ALIGNED = 0.3
 QUANTIZATION_FLOOR = 1.0 / (255.0 * math.sqrt(6.0))
 
 
@@ -79,7 +83,8 @@ class Example:
 
 
 def _frame_run(coloured: np.ndarray, most: int) -> int:
-    """How many leading lines (rows of ``coloured``, a per-line share) are frame."""
+    """How many leading lines (``coloured``: each line's share of coloured pixels) are a
+    window's frame: the mostly coloured ones from the edge on, at most ``most``."""
     run = 0
     while run < min(most, len(coloured)) and coloured[run] > FRAME_SHARE:
         run += 1
@@ -96,6 +101,9 @@ def canvas_cut(rgb: np.ndarray) -> tuple[int, int, int, int]:
     bottom = _frame_run(rows[::-1], SIDE_MOST)
     left = _frame_run(cols, SIDE_MOST)
     right = _frame_run(cols[::-1], SIDE_MOST)
+    h, w = chroma.shape
+    if h - top - bottom < h / 2 or w - left - right < w / 2:
+        return 0, 0, 0, 0  # a frame is thin: a picture coloured at its edges is a picture
     return top, bottom, left, right
 
 
@@ -154,6 +162,31 @@ def drawn_pixels(example: Example, background: tuple[float, float, float]) -> np
     return np.abs(example.canvas - ref).max(axis=2) > 1.5 / 255.0
 
 
+def _grey(picture: np.ndarray) -> np.ndarray:
+    picture = np.asarray(picture, dtype=np.float64)
+    return picture.mean(axis=2) if picture.ndim == 3 else picture
+
+
+def alignment(example: Example, picture: np.ndarray, mask: np.ndarray,
+              rows: int = 0) -> float:
+    """The correlation of the example's and the inspector's pictures (their grey levels)
+    over ``mask``, the example moved down by ``rows``; 1 where either is flat."""
+    a = np.roll(_grey(example.canvas), rows, axis=0)[mask]
+    b = _grey(picture)[mask]
+    a, b = a - a.mean(), b - b.mean()
+    norm = float(np.sqrt((a * a).sum() * (b * b).sum()))
+    return float((a * b).sum() / norm) if norm > 0 else 1.0
+
+
+def best_row_shift(example: Example, picture: np.ndarray, mask: np.ndarray,
+                   most: int = FRAME_MOST) -> tuple[int, float]:
+    """The vertical move of the example (up to ``most`` rows either way) that aligns it
+    best with the inspector's picture, and the correlation there: a title bar left on, or
+    cut twice, shows as a move of its height."""
+    best = max((alignment(example, picture, mask, r), r) for r in range(-most, most + 1, 1))
+    return best[1], best[0]
+
+
 def registered_share(example: Example, covered: np.ndarray,
                      background: tuple[float, float, float]) -> float:
     """The share of the example's drawn pixels that fall on the surfaces the inspector
@@ -207,6 +240,7 @@ class Comparison:
     noise_floor: float
     pixels: int
     registered: float
+    aligned: float
     materials: dict[str, dict] = field(default_factory=dict)
     seconds: float = 0.0
 
@@ -222,6 +256,7 @@ class Comparison:
             "cut": dict(zip(("top", "bottom", "left", "right"), self.example.cut,
                             strict=True)),
             "settings": self.settings, "pixels": self.pixels, "registered": self.registered,
+            "aligned": self.aligned,
             "mean_example": e.mean_example, "mean_inspector": e.mean_inspector,
             "rmse": self.rmse, "rmse_this_set": e.rmse, "bias": e.bias, "p99": e.p99,
             "rmse_sets": [s.rmse for s in self.set_errors],
@@ -262,7 +297,8 @@ def compare(example: Example, picture: np.ndarray, sets: list[np.ndarray], cover
                            "rmse_this_set": e.rmse, "bias": e.bias, "p99": e.p99,
                            "noise_floor": floor_of, "ratio": rmse_of / floor_of}
     return Comparison(example, settings, errors, set_errors, rmse, floor, int(mask.sum()),
-                      registered_share(example, covered, background), materials)
+                      registered_share(example, covered, background),
+                      alignment(example, own, mask), materials)
 
 
 def error_picture(comparison: Comparison, picture: np.ndarray) -> np.ndarray:
