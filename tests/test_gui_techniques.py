@@ -14,6 +14,7 @@ import pytest
 from PySide6.QtCore import Qt
 from PySide6.QtWidgets import QCheckBox, QComboBox
 
+from gl.settings import EVERY_TECHNIQUE
 from gl.techniques import DEFAULT_TECHNIQUE, TECHNIQUES, technique
 from inspector.docks.pixel_inspector import TEXT_OF_KIND
 
@@ -89,7 +90,7 @@ def test_choosing_a_technique_runs_its_pass_and_binds_its_rows(qtbot, make_windo
     for (owner, _), widget in controls.parameters.items():
         assert controls.form.isRowVisible(widget) == (owner == name)
     for shared, widget in controls.shared.items():
-        assert controls.form.isRowVisible(widget) == (shared in ("radius", *spec.reads))
+        assert controls.form.isRowVisible(widget) == (shared in (*EVERY_TECHNIQUE, *spec.reads))
     assert spec.status_text(window.state.settings) in window.params_label.text()
 
     # every control writes the state; the state writes it back

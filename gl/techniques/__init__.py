@@ -18,21 +18,27 @@ from .bitmask import BITMASK
 from .gtao import GTAO
 from .hemisphere import (
     DEPARTURES,
+    EXAMPLE_RAYS_FLAG,
     HEMISPHERE,
+    NAMED_BY_EXAMPLES,
     Departure,
     as_assignment,
     follows_assignment,
     inspector_rules,
+    random_draw,
+    random_sets,
+    with_example_rays,
 )
 from .kernel import KERNEL
 
 TECHNIQUES: dict[str, Technique] = {t.name: t for t in (HEMISPHERE, GTAO, KERNEL, BITMASK)}
 DEFAULT_TECHNIQUE = SSAOSettings().technique  # gl/settings.py's, registered above
 
-__all__ = ["DEFAULT_TECHNIQUE", "DEPARTURES", "TECHNIQUES", "BenchAxis", "ConvergedReference",
-           "Departure", "Technique", "as_assignment", "changed", "check_most", "file_tag",
-           "follows_assignment", "inspector_rules", "make_settings", "samples_text",
-           "scene_most", "scene_tables", "technique", "with_scene"]
+__all__ = ["DEFAULT_TECHNIQUE", "DEPARTURES", "EXAMPLE_RAYS_FLAG", "NAMED_BY_EXAMPLES",
+           "TECHNIQUES", "BenchAxis", "ConvergedReference", "Departure", "Technique",
+           "as_assignment", "changed", "check_most", "file_tag", "follows_assignment",
+           "inspector_rules", "make_settings", "random_draw", "random_sets", "samples_text",
+           "scene_most", "scene_tables", "technique", "with_example_rays", "with_scene"]
 
 
 def technique(name: str) -> Technique:

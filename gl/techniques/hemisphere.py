@@ -190,6 +190,11 @@ class Departure:
         out = replace(settings, **self.shared)
         return out.with_values(PARAMETERS, **self.values) if self.values else out
 
+    def inspector_way(self, settings):
+        """``settings`` with this rule as the inspector has it (its parameters' defaults)."""
+        out = replace(settings, **{k: SHARED[k].default for k in self.shared})
+        return out.with_values(PARAMETERS, **{k: PARAMETERS[k].default for k in self.values})
+
     def followed(self, settings) -> bool:
         v = settings.of(PARAMETERS)
         return all(getattr(settings, k) == x for k, x in self.shared.items()) and \
@@ -230,12 +235,45 @@ def as_assignment(settings):
 
 def inspector_rules(settings):
     """``settings`` with the inspector's own way of each of DEPARTURES (their defaults)."""
-    shared = {k: SHARED[k].default for d in DEPARTURES for k in d.shared}
-    values = {k: PARAMETERS[k].default for d in DEPARTURES for k in d.values}
-    return replace(settings, **shared).with_values(PARAMETERS, **values)
+    for departure in DEPARTURES:
+        settings = departure.inspector_way(settings)
+    return settings
 
 
 def follows_assignment(settings) -> bool:
     """Whether ``settings`` follow the assignment's text alone (``as_assignment``)."""
     return all(getattr(settings, k) == v for k, v in _ASSIGNMENT_SHARED.items()) and \
         all(d.followed(settings) for d in DEPARTURES)
+
+
+def random_draw(settings) -> bool:
+    """Are the settings' samples a random draw of the assignment's rays (its technique, rays
+    uniform over the hemisphere), as the course's examples were made?"""
+    return settings.technique == PARAMETERS.key and \
+        settings.of(PARAMETERS).distribution == "uniform"
+
+
+def random_sets(settings, count: int) -> list:
+    """``count`` draws of the assignment's random rays at the settings' ray count (the
+    hemisphere's), radius and rules, a seed each; the settings' own first where its rays
+    are such a draw: the sets the noise floor of a comparison with an example is taken
+    over."""
+    base = settings if settings.technique == PARAMETERS.key else HEMISPHERE.configure(settings)
+    values = base.of(PARAMETERS)
+    start = values.seed if values.distribution == "uniform" else 0
+    return [base.with_values(PARAMETERS, distribution="uniform", seed=start + i)
+            for i in range(count)]
+
+
+def with_example_rays(settings, count: int):
+    """``settings`` with the ray count an example's name gives (``radius0_1-rays50``): the
+    count of the assignment's technique, where it is the settings'; ValueError naming the
+    flag when it is not one the technique takes."""
+    if settings.technique != PARAMETERS.key:
+        return settings
+    return settings.with_values(PARAMETERS, ray_count=count)
+
+
+# What an example's name gives: its radius and its ray count (the hemisphere's).
+NAMED_BY_EXAMPLES = ("radius", "ray_count")
+EXAMPLE_RAYS_FLAG = PARAMETERS["ray_count"].flag

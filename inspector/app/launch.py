@@ -40,9 +40,8 @@ def add_parser(sub) -> argparse.ArgumentParser:
                         help="render, save a PNG of the whole window with its docks, exit")
     parser.add_argument("--benchmark-fps", type=int, metavar="FRAMES", nargs="?", const=20,
                         help=f"time FRAMES orbiting frames at {BENCHMARK_SIZE[0]}x"
-                        f"{BENCHMARK_SIZE[1]} with the settings given (e.g. --rays 32), SSAO "
-                        "off and on; "
-                        "print the frame rates and exit")
+                        f"{BENCHMARK_SIZE[1]} (or --size) with the settings given (e.g. "
+                        "--rays 32), SSAO off and on; print the frame rates and exit")
     parser.add_argument("--benchmark-latency", type=int, metavar="ROUNDS", nargs="?", const=5,
                         help="time each key (s r R e E and the arrows) and a click on the "
                         "viewport, ROUNDS times, from the input until its picture and the "
@@ -178,7 +177,7 @@ def run(args: argparse.Namespace) -> int:
     window.show()
     if args.benchmark_fps is not None:
         try:
-            return scripted.benchmark(window, args.benchmark_fps, BENCHMARK_SIZE)
+            return scripted.benchmark(window, args.benchmark_fps, args.size or BENCHMARK_SIZE)
         finally:
             window.close()
     if args.benchmark_latency is not None:

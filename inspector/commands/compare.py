@@ -21,7 +21,14 @@ import numpy as np
 from gl.context import create_headless_context
 from gl.pipeline import Pipeline
 from gl.settings import SHARED, SSAOSettings
-from gl.techniques import follows_assignment, technique
+from gl.techniques import (
+    EXAMPLE_RAYS_FLAG,
+    follows_assignment,
+    random_draw,
+    random_sets,
+    technique,
+    with_example_rays,
+)
 
 from ..results.compare import (
     ALIGNED,
@@ -80,36 +87,15 @@ def _settings(args, example, scene) -> SSAOSettings:
     """The flags' settings, the scene's own starting values under them, the example's name
     (radius, ray count) over those where no flag gives them; SSAO as the picture was."""
     settings = scene_settings(args, settings_from(args), scene)
-    spec = technique(settings.technique)
     if example.radius is not None and not given(args, "--radius"):
         settings = dataclasses.replace(settings, radius=example.radius)
-    if example.ray_count is not None and spec.stepped == "ray_count" \
-            and not given(args, spec.parameters["ray_count"].flag):
+    if example.ray_count is not None and not given(args, EXAMPLE_RAYS_FLAG):
         try:
-            settings = settings.with_values(spec.parameters, ray_count=example.ray_count)
+            settings = with_example_rays(settings, example.ray_count)
         except ValueError as exc:
             raise UsageError(f"{example.path.name}: its name's {example.ray_count} rays: "
                              f"{exc}") from None
     return dataclasses.replace(settings, enabled=example.ssao)
-
-
-def floor_settings(settings: SSAOSettings, count: int) -> list[SSAOSettings]:
-    """What the noise floor's ``count`` ray sets are drawn with: the assignment's rays
-    (random, uniform over the hemisphere) at the settings' count (the hemisphere's),
-    radius and rules, a seed each; the settings' own first where its rays are such a
-    draw."""
-    spec = technique("hemisphere")
-    base = settings if settings.technique == spec.name else spec.configure(settings)
-    values = spec.values(base)
-    start = values.seed if values.distribution == "uniform" else 0
-    return [base.with_values(spec.parameters, distribution="uniform", seed=start + i)
-            for i in range(count)]
-
-
-def random_draw(settings: SSAOSettings) -> bool:
-    """Are the settings' rays a random draw, like the example's?"""
-    spec = technique(settings.technique)
-    return spec.name == "hemisphere" and spec.values(settings).distribution == "uniform"
 
 
 def material_names(scene) -> dict[int, str]:
@@ -164,7 +150,7 @@ def run_compare(args) -> tuple[Comparison, np.ndarray, SSAOSettings, object]:
         raise UsageError(f"{args.scene}: a replayed frame has its own size and camera; compare "
                          "takes a scene seen through its own camera")
     settings = _settings(args, example, scene)
-    sets = floor_settings(settings, args.sets) if settings.enabled else []
+    sets = random_sets(settings, args.sets) if settings.enabled else []
     start = time.perf_counter()
     own, pictures, position, material, _ = render_pictures(scene, settings, example.picture,
                                                           example.size, sets)

@@ -13,6 +13,7 @@ from pathlib import Path
 from PySide6.QtCore import QObject, QProcess, Signal
 
 from gl.settings import SSAOSettings
+from gl.techniques import NAMED_BY_EXAMPLES
 
 from ..commands.args import settings_flags
 from ..results.compare import VISIBILITY_NAME
@@ -43,7 +44,7 @@ class ImageComparison(QObject):
         scene = [] if scene_path is None else [str(scene_path)]
         # what the example's name gives (its radius and ray count) is the name's
         named = VISIBILITY_NAME.search(Path(image).stem)
-        leave = ("radius", "ray_count") if named else ()
+        leave = NAMED_BY_EXAMPLES if named else ()
         return ["-m", "inspector", "compare", str(image), *scene,
                 *settings_flags(settings, leave), "--out", str(out), "--json",
                 str(out / "compare.json")]
