@@ -220,10 +220,10 @@ def check(folder: Path, image: Path, sets: int, truth_rays: int, renderer_cache:
             s = d.inspector_way(start)
             random = SPEC.values(s).distribution == "uniform"
             pictures, _ = renderer.pictures(base, seeds(s) if random else [s], picture)
-            row(f"the inspector's {d.name}: {d.inspector}", pictures)
+            row(f"but {d.short} (the inspector's)", pictures)
         own = inspector_rules(start)
         pictures, _ = renderer.pictures(base, [own], picture)
-        row("the inspector's rules, all three", pictures)
+        row("the inspector's rules (all three)", pictures)
     for name, change in (("crease-angle normals, not the file's", crease_normals),
                          ("the fighter not turned", fighter_not_turned),
                          *((("textures decoded from sRGB", srgb_textures),
@@ -239,7 +239,7 @@ def check(folder: Path, image: Path, sets: int, truth_rays: int, renderer_cache:
         for name, draw in (("rays cosine-distributed", cosine),
                            ("rays with the spherical angles swapped", angles_swapped),
                            ("rays a cube's random points normalised", cube_points),
-                           ("rays uniform (the twin, as the check of it)", uniform)):
+                           ("rays uniform, other seeds (the twin: its check)", uniform)):
             pictures = [hemisphere_visibility(position, normal, projection,
                                               draw(rays, np.random.default_rng(100 + i)),
                                               radius, own_texel=False) for i in range(sets)]

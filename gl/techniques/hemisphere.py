@@ -184,6 +184,7 @@ class Departure:
     assignment: str
     shared: Mapping[str, object] = field(default_factory=dict)
     values: Mapping[str, object] = field(default_factory=dict)
+    short: str = ""  # the inspector's way in a few words (a table's row)
 
     def follow(self, settings):
         """``settings`` with this rule as the assignment states it."""
@@ -209,15 +210,15 @@ class Departure:
 DEPARTURES = (
     Departure("rays", "64 Fibonacci rays: a low-discrepancy set, least error per millisecond",
               "random unit rays uniform over the hemisphere, as createNewSSAORays asks",
-              values={"distribution": "uniform"}),
+              values={"distribution": "uniform"}, short="Fibonacci rays"),
     Departure("own_texel", "a sample in the pixel's own texel is never blocked on a surface "
               "facing the camera (no acne at tiny radii)",
               "blocked wherever the stored z is negative and in front of the sample",
-              values={"own_texel": False}),
+              values={"own_texel": False}, short="the own-texel rule"),
     Departure("gbuffer", "float32 positions and normals",
               "the framework's g-buffer: RGBA16F targets, the normal in two channels of its "
               "encoding (each value rounded toward zero, as its examples' GPU did)",
-              shared={"gbuffer": "framework"}),
+              shared={"gbuffer": "framework"}, short="a float32 g-buffer"),
 )
 # what the assignment's sections fix besides the departures
 _ASSIGNMENT_SHARED = {"technique": PARAMETERS.key, "cosine": True, "interpolate": False,
