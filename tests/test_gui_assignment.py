@@ -111,3 +111,14 @@ def test_compare_with_an_image_shows_the_three_pictures(qtbot, make_window, tmp_
         window.comparing.compare(bad)
     assert "not an image" in window.last_error
     assert dialog.figures is figures
+
+
+def test_a_folder_no_scene_reads_is_a_message_and_the_scene_stays(qtbot, make_window,
+                                                                   tmp_path):
+    window = make_window()
+    scene = window.state.scene
+    with qtbot.waitSignal(window.loader.failed, timeout=60000):
+        window.load_scene(tmp_path)
+    assert "a folder opens as the scene that reads its files" in window.last_error
+    assert "lacks models/default-scene.obj" in window.last_error
+    assert window.state.scene is scene
