@@ -98,7 +98,7 @@ TEXTURE_ENCODINGS = ("srgb", "linear")
 class MeshOptions:
     """How a scene reads one mesh file, beyond its geometry (a scene's mesh object's keys).
 
-    ``normals``: "crease" (the crease-angle rule at ``smooth_angle``, every file alike) or
+    ``normals``: "crease" (the crease-angle rule, every file alike) or
     "file" (the normals the file stores, where it has them: what a renderer that reads them
     draws, the CS5625 framework among them). ``texture_encoding``: "srgb" (a base colour's
     texels are sRGB-encoded and decoded to linear, as glTF specifies) or "linear" (used as
@@ -107,7 +107,6 @@ class MeshOptions:
     ``back_faces``: the rule of every part's material (``Material.back_faces``), None for
     the file's own."""
 
-    smooth_angle: float = DEFAULT_SMOOTH_ANGLE
     normals: str = "crease"
     texture_encoding: str = "srgb"
     mipmaps: bool = True
@@ -600,10 +599,9 @@ def read_asset(path: Path | str, smooth_angle: float = DEFAULT_SMOOTH_ANGLE, up:
     first step); ``cancel`` is looked at between them (``gl.progress``). ``proxies``:
     give each untextured geometry above PROXY_ABOVE triangles a decimated proxy.
     ``normal_maps``: read a glTF's normal maps (tangents are made for their surfaces).
-    ``options``: the normals, textures and back faces a scene asks for (``MeshOptions``;
-    its smooth angle is ``smooth_angle``'s)."""
+    ``options``: the normals, textures and back faces a scene asks for (``MeshOptions``)."""
     path = Path(path)
-    options = replace(options or MeshOptions(), smooth_angle=smooth_angle)
+    options = options or MeshOptions()
     steps = [0, 1]
 
     def step() -> None:

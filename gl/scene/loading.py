@@ -189,11 +189,13 @@ def camera_from_table(table: Any, where: str = "camera") -> Camera:
         orbit = Orbit(**_fields(orbit_table, _ORBIT_SPEC, f"{where}.orbit"))
         return Camera.orbiting(orbit, spec["target"], fov=spec["fov"], near=spec["near"],
                                far=spec["far"])
-    except ValueError as exc:
-        if isinstance(exc, SceneError):
-            raise
+    except SceneError:
+        raise
+    except ValueError as exc:  # the camera's own checks (fov, near and far, the orbit)
         raise SceneError(f"{where}: {exc}") from None
-# the value checkers of such a spec: a string, a positive number, one of some names
+
+
+# the value checkers of a spec: a string, a positive number, one of some names
 check_text, check_positive, check_choice = _str, _positive, _choice
 _LIGHT_SPEC = _spec_of(Light, {"type": _choice(("directional", "point")), "direction": _vec3,
                                "position": _vec3, "color": _color, "intensity": _float},
@@ -234,12 +236,12 @@ _PART_SPEC = {
     "translate": (_vec3, (0.0, 0.0, 0.0)),
     "rotate": (_vec3, (0.0, 0.0, 0.0)),
     "scale": (_scale, (1.0, 1.0, 1.0)),
-    "pivot": (lambda v, w: v if v == "mean" else _vec3(v, w), (0.0, 0.0, 0.0)),
+    "pivot": (lambda v, w: v if v == "mean" else _vec3(v, f"{w} (or \"mean\")"),
+              (0.0, 0.0, 0.0)),
     "material": (_table, None),
 }
-# A scene's [ssao] table: its own AO radius, and per technique (a table named after it)
-# the parameter values it starts with and, in its ``most`` table, upper bounds (the
-# framework's MAX_RAYS); the techniques' registry checks them (gl.techniques).
+# A scene's [input]: the folder of files it reads, in words, and the files it needs there
+# (load_scene_file).
 _INPUT_SPEC = {"what": (_str, _REQUIRED), "files": (lambda v, w: v, _REQUIRED)}
 _SCENE_SPEC = {
     "name": (_str, None),  # the file's stem
@@ -510,8 +512,10 @@ def parse_scene(data: dict, base: Path, prefix: str = "", path: Path | None = No
 
 
 def _ssao_table(table: Any, where: str) -> tuple[float | None, dict[str, dict[str, Any]]]:
-    """A scene's [ssao] table: its AO radius, and per technique its starting values and
-    their upper bounds (``most``), as written (the registry checks names and values)."""
+    """A scene's [ssao] table: its own AO radius, and per technique (a table named after
+    it) the parameter values it starts with and, in its ``most`` table, their upper bounds
+    (the framework's MAX_RAYS), as written: the techniques' registry checks the names and
+    values (gl.techniques.scene_tables)."""
     radius, techniques = None, {}
     for key, value in _table(table, where).items():
         if key == "radius":
