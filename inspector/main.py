@@ -10,6 +10,7 @@ shader that does not build gets one line per compiler error (file, line, message
 from __future__ import annotations
 
 import sys
+from pathlib import Path
 
 from gl.context import GLUnavailableError
 from gl.programs import ShaderError
@@ -50,6 +51,8 @@ def main(argv: list[str] | None = None) -> int:
     argv = join_vector_values(sys.argv[1:] if argv is None else list(argv))
     if argv and argv[0].startswith("-") and argv[0] not in ("-h", "--help"):
         argv = ["gui", *argv]  # the window's flags with no command: the window
+    elif argv and argv[0] not in COMMANDS and Path(argv[0]).exists():
+        argv = ["gui", *argv]  # a scene, mesh, frame or folder with no command: the window
     parser = build_parser()
     try:
         argv = argv or ["gui"]  # no command at all: the window
