@@ -1,9 +1,9 @@
 """Orthonormal basis from a unit normal alone.
 
-Duff et al. 2017, "Building an Orthonormal Basis, Revisited" (JCGT 6(1)). Unlike Frisvad's
-2012 version it keeps float32 precision near n.z = -1. The sign uses n.z >= 0, not
-sign(n.z): GLSL's sign(0.0) is 0, which would divide by zero. shaders/hemisphere.glsl computes
-exactly the same expressions in the same order.
+Duff et al. 2017, "Building an Orthonormal Basis, Revisited" (JCGT 6(1)). Unlike Frisvad's 2012
+version it keeps float32 precision near n.z = -1. The sign uses n.z >= 0, not sign(n.z): GLSL's
+sign(0.0) is 0, which would divide by zero. shaders/hemisphere/hemisphere.glsl computes exactly
+the same expressions in the same order.
 """
 
 from __future__ import annotations

@@ -14,8 +14,6 @@ from .capture import Capture
 from .scene.model import Scene
 from .settings import SSAOSettings
 
-# What a buffer reads as when the pass that writes it is not active.
-NEUTRAL_VALUES = {"visibility": 1.0, "blurred_visibility": 1.0, "silhouette": 0.0}
 MAX_SIZE = 16384
 
 

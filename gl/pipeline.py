@@ -21,8 +21,9 @@ import time
 import moderngl
 import numpy as np
 
+from .buffers import NEUTRAL_VALUES
 from .capture import Capture
-from .frame import NEUTRAL_VALUES, FrameReport, FrameState, PassTime, ambient_buffer, check_size
+from .frame import FrameReport, FrameState, PassTime, ambient_buffer, check_size
 from .passes.base import COVERAGE, SHADER_DEFINES, BufferSpec, Pass, PassResources
 from .passes.blur import BlurPass
 from .passes.final import FinalPass

@@ -1,11 +1,11 @@
 """The presenter: draws one pipeline buffer onto a framebuffer someone else owns (a Qt
 widget's), with a display mapping, through shaders/present.glsl.
 
-The mappings are those of ``inspector.results.pictures.to_rgb8`` (the PNG files): diffuse and final
-as they are, visibility and silhouette gray, normals remapped from [-1, 1], positions
-remapped by a per-channel range, depth (window depth, affine in 1 / distance) stretched over
-a range and through a colour map,
-material ids through a palette. Colour maps and palettes are plain arrays from the caller:
+Each buffer's mapping is its declaration's (gl/buffers.py), as in
+``inspector.results.pictures.to_rgb8`` (the PNG files): colour as it is, gray, normals
+remapped from [-1, 1], positions remapped by a per-channel range, depth (window depth,
+affine in 1 / distance) stretched over a range and through a colour map, material ids
+through a palette. Colour maps and palettes are plain arrays from the caller:
 the engine knows no colour-map library.
 """
 
@@ -16,22 +16,13 @@ from collections.abc import Mapping
 import moderngl
 import numpy as np
 
+from .buffers import DISPLAY_OF, DISPLAYS
 from .programs import ProgramCache, UniformDeclaration
 from .scene.model import MAX_MATERIALS
 
-# Display mappings; they reach present.glsl as defines (PRESENT_COLOR, ...).
-MODES = ("color", "gray", "normal", "position", "depth", "material", "constant")
-MODE_OF_BUFFER = {
-    "final": "color",
-    "diffuse": "color",
-    "visibility": "gray",
-    "blurred_visibility": "gray",
-    "silhouette": "gray",
-    "normal": "normal",
-    "position": "position",
-    "depth": "depth",
-    "material": "material",
-}
+# Display mappings (gl/buffers.py: DISPLAYS, each buffer's DISPLAY_OF), and "constant": an
+# inactive buffer's neutral value; they reach present.glsl as defines (PRESENT_COLOR, ...).
+MODES = (*DISPLAYS, "constant")
 PRESENT_DEFINES = {f"PRESENT_{mode.upper()}": i for i, mode in enumerate(MODES)}
 # Pixels no surface covers, in the remapped buffers (inspector.results.pictures).
 DEFAULT_BACKGROUND = (24 / 255, 24 / 255, 28 / 255)
@@ -137,8 +128,8 @@ class Presenter:
         """
         if constant is not None:
             mode = "constant"
-        elif buffer in MODE_OF_BUFFER:
-            mode = MODE_OF_BUFFER[buffer]
+        elif buffer in DISPLAY_OF:
+            mode = DISPLAY_OF[buffer]
         else:  # a buffer added since: one channel as gray, more as colour
             mode = "gray" if textures[buffer].components == 1 else "color"
         program = self._use(mode)

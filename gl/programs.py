@@ -1,9 +1,10 @@
-"""Shader programs from shaders/*.glsl: one file per pass, stages selected by defines, and
-the one cache every program of a pipeline comes from.
+"""Shader programs from shaders/: one file per pass (a technique's in shaders/<name>/),
+stages selected by defines, and the one cache every program of a pipeline comes from.
 
 Each file starts with ``#version`` and holds ``#if defined VERTEX_SHADER ... #elif defined
 FRAGMENT_SHADER ... #endif``. Constants (MAX_RAYS, ...) come in as defines, so they are
-defined once, in Python. ``#include "file.glsl"`` is resolved recursively. Every piece
+defined once, in Python. ``#include "file.glsl"`` is resolved recursively, beside the
+including file, else from shaders/. Every piece
 gets a ``#line`` directive with its own source-string number, so a compiler message
 ``K:N(..)`` is turned back into ``file.glsl:N``.
 
@@ -52,6 +53,14 @@ class ShaderError(RuntimeError):
         return lines or [self.log.strip().splitlines()[0] if self.log.strip() else self.name]
 
 
+def _included(path: Path, name: str) -> Path:
+    """The file ``#include "name"`` in ``path`` names: beside it, else from shaders/ (a
+    technique's shader in shaders/<name>/ includes what every pass shares, and its
+    family's files as "slices/slice_march.glsl")."""
+    beside = path.parent / name
+    return beside if beside.is_file() else shader_dir() / name
+
+
 def _expand(path: Path, files: list[Path], depth: int = 0) -> list[str]:
     if depth > _MAX_INCLUDE_DEPTH:
         raise ShaderError(path.name, f"{path.name}: #include nested too deep")
@@ -62,7 +71,7 @@ def _expand(path: Path, files: list[Path], depth: int = 0) -> list[str]:
     for number, line in enumerate(lines, start=1):
         match = _INCLUDE.match(line)
         if match:
-            out += _expand(path.parent / match.group(1), files, depth + 1)
+            out += _expand(_included(path, match.group(1)), files, depth + 1)
             out.append(f"#line {number + 1} {index}")
         elif number == 1 and depth == 0:
             continue  # the #version line is emitted once, first

@@ -1,6 +1,7 @@
 """The SSAO settings a user changes (keys, controls, command-line flags): the toggles, the
 parameters every AO technique shares (``SHARED_PARAMETERS``), the technique, and each
-technique's own parameters (declared in gl/params/<name>.py, one ``ParameterSet`` each)."""
+technique's own parameters (declared in gl/techniques/<name>/params.py, one ``ParameterSet``
+each)."""
 
 from __future__ import annotations
 
@@ -8,7 +9,11 @@ from dataclasses import dataclass, replace
 from typing import Any
 
 from .params import Parameter, ParameterSet
-from .params.hemisphere import PARAMETERS as DEFAULT_TECHNIQUE_PARAMETERS
+
+# The technique the inspector opens with: the assignment's (gl/techniques checks that it is
+# a registered one). The one technique name written outside its folder and the registry:
+# the settings are below the techniques, so cannot ask them.
+DEFAULT_TECHNIQUE = "hemisphere"
 
 # How the g-buffer keeps its values: "float32", the inspector's own targets; "framework",
 # the CS5625 framework's (RGBA16F, the normal in two channels of Mittring's encoding, each
@@ -50,7 +55,7 @@ class SSAOSettings:
     ``with_values``, which keep that form (so equal settings compare equal)."""
 
     enabled: bool = True
-    technique: str = DEFAULT_TECHNIQUE_PARAMETERS.key
+    technique: str = DEFAULT_TECHNIQUE
     radius: float = SHARED["radius"].default
     cosine: bool = SHARED["cosine"].default
     interpolate: bool = SHARED["interpolate"].default

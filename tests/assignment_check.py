@@ -17,18 +17,18 @@ the same floor for every row) and, for a visibility picture, against the ray-tra
 of the scene as the framework builds it (``--truth-rays`` cosine rays a covered pixel,
 from the float32 g-buffer: the scene itself, whatever a variant's g-buffer keeps).
 
-Variants: "as the assignment" (every rule of the text, gl/techniques DEPARTURES), each
-departure of the inspector's put back alone, all of them (the inspector's own rules);
-ways of building the scene other than the framework's (crease-angle normals instead of the
-file's, the fighter not turned); the distribution of the example's rays (cosine-weighted,
-the common swap of the spherical angles, a cube's random points normalised) and the
-g-buffer's rounding (to nearest, not toward zero), these last on the CPU twin
-(gl/twin/hemisphere.py, which is the GPU pass to the bit). For a lit picture: its textures
-decoded from sRGB, with mipmaps, the float32 g-buffer, an ambient term.
+Variants: "as the assignment" (every rule of the text, gl/techniques DEPARTURES), each departure
+of the inspector's put back alone, all of them (the inspector's own rules); ways of building the
+scene other than the framework's (crease-angle normals instead of the file's, the fighter not
+turned); the distribution of the example's rays (cosine-weighted, the common swap of the
+spherical angles, a cube's random points normalised) and the g-buffer's rounding (to nearest,
+not toward zero), these last on the CPU twin (gl/techniques/hemisphere/twin.py, which is the GPU
+pass to the bit). For a lit picture: its textures decoded from sRGB, with mipmaps, the float32
+g-buffer, an ambient term.
 
 Printed as a Markdown table per example, stamped with the machine, the commit and the
 date; ``--json`` keeps every number, ``--markdown`` writes the tables to a file (the
-documentation's docs/assignment-results.md).
+documentation's docs/pages/assignment-results.md).
 """
 
 from __future__ import annotations
@@ -56,8 +56,8 @@ from gl.resources import scene_dir  # noqa: E402
 from gl.scene.loading import parse_scene  # noqa: E402
 from gl.settings import SSAOSettings  # noqa: E402
 from gl.techniques import DEPARTURES, as_assignment, inspector_rules, technique  # noqa: E402
+from gl.techniques.hemisphere.twin import hemisphere_visibility  # noqa: E402
 from gl.twin.gbuffer import framework_normal, framework_position  # noqa: E402
-from gl.twin.hemisphere import hemisphere_visibility  # noqa: E402
 from inspector.results.compare import (  # noqa: E402
     Errors,
     drawn_pixels,

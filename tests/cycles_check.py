@@ -41,12 +41,12 @@ Compared over the pixels the g-buffer covers (gl/estimate.py ``covered_pixels``)
 ``rmse = sqrt(mean((cycles - truth)^2))`` and ``bias = mean(cycles - truth)`` (negative:
 Cycles sees more occlusion).
 
-Cycles shades every face as double-sided (a back face's normal is turned toward the
-viewer), as the project does with a mesh file's faces and a double-sided glTF material
-(README, "Back faces"). Cycles' AO rays start on the surface and skip only their own
-triangle: a model made of coincident twin layers (a double-sided sheet as two opposite
-triangles at one place) would have about half of them blocked by the twin; the loader
-draws such twins once (a note says so), so both sides trace the same single layer.
+Cycles shades every face as double-sided (a back face's normal is turned toward the viewer), as
+the project does with a mesh file's faces and a double-sided glTF material
+(docs/pages/scene-files.md, "Back faces"). Cycles' AO rays start on the surface and skip only
+their own triangle: a model made of coincident twin layers (a double-sided sheet as two opposite
+triangles at one place) would have about half of them blocked by the twin; the loader draws such
+twins once (a note says so), so both sides trace the same single layer.
 
 Written into ``--out`` (default /tmp/cycles_check) per scene ``<name>``: ``<name>_truth.png``
 and ``<name>_cycles.png`` (the AO, background tinted blue), ``<name>_diff_x10.png`` (the

@@ -144,14 +144,14 @@ def rays_looped(text: str) -> str:
 
 
 FORMULATIONS = {
-    "kernel": {"LearnOpenGL as written": {"kernel.glsl": kernel_as_written}},
-    "bitmask": {"Therrien et al. as written": {"bitmask.glsl": bitmask_as_written}},
+    "kernel": {"LearnOpenGL as written": {"kernel/kernel.glsl": kernel_as_written}},
+    "bitmask": {"Therrien et al. as written": {"bitmask/bitmask.glsl": bitmask_as_written}},
     "hemisphere": {
         # the tuned pass of the assignment's algorithm: the same rays and basis,
         # a select per ray, a loop over the uniform rays, each read a texelFetch
-        "loop over the uniform rays, texelFetch reads": {"hemisphere.glsl": lambda t: (
+        "loop over the uniform rays, texelFetch reads": {"hemisphere/hemisphere.glsl": lambda t: (
             rays_looped(t).replace(RAY_READ, RAY_TEXEL_FETCH))},
-        "loop over the uniform rays": {"hemisphere.glsl": rays_looped},
+        "loop over the uniform rays": {"hemisphere/hemisphere.glsl": rays_looped},
     },
 }
 # the settings each technique is timed at: three sample counts

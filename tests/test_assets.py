@@ -23,7 +23,7 @@ from gl.scene.loading import SceneError, load_scene, parse_scene, scene_for_mesh
 from gl.scene.model import MAX_MATERIALS, Scene, SceneObject
 from gl.scene.normals import smooth_vertices
 from gl.settings import SSAOSettings
-from gl.twin.hemisphere import hemisphere_visibility
+from gl.techniques.hemisphere.twin import hemisphere_visibility
 from inspector.main import main
 
 from . import assets

@@ -12,7 +12,8 @@ import numpy as np
 import pytest
 from PIL import Image
 
-from inspector.commands.bench import BenchConfig, run_bench
+from inspector.bench.config import BenchConfig
+from inspector.bench.run import run_bench
 from inspector.main import main
 from inspector.results.bench_files import write_csv, write_json, write_plot
 from inspector.results.records import CSV_FIELDS, RECORD_FIELDS, pareto_front
@@ -186,7 +187,7 @@ def test_bench_sets_interleaved_records_beside_plain_ones(ctx, default_scene):
 def test_anchor_lines_set_the_published_figure_beside_the_run():
     from dataclasses import replace
 
-    from inspector.commands.bench import anchor_lines
+    from inspector.bench.report import anchor_lines
     from inspector.results.records import BenchRecord, BenchResult
 
     record = BenchRecord(rays=18, distribution="fibonacci", radius=0.1, ssao_ms=0.25)

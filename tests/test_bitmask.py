@@ -1,7 +1,7 @@
-"""The visibility bitmask (shaders/bitmask.glsl, gl/twin/bitmask.py): what the contract
-tests (tests/test_technique_contract.py) do not cover: its sectors against the geometry
-alone, its limit (an unbounded thickness is GTAO to a sector), light passing behind thin
-things, the inspection's masks, and its command line."""
+"""The visibility bitmask (shaders/bitmask/bitmask.glsl, gl/techniques/bitmask/twin.py): what
+the contract tests (tests/test_technique_contract.py) do not cover: its sectors against the
+geometry alone, its limit (an unbounded thickness is GTAO to a sector), light passing behind
+thin things, the inspection's masks, and its command line."""
 
 import itertools
 import math
@@ -11,10 +11,10 @@ import pytest
 
 from gl.camera import perspective
 from gl.capture import Capture
-from gl.params.bitmask import SECTOR_EPSILON, SECTORS
 from gl.techniques import changed, make_settings, technique
-from gl.twin.bitmask import bitmask_visibility, inspect_pixel, mask_text, sector_range
-from gl.twin.gtao import gtao_visibility
+from gl.techniques.bitmask.params import SECTOR_EPSILON, SECTORS
+from gl.techniques.bitmask.twin import bitmask_visibility, inspect_pixel, mask_text, sector_range
+from gl.techniques.gtao.twin import gtao_visibility
 from inspector.main import main
 
 from .test_gtao import crease_capture
@@ -244,3 +244,22 @@ def test_on_thin_boards_it_is_closer_to_the_truth_than_gtao(make_pipeline):
     assert rmse["thin"] < 0.8 * rmse["gtao 4x8"]
     assert rmse["thin"] < 0.85 * rmse["gtao 8x16"]
     assert rmse["thick"] > 0.95 * rmse["gtao 4x8"]
+
+
+def test_a_sector_the_interval_touches_is_occluded_not_the_listings_rounding():
+    """The authors' article: a sector the interval touches is occluded. Their listing's
+    start = floor(32 min), count = ceil(32 (max - min)) leaves out the last one here; the
+    twin (and so the shader, equal to it) marks both. An overlap under SECTOR_EPSILON
+    (float32 rounding on the pixel's own plane) marks nothing."""
+    lo, hi = np.float32(0.9 / 32), np.float32(1.2 / 32)
+    start, end = (int(x) for x in sector_range(lo, hi))
+    assert (start, end) == (0, 2)  # sectors 0 and 1
+    listing_start = int(np.floor(lo * 32))
+    listing_end = listing_start + int(np.ceil((hi - lo) * 32))
+    assert (listing_start, listing_end) == (0, 1)  # the listing: sector 0 alone
+    # a width over one sector that starts late: three touched, the listing's count two
+    start, end = (int(x) for x in sector_range(np.float32(2.8 / 32), np.float32(4.1 / 32)))
+    assert (start, end) == (2, 5)
+    # touching a boundary by less than the margin marks no sector beyond it
+    start, end = (int(x) for x in sector_range(np.float32(3.0 / 32), np.float32(4.01 / 32)))
+    assert (start, end) == (3, 4)

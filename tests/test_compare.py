@@ -179,5 +179,5 @@ def test_the_lit_examples(tmp_path):
     off = _compare(tmp_path, "initialpos-ssao-off.png", "--as-assignment")
     assert not off["ssao"] and off["noise_floor"] == pytest.approx(QUANTIZATION_FLOOR)
     # measured 0.0027: 99.99 % of the pixels within 2/255; 42 pixels where the framework's
-    # sponge shows the cracks between its cubes (docs/assignment.md)
+    # sponge shows the cracks between its cubes (docs/pages/assignment.md)
     assert off["rmse"] < 0.0035 and abs(off["bias"]) < 0.001

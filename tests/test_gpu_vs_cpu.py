@@ -7,7 +7,7 @@ import pytest
 
 from gl.scene.loading import parse_scene, scene_for_mesh
 from gl.techniques import make_settings
-from gl.twin.hemisphere import hemisphere_visibility, inspect_pixel
+from gl.techniques.hemisphere.twin import hemisphere_visibility, inspect_pixel
 
 from .conftest import MESHES, agreement
 

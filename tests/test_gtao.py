@@ -1,6 +1,6 @@
-"""GTAO (shaders/gtao.glsl, gl/twin/gtao.py): the GPU against its CPU twin, the cases the
-paper's integral gives in closed form, the inspection of one pixel, and the technique in the
-pipeline, the bench and the command line."""
+"""GTAO (shaders/gtao/gtao.glsl, gl/techniques/gtao/twin.py): the GPU against its CPU twin, the
+cases the paper's integral gives in closed form, the inspection of one pixel, and the technique
+in the pipeline, the bench and the command line."""
 
 import json
 import math
@@ -15,7 +15,7 @@ from gl.estimate import covered_pixels
 from gl.floor import time_against_floor
 from gl.scene.loading import scene_for_mesh
 from gl.techniques import changed, make_settings, technique
-from gl.twin.gtao import converged_visibility, gtao_visibility, inspect_pixel
+from gl.techniques.gtao.twin import converged_visibility, gtao_visibility, inspect_pixel
 from inspector.main import main
 
 from .conftest import MESHES, agreement
@@ -313,7 +313,7 @@ def test_the_converged_reference_is_the_continuous_limit_and_meets_the_closed_fo
     at 8x16, +0.014 at 16x32 and still +0.014 at 32x32, the old converged reference); its
     continuous limit (a step at every pixel of the slice) is within the depth buffer's
     texel quantisation of it (measured +0.0033)."""
-    from gl.twin.gtao import continuous_visibility
+    from gl.techniques.gtao.twin import continuous_visibility
 
     radius = 0.5
     capture, d, floor = wall_capture_beside_floor()
@@ -461,8 +461,8 @@ def test_the_converged_front_is_each_techniques_own_and_the_truths_is_shared():
 
 def test_the_views_of_a_pixel_show_its_slices_horizons_and_steps():
     """The pixel inspector's lines, the hemisphere dock's circles and the viewport's
-    markers of one pixel of the crease (gl/techniques/gtao.py), from its inspection."""
-    from gl.techniques.gtao import slice_lines, slice_planes
+    markers of one pixel of the crease (gl/techniques/gtao/technique.py), from its inspection."""
+    from gl.techniques.gtao.technique import slice_lines, slice_planes
 
     spec = technique("gtao")
     capture = crease_capture(math.radians(60.0))

@@ -10,9 +10,9 @@ import math
 import numpy as np
 import pytest
 
-from gl.params.hemisphere import PARAMETERS
 from gl.references import error_stats, raytraced_visibility
-from gl.twin.hemisphere import converged_visibility
+from gl.techniques.hemisphere.params import PARAMETERS
+from gl.techniques.hemisphere.twin import converged_visibility
 from inspector.results.pictures import ERROR_BUFFERS, error_rgb8
 
 from .gui_fixtures import read_buffers, wait_for_frame

@@ -59,7 +59,7 @@ def test_a_broken_shader_keeps_the_last_good_program_until_an_edit_builds(
     assert before["visibility"][covered].min() < 0.5  # a real SSAO picture to keep
     frame = viewport.frame
 
-    ssao = shaders / "hemisphere.glsl"
+    ssao = shaders / "hemisphere" / "hemisphere.glsl"
     source = ssao.read_text()
     broken, line = break_before_the_stages(source)
     with qtbot.waitSignal(window.shader_status.changed, timeout=RELOAD_TIMEOUT_MS):
@@ -141,7 +141,7 @@ def test_a_save_that_changes_nothing_reloads_nothing(qtbot, make_window, shaders
 def test_a_shader_broken_at_start_comes_back_when_fixed(qtbot, default_scene, gui, shaders):
     from inspector.app.window import MainWindow
 
-    ssao = shaders / "hemisphere.glsl"
+    ssao = shaders / "hemisphere" / "hemisphere.glsl"
     source = ssao.read_text()
     broken, _ = break_before_the_stages(source)
     ssao.write_text(broken)

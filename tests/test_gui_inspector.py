@@ -10,7 +10,7 @@ import pytest
 from PySide6.QtCore import QPoint, QPointF, Qt
 
 from gl.rays import sample_rays
-from gl.twin.hemisphere import HemisphereInspection, inspect_pixel
+from gl.techniques.hemisphere.twin import HemisphereInspection, inspect_pixel
 
 from .gui_fixtures import read_buffers, wait_for_frame
 

@@ -135,7 +135,7 @@ def test_every_pixel_coordinate_counts_from_the_top_left(qtbot, make_window, tmp
 
 
 def test_the_table_shows_what_decides_a_sample_first(qtbot, make_window):
-    from gl.twin.hemisphere import HemisphereInspection
+    from gl.techniques.hemisphere.twin import HemisphereInspection
 
     titles = [f.title for f in HemisphereInspection.fields]
     assert titles[:6] == ["#", "blocked", "weight", "contribution", "stored z", "sample z"]
@@ -496,7 +496,7 @@ def test_a_ray_count_step_after_a_pause_needs_no_new_program(qtbot, make_window)
         qtbot.wait(IDLE_BUILD_MS * 6)  # idle: the neighbours are built
         count = window.state.values.ray_count
         ahead = pipeline.ambient_pass.unrolled(pipeline.frame_state(), {"RAY_COUNT": count + 1})
-        assert pipeline.programs.drawn("hemisphere.glsl", ahead)  # before the key
+        assert pipeline.programs.drawn("hemisphere/hemisphere.glsl", ahead)  # before the key
         qtbot.keyClick(window.viewport, key, Qt.KeyboardModifier.ShiftModifier)
         frame = wait_for_frame(qtbot, window)
         assert window.state.values.ray_count == count + 1

@@ -136,6 +136,30 @@ def test_a_replayed_frame_in_the_window(qtbot, make_window, tmp_path):
     refs = compute(qtbot, window)
     np.testing.assert_array_equal(refs.raytraced, arrays["truth"])
     assert refs.backend == "the file's AO pass"
+    # wherever a truth is named, it is the frame's AO pass, never "ray-traced"
+    dock = window.accuracy
+    texts = [dock.reference.itemText(i) for i in range(dock.reference.count())]
+    assert "RMSE vs the frame's AO pass (total error)" in texts
+    assert not any("ray-traced" in t for t in texts)
+    dock.reference.setCurrentIndex(dock.reference.findData("raytraced"))
+    assert dock.plot.axes["left"].labelText == "RMSE vs the frame's AO pass"
+    assert not dock.truth_rays.isEnabled()
+    combo = window.controls.buffer
+    error_item = combo.itemText(combo.findData("error_raytraced"))
+    assert error_item == "SSAO − the frame's AO pass (error map)"
+    window.state.set_buffer("error_raytraced")
+    qtbot.waitUntil(lambda: "showing SSAO − the frame's AO pass (error map)"
+                    in window.params_label.text())
+    from .test_gui_accuracy import wait_probe
+
+    rows, cols = np.nonzero(arrays["position"][..., 2] != 0)
+    pixel = (int(cols[len(cols) // 2]), int(rows[len(rows) // 2]))
+    window.state.select_pixel(pixel)
+    wait_probe(qtbot, window, pixel)
+    qtbot.waitUntil(lambda: window.probe.probe.references is not None)
+    truth = float(arrays["truth"][pixel[1], pixel[0]])
+    verdict = window.inspector.verdict.text()
+    assert f"the frame's AO pass {truth:.6f}" in verdict and "ray-traced" not in verdict
 
 
 def test_reset_layout_and_a_saved_layout_too_big_for_the_screen(qtbot, make_window):

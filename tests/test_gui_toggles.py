@@ -6,7 +6,7 @@ import pytest
 from scipy import ndimage
 
 from gl.rays import sample_rays
-from gl.twin.hemisphere import hemisphere_visibility
+from gl.techniques.hemisphere.twin import hemisphere_visibility
 
 from .conftest import agreement
 from .gui_fixtures import read_buffers, wait_for_frame

@@ -16,8 +16,8 @@ from gl.rays import MAX_RAYS, sample_rays
 from gl.scene.loading import parse_scene, scene_for_mesh
 from gl.settings import SSAOSettings
 from gl.techniques import TECHNIQUES, changed, make_settings, technique
-from gl.twin.gtao import gtao_visibility
-from gl.twin.hemisphere import hemisphere_visibility
+from gl.techniques.gtao.twin import gtao_visibility
+from gl.techniques.hemisphere.twin import hemisphere_visibility
 
 from .conftest import MESHES, agreement
 
@@ -169,7 +169,7 @@ def test_huge_radius_throws_samples_behind_the_camera_and_off_screen(make_pipeli
     frame = pipeline.last_frame
     p, n = pipeline.read("position"), pipeline.read("normal")
     row, col = np.argwhere(p[..., 2] != 0)[len(np.argwhere(p[..., 2] != 0)) // 2]
-    from gl.twin.hemisphere import inspect_pixel
+    from gl.techniques.hemisphere.twin import inspect_pixel
 
     info = inspect_pixel(p, n, frame.projection, frame.pattern["rays"], 100.0, (col, row))
     assert (~info.on_screen).sum() > len(info.rays) // 2  # most samples leave the screen
@@ -256,8 +256,8 @@ def test_camera_inside_geometry(make_pipeline, default_scene, technique_name):
     assert gpu.mean() < 0.5  # its inner faces are back-facing: their hemispheres are walled in
     if technique_name == "gtao":
         # a face seen from behind has its hemisphere behind itself: every horizon its own
-        # plane's, an empty visible arc (gl/twin/gtao.py), except where a step reaches the
-        # next face at the box's edges
+        # plane's, an empty visible arc (gl/techniques/gtao/twin.py), except where a step
+        # reaches the next face at the box's edges
         assert np.mean(gpu == 0) > 0.9
 
 

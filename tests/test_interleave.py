@@ -7,8 +7,8 @@ import pytest
 
 from gl.rays import hemisphere_rays, interleave_rotations
 from gl.techniques import make_settings
+from gl.techniques.hemisphere.twin import hemisphere_visibility
 from gl.twin.blur import depth_aware_blur
-from gl.twin.hemisphere import hemisphere_visibility
 
 from .conftest import agreement
 

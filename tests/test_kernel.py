@@ -1,8 +1,8 @@
-"""The kernel SSAO (shaders/kernel.glsl, gl/twin/kernel.py) beyond the contract tests: an
-independent implementation straight from LearnOpenGL's formulas recomputes what
-``render --npz`` wrote, the pattern (offsets and noise), the cases with a closed form, the
-inspection of one pixel, the uniform-loop stand-in, the converged reference, and the
-command line of render and bench."""
+"""The kernel SSAO (shaders/kernel/kernel.glsl, gl/techniques/kernel/twin.py) beyond the
+contract tests: an independent implementation straight from LearnOpenGL's formulas recomputes
+what ``render --npz`` wrote, the pattern (offsets and noise), the cases with a closed form, the
+inspection of one pixel, the uniform-loop stand-in, the converged reference, and the command
+line of render and bench."""
 
 import json
 from dataclasses import replace
@@ -14,9 +14,9 @@ from gl.camera import perspective
 from gl.capture import Capture
 from gl.estimate import covered_pixels
 from gl.floor import time_against_floor
-from gl.kernels import kernel_offsets, noise_vectors
 from gl.techniques import changed, make_settings, technique
-from gl.twin.kernel import converged_visibility, inspect_pixel, kernel_visibility
+from gl.techniques.kernel.pattern import kernel_offsets, noise_vectors
+from gl.techniques.kernel.twin import converged_visibility, inspect_pixel, kernel_visibility
 from inspector.main import main
 
 from .conftest import agreement
@@ -31,7 +31,7 @@ SMOOTHSTEP_QUARTER = 0.15625  # smoothstep(0, 1, 1/4) = (1/4)^2 (3 - 2/4)
 
 def learnopengl_ssao(position, normal, projection, offsets, noise, radius, bias, noise_on):
     """LearnOpenGL's SSAO fragment shader in plain float64 numpy, written from the chapter
-    (not from gl/twin/kernel.py), with the project's documented departures: a sample off
+    (not from gl/techniques/kernel/twin.py), with the project's documented departures: a sample off
     screen, behind the camera or on a background texel occludes nothing, and the frame
     without noise is Duff et al.'s basis (JCGT 2017, listing 3). Nearest reads."""
     position = position.astype(np.float64)

@@ -4,11 +4,13 @@ headless commands running without loading Qt, and ruff's rules."""
 
 from __future__ import annotations
 
+import re
 import subprocess
 import sys
 import textwrap
 
 import pytest
+import tomllib
 
 from .conftest import ROOT
 
@@ -79,7 +81,8 @@ def test_the_import_linter_contracts_hold():
     result = subprocess.run([sys.executable, "-c", code, "--no-cache"],
                             capture_output=True, text=True, cwd=ROOT)
     assert result.returncode == 0, result.stdout + result.stderr
-    assert "5 kept, 0 broken" in result.stdout, result.stdout
+    contracts = tomllib.loads((ROOT / "pyproject.toml").read_text())["tool"]["importlinter"]
+    assert f"{len(contracts['contracts'])} kept, 0 broken" in result.stdout, result.stdout
 
 
 def test_gl_imports_no_qt():
@@ -127,3 +130,36 @@ def test_ruff_is_clean():
     result = subprocess.run([sys.executable, "-m", "ruff", "check", "gl", "inspector", "tests"],
                             capture_output=True, text=True, cwd=ROOT)
     assert result.returncode == 0, result.stdout + result.stderr
+
+
+def _lint_copy(tmp_path, changes: dict[str, str]) -> str:
+    """lint-imports' report on a copy of the tree with ``changes`` (path: text appended,
+    a new file made)."""
+    import shutil
+
+    for package in ("gl", "inspector"):
+        shutil.copytree(ROOT / package, tmp_path / package,
+                        ignore=shutil.ignore_patterns("__pycache__"))
+    shutil.copy(ROOT / "pyproject.toml", tmp_path / "pyproject.toml")
+    for path, text in changes.items():
+        target = tmp_path / path
+        target.parent.mkdir(parents=True, exist_ok=True)
+        with target.open("a", encoding="utf-8") as f:
+            f.write(text)
+    code = "from importlinter.cli import lint_imports_command; lint_imports_command()"
+    result = subprocess.run([sys.executable, "-c", code, "--no-cache"], capture_output=True,
+                            text=True, cwd=tmp_path, env={"PYTHONPATH": str(tmp_path)})
+    return result.stdout + result.stderr
+
+
+@pytest.mark.parametrize("changes", [
+    {"gl/techniques/bitmask/twin.py": "\nfrom ..gtao import params as _gtao\n"},
+    # a fifth technique, in no contract by name, importing one of the four
+    {"gl/techniques/fifth/__init__.py": "from ..kernel.pattern import kernel_offsets\n"},
+    # a family reaching up into a technique
+    {"gl/techniques/slices/twin.py": "\nfrom ..hemisphere import params as _hemisphere\n"},
+])
+def test_the_technique_contract_catches_a_technique_importing_another(changes, tmp_path):
+    report = _lint_copy(tmp_path, changes)
+    assert re.search(r"No technique imports another[^\n]*BROKEN", report), report
+    assert "6 kept, 1 broken" in report, report

@@ -157,9 +157,9 @@ def test_reload_keeps_the_last_good_program_and_reports_the_log(make_pipeline, d
     before = pipeline.read("final")
     assert pipeline.reload_shaders() == {}  # an unchanged tree rebuilds cleanly
     # an edit that breaks the SSAO shader: its old program stays, the others reload
-    source = (shaders / "hemisphere.glsl").read_text()
-    (shaders / "hemisphere.glsl").write_text(source.replace("float blocked_sum = 0.0;",
-                                                      "float blocked_sum = 0.0 +;"))
+    ssao = shaders / "hemisphere" / "hemisphere.glsl"
+    source = ssao.read_text()
+    ssao.write_text(source.replace("float blocked_sum = 0.0;", "float blocked_sum = 0.0 +;"))
     failed = pipeline.reload_shaders()
     assert list(failed) == ["hemisphere"]
     assert "hemisphere.glsl:" in failed["hemisphere"]  # the log names the file and line
@@ -167,7 +167,7 @@ def test_reload_keeps_the_last_good_program_and_reports_the_log(make_pipeline, d
     assert [t.name for t in report.ran] == ["gbuffer", "hemisphere", "final"]
     np.testing.assert_array_equal(pipeline.read("final"), before)
     # an edit that builds and changes the picture takes effect
-    (shaders / "hemisphere.glsl").write_text(source)
+    ssao.write_text(source)
     (shaders / "final.glsl").write_text((shaders / "final.glsl").read_text().replace(
         "color = vec4(clamp(lit, 0.0, 1.0), 1.0);", "color = vec4(1.0, 0.0, 0.0, 1.0);"))
     assert pipeline.reload_shaders() == {}
@@ -195,19 +195,19 @@ def test_a_shader_that_fails_at_creation_frees_what_was_made(ctx, default_scene,
 
 def test_the_shader_refuses_more_rays_than_max_rays(ctx):
     from gl.passes.base import SHADER_DEFINES, written_out
-    from gl.passes.hemisphere import HemispherePass
     from gl.rays import MAX_RAYS, sample_rays
+    from gl.techniques.hemisphere.passes import HemispherePass
 
     defines = {**SHADER_DEFINES, **HemispherePass.constants}  # MAX_RAYS: the pass's constant
     # the most rays, written out (one program per ray set), and the uniform loop's array
-    program = build_program(ctx, "hemisphere.glsl", {
+    program = build_program(ctx, "hemisphere/hemisphere.glsl", {
         **defines, "RAY_COUNT": MAX_RAYS, "RAY_SAMPLES": written_out("RAY", sample_rays(MAX_RAYS))})
     program.release()
-    program = build_program(ctx, "hemisphere.glsl", {**defines, "DYNAMIC_RAYS": 1})
+    program = build_program(ctx, "hemisphere/hemisphere.glsl", {**defines, "DYNAMIC_RAYS": 1})
     assert program["rays"].array_length == MAX_RAYS
     program.release()
     with pytest.raises(ShaderError, match="RAY_COUNT must be between 1 and MAX_RAYS"):
-        build_program(ctx, "hemisphere.glsl", {**defines, "RAY_COUNT": MAX_RAYS + 1})
+        build_program(ctx, "hemisphere/hemisphere.glsl", {**defines, "RAY_COUNT": MAX_RAYS + 1})
 
 
 def test_culling_closed_objects_changes_no_pixel(make_pipeline, default_scene, monkeypatch):

@@ -25,8 +25,9 @@ TITLES = ("sampling error: RMSE vs its technique's converged result",
 XLABEL, YLABEL = "SSAO [ms]: the pass, plus its blur when interleaved", "RMSE of visibility"
 RAYS = ["4", "8", "16", "32", "64", "128"]
 
-# README's table: (label, ms, RMSE vs converged, RMSE vs ray-traced, ray counts)
-README = [
+# a bench table, as an earlier run measured it: (label, ms, RMSE vs converged, RMSE vs
+# ray-traced, ray counts)
+TABLE = [
     ("fibonacci", [5.0, 7.5, 10.8, 18.8, 32.8, 63.6], [0.064, 0.035, 0.021, 0.012, 0.0071, 0.0043],
      [0.129, 0.119, 0.117, 0.117, 0.117, 0.117], RAYS),
     ("hammersley", [19.2], [0.014], [0.118], ["32"]),
@@ -35,14 +36,14 @@ README = [
     ("fibonacci interleaved", [18.4], [0.016], [0.118], ["8"]),
 ]
 # a full bench (every set, 4 to 128 rays, plain and interleaved): crowded, as in
-# inspector/screenshots/bench_default_640.png
+# docs/pages/images/results/hemisphere_default_640.png
 CROWDED = [
     ("uniform", [7.0, 10.0, 14.0, 20.0, 34.0, 66.0], [0.095, 0.078, 0.036, 0.028, 0.028, 0.016],
      [0.16, 0.14, 0.125, 0.119, 0.121, 0.120], RAYS),
     ("hammersley", [5.3, 7.6, 11.3, 19.2, 33.5, 64.5],
      [0.064, 0.036, 0.022, 0.014, 0.0078, 0.0046], [0.13, 0.122, 0.118, 0.117, 0.117, 0.117],
      RAYS),
-    ("fibonacci", *README[0][1:]),
+    ("fibonacci", *TABLE[0][1:]),
     ("uniform interleaved", [18.5, 19.8, 23.0, 31.0, 47.0, 72.0],
      [0.040, 0.022, 0.022, 0.020, 0.0145, 0.0155], [0.125, 0.119, 0.119, 0.118, 0.118, 0.118],
      RAYS),
@@ -121,7 +122,7 @@ def _check_layout(figure, renderer) -> None:
 
 
 def test_readme_data_layout_and_content():
-    panels = _panels(README)
+    panels = _panels(TABLE)
     figure, renderer = _draw(panels)
     assert (figure.bbox.width, figure.bbox.height) == (1120, 520)
     assert len(figure.axes) == 2
@@ -152,7 +153,7 @@ def test_readme_data_layout_and_content():
         assert [t.get_color() for t in tags] == [c for s, c in zip(series, colours, strict=True)
                                                  for _ in s.tags]
     legend = _legend(figure)
-    assert [t.get_text() for t in legend.get_texts()] == [*(row[0] for row in README),
+    assert [t.get_text() for t in legend.get_texts()] == [*(row[0] for row in TABLE),
                                                           FRONT_LABEL]
     caption = [t for f in (figure, *figure.subfigs) for t in f.texts
                if t.get_text().startswith("default")]
@@ -161,7 +162,7 @@ def test_readme_data_layout_and_content():
 
 
 def test_plain_number_ticks():
-    figure, _ = _draw(_panels(README))
+    figure, _ = _draw(_panels(TABLE))
     sampling, total = figure.axes
     labels = [t.get_text() for t in sampling.get_xticklabels()]
     assert labels == ["5", "10", "20", "50"]
@@ -255,7 +256,7 @@ def _check_png(image: Image.Image) -> None:
 
 
 def test_save_png_to_path_and_file_object(tmp_path):
-    figure, _ = _draw(_panels(README))
+    figure, _ = _draw(_panels(TABLE))
     path = tmp_path / "plot.png"
     save_png(figure, path)
     with Image.open(path) as image:

@@ -11,10 +11,10 @@ import pytest
 
 import gl.programs
 from gl.passes.base import SHADER_DEFINES
-from gl.passes.hemisphere import offset_fetches
 from gl.programs import ProgramCache, ShaderError, UniformDeclaration, UniformError
 from gl.settings import SSAOSettings
 from gl.techniques import make_settings
+from gl.techniques.points.passes import offset_fetches
 
 from .conftest import ROOT, live
 
@@ -83,13 +83,13 @@ def test_the_cache_keeps_the_most_recent_variants_of_each_file(ctx, shaders, cre
     cache = ProgramCache(ctx, SHADER_DEFINES)
     released = []
     cache.on_release.append(released.append)
-    first = cache.get("offset_floor.glsl", floor_defines(1))
-    programs = [cache.get("offset_floor.glsl", floor_defines(n))
+    first = cache.get("points/offset_floor.glsl", floor_defines(1))
+    programs = [cache.get("points/offset_floor.glsl", floor_defines(n))
                 for n in range(2, cache.capacity + 1)]
-    assert cache.get("offset_floor.glsl", floor_defines(1)) is first  # used again: kept
+    assert cache.get("points/offset_floor.glsl", floor_defines(1)) is first  # used again: kept
     other = cache.get("blur.glsl")  # another file has its own room
     cache.screen_vertex_array(programs[0])
-    cache.get("offset_floor.glsl", floor_defines(99))  # one too many: the oldest goes
+    cache.get("points/offset_floor.glsl", floor_defines(99))  # one too many: the oldest goes
     assert released == [programs[0]]
     assert cache.get("blur.glsl") is other
     cache.release()
@@ -98,16 +98,16 @@ def test_the_cache_keeps_the_most_recent_variants_of_each_file(ctx, shaders, cre
 
 def test_a_reload_that_fails_keeps_every_old_variant_of_that_file(ctx, shaders, created):
     cache = ProgramCache(ctx, SHADER_DEFINES)
-    old = [cache.get("offset_floor.glsl", floor_defines(n)) for n in (4, 8)]
+    old = [cache.get("points/offset_floor.glsl", floor_defines(n)) for n in (4, 8)]
     blur = cache.get("blur.glsl")
-    source = (shaders / "offset_floor.glsl").read_text()
-    (shaders / "offset_floor.glsl").write_text(source.replace("floor_value = acc;",
+    source = (shaders / "points/offset_floor.glsl").read_text()
+    (shaders / "points/offset_floor.glsl").write_text(source.replace("floor_value = acc;",
                                                                  "floor_value = acc +;", 1))
     (shaders / "blur.glsl").write_text((shaders / "blur.glsl").read_text() + "\n// edited\n")
     failed = cache.reload()
-    assert list(failed) == ["offset_floor.glsl"] and "offset_floor.glsl:" in \
-        failed["offset_floor.glsl"]
-    assert [cache.get("offset_floor.glsl", floor_defines(n)) for n in (4, 8)] == old
+    assert list(failed) == ["points/offset_floor.glsl"] and "offset_floor.glsl:" in \
+        failed["points/offset_floor.glsl"]
+    assert [cache.get("points/offset_floor.glsl", floor_defines(n)) for n in (4, 8)] == old
     assert cache.get("blur.glsl") is not blur  # the other file was rebuilt
     cache.release()
     assert live(created) == []
@@ -153,7 +153,7 @@ def test_a_new_ray_count_draws_with_the_uniform_loop_until_its_own_program_is_re
     code at its first draw) is drawn by the one program with the count as a uniform: the
     same visibility, bit for bit; built ahead while idle, the neighbouring counts are
     drawn by their own programs."""
-    from gl.twin.hemisphere import hemisphere_visibility
+    from gl.techniques.hemisphere.twin import hemisphere_visibility
 
     pipeline = make_pipeline(default_scene, make_settings(ray_count=20), size=(96, 72))
     pipeline.render(("visibility",))

@@ -24,7 +24,7 @@ from gl.scene.model import Material, Scene, SceneObject
 from gl.scene.primitives import plane, trimesh_geometry
 from gl.settings import SSAOSettings
 from gl.techniques import make_settings
-from gl.twin.hemisphere import converged_visibility
+from gl.techniques.hemisphere.twin import converged_visibility
 
 CAMERA = Camera(eye=(-1.2, 1.0, 0.3), target=(0.3, 0.1, 0.0), near=0.05, far=20.0)
 UP = (0.0, 1.0, 0.0)

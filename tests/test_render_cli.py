@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 from PIL import Image
 
-from gl.twin.hemisphere import hemisphere_visibility
+from gl.techniques.hemisphere.twin import hemisphere_visibility
 from inspector.main import main
 from inspector.results.pictures import BUFFERS
 
@@ -158,7 +158,7 @@ def test_a_bad_scene_or_mesh_file_is_one_line_and_exit_2(command, name, tmp_path
 
 
 def test_a_render_npz_replays_to_the_same_visibility(tmp_path, ctx, default_scene):
-    """The README's captured frames: `render --npz`, then Capture.from_npz through the
+    """A captured frame: `render --npz`, then Capture.from_npz through the
     pipeline's SSAO pass gives back the visibility the GPU wrote into the file."""
     from gl.capture import Capture
     from gl.pipeline import Pipeline
@@ -200,12 +200,12 @@ def test_a_shader_that_does_not_build_names_each_error_with_its_file_and_line(
 
     shaders = tmp_path / "shaders"
     shutil.copytree(ROOT / "shaders", shaders)
-    source = (shaders / "hemisphere.glsl").read_text()
+    source = (shaders / "hemisphere" / "hemisphere.glsl").read_text()
     lines = source.splitlines()
     first = next(i for i, line in enumerate(lines) if "float blocked_sum = 0.0;" in line)
     lines[first] = lines[first].replace("0.0;", "0.0 +;")
     lines.insert(first + 3, "    undefined_function();")
-    (shaders / "hemisphere.glsl").write_text("\n".join(lines) + "\n")
+    (shaders / "hemisphere" / "hemisphere.glsl").write_text("\n".join(lines) + "\n")
     monkeypatch.setattr(gl.programs, "shader_dir", lambda: shaders)
     out = tmp_path / "out"
     argv = {"render": ["render", "--size", "32x24", "--out", str(out)],
@@ -216,3 +216,25 @@ def test_a_shader_that_does_not_build_names_each_error_with_its_file_and_line(
     assert f"hemisphere.glsl:{first + 1}(" in err[0] and "syntax error" in err[0], err
     assert "GLSL Compiler failed" not in "\n".join(err)
     assert not out.exists()
+
+
+@pytest.mark.parametrize("changes", [
+    {"technique_name": "hemisphere", "ray_count": 12, "radius": 0.07, "interleave": True},
+    {"technique_name": "gtao", "slices": 3, "steps": 5, "cosine": False},
+    {"technique_name": "kernel", "samples": 24, "bias": 0.01},
+    {"technique_name": "bitmask", "thickness": 0.02, "interpolate": True},
+])
+def test_the_flags_the_window_passes_a_command_give_it_the_same_settings(changes):
+    """settings_flags (gl/techniques) is what the window passes to the commands it runs
+    (compare): parsed back, the flags are the settings."""
+    from gl.techniques import make_settings, settings_flags
+    from inspector.commands.args import settings_from
+    from inspector.main import build_parser
+
+    settings = make_settings(**changes)
+    args = build_parser().parse_args(["render", *settings_flags(settings)])
+    assert settings_from(args) == settings
+    flags = settings_flags(settings, leave=("radius",))  # what the caller gives itself
+    assert "--radius" not in flags
+    left = settings_from(build_parser().parse_args(["render", *flags]))
+    assert left.radius == make_settings().radius

@@ -8,12 +8,16 @@ import ast
 import tokenize
 from pathlib import Path
 
+from gl.settings import DEFAULT_TECHNIQUE
 from gl.techniques import TECHNIQUES
 
 from .conftest import ROOT
 
 PACKAGES = ("gl", "inspector")
 REGISTRY = Path("gl") / "techniques" / "__init__.py"
+# The one name written elsewhere, and where: the technique the settings start with (they are
+# below the techniques, so cannot ask the registry; the registry checks it is one of them).
+DEFAULT = (Path("gl") / "settings.py", DEFAULT_TECHNIQUE)
 
 
 def literal_tokens(path: Path) -> list[tuple[int, str]]:
@@ -45,6 +49,8 @@ def leaks(root: Path, names) -> list[str]:
             if relative == REGISTRY:
                 continue
             for line, value in literal_tokens(path):
+                if (relative, value) == DEFAULT:
+                    continue
                 if value in names and value not in str(relative):
                     found.append(f"{relative}:{line}: {value!r}")
     return found

@@ -3,7 +3,7 @@ command-line flag, and how the status bar shows it. Everything that shows or tak
 parameter (the command line of render, bench and gui, the window's Controls, the saved
 settings, the records' fields) is derived from these declarations.
 
-A ``ParameterSet`` is one owner's parameters (an AO technique's, in gl/params/<name>.py;
+A ``ParameterSet`` is one owner's parameters (an AO technique's, in gl/techniques/<name>/params.py;
 the ones every technique shares, in gl/settings.py). Its values are a frozen dataclass made
 from the declarations (``ParameterSet.values``), checked when made: a value out of range is
 a ValueError that names the flag and what is allowed.

@@ -14,10 +14,13 @@ from typing import ClassVar
 import moderngl
 import numpy as np
 
+from ..buffers import BufferSpec, outputs_of
 from ..frame import FrameState
 from ..programs import ProgramCache, UniformDeclaration
 from ..scene.model import MAX_LIGHTS, MAX_MATERIALS
 from .geometry import SceneGeometry
+
+__all__ = ["BufferSpec", "outputs_of"]  # what the passes take from here too
 
 # Defines every program gets: constants defined once, in Python (a pass adds its own:
 # ``Pass.constants``).
@@ -26,15 +29,6 @@ SHADER_DEFINES = {"MAX_LIGHTS": MAX_LIGHTS, "MAX_MATERIALS": MAX_MATERIALS}
 # depth the g-buffer leaves on the background (its clear value): a surface is drawn nearer.
 COVERAGE = "depth"
 BACKGROUND_DEPTH = 1.0
-
-
-@dataclass(frozen=True)
-class BufferSpec:
-    """A texture a pass writes: components and moderngl dtype ('f1', 'f4', 'i4'), or depth."""
-
-    components: int = 4
-    dtype: str = "f4"
-    depth: bool = False
 
 
 @dataclass(frozen=True)

@@ -8,14 +8,14 @@ from __future__ import annotations
 from typing import ClassVar
 
 from ..frame import FrameState
-from .base import BufferSpec, ScreenPass
+from .base import ScreenPass, outputs_of
 
 
 class BlurPass(ScreenPass):
     name = "blur"
     shader = "blur.glsl"
     inputs = ("visibility", "normal")
-    outputs: ClassVar = {"blurred_visibility": BufferSpec(1, "f4")}
+    outputs: ClassVar = outputs_of("blur")
     effect = "ssao"
     toggles = (("enabled", "SSAO is off"),)
     uniforms_set = ("depth_tolerance",)

@@ -5,7 +5,7 @@ from __future__ import annotations
 from typing import ClassVar
 
 from ..frame import FrameState
-from .base import BufferSpec, ScreenPass
+from .base import ScreenPass, outputs_of
 from .lighting import LIGHTING_UNIFORMS, lighting_uniforms, material_table
 
 
@@ -14,7 +14,7 @@ class FinalPass(ScreenPass):
     shader = "final.glsl"
     inputs = ("diffuse", "position", "normal", "material")
     optional_inputs = ("visibility", "blurred_visibility", "silhouette")
-    outputs: ClassVar = {"final": BufferSpec(4, "f1")}
+    outputs: ClassVar = outputs_of("final")
     uniforms_set = (*LIGHTING_UNIFORMS, "materials", "background")
     default_defines: ClassVar = {"LIGHT_COUNT": 1}
 

@@ -9,7 +9,7 @@ import moderngl
 import numpy as np
 
 from ..frame import FrameState
-from .base import BufferSpec, Pass
+from .base import Pass, outputs_of
 from .gbuffer import OBJECT_PASS_UNIFORMS, camera_uniforms, surface_defines
 from .geometry import proxy_note
 from .lighting import LIGHTING_UNIFORMS, lighting_uniforms, material_table
@@ -25,7 +25,7 @@ class ForwardPass(Pass):
 
     name = "forward"
     shader = "forward.glsl"
-    outputs: ClassVar = {"final": BufferSpec(4, "f1")}
+    outputs: ClassVar = outputs_of("final")
     replaces: ClassVar = ("gbuffer", "final")
     uniforms_set = (*OBJECT_PASS_UNIFORMS, *LIGHTING_UNIFORMS, "diffuse", "params")
     default_defines: ClassVar = {"LIGHT_COUNT": 1}

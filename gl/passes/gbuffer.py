@@ -8,7 +8,7 @@ from typing import ClassVar
 import moderngl
 
 from ..frame import FrameState
-from .base import BACKGROUND_DEPTH, BufferSpec, Pass
+from .base import BACKGROUND_DEPTH, Pass, outputs_of
 from .geometry import OBJECT_UNIFORMS, gl_matrix, proxy_note
 
 # What both object passes set: the projection, and per object (SceneGeometry.draw) its
@@ -36,14 +36,7 @@ def surface_defines(frame: FrameState) -> dict[str, object]:
 class GBufferPass(Pass):
     name = "gbuffer"
     shader = "gbuffer.glsl"
-    outputs: ClassVar = {
-        "diffuse": BufferSpec(4, "f1"),
-        "position": BufferSpec(4, "f4"),
-        "normal": BufferSpec(4, "f4"),
-        "material": BufferSpec(1, "i4"),
-        "view_z": BufferSpec(1, "f4"),
-        "depth": BufferSpec(1, "f4", depth=True),
-    }
+    outputs: ClassVar = outputs_of("gbuffer")  # gl/buffers.py
     uniforms_set = (*OBJECT_PASS_UNIFORMS, "diffuse", "material")
     cull_closed = True  # cull the back faces of closed objects seen from outside
 
@@ -61,12 +54,13 @@ class GBufferPass(Pass):
         self.note = proxy_note(frame)
 
     def run(self, frame: FrameState, textures: dict[str, moderngl.Texture]) -> None:
+        self.framebuffer.use()
+        self.framebuffer.clear(0.0, 0.0, 0.0, 0.0, depth=BACKGROUND_DEPTH)
         if frame.capture is not None:
+            # a replayed frame's buffers (gl/capture.py); one it does not hold stays clear
             for name, data in frame.capture.texture_bytes().items():
                 textures[name].write(data)
             return
-        self.framebuffer.use()
-        self.framebuffer.clear(0.0, 0.0, 0.0, 0.0, depth=BACKGROUND_DEPTH)
         self.set_uniforms(camera_uniforms(frame))
 
         def per_object(obj, uniforms) -> None:

@@ -5,13 +5,13 @@ from __future__ import annotations
 
 from typing import ClassVar
 
-from .base import BufferSpec, ScreenPass
+from .base import ScreenPass, outputs_of
 
 
 class SilhouettePass(ScreenPass):
     name = "silhouette"
     shader = "silhouette.glsl"
     inputs = ("position", "normal", "material")
-    outputs: ClassVar = {"silhouette": BufferSpec(1, "f1")}
+    outputs: ClassVar = outputs_of("silhouette")
     effect = "silhouette"
     toggles = (("silhouette", "silhouettes are off"),)

@@ -216,6 +216,9 @@ def _instances(path: Path, loaded) -> list[tuple[str, str, np.ndarray, object]]:
 
 
 def _no_triangles(path: Path, instances) -> SceneError:
+    if not instances:  # trimesh made nothing of the file at all: not a mesh of its kind
+        return SceneError(f"{path}: cannot read mesh (no geometry found in this "
+                          f"{path.suffix.lower()} file)")
     points = sum(len(g.vertices) for *_, g in instances if hasattr(g, "vertices"))
     lines = 0
     if path.suffix.lower() == ".obj" and path.stat().st_size < 256e6:

@@ -35,7 +35,7 @@ MAX_MATERIALS = 256
 # material without doubleSided).
 BACK_FACES = ("keep", "flip", "cull")
 # glTF's alphaMode: "mask" drops what is below ``alpha_cutoff``; "blend" is drawn as a mask
-# at 0.5 (a g-buffer keeps one surface per pixel; see README).
+# at 0.5 (a g-buffer keeps one surface per pixel; docs/pages/scene-files.md, Alpha masks).
 ALPHA_MODES = ("opaque", "mask", "blend")
 BLEND_CUTOFF = 0.5
 

@@ -1,10 +1,12 @@
 """The AO techniques, one entry each: the registry the pipeline, the bench, the references,
 the command line and the window ask (what an entry declares: gl/techniques/base.py).
 
-Adding a technique: its parameters (gl/params/<name>.py), its pass and fetch baseline
-(gl/passes/<name>.py with shaders/<name>.glsl, and shaders/<name>_floor.glsl or another's
-baseline, as the kernel shares the hemisphere's offset_floor.glsl), its CPU twin
-(gl/twin/<name>.py), its entry (gl/techniques/<name>.py), and one line here.
+A technique is one folder, gl/techniques/<name>/: its parameters (params.py), its pass and
+fetch baseline (passes.py, with its GLSL in shaders/<name>/), its CPU twin (twin.py) and its
+entry (technique.py); what two techniques share lives in a family below them
+(gl/techniques/points: the hemisphere's and the kernel's point sampling;
+gl/techniques/slices: GTAO's and the bitmask's slice march), and no technique imports
+another (an import-linter contract). Adding one: its folder, and one line here.
 """
 
 from __future__ import annotations
@@ -12,7 +14,8 @@ from __future__ import annotations
 from collections.abc import Mapping
 from dataclasses import fields, replace
 
-from ..settings import SSAOSettings
+from ..params import Parameter
+from ..settings import SHARED_PARAMETERS, SSAOSettings
 from .base import BenchAxis, ConvergedReference, Technique
 from .bitmask import BITMASK
 from .gtao import GTAO
@@ -33,12 +36,16 @@ from .kernel import KERNEL
 
 TECHNIQUES: dict[str, Technique] = {t.name: t for t in (HEMISPHERE, GTAO, KERNEL, BITMASK)}
 DEFAULT_TECHNIQUE = SSAOSettings().technique  # gl/settings.py's, registered above
+if DEFAULT_TECHNIQUE not in TECHNIQUES:
+    raise ImportError(f"gl/settings.py's default technique {DEFAULT_TECHNIQUE!r} is not "
+                      f"registered ({', '.join(TECHNIQUES)})")
 
 __all__ = ["DEFAULT_TECHNIQUE", "DEPARTURES", "EXAMPLE_RAYS_FLAG", "NAMED_BY_EXAMPLES",
            "TECHNIQUES", "BenchAxis", "ConvergedReference", "Departure", "Technique",
            "as_assignment", "changed", "check_most", "file_tag", "follows_assignment",
            "inspector_rules", "make_settings", "random_draw", "random_sets", "samples_text",
-           "scene_most", "scene_tables", "technique", "with_example_rays", "with_scene"]
+           "scene_most", "scene_tables", "settings_flags", "technique", "with_example_rays",
+           "with_scene"]
 
 
 def technique(name: str) -> Technique:
@@ -158,3 +165,25 @@ def check_most(scene, name: str, values: Mapping[str, object]) -> None:
             p = spec.parameters[param]
             raise ValueError(f"{p.flag} {values[param]}: {scene.name} takes at most "
                              f"{p.text(bound)} ({name}'s {p.label}: its [ssao] table's most)")
+
+
+def settings_flags(settings: SSAOSettings, leave: tuple[str, ...] = ()) -> list[str]:
+    """The flags that give ``settings`` to render, bench, compare and gui (those that
+    differ from the defaults, and the technique; each parameter's flag is its declaration's),
+    but for the parameters named in ``leave``: what the window passes to a command it runs."""
+    spec = technique(settings.technique)
+    flags = ["--technique", spec.name]
+
+    def flag(p: Parameter, value) -> list[str]:
+        if value == p.default or p.name in leave:
+            return []
+        if p.kind is bool:
+            return [p.flag if value else "--no-" + p.flag[2:]]
+        return [p.flag, p.text(value) if p.kind is not float else repr(float(value))]
+
+    for p in SHARED_PARAMETERS:
+        flags += flag(p, getattr(settings, p.name))
+    values = spec.values(settings)
+    for p in spec.parameters:
+        flags += flag(p, getattr(values, p.name))
+    return flags

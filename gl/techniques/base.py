@@ -1,14 +1,14 @@
 """What an AO technique declares: one object per technique (gl/techniques/<name>.py), the
 unit that everything else asks.
 
-A technique is its pass (gl/passes/<name>.py, shader shaders/<name>.glsl) and the fetch
-baseline the bench times it against, its CPU twin (gl/twin/<name>.py: whole frames, and
-every sample of one pixel), its parameters (gl/params/<name>.py), its sample pattern (what
-its pass uploads, which ``render --npz`` writes so that an outside implementation can
-recompute the pass), its converged reference, its bench grid, and what the window's views
-draw for it (gl/views.py). The command line of render, bench and gui, the saved settings,
-the Controls, the records, the file tags, the sweep and every view are derived from these
-declarations; the ray-traced truth (gl/references.py) is shared by all.
+A technique is its pass (gl/techniques/<name>/passes.py, shader shaders/<name>/<name>.glsl) and
+the fetch baseline the bench times it against, its CPU twin (gl/techniques/<name>/twin.py: whole
+frames, and every sample of one pixel), its parameters (gl/techniques/<name>/params.py), its
+sample pattern (what its pass uploads, which ``render --npz`` writes so that an outside
+implementation can recompute the pass), its converged reference, its bench grid, and what the
+window's views draw for it (gl/views.py). The command line of render, bench and gui, the saved
+settings, the Controls, the records, the file tags, the sweep and every view are derived from
+these declarations; the ray-traced truth (gl/references.py) is shared by all.
 
 Every twin function takes the g-buffers as ``Pipeline.read`` gives them (position, normal:
 (H, W, 3) float32, eye space, top row first), the projection (clip = P @ (x, y, z, 1)),

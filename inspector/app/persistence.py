@@ -2,10 +2,10 @@
 settings, the buffer shown, the render size, the last scene and its camera, and the output
 folder.
 
-The SSAO keys are derived from the declarations: ``ssao/technique``, ``ssao/<name>`` for
-each shared parameter (gl/settings.py) and ``ssao/<technique>/<name>`` for each technique's
-own (gl/params/<name>.py). SSAO itself always starts off (the `s` key's contract). Settings
-given for one run (the command line's flags) are not saved over the saved ones.
+The SSAO keys are derived from the declarations: ``ssao/technique``, ``ssao/<name>`` for each
+shared parameter (gl/settings.py) and ``ssao/<technique>/<name>`` for each technique's own
+(gl/techniques/<name>/params.py). SSAO itself always starts off (the `s` key's contract).
+Settings given for one run (the command line's flags) are not saved over the saved ones.
 """
 
 from __future__ import annotations

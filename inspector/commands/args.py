@@ -1,6 +1,6 @@
 """What every command's arguments share: one-line usage errors, parsers of sizes and lists,
 and the SSAO flags, derived from the declarations (gl/settings.py's shared parameters, each
-technique's own in gl/params/<name>.py, gathered by the registry gl/techniques).
+technique's own in gl/techniques/<name>/params.py, gathered by the registry gl/techniques).
 
 A technique's parameter is one flag (``--slices``); techniques that declare a parameter
 with the same flag share it, and the value is checked by the technique it is applied to.
@@ -348,25 +348,3 @@ def one_line(exc: BaseException) -> str:
     """An exception's message as one line (its type's name when it has none)."""
     text = str(exc).strip()
     return text.splitlines()[0] if text else type(exc).__name__
-
-
-def settings_flags(settings: SSAOSettings, leave: tuple[str, ...] = ()) -> list[str]:
-    """The flags that give ``settings`` to render, bench, compare and gui (those that
-    differ from the defaults, and the technique), but for the parameters named in
-    ``leave``: what the window passes to a command it runs."""
-    spec = technique(settings.technique)
-    flags = ["--technique", spec.name]
-
-    def flag(p: Parameter, value) -> list[str]:
-        if value == p.default or p.name in leave:
-            return []
-        if p.kind is bool:
-            return [p.flag if value else "--no-" + p.flag[2:]]
-        return [p.flag, p.text(value) if p.kind is not float else repr(float(value))]
-
-    for p in SHARED_PARAMETERS:
-        flags += flag(p, getattr(settings, p.name))
-    values = spec.values(settings)
-    for p in spec.parameters:
-        flags += flag(p, getattr(values, p.name))
-    return flags

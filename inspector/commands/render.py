@@ -9,6 +9,7 @@ from pathlib import Path
 
 import numpy as np
 
+from gl.buffers import NPZ_BUFFERS
 from gl.capture import PATTERN_KEYS
 from gl.context import create_headless_context
 from gl.estimate import covered_pixels
@@ -55,7 +56,8 @@ def run(args: argparse.Namespace) -> int:
             pipeline = Pipeline(ctx, scene, settings, size)  # a frame: replayed (Scene.replay)
             try:
                 report = pipeline.render(("final", "visibility", "depth"), force=True)
-                buffers = {name: pipeline.read(name) for name in BUFFERS}
+                buffers = {name: pipeline.read(name)
+                           for name in (*BUFFERS, *(n for n in NPZ_BUFFERS if n not in BUFFERS))}
                 projection = pipeline.last_frame.projection
                 pattern = dict(pipeline.last_frame.pattern)
             finally:
@@ -79,12 +81,9 @@ def run(args: argparse.Namespace) -> int:
     written = [write_png(args.out / f"{name}_{tag}.png", rgb) for name, rgb in images.items()]
     if args.npz:
         arrays = {
-            "diffuse": buffers["diffuse"].astype(np.float32),
-            "position": buffers["position"],
-            "normal": buffers["normal"],
-            "visibility": buffers["visibility"],
+            # the buffers declared with an npz type (gl/buffers.py), and the truth
+            **{name: buffers[name].astype(kind) for name, kind in NPZ_BUFFERS.items()},
             **({} if truth is None else {"truth": truth}),
-            "material": buffers["material"].astype(np.int32),
             "projection": projection.astype(np.float32),
             # the camera (eye, target, up, fov, near, far): what a replay of the file needs
             "camera": np.array([*cam.eye, *cam.target, *cam.up, cam.fov, cam.near, cam.far],

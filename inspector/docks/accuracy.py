@@ -29,15 +29,17 @@ from PySide6.QtWidgets import (
 
 from gl.techniques import TECHNIQUES
 
-from ..commands.bench import MAX_REFERENCE_RAYS
+from ..bench.config import MAX_REFERENCE_RAYS
 from ..models.accuracy import SWEEP_REPEAT, SWEEP_TECHNIQUES, AccuracyModel, setting_text
 from ..models.subscriptions import Subscriptions
-from ..results.references import STAGE_TITLES, STAGES
+from ..results.references import RAYTRACED_TITLE, STAGE_TITLES, STAGES
 from .accuracy_plot import AccuracyPlot, positive
 from .text import fixed_lines, scrolling, set_text
 
+# {truth}: what the truth is, the scene's triangles ray-traced or a replayed frame's own AO
+# pass (inspector/results/references.py: truth_title)
 REFERENCES = {"converged": "converged SSAO (sampling error)",
-              "raytraced": "ray-traced truth (total error)"}
+              "raytraced": "{truth} (total error)"}
 ERROR_LIMITS = (0.05, 0.1, 0.25, 0.5, 1.0)
 INTERLEAVE_CHOICES = {"plain": (False,), "interleaved": (True,), "both": (False, True)}
 NUMBER_LINES = 3  # the current setting, and a line for each reference
@@ -75,7 +77,8 @@ class AccuracyDock(QDockWidget):
         self.truth_rays.setToolTip("rays per pixel of the ray-traced truth; the bench uses 1024")
         self.truth_rays.setSuffix(" rays")
         truth_row = (len(TECHNIQUES) + 1) // 2
-        rays_row.addWidget(QLabel("ray-traced"), truth_row, 0)
+        self.truth_label = QLabel("ray-traced")
+        rays_row.addWidget(self.truth_label, truth_row, 0)
         rays_row.addWidget(self.truth_rays, truth_row, 1)
         rays_row.setColumnStretch(1, 1)
         rays_row.setColumnStretch(2, 1)
@@ -180,7 +183,7 @@ class AccuracyDock(QDockWidget):
         choose.setContentsMargins(0, 0, 0, 0)
         self.reference = QComboBox()
         for key, text in REFERENCES.items():
-            self.reference.addItem(f"RMSE vs {text}", key)
+            self.reference.addItem(f"RMSE vs {text.format(truth=RAYTRACED_TITLE)}", key)
         self.error_limit = QComboBox()
         for v in ERROR_LIMITS:
             self.error_limit.addItem(f"±{v:g}", v)
@@ -197,9 +200,7 @@ class AccuracyDock(QDockWidget):
         self.reference.setSizeAdjustPolicy(
             QComboBox.SizeAdjustPolicy.AdjustToMinimumContentsLengthWithIcon)
         self.reference.setMinimumContentsLength(18)
-        self.reference.setToolTip("the error the plot shows: against each technique's "
-                                  "converged result (sampling error) or the ray-traced truth "
-                                  "(total error)")
+        self.truth_named: tuple[str, str] | None = None  # what the texts name the truth
         choose.addWidget(self.reference, 1)
         self.plot = AccuracyPlot()
         self.enlarge = QPushButton("Enlarge…")
@@ -342,9 +343,31 @@ class AccuracyDock(QDockWidget):
         elif model.references is None and not model.busy:
             status = model.message + " Compute them to see the error of this setting."
         set_text(self.status, status)
+        self._name_truth()
         if force or model.curves is not self.pictured_curves:
             self._draw_curves()
         self._draw_current()
+
+    def _name_truth(self) -> None:
+        """The truth named as what it is: the plot's curves were measured against theirs
+        (a bench file's or a sweep's), the references' controls against the scene's."""
+        curves = self.model.curves
+        truth = curves.truth if curves is not None else self.model.truth_title
+        scene_truth = self.model.truth_title
+        if (truth, scene_truth) == self.truth_named:
+            return
+        self.truth_named = (truth, scene_truth)
+        for i in range(self.reference.count()):
+            text = REFERENCES[self.reference.itemData(i)].format(truth=truth)
+            self.reference.setItemText(i, f"RMSE vs {text}")
+        self.reference.setToolTip("the error the plot shows: against each technique's "
+                                  f"converged result (sampling error) or {truth} (total "
+                                  "error)")
+        traced = scene_truth == RAYTRACED_TITLE
+        self.truth_rays.setEnabled(traced)
+        self.truth_label.setText("ray-traced" if traced else "truth")
+        self.truth_label.setToolTip("" if traced else "a replayed frame's truth is its own "
+                                    "AO pass (the other renderer's): no rays to trace")
 
     @property
     def plots(self) -> list[AccuracyPlot]:
@@ -362,8 +385,9 @@ class AccuracyDock(QDockWidget):
     def _draw_curves(self) -> None:
         curves, key = self.model.curves, self.reference_key
         self.pictured_curves = curves
+        truth = self.model.truth_title if curves is None else curves.truth
         for plot in self.plots:
-            plot.draw([] if curves is None else curves.records, key)
+            plot.draw([] if curves is None else curves.records, key, truth)
         if self.enlarged is not None:
             self.enlarged.setWindowTitle(f"Accuracy vs cost — {self.reference.currentText()}")
         if curves is None:
@@ -414,7 +438,7 @@ class AccuracyDock(QDockWidget):
                          f" · p99 {stats.p99:.4f}")
         tip = (f"{setting_text(s)}, radius {s.radius:g}: SSAO {ms}, over "
                f"{current.converged.pixels} covered pixels; RMSE, bias and the 99th "
-               "percentile of |error| against the converged result and the ray-traced truth")
+               f"percentile of |error| against the converged result and {model.truth_title}")
         return "<br>".join(lines), tip
 
 

@@ -29,7 +29,7 @@ TITLES = {key: title for spec in TECHNIQUES.values()
 OTHER_COLOR = (148, 103, 189)
 FRONT_COLOR = (150, 150, 150)
 CURRENT_COLOR = (255, 200, 0)
-METRICS = {"converged": "converged", "raytraced": "ray-traced truth"}
+METRICS = {"converged": "converged", "raytraced": "{truth}"}
 EMPTY_RANGE = ((0.0, 2.0), (-3.0, 0.0))  # log10 (ms, RMSE) shown before any curve
 END_GAP = 0.2  # decades of an axis's ends left unlabelled at most (where a tick is)
 MARKER_RADIUS = 7  # pixels around a point kept free of tags (the front's rings: 13 across)
@@ -102,9 +102,11 @@ class AccuracyPlot(QWidget):
         self.view.sigRangeChanged.connect(lambda *_: self._layout_timer.start(0))
 
     # --- content --------------------------------------------------------------------------
-    def draw(self, records: list[BenchRecord], key: str) -> list[tuple[str, bool]]:
-        """Draw the records' curves against RMSE vs reference ``key``; returns the lines
-        drawn, (distribution, interleaved), for the legend."""
+    def draw(self, records: list[BenchRecord], key: str,
+             truth: str = "ray-traced truth") -> list[tuple[str, bool]]:
+        """Draw the records' curves against RMSE vs reference ``key`` (``truth``: what the
+        truth is, for the axis); returns the lines drawn, (distribution, interleaved), for
+        the legend."""
         for item in self.items:
             self.view.removeItem(item)
         self.items, self.tags, self.points = [], [], []
@@ -150,7 +152,8 @@ class AccuracyPlot(QWidget):
         if not records:  # nothing to fit: a range that reads as one (1-100 ms, 0.001-1)
             self.view.setRange(xRange=EMPTY_RANGE[0], yRange=EMPTY_RANGE[1], padding=0)
         set_text(self.legend, _legend_html(lines))
-        self.axes["left"].setLabel(f"RMSE vs {METRICS.get(key, key)}", color=(60, 60, 60))
+        label = METRICS.get(key, key).format(truth=truth)
+        self.axes["left"].setLabel(f"RMSE vs {label}", color=(60, 60, 60))
         self._layout_timer.start(0)
         return lines
 

@@ -2,7 +2,7 @@
 
 Its rows are derived from the declarations: the technique (the registry, gl/techniques),
 the shared parameters the technique reads (gl/settings.py) and every technique's own
-parameters (gl/params/<name>.py), a widget each by its type and range; only the current
+parameters (gl/techniques/<name>/params.py), a widget each by its type and range; only the current
 technique's rows are shown. Each control writes the state; the state's signals write the
 controls back (under a signal blocker, so a key press that changes the radius does not echo
 as a second change). A value the state refuses puts the control back.
@@ -32,7 +32,8 @@ from gl.techniques import DEPARTURES, TECHNIQUES, follows_assignment, technique
 
 from ..models.state import BUFFER_KEYS, SHOWABLE, InspectorState
 from ..models.subscriptions import Subscriptions
-from ..results.pictures import buffer_title
+from ..results.pictures import buffer_about, buffer_title
+from ..results.references import truth_title
 from .text import scrolling
 
 RENDER_SIZES = {"window": None, "640×480": (640, 480), "320×240": (320, 240),
@@ -147,9 +148,8 @@ class ControlsDock(QDockWidget):
                     form.addRow(p.label + keys, widget)
         self.buffer = QComboBox()
         for name in SHOWABLE:
-            key = _KEY_OF_BUFFER.get(name)
-            title = buffer_title(name)
-            self.buffer.addItem(f"{title}  ({key})" if key else title, name)
+            self.buffer.addItem(name, name)
+        self._name_buffers()
         self._sizes = dict(RENDER_SIZES)
         self.render_size = QComboBox()
         self.render_size.addItems(list(self._sizes))
@@ -190,6 +190,7 @@ class ControlsDock(QDockWidget):
         self.subscriptions = Subscriptions()
         self.subscriptions.connect(state.settings_changed, self._on_settings_changed)
         self.subscriptions.connect(state.buffer_changed, self._on_buffer_changed)
+        self.subscriptions.connect(state.scene_changed, self._name_buffers)
         self.subscriptions.connect(state.render_size_changed, self._on_render_size_changed)
         self._on_settings_changed()
         self._on_buffer_changed()
@@ -263,3 +264,14 @@ class ControlsDock(QDockWidget):
                 self.render_size.addItem(label)
                 self._sizes[label] = size
             self.render_size.setCurrentText(label)
+
+    def _name_buffers(self) -> None:
+        """Each buffer's title, key and tooltip; an error map's names the scene's truth (a
+        replayed frame's is its AO pass, not ray-traced)."""
+        truth = truth_title(self.state.scene)
+        for i in range(self.buffer.count()):
+            name = self.buffer.itemData(i)
+            key = _KEY_OF_BUFFER.get(name)
+            title = buffer_title(name, truth)
+            self.buffer.setItemText(i, f"{title}  ({key})" if key else title)
+            self.buffer.setItemData(i, buffer_about(name, truth), Qt.ItemDataRole.ToolTipRole)

@@ -18,6 +18,8 @@ from PySide6.QtCore import Qt, QTimer
 from PySide6.QtGui import QFont, QFontMetricsF, QTextOption
 from PySide6.QtWidgets import QDockWidget, QLabel, QSizePolicy, QVBoxLayout, QWidget
 
+from gl.buffers import VIEW_OF
+
 from ..models.accuracy import AccuracyModel
 from ..models.feed import FrameFeed
 from ..models.state import InspectorState
@@ -26,6 +28,7 @@ from ..results.frame import Frame, StaleFrameError
 from ..results.pictures import (
     BUFFERS,
     ERROR_BUFFERS,
+    buffer_about,
     buffer_title,
     depth_range_text,
     error_rgb8,
@@ -55,15 +58,17 @@ def _vector(v) -> str:
 
 
 def describe_value(name: str, frame: Frame, col: int, row: int) -> str:
-    """The exact stored value of a buffer at (col, row), as text."""
+    """The exact stored value of a buffer at (col, row), as text, by its display mapping
+    (gl/buffers.py)."""
     value = frame.buffer(name)[row, col]
-    if name == "depth":
+    view = VIEW_OF[name]
+    if view.display == "depth":
         d = float(value)
         distance = float(linear_depth(np.array([d]), frame.camera.near, frame.camera.far)[0])
         return f"{d:.7f} (distance {distance:.5g})" if d < 1.0 else f"{d:.7f} (background)"
-    if name == "material":
+    if view.display == "material":
         return str(int(value))
-    if name == "visibility" and not frame.ssao_active:
+    if view.writer == "ssao" and not frame.ssao_active:
         return f"{float(value):.6f} (SSAO off)"
     if np.ndim(value) == 0:
         return f"{float(value):.6f}"
@@ -77,7 +82,8 @@ class Title(pg.LabelItem):
     the views' height, down to nothing at 1366x768): what does not fit is cut, and the
     whole text is the tooltip."""
 
-    def __init__(self, text: str, **options):
+    def __init__(self, text: str, about: str = "", **options):
+        self.about = about  # what the view holds, after the title in its tooltip
         super().__init__(text, **options)
         self.setSizePolicy(QSizePolicy.Policy.Preferred, QSizePolicy.Policy.Fixed)
         self.setFlag(self.GraphicsItemFlag.ItemClipsChildrenToShape)
@@ -86,7 +92,8 @@ class Title(pg.LabelItem):
 
     def setText(self, text: str, **args) -> None:  # noqa: N802 (pyqtgraph's name)
         super().setText(text, **args)
-        self.setToolTip(text.replace("<br>", " "))
+        tip = text.replace("<br>", " ")
+        self.setToolTip(f"{tip}: {self.about}" if self.about else tip)
 
     def resizeEvent(self, event) -> None:  # noqa: N802 (Qt's name)
         self.item.setTextWidth(max(self.rect().width(), 1.0))
@@ -128,8 +135,8 @@ class GBufferDock(QDockWidget):
         first = None
         for i, name in enumerate(VIEWS):
             row, col = divmod(i, COLUMNS)
-            self.titles[name] = Title(TITLES.get(name, name), color=(200, 200, 205),
-                                      size=TITLE_SIZE)
+            self.titles[name] = Title(TITLES.get(name, name), buffer_about(name),
+                                      color=(200, 200, 205), size=TITLE_SIZE)
             self.graphics.addItem(self.titles[name], row=2 * row, col=col)
             view = self.graphics.addViewBox(row=2 * row + 1, col=col, enableMenu=False,
                                             invertY=True, lockAspect=True)
@@ -229,19 +236,20 @@ class GBufferDock(QDockWidget):
         maps = self.error_maps
         if maps is not None and maps is self.pictured_errors:
             return
+        truth = self.accuracy.truth_title  # the scene's: ray-traced, or the frame's AO pass
         for name in ERROR_BUFFERS:
+            title = buffer_title(name, truth)
             if maps is None:
                 self.images[name].clear()
                 # the note on a line of its own, so that each line fits a column
                 self.titles[name].setText(f"{TITLES[name]}<br>{self._error_note}")
-                self.titles[name].setToolTip(f"{buffer_title(name)}: {self._error_note}")
+                self.titles[name].setToolTip(f"{title}: {self._error_note}")
             else:
                 rgb = error_rgb8(maps[name], self.error_mask, self.error_limit)
                 self.images[name].setImage(rgb, autoLevels=False, levels=(0, 255))
                 self.titles[name].setText(f"{TITLES[name]}<br>(±{self.error_limit:g})")
-                self.titles[name].setToolTip(f"{buffer_title(name)}, blue below −"
-                                             f"{self.error_limit:g}, red above +"
-                                             f"{self.error_limit:g}")
+                self.titles[name].setToolTip(f"{title}, blue below −{self.error_limit:g}, "
+                                             f"red above +{self.error_limit:g}")
         self.pictured_errors = maps
 
     def refresh(self) -> None:

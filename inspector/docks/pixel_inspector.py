@@ -30,6 +30,7 @@ from ..models.probe import PixelProbe
 from ..models.state import InspectorState
 from ..models.subscriptions import Subscriptions
 from ..results.probe import AGREEMENT_TOLERANCE, Probe, pixel_text
+from ..results.references import RAYTRACED_TITLE
 from .text import fixed_lines, set_text
 
 DETAIL_LINES_SHOWN = 3  # the technique's lines (one per slice, say) shown at first
@@ -156,8 +157,10 @@ def describe_probe(probe: Probe) -> tuple[str, str]:
         truth = ""
     elif math.isnan(refs.raytraced):
         truth = "no truth (none in the replayed frame)"
-    else:
+    elif refs.truth_title == RAYTRACED_TITLE:
         truth = f"ray-traced {refs.raytraced:.6f} ({refs.truth_rays} rays)"
+    else:
+        truth = f"{refs.truth_title} {refs.raytraced:.6f}"
     references = "" if refs is None else (
         f" · references: converged {refs.converged:.6f} ({refs.converged_text}), {truth}")
     if probe.gpu_visibility is None:

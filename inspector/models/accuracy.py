@@ -21,12 +21,17 @@ from gl.references import ErrorStats, error_stats
 from gl.settings import SSAOSettings
 from gl.techniques import TECHNIQUES, technique
 
-from ..commands.bench import BenchConfig, bench_settings, converged_key
+from ..bench.config import BenchConfig, bench_settings, converged_key
 from ..results.frame import Frame, StaleFrameError
 from ..results.pictures import ERROR_BUFFERS, ERROR_LIMIT, error_rgb8
 from ..results.probe import PixelReferences
 from ..results.records import BenchRecord, Curves, load_bench_json, mark_pareto
-from ..results.references import DEFAULT_TRUTH_RAYS, ReferenceRequest, References
+from ..results.references import (
+    DEFAULT_TRUTH_RAYS,
+    ReferenceRequest,
+    References,
+    truth_title,
+)
 from .feed import FrameFeed
 from .reference_worker import ConvergedRequest, ReferenceComputer
 from .state import InspectorState
@@ -474,14 +479,15 @@ class AccuracyModel(QObject):
         converged, raytraced = references.at(pixel)
         r = references.request
         return PixelReferences(converged, raytraced, r.converged_rays, r.truth_rays,
-                               technique(r.technique).converged_text(r.converged_rays))
+                               technique(r.technique).converged_text(r.converged_rays),
+                               truth_title(r.scene))
 
     # --- curves ------------------------------------------------------------------------
     def sweep_settings(self, techniques=SWEEP_TECHNIQUES, grids=None,
                        interleave=(False, True)) -> list[SSAOSettings]:
-        """The bench's grid of settings (commands.bench.bench_settings) around the user's
-        radius, weighting and depth lookup, and each technique's other values: every
-        technique's axes (``grids``: points by the axis flag's name, as ``BenchConfig``
+        """The bench's grid of settings (inspector/bench/config.py: bench_settings) around
+        the user's radius, weighting and depth lookup, and each technique's other values:
+        every technique's axes (``grids``: points by the axis flag's name, as ``BenchConfig``
         takes them; the bench's own where not given)."""
         s = self.state.settings
         config = BenchConfig(radius=s.radius, cosine=s.cosine, interpolate=s.interpolate,
@@ -506,8 +512,14 @@ class AccuracyModel(QObject):
         if records is not None:
             frame = self.frame
             self.curves = Curves("sweep", records, tuple(frame.size) if frame else None,
-                                 self.state.scene.name)
+                                 self.state.scene.name, self.truth_title)
         self.changed.emit()
+
+    @property
+    def truth_title(self) -> str:
+        """What the current scene's truth is: "ray-traced truth", or a replayed frame's
+        own AO pass (inspector/results/references.py: truth_title)."""
+        return truth_title(self.state.scene)
 
     def load_curves(self, path: Path | str) -> None:
         """Show a bench JSON's records (raises ValueError on a file that is not one)."""

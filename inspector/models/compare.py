@@ -13,9 +13,8 @@ from pathlib import Path
 from PySide6.QtCore import QObject, QProcess, Signal
 
 from gl.settings import SSAOSettings
-from gl.techniques import NAMED_BY_EXAMPLES
+from gl.techniques import NAMED_BY_EXAMPLES, settings_flags
 
-from ..commands.args import settings_flags
 from ..results.compare import VISIBILITY_NAME
 
 

@@ -1,8 +1,9 @@
 """Watching the shader folder, so that an edited shader shows up in the window at once.
 
 ``ShaderWatcher`` sends ``changed`` once per burst of edits to the folder's ``*.glsl``
-files. It knows nothing of GL: the window answers the signal by asking the viewport to
-reload (with its context current), which reports to ``ShaderStatus``.
+files, its subfolders' too (a technique's shaders are in shaders/<name>/). It knows nothing
+of GL: the window answers the signal by asking the viewport to reload (with its context
+current), which reports to ``ShaderStatus``.
 """
 
 from __future__ import annotations
@@ -15,14 +16,24 @@ from PySide6.QtCore import QFileSystemWatcher, QObject, QTimer, Signal
 DEBOUNCE_MS = 200
 
 
+def _shader_files(folder: Path) -> list[Path]:
+    return sorted(folder.rglob("*.glsl"))
+
+
+def _folders(folder: Path) -> list[Path]:
+    """The folder and its subfolders (a file added to one is seen there)."""
+    return [folder, *sorted(p for p in folder.rglob("*") if p.is_dir())]
+
+
 def _snapshot(folder: Path) -> dict[str, str]:
-    """{file name: digest of its bytes} of the folder's shader files (unreadable: "")."""
+    """{path in the folder: digest of its bytes} of the shader files (unreadable: "")."""
     digests = {}
-    for path in sorted(folder.glob("*.glsl")):
+    for path in _shader_files(folder):
+        name = path.relative_to(folder).as_posix()
         try:
-            digests[path.name] = hashlib.sha1(path.read_bytes()).hexdigest()
+            digests[name] = hashlib.sha1(path.read_bytes()).hexdigest()
         except OSError:  # gone between the listing and the read: an editor is saving
-            digests[path.name] = ""
+            digests[name] = ""
     return digests
 
 
@@ -60,7 +71,7 @@ class ShaderWatcher(QObject):
     def _watch(self) -> None:
         if not self.folder.is_dir():
             return
-        wanted = [str(self.folder)] + [str(p) for p in sorted(self.folder.glob("*.glsl"))]
+        wanted = [str(p) for p in _folders(self.folder) + _shader_files(self.folder)]
         have = set(self._watcher.directories()) | set(self._watcher.files())
         missing = [p for p in wanted if p not in have]
         if missing:  # addPaths warns on an empty list

@@ -13,6 +13,7 @@ from pathlib import Path
 
 from PySide6.QtCore import QObject, Signal
 
+from gl.buffers import KEYS, SHOWN
 from gl.camera import Camera
 from gl.scene.model import Scene
 from gl.settings import SSAOSettings
@@ -26,16 +27,14 @@ from gl.techniques import (
     with_scene,
 )
 
-from ..results.pictures import BUFFERS, ERROR_BUFFERS
+from ..results.pictures import ERROR_BUFFERS
 
-# What the viewport can show: the display buffers, interleaved SSAO's blurred visibility,
-# the silhouette edges, and the error maps (SSAO minus each reference, once there are any).
-SHOWABLE = (*BUFFERS, "blurred_visibility", "silhouette", *ERROR_BUFFERS)
-# The assignment's keys: 1-5 the g-buffers, 6 the SSAO buffer alone, 0 the final image.
-BUFFER_KEYS = {
-    "1": "diffuse", "2": "position", "3": "normal", "4": "depth", "5": "material",
-    "6": "visibility", "0": "final",
-}
+# What the viewport can show: every buffer declared with a display mapping (gl/buffers.py),
+# and the error maps (SSAO minus each reference, once there are any).
+SHOWABLE = (*SHOWN, *ERROR_BUFFERS)
+# The assignment's keys (the declarations'): 1-5 the g-buffers, 6 the SSAO buffer alone, 0
+# the final image.
+BUFFER_KEYS = KEYS
 RADIUS_STEP = 0.01  # r / R; radii are kept on this grid, so tags stay short (radius0_05)
 SAMPLE_STEP = 1  # e / E: the technique's stepped count (rays, GTAO's steps per side)
 

@@ -3,8 +3,10 @@
 from __future__ import annotations
 
 import csv
+import datetime
 import json
 import math
+import subprocess
 from pathlib import Path
 
 from gl.techniques import technique
@@ -28,8 +30,33 @@ def _json_safe(value):
     return value
 
 
+def _git(root: Path, *args: str) -> str | None:
+    try:
+        done = subprocess.run(["git", "-C", str(root), *args], capture_output=True, text=True,
+                              timeout=10, check=True)
+    except (OSError, subprocess.SubprocessError):
+        return None
+    return done.stdout.strip()
+
+
+def run_stamp() -> dict:
+    """What a bench file is stamped with besides its ``machine`` (docs/results.py prints both
+    under its tables): the commit of the checkout this code runs from ("+changes" when its
+    tree differs from it, "unknown" outside a checkout) and the date."""
+    root = Path(__file__).resolve().parents[2]
+    commit = None
+    if _git(root, "rev-parse", "--show-toplevel") == str(root):
+        commit = _git(root, "rev-parse", "--short", "HEAD")
+        if commit and _git(root, "status", "--porcelain"):
+            commit += "+changes"
+    return {"commit": commit or "unknown",
+            "date": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds")}
+
+
 def write_json(result: BenchResult, path: Path) -> None:
-    text = json.dumps(_json_safe(result.to_json()), indent=2, allow_nan=False) + "\n"
+    """The result as JSON (``BenchResult.to_json``), with a ``run`` stamp (``run_stamp``)."""
+    data = {**result.to_json(), "run": run_stamp()}
+    text = json.dumps(_json_safe(data), indent=2, allow_nan=False) + "\n"
     write_text(path, text)
 
 

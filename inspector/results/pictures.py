@@ -1,16 +1,20 @@
 """Buffers mapped for the eye: what the PNG files, the buffer views and the viewport show.
 
 Pure numpy (the colour maps are tables: inspector/results/colormaps.py); the GPU values
-themselves are never changed, only their picture.
+themselves are never changed, only their picture. A buffer is pictured by its declaration's
+display mapping (gl/buffers.py), the one the viewport's presenter uses.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
+from gl.buffers import DISPLAY_OF, PICTURED, VIEW_OF
+
 from . import colormaps
 
-BUFFERS = ("diffuse", "position", "normal", "depth", "material", "visibility", "final")
+# what ``render`` writes as PNG and the G-buffers dock pictures, in the window's order
+BUFFERS = PICTURED
 BACKGROUND_RGB = np.array([24, 24, 28], dtype=np.uint8)
 DEPTH_COLORMAP = "viridis"  # near is bright
 MATERIAL_COLORMAP = "CET-C6s"  # cyclic: golden-ratio hues never run off its end
@@ -44,25 +48,27 @@ def material_colors(ids: np.ndarray) -> np.ndarray:
 
 def to_rgb8(name: str, data: np.ndarray, foreground: np.ndarray, near: float = 0.05,
             far: float = 100.0) -> np.ndarray:
-    """(H, W, 3) uint8 picture of a buffer; ``foreground`` is the mask of covered pixels."""
-    if name in ("diffuse", "final"):
+    """(H, W, 3) uint8 picture of a buffer, by its display mapping (gl/buffers.py);
+    ``foreground`` is the mask of covered pixels."""
+    display = DISPLAY_OF.get(name)
+    if display is None:
+        raise KeyError(f"no picture for buffer {name!r}")
+    if display == "color":
         return np.round(np.clip(data, 0, 1) * 255).astype(np.uint8)
-    if name == "visibility":
+    if display == "gray":
         gray = np.round(np.clip(np.nan_to_num(data, nan=0.0), 0, 1) * 255).astype(np.uint8)
         return np.repeat(gray[..., None], 3, axis=2)
-    if name == "material":
+    if display == "material":
         return material_colors(data)
-    if name == "normal":
+    if display == "normal":
         rgb = np.round(np.clip(data * 0.5 + 0.5, 0, 1) * 255).astype(np.uint8)
-    elif name == "position":
+    elif display == "position":
         channels = [_unit(data[..., i], foreground) for i in range(3)]
         rgb = np.round(np.clip(np.stack(channels, axis=-1), 0, 1) * 255).astype(np.uint8)
-    elif name == "depth":
+    else:  # depth
         # window depth is affine in 1 / distance: stretched over the foreground's range it
         # spreads the near objects that a linear distance would crowd into one colour
         rgb = _colormap(DEPTH_COLORMAP, 1.0 - _unit(data.astype(np.float64), foreground))
-    else:
-        raise KeyError(f"no picture for buffer {name!r}")
     rgb[~foreground] = BACKGROUND_RGB
     return rgb
 
@@ -81,13 +87,14 @@ def material_palette(count: int) -> np.ndarray:
 
 def value_range(name: str, data: np.ndarray, foreground: np.ndarray):
     """The range ``to_rgb8`` stretches a buffer by: ((lo_x, lo_y, lo_z), (hi_x, hi_y, hi_z))
-    for position, (lo, hi) window depth for depth, None for the others."""
-    if name in ("position", "depth"):
+    for a position mapping, (lo, hi) window depth for a depth one, None for the others."""
+    display = DISPLAY_OF.get(name)
+    if display in ("position", "depth"):
         if not foreground.any():
-            return ((0.0,) * 3, (0.0,) * 3) if name == "position" else (0.0, 0.0)
+            return ((0.0,) * 3, (0.0,) * 3) if display == "position" else (0.0, 0.0)
         values = data[foreground].astype(np.float64)
         lo, hi = np.nanmin(values, axis=0), np.nanmax(values, axis=0)
-        if name == "depth":
+        if display == "depth":
             return float(lo), float(hi)
         return tuple(lo.tolist()), tuple(hi.tolist())
     return None
@@ -105,14 +112,23 @@ def depth_range_text(depth: np.ndarray, foreground: np.ndarray, near: float,
 # --- error maps: an estimate minus a reference, through a diverging colour map ----------
 # the error maps the accuracy model makes: visibility - each reference
 ERROR_BUFFERS = ("error_converged", "error_raytraced")
-# how the window names them (the files and the state keep the names above)
+# how the window names them (the files and the state keep the names above); {truth}: what
+# the truth is (inspector/results/references.py: truth_title)
 ERROR_TITLES = {"error_converged": "SSAO − converged (error map)",
-                "error_raytraced": "SSAO − ray-traced truth (error map)"}
+                "error_raytraced": "SSAO − {truth} (error map)"}
 
 
-def buffer_title(name: str) -> str:
-    """A buffer's name as the window shows it."""
-    return ERROR_TITLES.get(name, name)
+def buffer_title(name: str, truth: str = "ray-traced truth") -> str:
+    """A buffer's name as the window shows it (``truth``: what the truth is)."""
+    return ERROR_TITLES[name].format(truth=truth) if name in ERROR_TITLES else name
+
+
+def buffer_about(name: str, truth: str = "ray-traced truth") -> str:
+    """What a buffer (or error map) holds, a line for a tooltip."""
+    if name in ERROR_TITLES:
+        return (f"{buffer_title(name, truth)}: blue where SSAO is darker, red where it is "
+                "lighter")
+    return VIEW_OF[name].about
 ERROR_COLORMAP = "CET-D1"  # blue (negative) - near white (0) - red (positive)
 ERROR_LIMIT = 0.25  # default half range: |error| >= this gets the map's end colour
 

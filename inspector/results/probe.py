@@ -39,11 +39,12 @@ class PixelReferences:
     converged_rays: int
     truth_rays: int
     converged_text: str  # what the converged reference is: "1024 fibonacci rays"
+    truth_title: str = "ray-traced truth"  # or a replayed frame's AO pass (references.py)
 
 
 @dataclass(frozen=True)
 class Probe:
-    inspection: object  # the technique's inspection of the pixel (gl/twin/<name>.py)
+    inspection: object  # the technique's inspection of the pixel (gl/techniques/<name>/twin.py)
     gpu_visibility: float | None  # None when the SSAO pass did not run (SSAO off)
     settings: SSAOSettings
     frame_version: int

@@ -196,6 +196,7 @@ class Curves:
     records: list[BenchRecord]
     size: tuple[int, int] | None = None
     scene: str = "?"
+    truth: str = "ray-traced truth"  # what "raytraced" was measured against
 
 
 def load_bench_json(path: Path | str) -> Curves:
@@ -221,9 +222,13 @@ def load_bench_json(path: Path | str) -> Curves:
         mark_pareto(records)
     size = data.get("size")
     scene = data.get("scene") if isinstance(data.get("scene"), dict) else {}
+    refs = data.get("references") if isinstance(data.get("references"), dict) else {}
+    truth = refs.get("raytraced") if isinstance(refs.get("raytraced"), dict) else {}
+    # a replayed frame's bench measured against the frame's own AO pass ("source": its file)
     return Curves(source=str(path), records=records,
                   size=tuple(size) if isinstance(size, list) and len(size) == 2 else None,
-                  scene=scene.get("name", "?"))
+                  scene=scene.get("name", "?"),
+                  truth="the frame's AO pass" if "source" in truth else "ray-traced truth")
 
 
 @dataclass

@@ -30,11 +30,21 @@ from gl.techniques import technique
 from .frame import Frame, StaleFrameError
 
 # Fewer rays than the bench's (4096 and 1024), so that references at the render size come
-# in seconds rather than tens of seconds (the README gives the times).
+# in seconds rather than tens of seconds.
 DEFAULT_CONVERGED_RAYS = 1024
 DEFAULT_TRUTH_RAYS = 256
 STAGES = ("converged", "raytraced")  # the progress's stage names
 STAGE_TITLES = {"converged": "converged SSAO", "raytraced": "ray-traced truth"}
+# What the truth is called: the scene's triangles ray-traced, or a replayed frame's own AO
+# pass (the other renderer's: Cycles' for a Blender frame), never "ray-traced" for that.
+RAYTRACED_TITLE = "ray-traced truth"
+FRAME_TITLE = "the frame's AO pass"
+
+
+def truth_title(scene) -> str:
+    """What the truth of ``scene`` is, as the window names it."""
+    replay = None if scene is None else scene.replay
+    return RAYTRACED_TITLE if replay is None else FRAME_TITLE
 
 
 @dataclass(frozen=True, eq=False)
