@@ -261,8 +261,9 @@ class Viewport(QOpenGLWidget):
         mapping = {"lut": self._lut, "palette": self._palette}
         if shown in ("position", "depth"):
             mapping["value_range"] = self._value_range(shown)
-        # a fixed render size is shown scaled to fit, with its aspect ratio
-        rect = (0, 0, *screen.size) if self.render_size is None else fit_rect(size, screen.size)
+        # a fixed render size, or a replayed frame's own, is shown scaled to fit, with its
+        # aspect ratio (a frame rendered at the widget's size fills it)
+        rect = fit_rect(size, screen.size)
         if shown in ERROR_BUFFERS:
             picture = self.accuracy.error_picture(shown)
             if picture is not None and picture.shape[1::-1] == tuple(size):
