@@ -130,7 +130,7 @@ def test_a_replayed_frame_in_the_window(qtbot, make_window, tmp_path):
     frame = wait_for_frame(qtbot, window)
     assert frame.size == (120, 90)
     # shown at its own aspect ratio, not stretched over the widget (4:3 in a wider one)
-    x, y, w, h = window.viewport.display_rect
+    _, _, w, h = window.viewport.display_rect
     assert window.viewport.framebuffer_size != (w, h)
     assert abs(w / h - 120 / 90) < 0.02, (w, h)
     np.testing.assert_allclose(frame.buffer("visibility"), arrays["visibility"], atol=1e-6)
