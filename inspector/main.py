@@ -1,4 +1,4 @@
-"""The command line: ``ssao-inspector [gui|render|bench|compare] ...``.
+"""The command line: ``ssao-inspector [gui|render|bench|compare|check] ...``.
 
 Bad input (a scene or mesh that cannot be read, a parameter out of range, no OpenGL)
 gets one line on stderr and exit status 2, and no file in the output folder is touched; a
@@ -17,10 +17,11 @@ from gl.programs import ShaderError
 from gl.scene.loading import SceneError
 
 from .app import launch
-from .commands import bench, compare, render
+from .commands import bench, check, compare, render
 from .commands.args import EXIT_BAD_INPUT, Parser, UsageError, one_line
 
-COMMANDS = {"render": render, "bench": bench, "compare": compare, "gui": launch}
+COMMANDS = {"render": render, "bench": bench, "compare": compare, "check": check,
+            "gui": launch}
 # flags whose value may start with a minus (--eye -1,0.5,2): argparse would take the value
 # for an option, so it is joined to its flag (--eye=-1,0.5,2) first
 VECTOR_FLAGS = ("--eye", "--target")
