@@ -95,6 +95,15 @@ BUFFER_VIEWS: tuple[BufferView, ...] = (
                neutral=1.0, about="the interleaved visibility after its blur"),
     BufferView("silhouette", "silhouette", BufferSpec(1, "f1"), display="gray",
                neutral=0.0, about="the silhouette effect's edges"),
+    BufferView("framework_diffuse", "framework_layout", BufferSpec(4, "f4"),
+               about="a user's shader in the assignment's contract reads it as "
+                     "DiffuseBuffer: the diffuse colour, and the encoded normal's x"),
+    BufferView("framework_position", "framework_layout", BufferSpec(4, "f4"),
+               about="a user's shader in the assignment's contract reads it as "
+                     "PositionBuffer: the eye-space position, and the encoded normal's y"),
+    BufferView("view_depth", "engine_layout", BufferSpec(1, "f4"),
+               about="a user's shader in the engine contract reads it as ViewDepth: the "
+                     "view-space depth, positive (background 0)"),
     BufferView("fetch_floor", "fetch_floor", BufferSpec(1, "f4"),
                about="the bench's fetch baseline (the AO pass's reads alone)"),
 )

@@ -67,7 +67,8 @@ class Pipeline:
         self._instruments: dict[type[Pass], Pass] = {}  # passes outside the graph (bench)
         self._scratch_targets: dict[tuple, tuple] = {}  # (texture, framebuffer) by format
         self._presenter: Presenter | None = None  # made on the first present()
-        ao_types = tuple(t.pass_type for t in TECHNIQUES.values())
+        ao_types = tuple(dict.fromkeys(h for t in TECHNIQUES.values()
+                                       for h in (*t.helper_types, t.pass_type)))
         try:
             for pass_type in BEFORE_AO + ao_types + AFTER_AO + SHORTCUT_TYPES:
                 self.passes[pass_type.name] = pass_type(self.resources)
@@ -87,6 +88,9 @@ class Pipeline:
         self._capture: Capture | None = None
         self._pattern: dict = {}
         self._pattern_key: tuple | None = None
+        # arrays that replace the technique's own sample pattern on a scene (the user's ray
+        # file: {"rays": (N, 3)}); a replayed capture's own pattern comes first
+        self.pattern_override: dict | None = None
         # draw big meshes by their proxies (the window while the camera moves); the
         # frames say so (FrameState.proxies) and only where the scene has proxies
         self.proxies = False
@@ -133,9 +137,11 @@ class Pipeline:
 
     def frame_state(self, active_outputs: frozenset[str] = frozenset()) -> FrameState:
         spec = technique(self.settings.technique)
-        key = (self.settings, id(self._capture))
+        override = self.pattern_override
+        if self._capture is not None and self._capture.pattern is not None:
+            override = self._capture.pattern
+        key = (self.settings, id(self._capture), id(override))
         if self._pattern_key != key:  # the technique's sample pattern, made once per setting
-            override = None if self._capture is None else self._capture.pattern
             self._pattern = spec.pattern(self.settings, override)
             self._pattern_key = key
         interleaved = self.settings.interleave and "interleave" in spec.reads

@@ -10,7 +10,7 @@ the line). The rays are in the local frame whose +z is the surface normal (gl/ra
 from __future__ import annotations
 
 import re
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 from pathlib import Path
 
 import numpy as np
@@ -143,14 +143,15 @@ class RayCheck:
     findings: tuple[str, ...]  # one line per failed check (or uniformity not judged)
 
     def as_json(self) -> dict:
-        return {
-            "count": self.count,
-            "within_count": self.within_count,
-            "unit": self.unit,
-            "hemisphere": self.hemisphere,
-            "uniform": self.uniform,
-            "findings": list(self.findings),
-        }
+        """The verdicts by their field names (count, within_count, unit, hemisphere,
+        uniform) and the findings as a list."""
+        out = {f: getattr(self, f) for f in JSON_FIELDS}
+        out["findings"] = list(self.findings)
+        return out
+
+
+JSON_FIELDS = tuple(f.name for f in fields(RayCheck)
+                    if f.name not in ("max_rays", "worst_unit", "below", "findings"))
 
 
 def check_rays(rays: np.ndarray, max_rays: int | None = None) -> RayCheck:

@@ -17,11 +17,13 @@ from gl.passes.silhouette import SilhouettePass
 from gl.present import MODES
 from gl.resources import shader_dir
 from gl.techniques import TECHNIQUES
+from gl.user.passes import EngineLayoutPass, FrameworkLayoutPass
 from inspector.main import main
 from inspector.models.state import BUFFER_KEYS, SHOWABLE
 from inspector.results.pictures import BUFFERS, ERROR_BUFFERS, buffer_about, to_rgb8
 
-SCREEN_PASSES = (GBufferPass, BlurPass, SilhouettePass, FinalPass, ForwardPass)
+SCREEN_PASSES = (GBufferPass, BlurPass, SilhouettePass, FinalPass, ForwardPass,
+                 FrameworkLayoutPass, EngineLayoutPass)  # the last two: a user shader's
 
 
 def _technique_passes():

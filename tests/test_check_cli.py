@@ -12,7 +12,7 @@ import sys
 
 import pytest
 
-from gl.shader_check import PROBE_IDS
+from gl.user.probes import PROBE_IDS
 
 from .conftest import ROOT
 
@@ -94,11 +94,13 @@ def test_the_users_rays_are_checked_and_named(tmp_path):
 
 def test_a_shader_that_never_finishes_is_stopped_and_named(tmp_path):
     path = tmp_path / "forever.fp"
-    # llvmpipe ends a loop after 65535 turns: three nested never end in practice
-    path.write_text("uniform float SampleRadius;\nvoid main() {\n  float x = 0.0;\n"
-                    "  while (SampleRadius > 0.0) { while (SampleRadius > x) {\n"
-                    "    while (SampleRadius > -x) { x += 1e-9; } } }\n"
-                    "  gl_FragColor = vec4(x);\n}\n")
+    # llvmpipe ends every loop after 65535 turns (its loop limiter), so a shader that
+    # would hang a GPU ends there too; one this slow (60,000 reads a pixel, some minutes
+    # for the probes' frames) stands for it
+    path.write_text("uniform sampler2DRect PositionBuffer;\nvoid main() {\n"
+                    "  float x = 0.0;\n  for (int i = 0; i < 60000; i++) {\n"
+                    "    x += texture2DRect(PositionBuffer, vec2(mod(float(i), 97.0), "
+                    "gl_FragCoord.y)).z;\n  }\n  gl_FragColor = vec4(x);\n}\n")
     result = _check(path, "--timeout", "8", timeout=120)
     assert result.returncode == 2, result.stdout + result.stderr
     assert "did not finish within 8 s" in result.stdout

@@ -1,4 +1,4 @@
-"""The user's own SSAO shader (gl/user_shader.py) and its probes (gl/shader_check.py): the
+"""The user's own SSAO shader (gl/user/shader.py) and its probes (gl/user/probes.py): the
 two contracts recognised from the text, compiled as the framework's driver compiled them
 (no #version, non-ASCII comments, a variable called ``sample``, unused uniforms), errors on
 the file's own lines, and each classic mistake named by its probe."""
@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from gl.rays import hemisphere_rays
-from gl.shader_check import (
+from gl.user.probes import (
     PROBE_IDS,
     TURNS,
     centre_pixel,
@@ -19,7 +19,7 @@ from gl.shader_check import (
     reference_value,
     scene_frame,
 )
-from gl.user_shader import (
+from gl.user.shader import (
     ASSIGNMENT,
     ENGINE,
     UserRun,
@@ -146,7 +146,7 @@ def test_the_users_shader_matches_the_reference_pixel_for_pixel(ctx):
 def test_the_pit_probes_answer_holds_for_every_turn():
     """The probes' round pit gives the same answer whichever way the frame turns: that is
     what lets a student's own frame pass."""
-    from gl.shader_check import BEYOND, INSIDE, ON_RIM, PIT_RADIUS, PROBE_RADIUS, rays_at
+    from gl.user.probes import BEYOND, INSIDE, ON_RIM, PIT_RADIUS, PROBE_RADIUS, rays_at
     capture = pit_frame(PIT_RADIUS, 1.0)
     values = every_turn(capture, centre_pixel(), rays_at(INSIDE + ON_RIM + BEYOND),
                         PROBE_RADIUS)

@@ -35,17 +35,35 @@ from .hemisphere import (
 from .kernel import KERNEL
 
 TECHNIQUES: dict[str, Technique] = {t.name: t for t in (HEMISPHERE, GTAO, KERNEL, BITMASK)}
+BUILT_IN = frozenset(TECHNIQUES)  # the project's own; a user's shader is added at run time
 DEFAULT_TECHNIQUE = SSAOSettings().technique  # gl/settings.py's, registered above
 if DEFAULT_TECHNIQUE not in TECHNIQUES:
     raise ImportError(f"gl/settings.py's default technique {DEFAULT_TECHNIQUE!r} is not "
                       f"registered ({', '.join(TECHNIQUES)})")
 
-__all__ = ["DEFAULT_TECHNIQUE", "DEPARTURES", "EXAMPLE_RAYS_FLAG", "NAMED_BY_EXAMPLES",
-           "TECHNIQUES", "BenchAxis", "ConvergedReference", "Departure", "Technique",
-           "as_assignment", "changed", "check_most", "file_tag", "follows_assignment",
-           "inspector_rules", "make_settings", "random_draw", "random_sets", "samples_text",
-           "scene_most", "scene_tables", "settings_flags", "technique", "with_example_rays",
-           "with_scene"]
+__all__ = ["BUILT_IN", "DEFAULT_TECHNIQUE", "DEPARTURES", "EXAMPLE_RAYS_FLAG",
+           "NAMED_BY_EXAMPLES", "TECHNIQUES", "BenchAxis", "ConvergedReference", "Departure",
+           "Technique", "as_assignment", "changed", "check_most", "file_tag",
+           "follows_assignment", "inspector_rules", "make_settings", "random_draw",
+           "random_sets", "register", "samples_text", "scene_most", "scene_tables",
+           "settings_flags", "technique", "unregister", "with_example_rays", "with_scene"]
+
+
+def register(entry: Technique) -> Technique:
+    """Add ``entry`` (made at run time: a user's shader, gl/user/technique.py) to the
+    registry, replacing one of its name that was made so too; ValueError for a name a
+    technique of the project's own holds. A pipeline made after this has its pass."""
+    if entry.name in BUILT_IN:
+        raise ValueError(f"the technique name {entry.name!r} is the project's own")
+    TECHNIQUES[entry.name] = entry
+    return entry
+
+
+def unregister(name: str) -> None:
+    """Take a technique made at run time out of the registry again."""
+    if name in BUILT_IN:
+        raise ValueError(f"the technique {name!r} is the project's own")
+    TECHNIQUES.pop(name, None)
 
 
 def technique(name: str) -> Technique:

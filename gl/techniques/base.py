@@ -112,6 +112,8 @@ class Technique:
     pass_type: ClassVar[type[Pass]]  # writes "visibility"
     # the same texel fetches and no other work (the bench's fetch baseline)
     floor_type: ClassVar[type[Pass]]
+    # passes only its pass reads (a user shader's layouts): the pipeline makes them too
+    helper_types: ClassVar[tuple[type[Pass], ...]] = ()
     # the shared parameters it reads besides the radius (gl/settings.py SHARED_PARAMETERS)
     reads: ClassVar[tuple[str, ...]] = ("cosine", "interpolate", "interleave")
     # a shared parameter's label for this technique, where it means something of its own

@@ -12,9 +12,14 @@ import argparse
 import dataclasses
 import math
 import sys
+from pathlib import Path
+
+import numpy as np
 
 from gl.frame import MAX_SIZE
 from gl.params import Parameter
+from gl.ray_file import RAY_FILE_HELP, RayFileError, check_rays, read_rays
+from gl.rays import MAX_RAYS
 from gl.replay import ReplayFrame, frame_scene, is_frame, load_frame
 from gl.scene.assets import UP_AXES, SceneError
 from gl.scene.loading import CAMERA_CHOICES, load_scene
@@ -28,6 +33,8 @@ from gl.techniques import (
     technique,
     with_scene,
 )
+from gl.user.shader import UserShaderError, read_user_shader
+from gl.user.technique import register_user_shader
 
 EXIT_BAD_INPUT = 2
 
@@ -297,13 +304,69 @@ def add_assignment_argument(parser: argparse.ArgumentParser) -> None:
 
 def add_ssao_arguments(parser: argparse.ArgumentParser) -> None:
     """render's arguments: the scene, the size, SSAO on or off, the technique and every
-    parameter."""
+    parameter, the user's own shader and rays."""
     add_scene_argument(parser)
     parser.add_argument("--size", type=parse_size, default=(640, 480), metavar="WxH")
     parser.add_argument("--no-ssao", action="store_true", help="render with SSAO off")
     add_assignment_argument(parser)
     add_shared_arguments(parser, defaults=True)
     add_technique_arguments(parser, defaults=True)
+    add_user_arguments(parser)
+
+
+def add_user_arguments(parser: argparse.ArgumentParser) -> None:
+    """--shader FILE (the user's own SSAO fragment shader, a technique of its own) and
+    --rays-file FILE (the user's own rays, for it and the hemisphere pass)."""
+    parser.add_argument("--shader", type=Path, metavar="FILE",
+                        help="your own SSAO fragment shader (the assignment's ssao.fp, or "
+                        "an engine's pass, #version 330+): run as a technique named after "
+                        "the file, at the same rays, radius and frame")
+    parser.add_argument("--rays-file", type=Path, metavar="FILE", help=RAY_FILE_HELP)
+
+
+def user_technique_from(args: argparse.Namespace) -> str | None:
+    """Register the technique of --shader FILE and make it the chosen one; its name, or
+    None without --shader. UsageError (one line) for a file that is not a fragment shader
+    of either contract, or with another --technique."""
+    path = getattr(args, "shader", None)
+    if path is None:
+        return None
+    if given(args, "--technique"):
+        raise UsageError("--shader runs your shader as the technique: leave out --technique")
+    try:
+        shader = read_user_shader(path)
+    except UserShaderError as exc:
+        raise UsageError(str(exc)) from None
+    args.technique = register_user_shader(shader).name
+    for note in shader.notes():
+        print(f"note: {note}", file=sys.stderr)
+    return args.technique
+
+
+def rays_from(args: argparse.Namespace, settings: SSAOSettings) -> dict | None:
+    """The pattern override of --rays-file FILE ({"rays": (N, 3) float32}), its findings
+    on stderr (one line each; a set that fails only the distribution checks still runs);
+    None without it. UsageError for a file that is not N x 3 finite numbers, more rays
+    than the pass holds, or a technique that takes no rays."""
+    path = getattr(args, "rays_file", None)
+    if path is None:
+        return None
+    spec = technique(settings.technique)
+    if "ray_count" not in {p.name for p in spec.parameters}:
+        raise UsageError(f"--rays-file gives rays to the hemisphere pass or your own shader, "
+                         f"not {spec.name}")
+    try:
+        rays = read_rays(path)
+    except RayFileError as exc:
+        raise UsageError(str(exc)) from None
+    slots = getattr(spec, "user", None)
+    most = slots.max_rays if slots is not None and slots.max_rays else MAX_RAYS
+    check = check_rays(rays, most)
+    if not check.within_count:
+        raise UsageError(f"{path}: {check.count} rays; the pass holds at most {most}")
+    for finding in check.findings:
+        print(f"note: {path.name}: {finding}", file=sys.stderr)
+    return {"rays": rays.astype(np.float32)}
 
 
 def assignment_technique(args: argparse.Namespace) -> None:
@@ -319,6 +382,7 @@ def settings_from(args: argparse.Namespace) -> SSAOSettings:
     """The settings render's arguments describe; UsageError on a parameter the chosen
     technique does not take. With --as-assignment, the assignment's text (gl.techniques
     as_assignment) and over it the flags given."""
+    user_technique_from(args)
     changes = technique_changes(args)
     check_applies([args.technique], changes)
     assignment_technique(args)

@@ -1,6 +1,6 @@
 """``ssao-inspector check FILE|DIR ... [--rays-file F] [--json OUT] [--csv OUT]``: the user's
 SSAO shader (a student's ``ssao.fp``, an engine's pass) through the probes of
-gl/shader_check.py, each printed PASS or FAIL with its pixel, the expected and the obtained
+gl/user/probes.py, each printed PASS or FAIL with its pixel, the expected and the obtained
 value. Exit status 0 when every probe of every shader passes, 1 when any fails, 2 on bad
 input (a file that is not a fragment shader of either contract, a bad ray file).
 
@@ -24,8 +24,8 @@ import numpy as np
 
 from gl.ray_file import RAY_FILE_HELP, RayFileError, check_rays, read_rays
 from gl.rays import hemisphere_rays
-from gl.shader_check import ABOUT, PROBE_IDS
-from gl.user_shader import UserShaderError, read_user_shader
+from gl.user.probes import ABOUT, PROBE_IDS
+from gl.user.shader import UserShaderError, read_user_shader
 
 from ..results.files import write_text
 from .args import UsageError
@@ -78,7 +78,7 @@ def _check_one(path: str, rays: np.ndarray, radius: float, queue) -> None:
     """In a process of its own: the shader's record, or its one-line error, on ``queue``."""
     try:
         from gl.context import create_headless_context
-        from gl.shader_check import check_shader
+        from gl.user.probes import check_shader
 
         shader = read_user_shader(path)
         ctx = create_headless_context()

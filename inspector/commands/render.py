@@ -18,10 +18,18 @@ from gl.reach import off_screen_share, radius_note
 from gl.references import TRUTH_RAYS, raytraced_visibility
 from gl.settings import SHARED
 from gl.techniques import file_tag, follows_assignment, technique
+from gl.user.technique import reference_settings
 
 from ..results.files import write_atomic, write_png
-from ..results.pictures import BUFFERS, to_rgb8
-from .args import UsageError, add_ssao_arguments, input_from, scene_settings, settings_from
+from ..results.pictures import BUFFERS, error_rgb8, to_rgb8
+from .args import (
+    UsageError,
+    add_ssao_arguments,
+    input_from,
+    rays_from,
+    scene_settings,
+    settings_from,
+)
 
 
 def add_parser(sub) -> argparse.ArgumentParser:
@@ -41,6 +49,7 @@ def run(args: argparse.Namespace) -> int:
     settings = settings_from(args)  # a bad flag is refused before any work
     scene, frame = input_from(args)
     settings = scene_settings(args, settings, scene)
+    override = rays_from(args, settings)
     spec = technique(settings.technique)
     tag = file_tag(settings)
     size = args.size if frame is None else frame.size
@@ -54,12 +63,19 @@ def run(args: argparse.Namespace) -> int:
     try:
         with ctx:
             pipeline = Pipeline(ctx, scene, settings, size)  # a frame: replayed (Scene.replay)
+            pipeline.pattern_override = override
             try:
                 report = pipeline.render(("final", "visibility", "depth"), force=True)
                 buffers = {name: pipeline.read(name)
                            for name in (*BUFFERS, *(n for n in NPZ_BUFFERS if n not in BUFFERS))}
                 projection = pipeline.last_frame.projection
                 pattern = dict(pipeline.last_frame.pattern)
+                reference = None
+                if getattr(spec, "user", None) is not None:  # the user's shader: its reference
+                    pipeline.pattern_override = {"rays": pattern["rays"]}
+                    pipeline.settings = reference_settings(settings)
+                    pipeline.render(("visibility",), force=True)
+                    reference = pipeline.read("visibility")
             finally:
                 pipeline.release()
     finally:
@@ -78,6 +94,9 @@ def run(args: argparse.Namespace) -> int:
     args.out.mkdir(parents=True, exist_ok=True)
     if truth is not None:
         images["truth"] = to_rgb8("visibility", truth, foreground, cam.near, cam.far)
+    if reference is not None:
+        images["reference"] = to_rgb8("visibility", reference, foreground, cam.near, cam.far)
+        images["minus_reference"] = error_rgb8(buffers["visibility"] - reference, foreground)
     written = [write_png(args.out / f"{name}_{tag}.png", rgb) for name, rgb in images.items()]
     if args.npz:
         arrays = {
@@ -120,6 +139,10 @@ def run(args: argparse.Namespace) -> int:
             f"the file's AO pass (radius {frame.truth_radius:g})"
         print(f"truth: {source}; {spec.status_text(settings)} against it: "
               f"RMSE {np.sqrt(np.mean(error ** 2)):.4f}, bias {np.mean(error):+.4f}")
+    if reference is not None:
+        for line in diagnosis(buffers["visibility"], reference, truth, foreground,
+                              spec.user.path.name):
+            print(line)
     note = radius_note(settings.radius, off_screen_share(buffers["position"], projection,
                                                          settings.radius), scene.size)
     if note:
@@ -131,3 +154,29 @@ def run(args: argparse.Namespace) -> int:
     for path in written:
         print(f"wrote {path}")
     return 0
+
+
+WORST = 10  # the worst pixels listed
+
+
+def diagnosis(visibility, reference, truth, foreground, name: str) -> list[str]:
+    """The user's visibility against the assignment's reference (and the truth): RMSE,
+    bias, and the pixels that differ most, as lines."""
+    lines = []
+    diff = visibility.astype(np.float64) - reference
+    covered = foreground & np.isfinite(diff)
+    if covered.any():
+        d = diff[covered]
+        lines.append(f"{name} against the assignment's reference (the hemisphere pass as "
+                     f"the text asks, the same rays and radius): RMSE "
+                     f"{np.sqrt(np.mean(d ** 2)):.4f}, bias {np.mean(d):+.4f}")
+        order = np.argsort(-np.abs(np.where(covered, diff, 0.0)), axis=None)[:WORST]
+        worst = [np.unravel_index(i, diff.shape) for i in order]
+        lines.append("worst pixels (column, row: yours, reference): " + "; ".join(
+            f"({c}, {r}): {visibility[r, c]:.3f}, {reference[r, c]:.3f}" for r, c in worst))
+    if truth is not None:
+        for what, values in ((name, visibility), ("the reference", reference)):
+            d = (values.astype(np.float64) - truth)[covered]
+            lines.append(f"{what} against the truth: RMSE {np.sqrt(np.mean(d ** 2)):.4f}, "
+                         f"bias {np.mean(d):+.4f}")
+    return lines

@@ -29,7 +29,7 @@ from pathlib import Path
 import moderngl
 import numpy as np
 
-from .capture import Capture
+from ..capture import Capture
 
 ASSIGNMENT = "assignment"
 ENGINE = "engine"
@@ -64,13 +64,13 @@ ENGINE_INPUTS = {
 
 # the rectangle-texture reads, as 2D textures read at the same texel: the project's
 # g-buffers are 2D textures, and a normalised coordinate of the texel's own stays in it
-_RECT_SCALE = "SSAOInspector_RectScale"
+RECT_SCALE = "SSAOInspector_RectScale"
 _ASSIGNMENT_PRELUDE = (
-    f"uniform vec2 {_RECT_SCALE};\n"
+    f"uniform vec2 {RECT_SCALE};\n"
     f"#define sampler2DRect sampler2D\n"
-    f"#define texture2DRect(s, p) texture2D(s, (p) * {_RECT_SCALE})\n"
+    f"#define texture2DRect(s, p) texture2D(s, (p) * {RECT_SCALE})\n"
 )
-_CORNER = "SSAOInspector_corner"
+CORNER = "SSAOInspector_corner"
 _VERSION = re.compile(r"^[ \t]*#[ \t]*version[ \t]+(\d+)[^\n]*", re.MULTILINE)
 _DEFINE = re.compile(r"^[ \t]*#[ \t]*define[ \t]+(\w+)[ \t]+([^\n]*)", re.MULTILINE)
 _UNIFORM = re.compile(r"\buniform\s+(?:(?:lowp|mediump|highp)\s+)?(\w+)\s+([^;]+);")
@@ -225,10 +225,10 @@ def vertex_text(shader: UserShader) -> str:
     """The project's vertex stage, a full-screen triangle, in the shader's GLSL version."""
     if shader.contract == ASSIGNMENT:
         version = f"#version {shader.version}\n" if shader.version else ""
-        return (f"{version}attribute vec2 {_CORNER};\n"
-                f"void main() {{ gl_Position = vec4({_CORNER}, 0.0, 1.0); }}\n")
-    return (f"#version {shader.version}\nin vec2 {_CORNER};\n"
-            f"void main() {{ gl_Position = vec4({_CORNER}, 0.0, 1.0); }}\n")
+        return (f"{version}attribute vec2 {CORNER};\n"
+                f"void main() {{ gl_Position = vec4({CORNER}, 0.0, 1.0); }}\n")
+    return (f"#version {shader.version}\nin vec2 {CORNER};\n"
+            f"void main() {{ gl_Position = vec4({CORNER}, 0.0, 1.0); }}\n")
 
 
 def compile_errors(shader: UserShader, message: str) -> list[str]:
@@ -323,8 +323,8 @@ class UserRun:
         self._fbo: moderngl.Framebuffer | None = None
         corners = np.array([-1.0, -1.0, 3.0, -1.0, -1.0, 3.0], dtype=np.float32)
         self._vbo = self.ctx.buffer(corners.tobytes())
-        self._vao = self.ctx.vertex_array(self.program, [(self._vbo, "2f", _CORNER)]) \
-            if _CORNER in self.program else self.ctx.vertex_array(self.program, [])
+        self._vao = self.ctx.vertex_array(self.program, [(self._vbo, "2f", CORNER)]) \
+            if CORNER in self.program else self.ctx.vertex_array(self.program, [])
 
     def _target(self, size) -> moderngl.Framebuffer:
         """The RGBA32F framebuffer the shader draws into, kept while the size is the same."""
@@ -363,7 +363,7 @@ class UserRun:
                 arrays = assignment_buffers(capture)
                 values = {"NumRays": len(rays), "SampleRadius": float(radius),
                           "ScreenSize": (float(width), float(height)),
-                          _RECT_SCALE: (1.0 / width, 1.0 / height)}
+                          RECT_SCALE: (1.0 / width, 1.0 / height)}
                 ray_name, matrices = "SampleRays", {"ProjectionMatrix": capture.projection}
             else:
                 arrays = engine_buffers(capture)

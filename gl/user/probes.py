@@ -1,5 +1,5 @@
 """Probes of a user's SSAO shader: small g-buffers made in code, each with an answer known
-in closed form, run through the shader (gl/user_shader.py) and judged PASS or FAIL.
+in closed form, run through the shader (gl/user/shader.py) and judged PASS or FAIL.
 
 A student's shader turns the rays into a frame about the normal of its own choosing, which
 changes where each ray lands. So each probe's answer either holds for every turn of that
@@ -20,9 +20,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .camera import perspective
-from .capture import Capture
-from .user_shader import UserRun, UserShader, UserShaderError
+from ..camera import perspective
+from ..capture import Capture
+from .shader import UserRun, UserShader, UserShaderError
 
 SIZE = (160, 120)  # the probes' frames: small, so that every probe runs in milliseconds
 FOV = 60.0

@@ -1,0 +1,170 @@
+"""The passes of a user's shader in the pipeline: the layouts its contract reads, made from
+the pipeline's g-buffer (shaders/user/), and the user's own pass, which draws the user's
+fragment shader (gl/user/shader.py) and writes ``visibility`` as every AO pass does.
+
+The layout passes run only in a frame whose AO pass reads them: the pipeline runs the
+passes its outputs need."""
+
+from __future__ import annotations
+
+from typing import ClassVar
+
+import moderngl
+import numpy as np
+
+from ..buffers import outputs_of
+from ..frame import FrameState
+from ..passes.base import ScreenPass
+from .shader import (
+    ASSIGNMENT,
+    CORNER,
+    RECT_SCALE,
+    UserShader,
+    UserShaderError,
+    build,
+    noise_tile,
+)
+
+
+class FrameworkLayoutPass(ScreenPass):
+    """DiffuseBuffer and PositionBuffer in the CS5625 framework's layout (the assignment's
+    contract)."""
+
+    name = "framework_layout"
+    shader = "user/framework_layout.glsl"
+    inputs = ("position", "normal", "diffuse")
+    outputs: ClassVar = outputs_of("framework_layout")
+
+
+class EngineLayoutPass(ScreenPass):
+    """The positive view-space depth the engine contract's ViewDepth reads."""
+
+    name = "engine_layout"
+    shader = "user/engine_layout.glsl"
+    inputs = ("position",)
+    outputs: ClassVar = outputs_of("engine_layout")
+
+
+# the contract's texture names, and the pipeline's buffer each reads
+ASSIGNMENT_TEXTURES = {"DiffuseBuffer": "framework_diffuse",
+                       "PositionBuffer": "framework_position"}
+ENGINE_TEXTURES = {"ViewDepth": "view_depth", "NDCDepth": "depth", "EyePosition": "position",
+                   "ViewNormal": "normal"}
+
+
+class UserPass(ScreenPass):
+    """The user's fragment shader over the whole frame (its background pixels are its own
+    to write: the framework drew them too). A subclass per shader (``user_pass_type``)."""
+
+    user: ClassVar[UserShader]
+    outputs: ClassVar = outputs_of("ssao")
+    effect = "ssao"
+    toggles = (("enabled", "SSAO is off"),)
+    covered_only = False
+
+    def __init__(self, resources):
+        self._vbo = None
+        self._vao = None
+        self._noise = None
+        super().__init__(resources)
+
+    @property
+    def textures_read(self) -> dict[str, str]:
+        names = ASSIGNMENT_TEXTURES if self.user.contract == ASSIGNMENT else ENGINE_TEXTURES
+        return {k: v for k, v in names.items() if k in self.program}
+
+    # --- the program: the user's text, not the project's cache ---------------------------
+    def variant(self, defines):
+        if getattr(self, "_program", None) is None:
+            self._program = build(self.ctx, self.user)
+            corners = np.array([-1.0, -1.0, 3.0, -1.0, -1.0, 3.0], dtype=np.float32)
+            self._vbo = self.ctx.buffer(corners.tobytes())
+            self._vao = self.ctx.vertex_array(self._program, [(self._vbo, "2f", CORNER)]) \
+                if CORNER in self._program else self.ctx.vertex_array(self._program, [])
+        return self._program
+
+    def set_uniforms(self, values: dict[str, object]) -> None:
+        program = self.program
+        for name, value in values.items():
+            if name not in program:
+                continue  # declared and not used, or not declared: the notes said which
+            uniform = program[name]
+            if isinstance(value, np.ndarray) and value.ndim == 2 and value.shape == (4, 4):
+                uniform.write(np.asarray(value, np.float32).T.tobytes())  # column by column
+            elif isinstance(value, np.ndarray):
+                slots = max(uniform.array_length, 1)
+                data = np.zeros((slots, 3), dtype=np.float32)
+                data[:min(slots, len(value))] = value[:slots]
+                uniform.write(data.tobytes())
+            else:
+                uniform.value = value
+
+    def bind_inputs(self, textures: dict[str, moderngl.Texture], active: set[str]) -> None:
+        units = {}
+        unit = 0
+        for sampler, buffer in self.textures_read.items():
+            textures[buffer].use(unit)
+            units[sampler] = unit
+            unit += 1
+        if "NoiseTexture" in self.program:
+            if self._noise is None:
+                self._noise = self.ctx.texture((4, 4), 3, noise_tile().astype(np.float32)
+                                               .tobytes(), dtype="f4")
+                self._noise.filter = (moderngl.NEAREST, moderngl.NEAREST)
+            self._noise.use(unit)
+            units["NoiseTexture"] = unit
+        self.set_uniforms(units)
+
+    @property
+    def ray_slots(self) -> int | None:
+        """How many rays the shader's array holds (None: it declares no ray array)."""
+        name = "SampleRays" if self.user.contract == ASSIGNMENT else "Rays"
+        return max(self.program[name].array_length, 1) if name in self.program else None
+
+    # --- what it depends on ---------------------------------------------------------------
+    def state_key(self, frame: FrameState) -> tuple:
+        s = frame.settings
+        return (frame.size, s.radius, frame.pattern["rays"].tobytes(), frame.camera)
+
+    def uniforms(self, frame: FrameState) -> dict[str, object]:
+        w, h = frame.size
+        rays = np.ascontiguousarray(frame.pattern["rays"], dtype=np.float32)
+        radius = float(frame.settings.radius)
+        slots = self.ray_slots
+        if slots is not None and len(rays) > slots:  # its array holds no more (a note said so)
+            rays = rays[:slots]
+        if self.user.contract == ASSIGNMENT:
+            return {"NumRays": len(rays), "SampleRays": rays, "SampleRadius": radius,
+                    "ProjectionMatrix": np.asarray(frame.projection, np.float64),
+                    "ScreenSize": (float(w), float(h)), RECT_SCALE: (1.0 / w, 1.0 / h)}
+        projection = np.asarray(frame.projection, np.float64)
+        return {"RayCount": len(rays), "Rays": rays, "Radius": radius,
+                "Projection": projection, "InverseProjection": np.linalg.inv(projection),
+                "ScreenSize": (float(w), float(h)), "FrameIndex": 0}
+
+    def draw(self, framebuffer: moderngl.Framebuffer | None = None) -> None:
+        target = framebuffer or self.framebuffer
+        target.use()
+        self.ctx.disable(moderngl.DEPTH_TEST | moderngl.BLEND)
+        self._vao.render(moderngl.TRIANGLES, vertices=3)
+
+    def release(self) -> None:
+        super().release()
+        for obj in (self._vao, self._vbo, self._noise, getattr(self, "_program", None)):
+            if obj is not None:
+                obj.release()
+        self._vao = self._vbo = self._noise = self._program = None
+
+
+def user_pass_type(user: UserShader, name: str) -> type[UserPass]:
+    """The pass class of ``user``'s shader, called ``name`` (the technique's)."""
+    names = ASSIGNMENT_TEXTURES if user.contract == ASSIGNMENT else ENGINE_TEXTURES
+    declared = {u.name for u in user.uniforms}
+    # the buffers of the textures it declares: only their layouts run
+    inputs = tuple(dict.fromkeys(b for t, b in names.items() if t in declared))
+    return type(f"UserPass_{name}", (UserPass,), {
+        "name": f"user_{name}", "shader": str(user.path), "user": user, "inputs": inputs})
+
+
+__all__ = ["EngineLayoutPass", "FrameworkLayoutPass", "UserPass", "UserShaderError",
+           "user_pass_type"]

@@ -1,0 +1,85 @@
+"""A user's shader as a technique of its own, made at run time and registered beside the
+project's (gl/techniques: register), named after the file.
+
+It takes the hemisphere technique's parameters (the rays: count, distribution, seed, or a
+ray file) and the shared radius, so that it runs at the same rays, radius and frame as the
+assignment's reference; what it cannot have is a CPU twin of the user's code: where a
+technique's CPU side is asked for (the converged reference, a pixel's samples), it is the
+assignment's reference, the hemisphere pass following the assignment's text, and says so.
+"""
+
+from __future__ import annotations
+
+import re
+from dataclasses import replace
+from typing import ClassVar
+
+from ..settings import SSAOSettings
+from ..techniques import BUILT_IN, as_assignment, register, technique, unregister
+from .passes import EngineLayoutPass, FrameworkLayoutPass, user_pass_type
+from .shader import ASSIGNMENT, UserShader
+
+LINE_COLOR = (230, 60, 160)  # the user's line on the accuracy plot
+
+
+def technique_name(shader: UserShader) -> str:
+    """The file's name without its suffix, as an identifier; a built-in's name gets
+    ``_yours`` after it."""
+    name = re.sub(r"\W+", "_", shader.path.stem).strip("_") or "shader"
+    if name[0].isdigit():
+        name = f"shader_{name}"
+    return f"{name}_yours" if name in BUILT_IN else name
+
+
+def user_technique(shader: UserShader):
+    """The technique of ``shader`` (not registered)."""
+    reference = technique(as_assignment(SSAOSettings()).technique)  # the assignment's
+    name = technique_name(shader)
+    helpers = (FrameworkLayoutPass,) if shader.contract == ASSIGNMENT else (EngineLayoutPass,)
+    file = shader.path.name
+
+    class UserTechnique(type(reference)):
+        user: ClassVar[UserShader] = shader
+        title = f"your shader: {file} ({shader.contract} contract)"
+        short = name
+        pass_type = user_pass_type(shader, name)
+        helper_types = helpers
+        # the user's shader does what it does: the toggles of the project's passes (cosine
+        # weighting, bilinear reads, interleaving) are not read
+        reads = ()
+        labels: ClassVar = {}
+        blur = "depth-aware"
+        plot_lines: ClassVar = {name: (LINE_COLOR, f"{name} (your shader)")}
+        figure_label = ("At the selected pixel: the assignment's reference's samples (the "
+                        "user's shader cannot be seen into)")
+
+        def plot_line(self, values) -> str:
+            return name
+
+        def samples_text(self, values) -> str:
+            return f"{values.ray_count} {values.distribution} rays into {file}"
+
+        def tag(self, values) -> str:
+            return f"{name}_rays{values.ray_count}"
+
+    UserTechnique.name = name
+    UserTechnique.__name__ = UserTechnique.__qualname__ = f"UserTechnique_{name}"
+    return UserTechnique()
+
+
+def reference_settings(settings):
+    """The assignment's reference of a user's run: the hemisphere pass following the
+    assignment's text (its rules: cosine weighting, nearest reads, no own-texel rule), at
+    the run's radius and on the run's g-buffer; its rays are the run's (the pipeline's
+    pattern)."""
+    return replace(as_assignment(settings), gbuffer=settings.gbuffer)
+
+
+def register_user_shader(shader: UserShader):
+    """Make ``shader``'s technique and register it (a pipeline made afterwards has its
+    pass); the technique is returned."""
+    return register(user_technique(shader))
+
+
+__all__ = ["reference_settings", "register_user_shader", "technique_name", "unregister",
+           "user_technique"]

@@ -1,0 +1,130 @@
+"""--shader FILE: the user's shader as a technique of its own in the pipeline (its layout
+pass run only when it reads it), render's diagnosis against the assignment's reference,
+and --rays-file for it and the hemisphere pass."""
+
+from __future__ import annotations
+
+import re
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from gl.pipeline import Pipeline
+from gl.techniques import BUILT_IN, TECHNIQUES, make_settings, unregister
+from gl.user.shader import read_user_shader
+from gl.user.technique import reference_settings, register_user_shader, technique_name
+
+from .conftest import ROOT
+
+SHADERS = ROOT / "tests" / "shaders"
+pytestmark = pytest.mark.gl
+
+
+@pytest.fixture
+def registered():
+    made = []
+
+    def register(name):
+        spec = register_user_shader(read_user_shader(SHADERS / name))
+        made.append(spec.name)
+        return spec
+
+    yield register
+    for name in made:
+        unregister(name)
+    assert set(TECHNIQUES) == BUILT_IN
+
+
+def _ran(report) -> set[str]:
+    return set(re.findall(r"(\w+) \d+\.\d+ ms", report.summary().split("not run")[0]))
+
+
+@pytest.mark.parametrize(("name", "layout"), [("assignment_correct.fp", "framework_layout"),
+                                              ("engine_correct.glsl", None)])
+def test_the_users_pass_runs_in_the_pipeline_with_only_the_layout_it_reads(
+        ctx, default_scene, registered, name, layout):
+    spec = registered(name)
+    settings = make_settings(spec.name, enabled=True, ray_count=32)
+    pipeline = Pipeline(ctx, default_scene, settings, (160, 120))
+    try:
+        ran = _ran(pipeline.render(("visibility",), force=True))
+        assert f"user_{spec.name}" in ran
+        # the engine shader reads no ViewDepth: its layout does not run
+        assert ("framework_layout" in ran) == (layout == "framework_layout")
+        assert "engine_layout" not in ran
+        ours = pipeline.read("visibility")
+        covered = pipeline.read("position")[..., 2] != 0
+        pipeline.settings = reference_settings(settings)
+        pipeline.pattern_override = {"rays": pipeline.last_frame.pattern["rays"]}
+        assert not {"framework_layout", f"user_{spec.name}"} & _ran(
+            pipeline.render(("visibility",), force=True))  # the hemisphere alone
+        reference = pipeline.read("visibility")
+    finally:
+        pipeline.release()
+    assert (ours[~covered] == 1.0).all()  # its own background pixels: white
+    diff = (ours - reference)[covered]
+    # a correct shader differs from the reference only by its frame about the normal
+    assert np.sqrt(np.mean(diff ** 2)) < 0.02 and abs(diff.mean()) < 0.005
+
+
+def test_a_technique_is_named_after_its_file(tmp_path):
+    for stem, name in (("ssao", "ssao"), ("my-ssao v2", "my_ssao_v2"),
+                       ("hemisphere", "hemisphere_yours"), ("2pass", "shader_2pass")):
+        path = tmp_path / f"{stem}.fp"
+        path.write_text((SHADERS / "assignment_correct.fp").read_text())
+        assert technique_name(read_user_shader(path)) == name
+
+
+def _render(*args):
+    return subprocess.run([sys.executable, "-m", "inspector", "render", *map(str, args)],
+                          capture_output=True, text=True, cwd=ROOT, timeout=300)
+
+
+def test_render_shader_writes_the_users_pictures_and_its_diagnosis(tmp_path):
+    out = tmp_path / "out"
+    result = _render("--shader", SHADERS / "no_cosine.fp", "--size", "160x120", "--out", out)
+    assert result.returncode == 0, result.stderr
+    names = sorted(p.name for p in out.iterdir())
+    assert "visibility_radius0_1_no_cosine_rays64.png" in names
+    assert "reference_radius0_1_no_cosine_rays64.png" in names
+    assert "minus_reference_radius0_1_no_cosine_rays64.png" in names
+    assert "64 fibonacci rays into no_cosine.fp" in result.stdout
+    rmse = float(re.search(r"against the assignment's reference .*?RMSE (\d\.\d+)",
+                           result.stdout).group(1))
+    assert rmse > 0.02  # the unweighted mean is not the reference's weighted one
+    assert "worst pixels" in result.stdout
+
+
+def test_a_shader_of_neither_contract_is_one_line_and_exit_2(tmp_path):
+    bad = tmp_path / "bad.fp"
+    bad.write_text("void main() { gl_Position = vec4(0.0); }\n")
+    result = _render("--shader", bad, "--out", tmp_path / "o")
+    assert result.returncode == 2
+    assert result.stderr.count("\n") == 1 and "vertex shader" in result.stderr
+    assert not (tmp_path / "o").exists()
+
+
+def test_rays_file_feeds_the_hemisphere_pass_and_is_checked(tmp_path):
+    rng = np.random.default_rng(5)
+    rays = rng.normal(size=(40, 3))
+    rays /= np.linalg.norm(rays, axis=1, keepdims=True)
+    rays[:, 2] = np.abs(rays[:, 2])
+    text = tmp_path / "rays.txt"
+    text.write_text("# my rays\n" + "\n".join(f"{x:.9f}, {y:.9f}, {z:.9f}" for x, y, z in rays))
+    out = tmp_path / "out"
+    result = _render("--rays-file", text, "--size", "96x72", "--npz", "--out", out)
+    assert result.returncode == 0, result.stderr
+    stored = np.load(next(out.glob("*.npz")))["rays"]
+    np.testing.assert_allclose(stored, rays, atol=1e-8)
+    # a full-sphere set still runs, and is named
+    rays[:12, 2] *= -1
+    np.save(tmp_path / "sphere.npy", rays)
+    result = _render("--rays-file", tmp_path / "sphere.npy", "--size", "96x72",
+                     "--out", tmp_path / "o2")
+    assert result.returncode == 0
+    assert "12 of 40 rays point below" in result.stderr
+    # not for a technique without rays
+    result = _render("--rays-file", text, "--technique", "gtao", "--out", tmp_path / "o3")
+    assert result.returncode == 2 and "--rays-file" in result.stderr
