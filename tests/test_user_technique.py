@@ -4,6 +4,7 @@ and --rays-file for it and the hemisphere pass."""
 
 from __future__ import annotations
 
+import json
 import re
 import subprocess
 import sys
@@ -128,3 +129,20 @@ def test_rays_file_feeds_the_hemisphere_pass_and_is_checked(tmp_path):
     # not for a technique without rays
     result = _render("--rays-file", text, "--technique", "gtao", "--out", tmp_path / "o3")
     assert result.returncode == 2 and "--rays-file" in result.stderr
+
+
+def test_bench_measures_the_users_shader_beside_the_chosen(tmp_path):
+    out = tmp_path / "bench.json"
+    result = subprocess.run(
+        [sys.executable, "-m", "inspector", "bench", "--shader", str(SHADERS / "no_cosine.fp"),
+         "--techniques", "hemisphere", "--rays", "8,32", "--distributions", "uniform",
+         "--interleave", "off", "--size", "64x48", "--repeat", "1", "--truth-rays", "32",
+         "--converged-rays", "128", "--json", str(out), "--plot", str(tmp_path / "p.png")],
+        capture_output=True, text=True, cwd=ROOT, timeout=300)
+    assert result.returncode == 0, result.stderr
+    records = json.loads(out.read_text())["records"]
+    assert [(r["technique"], r["rays"]) for r in records] == [
+        ("hemisphere", 8), ("hemisphere", 32), ("no_cosine", 8), ("no_cosine", 32)]
+    ours = [r for r in records if r["technique"] == "no_cosine"]
+    assert all(r["ssao_ms"] > 0 and 0 < r["rmse_raytraced"] < 0.5 for r in ours)
+    assert (tmp_path / "p.png").stat().st_size > 10_000

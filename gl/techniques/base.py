@@ -112,6 +112,11 @@ class Technique:
     pass_type: ClassVar[type[Pass]]  # writes "visibility"
     # the same texel fetches and no other work (the bench's fetch baseline)
     floor_type: ClassVar[type[Pass]]
+    # what the pixel inspector calls its CPU side and its GPU pass (a user's shader: its
+    # CPU side is the assignment's reference, not a twin of its own)
+    cpu_title: ClassVar[str] = "CPU visibility"
+    gpu_title: ClassVar[str] = "GPU"
+    twin_of_pass: ClassVar[bool] = True  # the CPU side computes what the pass does
     # passes only its pass reads (a user shader's layouts): the pipeline makes them too
     helper_types: ClassVar[tuple[type[Pass], ...]] = ()
     # the shared parameters it reads besides the radius (gl/settings.py SHARED_PARAMETERS)

@@ -50,6 +50,9 @@ def user_technique(shader: UserShader):
         labels: ClassVar = {}
         blur = "depth-aware"
         plot_lines: ClassVar = {name: (LINE_COLOR, f"{name} (your shader)")}
+        cpu_title = "the assignment's reference"
+        gpu_title = f"your {file}"
+        twin_of_pass = False
         figure_label = ("At the selected pixel: the assignment's reference's samples (the "
                         "user's shader cannot be seen into)")
 

@@ -27,6 +27,7 @@ from ..commands.args import (
     parse_size,
     parse_technique,
     technique_changes,
+    user_technique_from,
 )
 
 READY_TIMEOUT_MS = 120_000
@@ -54,6 +55,10 @@ def add_parser(sub) -> argparse.ArgumentParser:
     add_assignment_argument(parser)
     add_shared_arguments(parser, defaults=False)
     add_technique_arguments(parser, defaults=False)
+    parser.add_argument("--shader", type=Path, metavar="FILE",
+                        help="your own SSAO fragment shader (the assignment's ssao.fp, or an "
+                        "engine's pass, #version 330+): a technique of its own, named after "
+                        "the file, chosen at the start")
     parser.add_argument("--buffer", help="the buffer shown (final, diffuse, position, normal, "
                         "depth, material, visibility, silhouette)")
     parser.add_argument("--select", metavar="COL,ROW",
@@ -164,6 +169,7 @@ def open_window(args: argparse.Namespace):
 
 
 def run(args: argparse.Namespace) -> int:
+    user_technique_from(args)  # a file of neither contract: one line, before any window
     technique_changes(args)  # a parameter out of range: one line, before any window
     assignment_technique(args)
     _check_display()

@@ -19,7 +19,11 @@ MAX_REFERENCE_RAYS = 1 << 16
 
 def axes_by_flag() -> dict[str, tuple[Technique, object]]:
     """Every technique's bench axes by their flag's name: (technique, axis)."""
-    return {axis.dest: (spec, axis) for spec in TECHNIQUES.values() for axis in spec.bench_axes}
+    out: dict[str, tuple[Technique, object]] = {}
+    for spec in TECHNIQUES.values():  # the first that declares it (a user's shader shares)
+        for axis in spec.bench_axes:
+            out.setdefault(axis.dest, (spec, axis))
+    return out
 
 
 def _points(axis, points) -> tuple[tuple, ...]:

@@ -44,6 +44,7 @@ from .args import (
     parse_technique,
     scene_settings,
     technique_changes,
+    user_technique_from,
 )
 
 
@@ -72,11 +73,18 @@ def add_parser(sub) -> argparse.ArgumentParser:
     bench.add_argument("--techniques", type=parse_list(parse_technique),
                        default=defaults.techniques, metavar="T,T,...",
                        help=f"AO techniques (default {','.join(defaults.techniques)})")
+    flags = set()  # a user's shader takes the hemisphere's axes: each flag once
     for spec in TECHNIQUES.values():
         for axis in spec.bench_axes:
+            if axis.flag in flags:
+                continue
+            flags.add(axis.flag)
             bench.add_argument(axis.flag, dest=axis.dest, default=None, metavar="A,B,...",
                                help=f"{axis.help} (default {axis.text(axis.default)})")
         c = spec.converged_reference
+        if c.flag in flags:
+            continue
+        flags.add(c.flag)
         bench.add_argument(c.flag, dest=c.flag.lstrip("-").replace("-", "_"),
                            type=integer_argument(c.flag, c.low, c.high), default=None,
                            metavar="N", help=f"{spec.name}'s converged reference: "
@@ -96,6 +104,10 @@ def add_parser(sub) -> argparse.ArgumentParser:
                        help="a GTAO peer in XeGTAO's conventions (../shared/peers/xegtao/"
                        "xegtao_main.glsl): timed against each GTAO setting on the same "
                        "frame, alternating, and compared on the same pixels")
+    bench.add_argument("--shader", type=Path, metavar="FILE",
+                       help="your own SSAO fragment shader: measured as a technique of its "
+                       "own (named after the file) at the hemisphere's ray counts, beside "
+                       "--techniques")
     bench.add_argument("--no-reference", action="store_true",
                        help="skip both references: only time the settings")
     bench.add_argument("--truth-rays",
@@ -116,6 +128,9 @@ def config_from(args: argparse.Namespace) -> BenchConfig:
     """The bench configuration the arguments describe; UsageError (one line, naming the
     flag) on a bad value or on a flag of a technique that --techniques leaves out."""
     chosen = list(args.techniques)
+    user = user_technique_from(args)  # --shader FILE: its technique beside the chosen
+    if user is not None and user not in chosen:
+        chosen.append(user)
     grids = {}
     for dest, (spec, axis) in axes_by_flag().items():
         text = getattr(args, dest)

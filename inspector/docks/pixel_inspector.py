@@ -151,7 +151,8 @@ def describe_probe(probe: Probe) -> tuple[str, str]:
             f" · normal {_vector(i.normal)} · ")
     lookup = f"stored z {'linear' if i.interpolate else 'nearest'}"
     summary = head + f"{probe.spec.pixel_summary(i, probe.settings)} · {lookup}"
-    cpu = f"CPU visibility {i.visibility:.6f}"
+    spec = probe.spec
+    cpu = f"{spec.cpu_title} {i.visibility:.6f}"
     refs = probe.references
     if refs is None:
         truth = ""
@@ -165,7 +166,10 @@ def describe_probe(probe: Probe) -> tuple[str, str]:
         f" · references: converged {refs.converged:.6f} ({refs.converged_text}), {truth}")
     if probe.gpu_visibility is None:
         return summary, f"{cpu} · GPU: SSAO is off (press s), nothing to compare{references}"
-    gpu = f"GPU {probe.gpu_visibility:.6f}"
+    gpu = f"{spec.gpu_title} {probe.gpu_visibility:.6f}"
+    if not spec.twin_of_pass:  # the user's shader against the reference: no twin to agree
+        return summary, (f"{gpu} · {cpu} · difference {probe.gpu_visibility - i.visibility:+.6f}"
+                         f" (the samples listed are the reference's){references}")
     if probe.agree:
         return summary, f"{cpu} · {gpu} · agree (|Δ| = {probe.difference:.1e}){references}"
     ties = probe.near_ties()
@@ -272,7 +276,8 @@ class PixelInspectorDock(QDockWidget):
         summary, verdict = describe_probe(probe)
         set_text(self.summary, summary)
         set_text(self.verdict, verdict)
-        color = {True: "#1f7a33", False: "#b3261e", None: "#555555"}[probe.agree]
+        agree = probe.agree if probe.spec.twin_of_pass else None  # no twin: no verdict
+        color = {True: "#1f7a33", False: "#b3261e", None: "#555555"}[agree]
         self.verdict.setStyleSheet(f"color: {color}; font-weight: bold;")
         self._show_details(probe.spec.pixel_lines(probe.inspection))
 

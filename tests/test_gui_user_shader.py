@@ -1,0 +1,57 @@
+"""The window with the user's own shader (--shader FILE): a technique of its own in the
+Controls dock, its pass run in the viewport (the same visibility as render's pipeline), the
+status bar naming the file, and the pixel inspector setting it beside the assignment's
+reference, not calling their difference a bug of the project's twin."""
+
+import numpy as np
+import pytest
+
+from gl.techniques import BUILT_IN, TECHNIQUES, unregister
+from gl.user.shader import read_user_shader
+from gl.user.technique import register_user_shader
+
+from .conftest import ROOT
+from .gui_fixtures import wait_for_frame
+from .test_gui_inspector import wait_probe
+from .test_gui_techniques import choose
+
+pytestmark = pytest.mark.gui
+SHADER = ROOT / "tests" / "shaders" / "no_cosine.fp"
+
+
+@pytest.fixture
+def user():
+    spec = register_user_shader(read_user_shader(SHADER))
+    yield spec
+    unregister(spec.name)
+    assert set(TECHNIQUES) == BUILT_IN
+
+
+def test_the_users_shader_in_the_window(qtbot, make_window, user, tmp_path):
+    from inspector.main import main
+
+    # render's picture of the same frame first (its own GL context, released after)
+    out = tmp_path / "out"
+    assert main(["render", "--shader", str(SHADER), "--size", "192x144", "--npz",
+                 "--out", str(out)]) == 0
+    rendered = np.load(next(out.glob("*.npz")))["visibility"]
+    window = make_window()
+    box = window.controls.technique
+    titles = [box.itemText(i) for i in range(box.count())]
+    assert f"your shader: {SHADER.name} (assignment contract)" in titles
+    choose(qtbot, window, user.name)
+    window.state.update_settings(enabled=True)
+    frame = wait_for_frame(qtbot, window)
+    qtbot.waitUntil(lambda: f"rays into {SHADER.name}" in window.params_label.text())
+    shown = frame.buffer("visibility")
+    assert frame.size == (192, 144)
+    np.testing.assert_allclose(shown, rendered, atol=1e-6)  # the same pass, the same frame
+    # a pixel: the user's value beside the reference's, no "agree"/"DIFFER" verdict
+    rows, cols = np.nonzero((shown < 0.9) & (shown > 0.1))
+    pixel = (int(cols[len(cols) // 2]), int(rows[len(rows) // 2]))
+    window.state.select_pixel(pixel)
+    wait_probe(qtbot, window, pixel)
+    verdict = window.inspector.verdict.text()
+    assert f"your {SHADER.name} {shown[pixel[1], pixel[0]]:.6f}" in verdict
+    assert "the assignment's reference" in verdict
+    assert "agree" not in verdict and "DIFFER" not in verdict
