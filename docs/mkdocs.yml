@@ -53,6 +53,7 @@ nav:
       - Thin geometry: results/thin.md
       - A real mesh: results/bunny.md
       - Other checks: results/other-checks.md
+  - Your own shader: your-shader.md
   - Adding a technique: adding-a-technique.md
   - The tests: tests.md
   - The assignment:

@@ -172,3 +172,27 @@ def test_each_classic_mistake_is_named_by_its_probe(ctx, name):
     if probe != "compiles":  # the probes that do not depend on the mistake still pass
         for pid in ("compiles", "finite_output", "in_range"):
             assert results[pid].passed, results[pid].message
+
+
+DOCS = ROOT / "docs" / "pages" / "your-shader.md"
+
+
+def test_the_documentation_lists_every_probe_and_its_examples_pass(ctx, tmp_path):
+    """docs/pages/your-shader.md: every probe with what it builds (gl/user/probes.py:
+    ABOUT), and its two minimal shaders pass every probe."""
+    import re
+
+    from gl.user.probes import ABOUT
+
+    text = DOCS.read_text()
+    for pid in PROBE_IDS:
+        assert f"| `{pid}` | {ABOUT[pid]} |" in text, pid
+    examples = re.findall(r"```glsl\n(.*?)```", text, re.DOTALL)
+    assert len(examples) == 2
+    for i, source in enumerate(examples):
+        path = tmp_path / f"example{i}.glsl"
+        path.write_text(source)
+        shader = read_user_shader(path)
+        assert shader.contract == (ASSIGNMENT, ENGINE)[i]
+        results = check_shader(ctx, shader, RAYS, 0.1)
+        assert all(r.passed for r in results), [r.line() for r in results if not r.passed]
