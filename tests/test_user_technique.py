@@ -146,3 +146,67 @@ def test_bench_measures_the_users_shader_beside_the_chosen(tmp_path):
     ours = [r for r in records if r["technique"] == "no_cosine"]
     assert all(r["ssao_ms"] > 0 and 0 < r["rmse_raytraced"] < 0.5 for r in ours)
     assert (tmp_path / "p.png").stat().st_size > 10_000
+
+
+@pytest.mark.parametrize(("name", "mistakes"), [("assignment_correct.fp", False),
+                                                ("eye_space_rays.fp", True)])
+def test_each_rays_verdict_comes_from_the_users_shader_alone(ctx, default_scene, registered,
+                                                             name, mistakes):
+    """Each ray's verdict: the user's shader with that ray alone at the pixel; a correct
+    shader's verdicts weighted by their cosines give its own value, agree with the
+    reference at its best turn, and the pixel's value is drawn back."""
+    from gl.user.inspect import best_turn, ray_verdicts
+
+    spec = registered(name)
+    settings = make_settings(spec.name, enabled=True, ray_count=48, distribution="uniform")
+    pipeline = Pipeline(ctx, default_scene, settings, (320, 240))
+    try:
+        pipeline.render(("visibility",), force=True)
+        before = pipeline.read("visibility")
+        rows, cols = np.nonzero((before > 0.3) & (before < 0.7))
+        pixel = (int(cols[len(cols) // 2]), int(rows[len(rows) // 2]))
+        verdicts = ray_verdicts(pipeline, pixel)
+        np.testing.assert_array_equal(pipeline.read("visibility"), before)
+        frame = pipeline.last_frame
+        rays = frame.pattern["rays"]
+        match = best_turn(pipeline.read("position"), pipeline.read("normal"),
+                          frame.projection, pixel, rays, settings.radius, verdicts)
+    finally:
+        pipeline.release()
+    assert set(np.unique(verdicts)) <= {0.0, 1.0} and len(verdicts) == 48
+    if not mistakes:
+        weight = rays[:, 2]
+        assert abs((verdicts * weight).sum() / weight.sum() - before[pixel[1], pixel[0]]) < 1e-5
+        assert len(match.disagree) == 0
+    else:  # its rays are not turned into the normal's frame: no turn makes them agree
+        assert len(match.disagree) >= 3
+    assert match.text().startswith(f"{len(match.disagree)} of 48 rays disagree")
+
+
+def test_render_inspect_prints_a_row_per_ray(tmp_path):
+    result = _render("--shader", SHADERS / "assignment_correct.fp", "--rays", "12",
+                     "--size", "160x120", "--inspect", "80,70", "--out", tmp_path / "o")
+    assert result.returncode == 0, result.stderr
+    rows = re.findall(r"^\s*(\d+)  (\d\.\d{3})  (open|blocked)", result.stdout, re.MULTILINE)
+    assert [int(r[0]) for r in rows] == list(range(12))
+    assert "0 of 12 rays disagree" in result.stdout
+    bad = _render("--rays", "12", "--inspect", "80,70", "--out", tmp_path / "o2")
+    assert bad.returncode == 2 and "--inspect needs --shader" in bad.stderr
+
+
+def test_bench_one_ray_runs_of_100_rays_at_the_frameworks_size(benchmark, ctx, default_scene,
+                                                             registered):
+    """The pixel inspector's cost for a user's shader: 100 rays, each alone, at one pixel
+    of a 1280x962 frame (the framework's canvas). Timed only with --benchmark-enable (the
+    suite runs it once, for its result)."""
+    from gl.user.inspect import ray_verdicts
+
+    spec = registered("assignment_correct.fp")
+    settings = make_settings(spec.name, enabled=True, ray_count=100, distribution="uniform")
+    pipeline = Pipeline(ctx, default_scene, settings, (1280, 962))
+    try:
+        pipeline.render(("visibility",), force=True)
+        verdicts = benchmark(ray_verdicts, pipeline, (640, 481))
+    finally:
+        pipeline.release()
+    assert verdicts.shape == (100,)

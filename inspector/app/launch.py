@@ -24,6 +24,7 @@ from ..commands.args import (
     assignment_technique,
     input_from,
     parse_list,
+    parse_pixel,
     parse_size,
     parse_technique,
     technique_changes,
@@ -77,13 +78,6 @@ def add_parser(sub) -> argparse.ArgumentParser:
                         help="neither read nor write the saved layout and parameters "
                         "(always so with --screenshot and the benchmarks)")
     return parser
-
-
-def _parse_pixel(text: str) -> tuple[int, int]:
-    parts = text.split(",")
-    if len(parts) != 2 or not all(p.strip().lstrip("-").isdigit() for p in parts):
-        raise ValueError(f"--select must look like 320,240, got {text!r}")
-    return int(parts[0]), int(parts[1])
 
 
 # The shared libraries Qt's xcb platform plugin loads (Debian's package names): without one
@@ -173,7 +167,7 @@ def run(args: argparse.Namespace) -> int:
     technique_changes(args)  # a parameter out of range: one line, before any window
     assignment_technique(args)
     _check_display()
-    pixel = _parse_pixel(args.select) if args.select else None
+    pixel = parse_pixel(args.select) if args.select else None
     # the window (and Qt) from here on: imported when it opens, see the module's docstring
     from . import scripted
     from .window import application, process_events_until

@@ -76,6 +76,14 @@ def integer_argument(what: str, low: int = 1, high: int | None = None):
     return parse
 
 
+def parse_pixel(text: str, flag: str = "--select") -> tuple[int, int]:
+    """A pixel given as COL,ROW (from the top-left); UsageError naming ``flag``."""
+    parts = text.split(",")
+    if len(parts) != 2 or not all(p.strip().lstrip("-").isdigit() for p in parts):
+        raise UsageError(f"{flag} must look like 320,240, got {text!r}")
+    return int(parts[0]), int(parts[1])
+
+
 def parse_technique(text: str) -> str:
     try:
         return technique(text).name

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import argparse
 import sys
+import time
 from pathlib import Path
 
 import numpy as np
@@ -18,6 +19,7 @@ from gl.reach import off_screen_share, radius_note
 from gl.references import TRUTH_RAYS, raytraced_visibility
 from gl.settings import SHARED
 from gl.techniques import file_tag, follows_assignment, technique
+from gl.user.inspect import best_turn, ray_verdicts
 from gl.user.technique import reference_settings
 
 from ..results.files import write_atomic, write_png
@@ -26,6 +28,7 @@ from .args import (
     UsageError,
     add_ssao_arguments,
     input_from,
+    parse_pixel,
     rays_from,
     scene_settings,
     settings_from,
@@ -37,6 +40,10 @@ def add_parser(sub) -> argparse.ArgumentParser:
     add_ssao_arguments(render)
     render.add_argument("--out", type=Path, default=Path("out"), metavar="DIR")
     render.add_argument("--npz", action="store_true", help="also write the raw buffers")
+    render.add_argument("--inspect", metavar="COL,ROW",
+                        help="with --shader: each ray's verdict at this pixel (from the "
+                        "top-left), your shader run with that ray alone, beside the "
+                        "assignment's reference at its best turn of the frame")
     render.add_argument("--truth", action="store_true",
                         help="also ray-trace the truth (the AO the technique estimates, "
                         f"{TRUTH_RAYS} cosine rays a pixel against the scene's triangles, "
@@ -50,6 +57,12 @@ def run(args: argparse.Namespace) -> int:
     scene, frame = input_from(args)
     settings = scene_settings(args, settings, scene)
     override = rays_from(args, settings)
+    inspect = None
+    if args.inspect is not None:
+        if getattr(technique(settings.technique), "user", None) is None:
+            raise UsageError("--inspect needs --shader (the project's own techniques: the "
+                             "window's pixel inspector)")
+        inspect = parse_pixel(args.inspect, "--inspect")
     spec = technique(settings.technique)
     tag = file_tag(settings)
     size = args.size if frame is None else frame.size
@@ -71,6 +84,11 @@ def run(args: argparse.Namespace) -> int:
                 projection = pipeline.last_frame.projection
                 pattern = dict(pipeline.last_frame.pattern)
                 reference = None
+                verdicts = None
+                if inspect is not None:  # the user's shader, one ray at a time
+                    started = time.perf_counter()
+                    verdicts = ray_verdicts(pipeline, inspect)
+                    verdict_seconds = time.perf_counter() - started
                 if getattr(spec, "user", None) is not None:  # the user's shader: its reference
                     pipeline.pattern_override = {"rays": pattern["rays"]}
                     pipeline.settings = reference_settings(settings)
@@ -139,6 +157,18 @@ def run(args: argparse.Namespace) -> int:
             f"the file's AO pass (radius {frame.truth_radius:g})"
         print(f"truth: {source}; {spec.status_text(settings)} against it: "
               f"RMSE {np.sqrt(np.mean(error ** 2)):.4f}, bias {np.mean(error):+.4f}")
+    if verdicts is not None:
+        match = best_turn(buffers["position"], buffers["normal"], projection, inspect,
+                          pattern["rays"], settings.radius, verdicts)
+        print(f"pixel {inspect}: {len(verdicts)} rays, each alone through "
+              f"{spec.user.path.name}, in {verdict_seconds * 1e3:.0f} ms")
+        print("ray  yours  reference  texel (reference)")
+        for i, value in enumerate(verdicts):
+            mark = "  <- differs" if i in set(match.disagree) else ""
+            c, r = match.texel[i]
+            print(f"{i:3d}  {value:5.3f}  {'open' if match.reference_open[i] else 'blocked':9s}"
+                  f"  ({c}, {r}){mark}")
+        print(match.text())
     if reference is not None:
         for line in diagnosis(buffers["visibility"], reference, truth, foreground,
                               spec.user.path.name):
