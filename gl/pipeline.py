@@ -444,6 +444,10 @@ class Pipeline:
         failed = self.programs.reload()
         users = [*self.passes.values(), *self._instruments.values()]
         out = {p.name: failed[p.shader] for p in users if p.shader in failed}
+        for p in users:  # a user's own shader (gl/user/passes.py): its file, read again
+            log = p.reload() if hasattr(p, "reload") else None
+            if log is not None:
+                out[p.name] = log
         if self._presenter is not None and self._presenter.shader in failed:
             out["present"] = failed[self._presenter.shader]
         for p in users:

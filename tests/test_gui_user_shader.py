@@ -55,3 +55,31 @@ def test_the_users_shader_in_the_window(qtbot, make_window, user, tmp_path):
     assert f"your {SHADER.name} {shown[pixel[1], pixel[0]]:.6f}" in verdict
     assert "the assignment's reference" in verdict
     assert "agree" not in verdict and "DIFFER" not in verdict
+
+
+def test_saving_the_users_shader_reruns_it_and_an_error_keeps_the_last_good(
+        qtbot, make_window, tmp_path):
+    path = tmp_path / "mine.fp"
+    good = SHADER.read_text()
+    path.write_text(good)
+    spec = register_user_shader(read_user_shader(path))
+    try:
+        window = make_window()
+        choose(qtbot, window, spec.name)
+        window.state.update_settings(enabled=True)
+        first = wait_for_frame(qtbot, window).buffer("visibility")
+        covered = first < 1.0
+        path.write_text(good.replace("gl_FragColor = vec4(v, v, v, 1.0);",
+                                     "gl_FragColor = vec4(0.25);"))
+        qtbot.waitUntil(lambda: np.allclose(
+            wait_for_frame(qtbot, window).buffer("visibility")[covered], 0.25), timeout=20000)
+        path.write_text(good.replace("float open = 0.0;", "float open = ;"))
+        qtbot.waitUntil(lambda: f"user_{spec.name}" in window.viewport.shaders.failures,
+                        timeout=20000)
+        log = window.viewport.shaders.failures[f"user_{spec.name}"]
+        line = next(i for i, s in enumerate(good.splitlines(), 1) if "float open = 0.0;" in s)
+        assert log.startswith(f"mine.fp:{line}:")
+        window.viewport.update()
+        assert np.allclose(wait_for_frame(qtbot, window).buffer("visibility")[covered], 0.25)
+    finally:
+        unregister(spec.name)

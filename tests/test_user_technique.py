@@ -210,3 +210,40 @@ def test_bench_one_ray_runs_of_100_rays_at_the_frameworks_size(benchmark, ctx, d
     finally:
         pipeline.release()
     assert verdicts.shape == (100,)
+
+
+def test_a_saved_shader_is_read_again_and_a_broken_save_keeps_the_last_good(
+        ctx, default_scene, tmp_path):
+    """Pipeline.reload_shaders reads the user's file again: a save that still compiles
+    reruns it, one that does not keeps the last good program and says why on the file's
+    own lines."""
+    path = tmp_path / "mine.fp"
+    good = (SHADERS / "assignment_correct.fp").read_text()
+    path.write_text(good)
+    spec = register_user_shader(read_user_shader(path))
+    try:
+        pipeline = Pipeline(ctx, default_scene,
+                            make_settings(spec.name, enabled=True, ray_count=16), (96, 72))
+        try:
+            pipeline.render(("visibility",), force=True)
+            first = pipeline.read("visibility")
+            # a save that turns every pixel to a constant
+            path.write_text(good.replace("gl_FragColor = vec4(v, v, v, 1.0);",
+                                         "gl_FragColor = vec4(0.25);"))
+            assert pipeline.reload_shaders() == {}
+            pipeline.render(("visibility",))
+            assert np.allclose(pipeline.read("visibility")[first < 1.0], 0.25)
+            # a save that does not compile: its error on its own line, the last good stays
+            lines = good.splitlines()
+            broken = next(i for i, s in enumerate(lines) if "float open" in s) + 1
+            lines[broken - 1] = "    float open = ;"
+            path.write_text("\n".join(lines) + "\n")
+            failures = pipeline.reload_shaders()
+            assert list(failures) == [f"user_{spec.name}"]
+            assert failures[f"user_{spec.name}"].startswith(f"mine.fp:{broken}:")
+            pipeline.render(("visibility",), force=True)
+            assert np.allclose(pipeline.read("visibility")[first < 1.0], 0.25)
+        finally:
+            pipeline.release()
+    finally:
+        unregister(spec.name)

@@ -23,6 +23,7 @@ from .shader import (
     UserShaderError,
     build,
     noise_tile,
+    read_user_shader,
 )
 
 
@@ -76,12 +77,40 @@ class UserPass(ScreenPass):
     # --- the program: the user's text, not the project's cache ---------------------------
     def variant(self, defines):
         if getattr(self, "_program", None) is None:
-            self._program = build(self.ctx, self.user)
-            corners = np.array([-1.0, -1.0, 3.0, -1.0, -1.0, 3.0], dtype=np.float32)
-            self._vbo = self.ctx.buffer(corners.tobytes())
-            self._vao = self.ctx.vertex_array(self._program, [(self._vbo, "2f", CORNER)]) \
-                if CORNER in self._program else self.ctx.vertex_array(self._program, [])
+            self._adopt(build(self.ctx, self.user))
         return self._program
+
+    def _adopt(self, program: moderngl.Program) -> None:
+        """Draw with ``program`` from now on (its full-screen triangle made for it)."""
+        self._program = program
+        corners = np.array([-1.0, -1.0, 3.0, -1.0, -1.0, 3.0], dtype=np.float32)
+        self._vbo = self.ctx.buffer(corners.tobytes())
+        self._vao = self.ctx.vertex_array(program, [(self._vbo, "2f", CORNER)]) \
+            if CORNER in program else self.ctx.vertex_array(program, [])
+
+    def reload(self) -> str | None:
+        """Read the user's file again and rebuild its program (after a save); the compiler's
+        lines (the file's name and line numbers) when it no longer builds, and then the last
+        good program stays. A save that changes the contract or the textures it reads is
+        refused the same way (they decide the passes the pipeline was made with)."""
+        try:
+            fresh = read_user_shader(self.user.path)
+            if fresh.contract != self.user.contract or \
+                    user_pass_type(fresh, "check").inputs != self.inputs:
+                return (f"{self.user.path.name}: its contract or the textures it reads "
+                        "changed: start again with --shader to use them")
+            program = build(self.ctx, fresh)
+        except UserShaderError as exc:
+            return str(exc)
+        old = (self._vao, self._vbo, self._program)
+        type(self).user = fresh
+        self._adopt(program)
+        self.program = program
+        for obj in old:
+            if obj is not None:
+                obj.release()
+        self.last_key = None
+        return None
 
     def set_uniforms(self, values: dict[str, object]) -> None:
         program = self.program

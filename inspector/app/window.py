@@ -24,6 +24,7 @@ from PySide6.QtWidgets import QApplication, QDockWidget, QMainWindow, QMessageBo
 from gl import programs
 from gl.scene.model import Scene
 from gl.settings import SSAOSettings
+from gl.techniques import TECHNIQUES
 
 from ..docks.accuracy import AccuracyDock
 from ..docks.controls import ControlsDock
@@ -176,6 +177,12 @@ class MainWindow(QMainWindow):
         # through gl.programs, whose shader_dir is where the pipeline reads (tests move it)
         self.shader_watcher = ShaderWatcher(programs.shader_dir(), parent=self)
         self.shader_watcher.changed.connect(self.reload_shaders)
+        # the user's own shaders (--shader FILE), each watched in its folder: a save reruns it
+        self.user_watchers = [ShaderWatcher(spec.user.path.resolve().parent, parent=self,
+                                            names=(spec.user.path.name,))
+                              for spec in TECHNIQUES.values() if hasattr(spec, "user")]
+        for watcher in self.user_watchers:
+            watcher.changed.connect(self.reload_shaders)
         if scene.notes:  # however the scene came (the command line, the last session)
             self.statusBar().showMessage(f"{scene.name}: {notes_summary(scene.notes)}", 15000)
 
@@ -355,6 +362,8 @@ class MainWindow(QMainWindow):
             self.comparing.model.shutdown()
             self.accuracy_model.shutdown()
             self.shader_watcher.stop()
+            for watcher in self.user_watchers:
+                watcher.stop()
             self.viewport.release_gl()  # and its subscriptions
             for dock in self.docks:
                 dock.subscriptions.disconnect_all()

@@ -16,19 +16,26 @@ from PySide6.QtCore import QFileSystemWatcher, QObject, QTimer, Signal
 DEBOUNCE_MS = 200
 
 
-def _shader_files(folder: Path) -> list[Path]:
+def _shader_files(folder: Path, names: tuple[str, ...] = ()) -> list[Path]:
+    """The folder's shader files (its subfolders' too), or only ``names`` in it (the
+    user's own shader, whatever its suffix)."""
+    if names:
+        return [folder / n for n in names if (folder / n).is_file()]
     return sorted(folder.rglob("*.glsl"))
 
 
-def _folders(folder: Path) -> list[Path]:
-    """The folder and its subfolders (a file added to one is seen there)."""
+def _folders(folder: Path, names: tuple[str, ...] = ()) -> list[Path]:
+    """The folder and its subfolders (a file added to one is seen there); the folder
+    alone when only ``names`` are watched."""
+    if names:
+        return [folder]
     return [folder, *sorted(p for p in folder.rglob("*") if p.is_dir())]
 
 
-def _snapshot(folder: Path) -> dict[str, str]:
+def _snapshot(folder: Path, names: tuple[str, ...] = ()) -> dict[str, str]:
     """{path in the folder: digest of its bytes} of the shader files (unreadable: "")."""
     digests = {}
-    for path in _shader_files(folder):
+    for path in _shader_files(folder, names):
         name = path.relative_to(folder).as_posix()
         try:
             digests[name] = hashlib.sha1(path.read_bytes()).hexdigest()
@@ -50,9 +57,10 @@ class ShaderWatcher(QObject):
     changed = Signal()
 
     def __init__(self, folder: Path | str, debounce_ms: int = DEBOUNCE_MS,
-                 parent: QObject | None = None):
+                 parent: QObject | None = None, names: tuple[str, ...] = ()):
         super().__init__(parent)
         self.folder = Path(folder)
+        self.names = tuple(names)  # only these files of the folder (a user's shader)
         self._watcher = QFileSystemWatcher(self)
         self._timer = QTimer(self)
         self._timer.setSingleShot(True)
@@ -60,7 +68,7 @@ class ShaderWatcher(QObject):
         self._watcher.fileChanged.connect(self._on_path_changed)
         self._watcher.directoryChanged.connect(self._on_path_changed)
         self._timer.timeout.connect(self._on_settled)
-        self._digests = _snapshot(self.folder)
+        self._digests = _snapshot(self.folder, self.names)
         self._watch()
 
     @property
@@ -71,7 +79,8 @@ class ShaderWatcher(QObject):
     def _watch(self) -> None:
         if not self.folder.is_dir():
             return
-        wanted = [str(p) for p in _folders(self.folder) + _shader_files(self.folder)]
+        wanted = [str(p) for p in _folders(self.folder, self.names)
+                  + _shader_files(self.folder, self.names)]
         have = set(self._watcher.directories()) | set(self._watcher.files())
         missing = [p for p in wanted if p not in have]
         if missing:  # addPaths warns on an empty list
@@ -82,7 +91,7 @@ class ShaderWatcher(QObject):
 
     def _on_settled(self) -> None:
         self._watch()  # a file replaced by a rename is a new file: watch it again
-        digests = _snapshot(self.folder)
+        digests = _snapshot(self.folder, self.names)
         if digests != self._digests:
             self._digests = digests
             self.changed.emit()
