@@ -23,6 +23,7 @@ import numpy as np
 
 from .pipeline import Pipeline
 from .techniques import technique
+from .user.shader import declared_uniforms
 
 # XeGTAO's default constants (XeGTAO.h): its sampling reaches EffectRadius times this
 RADIUS_MULTIPLIER = 1.457
@@ -32,6 +33,24 @@ BACKGROUND_DEPTH = 1.0e15  # a background texel: far beyond any radius (its squa
 # the peer's radius for its open run, times its own: no step reaches it (every step is at
 # least a texel away), so every horizon stays at its lowest
 OPEN_RADIUS_SCALE = 1.0e-6
+
+
+# the uniforms the bench sets (prepare()): a peer's others stay zero, and are named
+SET_UNIFORMS = ("ViewportSize", "ViewportPixelSize", "NDCToViewMul", "NDCToViewAdd",
+                "NDCToViewMul_x_PixelSize", "EffectRadius", "EffectFalloffRange",
+                "FinalValuePower", "localNoise", "backgroundDepth", "sourceViewspaceDepth",
+                "viewspaceNormalTex")
+# agreement: the share of covered pixels within the tolerance, and the RMSE over the
+# spread of what it is compared with: a constant gives 1 or more however many pixels it
+# matches (most are open), a peer that computes the same quantity far less
+AGREES_WITHIN = 0.9  # of the covered pixels
+AGREES_SKILL = 0.5  # RMSE / the standard deviation of what it is compared with
+
+
+def unset_uniforms(source: str) -> tuple[str, ...]:
+    """The uniforms a peer's text declares that the bench does not set (they stay zero)."""
+    return tuple(dict.fromkeys(u.name for u in declared_uniforms(source)
+                               if u.name not in SET_UNIFORMS))
 
 
 class PeerError(ValueError):
@@ -68,6 +87,10 @@ class Peer:
         self.inputs: PeerInputs | None = None
         self.target = None
         self.framebuffer = None
+
+    def unset_uniforms(self) -> tuple[str, ...]:
+        """The uniforms the peer declares that the bench does not set (they stay zero)."""
+        return unset_uniforms(self.source)
 
     # --- building -------------------------------------------------------------------------
     def check(self) -> None:
@@ -123,6 +146,7 @@ class Peer:
             "localNoise": (0.5, 0.5), "backgroundDepth": BACKGROUND_DEPTH,
             "sourceViewspaceDepth": 0, "viewspaceNormalTex": 1,
         }
+        assert set(uniforms) == set(SET_UNIFORMS)  # what unset_uniforms() counts on
         self.inputs = PeerInputs(depth_tex, normal_tex, uniforms, covered)
         if self.target is None or self.target.size != (w, h):
             self.release_target()
@@ -213,8 +237,36 @@ def _slice_sums(raw: np.ndarray, slices: int, depth: np.ndarray, effect_radius: 
     return raw * slices - fade
 
 
+@dataclass(frozen=True)
+class Agreement:
+    """How one visibility matches another on the covered pixels."""
+
+    within: float  # the share within the tolerance
+    bias: float  # the mean difference
+    rmse: float
+    skill: float  # rmse over the standard deviation of the one compared with (inf: flat)
+
+    @property
+    def agrees(self) -> bool:
+        return self.within >= AGREES_WITHIN and self.skill < AGREES_SKILL
+
+    def as_json(self) -> dict:
+        return {"within": self.within, "bias": self.bias, "rmse": self.rmse,
+                "skill": self.skill if np.isfinite(self.skill) else None,
+                "agrees": self.agrees}
+
+
+def agreement(theirs: np.ndarray, mine: np.ndarray, tolerance: float = 0.05) -> Agreement:
+    diff = np.asarray(theirs, np.float64) - np.asarray(mine, np.float64)
+    rmse = float(np.sqrt(np.mean(diff ** 2)))
+    spread = float(np.std(mine))
+    return Agreement(float(np.mean(np.abs(diff) <= tolerance)), float(np.mean(diff)), rmse,
+                     rmse / spread if spread > 0 else float("inf"))
+
+
 def peer_agreement(pipeline: Pipeline, peer: Peer, slices: int, steps: int,
-                   tolerance: float = 0.05) -> dict[str, tuple[float, float]]:
+                   tolerance: float = 0.05, references: dict | None = None
+                   ) -> dict[str, tuple[float, float]]:
     """How the peer's visibility and the project's agree on the covered pixels: for each
     comparison, the share within ``tolerance`` and the mean difference (peer - project).
 
@@ -224,10 +276,16 @@ def peer_agreement(pipeline: Pipeline, peer: Peer, slices: int, steps: int,
     same frame drawn with a radius no step reaches, which leaves every horizon at its
     lowest: the project's ratio of visible to open integrals, an open plane 1 at any slice
     count, where XeGTAO averages slices whose open value is cos n + n sin n), against the
-    project's pass at the peer's falloff (technique's ``peer_aligned``)."""
+    project's pass at the peer's falloff (technique's ``peer_aligned``).
+
+    ``"checks"``: the aligned peer as Agreement against the aligned pass (``"pass"``) and
+    against each of ``references`` ({name: (H, W) visibility, top row first}: the
+    converged reference, the truth), with the project's pass against the same beside it
+    (``"<name> (the pass)"``): a share within the tolerance alone cannot tell a working
+    peer from a constant, the RMSE over the spread can."""
     covered = peer.prepare().covered
     if not covered.any():
-        return {"raw": (1.0, 0.0), "aligned": (1.0, 0.0)}
+        return {"raw": (1.0, 0.0), "aligned": (1.0, 0.0), "checks": {}}
     uniforms = peer.inputs.uniforms
     radius = float(uniforms["EffectRadius"])
     pixel_size_x = float(uniforms["NDCToViewMul_x_PixelSize"][0])
@@ -254,8 +312,15 @@ def peer_agreement(pipeline: Pipeline, peer: Peer, slices: int, steps: int,
         pipeline.settings = settings
         pipeline.render(("visibility",))
 
-    def agreement(theirs, mine) -> tuple[float, float]:
-        diff = theirs - mine
-        return float(np.mean(np.abs(diff) <= tolerance)), float(np.mean(diff))
+    def share_bias(theirs, mine) -> tuple[float, float]:
+        a = agreement(theirs, mine, tolerance)
+        return a.within, a.bias
 
-    return {"raw": agreement(raw, ours), "aligned": agreement(aligned, ours_aligned)}
+    checks = {"pass": agreement(aligned, ours_aligned, tolerance)}
+    for name, reference in (references or {}).items():
+        if reference is not None:
+            ref = np.asarray(reference)[covered]
+            checks[name] = agreement(aligned, ref, tolerance)
+            checks[f"{name} (the pass)"] = agreement(ours, ref, tolerance)
+    return {"raw": share_bias(raw, ours), "aligned": share_bias(aligned, ours_aligned),
+            "checks": checks}

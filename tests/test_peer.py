@@ -148,3 +148,53 @@ def test_xegtao_port_runs_as_a_peer(ctx, default_scene):
         finally:
             peer.release()
             pipeline.release()
+
+
+# A peer that computes nothing: 1 everywhere, and a uniform the bench does not know.
+CONSTANT = """
+#if defined VERTEX_SHADER
+void main() {
+    vec2 corner = vec2(float((gl_VertexID << 1) & 2), float(gl_VertexID & 2));
+    gl_Position = vec4(corner * 2.0 - 1.0, 0.0, 1.0);
+}
+#elif defined FRAGMENT_SHADER
+uniform sampler2D sourceViewspaceDepth;
+uniform float MyStrength;
+out float outWorkingAOTerm;
+void main() { outWorkingAOTerm = 1.0; }
+#endif
+"""
+
+
+def test_a_constant_peer_is_shown_for_what_it_is(tmp_path, capsys):
+    """Within 0.05 of the pass on most pixels (most are open), a constant 1 still does not
+    agree: its RMSE is as large as the pass's spread. The uniform it declares and the bench
+    does not set is named before anything is timed. Against the references, the peer's
+    figures stand beside the pass's."""
+    path = tmp_path / "constant.glsl"
+    path.write_text(CONSTANT)
+    out = tmp_path / "b.json"
+    assert main(["bench", "--size", "96x72", "--techniques", "gtao", "--gtao-settings", "4x8",
+                 "--interleave", "off", "--repeat", "1", "--truth-rays", "64",
+                 "--gtao-converged", "64", "--peer", str(path), "--json", str(out)]) == 0
+    captured = capsys.readouterr()
+    assert "declares MyStrength, which the bench does not set: it stays zero" in captured.err
+    row = json.loads(out.read_text())["peer"]["rows"][0]
+    checks = row["checks"]
+    assert checks["pass"]["within"] > 0.8  # what the share alone took for agreement
+    assert checks["pass"]["skill"] >= 1.0 and checks["pass"]["agrees"] is False
+    for name in ("converged", "truth"):
+        assert checks[name]["skill"] >= 1.0
+        assert checks[f"{name} (the pass)"]["rmse"] < checks[name]["rmse"]
+    assert "against the pass" in captured.out and "does NOT agree" in captured.out
+
+
+@pytest.mark.skipif(not XEGTAO.is_file(), reason="XeGTAO's port is not beside the project")
+def test_xegtao_agrees_with_the_pass_where_a_constant_does_not(tmp_path, capsys):
+    out = tmp_path / "b.json"
+    assert main(["bench", "--size", "160x120", "--techniques", "gtao", "--gtao-settings",
+                 "4x8", "--interleave", "off", "--repeat", "1", "--truth-rays", "64",
+                 "--gtao-converged", "64", "--peer", str(XEGTAO), "--json", str(out)]) == 0
+    capsys.readouterr()
+    check = json.loads(out.read_text())["peer"]["rows"][0]["checks"]["pass"]
+    assert check["agrees"] is True and check["skill"] < 0.5

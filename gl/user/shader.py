@@ -190,6 +190,11 @@ def _is_utf8(raw: bytes) -> bool:
     return True
 
 
+def declared_uniforms(source: str) -> tuple[Uniform, ...]:
+    """The uniforms a GLSL text declares (comments left out), in order."""
+    return tuple(_uniforms(_strip_comments(source)))
+
+
 def _uniforms(code: str):
     for match in _UNIFORM.finditer(code):
         kind = match.group(1)

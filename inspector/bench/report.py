@@ -4,7 +4,7 @@ itself: inspector/results/bench_files.py, ``format_table``)."""
 
 from __future__ import annotations
 
-from gl.peer import FALLOFF_RANGE
+from gl.peer import AGREES_SKILL, AGREES_WITHIN, FALLOFF_RANGE
 
 from ..results.records import BenchResult
 
@@ -61,6 +61,10 @@ def anchor_lines(result: BenchResult) -> list[str]:
     return lines
 
 
+def _skill(check: dict) -> str:
+    return "flat" if check["skill"] is None else f"{check['skill']:.2f}"
+
+
 def peer_lines(result: BenchResult) -> list[str]:
     """The peer's table: each GTAO setting's pass against it."""
     peer = result.peer
@@ -77,9 +81,25 @@ def peer_lines(result: BenchResult) -> list[str]:
                      f"covered pixels (peer - pass {row['mean_difference']:+.3f}), with "
                      f"the conventions aligned at {row['aligned_within_0.05']:.0%} "
                      f"({row['aligned_mean_difference']:+.3f})")
+        for name, check in row.get("checks", {}).items():
+            if name.endswith("(the pass)"):
+                continue
+            text = (f"within 0.05 at {check['within']:.0%}, RMSE {check['rmse']:.4f} "
+                    f"(RMSE/spread {_skill(check)})")
+            if name == "pass":  # the verdict: against what the peer computes too
+                verdict = "agrees" if check["agrees"] else "does NOT agree"
+                lines.append(f"    against the pass: {text}: {verdict}")
+                continue
+            mine = row["checks"].get(f"{name} (the pass)")
+            beside = "" if mine is None else \
+                f"; the project's pass: RMSE {mine['rmse']:.4f} ({_skill(mine)})"
+            lines.append(f"    against the {name}: {text}{beside}")
     if peer["rows"]:
         lines.append("  (aligned: the peer's slice integrals over those of its open slices, "
-                     f"the pass at the peer's falloff {FALLOFF_RANGE})")
+                     f"the pass at the peer's falloff {FALLOFF_RANGE}; it agrees with the "
+                     f"pass within 0.05 at {AGREES_WITHIN:.0%} of the pixels and with an "
+                     f"RMSE under {AGREES_SKILL} of the pass's spread, which a constant "
+                     "never has; the references are the project's, at its own falloff)")
     if not peer["rows"]:
         lines.append("  no plain setting of its technique in the grid to time it against")
     return lines

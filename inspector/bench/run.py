@@ -266,8 +266,9 @@ def run_bench(ctx, scene, config: BenchConfig, *, progress: StageProgress | None
         time_settings(pipeline, settings, records, config.repeat, stages, cancel)
         without_ssao = {} if frame is not None else \
             time_without_ssao(pipeline, settings[0], config.repeat)
-        peer_runs = None if peer_pass is None else time_peer(pipeline, peer_pass, settings,
-                                                             config.repeat)
+        peer_runs = None if peer_pass is None else time_peer(
+            pipeline, peer_pass, settings, config.repeat,
+            lambda s: {"converged": converged.get(converged_key(s)), "truth": raytraced})
     finally:
         if peer_pass is not None:
             peer_pass.release()
@@ -287,9 +288,12 @@ def run_bench(ctx, scene, config: BenchConfig, *, progress: StageProgress | None
     )
 
 
-def time_peer(pipeline, peer: Peer, settings: list[SSAOSettings], repeat: int) -> dict:
+def time_peer(pipeline, peer: Peer, settings: list[SSAOSettings], repeat: int,
+              references=None) -> dict:
     """Each plain GTAO setting's pass against the peer at its slice and step counts, on
-    the same frame, alternating; the medians, their ratio, and how the two agree."""
+    the same frame, alternating; the medians, their ratio, and how the two agree, and how
+    the peer and the pass each agree with ``references(setting)`` ({name: visibility or
+    None}: the converged reference, the truth)."""
     rows = []
     for s in settings:
         spec = technique(s.technique)
@@ -300,7 +304,8 @@ def time_peer(pipeline, peer: Peer, settings: list[SSAOSettings], repeat: int) -
         values = spec.values(s)
         slices, steps = spec.peer_counts(values)
         times = time_against_peer(pipeline, peer, slices, steps, repeat)
-        agreement = peer_agreement(pipeline, peer, slices, steps)
+        agreement = peer_agreement(pipeline, peer, slices, steps,
+                                   references=None if references is None else references(s))
         (share, bias), (aligned_share, aligned_bias) = agreement["raw"], agreement["aligned"]
         medians = {key: statistics.median(v) for key, v in times.items()}
         rows.append({"setting": s.to_dict(), "tag": spec.tag(values),
@@ -311,8 +316,10 @@ def time_peer(pipeline, peer: Peer, settings: list[SSAOSettings], repeat: int) -
                      "agree_within_0.05": share, "mean_difference": bias,
                      "aligned_within_0.05": aligned_share,
                      "aligned_mean_difference": aligned_bias,
+                     "checks": {k: a.as_json() for k, a in agreement["checks"].items()},
                      "runs": times})
-    return {"file": str(peer.path), "repeat": repeat, "rows": rows}
+    return {"file": str(peer.path), "repeat": repeat, "rows": rows,
+            "unset_uniforms": list(peer.unset_uniforms())}
 
 
 def time_without_ssao(pipeline, settings: SSAOSettings, repeat: int) -> dict:

@@ -17,6 +17,7 @@ import numpy as np
 from tqdm import tqdm
 
 from gl.context import create_headless_context
+from gl.peer import SET_UNIFORMS, unset_uniforms
 from gl.settings import SHARED, SSAOSettings
 from gl.techniques import TECHNIQUES, file_tag
 
@@ -212,6 +213,14 @@ def run(args: argparse.Namespace) -> int:
                              f"{', '.join(peers)}: add it to --techniques")
         if not args.peer.is_file():
             raise UsageError(f"--peer {args.peer}: no such file")
+        try:  # named before anything is timed: what the peer declares and the bench leaves
+            unset = unset_uniforms(args.peer.read_text())
+        except (OSError, UnicodeDecodeError) as exc:
+            raise UsageError(f"--peer {args.peer}: cannot read it ({exc})") from None
+        if unset:
+            print(f"note: --peer {args.peer.name} declares {', '.join(unset)}, "
+                  f"which the bench does not set: {'it stays' if len(unset) == 1 else 'they stay'}"
+                  f" zero (it sets {', '.join(SET_UNIFORMS)})", file=sys.stderr)
     scene, frame = input_from(args)
     config = replace(config, radius=scene_settings(args, SSAOSettings(radius=config.radius),
                                                    scene).radius)
