@@ -96,6 +96,12 @@ def test_render_shader_writes_the_users_pictures_and_its_diagnosis(tmp_path):
                            result.stdout).group(1))
     assert rmse > 0.02  # the unweighted mean is not the reference's weighted one
     assert "worst pixels" in result.stdout
+    # set against the floor (the reference with its frame turned): a systematic bias
+    assert "no_cosine.fp: an RMSE within the floor but a bias of" in result.stdout or \
+        "no_cosine.fp: beyond the floor" in result.stdout
+    correct = _render("--shader", SHADERS / "assignment_correct.fp", "--size", "160x120",
+                      "--out", tmp_path / "correct")
+    assert "assignment_correct.fp: within the floor" in correct.stdout, correct.stdout
 
 
 def test_a_shader_of_neither_contract_is_one_line_and_exit_2(tmp_path):

@@ -356,10 +356,10 @@ class UserRun:
 
     def run(self, capture: Capture, rays: np.ndarray, radius: float,
             scissor: tuple[int, int, int, int] | None = None,
-            frame_index: int = 0) -> np.ndarray:
+            frame_index: int = 0, extra: dict | None = None) -> np.ndarray:
         """The visibility (H, W) the shader writes (its output's first channel), top row
         first. ``scissor`` (x, y, w, h) from the top-left: only those pixels are drawn
-        (the rest read 1)."""
+        (the rest read 1). ``extra``: uniforms of the shader's own, by name."""
         width, height = capture.size
         rays = np.asarray(rays, dtype=np.float32).reshape(-1, 3)
         textures = []
@@ -391,7 +391,7 @@ class UserRun:
                 textures.append(noise)
                 noise.use(unit)
                 self.program["NoiseTexture"].value = unit
-            for name, value in values.items():
+            for name, value in {**values, **(extra or {})}.items():
                 if name in self.program:
                     self.program[name].value = value
             for name, matrix in matrices.items():
