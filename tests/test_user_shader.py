@@ -41,6 +41,7 @@ MISTAKES = {
     "background_blocked.fp": ("background_sample", "background samples blocked"),
     "background_dark.fp": ("background_pixel", "background pixels are not 1"),
     "syntax_error.fp": ("compiles", "syntax_error.fp:37:"),
+    "skewed_frame.fp": ("in_range", "outside [0, 1]"),  # normal_frame names it too
 }
 
 
@@ -170,8 +171,10 @@ def test_each_classic_mistake_is_named_by_its_probe(ctx, name):
     assert not results[probe].passed
     assert words in results[probe].message, results[probe].message
     if probe != "compiles":  # the probes that do not depend on the mistake still pass
-        for pid in ("compiles", "finite_output", "in_range"):
+        for pid in {"compiles", "finite_output", "in_range"} - {probe}:
             assert results[pid].passed, results[pid].message
+    if name == "skewed_frame.fp":
+        assert not results["normal_frame"].passed
 
 
 DOCS = ROOT / "docs" / "pages" / "your-shader.md"

@@ -40,7 +40,7 @@ ABOUT = {
                 "quoted with the file's name and line numbers",
     "finite_output": "a frame of a bumpy wall, tilted planes and background: no NaN or "
                      "infinite value anywhere",
-    "in_range": "the same frame: every value within [0, 1]",
+    "in_range": "the same frame, and every other probe's frame: every value within [0, 1]",
     "background_pixel": "the same frame: a background pixel (position 0) is 1",
     "back_face": "a plane above the eye seen from below (its normal faces away from the "
                  "camera): every sample lies behind it, so the visibility is 0",
@@ -485,8 +485,28 @@ FRAME_DEPENDENT = ("background_sample", "depth_compare", "cosine_weighting", "ra
                    "nearest_reads")
 
 
+class _RangeWatch:
+    """``run`` that also keeps the value farthest outside [0, 1] of every frame it drew
+    (a value above 1 on a tilted plane is out of range as much as on the scene frame)."""
+
+    def __init__(self, run: Runner):
+        self.inner = run
+        self.worst: tuple[float, float, tuple[int, int], tuple[int, int]] | None = None
+
+    def __call__(self, capture, rays, radius):
+        out = self.inner(capture, rays, radius)
+        finite = np.isfinite(out)
+        excess = np.where(finite, np.maximum(out - 1.0, -out), -np.inf)
+        r, c = np.unravel_index(int(np.argmax(excess)), excess.shape)
+        if excess[r, c] > 1e-6 and (self.worst is None or excess[r, c] > self.worst[0]):
+            self.worst = (float(excess[r, c]), float(out[r, c]), (int(c), int(r)),
+                          capture.size)
+        return out
+
+
 def run_probes(run: Runner, rays: np.ndarray, radius: float) -> list[ProbeResult]:
     """Every probe after ``compiles``, on ``run`` (the user's shader on a capture)."""
+    run = _RangeWatch(run)
     results = probe_whole_frame(run, rays, radius)
     results.append(probe_back_face(run, rays, min(radius, 0.1)))
     results.append(probe_background_sample(run))
@@ -495,6 +515,13 @@ def run_probes(run: Runner, rays: np.ndarray, radius: float) -> list[ProbeResult
     results.append(probe_cosine_weighting(run))
     results.append(probe_radius(run))
     results.append(probe_nearest_reads(run))
+    in_range = next(r for r in results if r.id == "in_range")
+    if in_range.passed and run.worst is not None:  # out of range on another probe's frame
+        _, value, pixel, _ = run.worst
+        in_range.passed = False
+        in_range.pixel, in_range.obtained = pixel, value
+        in_range.message = (f"a value of {value:.4g} outside [0, 1] at pixel {pixel} of "
+                            "another probe's frame (the scene frame's pixels are all within)")
     frame = next(r for r in results if r.id == "normal_frame")
     if not frame.passed:  # the pit's probes turn the rays too: say what may be the cause
         for r in results:
