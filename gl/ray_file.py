@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import re
 from dataclasses import dataclass, fields
+from functools import cached_property
 from pathlib import Path
 
 import numpy as np
@@ -233,3 +234,36 @@ def _judge_uniformity(rays: np.ndarray, lengths: np.ndarray) -> tuple[bool, str 
     if reasons:
         return False, "not uniform over the hemisphere: " + "; ".join(reasons)
     return True, None
+
+
+@dataclass(frozen=True)
+class RaySet:
+    """A user's rays as loaded: where from, the rays (N, 3) float32, and their check."""
+
+    source: str
+    rays: np.ndarray
+    check: RayCheck
+
+    @cached_property
+    def pattern(self) -> dict:
+        """The sample-pattern override a pass takes (gl/pipeline.py: pattern_override),
+        one object: the pipeline knows it by its identity."""
+        return {"rays": self.rays}
+
+    def text(self) -> str:
+        """One line for the hemisphere dock and the status bar."""
+        findings = "; ".join(self.check.findings) or "count, length, hemisphere and " \
+            "uniformity as expected"
+        return f"your {self.check.count} rays ({self.source}): {findings}"
+
+
+def load_ray_set(path, max_rays: int | None = None) -> RaySet:
+    """``read_rays`` and ``check_rays`` of a file; RayFileError (one line) for one that is
+    not N x 3 finite numbers or has more rays than ``max_rays``."""
+    from pathlib import Path
+
+    rays = read_rays(path)
+    check = check_rays(rays, max_rays)
+    if not check.within_count:
+        raise RayFileError(f"{path}: {check.count} rays; the pass holds at most {max_rays}")
+    return RaySet(Path(path).name, rays.astype(np.float32), check)

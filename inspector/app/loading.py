@@ -11,12 +11,16 @@ from pathlib import Path
 from PySide6.QtCore import QSignalBlocker
 from PySide6.QtWidgets import QFileDialog, QMainWindow, QMessageBox
 
+from gl.ray_file import RayFileError, load_ray_set
+from gl.rays import MAX_RAYS
 from gl.resources import scene_dir
 from gl.scene.assets import MESH_SUFFIXES
 from gl.scene.model import Scene
+from gl.techniques import technique
 
 SCENE_FILTER = "Scenes and meshes (*.toml {});;All files (*)".format(
     " ".join(f"*{s}" for s in MESH_SUFFIXES))
+RAYS_FILTER = "Rays (*.txt *.csv *.npy);;All files (*)"
 
 
 class Loading:
@@ -41,6 +45,32 @@ class Loading:
         window.take_focus_back()
         if path:
             self.load_scene(path)
+
+    def load_rays_dialog(self) -> None:
+        """Controls: Load rays…: the user's rays for the ray passes (the hemisphere's, the
+        user's shader's), checked first; a file that is not N x 3 finite numbers, or has
+        more rays than the pass holds, is a message and changes nothing."""
+        window = self.window
+        state = window.state
+        path, _ = QFileDialog.getOpenFileName(window, "Load rays (one x y z a line, or .npy "
+                                              "N×3)", str(window.output_folder), RAYS_FILTER)
+        window.take_focus_back()
+        if not path:
+            return
+        spec = technique(state.settings.technique)
+        user = getattr(spec, "user", None)
+        most = user.max_rays if user is not None and user.max_rays else MAX_RAYS
+        try:
+            ray_set = load_ray_set(path, most)
+        except RayFileError as exc:
+            window.show_error(f"{exc} (the rays in use stay)")
+            return
+        state.set_ray_set(ray_set)
+        window.statusBar().showMessage(ray_set.text(), 15000)
+
+    def clear_rays(self) -> None:
+        """Back to the settings' own rays."""
+        self.window.state.set_ray_set(None)
 
     def open_folder_dialog(self) -> None:
         window = self.window

@@ -148,8 +148,12 @@ class StatusFields:
             shared.append("as the assignment")
         size_of_scene = state.scene.size
         scale = f" ({100 * s.radius / size_of_scene:.2g}% of the scene)" if size_of_scene else ""
+        samples = spec.status_text(s)
+        ray_set = state.ray_set
+        if ray_set is not None and "ray_count" in {p.name for p in spec.parameters}:
+            samples = f"{ray_set.check.count} rays from {ray_set.source}"  # not the settings'
         text = (f"SSAO {'on' if s.enabled else 'off'} · radius {s.radius:g}{scale} · "
-                f"{spec.status_text(s)} · " + "".join(f"{t} · " for t in shared)
+                f"{samples} · " + "".join(f"{t} · " for t in shared)
                 + f"showing {buffer_title(state.buffer, truth_title(state.scene))}")
         if state.buffer == "depth" and self.depth_range:
             text += f" (distance as {self.depth_range})"

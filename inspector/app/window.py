@@ -130,7 +130,7 @@ class MainWindow(QMainWindow):
         self._closed = False
 
         self.controls = ControlsDock(self.state, self)
-        self.hemisphere = HemisphereDock(self.feed, self.probe, self)
+        self.hemisphere = HemisphereDock(self.feed, self.probe, self, state=self.state)
         self.gbuffers = GBufferDock(self.state, self.feed, self.accuracy_model, self)
         self.inspector = PixelInspectorDock(self.probe, self.state, self)
         self.shader_log = ShaderLogDock(self.shader_status, self)
@@ -204,6 +204,7 @@ class MainWindow(QMainWindow):
         state.buffer_changed.connect(status.on_settings_changed)
         state.buffer_changed.connect(lambda: status.on_hovered(status.hovered_pixel))
         state.render_size_changed.connect(status.on_settings_changed)
+        state.rays_changed.connect(status.on_settings_changed)
         state.selection_changed.connect(self.menus.on_selection_changed)
         self.loader.loaded.connect(loading.on_scene_loaded)
         self.loader.failed.connect(loading.on_scene_failed)
@@ -214,6 +215,7 @@ class MainWindow(QMainWindow):
         self.inspector.export_requested.connect(self.saving.export_dialog)
         self.controls.save_viewport_requested.connect(self.saving.save_viewport_image)
         self.controls.save_visibility_requested.connect(self.saving.save_visibility_image)
+        self.controls.load_rays_requested.connect(self.loading.load_rays_dialog)
 
     def _on_hovered(self, pixel) -> None:
         """The value under the cursor in the status bar (status_fields.py's; the frame cost

@@ -95,6 +95,7 @@ def show_value(widget: QWidget, value) -> None:
 
 class ControlsDock(QDockWidget):
     save_viewport_requested = Signal()
+    load_rays_requested = Signal()
     save_visibility_requested = Signal()
 
     def __init__(self, state: InspectorState, parent: QWidget | None = None):
@@ -163,6 +164,16 @@ class ControlsDock(QDockWidget):
         row.addWidget(self.save_viewport)
         row.addWidget(self.save_visibility)
         outer.addLayout(row)
+        rays = QHBoxLayout()
+        self.load_rays = QPushButton("Load rays…")
+        self.load_rays.setToolTip("your own rays (text: one x y z a line, commas allowed; or "
+                                  ".npy N×3) for the hemisphere pass or your shader, checked "
+                                  "first; the findings are on the Ray hemisphere dock")
+        self.clear_rays = QPushButton("Settings' rays")
+        self.clear_rays.setToolTip("back to the rays the settings make (count, distribution)")
+        rays.addWidget(self.load_rays)
+        rays.addWidget(self.clear_rays)
+        outer.addLayout(rays)
         outer.addWidget(self.reset_camera)
         outer.addStretch(1)
         # a long entry (a technique's title, an error map's name) does not widen the dock:
@@ -187,11 +198,14 @@ class ControlsDock(QDockWidget):
         self.save_viewport.clicked.connect(self.save_viewport_requested)
         self.save_visibility.clicked.connect(self.save_visibility_requested)
         self.reset_camera.clicked.connect(state.reset_camera)
+        self.load_rays.clicked.connect(self.load_rays_requested)
+        self.clear_rays.clicked.connect(lambda: state.set_ray_set(None))
         self.subscriptions = Subscriptions()
         self.subscriptions.connect(state.settings_changed, self._on_settings_changed)
         self.subscriptions.connect(state.buffer_changed, self._on_buffer_changed)
         self.subscriptions.connect(state.scene_changed, self._name_buffers)
         self.subscriptions.connect(state.render_size_changed, self._on_render_size_changed)
+        self.subscriptions.connect(state.rays_changed, self._on_rays_changed)
         self._on_settings_changed()
         self._on_buffer_changed()
         self._on_render_size_changed()
@@ -230,6 +244,7 @@ class ControlsDock(QDockWidget):
             widget = self.shared[p.name]
             if isinstance(widget, QCheckBox) and widget.text() != p.label:
                 widget.setText(p.label)
+        self._on_rays_changed()
         reads = {*EVERY_TECHNIQUE, *spec.reads}
         for name, widget in self.shared.items():
             if self.form.isRowVisible(widget) != (name in reads):
@@ -255,6 +270,17 @@ class ControlsDock(QDockWidget):
     def _on_buffer_changed(self) -> None:
         with QSignalBlocker(self.buffer):
             self.buffer.setCurrentIndex(self.buffer.findData(self.state.buffer))
+
+    def _on_rays_changed(self) -> None:
+        """The ray buttons follow the technique (only the ray passes take rays) and the
+        state (loaded or not)."""
+        takes = "ray_count" in {p.name for p in technique(self.state.settings.technique)
+                                .parameters}
+        self.load_rays.setEnabled(takes)
+        self.clear_rays.setEnabled(takes and self.state.ray_set is not None)
+        ray_set = self.state.ray_set
+        self.load_rays.setText("Load rays…" if ray_set is None
+                               else f"Rays: {ray_set.source} ({ray_set.check.count})")
 
     def _on_render_size_changed(self) -> None:
         size = self.state.render_size

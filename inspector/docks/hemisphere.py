@@ -63,8 +63,10 @@ def _f32(a) -> np.ndarray:
 class HemisphereDock(QDockWidget):
     """Subscribes to the frames (their pattern) and to the probe (the selected pixel's)."""
 
-    def __init__(self, feed: FrameFeed, probe: PixelProbe, parent: QWidget | None = None):
+    def __init__(self, feed: FrameFeed, probe: PixelProbe, parent: QWidget | None = None,
+                 state=None):
         super().__init__("Ray hemisphere", parent)
+        self.state = state  # its user's rays, when loaded (their findings under the figure)
         self.setObjectName("hemisphere_dock")
         body = QWidget()
         layout = QVBoxLayout(body)
@@ -177,6 +179,9 @@ class HemisphereDock(QDockWidget):
         if figure.camera != self._camera:
             self._set_camera(figure.camera)
             self._camera = figure.camera
+        ray_set = None if self.state is None else self.state.ray_set
+        if ray_set is not None and "rays" in (self.frame.pattern if self.frame else {}):
+            caption = f"{ray_set.text()}\n{caption}"
         set_text(self.figures, caption)
         set_text(self.pixel_figures, figure.pixel_text)
         self.draw(figure)

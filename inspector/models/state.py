@@ -68,6 +68,7 @@ class InspectorState(QObject):
     buffer_changed = Signal()
     render_size_changed = Signal()
     selection_changed = Signal()
+    rays_changed = Signal()
     changed = Signal()
 
     def __init__(self, scene: Scene, settings: SSAOSettings | None = None,
@@ -79,6 +80,7 @@ class InspectorState(QObject):
         self._buffer = "final"
         self._render_size: tuple[int, int] | None = None
         self._selected: tuple[int, int] | None = None
+        self._ray_set = None  # a user's rays (gl/ray_file.py: RaySet), for the ray passes
 
     # --- scene and camera ----------------------------------------------------------------
     @property
@@ -116,6 +118,24 @@ class InspectorState(QObject):
 
     def reset_camera(self) -> None:
         self.set_camera(self._scene.camera)
+
+    # --- the user's rays -----------------------------------------------------------------
+    @property
+    def ray_set(self):
+        """The user's own rays (Controls: Load rays…), or None: the settings' rays."""
+        return self._ray_set
+
+    @property
+    def pattern_override(self) -> dict | None:
+        """What replaces the technique's own pattern (the pipeline's pattern_override)."""
+        return None if self._ray_set is None else self._ray_set.pattern
+
+    def set_ray_set(self, ray_set) -> None:
+        """Use ``ray_set`` (None: the settings' own rays again)."""
+        if ray_set is not self._ray_set:
+            self._ray_set = ray_set
+            self.rays_changed.emit()
+            self.changed.emit()
 
     # --- SSAO settings --------------------------------------------------------------------
     @property

@@ -111,7 +111,7 @@ class Viewport(QOpenGLWidget):
         self.setMinimumSize(*MINIMUM_SIZE)  # the docks give way before it gets smaller
         self.subscriptions = Subscriptions()
         for signal in (state.scene_changed, state.camera_changed, state.settings_changed,
-                       state.buffer_changed, state.render_size_changed):
+                       state.buffer_changed, state.render_size_changed, state.rays_changed):
             self.subscriptions.connect(signal, self.update)
         self.subscriptions.connect(feed.wants_changed, self._on_wants_changed)
         self.subscriptions.connect(feed.measure_requested, self.measure)
@@ -330,6 +330,7 @@ class Viewport(QOpenGLWidget):
             pipeline.scene = state.scene
         pipeline.camera = state.camera
         pipeline.settings = state.settings
+        pipeline.pattern_override = state.pattern_override  # the user's rays, if loaded
         pipeline.proxies = self.navigation.moving
         size = pipeline.size
         pipeline.resize(self._target_size(self.framebuffer_size))
