@@ -22,7 +22,10 @@ SHADER = ROOT / "tests" / "shaders" / "no_cosine.fp"
 @pytest.fixture
 def user():
     spec = register_user_shader(read_user_shader(SHADER))
+    spec.windows = []  # closed before the technique is unregistered
     yield spec
+    for window in spec.windows:
+        window.close()
     unregister(spec.name)
     assert set(TECHNIQUES) == BUILT_IN
 
@@ -36,6 +39,7 @@ def test_the_users_shader_in_the_window(qtbot, make_window, user, tmp_path):
                  "--out", str(out)]) == 0
     rendered = np.load(next(out.glob("*.npz")))["visibility"]
     window = make_window()
+    user.windows.append(window)
     box = window.controls.technique
     titles = [box.itemText(i) for i in range(box.count())]
     assert f"your shader: {SHADER.name} (assignment contract)" in titles
@@ -54,7 +58,7 @@ def test_the_users_shader_in_the_window(qtbot, make_window, user, tmp_path):
     verdict = window.inspector.verdict.text()
     assert f"your {SHADER.name} {shown[pixel[1], pixel[0]]:.6f}" in verdict
     assert "the assignment's reference" in verdict
-    assert "agree" not in verdict and "DIFFER" not in verdict
+    assert "DIFFER" not in verdict and " · agree (" not in verdict  # no twin's verdict
 
 
 def test_saving_the_users_shader_reruns_it_and_an_error_keeps_the_last_good(
@@ -81,5 +85,38 @@ def test_saving_the_users_shader_reruns_it_and_an_error_keeps_the_last_good(
         assert log.startswith(f"mine.fp:{line}:")
         window.viewport.update()
         assert np.allclose(wait_for_frame(qtbot, window).buffer("visibility")[covered], 0.25)
+        window.close()  # before its technique goes
+    finally:
+        unregister(spec.name)
+
+
+def test_the_pixel_inspector_runs_each_ray_alone_through_the_users_shader(qtbot, make_window):
+    """A pixel of a shader whose rays are not turned into the normal's frame: each ray's
+    verdict from the shader alone beside the reference's at its best turn, the rays that
+    differ marked in the table and on the hemisphere dock."""
+    path = ROOT / "tests" / "shaders" / "eye_space_rays.fp"
+    spec = register_user_shader(read_user_shader(path))
+    try:
+        window = make_window()
+        choose(qtbot, window, spec.name)
+        window.state.update_settings(enabled=True)
+        shown = wait_for_frame(qtbot, window).buffer("visibility")
+        rows, cols = np.nonzero((shown < 0.7) & (shown > 0.3))
+        pixel = (int(cols[len(cols) // 2]), int(rows[len(rows) // 2]))
+        window.state.select_pixel(pixel)
+        probe = wait_probe(qtbot, window, pixel)
+        qtbot.waitUntil(lambda: window.probe.probe.user_match is not None, timeout=10000)
+        match = window.probe.probe.user_match
+        assert len(match.yours_open) == 64 and len(match.disagree) > 0
+        model = window.inspector.table.model().sourceModel() \
+            if hasattr(window.inspector.table.model(), "sourceModel") \
+            else window.inspector.table.model()
+        titles = [f.title for f in model.fields]
+        assert titles[1:4] == ["yours", "reference (turned)", "differs"]
+        assert "rays disagree with the assignment's reference" in window.inspector.verdict.text()
+        qtbot.waitUntil(lambda: "differ in eye_space_rays.fp (magenta)" in
+                        window.hemisphere.pixel_figures.text(), timeout=10000)
+        del probe
+        window.close()  # before its technique goes
     finally:
         unregister(spec.name)

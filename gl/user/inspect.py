@@ -7,14 +7,10 @@ lands, so only what disagrees under the best turn is called a mistake."""
 
 from __future__ import annotations
 
-import math
-from dataclasses import dataclass
-
 import numpy as np
 
-from ..capture import Capture
 from .passes import UserPass
-from .probes import TURNS, reference_samples
+from .reference import TurnMatch, best_turn
 
 
 def ray_verdicts(pipeline, pixel: tuple[int, int]) -> np.ndarray:
@@ -49,47 +45,6 @@ def ray_verdicts(pipeline, pixel: tuple[int, int]) -> np.ndarray:
     finally:
         target.scissor = None
     return out
-
-
-@dataclass(frozen=True)
-class TurnMatch:
-    """The reference's frame turned to agree best with the user's verdicts."""
-
-    turn_degrees: float
-    mirrored: bool
-    reference_open: np.ndarray  # (N,) bool, under that turn
-    yours_open: np.ndarray  # (N,) bool: the user's verdicts, above one half
-    texel: np.ndarray  # (N, 2) where each of the reference's samples landed (column, row)
-
-    @property
-    def disagree(self) -> np.ndarray:
-        return np.nonzero(self.reference_open != self.yours_open)[0]
-
-    def text(self) -> str:
-        n = len(self.yours_open)
-        turn = f"turned {self.turn_degrees:g}°" + (", mirrored" if self.mirrored else "")
-        bad = self.disagree
-        where = "" if not len(bad) else ": rays " + ", ".join(map(str, bad[:20])) + \
-            (" …" if len(bad) > 20 else "")
-        return (f"{len(bad)} of {n} rays disagree with the assignment's reference at its "
-                f"best turn of the frame about the normal ({turn}){where}")
-
-
-def best_turn(position, normal, projection, pixel, rays, radius, yours) -> TurnMatch:
-    """The turn (and mirror) of the reference's frame whose per-ray verdicts agree most
-    with ``yours`` (the user's, from ray_verdicts); ties go to the smallest turn."""
-    capture = Capture(np.asarray(position, np.float32), np.asarray(normal, np.float32),
-                      np.asarray(projection, np.float64))
-    yours_open = np.asarray(yours) > 0.5
-    best = None
-    for mirrored in (False, True):
-        for turn in TURNS:
-            open_, _, texel = reference_samples(capture, pixel, rays, radius, turn, mirrored)
-            score = int(np.count_nonzero(open_ == yours_open))
-            if best is None or score > best[0]:
-                best = (score, turn, mirrored, open_, texel)
-    _, turn, mirrored, open_, texel = best
-    return TurnMatch(round(math.degrees(turn), 6), mirrored, open_, yours_open, texel)
 
 
 __all__ = ["TurnMatch", "best_turn", "ray_verdicts"]

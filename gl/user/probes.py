@@ -6,10 +6,7 @@ changes where each ray lands. So each probe's answer either holds for every turn
 frame (rotationally symmetric occluders: a round pit with a rim, an open plane) or is
 computed for every turn (and mirror), and the shader passes where it agrees with one.
 
-The reference of a probe is the assignment's algorithm, in numpy, at one pixel: the ray in
-the normal's frame, the sample ``p + radius d`` projected with the projection matrix, the
-stored eye-space z read at the texel it lands in (nearest), blocked where a stored surface
-is in front of the sample, a sample on the background open, each weighted by ``dot(d, n)``.
+The reference of a probe is the assignment's algorithm in numpy (gl/user/reference.py).
 """
 
 from __future__ import annotations
@@ -22,13 +19,13 @@ import numpy as np
 
 from ..camera import perspective
 from ..capture import Capture
+from .reference import TURNS, every_turn, frame_about, reference_samples, reference_value
 from .shader import UserRun, UserShader, UserShaderError
 
 SIZE = (160, 120)  # the probes' frames: small, so that every probe runs in milliseconds
 FOV = 60.0
 FLOOR_Z = -2.0  # the pit's floor, eye space
 TOLERANCE = 0.03  # a probe's value may differ by this much from its answer
-TURNS = np.radians(np.arange(0.0, 360.0, 5.0))
 
 PROBE_IDS = ("compiles", "finite_output", "in_range", "background_pixel", "back_face",
              "background_sample", "depth_compare", "normal_frame", "cosine_weighting",
@@ -173,83 +170,6 @@ def rays_at(polar_degrees, azimuths=8) -> np.ndarray:
             phi = 2 * math.pi * (j + 0.37 * k) / azimuths
             out.append((math.sin(a) * math.cos(phi), math.sin(a) * math.sin(phi), math.cos(a)))
     return np.array(out, dtype=np.float64)
-
-
-# --- the reference --------------------------------------------------------------------------
-def frame_about(n: np.ndarray, turn: float = 0.0, mirror: bool = False):
-    """An orthonormal (t, b) about unit ``n``, turned by ``turn`` radians (b mirrored)."""
-    helper = np.array([1.0, 0.0, 0.0]) if abs(n[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
-    t0 = helper - n * (helper @ n)
-    t0 /= np.linalg.norm(t0)
-    b0 = np.cross(n, t0)
-    t = math.cos(turn) * t0 + math.sin(turn) * b0
-    b = np.cross(n, t)
-    return t, (-b if mirror else b)
-
-
-def reference_samples(capture: Capture, pixel, rays, radius, turn=0.0, mirror=False):
-    """Per ray at ``pixel`` (column, row from the top-left): (open, weight, texel), the
-    assignment's rules in numpy."""
-    w, h = capture.size
-    c, r = pixel
-    p = capture.position[r, c].astype(np.float64)
-    n = capture.normal[r, c].astype(np.float64)
-    n = n / np.linalg.norm(n)
-    t, b = frame_about(n, turn, mirror)
-    rays = np.asarray(rays, dtype=np.float64)
-    d = rays[:, :1] * t + rays[:, 1:2] * b + rays[:, 2:3] * n
-    s = p + radius * d
-    clip = np.concatenate([s, np.ones((len(s), 1))], axis=1) @ capture.projection.T
-    ndc = clip[:, :2] / clip[:, 3:4]
-    texel = np.floor((ndc * 0.5 + 0.5) * np.array([w, h])).astype(int)
-    tx = np.clip(texel[:, 0], 0, w - 1)  # a rectangle texture clamps to its edge
-    ty = np.clip(texel[:, 1], 0, h - 1)
-    stored = capture.position[h - 1 - ty, tx, 2].astype(np.float64)
-    blocked = (stored != 0.0) & (stored > s[:, 2])
-    weight = np.maximum(d @ n, 0.0)
-    return ~blocked, weight, np.stack([tx, h - 1 - ty], axis=1)
-
-
-def reference_value(capture, pixel, rays, radius, turn=0.0, mirror=False,
-                    cosine=True) -> float:
-    open_, weight, _ = reference_samples(capture, pixel, rays, radius, turn, mirror)
-    if not cosine:
-        weight = np.ones_like(weight)
-    total = weight.sum()
-    return float((weight * open_).sum() / total) if total > 0 else 1.0
-
-
-def every_turn(capture, pixel, rays, radius, cosine=True) -> np.ndarray:
-    """The reference's value at ``pixel`` for every turn of the frame (TURNS) and then for
-    every turn of its mirror: reference_value for each, at once."""
-    w, h = capture.size
-    c, r = pixel
-    p = capture.position[r, c].astype(np.float64)
-    n = capture.normal[r, c].astype(np.float64)
-    n = n / np.linalg.norm(n)
-    t0, b0 = frame_about(n)
-    cos, sin = np.cos(TURNS)[:, None], np.sin(TURNS)[:, None]
-    t = cos * t0 + sin * b0  # (T, 3)
-    b = cos * b0 - sin * t0  # cross(n, t)
-    rays = np.asarray(rays, dtype=np.float64)
-    values = []
-    for sign in (1.0, -1.0):
-        d = (rays[None, :, :1] * t[:, None] + sign * rays[None, :, 1:2] * b[:, None]
-             + rays[None, :, 2:3] * n)  # (T, N, 3)
-        s = p + radius * d
-        clip = s @ capture.projection[:3, :3].T + capture.projection[:3, 3]
-        wclip = s @ capture.projection[3, :3] + capture.projection[3, 3]
-        ndc = clip[..., :2] / wclip[..., None]
-        texel = np.floor((ndc * 0.5 + 0.5) * np.array([w, h])).astype(int)
-        tx = np.clip(texel[..., 0], 0, w - 1)
-        ty = np.clip(texel[..., 1], 0, h - 1)
-        stored = capture.position[h - 1 - ty, tx, 2].astype(np.float64)
-        open_ = ~((stored != 0.0) & (stored > s[..., 2]))
-        weight = np.maximum(d @ n, 0.0) if cosine else np.ones(d.shape[:2])
-        total = weight.sum(axis=1)
-        values.append(np.where(total > 0, (weight * open_).sum(axis=1)
-                               / np.where(total > 0, total, 1.0), 1.0))
-    return np.concatenate(values)
 
 
 # --- the probes ------------------------------------------------------------------------------
@@ -550,3 +470,7 @@ def check_shader(ctx, shader: UserShader, rays: np.ndarray, radius: float
         return results
     finally:
         runner.release()
+
+
+__all__ = ["ABOUT", "PROBE_IDS", "TURNS", "ProbeResult", "check_shader", "every_turn",
+           "frame_about", "reference_samples", "reference_value", "run_probes"]

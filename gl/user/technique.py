@@ -14,12 +14,15 @@ import re
 from dataclasses import replace
 from typing import ClassVar
 
+import numpy as np
+
 from ..settings import SSAOSettings
 from ..techniques import BUILT_IN, as_assignment, register, technique, unregister
 from .passes import EngineLayoutPass, FrameworkLayoutPass, user_pass_type
 from .shader import ASSIGNMENT, UserShader
 
 LINE_COLOR = (230, 60, 160)  # the user's line on the accuracy plot
+DIFFERS_RGBA = (0.95, 0.2, 0.85, 1.0)  # a ray whose verdict differs from the reference's
 
 
 def technique_name(shader: UserShader) -> str:
@@ -58,6 +61,20 @@ def user_technique(shader: UserShader):
 
         def plot_line(self, values) -> str:
             return name
+
+        def pixel_figure(self, probe):
+            """The reference's samples, those where the user's shader (each ray alone)
+            says otherwise at the reference's best turn in magenta."""
+            figure = super().pixel_figure(probe)
+            match = getattr(probe, "user_match", None)
+            if match is None:
+                return figure
+            colors = np.array(figure.point_colors, dtype=np.float32, copy=True)
+            bad = match.disagree
+            colors[bad] = DIFFERS_RGBA
+            text = (f"{figure.pixel_text}; {len(bad)} of {len(match.yours_open)} rays differ "
+                    f"in {file} (magenta) at the reference's best turn")
+            return replace(figure, point_colors=colors, pixel_text=text)
 
         def samples_text(self, values) -> str:
             return f"{values.ray_count} {values.distribution} rays into {file}"

@@ -26,6 +26,8 @@ from PySide6.QtWidgets import (
     QWidget,
 )
 
+from gl.techniques.inspection import SampleField
+
 from ..models.probe import PixelProbe
 from ..models.state import InspectorState
 from ..models.subscriptions import Subscriptions
@@ -80,6 +82,22 @@ def sort_key(value) -> object:
     return str(value)
 
 
+def user_fields(match) -> tuple[SampleField, ...]:
+    """The columns a user's shader adds: its verdict for each ray alone, the reference's
+    at its best turn of the frame, and whether the two differ."""
+    return (
+        SampleField("yours", lambda s, i: not bool(match.yours_open[i]), "yes/no",
+                    "blocked in your shader, run with this ray alone at the pixel"),
+        SampleField("reference (turned)", lambda s, i: not bool(match.reference_open[i]),
+                    "yes/no", "blocked in the assignment's reference with its frame turned "
+                    f"{match.turn_degrees:g}°{' and mirrored' if match.mirrored else ''} "
+                    "(the turn that agrees best)"),
+        SampleField("differs", lambda s, i: bool(match.yours_open[i] != match.reference_open[i]),
+                    "mark", "your verdict and the reference's differ at its best turn: a "
+                    "mistake, not a choice of frame"),
+    )
+
+
 class SampleTableModel(QAbstractTableModel):
     """Rows: samples; DisplayRole gives the text, UserRole the raw number (or tuple),
     SORT_ROLE a key to sort by. Texts and keys are made once per probe (a table repainted,
@@ -107,7 +125,14 @@ class SampleTableModel(QAbstractTableModel):
 
     @property
     def fields(self):
-        return () if self.probe is None else type(self.probe.inspection).fields
+        if self.probe is None:
+            return ()
+        own = type(self.probe.inspection).fields
+        match = self.probe.user_match
+        if match is None:
+            return own
+        index, rest = own[:1], own[1:]  # the sample's number first, as always
+        return (*index, *user_fields(match), *rest)
 
     def rowCount(self, parent=QModelIndex()) -> int:  # noqa: N802, B008 (Qt's API)
         return 0 if self.probe is None or parent.isValid() else \
@@ -168,8 +193,9 @@ def describe_probe(probe: Probe) -> tuple[str, str]:
         return summary, f"{cpu} · GPU: SSAO is off (press s), nothing to compare{references}"
     gpu = f"{spec.gpu_title} {probe.gpu_visibility:.6f}"
     if not spec.twin_of_pass:  # the user's shader against the reference: no twin to agree
+        match = "" if probe.user_match is None else f" · {probe.user_match.text()}"
         return summary, (f"{gpu} · {cpu} · difference {probe.gpu_visibility - i.visibility:+.6f}"
-                         f" (the samples listed are the reference's){references}")
+                         f"{match}{references}")
     if probe.agree:
         return summary, f"{cpu} · {gpu} · agree (|Δ| = {probe.difference:.1e}){references}"
     ties = probe.near_ties()

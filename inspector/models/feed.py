@@ -31,6 +31,16 @@ class Measurement:
     error: str | None = None  # why it could not be made, in one line
 
 
+@dataclass
+class VerdictRequest:
+    """A request to the renderer: each ray's verdict at ``pixel`` from the user's shader,
+    run with that ray alone (gl/user/inspect.py: ray_verdicts)."""
+
+    pixel: tuple[int, int]
+    verdicts: np.ndarray | None = None
+    error: str | None = None
+
+
 class FrameFeed(QObject):
     """``frame_changed(frame)`` after each paint (the latest of a quick burst) of the
     scene's meshes; ``frame_drawn(frame)`` after each paint, one drawn by proxies of big
@@ -42,6 +52,7 @@ class FrameFeed(QObject):
     frame_drawn = Signal(object)
     wants_changed = Signal(bool)
     measure_requested = Signal(object)
+    verdicts_requested = Signal(object)
 
     def __init__(self, parent: QObject | None = None):
         super().__init__(parent)
@@ -76,6 +87,17 @@ class FrameFeed(QObject):
         if key is not None:
             return self._wants.get(key, frozenset())
         return frozenset().union(*self._wants.values())
+
+    def ray_verdicts(self, pixel: tuple[int, int]) -> np.ndarray:
+        """Each ray's verdict at ``pixel`` from the user's shader, through the renderer;
+        RuntimeError when nothing answers or it failed."""
+        request = VerdictRequest(pixel)
+        self.verdicts_requested.emit(request)  # answered before emit returns
+        if request.error is not None:
+            raise RuntimeError(request.error)
+        if request.verdicts is None:
+            raise RuntimeError("no viewport renders the frames")
+        return request.verdicts
 
     def measure(self, settings: SSAOSettings, repeat: int = 1) -> Measurement:
         """Render ``settings`` through the renderer and time it (a sweep step); the

@@ -4,7 +4,12 @@ references' values at that pixel when current references exist."""
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 from PySide6.QtCore import QObject, Signal
+
+from gl.techniques import technique
+from gl.user.reference import best_turn
 
 from ..results.frame import Frame, StaleFrameError
 from ..results.probe import PROBE_BUFFERS, Probe, probe_frame
@@ -31,6 +36,16 @@ class PixelProbe(QObject):
         feed.frame_changed.connect(self._update)
         if accuracy is not None:
             accuracy.references_changed.connect(self.refresh)
+
+    def _user_match(self, frame: Frame, pixel: tuple[int, int]):
+        """The user's verdicts ray by ray beside the reference's at its best turn; None
+        when the renderer cannot give them (the frame it drew is another's by now)."""
+        try:
+            verdicts = self.feed.ray_verdicts(pixel)
+        except RuntimeError:
+            return None
+        return best_turn(frame.buffer("position"), frame.buffer("normal"), frame.projection,
+                         pixel, frame.pattern["rays"], frame.settings.radius, verdicts)
 
     def refresh(self) -> None:
         """Probe again (the references changed: computed, or stale)."""
@@ -63,6 +78,9 @@ class PixelProbe(QObject):
             self.accuracy.pixel_references(frame, pixel)
         try:
             probe = probe_frame(frame, pixel, references)
+            spec = technique(frame.settings.technique)
+            if getattr(spec, "user", None) is not None and probe.gpu_visibility is not None:
+                probe = replace(probe, user_match=self._user_match(frame, pixel))
         except StaleFrameError:
             return
         self.probe = probe

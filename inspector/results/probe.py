@@ -50,6 +50,9 @@ class Probe:
     frame_version: int
     kinds: np.ndarray  # per sample, its kind's name (the technique's ``kinds``)
     references: PixelReferences | None = None  # when references of this frame exist
+    # a user's shader: its verdict ray by ray (each ray alone through it) set beside the
+    # reference's at its best turn of the frame (gl/user/reference.py: TurnMatch)
+    user_match: object | None = None
 
     @property
     def pixel(self) -> tuple[int, int]:

@@ -34,6 +34,7 @@ from gl.pipeline import Pipeline
 from gl.present import fit_rect
 from gl.programs import ShaderError
 from gl.scene.model import MAX_MATERIALS
+from gl.user.inspect import ray_verdicts
 
 from ..models.accuracy import AccuracyModel
 from ..models.feed import FrameFeed, Measurement
@@ -115,6 +116,7 @@ class Viewport(QOpenGLWidget):
             self.subscriptions.connect(signal, self.update)
         self.subscriptions.connect(feed.wants_changed, self._on_wants_changed)
         self.subscriptions.connect(feed.measure_requested, self.measure)
+        self.subscriptions.connect(feed.verdicts_requested, self.answer_verdicts)
         self.subscriptions.connect(accuracy.changed, self._on_accuracy_changed)
         self.subscriptions.connect(accuracy.error_limit_changed, self._on_accuracy_changed)
 
@@ -386,6 +388,22 @@ class Viewport(QOpenGLWidget):
             self._cache = {}
             self.doneCurrent()
         self.update()
+
+    def answer_verdicts(self, request) -> None:
+        """Answer the feed's request: the user's shader at ``request.pixel`` with each ray
+        alone (gl/user/inspect.py), on the state's frame, outside a paint; the pixel's own
+        value is drawn back."""
+        if self.pipeline is None:
+            request.error = self.failure or "the viewport has no GL context yet"
+            return
+        self.makeCurrent()
+        try:
+            self._render(("visibility",))  # the state's frame (the passes reused)
+            request.verdicts = ray_verdicts(self.pipeline, request.pixel)
+        except Exception as exc:  # not a user's shader now, a lost context
+            request.error = f"{type(exc).__name__}: {exc}"
+        finally:
+            self.doneCurrent()
 
     def _render_failed(self, exc: Exception) -> None:
         message = f"rendering failed: {type(exc).__name__}: {str(exc).strip().splitlines()[0]}" \
