@@ -253,3 +253,20 @@ def test_a_saved_shader_is_read_again_and_a_broken_save_keeps_the_last_good(
             pipeline.release()
     finally:
         unregister(spec.name)
+
+
+def test_a_shader_too_slow_for_a_frame_is_refused_before_it_runs(tmp_path):
+    """llvmpipe has no watchdog: a shader is drawn first in a process of its own, stopped
+    there if it runs over, and refused in one line when one frame would take too long."""
+    slow = tmp_path / "slow.fp"
+    slow.write_text("uniform sampler2DRect PositionBuffer;\nvoid main() {\n"
+                    "  float x = 0.0;\n  for (int i = 0; i < 60000; i++) {\n"
+                    "    x += texture2DRect(PositionBuffer, vec2(mod(float(i), 97.0), "
+                    "gl_FragCoord.y)).z;\n  }\n  gl_FragColor = vec4(x);\n}\n")
+    result = _render("--shader", slow, "--frame-limit", "2", "--size", "640x480",
+                     "--out", tmp_path / "o")
+    assert result.returncode == 2, result.stdout + result.stderr
+    assert result.stderr.count("\n") == 1
+    assert "slow.fp" in result.stderr and ("did not finish within 2 s" in result.stderr
+                                           or "more than the 2 s a frame may" in result.stderr)
+    assert not (tmp_path / "o").exists()

@@ -15,6 +15,7 @@ import numpy as np
 from ..buffers import outputs_of
 from ..frame import FrameState
 from ..passes.base import ScreenPass
+from .preflight import preflight
 from .shader import (
     ASSIGNMENT,
     CORNER,
@@ -25,6 +26,8 @@ from .shader import (
     noise_tile,
     read_user_shader,
 )
+
+PREFLIGHT_SIZE = (1280, 962)  # a frame not drawn yet: at most the framework's canvas
 
 
 class FrameworkLayoutPass(ScreenPass):
@@ -95,6 +98,10 @@ class UserPass(ScreenPass):
         refused the same way (they decide the passes the pipeline was made with)."""
         try:
             fresh = read_user_shader(self.user.path)
+            # drawn once where it can be stopped first (a save may add a loop that never
+            # ends; llvmpipe has no watchdog)
+            preflight(self.user.path, self.framebuffer.size if self.framebuffer is not None
+                      else PREFLIGHT_SIZE)
             if fresh.contract != self.user.contract or \
                     user_pass_type(fresh, "check").inputs != self.inputs:
                 return (f"{self.user.path.name}: its contract or the textures it reads "

@@ -18,6 +18,7 @@ from gl.techniques import TECHNIQUES, check_most, scene_tables
 
 from ..commands.args import (
     add_assignment_argument,
+    add_frame_limit_argument,
     add_scene_argument,
     add_shared_arguments,
     add_technique_arguments,
@@ -60,6 +61,7 @@ def add_parser(sub) -> argparse.ArgumentParser:
                         help="your own SSAO fragment shader (the assignment's ssao.fp, or an "
                         "engine's pass, #version 330+): a technique of its own, named after "
                         "the file, chosen at the start")
+    add_frame_limit_argument(parser)
     parser.add_argument("--buffer", help="the buffer shown (final, diffuse, position, normal, "
                         "depth, material, visibility, silhouette)")
     parser.add_argument("--select", metavar="COL,ROW",

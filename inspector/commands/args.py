@@ -33,10 +33,12 @@ from gl.techniques import (
     technique,
     with_scene,
 )
+from gl.user.preflight import FRAME_LIMIT_S, preflight
 from gl.user.shader import UserShaderError, read_user_shader
 from gl.user.technique import register_user_shader
 
 EXIT_BAD_INPUT = 2
+PREFLIGHT_SIZE = (1280, 962)  # a window's frame: at most the framework's canvas
 
 
 class UsageError(Exception):
@@ -330,6 +332,14 @@ def add_user_arguments(parser: argparse.ArgumentParser) -> None:
                         "an engine's pass, #version 330+): run as a technique named after "
                         "the file, at the same rays, radius and frame")
     parser.add_argument("--rays-file", type=Path, metavar="FILE", help=RAY_FILE_HELP)
+    add_frame_limit_argument(parser)
+
+
+def add_frame_limit_argument(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--frame-limit", type=float, default=FRAME_LIMIT_S, metavar="S",
+                        help="with --shader: refuse a shader one frame of which would take "
+                        f"longer (it is timed first in a process of its own, which is "
+                        f"stopped if it runs over; default {FRAME_LIMIT_S:g} s)")
 
 
 def user_technique_from(args: argparse.Namespace) -> str | None:
@@ -343,6 +353,9 @@ def user_technique_from(args: argparse.Namespace) -> str | None:
         raise UsageError("--shader runs your shader as the technique: leave out --technique")
     try:
         shader = read_user_shader(path)
+        # drawn once where it can be stopped first: llvmpipe has no watchdog
+        preflight(path, getattr(args, "size", None) or PREFLIGHT_SIZE,
+                  getattr(args, "frame_limit", FRAME_LIMIT_S))
     except UserShaderError as exc:
         raise UsageError(str(exc)) from None
     args.technique = register_user_shader(shader).name

@@ -35,6 +35,7 @@ from ..results.files import write_png
 from ..results.pictures import error_rgb8, to_rgb8
 from .args import (
     UsageError,
+    add_frame_limit_argument,
     add_scene_argument,
     add_technique_arguments,
     check_applies,
@@ -109,6 +110,7 @@ def add_parser(sub) -> argparse.ArgumentParser:
                        help="your own SSAO fragment shader: measured as a technique of its "
                        "own (named after the file) at the hemisphere's ray counts, beside "
                        "--techniques")
+    add_frame_limit_argument(bench)
     bench.add_argument("--no-reference", action="store_true",
                        help="skip both references: only time the settings")
     bench.add_argument("--truth-rays",
