@@ -11,6 +11,9 @@ import contextlib
 import ctypes
 import gc
 import logging
+import os
+import subprocess
+import sys
 import time
 import traceback
 from collections import Counter
@@ -26,7 +29,7 @@ from gl.resources import default_scene_path
 from inspector.docks.gbuffers import REFRESH_DELAY_MS
 from inspector.models.state import initial_settings
 
-from .conftest import MESHES, live, rss_mb
+from .conftest import MESHES, ROOT, live, rss_mb
 from .gui_fixtures import gl_error, wait_for_frame
 
 pytestmark = pytest.mark.gui
@@ -242,7 +245,28 @@ def variant_objects_bound(pipeline) -> int:
     return sum(2 * pipeline.programs.capacity for _ in shaders)
 
 
-def test_the_window_survives_a_random_soak(qtbot, make_window, created, bad_files, caplog):
+CHILD = "SSAO_INSPECTOR_SOAK_CHILD"
+
+
+def test_the_window_survives_a_random_soak():
+    """The soak, in a process of its own: its memory bound was measured in a fresh process,
+    and a process that has run other window tests first holds a heap of theirs that the
+    soak's frees and reuses move about by more than the bound (measured: +61 to +94 MB
+    after a replay or a ray-file test, at this commit and at 47aaebe alike, against +39 MB
+    alone), which no leak check should read as a leak."""
+    result = subprocess.run(
+        [sys.executable, "-m", "pytest", "-q", "-s", "-p", "no:cacheprovider",
+         f"{__file__}::test_soak_in_a_fresh_process"],
+        capture_output=True, text=True, cwd=ROOT, timeout=600,
+        env={**os.environ, CHILD: "1"})
+    print(result.stdout[-4000:])
+    assert result.returncode == 0, result.stdout[-6000:] + result.stderr[-2000:]
+    assert "1 passed" in result.stdout
+
+
+@pytest.mark.skipif(not os.environ.get(CHILD), reason="run by test_the_window_survives_a_"
+                    "random_soak in a process of its own")
+def test_soak_in_a_fresh_process(qtbot, make_window, created, bad_files, caplog):
     caplog.set_level(logging.WARNING)
     rng = np.random.default_rng(SEED)
     kinds, weights = list(ACTIONS), np.array(list(ACTIONS.values()), dtype=float)
