@@ -20,17 +20,28 @@ SHADER = ROOT / "tests" / "shaders" / "no_cosine.fp"
 
 
 @pytest.fixture
-def user():
-    spec = register_user_shader(read_user_shader(SHADER))
-    spec.windows = []  # closed before the technique is unregistered
-    yield spec
-    for window in spec.windows:
-        window.close()
-    unregister(spec.name)
+def register():
+    """Register user shaders for a test, unregistered after it. Asked for before
+    make_window, so that its windows (and their timers) are gone first."""
+    made = []
+
+    def make(path):
+        spec = register_user_shader(read_user_shader(path))
+        made.append(spec.name)
+        return spec
+
+    yield make
+    for name in made:
+        unregister(name)
     assert set(TECHNIQUES) == BUILT_IN
 
 
-def test_the_users_shader_in_the_window(qtbot, make_window, user, tmp_path):
+@pytest.fixture
+def user(register):
+    return register(SHADER)
+
+
+def test_the_users_shader_in_the_window(user, qtbot, make_window, tmp_path):
     from inspector.main import main
 
     # render's picture of the same frame first (its own GL context, released after)
@@ -39,7 +50,6 @@ def test_the_users_shader_in_the_window(qtbot, make_window, user, tmp_path):
                  "--out", str(out)]) == 0
     rendered = np.load(next(out.glob("*.npz")))["visibility"]
     window = make_window()
-    user.windows.append(window)
     box = window.controls.technique
     titles = [box.itemText(i) for i in range(box.count())]
     assert f"your shader: {SHADER.name} (assignment contract)" in titles
@@ -62,61 +72,54 @@ def test_the_users_shader_in_the_window(qtbot, make_window, user, tmp_path):
 
 
 def test_saving_the_users_shader_reruns_it_and_an_error_keeps_the_last_good(
-        qtbot, make_window, tmp_path):
+        register, qtbot, make_window, tmp_path):
     path = tmp_path / "mine.fp"
     good = SHADER.read_text()
     path.write_text(good)
-    spec = register_user_shader(read_user_shader(path))
-    try:
-        window = make_window()
-        choose(qtbot, window, spec.name)
-        window.state.update_settings(enabled=True)
-        first = wait_for_frame(qtbot, window).buffer("visibility")
-        covered = first < 1.0
-        path.write_text(good.replace("gl_FragColor = vec4(v, v, v, 1.0);",
-                                     "gl_FragColor = vec4(0.25);"))
-        qtbot.waitUntil(lambda: np.allclose(
-            wait_for_frame(qtbot, window).buffer("visibility")[covered], 0.25), timeout=20000)
-        path.write_text(good.replace("float open = 0.0;", "float open = ;"))
-        qtbot.waitUntil(lambda: f"user_{spec.name}" in window.viewport.shaders.failures,
-                        timeout=20000)
-        log = window.viewport.shaders.failures[f"user_{spec.name}"]
-        line = next(i for i, s in enumerate(good.splitlines(), 1) if "float open = 0.0;" in s)
-        assert log.startswith(f"mine.fp:{line}:")
-        window.viewport.update()
-        assert np.allclose(wait_for_frame(qtbot, window).buffer("visibility")[covered], 0.25)
-        window.close()  # before its technique goes
-    finally:
-        unregister(spec.name)
+    spec = register(path)
+    window = make_window()
+    choose(qtbot, window, spec.name)
+    window.state.update_settings(enabled=True)
+    first = wait_for_frame(qtbot, window).buffer("visibility")
+    covered = first < 1.0
+    path.write_text(good.replace("gl_FragColor = vec4(v, v, v, 1.0);",
+                                 "gl_FragColor = vec4(0.25);"))
+    qtbot.waitUntil(lambda: np.allclose(
+        wait_for_frame(qtbot, window).buffer("visibility")[covered], 0.25), timeout=20000)
+    path.write_text(good.replace("float open = 0.0;", "float open = ;"))
+    qtbot.waitUntil(lambda: f"user_{spec.name}" in window.viewport.shaders.failures,
+                    timeout=20000)
+    log = window.viewport.shaders.failures[f"user_{spec.name}"]
+    line = next(i for i, s in enumerate(good.splitlines(), 1) if "float open = 0.0;" in s)
+    assert log.startswith(f"mine.fp:{line}:")
+    window.viewport.update()
+    assert np.allclose(wait_for_frame(qtbot, window).buffer("visibility")[covered], 0.25)
 
 
-def test_the_pixel_inspector_runs_each_ray_alone_through_the_users_shader(qtbot, make_window):
+def test_the_pixel_inspector_runs_each_ray_alone_through_the_users_shader(register, qtbot,
+                                                                          make_window):
     """A pixel of a shader whose rays are not turned into the normal's frame: each ray's
     verdict from the shader alone beside the reference's at its best turn, the rays that
     differ marked in the table and on the hemisphere dock."""
     path = ROOT / "tests" / "shaders" / "eye_space_rays.fp"
-    spec = register_user_shader(read_user_shader(path))
-    try:
-        window = make_window()
-        choose(qtbot, window, spec.name)
-        window.state.update_settings(enabled=True)
-        shown = wait_for_frame(qtbot, window).buffer("visibility")
-        rows, cols = np.nonzero((shown < 0.7) & (shown > 0.3))
-        pixel = (int(cols[len(cols) // 2]), int(rows[len(rows) // 2]))
-        window.state.select_pixel(pixel)
-        probe = wait_probe(qtbot, window, pixel)
-        qtbot.waitUntil(lambda: window.probe.probe.user_match is not None, timeout=10000)
-        match = window.probe.probe.user_match
-        assert len(match.yours_open) == 64 and len(match.disagree) > 0
-        model = window.inspector.table.model().sourceModel() \
-            if hasattr(window.inspector.table.model(), "sourceModel") \
-            else window.inspector.table.model()
-        titles = [f.title for f in model.fields]
-        assert titles[1:4] == ["yours", "reference (turned)", "differs"]
-        assert "rays disagree with the assignment's reference" in window.inspector.verdict.text()
-        qtbot.waitUntil(lambda: "differ in eye_space_rays.fp (magenta)" in
-                        window.hemisphere.pixel_figures.text(), timeout=10000)
-        del probe
-        window.close()  # before its technique goes
-    finally:
-        unregister(spec.name)
+    spec = register(path)
+    window = make_window()
+    choose(qtbot, window, spec.name)
+    window.state.update_settings(enabled=True)
+    shown = wait_for_frame(qtbot, window).buffer("visibility")
+    rows, cols = np.nonzero((shown < 0.7) & (shown > 0.3))
+    pixel = (int(cols[len(cols) // 2]), int(rows[len(rows) // 2]))
+    window.state.select_pixel(pixel)
+    probe = wait_probe(qtbot, window, pixel)
+    qtbot.waitUntil(lambda: window.probe.probe.user_match is not None, timeout=10000)
+    match = window.probe.probe.user_match
+    assert len(match.yours_open) == 64 and len(match.disagree) > 0
+    model = window.inspector.table.model().sourceModel() \
+        if hasattr(window.inspector.table.model(), "sourceModel") \
+        else window.inspector.table.model()
+    titles = [f.title for f in model.fields]
+    assert titles[1:4] == ["yours", "reference (turned)", "differs"]
+    assert "rays disagree with the assignment's reference" in window.inspector.verdict.text()
+    qtbot.waitUntil(lambda: "differ in eye_space_rays.fp (magenta)" in
+                    window.hemisphere.pixel_figures.text(), timeout=10000)
+    del probe
