@@ -100,3 +100,25 @@ def live(objects):
 def rss_mb() -> float:
     with open("/proc/self/statm") as f:
         return int(f.read().split()[1]) * 4096 / 1e6
+
+
+@pytest.fixture
+def user_shaders():
+    """Register users' shaders (gl/user/technique.py) for a test: ``register(path)`` gives
+    the technique; all are unregistered after the test. A window test asks for it before
+    make_window, so that its windows (and their timers) are gone first."""
+    from gl.techniques import BUILT_IN, TECHNIQUES, unregister
+    from gl.user.shader import read_user_shader
+    from gl.user.technique import register_user_shader
+
+    made = []
+
+    def register(path):
+        spec = register_user_shader(read_user_shader(path))
+        made.append(spec.name)
+        return spec
+
+    yield register
+    for name in made:
+        unregister(name)
+    assert set(TECHNIQUES) == BUILT_IN

@@ -6,10 +6,6 @@ reference, not calling their difference a bug of the project's twin."""
 import numpy as np
 import pytest
 
-from gl.techniques import BUILT_IN, TECHNIQUES, unregister
-from gl.user.shader import read_user_shader
-from gl.user.technique import register_user_shader
-
 from .conftest import ROOT
 from .gui_fixtures import wait_for_frame
 from .test_gui_inspector import wait_probe
@@ -20,25 +16,8 @@ SHADER = ROOT / "tests" / "shaders" / "no_cosine.fp"
 
 
 @pytest.fixture
-def register():
-    """Register user shaders for a test, unregistered after it. Asked for before
-    make_window, so that its windows (and their timers) are gone first."""
-    made = []
-
-    def make(path):
-        spec = register_user_shader(read_user_shader(path))
-        made.append(spec.name)
-        return spec
-
-    yield make
-    for name in made:
-        unregister(name)
-    assert set(TECHNIQUES) == BUILT_IN
-
-
-@pytest.fixture
-def user(register):
-    return register(SHADER)
+def user(user_shaders):
+    return user_shaders(SHADER)
 
 
 def test_the_users_shader_in_the_window(user, qtbot, make_window, tmp_path):
@@ -72,11 +51,11 @@ def test_the_users_shader_in_the_window(user, qtbot, make_window, tmp_path):
 
 
 def test_saving_the_users_shader_reruns_it_and_an_error_keeps_the_last_good(
-        register, qtbot, make_window, tmp_path):
+        user_shaders, qtbot, make_window, tmp_path):
     path = tmp_path / "mine.fp"
     good = SHADER.read_text()
     path.write_text(good)
-    spec = register(path)
+    spec = user_shaders(path)
     window = make_window()
     choose(qtbot, window, spec.name)
     window.state.update_settings(enabled=True)
@@ -96,13 +75,13 @@ def test_saving_the_users_shader_reruns_it_and_an_error_keeps_the_last_good(
     assert np.allclose(wait_for_frame(qtbot, window).buffer("visibility")[covered], 0.25)
 
 
-def test_the_pixel_inspector_runs_each_ray_alone_through_the_users_shader(register, qtbot,
+def test_the_pixel_inspector_runs_each_ray_alone_through_the_users_shader(user_shaders, qtbot,
                                                                           make_window):
     """A pixel of a shader whose rays are not turned into the normal's frame: each ray's
     verdict from the shader alone beside the reference's at its best turn, the rays that
     differ marked in the table and on the hemisphere dock."""
     path = ROOT / "tests" / "shaders" / "eye_space_rays.fp"
-    spec = register(path)
+    spec = user_shaders(path)
     window = make_window()
     choose(qtbot, window, spec.name)
     window.state.update_settings(enabled=True)

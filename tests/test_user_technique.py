@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 
 from gl.pipeline import Pipeline
-from gl.techniques import BUILT_IN, TECHNIQUES, make_settings, unregister
+from gl.techniques import make_settings, unregister
 from gl.user.shader import read_user_shader
 from gl.user.technique import reference_settings, register_user_shader, technique_name
 
@@ -23,21 +23,6 @@ SHADERS = ROOT / "tests" / "shaders"
 pytestmark = pytest.mark.gl
 
 
-@pytest.fixture
-def registered():
-    made = []
-
-    def register(name):
-        spec = register_user_shader(read_user_shader(SHADERS / name))
-        made.append(spec.name)
-        return spec
-
-    yield register
-    for name in made:
-        unregister(name)
-    assert set(TECHNIQUES) == BUILT_IN
-
-
 def _ran(report) -> set[str]:
     return set(re.findall(r"(\w+) \d+\.\d+ ms", report.summary().split("not run")[0]))
 
@@ -45,8 +30,8 @@ def _ran(report) -> set[str]:
 @pytest.mark.parametrize(("name", "layout"), [("assignment_correct.fp", "framework_layout"),
                                               ("engine_correct.glsl", None)])
 def test_the_users_pass_runs_in_the_pipeline_with_only_the_layout_it_reads(
-        ctx, default_scene, registered, name, layout):
-    spec = registered(name)
+        ctx, default_scene, user_shaders, name, layout):
+    spec = user_shaders(SHADERS / name)
     settings = make_settings(spec.name, enabled=True, ray_count=32)
     pipeline = Pipeline(ctx, default_scene, settings, (160, 120))
     try:
@@ -156,14 +141,14 @@ def test_bench_measures_the_users_shader_beside_the_chosen(tmp_path):
 
 @pytest.mark.parametrize(("name", "mistakes"), [("assignment_correct.fp", False),
                                                 ("eye_space_rays.fp", True)])
-def test_each_rays_verdict_comes_from_the_users_shader_alone(ctx, default_scene, registered,
+def test_each_rays_verdict_comes_from_the_users_shader_alone(ctx, default_scene, user_shaders,
                                                              name, mistakes):
     """Each ray's verdict: the user's shader with that ray alone at the pixel; a correct
     shader's verdicts weighted by their cosines give its own value, agree with the
     reference at its best turn, and the pixel's value is drawn back."""
     from gl.user.inspect import best_turn, ray_verdicts
 
-    spec = registered(name)
+    spec = user_shaders(SHADERS / name)
     settings = make_settings(spec.name, enabled=True, ray_count=48, distribution="uniform")
     pipeline = Pipeline(ctx, default_scene, settings, (320, 240))
     try:
@@ -201,13 +186,13 @@ def test_render_inspect_prints_a_row_per_ray(tmp_path):
 
 
 def test_bench_one_ray_runs_of_100_rays_at_the_frameworks_size(benchmark, ctx, default_scene,
-                                                             registered):
+                                                             user_shaders):
     """The pixel inspector's cost for a user's shader: 100 rays, each alone, at one pixel
     of a 1280x962 frame (the framework's canvas). Timed only with --benchmark-enable (the
     suite runs it once, for its result)."""
     from gl.user.inspect import ray_verdicts
 
-    spec = registered("assignment_correct.fp")
+    spec = user_shaders(SHADERS / "assignment_correct.fp")
     settings = make_settings(spec.name, enabled=True, ray_count=100, distribution="uniform")
     pipeline = Pipeline(ctx, default_scene, settings, (1280, 962))
     try:
