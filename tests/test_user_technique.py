@@ -255,3 +255,28 @@ def test_a_shader_too_slow_for_a_frame_is_refused_before_it_runs(tmp_path):
     assert "slow.fp" in result.stderr and ("did not finish within 2 s" in result.stderr
                                            or "more than the 2 s a frame may" in result.stderr)
     assert not (tmp_path / "o").exists()
+
+
+@pytest.mark.parametrize(("name", "read", "expected"), [
+    ("NDCDepth", "texture(NDCDepth, uv).r", lambda b: b["depth"]),
+    ("ViewDepth", "texture(ViewDepth, uv).r",
+     lambda b: np.where(b["position"][..., 2] != 0, -b["position"][..., 2], 0.0)),
+    ("EyePosition", "texture(EyePosition, uv).z", lambda b: b["position"][..., 2]),
+    ("ViewNormal", "texture(ViewNormal, uv).y", lambda b: b["normal"][..., 1]),
+])
+def test_the_engine_contracts_inputs_hold_what_they_say(ctx, default_scene, user_shaders,
+                                                        tmp_path, name, read, expected):
+    """Each engine input, echoed by a shader, is the pipeline's buffer it names (the depth
+    texture read as values, not as comparisons)."""
+    path = tmp_path / f"echo_{name}.glsl"
+    path.write_text(f"#version 330 core\nuniform sampler2D {name};\nuniform vec2 ScreenSize;\n"
+                    f"out vec4 ao;\nvoid main() {{ vec2 uv = gl_FragCoord.xy / ScreenSize;\n"
+                    f"  ao = vec4({read}); }}\n")
+    spec = user_shaders(path)
+    pipeline = Pipeline(ctx, default_scene, make_settings(spec.name, enabled=True), (96, 72))
+    try:
+        pipeline.render(("visibility", "depth"), force=True)
+        buffers = {n: pipeline.read(n) for n in ("visibility", "depth", "position", "normal")}
+    finally:
+        pipeline.release()
+    np.testing.assert_allclose(buffers["visibility"], expected(buffers), atol=1e-6)

@@ -139,6 +139,8 @@ class UserPass(ScreenPass):
         units = {}
         unit = 0
         for sampler, buffer in self.textures_read.items():
+            if buffer == "depth":  # read depth values, not comparison results (present.py)
+                textures[buffer].compare_func = ""
             textures[buffer].use(unit)
             units[sampler] = unit
             unit += 1
