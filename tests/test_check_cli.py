@@ -104,3 +104,19 @@ def test_a_shader_that_never_finishes_is_stopped_and_named(tmp_path):
     result = _check(path, "--timeout", "8", timeout=120)
     assert result.returncode == 2, result.stdout + result.stderr
     assert "did not finish within 8 s" in result.stdout
+
+
+def test_a_class_folder_with_a_folder_per_student(tmp_path):
+    """Submissions as a course staff has them: every student's file called ssao.fp, each in
+    a folder of its own; one row each, told apart by their paths."""
+    for student, shader in (("alice", "assignment_correct.fp"), ("bob", "no_cosine.fp")):
+        (tmp_path / student).mkdir()
+        (tmp_path / student / "ssao.fp").write_text((SHADERS / shader).read_text())
+    table = tmp_path / "class.csv"
+    result = _check(tmp_path, "--csv", table)
+    assert result.returncode == 1
+    rows = {r["shader"]: r for r in csv.DictReader(table.open())}
+    alice, bob = str(tmp_path / "alice" / "ssao.fp"), str(tmp_path / "bob" / "ssao.fp")
+    assert set(rows) == {alice, bob}
+    assert rows[alice]["passed"] == str(len(PROBE_IDS))
+    assert rows[bob]["cosine_weighting"] == "FAIL"

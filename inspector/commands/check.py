@@ -56,12 +56,13 @@ def add_parser(sub) -> argparse.ArgumentParser:
 
 
 def shader_files(paths: list[Path]) -> list[Path]:
-    """The files named, and each folder's shaders (sorted); UsageError for a path that
-    does not exist or a folder with none."""
+    """The files named, and each folder's shaders, its subfolders' included (sorted);
+    UsageError for a path that does not exist or a folder with none."""
     out = []
     for path in paths:
         if path.is_dir():
-            found = sorted(p for p in path.iterdir() if p.suffix.lower() in SUFFIXES
+            # its subfolders' too: a class's submissions are a folder per student
+            found = sorted(p for p in path.rglob("*") if p.suffix.lower() in SUFFIXES
                            and p.is_file())
             if not found:
                 raise UsageError(f"{path}: a folder with no shaders in it "
