@@ -66,6 +66,14 @@ class Capture:
                 material=data["material"] if "material" in data.files else None,
             )
 
+    def window_depth(self) -> np.ndarray:
+        """(H, W) float64: the window depth of the stored points (the projection's), the
+        background at the far plane's 1."""
+        covered = self.position[..., 2] != 0
+        p = self.projection
+        z = np.where(covered, self.position[..., 2], -1.0).astype(np.float64)
+        return np.where(covered, ((p[2, 2] * z + p[2, 3]) / -z) * 0.5 + 0.5, 1.0)
+
     def texture_bytes(self) -> dict[str, bytes]:
         """Each g-buffer as the bytes of its texture (bottom row first)."""
         covered = self.position[..., 2] != 0
@@ -74,10 +82,7 @@ class Capture:
         diffuse = self.diffuse if self.diffuse is not None else np.full_like(self.position, 0.8)
         diffuse = np.concatenate([diffuse, np.ones_like(diffuse[..., :1])], axis=-1)
         material = self.material if self.material is not None else covered.astype(np.int32)
-        # window depth of the stored points, for the depth view; background at the far plane
-        p = self.projection
-        z = np.where(covered, self.position[..., 2], -1.0).astype(np.float64)
-        depth = np.where(covered, ((p[2, 2] * z + p[2, 3]) / -z) * 0.5 + 0.5, 1.0)
+        depth = self.window_depth()  # for the depth view; background at the far plane
         # a covered texel stays nearer than the background (a point beyond the far plane
         # too): the AO passes run where it is (passes/base.py: ScreenPass, covered_only)
         depth = np.where(covered, np.minimum(depth, COVERED_DEPTH_MAX), depth)

@@ -18,13 +18,15 @@ from ..passes.base import ScreenPass
 from .preflight import preflight
 from .shader import (
     ASSIGNMENT,
-    CORNER,
-    RECT_SCALE,
     UserShader,
     UserShaderError,
     build,
+    contract_uniforms,
+    corner_vertex_array,
     noise_tile,
+    ray_slots,
     read_user_shader,
+    write_uniforms,
 )
 
 PREFLIGHT_SIZE = (1280, 962)  # a frame not drawn yet: at most the framework's canvas
@@ -86,10 +88,7 @@ class UserPass(ScreenPass):
     def _adopt(self, program: moderngl.Program) -> None:
         """Draw with ``program`` from now on (its full-screen triangle made for it)."""
         self._program = program
-        corners = np.array([-1.0, -1.0, 3.0, -1.0, -1.0, 3.0], dtype=np.float32)
-        self._vbo = self.ctx.buffer(corners.tobytes())
-        self._vao = self.ctx.vertex_array(program, [(self._vbo, "2f", CORNER)]) \
-            if CORNER in program else self.ctx.vertex_array(program, [])
+        self._vbo, self._vao = corner_vertex_array(self.ctx, program)
 
     def reload(self) -> str | None:
         """Read the user's file again and rebuild its program (after a save); the compiler's
@@ -102,8 +101,7 @@ class UserPass(ScreenPass):
             # ends; llvmpipe has no watchdog)
             preflight(self.user.path, self.framebuffer.size if self.framebuffer is not None
                       else PREFLIGHT_SIZE)
-            if fresh.contract != self.user.contract or \
-                    user_pass_type(fresh, "check").inputs != self.inputs:
+            if fresh.contract != self.user.contract or buffers_read(fresh) != self.inputs:
                 return (f"{self.user.path.name}: its contract or the textures it reads "
                         "changed: start again with --shader to use them")
             program = build(self.ctx, fresh)
@@ -120,20 +118,7 @@ class UserPass(ScreenPass):
         return None
 
     def set_uniforms(self, values: dict[str, object]) -> None:
-        program = self.program
-        for name, value in values.items():
-            if name not in program:
-                continue  # declared and not used, or not declared: the notes said which
-            uniform = program[name]
-            if isinstance(value, np.ndarray) and value.ndim == 2 and value.shape == (4, 4):
-                uniform.write(np.asarray(value, np.float32).T.tobytes())  # column by column
-            elif isinstance(value, np.ndarray):
-                slots = max(uniform.array_length, 1)
-                data = np.zeros((slots, 3), dtype=np.float32)
-                data[:min(slots, len(value))] = value[:slots]
-                uniform.write(data.tobytes())
-            else:
-                uniform.value = value
+        write_uniforms(self.program, values)
 
     def bind_inputs(self, textures: dict[str, moderngl.Texture], active: set[str]) -> None:
         units = {}
@@ -153,32 +138,16 @@ class UserPass(ScreenPass):
             units["NoiseTexture"] = unit
         self.set_uniforms(units)
 
-    @property
-    def ray_slots(self) -> int | None:
-        """How many rays the shader's array holds (None: it declares no ray array)."""
-        name = "SampleRays" if self.user.contract == ASSIGNMENT else "Rays"
-        return max(self.program[name].array_length, 1) if name in self.program else None
-
     # --- what it depends on ---------------------------------------------------------------
     def state_key(self, frame: FrameState) -> tuple:
         s = frame.settings
         return (frame.size, s.radius, frame.pattern["rays"].tobytes(), frame.camera)
 
     def uniforms(self, frame: FrameState) -> dict[str, object]:
-        w, h = frame.size
-        rays = np.ascontiguousarray(frame.pattern["rays"], dtype=np.float32)
-        radius = float(frame.settings.radius)
-        slots = self.ray_slots
-        if slots is not None and len(rays) > slots:  # its array holds no more (a note said so)
-            rays = rays[:slots]
-        if self.user.contract == ASSIGNMENT:
-            return {"NumRays": len(rays), "SampleRays": rays, "SampleRadius": radius,
-                    "ProjectionMatrix": np.asarray(frame.projection, np.float64),
-                    "ScreenSize": (float(w), float(h)), RECT_SCALE: (1.0 / w, 1.0 / h)}
-        projection = np.asarray(frame.projection, np.float64)
-        return {"RayCount": len(rays), "Rays": rays, "Radius": radius,
-                "Projection": projection, "InverseProjection": np.linalg.inv(projection),
-                "ScreenSize": (float(w), float(h)), "FrameIndex": 0}
+        contract = self.user.contract
+        return contract_uniforms(contract, frame.size, frame.pattern["rays"],
+                                 frame.settings.radius, frame.projection,
+                                 ray_slots(self.program, contract))
 
     def draw(self, framebuffer: moderngl.Framebuffer | None = None) -> None:
         target = framebuffer or self.framebuffer
@@ -194,14 +163,18 @@ class UserPass(ScreenPass):
         self._vao = self._vbo = self._noise = self._program = None
 
 
-def user_pass_type(user: UserShader, name: str) -> type[UserPass]:
-    """The pass class of ``user``'s shader, called ``name`` (the technique's)."""
+def buffers_read(user: UserShader) -> tuple[str, ...]:
+    """The pipeline's buffers of the textures ``user`` declares: only their layouts run."""
     names = ASSIGNMENT_TEXTURES if user.contract == ASSIGNMENT else ENGINE_TEXTURES
     declared = {u.name for u in user.uniforms}
-    # the buffers of the textures it declares: only their layouts run
-    inputs = tuple(dict.fromkeys(b for t, b in names.items() if t in declared))
+    return tuple(dict.fromkeys(b for t, b in names.items() if t in declared))
+
+
+def user_pass_type(user: UserShader, name: str) -> type[UserPass]:
+    """The pass class of ``user``'s shader, called ``name`` (the technique's)."""
     return type(f"UserPass_{name}", (UserPass,), {
-        "name": f"user_{name}", "shader": str(user.path), "user": user, "inputs": inputs})
+        "name": f"user_{name}", "shader": str(user.path), "user": user,
+        "inputs": buffers_read(user)})
 
 
 __all__ = ["EngineLayoutPass", "FrameworkLayoutPass", "UserPass", "UserShaderError",

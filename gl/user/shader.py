@@ -296,13 +296,10 @@ def assignment_buffers(capture: Capture) -> dict[str, np.ndarray]:
 def engine_buffers(capture: Capture) -> dict[str, np.ndarray]:
     """The engine contract's textures (H, W, C), top row first."""
     covered = capture.position[..., 2] != 0
-    p = capture.projection
-    z = np.where(covered, capture.position[..., 2], -1.0).astype(np.float64)
-    depth = np.where(covered, ((p[2, 2] * z + p[2, 3]) / -z) * 0.5 + 0.5, 1.0)
     normal = np.where(covered[..., None], capture.normal, 0.0)
     return {
         "ViewDepth": np.where(covered, -capture.position[..., 2], 0.0)[..., None],
-        "NDCDepth": np.clip(depth, 0.0, 1.0)[..., None],
+        "NDCDepth": np.clip(capture.window_depth(), 0.0, 1.0)[..., None],
         "EyePosition": np.where(covered[..., None], capture.position, 0.0),
         "ViewNormal": normal,
     }
@@ -312,6 +309,60 @@ def noise_tile(seed: int = 0) -> np.ndarray:
     """The engine contract's NoiseTexture: 4x4 random unit vectors in the xy plane."""
     angle = np.random.default_rng(seed).uniform(0.0, 2.0 * np.pi, (4, 4))
     return np.stack([np.cos(angle), np.sin(angle), np.zeros_like(angle)], axis=-1)
+
+
+# --- the contract's uniforms, and the drawing, for a capture or the pipeline -------------
+def ray_slots(program: moderngl.Program, contract: str) -> int | None:
+    """How many rays the shader's ray array holds (None: it declares none it uses)."""
+    name = "SampleRays" if contract == ASSIGNMENT else "Rays"
+    return max(program[name].array_length, 1) if name in program else None
+
+
+def contract_uniforms(contract: str, size: tuple[int, int], rays, radius: float, projection,
+                      slots: int | None = None, frame_index: int = 0) -> dict[str, object]:
+    """The uniforms ``contract`` sets, by name, for a frame of ``size``: the rays (at most
+    ``slots``, what the shader's array holds) and their count, the radius, the projection
+    (and its inverse), the screen size."""
+    w, h = size
+    rays = np.ascontiguousarray(rays, dtype=np.float32).reshape(-1, 3)
+    if slots is not None and len(rays) > slots:  # its array holds no more (a note said so)
+        rays = rays[:slots]
+    projection = np.asarray(projection, np.float64)
+    if contract == ASSIGNMENT:
+        return {"NumRays": len(rays), "SampleRays": rays, "SampleRadius": float(radius),
+                "ProjectionMatrix": projection, "ScreenSize": (float(w), float(h)),
+                RECT_SCALE: (1.0 / w, 1.0 / h)}
+    return {"RayCount": len(rays), "Rays": rays, "Radius": float(radius),
+            "Projection": projection, "InverseProjection": np.linalg.inv(projection),
+            "ScreenSize": (float(w), float(h)), "FrameIndex": int(frame_index)}
+
+
+def write_uniforms(program: moderngl.Program, values: dict[str, object]) -> None:
+    """``values`` into the uniforms ``program`` uses (the others: declared and unused, or not
+    declared, which the notes named): a 4x4 matrix column by column, an (N, 3) array into
+    the shader's array (zero beyond N), the rest as they are."""
+    for name, value in values.items():
+        if name not in program:
+            continue
+        uniform = program[name]
+        if isinstance(value, np.ndarray) and value.shape == (4, 4):
+            uniform.write(np.asarray(value, np.float32).T.tobytes())  # GLSL's column order
+        elif isinstance(value, np.ndarray):
+            slots = max(uniform.array_length, 1)
+            data = np.zeros((slots, 3), dtype=np.float32)
+            data[:min(slots, len(value))] = value[:slots]
+            uniform.write(data.tobytes())
+        else:
+            uniform.value = value
+
+
+def corner_vertex_array(ctx: moderngl.Context, program: moderngl.Program):
+    """(buffer, vertex array) of the full-screen triangle the project's vertex stage reads."""
+    corners = np.array([-1.0, -1.0, 3.0, -1.0, -1.0, 3.0], dtype=np.float32)
+    vbo = ctx.buffer(corners.tobytes())
+    vao = ctx.vertex_array(program, [(vbo, "2f", CORNER)]) if CORNER in program \
+        else ctx.vertex_array(program, [])
+    return vbo, vao
 
 
 # --- running ----------------------------------------------------------------------------
@@ -326,10 +377,7 @@ class UserRun:
     def __post_init__(self) -> None:
         self.program = build(self.ctx, self.shader)
         self._fbo: moderngl.Framebuffer | None = None
-        corners = np.array([-1.0, -1.0, 3.0, -1.0, -1.0, 3.0], dtype=np.float32)
-        self._vbo = self.ctx.buffer(corners.tobytes())
-        self._vao = self.ctx.vertex_array(self.program, [(self._vbo, "2f", CORNER)]) \
-            if CORNER in self.program else self.ctx.vertex_array(self.program, [])
+        self._vbo, self._vao = corner_vertex_array(self.ctx, self.program)
 
     def _target(self, size) -> moderngl.Framebuffer:
         """The RGBA32F framebuffer the shader draws into, kept while the size is the same."""
@@ -361,49 +409,23 @@ class UserRun:
         first. ``scissor`` (x, y, w, h) from the top-left: only those pixels are drawn
         (the rest read 1). ``extra``: uniforms of the shader's own, by name."""
         width, height = capture.size
-        rays = np.asarray(rays, dtype=np.float32).reshape(-1, 3)
+        contract = self.shader.contract
+        values = contract_uniforms(contract, capture.size, rays, radius, capture.projection,
+                                   ray_slots(self.program, contract), frame_index)
+        arrays = assignment_buffers(capture) if contract == ASSIGNMENT \
+            else engine_buffers(capture)
         textures = []
         try:
-            if self.shader.contract == ASSIGNMENT:
-                arrays = assignment_buffers(capture)
-                values = {"NumRays": len(rays), "SampleRadius": float(radius),
-                          "ScreenSize": (float(width), float(height)),
-                          RECT_SCALE: (1.0 / width, 1.0 / height)}
-                ray_name, matrices = "SampleRays", {"ProjectionMatrix": capture.projection}
-            else:
-                arrays = engine_buffers(capture)
-                values = {"RayCount": len(rays), "Radius": float(radius),
-                          "ScreenSize": (float(width), float(height)),
-                          "FrameIndex": int(frame_index)}
-                ray_name = "Rays"
-                matrices = {"Projection": capture.projection,
-                            "InverseProjection": np.linalg.inv(capture.projection)}
-            unit = 0
             for name, array in arrays.items():
-                if name not in self.program:
-                    continue
-                textures.append(self._texture(array, (width, height)))
-                textures[-1].use(unit)
-                self.program[name].value = unit
-                unit += 1
+                if name in self.program:
+                    values[name] = len(textures)  # the sampler's unit
+                    textures.append(self._texture(array, (width, height)))
+                    textures[-1].use(values[name])
             if "NoiseTexture" in self.program:
-                noise = self._texture(noise_tile(), (4, 4), repeat=True)
-                textures.append(noise)
-                noise.use(unit)
-                self.program["NoiseTexture"].value = unit
-            for name, value in {**values, **(extra or {})}.items():
-                if name in self.program:
-                    self.program[name].value = value
-            for name, matrix in matrices.items():
-                if name in self.program:
-                    # GLSL reads a mat4 column by column
-                    self.program[name].write(np.asarray(matrix, np.float32).T.tobytes())
-            if ray_name in self.program:
-                uniform = self.program[ray_name]
-                slots = max(uniform.array_length, 1)
-                data = np.zeros((slots, 3), dtype=np.float32)
-                data[:min(slots, len(rays))] = rays[:slots]
-                uniform.write(data.tobytes())
+                values["NoiseTexture"] = len(textures)
+                textures.append(self._texture(noise_tile(), (4, 4), repeat=True))
+                textures[-1].use(values["NoiseTexture"])
+            write_uniforms(self.program, {**values, **(extra or {})})
             fbo = self._target((width, height))
             fbo.use()
             fbo.clear(1.0, 1.0, 1.0, 1.0)
