@@ -245,9 +245,10 @@ def test_camera_inside_geometry(make_pipeline, default_scene, technique_name):
         default_scene.camera, eye=tuple(centre), target=tuple(centre + [1.0, 0.1, 0.3]),
         near=0.01))
     ao = SSAOSettings(technique=technique_name)
-    if technique_name == "kernel":
-        # its bias (0.025 at radius 0.1) counts only samples at least that far behind the
-        # wall: 0.87 at the default (tests/test_kernel.py); without it the walls close in
+    if "bias" in {p.name for p in technique(technique_name).parameters}:
+        # a depth bias (the kernel's 0.025 at radius 0.1) counts only samples at least that
+        # far behind the wall: 0.87 at the default (tests/test_kernel.py); without it the
+        # walls close in
         ao = changed(ao, bias=0.0)
     pipeline = make_pipeline(inside, ao, size=(160, 120))
     gpu, cpu = gpu_and_cpu(pipeline)

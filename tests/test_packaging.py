@@ -46,3 +46,27 @@ def test_installed_package_has_its_shaders_and_scenes(installed, tmp_path):
     assert int(count) == len(list((ROOT / "shaders").glob("*.glsl")))
     assert int(triangles) > 50000
     assert int(stops) == 256  # the colour maps are package data too
+
+
+def test_every_package_folder_is_installed():
+    """A new folder under gl/ or inspector/ (a technique's, gl/techniques/<name>/) needs
+    its line in pyproject.toml's packages (setuptools cannot find packages and map
+    shaders/ into gl at once): a checkout and an editable install import it without,
+    a wheel would leave it out. This names the folder the list misses."""
+    import tomllib
+
+    listed = set(tomllib.loads((ROOT / "pyproject.toml").read_text())["tool"]["setuptools"]
+                 ["packages"])
+    folders = {".".join(p.parent.relative_to(ROOT).parts)
+               for top in ("gl", "inspector") for p in (ROOT / top).rglob("__init__.py")}
+    assert folders, "no package folders found"
+    assert not folders - listed, f"not in pyproject.toml's packages: {sorted(folders - listed)}"
+
+
+def test_installed_package_registers_every_technique(installed, tmp_path):
+    code = "import gl.techniques as t\nprint(','.join(t.TECHNIQUES))\n"
+    result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                            cwd=tmp_path, env={"PYTHONPATH": str(installed), "PATH": "/usr/bin"})
+    assert result.returncode == 0, result.stderr
+    from gl.techniques import BUILT_IN
+    assert set(result.stdout.strip().split(",")) == set(BUILT_IN)
