@@ -102,3 +102,52 @@ def test_the_pixel_inspector_runs_each_ray_alone_through_the_users_shader(user_s
     qtbot.waitUntil(lambda: "differ in eye_space_rays.fp (magenta)" in
                     window.hemisphere.pixel_figures.text(), timeout=10000)
     del probe
+
+
+def test_your_shader_dock_sets_it_against_the_reference_and_lists_the_worst_pixels(
+        user_shaders, qtbot, make_window, tmp_path, capsys):
+    """The "Your shader" dock comes to the front when the technique becomes the user's:
+    RMSE and bias against the assignment's reference (render's figures for the same
+    frame), the floor's verdict (a shader without cosine weighting is beyond it, a correct
+    one within), and the worst pixels as a list; a click on a row selects that pixel."""
+    from PySide6.QtCore import Qt
+
+    from inspector.main import main
+
+    correct = ROOT / "tests" / "shaders" / "assignment_correct.fp"
+    assert main(["render", "--shader", str(SHADER), "--size", "192x144",
+                 "--out", str(tmp_path / "out")]) == 0
+    printed = capsys.readouterr().out
+    mistaken, right = user_shaders(SHADER), user_shaders(correct)
+    window = make_window()
+    model = window.user_diagnosis
+    window.state.update_settings(enabled=True)
+    choose(qtbot, window, mistaken.name)
+    qtbot.waitUntil(lambda: model.diagnosis is not None and model.diagnosis.name == SHADER.name,
+                    timeout=30000)
+    assert window.user_shader.isVisible()
+    d = model.diagnosis
+    assert f"RMSE {d.rmse:.4f}, bias {d.bias:+.4f}" in printed  # render's, the same frame
+    assert "beyond the floor" in window.user_shader.floor.text()
+    rows = window.user_shader.rows()
+    assert 1 <= len(rows) == window.user_shader.table.rowCount() <= 10
+    assert np.isclose(abs(d.worst[0].difference), np.nanmax(np.abs(d.difference)))
+    made = model.computed
+    qtbot.wait(500)
+    assert model.computed == made  # its own render does not set off another
+    table = window.user_shader.table
+    rect = table.visualItemRect(table.item(min(2, len(rows) - 1), 0))
+    qtbot.mouseClick(table.viewport(), Qt.MouseButton.LeftButton, pos=rect.center())
+    assert window.state.selected_pixel == rows[min(2, len(rows) - 1)]
+    qtbot.wait(300)
+    assert model.computed == made  # a selection is not a new frame
+    floors = model.floors
+    choose(qtbot, window, right.name)  # the same g-buffer, rays and radius: the same floor
+    qtbot.waitUntil(lambda: model.diagnosis is not None and model.diagnosis.name == correct.name,
+                    timeout=30000)
+    assert model.floors == floors
+    assert "within the floor" in window.user_shader.floor.text()
+    assert model.diagnosis.rmse < d.rmse
+    choose(qtbot, window, "gtao")
+    qtbot.waitUntil(lambda: model.diagnosis is None)
+    assert "the project's own" in window.user_shader.summary.text()

@@ -35,6 +35,11 @@ def _draw_once(path: str, rays: np.ndarray, queue) -> None:
         run = UserRun(ctx, read_user_shader(path))
         capture = scene_frame()
         queue.put(("ready", None, None))  # started and built: the draws are timed from here
+        # llvmpipe compiles a program's code at its first draw: that one is not the
+        # frame's time (it would be scaled by the pixels with it), the second is
+        start = time.perf_counter()
+        run.run(capture, rays, 0.1)
+        queue.put(("first", time.perf_counter() - start, capture.size))
         start = time.perf_counter()
         run.run(capture, rays, 0.1)
         queue.put(("seconds", time.perf_counter() - start, capture.size))
@@ -71,8 +76,9 @@ def preflight(path: Path | str, size: tuple[int, int], limit: float = FRAME_LIMI
     try:
         # the process's own start (Python, numpy, a GL context, the build) is not timed
         message = _next(queue, process, START_LIMIT_S)
-        if message is not None and message[0] == "ready":
-            message = _next(queue, process, limit)
+        for step in ("ready", "first"):  # each draw within the limit, the first too
+            if message is not None and message[0] == step:
+                message = _next(queue, process, limit)
     finally:
         if process.is_alive() and queue.empty():
             process.kill()

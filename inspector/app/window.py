@@ -24,7 +24,7 @@ from PySide6.QtWidgets import QApplication, QDockWidget, QMainWindow, QMessageBo
 from gl import programs
 from gl.scene.model import Scene
 from gl.settings import SSAOSettings
-from gl.techniques import TECHNIQUES
+from gl.techniques import TECHNIQUES, technique
 
 from ..docks.accuracy import AccuracyDock
 from ..docks.controls import ControlsDock
@@ -32,12 +32,14 @@ from ..docks.gbuffers import GBufferDock
 from ..docks.hemisphere import HemisphereDock
 from ..docks.pixel_inspector import PixelInspectorDock
 from ..docks.shader_log import ShaderLogDock
+from ..docks.user_shader import UserShaderDock
 from ..models.accuracy import AccuracyModel
 from ..models.feed import FrameFeed
 from ..models.loader import SceneLoader
 from ..models.probe import PixelProbe
 from ..models.shader_watch import ShaderStatus, ShaderWatcher
 from ..models.state import InspectorState, initial_settings
+from ..models.user_diagnosis import UserDiagnosis
 from ..viewport import Viewport
 from .comparing import Comparing
 from .dock_sizes import DockSizes
@@ -117,6 +119,7 @@ class MainWindow(QMainWindow):
         self.accuracy_model = AccuracyModel(self.state, self.feed, self)
         self.probe = PixelProbe(self.state, self.feed, self.accuracy_model, self)
         self.shader_status = ShaderStatus(self)
+        self.user_diagnosis = UserDiagnosis(self.state, self.feed, self.shader_status, self)
         self.loader = SceneLoader(self)
         self.loading = Loading(self)  # opening scenes: the dialogs, drops, the loader's results
         # the views, each subscribed to the models it shows
@@ -128,6 +131,7 @@ class MainWindow(QMainWindow):
         self._error_box: QMessageBox | None = None
         self._help: HelpDialog | None = None
         self._closed = False
+        self._user_chosen = False  # the technique is a user's shader ("Your shader" dock)
 
         self.controls = ControlsDock(self.state, self)
         self.hemisphere = HemisphereDock(self.feed, self.probe, self, state=self.state)
@@ -135,6 +139,7 @@ class MainWindow(QMainWindow):
         self.inspector = PixelInspectorDock(self.probe, self.state, self)
         self.shader_log = ShaderLogDock(self.shader_status, self)
         self.accuracy = AccuracyDock(self.accuracy_model, self)
+        self.user_shader = UserShaderDock(self.user_diagnosis, self.state, self)
         # the right column (the ray hemisphere, the accuracy plot) takes the window's height:
         # at 1366x768 the plot had a 20 px strip above the bottom docks
         self.setCorner(Qt.Corner.BottomRightCorner, Qt.DockWidgetArea.RightDockWidgetArea)
@@ -146,6 +151,7 @@ class MainWindow(QMainWindow):
         self.addDockWidget(Qt.DockWidgetArea.BottomDockWidgetArea, self.shader_log)
         self.addDockWidget(Qt.DockWidgetArea.RightDockWidgetArea, self.accuracy)
         self.tabifyDockWidget(self.hemisphere, self.accuracy)
+        self.tabifyDockWidget(self.accuracy, self.user_shader)
         self.hemisphere.raise_()  # in front of the accuracy dock
         self.resizeDocks([self.controls, self.hemisphere], [290, 340], Qt.Orientation.Horizontal)
         self.resizeDocks([self.gbuffers, self.inspector], [600, 600], Qt.Orientation.Horizontal)
@@ -174,6 +180,9 @@ class MainWindow(QMainWindow):
             self.settings_store.restore(restore_scene)
             self.dock_sizes.forget()
         self.shader_log.hide()  # until a reload fails (a saved layout may have it open)
+        if not any(hasattr(spec, "user") for spec in TECHNIQUES.values()):
+            self.user_shader.hide()  # a user's shader's (--shader FILE); in Docks all the same
+        self._show_user_dock()
         # through gl.programs, whose shader_dir is where the pipeline reads (tests move it)
         self.shader_watcher = ShaderWatcher(programs.shader_dir(), parent=self)
         self.shader_watcher.changed.connect(self.reload_shaders)
@@ -186,14 +195,24 @@ class MainWindow(QMainWindow):
         if scene.notes:  # however the scene came (the command line, the last session)
             self.statusBar().showMessage(f"{scene.name}: {notes_summary(scene.notes)}", 15000)
 
+    def _show_user_dock(self) -> None:
+        """The "Your shader" dock in front when the technique becomes a user's shader (gui
+        --shader FILE, or chosen in Controls), not again while it stays one."""
+        chosen = hasattr(technique(self.state.settings.technique), "user")
+        if chosen and not self._user_chosen:
+            self.user_shader.show()
+            self.user_shader.raise_()
+        self._user_chosen = chosen
+
     @property
     def docks(self):
         return (self.controls, self.hemisphere, self.gbuffers, self.inspector, self.shader_log,
-                self.accuracy)
+                self.accuracy, self.user_shader)
 
     # --- wiring ------------------------------------------------------------------------------
     def _connect(self) -> None:
         state, viewport = self.state, self.viewport
+        state.settings_changed.connect(self._show_user_dock)
         status, loading = self.status_fields, self.loading
         self.feed.frame_drawn.connect(status.on_frame)
         viewport.gl_failed.connect(self.show_error)

@@ -11,7 +11,7 @@ from pathlib import Path
 import numpy as np
 
 from gl.buffers import NPZ_BUFFERS
-from gl.capture import PATTERN_KEYS, Capture
+from gl.capture import PATTERN_KEYS
 from gl.context import create_headless_context
 from gl.estimate import covered_pixels
 from gl.pipeline import Pipeline
@@ -19,9 +19,8 @@ from gl.reach import off_screen_share, radius_note
 from gl.references import TRUTH_RAYS, raytraced_visibility
 from gl.settings import SHARED
 from gl.techniques import file_tag, follows_assignment, technique
-from gl.user.floor import reference_floor
+from gl.user.diagnosis import diagnose, reference_run
 from gl.user.inspect import best_turn, ray_verdicts
-from gl.user.technique import reference_settings
 
 from ..results.files import write_atomic, write_png
 from ..results.pictures import BUFFERS, error_rgb8, to_rgb8
@@ -91,13 +90,7 @@ def run(args: argparse.Namespace) -> int:
                     verdicts = ray_verdicts(pipeline, inspect)
                     verdict_seconds = time.perf_counter() - started
                 if getattr(spec, "user", None) is not None:  # the user's shader: its reference
-                    pipeline.pattern_override = {"rays": pattern["rays"]}
-                    pipeline.settings = reference_settings(settings)
-                    pipeline.render(("visibility",), force=True)
-                    reference = pipeline.read("visibility")
-                    floor = reference_floor(ctx, Capture(
-                        buffers["position"][..., :3], buffers["normal"][..., :3],
-                        np.asarray(projection, np.float64)), pattern["rays"], settings.radius)
+                    reference, floor = reference_run(pipeline)
             finally:
                 pipeline.release()
     finally:
@@ -174,8 +167,9 @@ def run(args: argparse.Namespace) -> int:
                   f"  ({c}, {r}){mark}")
         print(match.text())
     if reference is not None:
-        for line in diagnosis(buffers["visibility"], reference, truth, foreground,
-                              spec.user.path.name, floor):
+        found = diagnose(buffers["visibility"], reference, foreground, spec.user.path.name,
+                         floor=floor, truth=truth)
+        for line in [] if found is None else found.lines():
             print(line)
     note = radius_note(settings.radius, off_screen_share(buffers["position"], projection,
                                                          settings.radius), scene.size)
@@ -188,33 +182,3 @@ def run(args: argparse.Namespace) -> int:
     for path in written:
         print(f"wrote {path}")
     return 0
-
-
-WORST = 10  # the worst pixels listed
-
-
-def diagnosis(visibility, reference, truth, foreground, name: str, floor=None) -> list[str]:
-    """The user's visibility against the assignment's reference (and the truth): RMSE,
-    bias, set against the floor (gl/user/floor.py), and the pixels that differ most, as
-    lines."""
-    lines = []
-    diff = visibility.astype(np.float64) - reference
-    covered = foreground & np.isfinite(diff)
-    if covered.any():
-        d = diff[covered]
-        rmse, bias = float(np.sqrt(np.mean(d ** 2))), float(np.mean(d))
-        lines.append(f"{name} against the assignment's reference (the hemisphere pass as "
-                     f"the text asks, the same rays and radius): RMSE {rmse:.4f}, bias "
-                     f"{bias:+.4f}")
-        if floor is not None:
-            lines.append(f"the floor: {floor.text()}; {name}: {floor.judge(rmse, bias)}")
-        order = np.argsort(-np.abs(np.where(covered, diff, 0.0)), axis=None)[:WORST]
-        worst = [np.unravel_index(i, diff.shape) for i in order]
-        lines.append("worst pixels (column, row: yours, reference): " + "; ".join(
-            f"({c}, {r}): {visibility[r, c]:.3f}, {reference[r, c]:.3f}" for r, c in worst))
-    if truth is not None:
-        for what, values in ((name, visibility), ("the reference", reference)):
-            d = (values.astype(np.float64) - truth)[covered]
-            lines.append(f"{what} against the truth: RMSE {np.sqrt(np.mean(d ** 2)):.4f}, "
-                         f"bias {np.mean(d):+.4f}")
-    return lines

@@ -41,18 +41,35 @@ class VerdictRequest:
     error: str | None = None
 
 
+@dataclass
+class ReferenceRequest:
+    """A request to the renderer: the assignment's reference of the state's frame, whose
+    technique is the user's shader, and the floor a choice of frame allows
+    (gl/user/diagnosis.py: reference_run), with the user's own visibility they were set
+    against and the frame's covered pixels (top row first)."""
+
+    floor: bool = True
+    visibility: np.ndarray | None = None
+    reference: np.ndarray | None = None
+    foreground: np.ndarray | None = None
+    spread: object | None = None  # gl/user/floor.py Floor
+    error: str | None = None
+
+
 class FrameFeed(QObject):
     """``frame_changed(frame)`` after each paint (the latest of a quick burst) of the
     scene's meshes; ``frame_drawn(frame)`` after each paint, one drawn by proxies of big
     meshes while the camera moves too (what the status bar shows; the models wait for the
     meshes); ``wants_changed(repaint)`` when the buffers frames must bring change;
-    ``measure_requested(measurement)`` for the renderer to fill in, synchronously."""
+    ``measure_requested(measurement)``, ``verdicts_requested(request)`` and
+    ``reference_requested(request)`` for the renderer to fill in, synchronously."""
 
     frame_changed = Signal(object)
     frame_drawn = Signal(object)
     wants_changed = Signal(bool)
     measure_requested = Signal(object)
     verdicts_requested = Signal(object)
+    reference_requested = Signal(object)
 
     def __init__(self, parent: QObject | None = None):
         super().__init__(parent)
@@ -98,6 +115,17 @@ class FrameFeed(QObject):
         if request.verdicts is None:
             raise RuntimeError("no viewport renders the frames")
         return request.verdicts
+
+    def user_reference(self, floor: bool = True) -> ReferenceRequest:
+        """The assignment's reference of the state's frame (the user's shader), through the
+        renderer; RuntimeError when nothing answers or it failed."""
+        request = ReferenceRequest(floor)
+        self.reference_requested.emit(request)  # answered before emit returns
+        if request.error is not None:
+            raise RuntimeError(request.error)
+        if request.reference is None:
+            raise RuntimeError("no viewport renders the frames")
+        return request
 
     def measure(self, settings: SSAOSettings, repeat: int = 1) -> Measurement:
         """Render ``settings`` through the renderer and time it (a sweep step); the

@@ -34,6 +34,7 @@ from gl.pipeline import Pipeline
 from gl.present import fit_rect
 from gl.programs import ShaderError
 from gl.scene.model import MAX_MATERIALS
+from gl.user.diagnosis import reference_run
 from gl.user.inspect import ray_verdicts
 
 from ..models.accuracy import AccuracyModel
@@ -117,6 +118,7 @@ class Viewport(QOpenGLWidget):
         self.subscriptions.connect(feed.wants_changed, self._on_wants_changed)
         self.subscriptions.connect(feed.measure_requested, self.measure)
         self.subscriptions.connect(feed.verdicts_requested, self.answer_verdicts)
+        self.subscriptions.connect(feed.reference_requested, self.answer_reference)
         self.subscriptions.connect(accuracy.changed, self._on_accuracy_changed)
         self.subscriptions.connect(accuracy.error_limit_changed, self._on_accuracy_changed)
 
@@ -404,6 +406,31 @@ class Viewport(QOpenGLWidget):
             request.error = f"{type(exc).__name__}: {exc}"
         finally:
             self.doneCurrent()
+
+    def answer_reference(self, request) -> None:
+        """Answer the feed's request: the state's frame (the user's shader), then the
+        assignment's reference of it and the floor (gl/user/diagnosis.py), outside a
+        paint. The user's pass is run again after the reference, so that its texture holds
+        what the frame showed: the frame stays current."""
+        if self.pipeline is None:
+            request.error = self.failure or "the viewport has no GL context yet"
+            return
+        pipeline, version = self.pipeline, self._version
+        self.makeCurrent()
+        try:
+            self._render(("visibility", "position", "normal"))
+            request.visibility = pipeline.read("visibility")
+            request.foreground = pipeline.read("position")[..., 2] != 0
+            request.reference, request.spread = reference_run(pipeline, floor=request.floor)
+            pipeline.render(("visibility",))  # the same pass on the same inputs: the same
+        except Exception as exc:  # not a user's shader now, a lost context
+            request.error = f"{type(exc).__name__}: {exc}"
+            self._version += 1  # what the textures hold is not known
+            self._cache = {}
+        finally:
+            self.doneCurrent()
+        if self._version != version:
+            self.update()
 
     def _render_failed(self, exc: Exception) -> None:
         message = f"rendering failed: {type(exc).__name__}: {str(exc).strip().splitlines()[0]}" \
