@@ -50,3 +50,33 @@ def test_load_rays_in_the_window(qtbot, make_window, monkeypatch, tmp_path):
     window.controls.clear_rays.click()
     frame = wait_for_frame(qtbot, window)
     assert window.state.ray_set is None and len(frame.pattern["rays"]) == 64
+
+
+def test_gui_rays_file_starts_with_the_users_rays(qtbot, gui, settings_file, tmp_path, capsys):
+    """`gui --rays-file FILE`: the window starts with those rays, as Load rays… gives them
+    (its findings on stderr); a file with text in it, or rays for a technique that takes
+    none, is one line and exit 2 before any window."""
+    from inspector.app.launch import open_window
+    from inspector.main import main
+
+    from .test_gui_new_user import gui_args
+
+    rays = np.array([[0.0, 0.0, 1.0], [0.6, 0.0, 0.8], [0.0, 0.6, 0.9]])  # the last: 1.08
+    good = tmp_path / "three.txt"
+    np.savetxt(good, rays, fmt="%.6f")
+    window = open_window(gui_args("--rays-file", str(good), "--ssao", "--size", "96x64"))
+    qtbot.addWidget(window)
+    window.show()
+    assert "ray 2 has length 1.08167: 1 of 3 rays" in capsys.readouterr().err
+    assert window.state.ray_set is not None and window.state.ray_set.source == "three.txt"
+    frame = wait_for_frame(qtbot, window)
+    np.testing.assert_allclose(frame.pattern["rays"], rays, atol=1e-6)
+    assert window.controls.load_rays.text() == "Rays: three.txt (3)"
+    window.close()
+    bad = tmp_path / "bad.txt"
+    bad.write_text("0 0 1\nzero zero one\n")
+    assert main(["gui", "--rays-file", str(bad)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and "line 2" in err
+    assert main(["gui", "--technique", "gtao", "--rays-file", str(good)]) == 2
+    assert "not gtao" in capsys.readouterr().err

@@ -13,10 +13,13 @@ import sys
 from pathlib import Path
 
 from gl.context import GLUnavailableError
+from gl.ray_file import RAY_FILE_HELP, RayFileError, load_ray_set
+from gl.rays import MAX_RAYS
 from gl.settings import SHARED
-from gl.techniques import TECHNIQUES, check_most, scene_tables
+from gl.techniques import TECHNIQUES, check_most, scene_tables, technique
 
 from ..commands.args import (
+    UsageError,
     add_assignment_argument,
     add_frame_limit_argument,
     add_scene_argument,
@@ -61,6 +64,8 @@ def add_parser(sub) -> argparse.ArgumentParser:
                         help="your own SSAO fragment shader (the assignment's ssao.fp, or an "
                         "engine's pass, #version 330+): a technique of its own, named after "
                         "the file, chosen at the start")
+    parser.add_argument("--rays-file", type=Path, metavar="FILE", help=RAY_FILE_HELP + " "
+                        "(as Controls: Load rays…; Settings' rays goes back)")
     add_frame_limit_argument(parser)
     parser.add_argument("--buffer", help="the buffer shown (final, diffuse, position, normal, "
                         "depth, material, visibility, silhouette)")
@@ -131,6 +136,7 @@ def open_window(args: argparse.Namespace):
     # a bad SCENE, or a flag above the scene's most, is one line and exit 2, before any
     # window
     scene, _ = input_from(args, proxies=True)  # the window moves big meshes
+    ray_set = rays_file_from(args)  # --rays-file: a file that is not N x 3 numbers, likewise
     for name, given in technique_changes(args).items():
         check_most(scene, name, given)
     application(sys.argv[:1])
@@ -161,7 +167,30 @@ def open_window(args: argparse.Namespace):
         changes["enabled"] = True
     window.for_this_run(buffer=args.buffer, render_size=args.size, values=values,
                         as_assignment=args.as_assignment, **changes)
+    if ray_set is not None:
+        window.state.set_ray_set(ray_set)
     return window
+
+
+def rays_file_from(args: argparse.Namespace):
+    """The user's rays of --rays-file FILE, checked (gl/ray_file.py: a RaySet), its findings
+    on stderr one line each; None without it. UsageError for a file that is not N x 3
+    finite numbers, more rays than the pass holds, or --technique one that takes none."""
+    if getattr(args, "rays_file", None) is None:
+        return None
+    spec = technique(args.technique) if args.technique is not None else None
+    if spec is not None and "ray_count" not in {p.name for p in spec.parameters}:
+        raise UsageError(f"--rays-file gives rays to the hemisphere pass or your own shader, "
+                         f"not {spec.name}")
+    user = getattr(spec, "user", None)
+    try:
+        ray_set = load_ray_set(args.rays_file, user.max_rays if user is not None
+                               and user.max_rays else MAX_RAYS)
+    except RayFileError as exc:
+        raise UsageError(str(exc)) from None
+    for finding in ray_set.check.findings:
+        print(f"note: {ray_set.source}: {finding}", file=sys.stderr)
+    return ray_set
 
 
 def run(args: argparse.Namespace) -> int:
