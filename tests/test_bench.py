@@ -247,3 +247,75 @@ def test_the_plots_caption_says_what_each_techniques_labels_count():
                ("hemisphere", "gtao", "kernel", "bitmask", "gtao")]
     assert point_tags(records) == \
         "rays (hemisphere), slices x steps (gtao, bitmask), samples (kernel)"
+
+
+OWN_RAYS = np.array([[0.0, 0.0, 1.0], [0.8, 0.0, 0.6], [0.0, 0.8, 0.6], [-0.8, 0.0, 0.6],
+                     [0.0, -0.8, 0.6], [0.6, 0.6, 0.52915026]])
+
+
+@pytest.mark.gl
+def test_bench_rays_file_runs_the_users_rays_against_the_same_references(tmp_path, capsys):
+    """`bench --rays-file FILE`: the hemisphere pass runs the file's rays alone (one record
+    a technique that takes rays, named after the file; GTAO's grid unchanged), against the
+    references of the settings' own rays."""
+    path = tmp_path / "mine.txt"
+    np.savetxt(path, OWN_RAYS, fmt="%.8f")
+    common = ["--size", "64x48", "--repeat", "1", "--truth-rays", "64", "--converged",
+              "256", "--interleave", "off"]
+    assert main(["bench", *common, "--techniques", "hemisphere,gtao", "--gtao-settings",
+                 "1x2,2x4", "--rays-file", str(path), "--json", str(tmp_path / "b.json")]) == 0
+    data = json.loads((tmp_path / "b.json").read_text())
+    own = [r for r in data["records"] if r["technique"] == "hemisphere"]
+    assert len(own) == 1 and own[0]["rays"] == 6
+    assert own[0]["distribution"] == "hemisphere rays: mine.txt"
+    assert own[0]["params"]["distribution"] == "mine.txt" and own[0]["params"]["seed"] is None
+    assert len([r for r in data["records"] if r["technique"] == "gtao"]) == 2
+    assert data["config"]["rays_file"] == "mine.txt"
+    np.testing.assert_allclose(data["config"]["rays"], OWN_RAYS, atol=1e-7)
+    # the errors are those of these rays: the settings' own 6 rays give others
+    assert main(["bench", *common, "--techniques", "hemisphere", "--rays", "6",
+                 "--distributions", "fibonacci", "--json", str(tmp_path / "c.json")]) == 0
+    settings_own = json.loads((tmp_path / "c.json").read_text())["records"][0]
+    assert abs(settings_own["rmse_raytraced"] - own[0]["rmse_raytraced"]) > 1e-3
+    assert data["references"]["raytraced"]["rays"] == 64
+    capsys.readouterr()
+
+
+@pytest.mark.gl
+def test_bench_own_rays_visibility_is_renders(ctx, default_scene, tmp_path):
+    """The visibility the bench measures with the user's rays is render --rays-file's."""
+    path = tmp_path / "mine.txt"
+    np.savetxt(path, OWN_RAYS, fmt="%.8f")
+    done = subprocess.run([sys.executable, "-m", "inspector", "render", "--rays-file", str(path),
+                           "--size", "64x48", "--npz", "--out", str(tmp_path / "r")],
+                          capture_output=True, text=True, timeout=120)  # a context of its own
+    assert done.returncode == 0, done.stderr
+    rendered = np.load(next((tmp_path / "r").glob("*.npz")))["visibility"]
+    seen = []
+    config = BenchConfig(**{**TINY, "grids": {}, "references": False, "repeat": 1,
+                            "rays": tuple(map(tuple, OWN_RAYS)), "rays_source": "mine.txt"})
+    result = run_bench(ctx, default_scene, config,
+                       on_visibility=lambda s, v, truth, covered: seen.append(v))
+    assert len(seen) == 1 and result.records[0].rays == 6
+    np.testing.assert_allclose(seen[0], rendered, atol=1e-6)
+
+
+@pytest.mark.parametrize(("argv", "message"), [
+    (["--techniques", "gtao"], "has neither"),
+    (["--rays", "4,8"], "--rays with --rays-file"),
+    (["--distributions", "uniform"], "--distributions with --rays-file"),
+])
+def test_bench_rays_file_refusals(argv, message, tmp_path, capsys):
+    path = tmp_path / "r.txt"
+    np.savetxt(path, [[0.0, 0.0, 1.0]])
+    assert main(["bench", "--rays-file", str(path), *argv]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and message in err, err
+
+
+def test_bench_rays_file_with_text_is_one_line(tmp_path, capsys):
+    path = tmp_path / "r.txt"
+    path.write_text("0 0 1\nnot a ray\n")
+    assert main(["bench", "--rays-file", str(path)]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "line 2" in err, err

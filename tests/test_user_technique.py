@@ -110,6 +110,11 @@ def test_rays_file_feeds_the_hemisphere_pass_and_is_checked(tmp_path):
     assert result.returncode == 0, result.stderr
     stored = np.load(next(out.glob("*.npz")))["rays"]
     np.testing.assert_allclose(stored, rays, atol=1e-8)
+    # the files and the lines name the file's rays, not the settings' 64
+    assert sorted(p.name for p in out.glob("visibility_*")) == \
+        ["visibility_radius0_1_rays40_rays.png"]
+    assert "96x72, 40 rays from rays.txt, radius" in result.stdout
+    assert "fibonacci" not in result.stdout
     # a full-sphere set still runs, and is named
     rays[:12, 2] *= -1
     np.save(tmp_path / "sphere.npy", rays)

@@ -9,6 +9,8 @@ import itertools
 from collections.abc import Mapping
 from dataclasses import dataclass, field, replace
 
+import numpy as np
+
 from gl.references import TRUTH_RAYS
 from gl.settings import SHARED, SSAOSettings
 from gl.techniques import TECHNIQUES, Technique, scene_most, technique
@@ -16,6 +18,11 @@ from gl.techniques import TECHNIQUES, Technique, scene_most, technique
 DEFAULT_SIZE = (320, 240)
 DEFAULT_REPEAT = 5
 MAX_REFERENCE_RAYS = 1 << 16
+
+def takes_rays(spec: Technique) -> bool:
+    """Whether technique ``spec`` takes a set of rays (the hemisphere, a user's shader)."""
+    return "ray_count" in {p.name for p in spec.parameters}
+
 
 def axes_by_flag() -> dict[str, tuple[Technique, object]]:
     """Every technique's bench axes by their flag's name: (technique, axis)."""
@@ -51,6 +58,10 @@ class BenchConfig:
     grids: Mapping[str, tuple] = field(default_factory=dict)
     values: Mapping[str, Mapping[str, object]] = field(default_factory=dict)
     converged: Mapping[str, int] = field(default_factory=dict)
+    # the user's own rays (bench --rays-file): every technique that takes rays runs these
+    # alone, in place of its ray counts and distributions; ``rays_source`` names them
+    rays: tuple[tuple[float, float, float], ...] | None = None
+    rays_source: str = ""
 
     def __post_init__(self) -> None:
         if not self.techniques:
@@ -74,6 +85,13 @@ class BenchConfig:
             technique(name).converged_reference.check(quality)
         if not self.interleave:
             raise ValueError("the bench needs interleaving off, on or both")
+        if self.rays is not None:
+            if not self.rays or any(len(r) != 3 for r in self.rays):
+                raise ValueError("the bench's own rays must be N x 3, N >= 1")
+            if not any(takes_rays(technique(name)) for name in self.techniques):
+                raise ValueError("--rays-file gives rays to the hemisphere pass or your own "
+                                 f"shader, and --techniques {','.join(self.techniques)} has "
+                                 "neither")
         if not (isinstance(self.repeat, int) and self.repeat >= 1):
             raise ValueError(f"--repeat must be a positive integer, got {self.repeat!r}")
         if not (isinstance(self.truth_rays, int) and 1 <= self.truth_rays <= MAX_REFERENCE_RAYS):
@@ -83,9 +101,14 @@ class BenchConfig:
 
     def grid(self, spec: Technique) -> list[dict[str, object]]:
         """Technique ``spec``'s grid points, each its parameters' values, in the order of
-        its axes (the first outermost)."""
+        its axes (the first outermost). With the user's own rays, a technique that takes
+        rays has one point: their count (its distributions' axis at its first)."""
         per_axis = [_points(axis, self.grids.get(axis.dest, axis.default))
                     for axis in spec.bench_axes]
+        if self.rays is not None and takes_rays(spec):
+            per_axis = [((len(self.rays),),) if axis.parameters == ("ray_count",)
+                        else points[:1] for axis, points in zip(spec.bench_axes, per_axis,
+                                                                strict=True)]
         out = []
         for combination in itertools.product(*per_axis):
             point = {}
@@ -113,7 +136,14 @@ class BenchConfig:
                       for name in self.techniques for axis in technique(name).bench_axes},
             "values": {k: dict(v) for k, v in self.values.items()},
             "converged": {name: self.converged_quality(name) for name in self.techniques},
+            "rays_file": self.rays_source if self.rays is not None else None,
+            "rays": None if self.rays is None else [list(r) for r in self.rays],
         }
+
+    @property
+    def pattern(self) -> dict | None:
+        """The pattern override of the user's own rays (gl/pipeline.py), or None."""
+        return None if self.rays is None else {"rays": np.asarray(self.rays, np.float32)}
 
 
 def converged_key(settings: SSAOSettings) -> tuple:

@@ -45,7 +45,7 @@ from gl.settings import SSAOSettings
 from gl.techniques import technique
 
 from ..results.records import BenchRecord, BenchResult, mark_pareto
-from .config import BenchConfig, converged_key, model_text
+from .config import BenchConfig, converged_key, model_text, takes_rays
 
 # (stage, done, total): stage is "converged reference (<technique>)", "ray-traced truth"
 # or "settings"
@@ -193,6 +193,14 @@ def measure_errors(pipeline: Pipeline, settings: list[SSAOSettings], converged: 
     return records
 
 
+def name_own_rays(record: BenchRecord, spec, source: str) -> None:
+    """A record of the user's own rays (bench --rays-file) says so: its line is the
+    technique's with the file's name, its distribution the file (no seed draws them)."""
+    if takes_rays(spec):
+        record.distribution = f"{spec.short}: {source}"
+        record.params = {**record.params, "distribution": source, "seed": None}
+
+
 def time_settings(pipeline: Pipeline, settings: list[SSAOSettings],
                   records: list[BenchRecord], repeat: int, stages: _Stages,
                   cancel: Cancel | None) -> None:
@@ -239,6 +247,7 @@ def run_bench(ctx, scene, config: BenchConfig, *, progress: StageProgress | None
     settings = config.settings()
     stages = _Stages(progress, len(settings) * (1 + config.repeat))
     pipeline = Pipeline(ctx, scene, settings[0], config.size)  # a frame: replayed
+    pipeline.pattern_override = config.pattern  # the user's own rays, or None
     frame = scene.replay
     peer_pass = None
     try:
@@ -263,6 +272,9 @@ def run_bench(ctx, scene, config: BenchConfig, *, progress: StageProgress | None
             }
         records = measure_errors(pipeline, settings, converged, raytraced, g.mask, stages,
                                  cancel, on_visibility)
+        if config.rays is not None:
+            for s, record in zip(settings, records, strict=True):
+                name_own_rays(record, technique(s.technique), config.rays_source)
         time_settings(pipeline, settings, records, config.repeat, stages, cancel)
         without_ssao = {} if frame is not None else \
             time_without_ssao(pipeline, settings[0], config.repeat)

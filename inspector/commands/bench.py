@@ -18,14 +18,17 @@ from tqdm import tqdm
 
 from gl.context import create_headless_context
 from gl.peer import SET_UNIFORMS, unset_uniforms
+from gl.ray_file import RAY_FILE_HELP, RayFileError, check_rays, read_rays
+from gl.rays import MAX_RAYS
 from gl.settings import SHARED, SSAOSettings
-from gl.techniques import TECHNIQUES, file_tag
+from gl.techniques import TECHNIQUES, file_tag, technique
 
 from ..bench.config import (
     MAX_REFERENCE_RAYS,
     BenchConfig,
     axes_by_flag,
     model_suffix,
+    takes_rays,
     within_scene_most,
 )
 from ..bench.report import anchor_lines, peer_lines, references_line, without_ssao_line
@@ -110,6 +113,10 @@ def add_parser(sub) -> argparse.ArgumentParser:
                        help="your own SSAO fragment shader: measured as a technique of its "
                        "own (named after the file) at the hemisphere's ray counts, beside "
                        "--techniques")
+    bench.add_argument("--rays-file", type=Path, metavar="FILE",
+                       help=f"{RAY_FILE_HELP}: the hemisphere pass and your shader run these "
+                       "alone, in place of --rays and --distributions, against the same "
+                       "references")
     add_frame_limit_argument(bench)
     bench.add_argument("--no-reference", action="store_true",
                        help="skip both references: only time the settings")
@@ -145,6 +152,7 @@ def config_from(args: argparse.Namespace) -> BenchConfig:
             grids[dest] = axis.parse(spec.parameters, text)
         except ValueError as exc:
             raise UsageError(str(exc)) from None
+    rays, source = _rays_file(args, chosen, grids)
     values = technique_changes(args, skip=_grid_parameters())
     check_applies(chosen, values)
     converged = {}
@@ -161,7 +169,36 @@ def config_from(args: argparse.Namespace) -> BenchConfig:
         interleave={"off": (False,), "on": (True,), "both": (False, True)}[args.interleave],
         references=not args.no_reference, truth_rays=args.truth_rays,
         techniques=tuple(chosen), grids=grids,
-        values={k: v for k, v in values.items() if k in chosen}, converged=converged)
+        values={k: v for k, v in values.items() if k in chosen}, converged=converged,
+        rays=rays, rays_source=source)
+
+
+def _rays_file(args: argparse.Namespace, chosen: list[str], grids: dict):
+    """The rays of --rays-file FILE as a tuple of (x, y, z) and the file's name, checked
+    (their findings on stderr, one line each); (None, "") without it. UsageError for a
+    file that is not N x 3 finite numbers, more rays than a chosen pass holds, --rays or
+    --distributions beside it, or no chosen technique that takes rays."""
+    if args.rays_file is None:
+        return None, ""
+    specs = [technique(name) for name in chosen if takes_rays(technique(name))]
+    if not specs:
+        raise UsageError(f"--rays-file gives rays to the hemisphere pass or your own shader, "
+                         f"and --techniques {','.join(chosen)} has neither")
+    for dest in ("rays", "distributions"):
+        if dest in grids:
+            raise UsageError(f"--{dest} with --rays-file: the file gives the rays")
+    try:
+        rays = read_rays(args.rays_file)
+    except RayFileError as exc:
+        raise UsageError(str(exc)) from None
+    most = min(spec.user.max_rays if getattr(spec, "user", None) is not None
+               and spec.user.max_rays else MAX_RAYS for spec in specs)
+    check = check_rays(rays, most)
+    if not check.within_count:
+        raise UsageError(f"{args.rays_file}: {check.count} rays; the pass holds at most {most}")
+    for finding in check.findings:
+        print(f"note: {args.rays_file.name}: {finding}", file=sys.stderr)
+    return tuple(tuple(float(v) for v in ray) for ray in rays), args.rays_file.name
 
 
 def _check_output(path: Path | None, flag: str, suffix: str | None = None) -> None:

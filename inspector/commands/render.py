@@ -4,6 +4,7 @@ the arrays the GPU computed)."""
 from __future__ import annotations
 
 import argparse
+import re
 import sys
 import time
 from pathlib import Path
@@ -18,7 +19,7 @@ from gl.pipeline import Pipeline
 from gl.reach import off_screen_share, radius_note
 from gl.references import TRUTH_RAYS, raytraced_visibility
 from gl.settings import SHARED
-from gl.techniques import file_tag, follows_assignment, technique
+from gl.techniques import changed, file_tag, follows_assignment, technique
 from gl.user.diagnosis import diagnose, reference_run
 from gl.user.inspect import best_turn, ray_verdicts
 
@@ -52,6 +53,11 @@ def add_parser(sub) -> argparse.ArgumentParser:
     return render
 
 
+def safe_stem(path: Path) -> str:
+    """A file's stem as a part of a file name: letters, digits, _ and - only."""
+    return re.sub(r"[^A-Za-z0-9_-]+", "_", path.stem).strip("_") or "rays"
+
+
 def run(args: argparse.Namespace) -> int:
     settings = settings_from(args)  # a bad flag is refused before any work
     scene, frame = input_from(args)
@@ -65,6 +71,11 @@ def run(args: argparse.Namespace) -> int:
         inspect = parse_pixel(args.inspect, "--inspect")
     spec = technique(settings.technique)
     tag = file_tag(settings)
+    samples = spec.status_text(settings)
+    if override is not None:  # the file's rays, not the settings': the names say so
+        count, ray_file = len(override["rays"]), args.rays_file
+        tag = f"{file_tag(changed(settings, ray_count=count))}_{safe_stem(ray_file)}"
+        samples = f"{count} rays from {ray_file.name}"
     size = args.size if frame is None else frame.size
     if args.out.exists() and not args.out.is_dir():
         raise UsageError(f"--out {args.out}: exists and is not a folder")
@@ -143,7 +154,7 @@ def run(args: argparse.Namespace) -> int:
     w, h = size
     what = "a replayed frame" if frame is not None else f"{scene.triangle_count} triangles"
     gbuffer = SHARED["gbuffer"].status_text(settings)
-    print(f"{scene.name}: {what}, {w}x{h}, {spec.status_text(settings)}, "
+    print(f"{scene.name}: {what}, {w}x{h}, {samples}, "
           f"radius {settings.radius:g}" + (f", {gbuffer}" if gbuffer else "")
           + (", as the assignment" if follows_assignment(settings) else ""))
     print(f"{renderer}: {report.summary()}")
@@ -152,7 +163,7 @@ def run(args: argparse.Namespace) -> int:
         error = buffers["visibility"][covered].astype(np.float64) - truth[covered]
         source = f"{TRUTH_RAYS} rays a pixel" if frame is None else \
             f"the file's AO pass (radius {frame.truth_radius:g})"
-        print(f"truth: {source}; {spec.status_text(settings)} against it: "
+        print(f"truth: {source}; {samples} against it: "
               f"RMSE {np.sqrt(np.mean(error ** 2)):.4f}, bias {np.mean(error):+.4f}")
     if verdicts is not None:
         match = best_turn(buffers["position"], buffers["normal"], projection, inspect,
