@@ -151,3 +151,53 @@ def test_your_shader_dock_sets_it_against_the_reference_and_lists_the_worst_pixe
     choose(qtbot, window, "gtao")
     qtbot.waitUntil(lambda: model.diagnosis is None)
     assert "the project's own" in window.user_shader.summary.text()
+
+
+def test_open_your_shader_makes_the_window_again_with_it(qtbot, make_window, monkeypatch):
+    """File > Open your shader…: a file of neither contract is a message and nothing
+    changes; a shader is checked, registered and the window made again with it as the
+    technique (every dock lists it), the scene, camera, radius, selection and rays kept."""
+    from dataclasses import replace
+
+    from PySide6.QtWidgets import QFileDialog
+
+    from gl.techniques import BUILT_IN, TECHNIQUES, unregister
+    from gl.user.shader import read_user_shader
+    from gl.user.technique import technique_name
+
+    window = make_window()
+    window.state.update_settings(enabled=True, radius=0.13)
+    camera = window.state.camera
+    window.state.set_camera(replace(camera, eye=tuple(e * 1.1 for e in camera.eye)))
+    window.state.select_pixel((90, 70))
+    wait_for_frame(qtbot, window)
+    broken = ROOT / "tests" / "shaders" / "syntax_error.fp"
+    monkeypatch.setattr(QFileDialog, "getOpenFileName",
+                        staticmethod(lambda *a, **k: (str(broken), "")))
+    window.menus.open_shader_action.trigger()
+    assert f"{broken.name}:" in window.last_error and "stays" in window.last_error
+    assert window.isVisible() and window.successor is None
+    assert set(TECHNIQUES) == BUILT_IN
+    monkeypatch.setattr(QFileDialog, "getOpenFileName",
+                        staticmethod(lambda *a, **k: (str(SHADER), "")))
+    name = technique_name(read_user_shader(SHADER))
+    try:
+        window.menus.open_shader_action.trigger()
+        new = window.successor
+        assert new is not None and new.isVisible() and not window.isVisible()
+        s = new.state.settings
+        assert (s.technique, s.radius, s.enabled) == (name, 0.13, True)
+        assert new.state.camera == window.state.camera != camera
+        assert new.state.selected_pixel == (90, 70)
+        assert new.state.render_size == (192, 144)
+        box = new.controls.technique
+        assert f"your shader: {SHADER.name} (assignment contract)" in \
+            [box.itemText(i) for i in range(box.count())]
+        frame = wait_for_frame(qtbot, new)
+        assert frame.settings.technique == name
+        qtbot.waitUntil(lambda: new.user_diagnosis.diagnosis is not None, timeout=30000)
+        assert new.user_shader.isVisible()
+    finally:
+        if window.successor is not None:
+            window.successor.close()
+        unregister(name)

@@ -17,10 +17,15 @@ from gl.resources import scene_dir
 from gl.scene.assets import MESH_SUFFIXES
 from gl.scene.model import Scene
 from gl.techniques import technique
+from gl.user.passes import PREFLIGHT_SIZE
+from gl.user.preflight import FRAME_LIMIT_S, preflight
+from gl.user.shader import UserShaderError, read_user_shader
+from gl.user.technique import register_user_shader
 
 SCENE_FILTER = "Scenes and meshes (*.toml {});;All files (*)".format(
     " ".join(f"*{s}" for s in MESH_SUFFIXES))
 RAYS_FILTER = "Rays (*.txt *.csv *.npy);;All files (*)"
+SHADER_FILTER = "Fragment shaders (*.fp *.frag *.glsl *.fs);;All files (*)"
 
 
 class Loading:
@@ -67,6 +72,35 @@ class Loading:
             return
         state.set_ray_set(ray_set)
         window.statusBar().showMessage(ray_set.text(), 15000)
+
+    def open_shader_dialog(self) -> None:
+        """File > Open your shader…: the user's SSAO fragment shader as a technique."""
+        window = self.window
+        start = str(window.state.scene_path.parent if window.state.scene_path else Path.cwd())
+        path, _ = QFileDialog.getOpenFileName(window, "Open your SSAO shader (the assignment's "
+                                              "ssao.fp, or an engine's pass)", start,
+                                              SHADER_FILTER)
+        window.take_focus_back()
+        if path:
+            self.open_shader(path)
+
+    def open_shader(self, path):
+        """The user's shader at ``path`` (gui --shader FILE, from the window): checked and
+        drawn once where it can be stopped (gl/user/preflight.py), then the window is made
+        again with it as the technique, so that every dock lists it; the scene, camera,
+        settings, rays, selection and layout come along (the references are computed
+        again). A file of neither contract, or one too slow for a frame, is a message and
+        changes nothing. The new window, or None."""
+        window = self.window
+        size = window.viewport.pipeline.size if window.viewport.pipeline is not None \
+            else PREFLIGHT_SIZE
+        try:
+            shader = read_user_shader(path)
+            preflight(path, size, FRAME_LIMIT_S)
+        except UserShaderError as exc:
+            window.show_error(f"{exc} (the technique in use stays)")
+            return None
+        return window.remade(register_user_shader(shader).name)
 
     def clear_rays(self) -> None:
         """Back to the settings' own rays."""

@@ -35,6 +35,12 @@ class Menus:
                                            "PA4 framework's source folder opens its scene")
         self.open_folder_action.triggered.connect(lambda _=False: loading.open_folder_dialog())
         file_menu.addAction(self.open_folder_action)
+        self.open_shader_action = QAction("Open your &shader…", window)
+        self.open_shader_action.setToolTip("your own SSAO fragment shader (the assignment's "
+                                           "ssao.fp, or an engine's pass) as a technique, "
+                                           "set against the assignment's reference")
+        self.open_shader_action.triggered.connect(lambda _=False: loading.open_shader_dialog())
+        file_menu.addAction(self.open_shader_action)
         self.compare_action = QAction("&Compare with image…", window)
         self.compare_action.setToolTip("an example image (a capture of the framework's window) "
                                        "against the scene's own view, side by side")

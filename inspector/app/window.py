@@ -16,6 +16,7 @@ from __future__ import annotations
 import logging
 import traceback
 from collections.abc import Callable
+from dataclasses import replace
 from pathlib import Path
 
 from PySide6.QtCore import QElapsedTimer, QEvent, QEventLoop, Qt
@@ -132,6 +133,7 @@ class MainWindow(QMainWindow):
         self._help: HelpDialog | None = None
         self._closed = False
         self._user_chosen = False  # the technique is a user's shader ("Your shader" dock)
+        self.successor: MainWindow | None = None  # the window File > Open your shader made
 
         self.controls = ControlsDock(self.state, self)
         self.hemisphere = HemisphereDock(self.feed, self.probe, self, state=self.state)
@@ -356,6 +358,31 @@ class MainWindow(QMainWindow):
         """Settings given for this run (the command line's flags) over the saved ones
         (persistence.py: ``WindowSettings.for_this_run``)."""
         self.settings_store.for_this_run(**settings)
+
+    def remade(self, technique_name: str) -> MainWindow:
+        """This window made again with ``technique_name`` (a user's shader registered since:
+        the docks list the techniques they were made with) and shown in its place: the
+        scene, camera, settings, the user's rays, render size, buffer, selection, geometry
+        and layout carried over; this one closes (saving its settings first, as on quit;
+        the new one saves on its own close). The new window."""
+        state = self.state
+        new = MainWindow(state.scene, replace(state.settings, technique=technique_name),
+                         persist=self.persist, restore=False)
+        new.restoreState(self.saveState(LAYOUT_VERSION), LAYOUT_VERSION)
+        new.state.set_camera(state.camera)
+        new.state.set_ray_set(state.ray_set)
+        new.state.set_render_size(state.render_size)
+        new.state.set_buffer(state.buffer)
+        new.state.select_pixel(state.selected_pixel)
+        new.output_folder = self.output_folder
+        new.shader_log.hide()
+        new.user_shader.show()
+        self.successor = new  # held: a window nothing holds would be collected
+        new.setGeometry(self.geometry())
+        new.show()
+        new.user_shader.raise_()  # once shown: a tab raised before is not in front
+        self.close()
+        return new
 
     # --- settled ------------------------------------------------------------------------------
     def settled(self) -> bool:
