@@ -37,3 +37,16 @@ def test_figures_and_the_worst_places():
 def test_nothing_covered_is_no_diagnosis():
     a = np.ones((4, 4), np.float32)
     assert diagnose(a, a, np.zeros((4, 4), bool), "mine.fp") is None
+
+
+def test_the_floors_gbuffer_is_the_frame_at_most_320x240():
+    from gl.user.diagnosis import FLOOR_PIXELS, floor_capture
+
+    position = np.arange(962 * 1280 * 4, dtype=np.float32).reshape(962, 1280, 4)
+    small = floor_capture(position, position, np.eye(4))
+    w, h = small.size
+    assert w * h <= FLOOR_PIXELS and (w, h) == (256, 192)  # every 5th, from the 3rd
+    np.testing.assert_array_equal(small.position[1, 1], position[7, 7, :3])
+    whole = floor_capture(position[:240, :320], position[:240, :320], np.eye(4))
+    assert whole.size == (320, 240)
+    np.testing.assert_array_equal(whole.position, position[:240, :320, :3])

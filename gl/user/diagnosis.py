@@ -7,6 +7,7 @@ them."""
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -16,6 +17,7 @@ from .floor import Floor, reference_floor
 from .technique import reference_settings
 
 WORST = 10  # the worst pixels listed
+FLOOR_PIXELS = 320 * 240  # the floor's g-buffer at most (floor_capture)
 SPACING = 8  # pixels: each listed one this far (in x or y) from those listed before it
 
 
@@ -125,10 +127,23 @@ def reference_run(pipeline, *, floor: bool = True) -> tuple[np.ndarray, Floor | 
         pipeline.settings, pipeline.pattern_override = settings, override
     spread = None
     if floor:
-        spread = reference_floor(pipeline.ctx, Capture(
-            position[..., :3], normal[..., :3], np.asarray(frame.projection, np.float64)),
-            rays, settings.radius)
+        spread = reference_floor(pipeline.ctx, floor_capture(
+            position, normal, np.asarray(frame.projection, np.float64)), rays, settings.radius)
     return reference, spread
 
 
-__all__ = ["SPACING", "WORST", "Diagnosis", "WorstPixel", "diagnose", "reference_run"]
+def floor_capture(position: np.ndarray, normal: np.ndarray, projection: np.ndarray,
+                  pixels: int = FLOOR_PIXELS) -> Capture:
+    """The g-buffer the floor is measured on: the frame's own, or every k-th texel of it
+    (the centre one of each k x k block) where it holds more than ``pixels``. The floor is
+    a statistic of the frame (how far the reference moves when its frame turns), not a
+    picture: at the framework's 1280x962 the whole frame took 10 s, a window's wait."""
+    h, w = position.shape[:2]
+    k = max(1, math.ceil(math.sqrt(w * h / pixels)))
+    start = k // 2
+    return Capture(np.ascontiguousarray(position[start::k, start::k, :3]),
+                   np.ascontiguousarray(normal[start::k, start::k, :3]), projection)
+
+
+__all__ = ["FLOOR_PIXELS", "SPACING", "WORST", "Diagnosis", "WorstPixel", "diagnose",
+           "floor_capture", "reference_run"]
