@@ -9,19 +9,29 @@ description of its channels) or at an ``.npz`` of ``render --npz`` and says how 
     [frame]
     file = "shot.exr"            # relative to the TOML
     depth = "ViewLayer.Depth.Z"  # channel names; Blender's are the defaults
-    depth_kind = "view_z"        # view_z | eye_z | ndc (needs near/far) | distance
-    normal = "ViewLayer.Normal"  # its .X .Y .Z (or .R .G .B)
+    depth_kind = "view_z"        # view_z | eye_z | distance | ndc | reversed_z | linear01 |
+                                 # log (gl/conventions.py)
+    infinite_far = false         # ndc and reversed_z with the far plane at infinity
+    log_constant = 0.354         # log: three.js' logDepthBufFC (default 2 / log2(far + 1))
+    origin = "top-left"          # or "bottom-left": the first row is the bottom
+    normal = "ViewLayer.Normal"  # its .X .Y .Z (or .R .G .B; .X .Y for two channels)
     normal_space = "world"       # world | view
-    normal_encoding = "signed"   # signed [-1, 1] | unsigned [0, 1] | octahedral (2 channels)
+    normal_encoding = "signed"   # signed | unsigned | octahedral | octahedral01 |
+                                 # spheremap | stereographic (the last two: view space)
     ao = "ViewLayer.AO"          # optional: the other renderer's AO, the truth
     ao_radius = 0.1              # the AO distance it was made with
     color = "ViewLayer.Combined" # optional: shown as the diffuse picture
-    [camera]                     # a scene's camera keys, or world_to_camera (4x4 rows)
+    [camera]                     # a scene's camera keys, or world_to_camera (4x4 rows);
+    projection = [[...], ...]    # optional: the frame's own 4x4 (OpenGL clip convention)
+    fov_axis = "vertical"        # or "horizontal": fov spans the image's width
+    view_forward = "-z"          # or "+z": a left-handed view space (Unity's camera, Unreal)
 
-Conventions: the file's first row is the top of the image; the camera's vertical field of
-view spans the image's height and its aspect is the image's; a pixel's depth is taken at
-its centre. Eye space is OpenGL's (gl/camera.py). A pixel whose depth is not finite, not
-in front of the camera or at least ``far`` (Blender writes 1e10) is background.
+Conventions otherwise: the camera's vertical field of view spans the image's height and
+its aspect is the image's; a pixel's depth is taken at its centre. Eye space is OpenGL's
+(gl/camera.py). A pixel whose depth is not finite, not in front of the camera or at least
+``far`` (Blender writes 1e10), or the hardware kinds' cleared value, is background. Every
+part of a multi-part EXR is read (a channel whose name an earlier part holds is
+"<part>.<channel>").
 """
 
 from __future__ import annotations
@@ -35,9 +45,22 @@ import tomllib
 
 from .camera import Camera, perspective
 from .capture import Capture
+from .conventions import (
+    DEPTH_KINDS,
+    NORMAL_ENCODINGS,
+    VIEW_ENCODINGS,
+    channels_of,
+    decode_normals,
+    eye_points_at,
+    eye_rays,
+    is_orthographic,
+    perspective_from_horizontal,
+    view_distance,
+)
 from .scene.assets import SceneError
 from .scene.loading import (
     camera_from_table,
+    check_bool,
     check_choice,
     check_positive,
     check_table,
@@ -46,14 +69,15 @@ from .scene.loading import (
 from .scene.model import Scene
 
 FRAME_SUFFIXES = (".exr", ".npz")
-DEPTH_KINDS = ("view_z", "eye_z", "ndc", "distance")
 NORMAL_SPACES = ("world", "view")
-NORMAL_ENCODINGS = ("signed", "unsigned", "octahedral")
+ORIGINS = ("top-left", "bottom-left")
+FOV_AXES = ("vertical", "horizontal")
+VIEW_FORWARDS = ("-z", "+z")
 BLENDER_LAYER = "ViewLayer"
 DEFAULTS = {"depth": f"{BLENDER_LAYER}.Depth.Z", "depth_kind": "view_z",
             "normal": f"{BLENDER_LAYER}.Normal", "normal_space": "world",
             "normal_encoding": "signed", "ao": f"{BLENDER_LAYER}.AO",
-            "color": f"{BLENDER_LAYER}.Combined"}
+            "color": f"{BLENDER_LAYER}.Combined", "origin": "top-left"}
 
 
 @dataclass
@@ -106,9 +130,12 @@ def _exr_channels(path: Path) -> dict[str, np.ndarray]:
                          "(pip install OpenEXR)") from None
     try:
         with OpenEXR.File(str(path), separate_channels=True) as exr:
-            channels = exr.parts[0].channels
-            return {name: np.asarray(c.pixels, dtype=np.float64)
-                    for name, c in channels.items()}
+            out: dict[str, np.ndarray] = {}
+            for part in exr.parts:  # every part (a multi-part file's AOVs), by its name
+                for name, c in part.channels.items():
+                    key = name if name not in out else f"{part.name()}.{name}"
+                    out[key] = np.asarray(c.pixels, dtype=np.float64)
+            return out
     except Exception as exc:  # the reader raises many kinds for a bad file
         raise SceneError(f"{path}: not a readable OpenEXR file ({type(exc).__name__}: "
                          f"{str(exc)[:120]})") from None
@@ -130,90 +157,101 @@ def _vector(channels: dict, name: str, count: int, path: Path, what: str) -> np.
                      f"{', '.join(sorted(channels))})")
 
 
-def _octahedral(e: np.ndarray) -> np.ndarray:
-    """Unit vectors from octahedral coordinates in [-1, 1]^2 (Cigolle et al. 2014)."""
-    x, y = e[..., 0], e[..., 1]
-    z = 1.0 - np.abs(x) - np.abs(y)
-    fold = z < 0
-    x, y = (np.where(fold, (1.0 - np.abs(y)) * np.sign(x), x),
-            np.where(fold, (1.0 - np.abs(x)) * np.sign(y), y))
-    return np.stack([x, y, z], axis=-1)
-
-
-def eye_directions(size: tuple[int, int], fov: float) -> np.ndarray:
-    """(H, W, 3) for each pixel's centre the eye-space direction with z = -1, top row
-    first, for a vertical field of view ``fov`` (degrees) over the image's height."""
-    w, h = size
-    t = math.tan(math.radians(fov) / 2.0)
-    x = (2.0 * (np.arange(w) + 0.5) / w - 1.0) * t * (w / h)
-    y = (1.0 - 2.0 * (np.arange(h) + 0.5) / h) * t
-    xs, ys = np.meshgrid(x, y)
-    return np.stack([xs, ys, -np.ones_like(xs)], axis=-1)
-
-
-def eye_points(depth: np.ndarray, kind: str, camera: Camera) -> tuple[np.ndarray, np.ndarray]:
-    """(H, W, 3) eye-space points from a depth image of ``kind``, and where they are
-    (not background)."""
+def eye_points(depth: np.ndarray, kind: str, camera: Camera, *,
+               projection: np.ndarray | None = None, infinite_far: bool = False,
+               log_c: float | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """(H, W, 3) eye-space points from a depth image of ``kind`` (gl/conventions.py), and
+    where they are (not background). ``projection``: the frame's own matrix (else the
+    camera's perspective over the image)."""
     h, w = depth.shape
-    d = np.asarray(depth, dtype=np.float64)
-    rays = eye_directions((w, h), camera.fov)
-    if kind == "view_z":
-        z = -d
-    elif kind == "eye_z":
-        z = d
-    elif kind == "ndc":
-        n, f = camera.near, camera.far
-        z_ndc = 2.0 * d - 1.0
-        with np.errstate(divide="ignore", invalid="ignore"):
-            z = 2.0 * f * n / ((f - n) * z_ndc - (f + n))
-        z = np.where(d < 1.0, z, np.nan)  # the cleared depth: background
-    elif kind == "distance":
-        with np.errstate(invalid="ignore"):
-            z = -d / np.linalg.norm(rays, axis=-1)
-    else:
-        raise ValueError(f"depth_kind must be one of {', '.join(DEPTH_KINDS)}, got {kind!r}")
+    if projection is None:
+        projection = perspective(camera.fov, w / h, camera.near, camera.far)
+    rays = eye_rays(projection, (w, h))
+    distance = view_distance(depth, kind, camera.near, camera.far, infinite_far=infinite_far,
+                             log_c=log_c, projection=projection,
+                             ray_length=np.linalg.norm(rays, axis=-1))
     with np.errstate(invalid="ignore"):
-        covered = np.isfinite(z) & (z < 0) & (-z < camera.far)
-    points = rays * np.where(covered, -z, 0.0)[..., None]
+        covered = np.isfinite(distance) & (distance > 0) & (distance < camera.far)
+    points = eye_points_at(projection, (w, h), np.where(covered, distance, 1.0))
     return np.where(covered[..., None], points, 0.0), covered
 
 
 def eye_normals(raw: np.ndarray, encoding: str, space: str, camera: Camera,
-                covered: np.ndarray) -> np.ndarray:
+                covered: np.ndarray, view_forward: str = "-z") -> np.ndarray:
     """(H, W, 3) unit eye-space normals (zero where there is none) from the file's."""
-    v = np.asarray(raw, dtype=np.float64)
-    if encoding == "unsigned":
-        v = 2.0 * v - 1.0
-    elif encoding == "octahedral":
-        v = _octahedral(v[..., :2])
-    elif encoding != "signed":
-        raise ValueError(f"normal_encoding must be one of {', '.join(NORMAL_ENCODINGS)}, "
-                         f"got {encoding!r}")
+    v = decode_normals(raw, encoding)
     if space == "world":
         v = v @ camera.view()[:3, :3].T
+    elif view_forward == "+z":  # a left-handed view space (Unity's camera, Unreal): z flips
+        v = v * np.array([1.0, 1.0, -1.0])
     length = np.linalg.norm(v, axis=-1, keepdims=True)
     ok = covered[..., None] & np.isfinite(length) & (length > 1e-6)
     return np.where(ok, v / np.where(ok, length, 1.0), 0.0)
 
 
-def _camera(table, where: str) -> Camera:
+@dataclass(frozen=True)
+class FrameCamera:
+    """A frame's camera as the project's (``camera``), with the frame's own projection
+    matrix (None: the camera's perspective over the image) and its view space's forward
+    axis."""
+
+    camera: Camera
+    projection: np.ndarray | None
+    view_forward: str
+
+
+def _matrix(value, where: str) -> np.ndarray:
+    m = np.asarray(value, dtype=np.float64) if isinstance(value, list) else None
+    try:
+        ok = m is not None and m.shape == (4, 4) and np.isfinite(m).all()
+    except TypeError:
+        ok = False
+    if not ok:
+        raise SceneError(f"{where}: expected 4 rows of 4 numbers")
+    return m
+
+
+def _camera(table, where: str, size: tuple[int, int]) -> FrameCamera:
+    """The [camera] table: a scene's camera keys or ``world_to_camera`` (4x4 rows), and
+    the frame's own: ``projection`` (4x4 rows, OpenGL's clip convention: any perspective
+    matrix, jittered and off-centre included), ``fov_axis`` (vertical | horizontal),
+    ``view_forward`` (-z | +z: a left-handed view space, Unity's camera and Unreal's)."""
     if not isinstance(table, dict):
         raise SceneError(f"{where}: a frame needs a [camera] table (eye, target, up, fov, "
                          "near, far, or world_to_camera)")
     table = dict(table)
+    forward = check_choice(VIEW_FORWARDS)(table.pop("view_forward", "-z"),
+                                          f"{where}.view_forward")
+    axis = check_choice(FOV_AXES)(table.pop("fov_axis", "vertical"), f"{where}.fov_axis")
+    projection = table.pop("projection", None)
+    if projection is not None:
+        projection = _matrix(projection, f"{where}.projection")
+        try:
+            eye_rays(projection, size)
+        except ValueError as exc:
+            raise SceneError(f"{where}.projection: {exc}") from None
+        if is_orthographic(projection):
+            raise SceneError(f"{where}.projection: an orthographic projection (its w row "
+                             "is (0, 0, 0, 1)): the techniques' view vectors assume a "
+                             "perspective camera, and orthographic frames are not replayed yet")
+        if "fov" in table:
+            raise SceneError(f"{where}: 'fov' and 'projection' both given (the matrix holds "
+                             "the field of view)")
+    elif axis == "horizontal" and "fov" in table:
+        table["fov"] = perspective_from_horizontal(float(table["fov"]), size[0] / size[1])
     matrix = table.pop("world_to_camera", None)
     if matrix is not None:
-        m = np.asarray(matrix, dtype=np.float64) if isinstance(matrix, list) else None
-        if m is None or m.shape != (4, 4) or not np.isfinite(m).all():
-            raise SceneError(f"{where}.world_to_camera: expected 4 rows of 4 numbers")
+        m = _matrix(matrix, f"{where}.world_to_camera")
+        if forward == "+z":  # to OpenGL's view space, the camera looking down -z
+            m = np.diag([1.0, 1.0, -1.0, 1.0]) @ m
         to_world = np.linalg.inv(m)
-        eye, forward, up = to_world[:3, 3], -to_world[:3, 2], to_world[:3, 1]
+        eye, ahead, up = to_world[:3, 3], -to_world[:3, 2], to_world[:3, 1]
         for key in ("eye", "target", "up"):
             if key in table:
                 raise SceneError(f"{where}: '{key}' and 'world_to_camera' both given")
-        table.update(eye=list(eye), target=list(eye + forward / np.linalg.norm(forward)),
+        table.update(eye=list(eye), target=list(eye + ahead / np.linalg.norm(ahead)),
                      up=list(up))
-    return camera_from_table(table, where)
+    return FrameCamera(camera_from_table(table, where), projection, forward)
 
 
 _FRAME_SPEC = {
@@ -226,6 +264,9 @@ _FRAME_SPEC = {
     "ao": (check_text, DEFAULTS["ao"]),
     "ao_radius": (check_positive, None),
     "color": (check_text, DEFAULTS["color"]),
+    "origin": (check_choice(ORIGINS), DEFAULTS["origin"]),
+    "infinite_far": (check_bool, False),
+    "log_constant": (check_positive, None),
 }
 
 
@@ -263,14 +304,27 @@ def load_frame(path: Path | str) -> ReplayFrame:
     if image.suffix.lower() == ".npz":
         return _npz_frame(image, path.name)
     channels = _exr_channels(image)
+    if spec["origin"] == "bottom-left":  # glReadPixels' and three.js' row order
+        channels = {name: np.ascontiguousarray(c[::-1]) for name, c in channels.items()}
     depth = _vector(channels, spec["depth"], 1, image, "depth")[..., 0]
     h, w = depth.shape
-    camera = _camera(data.get("camera"), f"{path.name}: camera")
+    view = _camera(data.get("camera"), f"{path.name}: camera", (w, h))
+    camera = view.camera
     notes = []
-    points, covered = eye_points(depth, spec["depth_kind"], camera)
-    count = 2 if spec["normal_encoding"] == "octahedral" else 3
-    normals = eye_normals(_vector(channels, spec["normal"], count, image, "normal"),
-                          spec["normal_encoding"], spec["normal_space"], camera, covered)
+    kind = spec["depth_kind"]
+    if kind == "eye_z" and view.view_forward == "+z":
+        kind = "view_z"  # the eye's z in a view space looking down +z is the distance
+    points, covered = eye_points(depth, kind, camera, projection=view.projection,
+                                 infinite_far=spec["infinite_far"], log_c=spec["log_constant"])
+    encoding, space = spec["normal_encoding"], spec["normal_space"]
+    if encoding in VIEW_ENCODINGS:
+        if "normal_space" in data["frame"] and space != "view":
+            raise SceneError(f"{path.name}: frame: normal_encoding '{encoding}' holds view-space "
+                             "normals (normal_space = \"view\")")
+        space = "view"
+    normals = eye_normals(_vector(channels, spec["normal"], channels_of(encoding), image,
+                                  "normal"), encoding, space, camera, covered,
+                          view.view_forward)
     color = None
     try:
         color = np.clip(_vector(channels, spec["color"], 3, image, "colour"), 0.0, 1.0)
@@ -293,7 +347,8 @@ def load_frame(path: Path | str) -> ReplayFrame:
                      "(the converged references still work)")
     notes.append("replayed frame: no triangles, so the ray-traced truth is the file's AO "
                  "pass and silhouettes from material ids are unavailable")
-    projection = perspective(camera.fov, w / h, camera.near, camera.far)
+    projection = view.projection if view.projection is not None else \
+        perspective(camera.fov, w / h, camera.near, camera.far)
     capture = Capture(position=points.astype(np.float32), normal=normals.astype(np.float32),
                       projection=projection, diffuse=color)
     return ReplayFrame(path.stem, path, capture, camera, truth, spec["ao_radius"], notes)

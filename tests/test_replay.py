@@ -13,66 +13,20 @@ import math
 import numpy as np
 import pytest
 
-from gl.camera import Camera
 from gl.estimate import covered_pixels
-from gl.references import error_stats, raytraced_visibility
+from gl.references import error_stats
 from gl.replay import eye_normals, eye_points, load_frame
 from gl.scene.assets import SceneError
 from gl.settings import SSAOSettings
 from inspector.main import main
 
 from .conftest import render_buffers
-
-OpenEXR = pytest.importorskip("OpenEXR")
-SIZE = (160, 120)
-
-
-def _write_exr(path, channels: dict[str, np.ndarray]) -> None:
-    header = {"compression": OpenEXR.ZIP_COMPRESSION, "type": OpenEXR.scanlineimage}
-    with OpenEXR.File(header, {k: np.ascontiguousarray(v, np.float32)
-                               for k, v in channels.items()}) as exr:
-        exr.write(str(path))
-
-
-def _camera_toml(camera: Camera) -> str:
-    return camera.as_toml()
+from .frames import SIZE, OpenEXR, camera_toml, native_frame, write_exr
 
 
 @pytest.fixture(scope="module")
 def native(tmp_path_factory):
-    """The default scene rendered natively (hemisphere and GTAO visibility, the truth), and
-    written as Blender would write it."""
-    from gl.context import create_headless_context
-    from gl.pipeline import Pipeline
-    from gl.scene.loading import load_scene
-    from gl.techniques import technique
-
-    scene = load_scene()
-    folder = tmp_path_factory.mktemp("frame")
-    ctx = create_headless_context()
-    with ctx:
-        pipeline = Pipeline(ctx, scene, SSAOSettings(), SIZE)
-        b = render_buffers(pipeline, ("position", "normal", "visibility"))
-        pipeline.settings = technique("gtao").configure(SSAOSettings(technique="gtao"))
-        gtao = render_buffers(pipeline, ("visibility",))["visibility"]
-        pipeline.release()
-    ctx.release()
-    position, normal = b["position"][..., :3], b["normal"][..., :3]
-    truth = raytraced_visibility(scene, scene.camera, position, normal, 0.1, 256)
-    covered = position[..., 2] != 0
-    to_world = np.linalg.inv(scene.camera.view())[:3, :3]
-    channels = {"ViewLayer.Depth.Z": np.where(covered, -position[..., 2], 1e10),
-                "ViewLayer.AO.R": truth, "ViewLayer.AO.G": truth, "ViewLayer.AO.B": truth}
-    world_normal = normal @ to_world.T
-    for i, c in enumerate("XYZ"):
-        channels[f"ViewLayer.Normal.{c}"] = world_normal[..., i]
-    for c in "RGBA":
-        channels[f"ViewLayer.Combined.{c}"] = np.full(covered.shape, 0.5)
-    _write_exr(folder / "shot.exr", channels)
-    (folder / "shot.toml").write_text('[frame]\nfile = "shot.exr"\nao_radius = 0.1\n\n'
-                                      + _camera_toml(scene.camera))
-    return {"scene": scene, "folder": folder, "position": position, "normal": normal,
-            "visibility": b["visibility"], "gtao": gtao, "truth": truth}
+    return native_frame(tmp_path_factory.mktemp("frame"))
 
 
 def test_a_blender_exr_gives_back_the_gbuffer(native):
@@ -216,9 +170,9 @@ def test_a_frame_without_an_ao_pass_has_no_truth_and_says_so(native, tmp_path, c
     folder = native["folder"]
     exr = folder / "noao.exr"
     channels = {k: v for k, v in _read(folder / "shot.exr").items() if ".AO." not in k}
-    _write_exr(exr, channels)
+    write_exr(exr, channels)
     (folder / "noao.toml").write_text('[frame]\nfile = "noao.exr"\n\n'
-                                      + _camera_toml(native["scene"].camera))
+                                      + camera_toml(native["scene"].camera))
     frame = load_frame(folder / "noao.toml")
     assert frame.truth is None and any("the truth is absent" in n for n in frame.notes)
     json_path = tmp_path / "b.json"

@@ -196,7 +196,7 @@ def camera_from_table(table: Any, where: str = "camera") -> Camera:
 
 
 # the value checkers of a spec: a string, a positive number, one of some names
-check_text, check_positive, check_choice = _str, _positive, _choice
+check_text, check_positive, check_choice, check_bool = _str, _positive, _choice, _bool
 _LIGHT_SPEC = _spec_of(Light, {"type": _choice(("directional", "point")), "direction": _vec3,
                                "position": _vec3, "color": _color, "intensity": _float},
                        keys={"type": "kind"})

@@ -1,0 +1,246 @@
+"""The conventions engines write frames in (gl/conventions.py), each against a closed form
+written here independently of the decoder (OpenGL's projection matrix, three.js' log depth
+formula, Unity's and the CS5625 framework's normal encoders), and the default scene's own
+frame written in each and replayed (gl/replay.py) back to the native g-buffer."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from gl.camera import perspective
+from gl.conventions import (
+    decode_normals,
+    encode_depth,
+    encode_normals,
+    eye_points_at,
+    view_distance,
+)
+from gl.replay import load_frame
+from gl.scene.assets import SceneError
+from gl.user.shader import encode_normals as framework_encoding
+
+from .frames import native_frame, write_exr
+
+N, F = 0.05, 50.0
+
+
+@pytest.fixture(scope="module")
+def native(tmp_path_factory):
+    return native_frame(tmp_path_factory.mktemp("conventions"))
+W = np.geomspace(0.051, 49.0, 400)  # distances along the view axis, near to far
+
+
+def _gl_window_depth(w, near=N, far=F):
+    """OpenGL's window depth of eye z = -w through its perspective matrix."""
+    p = perspective(60.0, 1.0, near, far)
+    clip = p @ np.stack([np.zeros_like(w), np.zeros_like(w), -w, np.ones_like(w)])
+    return 0.5 * clip[2] / clip[3] + 0.5
+
+
+@pytest.mark.parametrize(("kind", "infinite", "closed_form"), [
+    ("ndc", False, lambda w: _gl_window_depth(w)),
+    ("ndc", True, lambda w: 1.0 - N / w),  # the limit far -> infinity
+    ("reversed_z", False, lambda w: 1.0 - _gl_window_depth(w)),
+    ("reversed_z", True, lambda w: N / w),  # Unreal's and Godot 4's infinite reversed-Z
+    ("linear01", False, lambda w: w / F),  # Unity's Linear01Depth
+    # three.js (r150+): gl_FragDepth = log2(vFragDepth) * logDepthBufFC * 0.5, with
+    # vFragDepth = 1 + gl_Position.w and logDepthBufFC = 2 / (log(far + 1) / LN2)
+    ("log", False, lambda w: np.log2(1.0 + w) * (2.0 / (math.log(F + 1.0) / math.log(2.0)))
+     * 0.5),
+])
+def test_each_depth_kind_is_its_closed_form(kind, infinite, closed_form):
+    d = closed_form(W)
+    np.testing.assert_allclose(encode_depth(W, kind, N, F, infinite_far=infinite), d,
+                               rtol=1e-9, atol=1e-12)
+    np.testing.assert_allclose(view_distance(d, kind, N, F, infinite_far=infinite), W,
+                               rtol=1e-6)
+
+
+def test_the_hardware_kinds_clear_value_is_background():
+    assert np.isnan(view_distance(np.array([1.0]), "ndc", N, F)).all()
+    assert np.isnan(view_distance(np.array([0.0]), "reversed_z", N, F)).all()
+    assert np.isnan(view_distance(np.array([0.0]), "reversed_z", N, F, infinite_far=True)).all()
+    assert np.isnan(view_distance(np.array([1.0]), "linear01", N, F)).all()
+
+
+def test_ndc_through_the_frames_own_matrix():
+    # an off-centre, jittered projection: its z row decodes the depth as the camera's does
+    p = perspective(50.0, 4 / 3, N, F)
+    p[0, 2], p[1, 2] = 0.31, -0.0023
+    d = _gl_window_depth(W)
+    np.testing.assert_allclose(view_distance(d, "ndc", N, F, projection=p), W, rtol=1e-6)
+
+
+def _unit(count, seed, min_z=-1.0):
+    rng = np.random.default_rng(seed)
+    v = rng.normal(size=(count, 3))
+    v /= np.linalg.norm(v, axis=1, keepdims=True)
+    return v[v[:, 2] > min_z]
+
+
+def _unity_encode_view_normal_stereo(n):
+    """UnityCG.cginc's EncodeViewNormalStereo, as written there."""
+    k_scale = 1.7777
+    enc = n[:, :2] / (n[:, 2:3] + 1.0)
+    enc /= k_scale
+    return enc * 0.5 + 0.5
+
+
+@pytest.mark.parametrize("encoding", ["signed", "unsigned", "octahedral", "octahedral01",
+                                      "spheremap", "stereographic"])
+def test_each_normal_encoding_round_trips(encoding):
+    n = _unit(4000, 2, min_z=-0.9 if encoding in ("spheremap", "stereographic") else -1.0)
+    got = decode_normals(encode_normals(n, encoding), encoding)
+    got /= np.linalg.norm(got, axis=1, keepdims=True)
+    assert np.abs(got - n).max() < 1e-6
+
+
+def test_the_framework_and_unity_encoders_decode_to_their_normals():
+    n = _unit(4000, 3, min_z=-0.9)
+    framework = decode_normals(framework_encoding(n), "spheremap")  # float32 as written
+    assert np.abs(framework - n).max() < 1e-3
+    unity = decode_normals(_unity_encode_view_normal_stereo(n), "stereographic")
+    assert np.abs(unity - n).max() < 1e-6
+
+
+def test_eye_points_land_on_their_pixels_through_any_perspective_matrix():
+    size = (64, 48)
+    p = perspective(70.0, 64 / 48, N, F)
+    p[0, 2], p[1, 2] = 0.2, -0.35  # off-centre and jittered
+    w = np.full((48, 64), 3.0)
+    points = eye_points_at(p, size, w)
+    clip = np.concatenate([points, np.ones((48, 64, 1))], axis=-1) @ p.T
+    ndc = clip[..., :2] / clip[..., 3:]
+    col = (ndc[..., 0] + 1) / 2 * 64 - 0.5
+    row = (1 - ndc[..., 1]) / 2 * 48 - 0.5
+    np.testing.assert_allclose(col, np.arange(64)[None, :].repeat(48, 0), atol=1e-9)
+    np.testing.assert_allclose(row, np.arange(48)[:, None].repeat(64, 1), atol=1e-9)
+    np.testing.assert_allclose(points[..., 2], -3.0)
+
+
+# --- whole frames: the native one written in each convention ---------------------------
+def _write_frame(native, name, *, depth, normal, frame_keys="", camera_keys=None,
+                 normal_channels="XYZ", flip=False):
+    folder = native["folder"]
+    channels = {"D.Z": depth}
+    for i, c in enumerate(normal_channels):
+        channels[f"N.{c}"] = normal[..., i]
+    if flip:
+        channels = {k: v[::-1] for k, v in channels.items()}
+    write_exr(folder / f"{name}.exr", channels)
+    camera = camera_keys if camera_keys is not None else native["scene"].camera.as_toml()
+    (folder / f"{name}.toml").write_text(
+        f'[frame]\nfile = "{name}.exr"\ndepth = "D.Z"\nnormal = "N"\n{frame_keys}\n{camera}')
+    return folder / f"{name}.toml"
+
+
+def _same_gbuffer(native, path, position_tol=2e-4):
+    frame = load_frame(path)
+    position, normal = native["position"], native["normal"]
+    covered = position[..., 2] != 0
+    got = frame.capture.position
+    np.testing.assert_array_equal(got[..., 2] != 0, covered)
+    scale = np.abs(position[covered]).max()
+    assert np.abs(got[covered] - position[covered]).max() < position_tol * scale
+    assert np.abs(frame.capture.normal[covered] - normal[covered]).max() < 1e-4
+    return frame
+
+
+def _view_distance(native):
+    position = native["position"].astype(np.float64)
+    covered = position[..., 2] != 0
+    return np.where(covered, -position[..., 2], 1.0), covered
+
+
+@pytest.mark.parametrize(("kind", "infinite", "clear"), [
+    ("reversed_z", False, 0.0), ("reversed_z", True, 0.0), ("ndc", True, 1.0),
+    ("linear01", False, 1.0), ("log", False, np.inf)])
+def test_a_frame_in_each_depth_kind_replays_to_the_native_gbuffer(native, kind, infinite,
+                                                                   clear):
+    camera = native["scene"].camera
+    w, covered = _view_distance(native)
+    depth = np.where(covered, encode_depth(w, kind, camera.near, camera.far,
+                                           infinite_far=infinite), clear)
+    keys = f'depth_kind = "{kind}"\nnormal_space = "view"\n' + \
+        ("infinite_far = true\n" if infinite else "")
+    path = _write_frame(native, f"d_{kind}_{infinite}", depth=depth, normal=native["normal"],
+                        frame_keys=keys)
+    # the hardware depths are float32 in the file: near the far plane w resolves to ~1e-4
+    _same_gbuffer(native, path, position_tol=2e-3 if kind in ("ndc", "reversed_z") else 2e-4)
+
+
+def test_a_frame_stored_bottom_row_first(native):
+    w, covered = _view_distance(native)
+    path = _write_frame(native, "bottom", depth=np.where(covered, w, 1e10),
+                        normal=native["normal"], flip=True,
+                        frame_keys='origin = "bottom-left"\nnormal_space = "view"\n')
+    _same_gbuffer(native, path)
+
+
+@pytest.mark.parametrize("encoding", ["spheremap", "stereographic", "octahedral01"])
+def test_a_frame_in_each_view_normal_encoding(native, encoding):
+    w, covered = _view_distance(native)
+    encoded = encode_normals(native["normal"], encoding)
+    path = _write_frame(native, f"n_{encoding}", depth=np.where(covered, w, 1e10),
+                        normal=encoded, normal_channels="XY",
+                        frame_keys=f'normal_encoding = "{encoding}"\nnormal_space = "view"\n')
+    _same_gbuffer(native, path)
+
+
+def test_a_left_handed_view_space_and_a_horizontal_field_of_view(native):
+    """Unity's camera and Unreal's look down +z: the eye's z is the distance, view normals'
+    z flips, world_to_camera maps to that space; fov_axis = "horizontal" gives the field
+    of view over the width."""
+    camera = native["scene"].camera
+    w, covered = _view_distance(native)
+    h_px, w_px = covered.shape
+    fov_x = math.degrees(2 * math.atan(math.tan(math.radians(camera.fov) / 2) * w_px / h_px))
+    left = np.diag([1.0, 1.0, -1.0, 1.0]) @ camera.view()
+    rows = ", ".join("[" + ", ".join(f"{v:.17g}" for v in row) + "]" for row in left)
+    keys = (f"[camera]\nview_forward = \"+z\"\nfov_axis = \"horizontal\"\nfov = {fov_x!r}\n"
+            f"near = {camera.near}\nfar = {camera.far}\nworld_to_camera = [{rows}]\n")
+    normal = native["normal"] * np.array([1.0, 1.0, -1.0])
+    path = _write_frame(native, "left", depth=np.where(covered, w, -1e10), normal=normal,
+                        frame_keys='depth_kind = "eye_z"\nnormal_space = "view"\n',
+                        camera_keys=keys)
+    frame = _same_gbuffer(native, path)
+    np.testing.assert_allclose(frame.camera.view(), camera.view(), atol=1e-9)
+
+
+def test_a_projection_matrix_key_is_the_frames_projection(native):
+    camera = native["scene"].camera
+    w, covered = _view_distance(native)
+    h_px, w_px = covered.shape
+    p = perspective(camera.fov, w_px / h_px, camera.near, camera.far)
+    rows = ", ".join("[" + ", ".join(f"{v:.17g}" for v in row) + "]" for row in p)
+    toml = camera.as_toml()
+    keys = "\n".join(line for line in toml.splitlines() if not line.startswith("fov"))
+    path = _write_frame(native, "matrix", depth=np.where(covered, w, 1e10),
+                        normal=native["normal"], frame_keys='normal_space = "view"\n',
+                        camera_keys=f"{keys}\nprojection = [{rows}]\n")
+    frame = _same_gbuffer(native, path)
+    np.testing.assert_allclose(frame.capture.projection, p)
+
+
+@pytest.mark.parametrize(("camera_extra", "message"), [
+    ("projection = [[1, 0, 0, 0], [0, 1, 0, 0], [0, 0, 1, 0], [0, 0, 0, 0]]", "singular"),
+    ("projection = [[1, 0, 0, 0], [0, 1, 0, 0], [0, 0, -1, -0.1], [0.5, 0, -1, 0]]",
+     "not a projection"),
+    ("projection = [[1, 0, 0, 0], [0, 1, 0, 0], [0, 0, -0.1, 0], [0, 0, 0, 1]]",
+     "orthographic"),
+    ("projection = [[1, 0], [0, 1]]", "4 rows of 4 numbers"),
+    ('view_forward = "+y"', "view_forward"),
+])
+def test_a_bad_camera_key_is_one_line(native, camera_extra, message):
+    camera = native["scene"].camera
+    toml = "\n".join(line for line in camera.as_toml().splitlines()
+                     if not (line.startswith("fov") and "projection" in camera_extra))
+    w, covered = _view_distance(native)
+    path = _write_frame(native, "bad", depth=np.where(covered, w, 1e10),
+                        normal=native["normal"], camera_keys=f"{toml}\n{camera_extra}\n")
+    with pytest.raises(SceneError, match=message) as caught:
+        load_frame(path)
+    assert "\n" not in str(caught.value)
