@@ -148,6 +148,8 @@ def _vector(channels: dict, name: str, count: int, path: Path, what: str) -> np.
             return channels[name][..., None]
         raise SceneError(f"{path}: no channel '{name}' for the {what} (has: "
                          f"{', '.join(sorted(channels))})")
+    if name in channels and np.ndim(channels[name]) == 3 and channels[name].shape[2] >= count:
+        return channels[name][..., :count]  # an npz's (H, W, 3) array
     for suffixes in ("XYZ", "RGB", "UVW"):
         names = [f"{name}.{s}" for s in suffixes[:count]]
         if all(n in channels for n in names):
@@ -266,6 +268,9 @@ _FRAME_SPEC = {
     "color": (check_text, DEFAULTS["color"]),
     "origin": (check_choice(ORIGINS), DEFAULTS["origin"]),
     "infinite_far": (check_bool, False),
+    "depth_file": (check_text, None),
+    "depth_scale": (check_positive, 1.0),
+    "normal_file": (check_text, None),
     "log_constant": (check_positive, None),
 }
 
@@ -296,14 +301,32 @@ def load_frame(path: Path | str) -> ReplayFrame:
             raise SceneError(f"{path.name}: unknown key '{key}' (expected one of: frame, "
                              "camera)")
     spec = check_table(data.get("frame"), _FRAME_SPEC, f"{path.name}: frame")
-    if spec["file"] is None:
-        raise SceneError(f"{path.name}: frame: missing key 'file'")
-    image = path.parent / spec["file"]
-    if not image.is_file():
-        raise SceneError(f"{path.name}: frame.file: no such file {image}")
-    if image.suffix.lower() == ".npz":
-        return _npz_frame(image, path.name)
-    channels = _exr_channels(image)
+    if spec["file"] is None and spec["depth_file"] is None:
+        raise SceneError(f"{path.name}: frame: missing key 'file' (or 'depth_file')")
+    channels: dict[str, np.ndarray] = {}
+    image = path
+    if spec["file"] is not None:
+        image = path.parent / spec["file"]
+        if not image.is_file():
+            raise SceneError(f"{path.name}: frame.file: no such file {image}")
+        if image.suffix.lower() == ".npz":
+            channels = _npz_arrays(image)
+            if spec["depth"] not in channels and spec["depth_file"] is None:
+                return _npz_frame(image, path.name)  # render --npz's: no names needed
+        else:
+            channels = _exr_channels(image)
+    for key, what in (("depth_file", "depth"), ("normal_file", "normal")):
+        if spec[key] is not None:  # a picture of its own: a 16-bit PNG depth, normals
+            picture = path.parent / spec[key]
+            values = _picture(picture, path.name, key)
+            if what == "depth":
+                channels[key] = values[..., 0] * spec["depth_scale"]
+            else:
+                channels[key] = values[..., :3] / float(np.iinfo(values.dtype).max) \
+                    if values.dtype.kind in "ui" else values[..., :3]
+            spec[what] = key
+    if spec["normal_file"] is not None and "normal_encoding" not in data["frame"]:
+        spec["normal_encoding"] = "unsigned"  # a picture's normals: 0.5 n + 0.5
     if spec["origin"] == "bottom-left":  # glReadPixels' and three.js' row order
         channels = {name: np.ascontiguousarray(c[::-1]) for name, c in channels.items()}
     depth = _vector(channels, spec["depth"], 1, image, "depth")[..., 0]
@@ -352,6 +375,33 @@ def load_frame(path: Path | str) -> ReplayFrame:
     capture = Capture(position=points.astype(np.float32), normal=normals.astype(np.float32),
                       projection=projection, diffuse=color)
     return ReplayFrame(path.stem, path, capture, camera, truth, spec["ao_radius"], notes)
+
+
+def _npz_arrays(path: Path) -> dict[str, np.ndarray]:
+    """An npz's numeric arrays by name (the user's own depth and normals: the frame TOML
+    names them)."""
+    try:
+        with np.load(path) as data:
+            return {name: np.asarray(data[name], dtype=np.float64) for name in data.files
+                    if data[name].dtype.kind in "fiub" and data[name].ndim in (2, 3)}
+    except (ValueError, OSError) as exc:
+        raise SceneError(f"{path}: not a readable npz file ({exc})") from None
+
+
+def _picture(path: Path, shown: str, key: str) -> np.ndarray:
+    """(H, W, C) of an image file as stored (a 16-bit PNG's integers kept)."""
+    from PIL import Image, UnidentifiedImageError
+
+    if not path.is_file():
+        raise SceneError(f"{shown}: frame.{key}: no such file {path}")
+    try:
+        with Image.open(path) as image:
+            values = np.asarray(image)
+    except (UnidentifiedImageError, OSError) as exc:
+        raise SceneError(f"{shown}: frame.{key}: not a readable image ({exc})") from None
+    if values.dtype == np.int32:  # PIL's mode "I" of a 16-bit PNG
+        values = values.astype(np.uint16)
+    return values[..., None] if values.ndim == 2 else values
 
 
 def _npz_frame(path: Path, shown: str | None = None) -> ReplayFrame:

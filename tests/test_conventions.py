@@ -244,3 +244,42 @@ def test_a_bad_camera_key_is_one_line(native, camera_extra, message):
     with pytest.raises(SceneError, match=message) as caught:
         load_frame(path)
     assert "\n" not in str(caught.value)
+
+
+def test_an_npz_of_the_users_own_arrays_named_by_the_toml(native):
+    camera = native["scene"].camera
+    w, covered = _view_distance(native)
+    folder = native["folder"]
+    np.savez(folder / "mine.npz", my_depth=np.where(covered, w, 0.0).astype(np.float32),
+             my_normal=native["normal"].astype(np.float32))
+    (folder / "mine.toml").write_text(
+        '[frame]\nfile = "mine.npz"\ndepth = "my_depth"\nnormal = "my_normal"\n'
+        f'normal_space = "view"\n{camera.as_toml()}')
+    _same_gbuffer(native, folder / "mine.toml")
+    (folder / "wrong.toml").write_text(
+        '[frame]\nfile = "mine.npz"\ndepth = "my_depth"\nnormal = "normals"\n'
+        f'{camera.as_toml()}')
+    with pytest.raises(SceneError, match="my_depth, my_normal"):
+        load_frame(folder / "wrong.toml")
+
+
+def test_a_16_bit_png_depth_with_its_scale_and_a_png_of_normals(native):
+    from PIL import Image
+
+    camera = native["scene"].camera
+    w, covered = _view_distance(native)
+    folder = native["folder"]
+    millimetres = np.where(covered, np.round(w * 1000.0), 0).astype(np.uint16)
+    Image.fromarray(millimetres).save(folder / "depth16.png")
+    rgb = np.round((native["normal"] * 0.5 + 0.5) * 255).astype(np.uint8)
+    Image.fromarray(rgb).save(folder / "normal8.png")
+    (folder / "png.toml").write_text(
+        '[frame]\ndepth_file = "depth16.png"\ndepth_scale = 0.001\nnormal_file = "normal8.png"\n'
+        f'normal_space = "view"\n{camera.as_toml()}')
+    frame = load_frame(folder / "png.toml")
+    position = native["position"]
+    got = frame.capture.position
+    np.testing.assert_array_equal(got[..., 2] != 0, covered)
+    assert np.abs(got[covered] - position[covered]).max() < 1e-3  # a millimetre's step
+    cosine = np.sum(frame.capture.normal[covered] * native["normal"][covered], axis=-1)
+    assert np.degrees(np.arccos(np.clip(cosine, -1, 1))).max() < 0.5  # 8 bits a channel
