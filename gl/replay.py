@@ -57,6 +57,8 @@ from .conventions import (
     perspective_from_horizontal,
     view_distance,
 )
+from .depth_normals import RECONSTRUCTIONS, rebuilt_normals
+from .frame_check import Figures, FrameCheck, check, figures
 from .scene.assets import SceneError
 from .scene.loading import (
     camera_from_table,
@@ -69,6 +71,7 @@ from .scene.loading import (
 from .scene.model import Scene
 
 FRAME_SUFFIXES = (".exr", ".npz")
+FROM_DEPTH = "from_depth"  # normal = "from_depth": no normal buffer, rebuilt from the depth
 NORMAL_SPACES = ("world", "view")
 ORIGINS = ("top-left", "bottom-left")
 FOV_AXES = ("vertical", "horizontal")
@@ -92,6 +95,7 @@ class ReplayFrame:
     truth: np.ndarray | None = None
     truth_radius: float | None = None
     notes: list[str] = field(default_factory=list)
+    check: FrameCheck | None = None  # its self-consistency (gl/frame_check.py)
 
     @property
     def size(self) -> tuple[int, int]:
@@ -101,8 +105,10 @@ class ReplayFrame:
 def frame_scene(frame: ReplayFrame) -> Scene:
     """The scene a replayed frame is shown as: its camera, its notes, no objects (the
     pipeline replays its g-buffer: ``Scene.replay``)."""
+    problem = frame.check.problem if frame.check is not None else None
+    notes = ([f"frame check: {problem}"] if problem else []) + list(frame.notes)
     return Scene(camera=frame.camera, objects=[], name=frame.name, path=frame.path,
-                 notes=list(frame.notes), replay=frame, radius=frame.truth_radius)
+                 notes=notes, replay=frame, radius=frame.truth_radius)
 
 
 def is_frame(path: Path | str | None) -> bool:
@@ -271,8 +277,88 @@ _FRAME_SPEC = {
     "depth_file": (check_text, None),
     "depth_scale": (check_positive, 1.0),
     "normal_file": (check_text, None),
+    "normal_reconstruction": (check_choice(RECONSTRUCTIONS), "best_of_neighbours"),
     "log_constant": (check_positive, None),
 }
+
+
+@dataclass
+class Decoded:
+    """A frame's g-buffer as its declaration reads it: eye-space points and normals, and
+    the covered pixels."""
+
+    position: np.ndarray
+    normal: np.ndarray
+    covered: np.ndarray
+
+
+def decode(depth: np.ndarray, raw_normal: np.ndarray | None, spec: dict,
+           view: FrameCamera) -> Decoded:
+    """The g-buffer of a frame's depth and normals (as the file holds them, top row
+    first) read by the [frame] keys ``spec`` (depth_kind, infinite_far, log_constant,
+    normal_encoding, normal_space, normal_reconstruction) and its camera ``view``.
+    ``raw_normal`` None: the normals are rebuilt from the depth."""
+    camera = view.camera
+    kind = spec["depth_kind"]
+    if kind == "eye_z" and view.view_forward == "+z":
+        kind = "view_z"  # the eye's z in a view space looking down +z is the distance
+    points, covered = eye_points(depth, kind, camera, projection=view.projection,
+                                 infinite_far=spec["infinite_far"], log_c=spec["log_constant"])
+    if raw_normal is None:
+        normals = rebuilt_normals(points, spec["normal_reconstruction"])
+    else:
+        normals = eye_normals(raw_normal, spec["normal_encoding"], spec["normal_space"],
+                              camera, covered, view.view_forward)
+    return Decoded(points, normals, covered)
+
+
+def _figures(d: Decoded, camera: Camera, rebuilt: bool) -> Figures:
+    return figures(d.position, None if rebuilt else d.normal, d.covered, camera.near,
+                   camera.far)
+
+
+def check_decoded(depth: np.ndarray, raw_normal: np.ndarray | None, spec: dict,
+                  view: FrameCamera, decoded: Decoded) -> FrameCheck:
+    """The frame as declared checked (gl/frame_check.py), against the readings a wrong
+    declaration would have needed: another depth kind (of those its values' range allows),
+    the far plane finite or infinite, the other row order, and for stored normals the other
+    space, sign and handedness."""
+    rebuilt = raw_normal is None
+    camera = view.camera
+
+    def reading(changes: dict | None = None, *, flip: bool = False, forward: str | None = None):
+        def run() -> Figures:
+            d, n = (depth[::-1], None if rebuilt else raw_normal[::-1]) if flip else \
+                (depth, raw_normal)
+            v = view if forward is None else FrameCamera(camera, view.projection, forward)
+            return _figures(decode(d, n, {**spec, **(changes or {})}, v), camera, rebuilt)
+        return run
+
+    alternatives = {}
+    values = depth[np.isfinite(depth)]
+    unit = values.size > 0 and values.min() >= 0.0 and values.max() <= 1.0
+    for kind in (("ndc", "reversed_z", "linear01", "log") if unit else
+                 ("view_z", "eye_z", "distance")):
+        if kind != spec["depth_kind"]:
+            alternatives[f'depth_kind = "{kind}"'] = reading({"depth_kind": kind})
+    if spec["depth_kind"] in ("ndc", "reversed_z"):
+        other = not spec["infinite_far"]
+        alternatives[f"infinite_far = {str(other).lower()}"] = reading({"infinite_far": other})
+    other_origin = "top-left" if spec["origin"] == "bottom-left" else "bottom-left"
+    alternatives[f'origin = "{other_origin}"'] = reading(flip=True)
+    if not rebuilt:
+        encoding, space = spec["normal_encoding"], spec["normal_space"]
+        if encoding not in VIEW_ENCODINGS:
+            other_space = "view" if space == "world" else "world"
+            alternatives[f'normal_space = "{other_space}"'] = reading({"normal_space": other_space})
+        if encoding in ("signed", "unsigned"):
+            other_sign = "unsigned" if encoding == "signed" else "signed"
+            alternatives[f'normal_encoding = "{other_sign}"'] = \
+                reading({"normal_encoding": other_sign})
+        other_forward = "+z" if view.view_forward == "-z" else "-z"
+        alternatives[f'[camera] view_forward = "{other_forward}"'] = \
+            reading(forward=other_forward)
+    return check(_figures(decoded, camera, rebuilt), alternatives, "depth")
 
 
 def load_frame(path: Path | str) -> ReplayFrame:
@@ -327,6 +413,12 @@ def load_frame(path: Path | str) -> ReplayFrame:
             spec[what] = key
     if spec["normal_file"] is not None and "normal_encoding" not in data["frame"]:
         spec["normal_encoding"] = "unsigned"  # a picture's normals: 0.5 n + 0.5
+    encoding = spec["normal_encoding"]
+    if encoding in VIEW_ENCODINGS:
+        if "normal_space" in data["frame"] and spec["normal_space"] != "view":
+            raise SceneError(f"{path.name}: frame: normal_encoding '{encoding}' holds view-space "
+                             "normals (normal_space = \"view\")")
+        spec["normal_space"] = "view"
     if spec["origin"] == "bottom-left":  # glReadPixels' and three.js' row order
         channels = {name: np.ascontiguousarray(c[::-1]) for name, c in channels.items()}
     depth = _vector(channels, spec["depth"], 1, image, "depth")[..., 0]
@@ -334,20 +426,13 @@ def load_frame(path: Path | str) -> ReplayFrame:
     view = _camera(data.get("camera"), f"{path.name}: camera", (w, h))
     camera = view.camera
     notes = []
-    kind = spec["depth_kind"]
-    if kind == "eye_z" and view.view_forward == "+z":
-        kind = "view_z"  # the eye's z in a view space looking down +z is the distance
-    points, covered = eye_points(depth, kind, camera, projection=view.projection,
-                                 infinite_far=spec["infinite_far"], log_c=spec["log_constant"])
-    encoding, space = spec["normal_encoding"], spec["normal_space"]
-    if encoding in VIEW_ENCODINGS:
-        if "normal_space" in data["frame"] and space != "view":
-            raise SceneError(f"{path.name}: frame: normal_encoding '{encoding}' holds view-space "
-                             "normals (normal_space = \"view\")")
-        space = "view"
-    normals = eye_normals(_vector(channels, spec["normal"], channels_of(encoding), image,
-                                  "normal"), encoding, space, camera, covered,
-                          view.view_forward)
+    raw_normal = None if spec["normal"] == FROM_DEPTH else \
+        _vector(channels, spec["normal"], channels_of(encoding), image, "normal")
+    decoded = decode(depth, raw_normal, spec, view)
+    points, covered, normals = decoded.position, decoded.covered, decoded.normal
+    consistency = check_decoded(depth, raw_normal, spec, view, decoded)
+    if raw_normal is None:
+        notes.append(f"normals rebuilt from the depth ({spec['normal_reconstruction']})")
     color = None
     try:
         color = np.clip(_vector(channels, spec["color"], 3, image, "colour"), 0.0, 1.0)
@@ -374,7 +459,8 @@ def load_frame(path: Path | str) -> ReplayFrame:
         perspective(camera.fov, w / h, camera.near, camera.far)
     capture = Capture(position=points.astype(np.float32), normal=normals.astype(np.float32),
                       projection=projection, diffuse=color)
-    return ReplayFrame(path.stem, path, capture, camera, truth, spec["ao_radius"], notes)
+    return ReplayFrame(path.stem, path, capture, camera, truth, spec["ao_radius"], notes,
+                       consistency)
 
 
 def _npz_arrays(path: Path) -> dict[str, np.ndarray]:

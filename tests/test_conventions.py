@@ -146,6 +146,7 @@ def _same_gbuffer(native, path, position_tol=2e-4):
     scale = np.abs(position[covered]).max()
     assert np.abs(got[covered] - position[covered]).max() < position_tol * scale
     assert np.abs(frame.capture.normal[covered] - normal[covered]).max() < 1e-4
+    assert frame.check.problem is None  # the frame check is silent on a right declaration
     return frame
 
 

@@ -114,6 +114,13 @@ class StatusFields:
         """Over the viewport, a line when the radius reaches past the picture's edge for
         most pixels of the frame (once per setting and view, after the frames stop)."""
         overlay = self.window.viewport.overlay
+        replay = frame.scene.replay
+        problem = replay.check.problem if replay is not None and replay.check is not None \
+            else None
+        if problem:  # a frame whose conventions look wrong: said first, whatever runs
+            overlay.set_hint(f"This frame does not hold together as its file declares it: "
+                             f"{problem}")
+            return
         if not frame.ssao_active:
             overlay.set_hint("")
             return

@@ -133,6 +133,9 @@ def add_scene_argument(parser: argparse.ArgumentParser, default: str = "the buil
     parser.add_argument("scene", nargs="?", help=f"a scene file (.toml), a mesh file, or a "
                         f"frame of another renderer to replay (a frame TOML, or an .npz of "
                         f"render --npz); default: {default}")
+    parser.add_argument("--accept-frame", action="store_true",
+                        help="replay a frame whose depth and normals do not hold together as "
+                        "declared (a wrong convention, said in one line) all the same")
     parser.add_argument("--up", choices=UP_AXES, default=None,
                         help="the up axis of the mesh files (z: Z-up CAD and STL exports; "
                         "default: the scene's own, y for a mesh file, as glTF specifies)")
@@ -173,7 +176,12 @@ def input_from(args: argparse.Namespace, proxies: bool = False
         if given(args, flag):
             raise UsageError(f"{flag}: a replayed frame is seen through its own camera, "
                              "with its own surfaces")
-    scene = frame_scene(load_frame(args.scene))
+    frame = load_frame(args.scene)
+    problem = frame.check.problem if frame.check is not None else None
+    if problem is not None and not getattr(args, "accept_frame", False):
+        raise UsageError(f"{Path(args.scene).name}: {problem} (--accept-frame replays it as "
+                         "declared)")
+    scene = frame_scene(frame)
     print_notes(scene)
     return scene, scene.replay
 
