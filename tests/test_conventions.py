@@ -284,3 +284,59 @@ def test_a_16_bit_png_depth_with_its_scale_and_a_png_of_normals(native):
     assert np.abs(got[covered] - position[covered]).max() < 1e-3  # a millimetre's step
     cosine = np.sum(frame.capture.normal[covered] * native["normal"][covered], axis=-1)
     assert np.degrees(np.arccos(np.clip(cosine, -1, 1))).max() < 0.5  # 8 bits a channel
+
+
+@pytest.fixture(scope="module")
+def convention_frames(native):
+    """The native frame written in every convention, each declared as written."""
+    camera = native["scene"].camera
+    w, covered = _view_distance(native)
+    n, f = camera.near, camera.far
+    normal = native["normal"]
+    frames = {}
+    for kind, infinite, clear in (("reversed_z", False, 0.0), ("reversed_z", True, 0.0),
+                                  ("ndc", False, 1.0), ("ndc", True, 1.0),
+                                  ("linear01", False, 1.0), ("log", False, np.inf)):
+        depth = np.where(covered, encode_depth(w, kind, n, f, infinite_far=infinite), clear)
+        frames[f"{kind}{' infinite' if infinite else ''}"] = _write_frame(
+            native, f"all_{kind}_{infinite}", depth=depth, normal=normal,
+            frame_keys=f'depth_kind = "{kind}"\nnormal_space = "view"\n'
+            + ("infinite_far = true\n" if infinite else ""))
+    frames["bottom-left"] = _write_frame(
+        native, "all_bottom", depth=np.where(covered, w, 1e10), normal=normal, flip=True,
+        frame_keys='origin = "bottom-left"\nnormal_space = "view"\n')
+    for encoding in ("spheremap", "stereographic", "octahedral01"):
+        frames[encoding] = _write_frame(
+            native, f"all_{encoding}", depth=np.where(covered, w, 1e10),
+            normal=encode_normals(normal, encoding), normal_channels="XY",
+            frame_keys=f'normal_encoding = "{encoding}"\nnormal_space = "view"\n')
+    return frames
+
+
+@pytest.mark.gl
+@pytest.mark.parametrize("technique_name", ["hemisphere", "kernel", "gtao", "bitmask"])
+def test_every_convention_replays_to_the_native_visibility(native, convention_frames,
+                                                           make_pipeline, technique_name):
+    """The goal: each convention's frame gives the native frame's visibility on >= 99 % of
+    covered pixels within 0.02, for every technique."""
+    from gl.capture import Capture
+    from gl.settings import SSAOSettings
+    from gl.techniques import technique
+
+    from .conftest import render_buffers
+
+    settings = technique(technique_name).configure(SSAOSettings(technique=technique_name))
+    pipeline = make_pipeline(native["scene"], settings)
+    position, normal = native["position"], native["normal"]
+    covered = position[..., 2] != 0
+    h, w = covered.shape
+    camera = native["scene"].camera
+    pipeline.replay(Capture(position, normal, perspective(camera.fov, w / h, camera.near,
+                                                          camera.far)))
+    want = render_buffers(pipeline, ("visibility",))["visibility"]
+    shares = {}
+    for name, path in convention_frames.items():
+        pipeline.replay(load_frame(path).capture)
+        got = render_buffers(pipeline, ("visibility",))["visibility"]
+        shares[name] = float(np.mean(np.abs(got - want)[covered] <= 0.02))
+    assert min(shares.values()) >= 0.99, shares
