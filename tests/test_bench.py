@@ -319,3 +319,26 @@ def test_bench_rays_file_with_text_is_one_line(tmp_path, capsys):
     assert main(["bench", "--rays-file", str(path)]) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "line 2" in err, err
+
+
+@pytest.mark.gl
+def test_bench_normals_rebuilt_from_depth_cost_their_error(ctx, default_scene):
+    """bench --normals: every setting again on normals rebuilt from the depth, a record
+    each, against the same references: rebuilding them costs accuracy against the truth
+    (the stored normals are the surfaces' own)."""
+    config = BenchConfig(**{**TINY, "grids": {"rays": (16,), "distributions": ("fibonacci",)},
+                            "normals": ("stored", "three_tap", "best_of_neighbours")})
+    result = run_bench(ctx, default_scene, config)
+    by = {r.normals: r for r in result.records}
+    assert [r.normals for r in result.records] == ["stored", "three_tap", "best_of_neighbours"]
+    truth = {k: r.rmse("raytraced") for k, r in by.items()}
+    assert truth["stored"] < truth["best_of_neighbours"] < truth["three_tap"], truth
+    assert by["three_tap"].label == "fibonacci, three tap normals"
+    assert by["three_tap"].to_json()["normals"] == "three_tap"
+    assert result.config["normals"] == ["stored", "three_tap", "best_of_neighbours"]
+
+
+def test_bench_normals_refuses_an_unknown_reconstruction(capsys):
+    assert main(["bench", "--normals", "sobel"]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "three_tap, best_of_neighbours" in err

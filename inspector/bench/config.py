@@ -11,6 +11,7 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
+from gl.depth_normals import RECONSTRUCTIONS
 from gl.references import TRUTH_RAYS
 from gl.settings import SHARED, SSAOSettings
 from gl.techniques import TECHNIQUES, Technique, scene_most, technique
@@ -18,6 +19,7 @@ from gl.techniques import TECHNIQUES, Technique, scene_most, technique
 DEFAULT_SIZE = (320, 240)
 DEFAULT_REPEAT = 5
 MAX_REFERENCE_RAYS = 1 << 16
+NORMALS = ("stored", *RECONSTRUCTIONS)
 
 def takes_rays(spec: Technique) -> bool:
     """Whether technique ``spec`` takes a set of rays (the hemisphere, a user's shader)."""
@@ -62,6 +64,9 @@ class BenchConfig:
     # alone, in place of its ray counts and distributions; ``rays_source`` names them
     rays: tuple[tuple[float, float, float], ...] | None = None
     rays_source: str = ""
+    # the normals every setting runs on: the frame's own, and each reconstruction from its
+    # depth named here (gl/depth_normals.py), a record each: what rebuilding them costs
+    normals: tuple[str, ...] = ("stored",)
 
     def __post_init__(self) -> None:
         if not self.techniques:
@@ -85,6 +90,10 @@ class BenchConfig:
             technique(name).converged_reference.check(quality)
         if not self.interleave:
             raise ValueError("the bench needs interleaving off, on or both")
+        if not self.normals or self.normals[0] != "stored" \
+                or any(n not in NORMALS for n in self.normals):
+            raise ValueError(f"the bench's normals are the stored ones, then some of "
+                             f"{', '.join(RECONSTRUCTIONS)}; got {','.join(self.normals)}")
         if self.rays is not None:
             if not self.rays or any(len(r) != 3 for r in self.rays):
                 raise ValueError("the bench's own rays must be N x 3, N >= 1")
@@ -136,6 +145,7 @@ class BenchConfig:
                       for name in self.techniques for axis in technique(name).bench_axes},
             "values": {k: dict(v) for k, v in self.values.items()},
             "converged": {name: self.converged_quality(name) for name in self.techniques},
+            "normals": list(self.normals),
             "rays_file": self.rays_source if self.rays is not None else None,
             "rays": None if self.rays is None else [list(r) for r in self.rays],
         }

@@ -28,7 +28,9 @@ from pathlib import Path
 
 import numpy as np
 
+from gl.capture import Capture
 from gl.context import describe
+from gl.depth_normals import rebuilt_normals
 from gl.estimate import covered_pixels
 from gl.floor import time_against_floor
 from gl.peer import Peer, peer_agreement, time_against_peer
@@ -245,7 +247,7 @@ def run_bench(ctx, scene, config: BenchConfig, *, progress: StageProgress | None
     GTAO setting, alternating, ``config.repeat`` times.
     """
     settings = config.settings()
-    stages = _Stages(progress, len(settings) * (1 + config.repeat))
+    stages = _Stages(progress, len(settings) * (1 + config.repeat) * len(config.normals))
     pipeline = Pipeline(ctx, scene, settings[0], config.size)  # a frame: replayed
     pipeline.pattern_override = config.pattern  # the user's own rays, or None
     frame = scene.replay
@@ -276,6 +278,18 @@ def run_bench(ctx, scene, config: BenchConfig, *, progress: StageProgress | None
             for s, record in zip(settings, records, strict=True):
                 name_own_rays(record, technique(s.technique), config.rays_source)
         time_settings(pipeline, settings, records, config.repeat, stages, cancel)
+        for method in (n for n in config.normals if n != "stored"):
+            # the same frame with its normals rebuilt from its depth: what that costs
+            pipeline.replay(Capture(g.position[..., :3], rebuilt_normals(g.position, method),
+                                    np.asarray(g.projection, np.float64)))
+            rebuilt = measure_errors(pipeline, settings, converged, raytraced, g.mask, stages,
+                                     cancel, on_visibility)
+            time_settings(pipeline, settings, rebuilt, config.repeat, stages, cancel)
+            for record in rebuilt:
+                record.normals = method
+            records += rebuilt
+        if config.normals != ("stored",):
+            pipeline.replay(None if frame is None else frame.capture)
         without_ssao = {} if frame is not None else \
             time_without_ssao(pipeline, settings[0], config.repeat)
         peer_runs = None if peer_pass is None else time_peer(

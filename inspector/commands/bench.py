@@ -17,6 +17,7 @@ import numpy as np
 from tqdm import tqdm
 
 from gl.context import create_headless_context
+from gl.depth_normals import RECONSTRUCTIONS
 from gl.peer import SET_UNIFORMS, unset_uniforms
 from gl.ray_file import RAY_FILE_HELP, RayFileError, check_rays, read_rays
 from gl.rays import MAX_RAYS
@@ -113,6 +114,12 @@ def add_parser(sub) -> argparse.ArgumentParser:
                        help="your own SSAO fragment shader: measured as a technique of its "
                        "own (named after the file) at the hemisphere's ray counts, beside "
                        "--techniques")
+    bench.add_argument("--normals", type=parse_list(parse_reconstruction), default=(),
+                       metavar="R,R,...",
+                       help="also run every setting on normals rebuilt from the depth by "
+                       f"these reconstructions ({', '.join(RECONSTRUCTIONS)}): a record "
+                       "each, against the same references (what a frame with no normal "
+                       "buffer costs)")
     bench.add_argument("--rays-file", type=Path, metavar="FILE",
                        help=f"{RAY_FILE_HELP}: the hemisphere pass and your shader run these "
                        "alone, in place of --rays and --distributions, against the same "
@@ -170,7 +177,15 @@ def config_from(args: argparse.Namespace) -> BenchConfig:
         references=not args.no_reference, truth_rays=args.truth_rays,
         techniques=tuple(chosen), grids=grids,
         values={k: v for k, v in values.items() if k in chosen}, converged=converged,
-        rays=rays, rays_source=source)
+        rays=rays, rays_source=source,
+        normals=("stored", *dict.fromkeys(args.normals)))
+
+
+def parse_reconstruction(text: str) -> str:
+    if text not in RECONSTRUCTIONS:
+        raise argparse.ArgumentTypeError(f"unknown normal reconstruction {text!r} (expected "
+                                         f"one of {', '.join(RECONSTRUCTIONS)})")
+    return text
 
 
 def _rays_file(args: argparse.Namespace, chosen: list[str], grids: dict):

@@ -117,7 +117,10 @@ def _fmt(value, spec: str) -> str:
 
 
 def format_table(result: BenchResult) -> str:
-    width = max([12, *(len(r.distribution) for r in result.records)])  # a line's name
+    def line(record) -> str:  # its line's name; the interleaving has a column of its own
+        return record.label.removesuffix(" interleaved")
+
+    width = max([12, *(len(line(r)) for r in result.records)])
     head = (f"{'distribution':<{width}} {'il':>2} {'setting':>7} {'samples':>7} {'ssao ms':>8} "
             f"{'frame ms':>9} "
             f"{'/floor':>6} {'rmse conv':>9} {'rmse rt':>8} {'bias rt':>8} {'p99 rt':>7}  front")
@@ -127,7 +130,7 @@ def format_table(result: BenchResult) -> str:
         front = "".join(flag for flag, key in (("c", "pareto_converged"),
                                                ("r", "pareto_raytraced")) if r[key])
         lines.append(
-            f"{r['distribution']:<{width}} {'y' if r['interleave'] else 'n':>2} {record.tag:>7} "
+            f"{line(record):<{width}} {'y' if r['interleave'] else 'n':>2} {record.tag:>7} "
             f"{r['rays']:>7} "
             f"{r['ssao_ms']:>8.2f} {r['frame_ms']:>9.2f} {r['floor_ratio']:>6.2f} "
             f"{_fmt(r['rmse_converged'], '9.4f')} {_fmt(r['rmse_raytraced'], '8.4f')} "

@@ -28,7 +28,7 @@ RECORD_FIELDS = (
 EXTRA_FIELDS = (
     "technique", "setting", "tag", "interleave", "blur_ms", "pass_ms", "floor_ms",
     "floor_ratio", "bias_converged", "p99_converged", "max_converged", "max_raytraced",
-    "pareto_converged", "pareto_raytraced",
+    "pareto_converged", "pareto_raytraced", "normals",
 )
 # every technique's parameters, a column each (a record fills its own technique's); a
 # name a record field has already (the hemisphere's distribution is its line) is not again
@@ -73,6 +73,9 @@ class BenchRecord:
     pareto: dict[str, bool] = field(default_factory=dict)  # on that reference's front
     ssao_ms_runs: list[float] = field(default_factory=list)
     frame_ms_runs: list[float] = field(default_factory=list)
+    # the normals it ran on: the frame's own ("stored"), or rebuilt from its depth by a
+    # reconstruction (gl/depth_normals.py: bench --normals)
+    normals: str = "stored"
 
     def __post_init__(self) -> None:
         self.tag = self.tag or str(self.rays)
@@ -90,8 +93,11 @@ class BenchRecord:
     @property
     def label(self) -> str:
         """The record's line on a plot: its ``distribution`` (the hemisphere's ray
-        distribution, another technique's name), interleaved or not."""
-        return f"{self.distribution} interleaved" if self.interleave else self.distribution
+        distribution, another technique's name), on rebuilt normals or not, interleaved or
+        not."""
+        label = self.distribution if self.normals == "stored" else \
+            f"{self.distribution}, {self.normals.replace('_', ' ')} normals"
+        return f"{label} interleaved" if self.interleave else label
 
     @property
     def floor_ratio(self) -> float | None:
@@ -117,7 +123,8 @@ class BenchRecord:
         flat = {k: getattr(self, k) for k in ("rays", "distribution", "radius", "technique",
                                               "setting", "tag", "cosine", "interpolate",
                                               "interleave", "ssao_ms", "frame_ms", "blur_ms",
-                                              "pass_ms", "floor_ms", "floor_ratio")}
+                                              "pass_ms", "floor_ms", "floor_ratio",
+                                              "normals")}
         flat.update({k: self.params.get(k) for k in PARAMETER_FIELDS})
         for name in REFERENCE_NAMES:
             stats = self.errors.get(name)
