@@ -15,7 +15,7 @@ the distance along the view axis:
   4.3+): n (f - w) / (w (f - n)); with ``infinite_far``, n / w;
 - ``linear01``: w / f (Unity's Linear01Depth);
 - ``log``: three.js' logarithmic depth buffer, log2(1 + w) C / 2 with its constant
-  C = logDepthBufFC = 2 / log2(f + 1) unless given.
+  C = logDepthBufFC = 2 / log2(f + 1) unless given (1, the cleared value, is background).
 
 Normals (``normal_encoding``): ``signed`` [-1, 1]; ``unsigned`` [0, 1]; ``octahedral``
 (two channels in [-1, 1], Cigolle et al. 2014) and ``octahedral01`` (the same in [0, 1]);
@@ -66,7 +66,7 @@ def view_distance(depth: np.ndarray, kind: str, near: float, far: float, *,
             w = np.where(d < 1.0, d * f, np.nan)
         elif kind == "log":
             c = log_constant(f) if log_c is None else float(log_c)
-            w = np.exp2(2.0 * d / c) - 1.0
+            w = np.where(d < 1.0, np.exp2(2.0 * d / c) - 1.0, np.nan)  # cleared: 1
         elif kind == "ndc":
             if projection is not None and not infinite_far:
                 p = np.asarray(projection, dtype=np.float64)

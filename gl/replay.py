@@ -7,13 +7,15 @@ description of its channels) or at an ``.npz`` of ``render --npz`` and says how 
 ``.npz`` itself::
 
     [frame]
-    file = "shot.exr"            # relative to the TOML
+    preset = "blender"           # optional: an engine's conventions (PRESETS)
+    file = "shot.exr"            # relative to the TOML (or depth_file, normal_file: PNGs)
     depth = "ViewLayer.Depth.Z"  # channel names; Blender's are the defaults
     depth_kind = "view_z"        # view_z | eye_z | distance | ndc | reversed_z | linear01 |
                                  # log (gl/conventions.py)
     infinite_far = false         # ndc and reversed_z with the far plane at infinity
     log_constant = 0.354         # log: three.js' logDepthBufFC (default 2 / log2(far + 1))
     origin = "top-left"          # or "bottom-left": the first row is the bottom
+    units = "m"                  # or "cm", "mm": the file's and the camera's lengths
     normal = "ViewLayer.Normal"  # its .X .Y .Z (or .R .G .B; .X .Y for two channels)
     normal_space = "world"       # world | view
     normal_encoding = "signed"   # signed | unsigned | octahedral | octahedral01 |
@@ -37,7 +39,7 @@ part of a multi-part EXR is read (a channel whose name an earlier part holds is
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
@@ -76,6 +78,34 @@ NORMAL_SPACES = ("world", "view")
 ORIGINS = ("top-left", "bottom-left")
 FOV_AXES = ("vertical", "horizontal")
 VIEW_FORWARDS = ("-z", "+z")
+UNITS = {"m": 1.0, "cm": 0.01, "mm": 0.001}  # the file's length unit, in metres
+# [frame] preset = NAME: the conventions an engine's buffers are written in, for the keys
+# the frame does not give (docs/pages/frame-files.md: what each engine writes, and how to
+# export a frame from it). A wrong guess is caught by the frame check, which names the fix.
+PRESETS: dict[str, dict[str, object]] = {
+    # the Depth pass (view z), the Normal pass (world, signed): inspector/blender_frame.py
+    "blender": {"depth_kind": "view_z", "normal_space": "world", "normal_encoding": "signed"},
+    # _CameraDepthTexture (reversed on D3D11/12, Vulkan, Metal: UNITY_REVERSED_Z) and the
+    # normals of _CameraDepthNormalsTexture (EncodeViewNormalStereo, view space)
+    "unity-builtin": {"depth_kind": "reversed_z", "normal_space": "view",
+                      "normal_encoding": "stereographic"},
+    # _CameraDepthTexture and _CameraNormalsTexture (world space since URP 10)
+    "unity-urp": {"depth_kind": "reversed_z", "normal_space": "world",
+                  "normal_encoding": "signed"},
+    # the depth buffer and the normal AOV (world space)
+    "unity-hdrp": {"depth_kind": "reversed_z", "normal_space": "world",
+                   "normal_encoding": "signed"},
+    # SceneDepth (linear, along the view axis, in centimetres); its world normals are in a
+    # left-handed Z-up world: rebuilt from the depth unless the frame names a normal
+    "unreal": {"depth_kind": "view_z", "units": "cm", "normal": "from_depth"},
+    # DEPTH (reversed since 4.3) and hint_normal_roughness_texture (view space, 0.5 n + 0.5)
+    "godot4": {"depth_kind": "reversed_z", "normal_space": "view",
+               "normal_encoding": "unsigned"},
+    # a DepthTexture (forward; "log" with logarithmicDepthBuffer), MeshNormalMaterial's
+    # packNormalToRGB (view space), read back by readRenderTargetPixels: bottom row first
+    "threejs": {"depth_kind": "ndc", "normal_space": "view", "normal_encoding": "unsigned",
+                "origin": "bottom-left"},
+}
 BLENDER_LAYER = "ViewLayer"
 DEFAULTS = {"depth": f"{BLENDER_LAYER}.Depth.Z", "depth_kind": "view_z",
             "normal": f"{BLENDER_LAYER}.Normal", "normal_space": "world",
@@ -185,11 +215,13 @@ def eye_points(depth: np.ndarray, kind: str, camera: Camera, *,
 
 
 def eye_normals(raw: np.ndarray, encoding: str, space: str, camera: Camera,
-                covered: np.ndarray, view_forward: str = "-z") -> np.ndarray:
+                covered: np.ndarray, view_forward: str = "-z",
+                world_to_view: np.ndarray | None = None) -> np.ndarray:
     """(H, W, 3) unit eye-space normals (zero where there is none) from the file's."""
     v = decode_normals(raw, encoding)
     if space == "world":
-        v = v @ camera.view()[:3, :3].T
+        rotation = camera.view()[:3, :3] if world_to_view is None else world_to_view
+        v = v @ np.asarray(rotation, dtype=np.float64).T
     elif view_forward == "+z":  # a left-handed view space (Unity's camera, Unreal): z flips
         v = v * np.array([1.0, 1.0, -1.0])
     length = np.linalg.norm(v, axis=-1, keepdims=True)
@@ -206,6 +238,10 @@ class FrameCamera:
     camera: Camera
     projection: np.ndarray | None
     view_forward: str
+    # world_to_camera's rotation as given (OpenGL's view space), which a left-handed world
+    # (Unity's, Unreal's) makes a reflection no eye/target/up can hold: world normals go
+    # through it; None: the camera's own
+    world_to_view: np.ndarray | None = None
 
 
 def _matrix(value, where: str) -> np.ndarray:
@@ -248,10 +284,15 @@ def _camera(table, where: str, size: tuple[int, int]) -> FrameCamera:
     elif axis == "horizontal" and "fov" in table:
         table["fov"] = perspective_from_horizontal(float(table["fov"]), size[0] / size[1])
     matrix = table.pop("world_to_camera", None)
+    rotation = None
     if matrix is not None:
         m = _matrix(matrix, f"{where}.world_to_camera")
         if forward == "+z":  # to OpenGL's view space, the camera looking down -z
             m = np.diag([1.0, 1.0, -1.0, 1.0]) @ m
+        rotation = m[:3, :3]
+        if abs(abs(np.linalg.det(rotation)) - 1.0) > 1e-3:
+            raise SceneError(f"{where}.world_to_camera: its 3x3 part is not a rotation (or a "
+                             f"reflection): determinant {np.linalg.det(rotation):.4g}")
         to_world = np.linalg.inv(m)
         eye, ahead, up = to_world[:3, 3], -to_world[:3, 2], to_world[:3, 1]
         for key in ("eye", "target", "up"):
@@ -259,7 +300,7 @@ def _camera(table, where: str, size: tuple[int, int]) -> FrameCamera:
                 raise SceneError(f"{where}: '{key}' and 'world_to_camera' both given")
         table.update(eye=list(eye), target=list(eye + ahead / np.linalg.norm(ahead)),
                      up=list(up))
-    return FrameCamera(camera_from_table(table, where), projection, forward)
+    return FrameCamera(camera_from_table(table, where), projection, forward, rotation)
 
 
 _FRAME_SPEC = {
@@ -274,6 +315,7 @@ _FRAME_SPEC = {
     "color": (check_text, DEFAULTS["color"]),
     "origin": (check_choice(ORIGINS), DEFAULTS["origin"]),
     "infinite_far": (check_bool, False),
+    "units": (check_choice(tuple(UNITS)), "m"),
     "depth_file": (check_text, None),
     "depth_scale": (check_positive, 1.0),
     "normal_file": (check_text, None),
@@ -308,7 +350,7 @@ def decode(depth: np.ndarray, raw_normal: np.ndarray | None, spec: dict,
         normals = rebuilt_normals(points, spec["normal_reconstruction"])
     else:
         normals = eye_normals(raw_normal, spec["normal_encoding"], spec["normal_space"],
-                              camera, covered, view.view_forward)
+                              camera, covered, view.view_forward, view.world_to_view)
     return Decoded(points, normals, covered)
 
 
@@ -330,7 +372,8 @@ def check_decoded(depth: np.ndarray, raw_normal: np.ndarray | None, spec: dict,
         def run() -> Figures:
             d, n = (depth[::-1], None if rebuilt else raw_normal[::-1]) if flip else \
                 (depth, raw_normal)
-            v = view if forward is None else FrameCamera(camera, view.projection, forward)
+            v = view if forward is None else FrameCamera(camera, view.projection, forward,
+                                                         view.world_to_view)
             return _figures(decode(d, n, {**spec, **(changes or {})}, v), camera, rebuilt)
         return run
 
@@ -386,7 +429,13 @@ def load_frame(path: Path | str) -> ReplayFrame:
         if key not in ("frame", "camera"):
             raise SceneError(f"{path.name}: unknown key '{key}' (expected one of: frame, "
                              "camera)")
-    spec = check_table(data.get("frame"), _FRAME_SPEC, f"{path.name}: frame")
+    given = data.get("frame")
+    if isinstance(given, dict) and "preset" in given:
+        given = dict(given)
+        preset = check_choice(tuple(PRESETS))(given.pop("preset"), f"{path.name}: frame.preset")
+        given = {**PRESETS[preset], **given}  # the frame's own keys over the engine's
+        data = {**data, "frame": given}
+    spec = check_table(given, _FRAME_SPEC, f"{path.name}: frame")
     if spec["file"] is None and spec["depth_file"] is None:
         raise SceneError(f"{path.name}: frame: missing key 'file' (or 'depth_file')")
     channels: dict[str, np.ndarray] = {}
@@ -457,10 +506,19 @@ def load_frame(path: Path | str) -> ReplayFrame:
                  "pass and silhouettes from material ids are unavailable")
     projection = view.projection if view.projection is not None else \
         perspective(camera.fov, w / h, camera.near, camera.far)
+    radius = spec["ao_radius"]
+    scale = UNITS[spec["units"]]
+    if scale != 1.0:  # every length in the file's units (Unreal's centimetres) to metres
+        points, radius = points * scale, None if radius is None else radius * scale
+        camera = replace(camera, eye=tuple(scale * np.asarray(camera.eye)),
+                         target=tuple(scale * np.asarray(camera.target)),
+                         near=camera.near * scale, far=camera.far * scale, orbit_about=None)
+        projection = np.array(projection, dtype=np.float64)
+        projection[:, 3] *= scale  # the same clip coordinates of the scaled points
+        notes.append(f"lengths in {spec['units']}: read as metres (x {scale:g})")
     capture = Capture(position=points.astype(np.float32), normal=normals.astype(np.float32),
                       projection=projection, diffuse=color)
-    return ReplayFrame(path.stem, path, capture, camera, truth, spec["ao_radius"], notes,
-                       consistency)
+    return ReplayFrame(path.stem, path, capture, camera, truth, radius, notes, consistency)
 
 
 def _npz_arrays(path: Path) -> dict[str, np.ndarray]:

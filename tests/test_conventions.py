@@ -64,6 +64,7 @@ def test_the_hardware_kinds_clear_value_is_background():
     assert np.isnan(view_distance(np.array([0.0]), "reversed_z", N, F)).all()
     assert np.isnan(view_distance(np.array([0.0]), "reversed_z", N, F, infinite_far=True)).all()
     assert np.isnan(view_distance(np.array([1.0]), "linear01", N, F)).all()
+    assert np.isnan(view_distance(np.array([1.0]), "log", N, F)).all()
 
 
 def test_ndc_through_the_frames_own_matrix():
@@ -158,7 +159,7 @@ def _view_distance(native):
 
 @pytest.mark.parametrize(("kind", "infinite", "clear"), [
     ("reversed_z", False, 0.0), ("reversed_z", True, 0.0), ("ndc", True, 1.0),
-    ("linear01", False, 1.0), ("log", False, np.inf)])
+    ("linear01", False, 1.0), ("log", False, 1.0)])
 def test_a_frame_in_each_depth_kind_replays_to_the_native_gbuffer(native, kind, infinite,
                                                                    clear):
     camera = native["scene"].camera
@@ -296,7 +297,7 @@ def convention_frames(native):
     frames = {}
     for kind, infinite, clear in (("reversed_z", False, 0.0), ("reversed_z", True, 0.0),
                                   ("ndc", False, 1.0), ("ndc", True, 1.0),
-                                  ("linear01", False, 1.0), ("log", False, np.inf)):
+                                  ("linear01", False, 1.0), ("log", False, 1.0)):
         depth = np.where(covered, encode_depth(w, kind, n, f, infinite_far=infinite), clear)
         frames[f"{kind}{' infinite' if infinite else ''}"] = _write_frame(
             native, f"all_{kind}_{infinite}", depth=depth, normal=normal,
@@ -340,3 +341,78 @@ def test_every_convention_replays_to_the_native_visibility(native, convention_fr
         got = render_buffers(pipeline, ("visibility",))["visibility"]
         shares[name] = float(np.mean(np.abs(got - want)[covered] <= 0.02))
     assert min(shares.values()) >= 0.99, shares
+
+
+def test_a_frame_in_centimetres(native):
+    """units = "cm" (Unreal's): the depth, the camera's lengths and the AO radius in
+    centimetres, read as metres."""
+    camera = native["scene"].camera
+    w, covered = _view_distance(native)
+
+    def cm(v):
+        return "[" + ", ".join(f"{100 * x:.9g}" for x in v) + "]"
+
+    keys = (f"[camera]\neye = {cm(camera.eye)}\ntarget = {cm(camera.target)}\n"
+            f"up = [{', '.join(map(str, camera.up))}]\nfov = {camera.fov}\n"
+            f"near = {100 * camera.near}\nfar = {100 * camera.far}\n")
+    path = _write_frame(native, "centimetres", depth=np.where(covered, 100 * w, 1e12),
+                        normal=native["normal"], camera_keys=keys,
+                        frame_keys='units = "cm"\nnormal_space = "view"\nao_radius = 10.0\n')
+    frame = _same_gbuffer(native, path)
+    assert frame.truth_radius == pytest.approx(0.1)
+    np.testing.assert_allclose(frame.camera.eye, camera.eye, rtol=1e-6)
+    assert frame.camera.far == pytest.approx(camera.far)
+
+
+@pytest.mark.parametrize(("preset", "kind", "encoding", "flip"), [
+    ("threejs", "ndc", "unsigned", True),
+    ("godot4", "reversed_z", "unsigned", False),
+    ("unity-builtin", "reversed_z", "stereographic", False),
+])
+def test_an_engines_preset_reads_its_frame(native, preset, kind, encoding, flip):
+    camera = native["scene"].camera
+    w, covered = _view_distance(native)
+    clear = 0.0 if kind == "reversed_z" else 1.0
+    depth = np.where(covered, encode_depth(w, kind, camera.near, camera.far), clear)
+    raw = encode_normals(native["normal"], encoding)
+    path = _write_frame(native, f"preset_{preset}", depth=depth, normal=raw,
+                        normal_channels="XYZ"[:raw.shape[-1]], flip=flip,
+                        frame_keys=f'preset = "{preset}"\n')
+    _same_gbuffer(native, path, position_tol=2e-3)
+
+
+def test_a_preset_guessed_wrong_is_named_by_the_check(native):
+    """three.js with logarithmicDepthBuffer writes log depth: its preset's forward depth
+    does not fit, and the check says which does."""
+    camera = native["scene"].camera
+    w, covered = _view_distance(native)
+    depth = np.where(covered, encode_depth(w, "log", camera.near, camera.far), 1.0)
+    path = _write_frame(native, "preset_log", depth=depth,
+                        normal=encode_normals(native["normal"], "unsigned"), flip=True,
+                        frame_keys='preset = "threejs"\n')
+    check = load_frame(path).check
+    assert check.better == 'depth_kind = "log"', check.problem
+
+
+def test_an_unknown_preset_is_one_line(native):
+    w, covered = _view_distance(native)
+    path = _write_frame(native, "preset_bad", depth=np.where(covered, w, 1e10),
+                        normal=native["normal"], frame_keys='preset = "cryengine"\n')
+    with pytest.raises(SceneError, match="frame.preset.*blender, unity-builtin"):
+        load_frame(path)
+
+
+def test_world_normals_of_a_left_handed_world_through_its_world_to_camera(native):
+    """Unity's world is left-handed: Camera.worldToCameraMatrix (OpenGL's view space) holds
+    a reflection that no eye/target/up can; the world normals go through the matrix."""
+    camera = native["scene"].camera
+    w, covered = _view_distance(native)
+    mirror = np.diag([-1.0, 1.0, 1.0, 1.0])  # a left-handed world: x the other way
+    world = native["normal"] @ np.linalg.inv(camera.view())[:3, :3].T
+    rows = ", ".join("[" + ", ".join(f"{v:.17g}" for v in row) + "]"
+                     for row in camera.view() @ mirror)
+    keys = (f"[camera]\nworld_to_camera = [{rows}]\nfov = {camera.fov}\n"
+            f"near = {camera.near}\nfar = {camera.far}\n")
+    path = _write_frame(native, "left_world", depth=np.where(covered, w, 1e10),
+                        normal=world * [-1.0, 1.0, 1.0], camera_keys=keys)
+    _same_gbuffer(native, path)
