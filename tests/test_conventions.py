@@ -398,7 +398,7 @@ def test_an_unknown_preset_is_one_line(native):
     w, covered = _view_distance(native)
     path = _write_frame(native, "preset_bad", depth=np.where(covered, w, 1e10),
                         normal=native["normal"], frame_keys='preset = "cryengine"\n')
-    with pytest.raises(SceneError, match="frame.preset.*blender, unity-builtin"):
+    with pytest.raises(SceneError, match=r"frame\.preset.*blender, unity-builtin"):
         load_frame(path)
 
 
