@@ -109,6 +109,25 @@ def test_the_command_line_refuses_a_wrong_frame_unless_accepted(native, tmp_path
 
 
 @pytest.mark.gui
+def test_gui_opens_a_wrong_frame_and_says_so(native, capsys, qtbot, gui, settings_file):
+    """The window's command line opens such a frame (the window shows what is wrong): the
+    line on stderr, no refusal."""
+    from .test_gui_new_user import gui_args
+
+    camera, covered, w, normal, _ = _inputs(native)
+    path = _frame(native, "gui", np.where(covered, w, 1e10), normal, "")
+    from inspector.app.launch import open_window
+
+    window = open_window(gui_args(str(path)))
+    qtbot.addWidget(window)
+    try:
+        assert window.state.scene.replay is not None
+        assert "frame check: the frame as declared looks wrong" in capsys.readouterr().err
+    finally:
+        window.close()
+
+
+@pytest.mark.gui
 def test_the_window_shows_a_wrong_frame_with_a_banner(native, qtbot, make_window):
     from .gui_fixtures import wait_for_frame
 
@@ -116,7 +135,8 @@ def test_the_window_shows_a_wrong_frame_with_a_banner(native, qtbot, make_window
     path = _frame(native, "window", np.where(covered, w, 1e10), normal, "")
     window = make_window(scene=frame_scene(load_frame(path)), render_size=None)
     wait_for_frame(qtbot, window)
-    qtbot.waitUntil(lambda: "does not hold together" in window.viewport.overlay.hint)
+    qtbot.waitUntil(lambda: window.viewport.overlay.hint.startswith(
+        "Frame check: the frame as declared looks wrong"))
     assert 'normal_space = "view"' in window.viewport.overlay.hint
 
 

@@ -135,6 +135,9 @@ def open_window(args: argparse.Namespace):
         raise ValueError(f"--buffer must be one of {', '.join(SHOWABLE)}, got {args.buffer!r}")
     # a bad SCENE, or a flag above the scene's most, is one line and exit 2, before any
     # window
+    # a frame that does not hold together as declared opens all the same: the window says
+    # so over the viewport (the line is on stderr too), where its pictures show it
+    args.accept_frame = True
     scene, _ = input_from(args, proxies=True)  # the window moves big meshes
     ray_set = rays_file_from(args)  # --rays-file: a file that is not N x 3 numbers, likewise
     for name, given in technique_changes(args).items():

@@ -118,8 +118,7 @@ class StatusFields:
         problem = replay.check.problem if replay is not None and replay.check is not None \
             else None
         if problem:  # a frame whose conventions look wrong: said first, whatever runs
-            overlay.set_hint(f"This frame does not hold together as its file declares it: "
-                             f"{problem}")
+            overlay.set_hint(f"Frame check: {problem}")
             return
         if not frame.ssao_active:
             overlay.set_hint("")
