@@ -112,12 +112,12 @@ def test_the_command_line_refuses_a_wrong_frame_unless_accepted(native, tmp_path
 def test_gui_opens_a_wrong_frame_and_says_so(native, capsys, qtbot, gui, settings_file):
     """The window's command line opens such a frame (the window shows what is wrong): the
     line on stderr, no refusal."""
-    from .test_gui_new_user import gui_args
-
-    camera, covered, w, normal, _ = _inputs(native)
-    path = _frame(native, "gui", np.where(covered, w, 1e10), normal, "")
     from inspector.app.launch import open_window
 
+    from .test_gui_new_user import gui_args
+
+    _, covered, w, normal, _ = _inputs(native)
+    path = _frame(native, "gui", np.where(covered, w, 1e10), normal, "")
     window = open_window(gui_args(str(path)))
     qtbot.addWidget(window)
     try:
