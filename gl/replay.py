@@ -446,7 +446,7 @@ def load_frame(path: Path | str) -> ReplayFrame:
             raise SceneError(f"{path.name}: frame.file: no such file {image}")
         if image.suffix.lower() == ".npz":
             channels = _npz_arrays(image)
-            if spec["depth"] not in channels and spec["depth_file"] is None:
+            if "depth" not in given and spec["depth_file"] is None:
                 return _npz_frame(image, path.name)  # render --npz's: no names needed
         else:
             channels = _exr_channels(image)
