@@ -19,6 +19,20 @@ PATTERN_KEYS = "pattern_keys"
 COVERED_DEPTH_MAX = 1.0 - 2.0 ** -23
 
 
+def unit_normals(normal: np.ndarray) -> np.ndarray:
+    """(H, W, 3) float32: each normal of a usable length (1e-6 to 1e6, the passes' own
+    bounds) that is not unit scaled to unit length; the others (too short or long to use,
+    non-finite, unit already) as they are."""
+    n = np.asarray(normal, dtype=np.float32)
+    with np.errstate(invalid="ignore", over="ignore"):
+        length = np.linalg.norm(n.astype(np.float64), axis=-1, keepdims=True)
+        off = np.isfinite(length) & (length > 1e-6) & (length < 1e6) \
+            & (np.abs(length - 1.0) > 1e-6)  # float32's own rounding left as it is
+        if not off.any():
+            return n
+        return np.where(off, n / np.where(off, length, 1.0), n).astype(np.float32)
+
+
 @dataclass(frozen=True, eq=False)
 class Capture:
     """Buffers top row first, eye space, float32, as ``Pipeline.read`` gives them."""
@@ -42,6 +56,10 @@ class Capture:
             raise ValueError(f"capture material must have shape ({h}, {w})")
         if np.shape(self.projection) != (4, 4):
             raise ValueError("capture projection must be 4x4")
+        # one normalisation for every frame a capture brings (an npz's, an EXR's, a test's):
+        # the passes and their twins read unit normals; a zero or non-finite one stays as it
+        # is (the techniques give its pixel no hemisphere)
+        object.__setattr__(self, "normal", unit_normals(self.normal))
 
     @property
     def size(self) -> tuple[int, int]:

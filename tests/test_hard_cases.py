@@ -367,3 +367,26 @@ def test_gtao_is_exactly_scale_invariant_by_powers_of_two(k, interpolate, slices
                              capture.projection, replace(ao, radius=0.3 * 2.0**k))
     np.testing.assert_array_equal(vis, scaled)
     assert vis.min() < 1
+
+
+@pytest.mark.parametrize("technique_name", list(TECHNIQUES))
+def test_a_frames_normals_of_any_length_give_the_unit_normals_answer(make_pipeline,
+                                                                      default_scene,
+                                                                      technique_name):
+    """One normalisation for every frame a capture brings: normals scaled by 3 or 1e-3 (an
+    npz of another tool's) give the unit normals' visibility, for every technique (the
+    hemisphere pass used them as stored: RMSE 0.138 / 0.188)."""
+    pipeline = make_pipeline(default_scene, SSAOSettings(technique=technique_name))
+    position, normal = _native_gbuffer(pipeline)
+    answers = []
+    for scale in (1.0, 3.0, 1e-3):
+        pipeline.replay(Capture(position, normal * scale, pipeline.last_frame.projection))
+        pipeline.render(("visibility",), force=True)
+        answers.append(pipeline.read("visibility"))
+    np.testing.assert_allclose(answers[1], answers[0], atol=1e-5)
+    np.testing.assert_allclose(answers[2], answers[0], atol=1e-5)
+
+
+def _native_gbuffer(pipeline):
+    pipeline.render(("visibility", "position", "normal"), force=True)
+    return pipeline.read("position")[..., :3], pipeline.read("normal")[..., :3]
