@@ -22,9 +22,10 @@ from .commands.args import EXIT_BAD_INPUT, Parser, UsageError, one_line
 
 COMMANDS = {"render": render, "bench": bench, "compare": compare, "check": check,
             "gui": launch}
-# flags whose value may start with a minus (--eye -1,0.5,2): argparse would take the value
-# for an option, so it is joined to its flag (--eye=-1,0.5,2) first
-VECTOR_FLAGS = ("--eye", "--target")
+# flags whose value may start with a minus (--eye -1,0.5,2; a mistyped --size -1x5):
+# argparse would take the value for an option ("expected one argument"), so it is joined
+# to its flag (--eye=-1,0.5,2) first, and the flag's own check says what is wrong with it
+VECTOR_FLAGS = ("--eye", "--target", "--size", "--window-size")
 
 
 def join_vector_values(argv: list[str]) -> list[str]:

@@ -74,6 +74,7 @@ def test_render_a_mesh_file(tmp_path):
         (["--size", "0x10"], "between 1x1"),
         (["--size", "100000x10"], "between 1x1"),
         (["--size", "big"], "look like 640x480"),
+        (["--size", "-1x5"], "size must look like 640x480, got '-1x5'"),
         (["--distribution", "sobol"],
          "--distribution must be one of uniform, hammersley, fibonacci, got 'sobol'"),
         (["--slices", "4"], "--slices is gtao's, not hemisphere's (hemisphere takes --rays, "
