@@ -44,15 +44,17 @@ TRUTH_DISTRIBUTION = "fibonacci"
 BATCH_RAYS = 1 << 20  # rays per tracing batch: ~60 MB of temporaries, a cancel check each
 
 # Ray origins are moved off the surface along the normal by
-#   max(ORIGIN_OFFSET_RADIUS * radius, ORIGIN_OFFSET_ULPS * eps32 * (|p_world| + |p_eye|)).
-# Without it about half the rays would hit the pixel's own triangle at t ~ 0: the point
-# comes from a float32 g-buffer (rounded relative to its eye distance), and Embree
-# intersects in float32 world coordinates (rounded relative to their magnitude), so the
-# point can sit a few float32 ulps of either size below its surface. 32 ulps of both
-# clear that with a wide margin; the radius term keeps the offset meaningful for tiny
-# scenes. What it costs is negligible: an occluder nearer than the offset (1e-4 of the
-# radius) is missed, which changes a blocked fraction by about 1e-4.
-ORIGIN_OFFSET_RADIUS = 1e-4
+#   ORIGIN_OFFSET_ULPS * eps32 * (|p_world| + |p_eye|),
+# the surface's own float precision, whatever the radius. Without it about half the rays
+# would hit the pixel's own triangle at t ~ 0: the point comes from a float32 g-buffer
+# (rounded relative to its eye distance), and Embree intersects in float32 world
+# coordinates (rounded relative to their magnitude), so the point can sit a few float32
+# ulps of either size below its surface. 32 ulps of both clear that with a wide margin.
+# An offset that grew with the radius (it was 1e-4 of it) left the geometry at a radius
+# large against the scene: the ground read 1.000 at radius 1e4. With the offset fixed,
+# the same rays of a longer radius meet all that a shorter one meets: the truth falls
+# monotonically with the radius, to the visibility of unbounded rays once the radius
+# exceeds the scene.
 ORIGIN_OFFSET_ULPS = 32.0
 _EPS32 = float(np.finfo(np.float32).eps)
 
@@ -339,8 +341,7 @@ def raytraced_visibility(
         p_world = p.astype(np.float64) @ rotation.T + translation
         n_world = frame[:, 2] / np.linalg.norm(frame[:, 2], axis=1, keepdims=True)
         magnitude = np.abs(p_world - tracer.origin).max(axis=1) + np.abs(p).max(axis=1)
-        offset = np.maximum(ORIGIN_OFFSET_RADIUS * radius,
-                            ORIGIN_OFFSET_ULPS * _EPS32 * magnitude)
+        offset = ORIGIN_OFFSET_ULPS * _EPS32 * magnitude
         blocked = tracer.occluded_fans(p_world + offset[:, None] * n_world, d, radius)
         visibility[r, c] = visibility_from_samples(blocked, weight, cosine)
         if progress is not None:

@@ -324,3 +324,19 @@ def test_error_falls_as_rays_grow_and_low_discrepancy_beats_random(make_pipeline
     for distribution in ("hammersley", "fibonacci"):
         for i in (1, 2):  # 32 and 128 rays; measured ratio to random 0.4-0.5
             assert errors[distribution][i] < 0.7 * errors["uniform"][i], errors
+
+
+def test_the_truth_falls_with_the_radius_to_the_unbounded_visibility():
+    """The rays' start off the surface is the surface's float precision, not a share of
+    the radius (1e-4 of it left the geometry at a radius large against the scene: the
+    ground read 1.000 at radius 1e4): the same rays of a longer radius meet all that a
+    shorter one meets, and beyond the scene the truth is that of unbounded rays. A floor
+    next to a 3 x 3 wall, 6 across: its points 0.5 from the wall see it under a closed form."""
+    scene = _scene(_floor(), _wall(1.0))
+    points = [(0.5, 0.0, z) for z in (-0.5, 0.0, 0.5)] + [(-2.0, 0.0, 0.0)]
+    values = [_truth(scene, points, UP, r, 256, True) for r in (0.3, 1.0, 10.0, 1e4, 1e6)]
+    for shorter, longer in zip(values, values[1:]):
+        assert np.all(longer <= shorter)  # every ray's hits of the shorter radius, and more
+    np.testing.assert_array_equal(values[3], values[4])  # beyond the scene: unbounded
+    # the wall covers about a quarter of the floor's hemisphere near it: far below 1
+    assert values[4][:3].max() < 0.85 and values[4][3] > values[4][:3].max()
