@@ -2,6 +2,7 @@
 screen-space result where screen space is exact, error against the converged result as
 rays and distributions change, progress, cancellation and the slow fallback."""
 
+import itertools
 import sys
 import threading
 
@@ -335,7 +336,7 @@ def test_the_truth_falls_with_the_radius_to_the_unbounded_visibility():
     scene = _scene(_floor(), _wall(1.0))
     points = [(0.5, 0.0, z) for z in (-0.5, 0.0, 0.5)] + [(-2.0, 0.0, 0.0)]
     values = [_truth(scene, points, UP, r, 256, True) for r in (0.3, 1.0, 10.0, 1e4, 1e6)]
-    for shorter, longer in zip(values, values[1:]):
+    for shorter, longer in itertools.pairwise(values):
         assert np.all(longer <= shorter)  # every ray's hits of the shorter radius, and more
     np.testing.assert_array_equal(values[3], values[4])  # beyond the scene: unbounded
     # the wall covers about a quarter of the floor's hemisphere near it: far below 1
