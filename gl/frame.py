@@ -17,6 +17,19 @@ from .settings import SSAOSettings
 MAX_SIZE = 16384
 
 
+# what one frame holds in memory, measured (render at 1024x1024: 402 MB of resident
+# memory, at 2048x2048: 832 MB; 8192x8192 took 9.4 GB): the GL targets, the read-back
+# arrays and the pictures made of them, per pixel, over the process's own
+FRAME_BYTES_PER_PIXEL = 136
+FRAME_BASE_BYTES = 260e6
+
+
+def frame_bytes(size: tuple[int, int]) -> float:
+    """About the memory a frame of ``size`` (width, height) needs, in bytes."""
+    w, h = size
+    return FRAME_BASE_BYTES + FRAME_BYTES_PER_PIXEL * float(w) * float(h)
+
+
 def check_size(size: tuple[int, int]) -> tuple[int, int]:
     w, h = (int(v) for v in size)
     if not (1 <= w <= MAX_SIZE and 1 <= h <= MAX_SIZE):

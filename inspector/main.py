@@ -12,8 +12,11 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
+import moderngl
+
 from gl.context import GLUnavailableError
 from gl.programs import ShaderError
+from gl.scene.assets import MEMORY_VARIABLE
 from gl.scene.loading import SceneError
 
 from .app import launch
@@ -70,4 +73,13 @@ def main(argv: list[str] | None = None) -> int:
     except ShaderError as exc:  # the file, the line and the compiler's words, per error
         for line in exc.error_lines():
             print(f"error: {line}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    except MemoryError as exc:  # numpy's or a list's allocation, anywhere
+        print(f"error: out of memory ({one_line(exc) or type(exc).__name__}): a smaller "
+              f"--size, or a higher {MEMORY_VARIABLE} where the machine has the room",
+              file=sys.stderr)
+        return EXIT_BAD_INPUT
+    except moderngl.Error as exc:  # a GL allocation (a framebuffer that is not complete)
+        print(f"error: the GL driver refused: {one_line(exc)} (a smaller --size?)",
+              file=sys.stderr)
         return EXIT_BAD_INPUT

@@ -239,3 +239,44 @@ def test_the_flags_the_window_passes_a_command_give_it_the_same_settings(changes
     assert "--radius" not in flags
     left = settings_from(build_parser().parse_args(["render", *flags]))
     assert left.radius == make_settings().radius
+
+
+def test_a_frame_too_big_for_the_memory_limit_is_refused_with_the_figure(monkeypatch, capsys):
+    """The memory a frame needs follows from its size (136 bytes a pixel, measured:
+    8192x8192 took 9.4 GB): beyond SSAO_INSPECTOR_MEMORY_GB, one line and exit 2."""
+    import argparse
+
+    from inspector.commands.args import parse_size
+
+    monkeypatch.delenv("SSAO_INSPECTOR_MEMORY_GB", raising=False)
+    assert main(["render", "--size", "8192x8192"]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "needs about 9.4 GB" in err and "the limit is 2 GB" in err
+    assert parse_size("3000x3000") == (3000, 3000)  # 1.5 GB
+    monkeypatch.setenv("SSAO_INSPECTOR_MEMORY_GB", "12")
+    assert parse_size("8192x8192") == (8192, 8192)
+    monkeypatch.setenv("SSAO_INSPECTOR_MEMORY_GB", "0.5")
+    with pytest.raises(argparse.ArgumentTypeError, match="the limit is 0.5 GB"):
+        parse_size("2048x2048")  # 0.83 GB
+
+
+def test_an_allocation_failure_anywhere_is_one_line(monkeypatch, capsys):
+    import moderngl
+
+    from inspector.commands import render
+
+    def run_out(_args):
+        raise MemoryError("Unable to allocate 9.4 GiB for an array")
+
+    monkeypatch.setattr(render, "run", run_out)
+    assert main(["render"]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and err.startswith("error: out of memory (Unable to allocate")
+
+    def refuse(_args):
+        raise moderngl.Error("framebuffer is not complete")
+
+    monkeypatch.setattr(render, "run", refuse)
+    assert main(["render"]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "framebuffer is not complete" in err

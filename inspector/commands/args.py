@@ -16,12 +16,12 @@ from pathlib import Path
 
 import numpy as np
 
-from gl.frame import MAX_SIZE
+from gl.frame import FRAME_BYTES_PER_PIXEL, MAX_SIZE, frame_bytes
 from gl.params import Parameter
 from gl.ray_file import RAY_FILE_HELP, RayFileError, check_rays, read_rays
 from gl.rays import MAX_RAYS
 from gl.replay import ReplayFrame, frame_scene, is_frame, load_frame
-from gl.scene.assets import UP_AXES, SceneError
+from gl.scene.assets import MEMORY_VARIABLE, UP_AXES, SceneError, memory_limit
 from gl.scene.loading import CAMERA_CHOICES, load_scene
 from gl.scene.model import Scene
 from gl.settings import SHARED, SHARED_PARAMETERS, SSAOSettings
@@ -59,6 +59,15 @@ def parse_size(text: str) -> tuple[int, int]:
         raise argparse.ArgumentTypeError(
             f"size must be between 1x1 and {MAX_SIZE}x{MAX_SIZE}, got {text}"
         )
+    try:
+        need, limit = frame_bytes((w, h)), memory_limit()
+    except SceneError as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None
+    if need > limit:
+        raise argparse.ArgumentTypeError(
+            f"a {w}x{h} frame needs about {need / 1e9:.2g} GB of memory (its buffers and "
+            f"their read-back, {FRAME_BYTES_PER_PIXEL} bytes a pixel); the limit is "
+            f"{limit / 1e9:.2g} GB (set {MEMORY_VARIABLE} to change it)")
     return w, h
 
 
