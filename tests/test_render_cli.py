@@ -256,7 +256,7 @@ def test_a_frame_too_big_for_the_memory_limit_is_refused_with_the_figure(monkeyp
     monkeypatch.setenv("SSAO_INSPECTOR_MEMORY_GB", "12")
     assert parse_size("8192x8192") == (8192, 8192)
     monkeypatch.setenv("SSAO_INSPECTOR_MEMORY_GB", "0.5")
-    with pytest.raises(argparse.ArgumentTypeError, match="the limit is 0.5 GB"):
+    with pytest.raises(argparse.ArgumentTypeError, match=r"the limit is 0\.5 GB"):
         parse_size("2048x2048")  # 0.83 GB
 
 
