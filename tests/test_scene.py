@@ -82,6 +82,12 @@ def test_bad_scene_names_the_key(data, message, tmp_path):
         parse_scene(data, tmp_path)
 
 
+def test_a_cameras_error_names_it_once(tmp_path):
+    with pytest.raises(SceneError) as caught:
+        parse_scene(minimal(camera={"eye": [0, 1, 1], "near": 10.0, "far": 1.0}), tmp_path)
+    assert str(caught.value).count("camera") == 1, str(caught.value)
+
+
 def test_not_toml_says_so(tmp_path):
     path = tmp_path / "broken.toml"
     path.write_text("camera = [1, 2\n")

@@ -192,7 +192,8 @@ def camera_from_table(table: Any, where: str = "camera") -> Camera:
     except SceneError:
         raise
     except ValueError as exc:  # the camera's own checks (fov, near and far, the orbit)
-        raise SceneError(f"{where}: {exc}") from None
+        # its words start "camera ...": after "file: camera:" they would say it twice
+        raise SceneError(f"{where}: {str(exc).removeprefix('camera ')}") from None
 
 
 # the value checkers of a spec: a string, a positive number, one of some names
