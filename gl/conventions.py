@@ -112,6 +112,23 @@ def encode_depth(w: np.ndarray, kind: str, near: float, far: float, *,
     raise ValueError(f"depth_kind must be one of {', '.join(DEPTH_KINDS)}, got {kind!r}")
 
 
+def depth_step(depth: np.ndarray, kind: str, near: float, far: float, *,
+               step: np.ndarray | float | None = None, **decoding) -> np.ndarray:
+    """The distance along the view axis between a stored depth value and the next one its
+    format holds (``step``: the format's own spacing at each value, e.g. a 16-bit PNG's
+    scale; else the spacing of ``depth``'s float type), per value, through the decoding
+    of ``kind``: what the frame can tell apart there."""
+    d = np.asarray(depth)
+    if step is None:
+        step = np.spacing(np.abs(d)).astype(np.float64)
+    d64 = d.astype(np.float64)
+    here = view_distance(d64, kind, near, far, **decoding)
+    ahead = view_distance(d64 + step, kind, near, far, **decoding)
+    back = view_distance(d64 - step, kind, near, far, **decoding)
+    with np.errstate(invalid="ignore"):
+        return np.fmax(np.abs(ahead - here), np.abs(back - here))
+
+
 # --- normals ------------------------------------------------------------------------------
 def _octahedral(e: np.ndarray) -> np.ndarray:
     """Unit-length-before-normalising vectors from octahedral coordinates in [-1, 1]^2."""
@@ -239,6 +256,6 @@ def perspective_from_horizontal(fov_x: float, aspect: float) -> float:
 
 
 __all__ = ["DEPTH_KINDS", "NORMAL_ENCODINGS", "UNITY_STEREO_SCALE", "VIEW_ENCODINGS",
-           "channels_of", "decode_normals", "encode_depth", "encode_normals", "eye_points_at",
-           "eye_rays", "is_orthographic", "log_constant", "perspective_from_horizontal",
-           "pixel_ndc", "view_distance"]
+           "channels_of", "decode_normals", "depth_step", "encode_depth", "encode_normals",
+           "eye_points_at", "eye_rays", "is_orthographic", "log_constant",
+           "perspective_from_horizontal", "pixel_ndc", "view_distance"]

@@ -53,6 +53,7 @@ from .conventions import (
     VIEW_ENCODINGS,
     channels_of,
     decode_normals,
+    depth_step,
     eye_points_at,
     eye_rays,
     is_orthographic,
@@ -78,6 +79,7 @@ NORMAL_SPACES = ("world", "view")
 ORIGINS = ("top-left", "bottom-left")
 FOV_AXES = ("vertical", "horizontal")
 VIEW_FORWARDS = ("-z", "+z")
+DEFAULT_RADIUS = 0.1  # the techniques' default radius, where the frame gives none
 UNITS = {"m": 1.0, "cm": 0.01, "mm": 0.001}  # the file's length unit, in metres
 # [frame] preset = NAME: the conventions an engine's buffers are written in, for the keys
 # the frame does not give (docs/pages/frame-files.md: what each engine writes, and how to
@@ -170,7 +172,7 @@ def _exr_channels(path: Path) -> dict[str, np.ndarray]:
             for part in exr.parts:  # every part (a multi-part file's AOVs), by its name
                 for name, c in part.channels.items():
                     key = name if name not in out else f"{part.name()}.{name}"
-                    out[key] = np.asarray(c.pixels, dtype=np.float64)
+                    out[key] = np.asarray(c.pixels)  # as stored: half, float or uint
             return out
     except Exception as exc:  # the reader raises many kinds for a bad file
         raise SceneError(f"{path}: not a readable OpenEXR file ({type(exc).__name__}: "
@@ -354,6 +356,37 @@ def decode(depth: np.ndarray, raw_normal: np.ndarray | None, spec: dict,
     return Decoded(points, normals, covered)
 
 
+PRECISION_SHARE = 0.01  # a depth step above this share of the AO radius is said
+
+
+def precision_note(depth: np.ndarray, covered: np.ndarray, spec: dict, camera: Camera,
+                   step: float | None = None) -> str | None:
+    """One line when the stored depth cannot tell apart what the techniques compare: its
+    step (the next value its format holds, through the decoding) at the median covered
+    pixel above PRECISION_SHARE of the AO radius (the file's, else the default 0.1 of the
+    scene's units); None otherwise."""
+    if not covered.any():
+        return None
+    values = depth[covered]
+    kind = spec["depth_kind"]
+    steps = depth_step(values, kind, camera.near, camera.far, step=step,
+                       infinite_far=spec["infinite_far"], log_c=spec["log_constant"])
+    steps = steps[np.isfinite(steps)]
+    if not steps.size:
+        return None
+    median = float(np.median(steps))
+    radius = spec["ao_radius"] or DEFAULT_RADIUS
+    if median <= PRECISION_SHARE * radius:
+        return None
+    stored = "a 16-bit picture" if step is not None else f"{np.dtype(depth.dtype).name}"
+    fix = ("store it as 32-bit floats" if depth.dtype == np.float16 else
+           "a larger near plane, depth_kind = \"reversed_z\" in floats, or a linear depth"
+           if kind in ("ndc", "log") else "store it with a finer step")
+    return (f"the depth ({kind}, {stored}) tells apart {median:.3g} along the view axis at "
+            f"the median pixel, {100 * median / radius:.0f} % of the AO radius {radius:g}: "
+            f"samples nearer each other than that compare wrongly; {fix}")
+
+
 def _figures(d: Decoded, camera: Camera, rebuilt: bool) -> Figures:
     return figures(d.position, None if rebuilt else d.normal, d.covered, camera.near,
                    camera.far)
@@ -440,6 +473,7 @@ def load_frame(path: Path | str) -> ReplayFrame:
         raise SceneError(f"{path.name}: frame: missing key 'file' (or 'depth_file')")
     channels: dict[str, np.ndarray] = {}
     image = path
+    picture_step = None
     if spec["file"] is not None:
         image = path.parent / spec["file"]
         if not image.is_file():
@@ -456,6 +490,8 @@ def load_frame(path: Path | str) -> ReplayFrame:
             values = _picture(picture, path.name, key)
             if what == "depth":
                 channels[key] = values[..., 0] * spec["depth_scale"]
+                if values.dtype.kind in "ui":  # one integer step of it
+                    picture_step = spec["depth_scale"]
             else:
                 channels[key] = values[..., :3] / float(np.iinfo(values.dtype).max) \
                     if values.dtype.kind in "ui" else values[..., :3]
@@ -482,6 +518,9 @@ def load_frame(path: Path | str) -> ReplayFrame:
     consistency = check_decoded(depth, raw_normal, spec, view, decoded)
     if raw_normal is None:
         notes.append(f"normals rebuilt from the depth ({spec['normal_reconstruction']})")
+    note = precision_note(depth, covered, spec, camera, picture_step)
+    if note:
+        notes.insert(0, note)
     color = None
     try:
         color = np.clip(_vector(channels, spec["color"], 3, image, "colour"), 0.0, 1.0)
@@ -526,7 +565,7 @@ def _npz_arrays(path: Path) -> dict[str, np.ndarray]:
     names them)."""
     try:
         with np.load(path) as data:
-            return {name: np.asarray(data[name], dtype=np.float64) for name in data.files
+            return {name: np.asarray(data[name]) for name in data.files
                     if data[name].dtype.kind in "fiub" and data[name].ndim in (2, 3)}
     except (ValueError, OSError) as exc:
         raise SceneError(f"{path}: not a readable npz file ({exc})") from None

@@ -416,3 +416,41 @@ def test_world_normals_of_a_left_handed_world_through_its_world_to_camera(native
     path = _write_frame(native, "left_world", depth=np.where(covered, w, 1e10),
                         normal=world * [-1.0, 1.0, 1.0], camera_keys=keys)
     _same_gbuffer(native, path)
+
+
+def _typed_frame(native, name, depth, dtype, keys, camera):
+    import OpenEXR
+
+    header = {"compression": OpenEXR.ZIP_COMPRESSION, "type": OpenEXR.scanlineimage}
+    channels = {"D.Z": np.ascontiguousarray(depth, dtype)}
+    for i, c in enumerate("XYZ"):
+        channels[f"N.{c}"] = np.ascontiguousarray(native["normal"][..., i], np.float32)
+    folder = native["folder"]
+    with OpenEXR.File(header, channels) as exr:
+        exr.write(str(folder / f"{name}.exr"))
+    (folder / f"{name}.toml").write_text(
+        f'[frame]\nfile = "{name}.exr"\ndepth = "D.Z"\nnormal = "N"\nnormal_space = "view"\n'
+        f"{keys}\n{camera.as_toml()}")
+    notes = load_frame(folder / f"{name}.toml").notes
+    return [n for n in notes if "tells apart" in n]
+
+
+def test_the_depths_precision_is_computed_and_said_when_it_runs_out(native):
+    """A depth's step (the next value its format holds, through its decoding) against the
+    AO radius: half-float view z, and float32 NDC with a near plane of 1e-4, are said with
+    their figures and the fix; float32 view z and float32 reversed-Z are silent."""
+    from dataclasses import replace
+
+    camera = native["scene"].camera
+    w, covered = _view_distance(native)
+    assert _typed_frame(native, "p32", np.where(covered, w, 1e10), np.float32, "", camera) == []
+    half = _typed_frame(native, "p16", np.where(covered, w, 6e4), np.float16, "", camera)
+    assert len(half) == 1 and "float16" in half[0] and "store it as 32-bit floats" in half[0]
+    close = replace(camera, near=1e-4)
+    ndc_depth = np.where(covered, encode_depth(w, "ndc", 1e-4, close.far), 1.0)
+    ndc = _typed_frame(native, "pndc", ndc_depth,
+                       np.float32, 'depth_kind = "ndc"', close)
+    assert len(ndc) == 1 and 'depth_kind = "reversed_z" in floats' in ndc[0]
+    reversed_depth = np.where(covered, encode_depth(w, "reversed_z", 1e-4, close.far), 0.0)
+    assert _typed_frame(native, "prev", reversed_depth, np.float32, 'depth_kind = "reversed_z"',
+                        close) == []
