@@ -191,3 +191,22 @@ def test_indexed_corners_rebuild_every_triangle(default_scene):
     assert total < 0.4 * sum(len(o.positions) for o in default_scene.objects)  # shared
     indices = default_scene.triangle_indices()
     assert indices.max() == total - 1
+
+
+def test_a_stray_vertex_far_from_the_mesh_is_said(tmp_path):
+    """One vertex at 1e30 makes the box the fit and the camera go by: the mesh would be a
+    speck, silently. The real meshes are silent."""
+    import trimesh
+
+    from gl.scene.loading import outlier_note, scene_for_mesh
+
+    sphere = trimesh.creation.icosphere(3)
+    vertices = sphere.vertices.copy()
+    vertices[0] = (1e30, 0.0, 0.0)
+    trimesh.Trimesh(vertices, sphere.faces, process=False).export(tmp_path / "stray.obj")
+    notes = scene_for_mesh(tmp_path / "stray.obj").notes
+    assert any("vertices lie far from the rest" in n and "remove them" in n for n in notes)
+    for name in ("bunny.ply", "fandisk.obj", "teapot.stl", "suzanne.ply"):
+        scene = scene_for_mesh(MESHES / name)
+        assert not any("far from the rest" in n for n in scene.notes), name
+    assert outlier_note(sphere.vertices) is None

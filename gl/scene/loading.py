@@ -285,6 +285,31 @@ def euler_matrix(degrees_xyz: tuple[float, float, float]) -> np.ndarray:
     return rz @ ry @ rx
 
 
+OUTLIER_RATIO = 1e3  # a box this many times the bulk of the vertices: said
+
+
+def outlier_note(vertices: np.ndarray) -> str | None:
+    """One line when a few vertices lie far from the rest (a stray vertex at 1e30): the
+    box the camera and the fit go by is then OUTLIER_RATIO or more times what 95 % of the
+    vertices span, and the mesh a speck in it; None otherwise."""
+    v = np.asarray(vertices, dtype=np.float64)
+    v = v[np.isfinite(v).all(axis=1)]
+    if len(v) < 8:
+        return None
+    # how far each vertex lies from the median one (the largest axis), and what 95 % of
+    # them stay within: a few strays (a vertex shared by several faces comes several
+    # times) do not move either
+    distance = np.abs(v - np.median(v, axis=0)).max(axis=1)
+    bulk = 2.0 * float(np.percentile(distance, 95.0))
+    box = float(np.max(v.max(axis=0) - v.min(axis=0)))
+    if not (bulk > 0 and box > OUTLIER_RATIO * bulk):
+        return None
+    far = distance > 10.0 * bulk
+    return (f"{int(far.sum())} of {len(v)} vertices lie far from the rest (the box is "
+            f"{box / bulk:.2g} times what 95 % of them span): the fit and the camera go by "
+            "the box, so the mesh is a speck in it; remove them from the file")
+
+
 def fit_unit_cube(asset: Asset) -> np.ndarray:
     """(4, 4) the move that fits the file's parts into a unit cube, centred in x and z,
     resting on y = 0."""
@@ -748,6 +773,9 @@ def scene_for_mesh(path: Path, up: str = "y", progress=None, cancel=None,
     index = _camera_index(asset, camera)
     notes = list(asset.notes)
     objects = asset_objects(asset, fit, None, MESH_MATERIAL, path.stem)
+    outliers = outlier_note(np.concatenate([o.world_vertices for o in objects]))
+    if outliers:
+        notes.append(outliers)
     whole = None if not asset.cameras else "the file is a whole scene with its own camera"
     objects = number_materials(add_ground(objects, notes, ground, whole), notes)
     vertices = np.concatenate([o.world_vertices for o in objects if o.kind == "mesh"])
