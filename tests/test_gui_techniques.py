@@ -54,8 +54,10 @@ def other_value(p, value):
         return next(c for c in p.choices if c != value)
     if p.kind is int:
         return value + 1 if p.high is None or value < p.high else value - 1
-    return min(p.high, value + (p.step or 0.1)) if p.high is None or value < p.high \
-        else value - (p.step or 0.1)
+    step = p.step or 0.1
+    if p.high is None:
+        return value + step
+    return min(p.high, value + step) if value < p.high else value - step
 
 
 def set_widget(widget, value):

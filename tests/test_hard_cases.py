@@ -228,6 +228,19 @@ def test_tiny_scale_renders_like_unit_scale(make_pipeline, default_scene, techni
     assert agreement(tiny_gpu, unit_gpu) >= 0.99
 
 
+def test_huge_scale_renders_like_unit_scale(make_pipeline, default_scene, technique_name):
+    """A scene 1e4 times larger, with the radius and every length parameter scaled along
+    (the kernel's bias was capped at 1, so its proportional 250 was refused)."""
+    unit = make_pipeline(default_scene, SSAOSettings(radius=0.1, technique=technique_name),
+                         (200, 150))
+    unit_gpu, _ = gpu_and_cpu(unit)
+    huge = make_pipeline(_scaled_scene(default_scene, 1e4),
+                         scaled_settings(technique_name, 1e4), (200, 150))
+    huge_gpu, huge_cpu = gpu_and_cpu(huge)
+    assert sane(huge_gpu) and agreement(huge_gpu, huge_cpu) >= 0.999
+    assert agreement(huge_gpu, unit_gpu) >= 0.99
+
+
 def test_extreme_near_and_far_planes(make_pipeline, default_scene, technique_name):
     extreme = replace(default_scene, camera=replace(default_scene.camera, near=1e-4, far=1e5))
     ao = SSAOSettings(technique=technique_name)

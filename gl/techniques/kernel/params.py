@@ -12,9 +12,11 @@ PARAMETERS = ParameterSet("kernel", (
               high=MAX_KERNEL_SAMPLES, flag="--kernel-samples", role="samples", status=None),
     # LearnOpenGL's 0.025: a sample counts as occluded only when the stored surface is at
     # least this far in front of it (eye-space units), against self-occlusion acne
+    # a length: it scales with the scene as the radius does, so it has no upper bound of
+    # its own (a bound of 1 refused the proportional bias of a scene 100 times larger)
     Parameter("bias", float, 0.025, "bias",
               "depth bias in scene units: occluded only where the stored surface is at "
-              "least this far in front of the sample", low=0.0, high=1.0, step=0.005,
+              "least this far in front of the sample", low=0.0, step=0.005,
               decimals=4, status="bias {value}", length=True),
     Parameter("seed", int, 0, "seed", "seed of the kernel's offsets and noise vectors",
               low=0, high=2**31 - 1, flag="--kernel-seed", role="pattern",
