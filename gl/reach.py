@@ -32,12 +32,23 @@ def off_screen_share(position: np.ndarray, projection: np.ndarray, radius: float
     return float(past.mean())
 
 
+def of_scene(radius: float, scene_size: float, what: str = "the scene's size") -> str:
+    """The radius against the scene's size, in words: "8% of the scene's size" (two
+    figures), or "4e+05 times the scene's size" from ten times on (a percentage of 32
+    digits says nothing)."""
+    ratio = radius / scene_size
+    if ratio >= 10:
+        return f"{ratio:.2g} times {what}"
+    percent = 100 * ratio
+    return f"{percent:.2g}% of {what}" if percent < 10 else f"{percent:.0f}% of {what}"
+
+
 def radius_note(radius: float, share: float | None, scene_size: float | None,
                 smaller: str = "a smaller --radius") -> str | None:
     """A line when the radius is too large for the view (None when it is not); ``smaller``
     says how to make it smaller."""
     if share is None or share <= TOO_LARGE_SHARE:
         return None
-    of_scene = f", {radius / scene_size:.0%} of the scene's size" if scene_size else ""
-    return (f"radius {radius:g}{of_scene}: the samples of {share:.0%} of the pixels reach past "
+    size = f", {of_scene(radius, scene_size)}" if scene_size else ""
+    return (f"radius {radius:g}{size}: the samples of {share:.0%} of the pixels reach past "
             f"the picture's edge, where they see nothing; {smaller} suits this view")

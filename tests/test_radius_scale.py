@@ -65,3 +65,13 @@ def test_render_takes_the_views_radius_and_says_when_a_radius_is_too_large(tmp_p
     err = capsys.readouterr().err
     line = next(t for t in err.splitlines() if "reach past" in t)
     assert line.startswith("note: radius 1.5, ") and "a smaller --radius suits" in line
+
+
+def test_a_radius_far_larger_than_the_scene_is_said_in_times():
+    from gl.reach import of_scene
+
+    assert of_scene(0.1, 1.25) == "8% of the scene's size"
+    assert of_scene(2.0, 0.5) == "400% of the scene's size"
+    assert of_scene(0.025, 1.0) == "2.5% of the scene's size"
+    assert of_scene(1e6, 3.35) == "3e+05 times the scene's size"
+    assert of_scene(30.0, 3.0, "the scene") == "10 times the scene"

@@ -11,7 +11,7 @@ import statistics
 from PySide6.QtCore import QElapsedTimer, QTimer
 from PySide6.QtWidgets import QLabel, QMainWindow, QProgressBar, QPushButton
 
-from gl.reach import off_screen_share, radius_note
+from gl.reach import of_scene, off_screen_share, radius_note
 from gl.settings import SHARED
 from gl.techniques import follows_assignment, technique
 
@@ -153,7 +153,7 @@ class StatusFields:
         if follows_assignment(s):
             shared.append("as the assignment")
         size_of_scene = state.scene.size
-        scale = f" ({100 * s.radius / size_of_scene:.2g}% of the scene)" if size_of_scene else ""
+        scale = f" ({of_scene(s.radius, size_of_scene, 'the scene')})" if size_of_scene else ""
         samples = spec.status_text(s)
         ray_set = state.ray_set
         if ray_set is not None and "ray_count" in {p.name for p in spec.parameters}:
