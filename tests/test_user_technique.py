@@ -285,3 +285,19 @@ def test_the_engine_contracts_inputs_hold_what_they_say(ctx, default_scene, user
     finally:
         pipeline.release()
     np.testing.assert_allclose(buffers["visibility"], expected(buffers), atol=1e-6)
+
+
+def test_the_bench_lists_a_users_shader_once_whatever_the_interleaving(user_shaders):
+    """A user's shader does not read the interleaving: under --interleave both its rows
+    would repeat, so it has the plain ones only; the hemisphere has both."""
+    from inspector.bench.config import BenchConfig
+
+    spec = user_shaders(SHADERS / "no_cosine.fp")
+    config = BenchConfig(techniques=("hemisphere", spec.name), interleave=(False, True),
+                         grids={"rays": (8, 32), "distributions": ("uniform",)})
+    rows = [(s.technique, s.interleave) for s in config.settings()]
+    assert rows.count((spec.name, False)) == 2 and (spec.name, True) not in rows
+    assert rows.count(("hemisphere", True)) == 2 and rows.count(("hemisphere", False)) == 2
+    only_on = BenchConfig(techniques=(spec.name,), interleave=(True,),
+                          grids={"rays": (8,), "distributions": ("uniform",)})
+    assert len(only_on.settings()) == 1  # asked for interleaved alone: still measured

@@ -214,11 +214,14 @@ def within_scene_most(config: BenchConfig, scene) -> tuple[BenchConfig, list[str
 def bench_settings(base: SSAOSettings, config: BenchConfig) -> list[SSAOSettings]:
     """The bench's grid of settings around ``base`` (its radius, weighting and depth
     lookup), in the order the bench measures and lists them: for each interleaving, each
-    technique's grid (``BenchConfig.grid``) with its fixed values."""
+    technique's grid (``BenchConfig.grid``) with its fixed values; a technique that does
+    not read the interleaving only once, plain, when the plain rows are asked for."""
     out = []
     for interleave in config.interleave:
         for name in config.techniques:
             spec = technique(name)
+            if interleave and "interleave" not in spec.reads and False in config.interleave:
+                continue  # it does not interleave (a user's shader): its rows would repeat
             fixed = dict(config.values.get(name, {}))
             out += [replace(spec.configure(base, **fixed, **point), enabled=True,
                             interleave=interleave) for point in config.grid(spec)]
