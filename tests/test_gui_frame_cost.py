@@ -72,8 +72,11 @@ def test_a_frame_is_one_window_composite(qtbot, make_window, gui, what):
         gui.removeEventFilter(updates)
         gui.removeEventFilter(layouts)
     # (a text that needs more room than it has had asks for a layout once, and the status
-    # bar repaints: one more)
-    assert updates.count <= frames + len(counters) + layouts.count, \
+    # bar repaints: one more). A busy machine may split a frame's paint over two turns of
+    # the event loop now and then (the full suite under two busy loops: 1 extra in 8, twice
+    # in three runs); two such at most, far below the 8 more of a second composite a frame
+    slack = 2
+    assert updates.count <= frames + len(counters) + layouts.count + slack, \
         (updates.count, len(counters), layouts.count)
     assert updates.count >= frames  # the counter really saw the frames' updates
     # the changing texts do not ask the status bar for a new layout with each frame
