@@ -181,7 +181,7 @@ def encode_normals(n: np.ndarray, encoding: str) -> np.ndarray:
         e = np.stack([np.where(fold, (1.0 - np.abs(y)) * np.sign(x), x),
                       np.where(fold, (1.0 - np.abs(x)) * np.sign(y), y)], axis=-1)
         return e if encoding == "octahedral" else 0.5 * e + 0.5
-    if encoding == "spheremap":
+    if encoding == "spheremap":  # along +-z its limit e = (sqrt(0.5 n.z + 0.5), 0)
         xy = n[..., :2]
         length = np.linalg.norm(xy, axis=-1, keepdims=True)
         direction = np.where(length > 0, xy / np.where(length > 0, length, 1.0), [1.0, 0.0])
@@ -207,11 +207,10 @@ def pixel_ndc(size: tuple[int, int]) -> tuple[np.ndarray, np.ndarray]:
     return np.meshgrid(x, y)
 
 
-def eye_rays(projection: np.ndarray, size: tuple[int, int]) -> np.ndarray:
-    """(H, W, 3) for each pixel's centre the eye-space point at z = -1 that ``projection``
-    maps there (any perspective or orthographic matrix whose w row is (0, 0, p32, p33):
-    jittered and off-centre included). A point of the pixel at distance w along the view
-    axis is ``ray_at(rays, w)``. ValueError for a matrix that is not a projection."""
+def check_projection(projection: np.ndarray) -> np.ndarray:
+    """``projection`` as float64 (4, 4) if it is a perspective or orthographic matrix whose
+    w row is (0, 0, p32, p33), jittered and off-centre ones included; ValueError (one line)
+    otherwise."""
     p = np.asarray(projection, dtype=np.float64)
     if p.shape != (4, 4) or not np.isfinite(p).all():
         raise ValueError("a projection must be 4 rows of 4 finite numbers")
@@ -222,8 +221,14 @@ def eye_rays(projection: np.ndarray, size: tuple[int, int]) -> np.ndarray:
     m = p[:2, :2]
     if abs(np.linalg.det(m)) < 1e-12 or abs(p[2, 2]) < 1e-12:
         raise ValueError("the projection is singular (its x/y block or its z term is 0)")
+    return p
+
+
+def eye_rays(projection: np.ndarray, size: tuple[int, int]) -> np.ndarray:
+    """(H, W, 3) for each pixel's centre the eye-space point at z = -1 that ``projection``
+    (``check_projection``) maps there."""
     x, y = pixel_ndc(size)
-    return _solve(p, x, y, -1.0)
+    return _solve(check_projection(projection), x, y, -1.0)
 
 
 def _solve(p: np.ndarray, x: np.ndarray, y: np.ndarray, z) -> np.ndarray:
@@ -243,10 +248,9 @@ def is_orthographic(projection: np.ndarray) -> bool:
 
 def eye_points_at(projection: np.ndarray, size: tuple[int, int], w: np.ndarray) -> np.ndarray:
     """(H, W, 3) the eye-space point of each pixel's centre at distance ``w`` along the
-    view axis (``projection`` checked as ``eye_rays`` checks it)."""
-    eye_rays(projection, size)
+    view axis (``projection``: ``check_projection``)."""
     x, y = pixel_ndc(size)
-    return _solve(np.asarray(projection, dtype=np.float64), x, y, -np.asarray(w, np.float64))
+    return _solve(check_projection(projection), x, y, -np.asarray(w, np.float64))
 
 
 def perspective_from_horizontal(fov_x: float, aspect: float) -> float:
@@ -256,6 +260,6 @@ def perspective_from_horizontal(fov_x: float, aspect: float) -> float:
 
 
 __all__ = ["DEPTH_KINDS", "NORMAL_ENCODINGS", "UNITY_STEREO_SCALE", "VIEW_ENCODINGS",
-           "channels_of", "decode_normals", "depth_step", "encode_depth", "encode_normals",
-           "eye_points_at", "eye_rays", "is_orthographic", "log_constant",
+           "channels_of", "check_projection", "decode_normals", "depth_step", "encode_depth",
+           "encode_normals", "eye_points_at", "eye_rays", "is_orthographic", "log_constant",
            "perspective_from_horizontal", "pixel_ndc", "view_distance"]

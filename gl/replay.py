@@ -52,6 +52,7 @@ from .conventions import (
     NORMAL_ENCODINGS,
     VIEW_ENCODINGS,
     channels_of,
+    check_projection,
     decode_normals,
     depth_step,
     eye_points_at,
@@ -133,12 +134,16 @@ class ReplayFrame:
     def size(self) -> tuple[int, int]:
         return self.capture.size
 
+    @property
+    def problem(self) -> str | None:
+        """The frame check's one line when the frame does not hold together, else None."""
+        return None if self.check is None else self.check.problem
+
 
 def frame_scene(frame: ReplayFrame) -> Scene:
     """The scene a replayed frame is shown as: its camera, its notes, no objects (the
     pipeline replays its g-buffer: ``Scene.replay``)."""
-    problem = frame.check.problem if frame.check is not None else None
-    notes = ([f"frame check: {problem}"] if problem else []) + list(frame.notes)
+    notes = ([f"frame check: {frame.problem}"] if frame.problem else []) + list(frame.notes)
     return Scene(camera=frame.camera, objects=[], name=frame.name, path=frame.path,
                  notes=notes, replay=frame, radius=frame.truth_radius)
 
@@ -273,7 +278,7 @@ def _camera(table, where: str, size: tuple[int, int]) -> FrameCamera:
     if projection is not None:
         projection = _matrix(projection, f"{where}.projection")
         try:
-            eye_rays(projection, size)
+            check_projection(projection)
         except ValueError as exc:
             raise SceneError(f"{where}.projection: {exc}") from None
         if is_orthographic(projection):

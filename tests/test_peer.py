@@ -17,17 +17,20 @@ from inspector.main import main
 ROOT = Path(__file__).resolve().parent.parent
 XEGTAO = ROOT.parent / "shared" / "peers" / "xegtao" / "xegtao_main.glsl"
 
-# A peer that writes what it reads at its pixel (XeGTAO's pixCoord, from the top-left):
-# the view depth, or with RAW_VISIBILITY the normal's z; 1 on the background with the
-# early-out, as the port does.
-ECHO = """
+# a peer's vertex stage (a triangle over the screen), and the start of its fragment stage
+VERTEX_STAGE = """
 #if defined VERTEX_SHADER
 void main() {
     vec2 corner = vec2(float((gl_VertexID << 1) & 2), float(gl_VertexID & 2));
     gl_Position = vec4(corner * 2.0 - 1.0, 0.0, 1.0);
 }
 #elif defined FRAGMENT_SHADER
-uniform sampler2D sourceViewspaceDepth;
+"""
+
+# A peer that writes what it reads at its pixel (XeGTAO's pixCoord, from the top-left):
+# the view depth, or with RAW_VISIBILITY the normal's z; 1 on the background with the
+# early-out, as the port does.
+ECHO = VERTEX_STAGE + """uniform sampler2D sourceViewspaceDepth;
 uniform sampler2D viewspaceNormalTex;
 uniform ivec2 ViewportSize;
 uniform float backgroundDepth;
@@ -151,14 +154,7 @@ def test_xegtao_port_runs_as_a_peer(ctx, default_scene):
 
 
 # A peer that computes nothing: 1 everywhere, and a uniform the bench does not know.
-CONSTANT = """
-#if defined VERTEX_SHADER
-void main() {
-    vec2 corner = vec2(float((gl_VertexID << 1) & 2), float(gl_VertexID & 2));
-    gl_Position = vec4(corner * 2.0 - 1.0, 0.0, 1.0);
-}
-#elif defined FRAGMENT_SHADER
-uniform sampler2D sourceViewspaceDepth;
+CONSTANT = VERTEX_STAGE + """uniform sampler2D sourceViewspaceDepth;
 uniform float MyStrength;
 out float outWorkingAOTerm;
 void main() { outWorkingAOTerm = 1.0; }

@@ -30,6 +30,7 @@ import moderngl
 import numpy as np
 
 from ..capture import Capture
+from ..conventions import encode_normals as encoded_normals
 
 ASSIGNMENT = "assignment"
 ENGINE = "engine"
@@ -265,13 +266,7 @@ def encode_normals(normal: np.ndarray) -> np.ndarray:
     e = normalize(n.xy) sqrt(0.5 n.z + 0.5). Along +-z exactly it has no value
     (normalize of a zero vector): there the limit e = (sqrt(0.5 n.z + 0.5), 0) is written,
     which decodes to n along +z (and to (0, 0), undecodable, along -z)."""
-    n = np.asarray(normal, dtype=np.float64)
-    xy = n[..., :2]
-    length = np.linalg.norm(xy, axis=-1, keepdims=True)
-    direction = np.where(length > 0, xy / np.where(length > 0, length, 1.0),
-                         np.array([1.0, 0.0]))
-    scale = np.sqrt(np.clip(0.5 * n[..., 2:3] + 0.5, 0.0, None))
-    return (direction * scale).astype(np.float32)
+    return encoded_normals(normal, "spheremap").astype(np.float32)  # gl/conventions.py
 
 
 AXIS_NORMALS_NOTE = ("normals along ±z exactly (which the framework's encoding cannot hold) "

@@ -114,9 +114,7 @@ class StatusFields:
         """Over the viewport, a line when the radius reaches past the picture's edge for
         most pixels of the frame (once per setting and view, after the frames stop)."""
         overlay = self.window.viewport.overlay
-        replay = frame.scene.replay
-        problem = replay.check.problem if replay is not None and replay.check is not None \
-            else None
+        problem = frame.scene.replay.problem if frame.scene.replay is not None else None
         if problem:  # a frame whose conventions look wrong: said first, whatever runs
             overlay.set_hint(f"Frame check: {problem}")
             return

@@ -186,10 +186,9 @@ def input_from(args: argparse.Namespace, proxies: bool = False
             raise UsageError(f"{flag}: a replayed frame is seen through its own camera, "
                              "with its own surfaces")
     frame = load_frame(args.scene)
-    problem = frame.check.problem if frame.check is not None else None
-    if problem is not None and not getattr(args, "accept_frame", False):
-        raise UsageError(f"{Path(args.scene).name}: {problem} (--accept-frame replays it as "
-                         "declared)")
+    if frame.problem is not None and not getattr(args, "accept_frame", False):
+        raise UsageError(f"{Path(args.scene).name}: {frame.problem} (--accept-frame replays "
+                         "it as declared)")
     scene = frame_scene(frame)
     print_notes(scene)
     return scene, scene.replay

@@ -17,7 +17,7 @@ from gl.context import create_headless_context
 from gl.estimate import covered_pixels
 from gl.pipeline import Pipeline
 from gl.reach import off_screen_share, radius_note
-from gl.references import TRUTH_RAYS, raytraced_visibility
+from gl.references import TRUTH_RAYS, error_stats, raytraced_visibility
 from gl.settings import SHARED
 from gl.techniques import changed, file_tag, follows_assignment, technique
 from gl.user.diagnosis import diagnose, reference_run
@@ -159,12 +159,12 @@ def run(args: argparse.Namespace) -> int:
           + (", as the assignment" if follows_assignment(settings) else ""))
     print(f"{renderer}: {report.summary()}")
     if truth is not None:
-        covered = covered_pixels(buffers["position"], buffers["normal"])
-        error = buffers["visibility"][covered].astype(np.float64) - truth[covered]
+        error = error_stats(buffers["visibility"], truth,
+                            covered_pixels(buffers["position"], buffers["normal"]))
         source = f"{TRUTH_RAYS} rays a pixel" if frame is None else \
             f"the file's AO pass (radius {frame.truth_radius:g})"
         print(f"truth: {source}; {samples} against it: "
-              f"RMSE {np.sqrt(np.mean(error ** 2)):.4f}, bias {np.mean(error):+.4f}")
+              f"RMSE {error.rmse:.4f}, bias {error.bias:+.4f}")
     if verdicts is not None:
         match = best_turn(buffers["position"], buffers["normal"], projection, inspect,
                           pattern["rays"], settings.radius, verdicts)

@@ -56,6 +56,18 @@ class ReferenceRequest:
     error: str | None = None
 
 
+def _ask(signal, request, answer: str):
+    """``request`` sent to the renderer through ``signal`` (answered before emit returns),
+    once its field ``answer`` is filled; RuntimeError with the renderer's error, or when
+    nothing answered."""
+    signal.emit(request)
+    if request.error is not None:
+        raise RuntimeError(request.error)
+    if getattr(request, answer) is None:
+        raise RuntimeError("no viewport renders the frames")
+    return request
+
+
 class FrameFeed(QObject):
     """``frame_changed(frame)`` after each paint (the latest of a quick burst) of the
     scene's meshes; ``frame_drawn(frame)`` after each paint, one drawn by proxies of big
@@ -108,32 +120,15 @@ class FrameFeed(QObject):
     def ray_verdicts(self, pixel: tuple[int, int]) -> np.ndarray:
         """Each ray's verdict at ``pixel`` from the user's shader, through the renderer;
         RuntimeError when nothing answers or it failed."""
-        request = VerdictRequest(pixel)
-        self.verdicts_requested.emit(request)  # answered before emit returns
-        if request.error is not None:
-            raise RuntimeError(request.error)
-        if request.verdicts is None:
-            raise RuntimeError("no viewport renders the frames")
-        return request.verdicts
+        return _ask(self.verdicts_requested, VerdictRequest(pixel), "verdicts").verdicts
 
     def user_reference(self, floor: bool = True) -> ReferenceRequest:
         """The assignment's reference of the state's frame (the user's shader), through the
         renderer; RuntimeError when nothing answers or it failed."""
-        request = ReferenceRequest(floor)
-        self.reference_requested.emit(request)  # answered before emit returns
-        if request.error is not None:
-            raise RuntimeError(request.error)
-        if request.reference is None:
-            raise RuntimeError("no viewport renders the frames")
-        return request
+        return _ask(self.reference_requested, ReferenceRequest(floor), "reference")
 
     def measure(self, settings: SSAOSettings, repeat: int = 1) -> Measurement:
         """Render ``settings`` through the renderer and time it (a sweep step); the
         state is untouched. RuntimeError when nothing answers or it failed."""
-        measurement = Measurement(settings, max(1, int(repeat)))
-        self.measure_requested.emit(measurement)  # answered before emit returns
-        if measurement.error is not None:
-            raise RuntimeError(measurement.error)
-        if measurement.reports is None:
-            raise RuntimeError("no viewport renders the frames")
-        return measurement
+        return _ask(self.measure_requested, Measurement(settings, max(1, int(repeat))),
+                    "reports")
